@@ -1,0 +1,80 @@
+//! # nadir-fsw — the flight software
+//!
+//! The attitude reference and pointing control of the paper (§2.4–§3), as a
+//! deterministic `step(inputs) -> outputs` per 32.768 ms cycle.
+//!
+//! Modules in pipeline order:
+//! * [`gyro`] — counts → incremental angles; drift, scale-factor and
+//!   misalignment correction with uplinked parameters (paper §2.4).
+//! * [`sidereal`] — onboard Greenwich sidereal angle (flight copy, not truth's).
+//! * [`orbit_frame`] — SPS fix → ECI r, v → `q_orbit_from_eci`, orbit rate
+//!   (with the J2 yaw term), extrapolation between fixes, SPS-denied fallback.
+//! * [`sun_ephemeris`] — onboard low-precision Sun direction.
+//! * [`kf`] — the paper's 12-state Kalman filter (state layout, discrete
+//!   model, Joseph-form sequential updates, gating, observability).
+//! * [`control`] — attitude/rate feedback to the wheels, modes.
+//!
+//! **Architecture invariant:** depends only on `nadir-geometry`,
+//! `nadir-interfaces`, `nalgebra` (no default features) and `libm`;
+//! `#![no_std]` without the `std` feature; no allocation, clock, RNG or I/O;
+//! `step` never panics — it raises flags in its telemetry and keeps flying.
+#![cfg_attr(not(feature = "std"), no_std)]
+
+pub mod gyro;
+pub mod orbit_frame;
+pub mod sidereal;
+pub mod sun_ephemeris;
+pub mod control;
+pub mod kf;
+pub mod telemetry;
+
+pub use telemetry::{Mode, OrbitSource, Telemetry};
+
+use nadir_interfaces::{FswInputs, WheelCommand};
+
+/// Everything the flight software is configured with (SI units). Built once
+/// by the ground (the runner) and validated by [`FlightSoftware::new`].
+#[derive(Clone, Copy, Debug)]
+pub struct FswParams {
+    /// Julian date (UTC) of the onboard time origin, split into a whole part
+    /// and a fraction for precision: `jd = epoch_jd_utc.0 + epoch_jd_utc.1`.
+    pub epoch_jd_utc: (f64, f64),
+    /// Gyro processing (uplinked calibration).
+    pub gyro: gyro::GyroProcessingParams,
+    /// Orbit frame from SPS.
+    pub orbit: orbit_frame::OrbitFrameParams,
+    /// Kalman filter tuning.
+    pub filter: kf::FilterParams,
+    /// Controller and mode logic.
+    pub control: control::ControlParams,
+}
+
+/// What one cycle produces.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FswOutputs {
+    /// Wheel torque command, latched until the next cycle.
+    pub wheel_command: WheelCommand,
+    /// Telemetry of this cycle.
+    pub telemetry: Telemetry,
+}
+
+/// Configuration errors raised by [`FlightSoftware::new`]; each names the
+/// parameter, its value and the allowed range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FswConfigError {
+    /// Parameter path, e.g. `"filter.es_noise_rad"`.
+    pub field: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// The allowed range, in words.
+    pub allowed: &'static str,
+}
+
+impl core::fmt::Display for FswConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "flight-software parameter `{}` = {} is invalid (allowed: {})", self.field, self.value, self.allowed)
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for FswConfigError {}

@@ -1,0 +1,1 @@
+//! TODO(sun_ephemeris): being written.

@@ -1,0 +1,1 @@
+//! # nadir-sim — scenario runner (being written)

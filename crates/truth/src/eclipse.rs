@@ -1,0 +1,1 @@
+//! TODO(eclipse): being written.

@@ -1,0 +1,1 @@
+//! TODO(orbit): being written.

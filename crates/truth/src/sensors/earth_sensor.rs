@@ -1,0 +1,1 @@
+//! TODO(earth_sensor): being written.

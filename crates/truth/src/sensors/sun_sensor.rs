@@ -1,0 +1,1 @@
+//! TODO(sun_sensor): being written.

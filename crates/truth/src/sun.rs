@@ -1,0 +1,1 @@
+//! TODO(sun): being written.

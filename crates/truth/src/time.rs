@@ -1,0 +1,1 @@
+//! TODO(time): being written.
