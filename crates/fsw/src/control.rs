@@ -1,8 +1,346 @@
-//! Controller and modes (being written).
+//! # Controller and modes
+//!
+//! **Control law** (body axes, per axis PD on the attitude w.r.t. the orbit frame, plus
+//! gyroscopic compensation of the wheel momentum):
+//!
+//! ```text
+//! τ_body = −K_p ⊙ α_ctrl − K_d ⊙ ω̃_bo − ω̂_b × (A h_w)        (wanted torque on the body)
+//! τ_w    = −A⁺ τ_body                                           (wheel torques; the body feels −A τ_w)
+//! ```
+//!
+//! where α_ctrl is the attitude the active mode provides, ω̃_bo the body rate w.r.t. the orbit
+//! frame from the corrected gyro increments minus the orbit rate, low-passed with time constant
+//! `rate_filter_tau_s`, A the wheel spin axes (3×n) and A⁺ its pseudo-inverse. Gains follow from
+//! the inertia and a closed-loop natural frequency ω_n and damping ζ: K_p = I ω_n², K_d = 2ζω_n I.
+//! **Saturation**: if any wheel torque exceeds its limit the whole vector is scaled down (the
+//! direction of the torque is kept); a wheel at its momentum limit is not driven further
+//! outwards, and the telemetry flags it.
+//!
+//! **Modes** (paper §4): until `filter_in_loop_after_s` the controller uses direct sensor
+//! attitude — ES roll and pitch, and a gyro-propagated yaw reset by each DSS sample; after that
+//! the Kalman filter estimate. The handover blends the two attitudes linearly over
+//! `handover_blend_s`, so the switch is a bounded, monotonic slew rather than a step.
+//!
+//! Assumptions: rigid body, principal inertia known to the flight software, wheels aligned with
+//! the body axes by default (any 3 or 4 axes supported through A⁺).
+//! Tests: `control_torque_sign_restores_attitude`, `control_saturation_keeps_direction`.
+
+use crate::FswConfigError;
+use nadir_geometry::{Mat3, Vec3};
 
 /// Controller and mode parameters (SI).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlParams {
     /// Time after which the filter goes in the loop, s (paper: 30 000 s).
     pub filter_in_loop_after_s: f64,
+    /// Linear blend from the direct-sensor attitude to the filter's, s.
+    pub handover_blend_s: f64,
+    /// Principal inertia (x roll, y pitch, z yaw), kg m².
+    pub inertia_kg_m2: [f64; 3],
+    /// Closed-loop natural frequency, rad/s.
+    pub natural_freq_rad_s: f64,
+    /// Closed-loop damping ratio.
+    pub damping: f64,
+    /// Low-pass time constant of the rate feedback, s (0 = none).
+    pub rate_filter_tau_s: f64,
+    /// Number of wheels (3 or 4).
+    pub n_wheels: usize,
+    /// Wheel spin axes in body axes (first `n_wheels` used).
+    pub wheel_axes_body: [[f64; 3]; 4],
+    /// Wheel torque limit, N m.
+    pub wheel_torque_max_nm: f64,
+    /// Wheel momentum limit, N m s.
+    pub wheel_h_max_nms: f64,
+    /// Use the SPS-derived orbit frame and orbit rate (the paper's scheme). When false the
+    /// orbit frame is propagated at the mean orbit rate ω0 from the first fix on (the earlier
+    /// IRS scheme the paper compares against).
+    pub orbit_rate_compensation: bool,
+    /// In direct-sensor mode, correct the gyro yaw propagation with the (background) filter's
+    /// drift estimate as well as the uplinked compensation.
+    pub direct_mode_uses_filter_drift: bool,
+}
+
+impl ControlParams {
+    /// Table 1: inertia 1419/1025/1920 kg m², 3 wheels on the body axes, 0.05 N m, 5 N m s;
+    /// ω_n = 0.05 rad/s, ζ = 0.9; filter in the loop from 30 000 s.
+    pub fn table1() -> Self {
+        ControlParams {
+            filter_in_loop_after_s: 30_000.0,
+            handover_blend_s: 1000.0,
+            inertia_kg_m2: [1419.0, 1025.0, 1920.0],
+            natural_freq_rad_s: 0.05,
+            damping: 0.9,
+            rate_filter_tau_s: 0.5,
+            n_wheels: 3,
+            wheel_axes_body: [
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, 0.0],
+            ],
+            wheel_torque_max_nm: 0.05,
+            wheel_h_max_nms: 5.0,
+            orbit_rate_compensation: true,
+            direct_mode_uses_filter_drift: true,
+        }
+    }
+
+    /// Check every parameter, naming the first bad one.
+    pub fn validate(&self) -> Result<(), FswConfigError> {
+        let chk = |field: &'static str, v: f64, ok: bool, allowed: &'static str| {
+            if ok && v.is_finite() {
+                Ok(())
+            } else {
+                Err(FswConfigError {
+                    field,
+                    value: v,
+                    allowed,
+                })
+            }
+        };
+        chk(
+            "control.filter_in_loop_after_s",
+            self.filter_in_loop_after_s,
+            self.filter_in_loop_after_s >= 0.0,
+            ">= 0 s",
+        )?;
+        chk(
+            "control.handover_blend_s",
+            self.handover_blend_s,
+            self.handover_blend_s >= 0.0,
+            ">= 0 s",
+        )?;
+        for v in self.inertia_kg_m2 {
+            chk("control.inertia_kg_m2", v, v > 0.0, "> 0 kg m^2")?;
+        }
+        chk(
+            "control.natural_freq_rad_s",
+            self.natural_freq_rad_s,
+            self.natural_freq_rad_s > 0.0 && self.natural_freq_rad_s < 5.0,
+            "(0, 5) rad/s",
+        )?;
+        chk(
+            "control.damping",
+            self.damping,
+            self.damping > 0.0 && self.damping <= 5.0,
+            "(0, 5]",
+        )?;
+        chk(
+            "control.rate_filter_tau_s",
+            self.rate_filter_tau_s,
+            self.rate_filter_tau_s >= 0.0,
+            ">= 0 s",
+        )?;
+        chk(
+            "control.n_wheels",
+            self.n_wheels as f64,
+            self.n_wheels == 3 || self.n_wheels == 4,
+            "3 or 4",
+        )?;
+        chk(
+            "control.wheel_torque_max_nm",
+            self.wheel_torque_max_nm,
+            self.wheel_torque_max_nm > 0.0,
+            "> 0 N m",
+        )?;
+        chk(
+            "control.wheel_h_max_nms",
+            self.wheel_h_max_nms,
+            self.wheel_h_max_nms > 0.0,
+            "> 0 N m s",
+        )?;
+        let a = self.axes_matrix();
+        let g = a * a.transpose();
+        chk(
+            "control.wheel_axes_body",
+            g.determinant(),
+            g.determinant() > 1e-6,
+            "spin axes must span 3-D",
+        )?;
+        Ok(())
+    }
+
+    fn axes_matrix(&self) -> nalgebra::SMatrix<f64, 3, 4> {
+        let mut a = nalgebra::SMatrix::<f64, 3, 4>::zeros();
+        for w in 0..self.n_wheels.min(4) {
+            let ax = Vec3::from(self.wheel_axes_body[w]);
+            let n = ax.norm();
+            let ax = if n > 0.0 { ax / n } else { ax };
+            for i in 0..3 {
+                a[(i, w)] = ax[i];
+            }
+        }
+        a
+    }
+}
+
+/// The PD controller with wheel distribution. Fixed size.
+#[derive(Clone, Copy, Debug)]
+pub struct Controller {
+    params: ControlParams,
+    kp: Vec3,
+    kd: Vec3,
+    axes: nalgebra::SMatrix<f64, 3, 4>,
+    pinv: nalgebra::SMatrix<f64, 4, 3>,
+    rate_lp: Vec3,
+    rate_lp_init: bool,
+}
+
+/// One controller output.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlOutput {
+    /// Wheel torques, N m.
+    pub wheel_torque_nm: [f64; 4],
+    /// Torque wanted on the body before saturation, N m.
+    pub body_torque_nm: [f64; 3],
+    /// The command was scaled down or limited.
+    pub saturated: bool,
+}
+
+impl Controller {
+    /// Build from validated parameters.
+    pub fn new(params: ControlParams) -> Result<Self, FswConfigError> {
+        params.validate()?;
+        let i = Vec3::from(params.inertia_kg_m2);
+        let wn = params.natural_freq_rad_s;
+        let kp = i * (wn * wn);
+        let kd = i * (2.0 * params.damping * wn);
+        let axes = params.axes_matrix();
+        let g: Mat3 = axes * axes.transpose();
+        let ginv = g.try_inverse().ok_or(FswConfigError {
+            field: "control.wheel_axes_body",
+            value: 0.0,
+            allowed: "spin axes must span 3-D",
+        })?;
+        let pinv = axes.transpose() * ginv;
+        Ok(Controller {
+            params,
+            kp,
+            kd,
+            axes,
+            pinv,
+            rate_lp: Vec3::zeros(),
+            rate_lp_init: false,
+        })
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &ControlParams {
+        &self.params
+    }
+
+    /// One control cycle. `att_rad`: attitude w.r.t. the orbit frame; `rate_bo_rad_s`: body rate
+    /// w.r.t. the orbit frame (unfiltered); `omega_b_rad_s`: body rate w.r.t. inertial;
+    /// `wheel_h_nms`: tachometer momenta (None → no gyroscopic compensation); `dt_s`: cycle.
+    pub fn step(
+        &mut self,
+        att_rad: Vec3,
+        rate_bo_rad_s: Vec3,
+        omega_b_rad_s: Vec3,
+        wheel_h_nms: Option<[f64; 4]>,
+        dt_s: f64,
+    ) -> ControlOutput {
+        let tau = self.params.rate_filter_tau_s;
+        if !self.rate_lp_init || tau <= 0.0 {
+            self.rate_lp = rate_bo_rad_s;
+            self.rate_lp_init = true;
+        } else {
+            let a = dt_s / (tau + dt_s);
+            self.rate_lp += (rate_bo_rad_s - self.rate_lp) * a;
+        }
+        let mut body = -self.kp.component_mul(&att_rad) - self.kd.component_mul(&self.rate_lp);
+        let mut hw = nalgebra::SVector::<f64, 4>::zeros();
+        if let Some(h) = wheel_h_nms {
+            for w in 0..self.params.n_wheels {
+                hw[w] = h[w];
+            }
+            let h_body: Vec3 = self.axes * hw;
+            body -= omega_b_rad_s.cross(&h_body);
+        }
+        let mut out = ControlOutput {
+            body_torque_nm: [body.x, body.y, body.z],
+            ..Default::default()
+        };
+        if !body.iter().all(|v| v.is_finite()) {
+            out.saturated = true;
+            return out; // zero torque, flagged
+        }
+        let tw: nalgebra::SVector<f64, 4> = -(self.pinv * body);
+        let mut tw = tw;
+        // Momentum limit: do not drive a saturated wheel further out.
+        for w in 0..self.params.n_wheels {
+            if (hw[w] >= self.params.wheel_h_max_nms && tw[w] > 0.0)
+                || (hw[w] <= -self.params.wheel_h_max_nms && tw[w] < 0.0)
+            {
+                tw[w] = 0.0;
+                out.saturated = true;
+            }
+        }
+        let peak = tw.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if peak > self.params.wheel_torque_max_nm {
+            tw *= self.params.wheel_torque_max_nm / peak;
+            out.saturated = true;
+        }
+        for w in 0..4 {
+            out.wheel_torque_nm[w] = if w < self.params.n_wheels { tw[w] } else { 0.0 };
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_torque_sign_restores_attitude() {
+        let mut c = Controller::new(ControlParams::table1()).unwrap();
+        // Positive roll error ⇒ negative body torque about x ⇒ wheel x torque positive.
+        let out = c.step(
+            Vec3::new(1e-3, 0.0, 0.0),
+            Vec3::zeros(),
+            Vec3::zeros(),
+            None,
+            0.032768,
+        );
+        assert!(out.body_torque_nm[0] < 0.0);
+        assert!(out.wheel_torque_nm[0] > 0.0);
+        let kp = 1419.0 * 0.05 * 0.05;
+        assert!((out.body_torque_nm[0] + kp * 1e-3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn control_saturation_keeps_direction() {
+        let mut c = Controller::new(ControlParams::table1()).unwrap();
+        let out = c.step(
+            Vec3::new(0.2, -0.1, 0.05),
+            Vec3::zeros(),
+            Vec3::zeros(),
+            None,
+            0.032768,
+        );
+        assert!(out.saturated);
+        let peak = out
+            .wheel_torque_nm
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!((peak - 0.05).abs() < 1e-15);
+        // Direction kept: ratio of the x and y wheel torques equals that of the unsaturated command.
+        let r_cmd = out.body_torque_nm[0] / out.body_torque_nm[1];
+        let r_out = out.wheel_torque_nm[0] / out.wheel_torque_nm[1];
+        assert!((r_cmd - r_out).abs() < 1e-12);
+    }
+
+    #[test]
+    fn control_rejects_bad_params() {
+        let mut p = ControlParams::table1();
+        p.inertia_kg_m2[1] = -1.0;
+        assert_eq!(
+            Controller::new(p).unwrap_err().field,
+            "control.inertia_kg_m2"
+        );
+        let mut p = ControlParams::table1();
+        p.n_wheels = 2;
+        assert_eq!(Controller::new(p).unwrap_err().field, "control.n_wheels");
+    }
 }

@@ -20,17 +20,20 @@
 //! `step` never panics — it raises flags in its telemetry and keeps flying.
 #![cfg_attr(not(feature = "std"), no_std)]
 
+pub mod control;
 pub mod gyro;
+pub mod kf;
 pub mod orbit_frame;
 pub mod sidereal;
 pub mod sun_ephemeris;
-pub mod control;
-pub mod kf;
 pub mod telemetry;
 
 pub use telemetry::{Mode, OrbitSource, Telemetry};
 
-use nadir_interfaces::{FswInputs, WheelCommand};
+mod flight;
+pub use flight::{FlightSoftware, SunSensorParams};
+
+use nadir_interfaces::WheelCommand;
 
 /// Everything the flight software is configured with (SI units). Built once
 /// by the ground (the runner) and validated by [`FlightSoftware::new`].
@@ -47,6 +50,32 @@ pub struct FswParams {
     pub filter: kf::FilterParams,
     /// Controller and mode logic.
     pub control: control::ControlParams,
+    /// Sun-sensor mounting as the flight software knows it.
+    pub sun_sensor: SunSensorParams,
+    /// TT − UTC for the onboard Sun ephemeris, s (64.184 s in 2002).
+    pub tt_minus_utc_s: f64,
+}
+
+impl FswParams {
+    /// The paper's Table 1 configuration for an onboard time origin at `epoch_jd_utc`.
+    pub fn table1(epoch_jd_utc: (f64, f64)) -> Self {
+        let omega0 = 2.0 * core::f64::consts::PI / 6080.929;
+        let gyro = gyro::GyroProcessingParams::default();
+        let orbit = orbit_frame::OrbitFrameParams {
+            epoch_jd_utc,
+            omega0_rad_s: omega0,
+            ..Default::default()
+        };
+        FswParams {
+            epoch_jd_utc,
+            filter: kf::FilterParams::table1(omega0, gyro.interval_s),
+            gyro,
+            orbit,
+            control: control::ControlParams::table1(),
+            sun_sensor: SunSensorParams::default(),
+            tt_minus_utc_s: 64.184,
+        }
+    }
 }
 
 /// What one cycle produces.
@@ -72,7 +101,11 @@ pub struct FswConfigError {
 
 impl core::fmt::Display for FswConfigError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "flight-software parameter `{}` = {} is invalid (allowed: {})", self.field, self.value, self.allowed)
+        write!(
+            f,
+            "flight-software parameter `{}` = {} is invalid (allowed: {})",
+            self.field, self.value, self.allowed
+        )
     }
 }
 

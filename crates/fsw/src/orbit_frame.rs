@@ -1,8 +1,593 @@
-//! TODO(orbit_frame): being written.
+//! # Orbit frame from SPS (paper §2.6)
+//!
+//! Onboard orbit reference frame (CCSDS LVLH, SPEC §1) and its angular
+//! velocity w.r.t. ECI, from SPS (GNSS) fixes, with extrapolation between
+//! fixes and the SPS-denied fallback.
+//!
+//! **Inputs:** [`SpsFix`] (ECEF position m, velocity m/s w.r.t. the rotating
+//! Earth, time tag ns since the scenario epoch), the cycle time `t_ns`, the
+//! filter's pitch orbit-rate variation estimate ω0E (rad/s).
+//! **Output:** [`OrbitFrameState`]: `q_orbit_from_eci`, the orbit-frame rate
+//! w.r.t. ECI in orbit axes (rad/s), r, v in ECI, the SPS-derived ω0E, source
+//! and fix age.
+//!
+//! ## Equations
+//!
+//! ECEF → ECI with the onboard GMST θ ([`crate::sidereal::gmst82_at_rad`] at
+//! the fix time tag, UT1 = UTC, no polar motion, precession/nutation
+//! neglected — SPEC §1):
+//!
+//! ```text
+//! r_eci = R3(−θ) r_ecef,   v_eci = R3(−θ) (v_ecef + ω_E × r_ecef),   ω_E = 7.292115e-5 rad/s
+//! ```
+//!
+//! Orbit frame ([`nadir_geometry::q_orbit_from_eci`]): z = −r̂, y = −ĥ,
+//! x = y × z. Its rate w.r.t. ECI in orbit components, from ḣ = r × a:
+//!
+//! ```text
+//! ω = (0, −h/r², −r a_h / h),   a_h = a·ĥ
+//! ```
+//!
+//! `a` is the onboard point-mass + J2 acceleration (only J2 contributes to
+//! a_h; closed form `a_h = −(3μJ2R²/r⁴) sin i cos i sin u`):
+//!
+//! ```text
+//! a = −μ r/r³ − (3/2) J2 μ R²/r⁵ [ x(1 − 5z²/r²), y(1 − 5z²/r²), z(3 − 5z²/r²) ]
+//! ```
+//!
+//! ## Extrapolation between fixes (choice)
+//!
+//! The fix state (r, v in ECI at the fix time) is propagated to the cycle
+//! time with the same μ + J2 model and a classical RK4, in
+//! `ceil(|Δt| / MAX_RK4_STEP_S)` equal steps (one step for Δt ≤ 20 s), always
+//! **from the fix** (no state carried between cycles, so the result does not
+//! depend on how often `evaluate` is called). The frame and the rate are then
+//! computed from the propagated r, v, so eccentricity (pitch-rate) and J2
+//! (yaw-rate) variations are carried through the extrapolation. RK4
+//! truncation error over 20 s is ~ r (nΔt)⁵/120 ≈ 1e-4 m (≈1e-11 rad),
+//! far below SPS noise; measured numbers are in the tests. Unmodelled forces
+//! (J3+, drag: ≲ 1e-5 m/s²) give ≲ ½·1e-5·Δt² m, i.e. < 2e-10 rad at 10 s.
+//!
+//! Optional smoothing: with `fix_blend_gain` k < 1, a new fix is blended
+//! with the state propagated from the previous one, `x ← x_prop + k (x_fix −
+//! x_prop)` (a fading-memory filter for SPS noise); k = 1 (default) uses the
+//! raw fix.
+//!
+//! ## SPS denied / no fix
+//!
+//! * Fix age ≤ `sps_timeout_s`: source = Sps (extrapolation above).
+//! * Older: source = Denied. The frame at `t_fix + sps_timeout_s` (the last
+//!   SPS-derived frame) is rotated about the orbit −y axis at ω0 + ω0E
+//!   (ω0E from the filter, integrated piecewise-constant between calls), no
+//!   yaw term: `q(t₂) = rotvec(0, (ω0+ω0E)(t₂−t₁), 0) ⊗ q(t₁)`; r, v are
+//!   rotated with the frame (circular approximation); ω = (0, −(ω0+ω0E), 0).
+//! * Before any fix: source = None, identity quaternion, ω = (0, −(ω0+ω0E), 0).
+//!
+//! Invalid fixes (flag false, non-finite, |r| or |v| out of range, degenerate
+//! r × v, time tag not newer than the current fix) are ignored and counted;
+//! [`OrbitFrame::ingest_fix`] says why.
+//!
+//! ## Limitations
+//! * Mean-of-date sidereal angle, ECI pole = Earth pole (no precession,
+//!   nutation, polar motion), UT1 = UTC.
+//! * The SPS time tag is taken as exact onboard time.
+//!
+//! **Verified by** `tests/val_fsw_frontend.rs`: `val_closed_form_lvlh_*`,
+//! `val_closed_form_orbit_rate_circular`, `val_closed_form_j2_yaw_term_table1`,
+//! `val_closed_form_ecef_eci_*`, `val_kepler_extrapolation_error_*`,
+//! `val_fine_rk4_extrapolation_error_j2`, `sps_denied_fallback_*`,
+//! `invalid_fixes_ignored`.
 
-/// Orbit-frame parameters (being written).
-#[derive(Clone, Copy, Debug, Default)]
+use crate::sidereal::gmst82_at_rad;
+use crate::{FswConfigError, OrbitSource};
+use core::f64::consts::PI;
+use nadir_geometry::consts::{J2_EARTH, MU_EARTH_M3_S2, NS_PER_S, OMEGA_EARTH_RAD_S, R_EARTH_M};
+use nadir_geometry::{q_orbit_from_eci, quat_from_rotvec, Mat3, Quat, Vec3};
+use nadir_interfaces::SpsFix;
+
+/// Largest RK4 step used in the extrapolation, s.
+pub const MAX_RK4_STEP_S: f64 = 20.0;
+/// Largest accepted `sps_timeout_s`, s (bounds the extrapolation cost to
+/// 30 RK4 steps).
+pub const MAX_SPS_TIMEOUT_S: f64 = 600.0;
+
+/// Orbit-frame parameters (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OrbitFrameParams {
     /// Maximum age of an SPS fix before the orbit frame falls back to SPS-denied, s.
     pub sps_timeout_s: f64,
+    /// Nominal orbit rate ω0, rad/s (Table 1: 2π/6080.929).
+    pub omega0_rad_s: f64,
+    /// Include the J2 yaw-rate term ω_z = −r a_h/h (else ω_z = 0).
+    pub j2_yaw_term: bool,
+    /// UTC Julian date of the onboard time origin, (whole, fraction).
+    pub epoch_jd_utc: (f64, f64),
+    /// Blend gain for new fixes, (0, 1]; 1 = use raw fixes.
+    pub fix_blend_gain: f64,
+    /// Smallest accepted |r| of a fix, m.
+    pub r_min_m: f64,
+    /// Largest accepted |r| of a fix, m.
+    pub r_max_m: f64,
+    /// Largest accepted |v_ecef| of a fix, m/s.
+    pub v_max_m_s: f64,
+}
+
+impl Default for OrbitFrameParams {
+    /// Table 1: ω0 = 2π/6080.929 s, epoch 2002-01-01 03:50:00 UTC, 10 s SPS
+    /// timeout, J2 yaw term on, raw fixes.
+    fn default() -> Self {
+        Self {
+            sps_timeout_s: 10.0,
+            omega0_rad_s: 2.0 * PI / 6080.929,
+            j2_yaw_term: true,
+            epoch_jd_utc: (2_452_275.5, 230.0 / 1440.0),
+            fix_blend_gain: 1.0,
+            r_min_m: 6.2e6,
+            r_max_m: 5.0e7,
+            v_max_m_s: 2.0e4,
+        }
+    }
+}
+
+fn check(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: &'static str,
+) -> Result<(), FswConfigError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(FswConfigError {
+            field,
+            value,
+            allowed,
+        })
+    }
+}
+
+impl OrbitFrameParams {
+    /// Check every field; the error names the field, its value and the range.
+    pub fn validate(&self) -> Result<(), FswConfigError> {
+        let p = self;
+        check(
+            "orbit.sps_timeout_s",
+            p.sps_timeout_s,
+            p.sps_timeout_s > 0.0 && p.sps_timeout_s <= MAX_SPS_TIMEOUT_S,
+            "(0, 600] s",
+        )?;
+        check(
+            "orbit.omega0_rad_s",
+            p.omega0_rad_s,
+            p.omega0_rad_s > 1.0e-5 && p.omega0_rad_s < 1.5e-3,
+            "(1e-5, 1.5e-3) rad/s",
+        )?;
+        check(
+            "orbit.epoch_jd_utc.0",
+            p.epoch_jd_utc.0,
+            p.epoch_jd_utc.0 > 2.0e6 && p.epoch_jd_utc.0 < 3.0e6,
+            "(2e6, 3e6) days",
+        )?;
+        check(
+            "orbit.epoch_jd_utc.1",
+            p.epoch_jd_utc.1,
+            libm::fabs(p.epoch_jd_utc.1) <= 1.0e6,
+            "|frac| <= 1e6 days",
+        )?;
+        check(
+            "orbit.fix_blend_gain",
+            p.fix_blend_gain,
+            p.fix_blend_gain > 0.0 && p.fix_blend_gain <= 1.0,
+            "(0, 1]",
+        )?;
+        check("orbit.r_min_m", p.r_min_m, p.r_min_m > 0.0, "> 0 m")?;
+        check(
+            "orbit.r_max_m",
+            p.r_max_m,
+            p.r_max_m > p.r_min_m,
+            "> r_min_m",
+        )?;
+        check("orbit.v_max_m_s", p.v_max_m_s, p.v_max_m_s > 0.0, "> 0 m/s")?;
+        Ok(())
+    }
+}
+
+/// What the orbit frame provides each cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrbitFrameState {
+    /// Orbit (LVLH) frame from ECI.
+    pub q_orbit_from_eci: Quat,
+    /// Orbit-frame angular velocity w.r.t. ECI, orbit components, rad/s.
+    pub omega_orbit_wrt_eci_in_orbit_rad_s: Vec3,
+    /// Where the frame comes from.
+    pub source: OrbitSource,
+    /// Position, ECI, m (zero before any fix).
+    pub r_eci_m: Vec3,
+    /// Velocity, ECI, m/s (zero before any fix).
+    pub v_eci_m_s: Vec3,
+    /// SPS-derived pitch orbit-rate variation h/r² − ω0 at `t_ns` (propagated
+    /// from the latest fix), rad/s. Meaningful only when `source == Sps`; in
+    /// Denied it holds the last SPS value, before any fix 0.
+    pub sps_omega0e_rad_s: f64,
+    /// `t_ns − t_fix`, s (infinite before any fix).
+    pub fix_age_s: f64,
+    /// The latest fix offered to [`OrbitFrame::ingest_fix`] was rejected.
+    pub last_fix_rejected: bool,
+    /// Fixes accepted since start.
+    pub n_fixes_accepted: u32,
+    /// Fixes rejected since start.
+    pub n_fixes_rejected: u32,
+}
+
+/// Why [`OrbitFrame::ingest_fix`] accepted or rejected a fix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FixStatus {
+    /// Used.
+    Accepted,
+    /// Receiver flag `valid == false`.
+    FlaggedInvalid,
+    /// NaN or infinite component.
+    NonFinite,
+    /// |r| or |v| outside the configured range, or r × v degenerate.
+    OutOfRange,
+    /// Time tag not newer than the current fix.
+    Stale,
+}
+
+/// Orbit state at a time: ECI position and velocity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Rv {
+    t_ns: i64,
+    r: Vec3,
+    v: Vec3,
+}
+
+/// Reference for the SPS-denied propagation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DeniedRef {
+    /// Time of the fix this reference came from (to detect a new fix).
+    from_fix_t_ns: i64,
+    t_ns: i64,
+    q_orbit_from_eci: Quat,
+    r: Vec3,
+    v: Vec3,
+    sps_omega0e_rad_s: f64,
+}
+
+/// The onboard orbit frame (no allocation; `Copy`).
+#[derive(Clone, Copy, Debug)]
+pub struct OrbitFrame {
+    params: OrbitFrameParams,
+    fix: Option<Rv>,
+    denied: Option<DeniedRef>,
+    last_fix_rejected: bool,
+    n_accepted: u32,
+    n_rejected: u32,
+}
+
+/// `R3(−θ)`: ECEF → ECI coordinates for GMST θ.
+#[inline]
+pub fn eci_from_ecef_matrix(gmst_rad: f64) -> Mat3 {
+    let (s, c) = (libm::sin(gmst_rad), libm::cos(gmst_rad));
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// ECEF → ECI (SPEC §1): returns `(r_eci_m, v_eci_m_s)`.
+#[inline]
+pub fn ecef_to_eci(gmst_rad: f64, r_ecef_m: &Vec3, v_ecef_m_s: &Vec3) -> (Vec3, Vec3) {
+    let c = eci_from_ecef_matrix(gmst_rad);
+    let w = Vec3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
+    (c * r_ecef_m, c * (v_ecef_m_s + w.cross(r_ecef_m)))
+}
+
+/// ECI → ECEF, the inverse of [`ecef_to_eci`]: returns `(r_ecef_m, v_ecef_m_s)`.
+#[inline]
+pub fn eci_to_ecef(gmst_rad: f64, r_eci_m: &Vec3, v_eci_m_s: &Vec3) -> (Vec3, Vec3) {
+    let ct = eci_from_ecef_matrix(gmst_rad).transpose();
+    let r = ct * r_eci_m;
+    let w = Vec3::new(0.0, 0.0, OMEGA_EARTH_RAD_S);
+    (r, ct * v_eci_m_s - w.cross(&r))
+}
+
+/// Onboard gravity model: point mass + J2, ECI, m/s² (pole = ECI z).
+#[inline]
+pub fn accel_j2_eci(r_eci_m: &Vec3) -> Vec3 {
+    let r2 = r_eci_m.norm_squared();
+    let r = libm::sqrt(r2);
+    let r3 = r2 * r;
+    let z2_r2 = r_eci_m.z * r_eci_m.z / r2;
+    let k = -1.5 * J2_EARTH * MU_EARTH_M3_S2 * R_EARTH_M * R_EARTH_M / (r3 * r2);
+    let f = 1.0 - 5.0 * z2_r2;
+    -MU_EARTH_M3_S2 / r3 * r_eci_m
+        + k * Vec3::new(r_eci_m.x * f, r_eci_m.y * f, r_eci_m.z * (f + 2.0))
+}
+
+/// Orbit-frame angular velocity w.r.t. ECI in orbit components,
+/// `(0, −h/r², −r a_h/h)` with `a_h = a·ĥ` from [`accel_j2_eci`]
+/// (`yaw_term = false` sets ω_z = 0). Returns `None` for degenerate r, v.
+pub fn orbit_rate_in_orbit(r_eci_m: &Vec3, v_eci_m_s: &Vec3, yaw_term: bool) -> Option<Vec3> {
+    let h_vec = r_eci_m.cross(v_eci_m_s);
+    let h = h_vec.norm();
+    let r2 = r_eci_m.norm_squared();
+    if !(h > 0.0 && r2 > 0.0 && h.is_finite() && r2.is_finite()) {
+        return None;
+    }
+    let wz = if yaw_term {
+        let a_h = accel_j2_eci(r_eci_m).dot(&h_vec) / h;
+        -libm::sqrt(r2) * a_h / h
+    } else {
+        0.0
+    };
+    Some(Vec3::new(0.0, -h / r2, wz))
+}
+
+/// Point-mass acceleration −μ r/r³, ECI, m/s².
+#[inline]
+pub fn accel_two_body_eci(r_eci_m: &Vec3) -> Vec3 {
+    let r2 = r_eci_m.norm_squared();
+    -MU_EARTH_M3_S2 / (r2 * libm::sqrt(r2)) * r_eci_m
+}
+
+/// One RK4 step of ṙ = v, v̇ = a(r).
+#[inline]
+fn rk4_step(r: &Vec3, v: &Vec3, dt: f64, accel: fn(&Vec3) -> Vec3) -> (Vec3, Vec3) {
+    let k1r = *v;
+    let k1v = accel(r);
+    let r2 = r + 0.5 * dt * k1r;
+    let k2r = v + 0.5 * dt * k1v;
+    let k2v = accel(&r2);
+    let r3 = r + 0.5 * dt * k2r;
+    let k3r = v + 0.5 * dt * k2v;
+    let k3v = accel(&r3);
+    let r4 = r + dt * k3r;
+    let k4r = v + dt * k3v;
+    let k4v = accel(&r4);
+    (
+        r + dt / 6.0 * (k1r + 2.0 * k2r + 2.0 * k3r + k4r),
+        v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+    )
+}
+
+/// RK4 propagation of (r, v) by `dt_s` under `accel` in `n_steps` equal
+/// steps (exposed for tests and tools; `n_steps` is clamped to ≥ 1).
+pub fn propagate_rv_steps(
+    r_eci_m: &Vec3,
+    v_eci_m_s: &Vec3,
+    dt_s: f64,
+    n_steps: u32,
+    accel: fn(&Vec3) -> Vec3,
+) -> (Vec3, Vec3) {
+    if !(dt_s.is_finite()) || dt_s == 0.0 {
+        return (*r_eci_m, *v_eci_m_s);
+    }
+    let n = n_steps.max(1);
+    let h = dt_s / f64::from(n);
+    let (mut r, mut v) = (*r_eci_m, *v_eci_m_s);
+    for _ in 0..n {
+        let (rn, vn) = rk4_step(&r, &v, h, accel);
+        r = rn;
+        v = vn;
+    }
+    (r, v)
+}
+
+#[inline]
+fn n_steps_for(dt_s: f64) -> u32 {
+    if !dt_s.is_finite() {
+        return 1;
+    }
+    libm::ceil(libm::fabs(dt_s) / MAX_RK4_STEP_S).clamp(1.0, 64.0) as u32
+}
+
+/// Propagate (r, v) by `dt_s` with the onboard μ + J2 model (RK4 in
+/// `ceil(|dt|/MAX_RK4_STEP_S)` equal steps, at most 64): the extrapolation
+/// used by [`OrbitFrame::evaluate`].
+pub fn propagate_rv(r_eci_m: &Vec3, v_eci_m_s: &Vec3, dt_s: f64) -> (Vec3, Vec3) {
+    propagate_rv_steps(r_eci_m, v_eci_m_s, dt_s, n_steps_for(dt_s), accel_j2_eci)
+}
+
+/// As [`propagate_rv`] with the point-mass model only (for tests against
+/// the Kepler solution).
+pub fn propagate_rv_two_body(r_eci_m: &Vec3, v_eci_m_s: &Vec3, dt_s: f64) -> (Vec3, Vec3) {
+    propagate_rv_steps(
+        r_eci_m,
+        v_eci_m_s,
+        dt_s,
+        n_steps_for(dt_s),
+        accel_two_body_eci,
+    )
+}
+
+#[inline]
+fn ns_to_s(dt_ns: i64) -> f64 {
+    let whole = dt_ns / NS_PER_S;
+    let rem = dt_ns % NS_PER_S;
+    whole as f64 + rem as f64 * 1e-9
+}
+
+impl OrbitFrame {
+    /// New orbit frame with no fix; validates the parameters.
+    pub fn new(params: OrbitFrameParams) -> Result<Self, FswConfigError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            fix: None,
+            denied: None,
+            last_fix_rejected: false,
+            n_accepted: 0,
+            n_rejected: 0,
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &OrbitFrameParams {
+        &self.params
+    }
+
+    /// ECI state of the current fix (time tag ns, r m, v m/s), if any.
+    pub fn fix_state_eci(&self) -> Option<(i64, Vec3, Vec3)> {
+        self.fix.map(|f| (f.t_ns, f.r, f.v))
+    }
+
+    /// Offer a fix. Valid fixes replace the current one (blended when
+    /// `fix_blend_gain < 1`); invalid ones are ignored and counted.
+    pub fn ingest_fix(&mut self, fix: &SpsFix) -> FixStatus {
+        let status = self.ingest_inner(fix);
+        if status == FixStatus::Accepted {
+            self.n_accepted = self.n_accepted.saturating_add(1);
+            self.last_fix_rejected = false;
+        } else {
+            self.n_rejected = self.n_rejected.saturating_add(1);
+            self.last_fix_rejected = true;
+        }
+        status
+    }
+
+    fn ingest_inner(&mut self, fix: &SpsFix) -> FixStatus {
+        if !fix.valid {
+            return FixStatus::FlaggedInvalid;
+        }
+        let r_e = Vec3::from(fix.r_ecef_m);
+        let v_e = Vec3::from(fix.v_ecef_m_s);
+        if !(r_e.iter().all(|x| x.is_finite()) && v_e.iter().all(|x| x.is_finite())) {
+            return FixStatus::NonFinite;
+        }
+        let (rn, vn) = (r_e.norm(), v_e.norm());
+        let p = &self.params;
+        if !(rn >= p.r_min_m && rn <= p.r_max_m && vn <= p.v_max_m_s) {
+            return FixStatus::OutOfRange;
+        }
+        if let Some(prev) = &self.fix {
+            if fix.t_ns <= prev.t_ns {
+                return FixStatus::Stale;
+            }
+        }
+        let theta = gmst82_at_rad(p.epoch_jd_utc, fix.t_ns);
+        let (mut r, mut v) = ecef_to_eci(theta, &r_e, &v_e);
+        if q_orbit_from_eci(&r, &v).is_none() || !theta.is_finite() {
+            return FixStatus::OutOfRange;
+        }
+        let k = p.fix_blend_gain;
+        if k < 1.0 {
+            if let Some(prev) = &self.fix {
+                let age = ns_to_s(fix.t_ns - prev.t_ns);
+                if age <= p.sps_timeout_s {
+                    let (rp, vp) = propagate_rv(&prev.r, &prev.v, age);
+                    r = rp + k * (r - rp);
+                    v = vp + k * (v - vp);
+                }
+            }
+        }
+        self.fix = Some(Rv {
+            t_ns: fix.t_ns,
+            r,
+            v,
+        });
+        FixStatus::Accepted
+    }
+
+    /// Orbit frame at `t_ns` (see the module docs). `omega0e_est_rad_s` is
+    /// the filter's ω0E, used only when SPS is denied or absent (a
+    /// non-finite value is taken as 0).
+    pub fn evaluate(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
+        let p = self.params;
+        let w0e = if omega0e_est_rad_s.is_finite() {
+            omega0e_est_rad_s
+        } else {
+            0.0
+        };
+        let nominal = Vec3::new(0.0, -(p.omega0_rad_s + w0e), 0.0);
+        let base = OrbitFrameState {
+            q_orbit_from_eci: Quat::identity(),
+            omega_orbit_wrt_eci_in_orbit_rad_s: nominal,
+            source: OrbitSource::None,
+            r_eci_m: Vec3::zeros(),
+            v_eci_m_s: Vec3::zeros(),
+            sps_omega0e_rad_s: 0.0,
+            fix_age_s: f64::INFINITY,
+            last_fix_rejected: self.last_fix_rejected,
+            n_fixes_accepted: self.n_accepted,
+            n_fixes_rejected: self.n_rejected,
+        };
+        let Some(fix) = self.fix else {
+            return base;
+        };
+        let age = ns_to_s(t_ns - fix.t_ns);
+        if libm::fabs(age) <= p.sps_timeout_s {
+            let (r, v) = propagate_rv(&fix.r, &fix.v, age);
+            if let (Some(q), Some(w)) = (
+                q_orbit_from_eci(&r, &v),
+                orbit_rate_in_orbit(&r, &v, p.j2_yaw_term),
+            ) {
+                return OrbitFrameState {
+                    q_orbit_from_eci: q,
+                    omega_orbit_wrt_eci_in_orbit_rad_s: w,
+                    source: OrbitSource::Sps,
+                    r_eci_m: r,
+                    v_eci_m_s: v,
+                    sps_omega0e_rad_s: -w.y - p.omega0_rad_s,
+                    fix_age_s: age,
+                    ..base
+                };
+            }
+        }
+        // SPS denied: (re)build the reference at the end of the fix validity.
+        let need_ref = match &self.denied {
+            Some(d) => d.from_fix_t_ns != fix.t_ns,
+            None => true,
+        };
+        if need_ref {
+            let t_ref_s = if age >= 0.0 {
+                p.sps_timeout_s
+            } else {
+                -p.sps_timeout_s
+            };
+            let (r, v) = propagate_rv(&fix.r, &fix.v, t_ref_s);
+            let (q, w) = match (q_orbit_from_eci(&r, &v), orbit_rate_in_orbit(&r, &v, false)) {
+                (Some(q), Some(w)) => (q, w),
+                _ => {
+                    return OrbitFrameState {
+                        fix_age_s: age,
+                        ..base
+                    }
+                }
+            };
+            let dt_ns = (t_ref_s * 1e9) as i64;
+            self.denied = Some(DeniedRef {
+                from_fix_t_ns: fix.t_ns,
+                t_ns: fix.t_ns + dt_ns,
+                q_orbit_from_eci: q,
+                r,
+                v,
+                sps_omega0e_rad_s: -w.y - p.omega0_rad_s,
+            });
+        }
+        let Some(d) = self.denied.as_mut() else {
+            return OrbitFrameState {
+                fix_age_s: age,
+                ..base
+            };
+        };
+        let dt = ns_to_s(t_ns - d.t_ns);
+        // Orbit frame rotates at ω = (0, −(ω0+ω0E), 0) w.r.t. ECI; as a
+        // coordinate map the new-from-old rotation is rotvec(−ω dt).
+        let q_new_from_old = quat_from_rotvec(&(-nominal * dt));
+        let q = q_new_from_old * d.q_orbit_from_eci;
+        // r, v rotate with the frame: x_eci(t) = C_eo(t) C_oe(ref) x_eci(ref).
+        let c = q.inverse() * d.q_orbit_from_eci;
+        d.r = c * d.r;
+        d.v = c * d.v;
+        d.q_orbit_from_eci = q;
+        d.t_ns = t_ns;
+        OrbitFrameState {
+            q_orbit_from_eci: q,
+            omega_orbit_wrt_eci_in_orbit_rad_s: nominal,
+            source: OrbitSource::Denied,
+            r_eci_m: d.r,
+            v_eci_m_s: d.v,
+            sps_omega0e_rad_s: d.sps_omega0e_rad_s,
+            fix_age_s: age,
+            ..base
+        }
+    }
 }

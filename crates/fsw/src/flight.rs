@@ -1,0 +1,447 @@
+//! `FlightSoftware`: one deterministic cycle per gyro packet.
+//!
+//! Cycle order (every 32.768 ms):
+//! 1. Ingest a new SPS fix (orbit frame; the fix's ω0E becomes a pseudo-measurement).
+//! 2. Evaluate the orbit frame at the cycle time (SPS, or SPS-denied at ω0 + ω̂0E).
+//! 3. Gyro: counts → corrected body increment (uplinked calibration) − filter drift × Δt;
+//!    propagate `q_body_from_eci` (filter) and the direct-mode attitude; advance the filter's
+//!    oscillator states.
+//! 4. Measurements: propagate the covariance over the time since the last one, fuse the ES
+//!    sample (roll, pitch), the DSS sample (two angles, vector measurement with the onboard Sun
+//!    ephemeris), and the SPS ω0E pseudo-measurement; fold the attitude correction into the
+//!    quaternion.
+//! 5. Mode logic and control → wheel torques. 6. Telemetry.
+//!
+//! The onboard attitude is `q_body_from_eci`; the attitude w.r.t. the orbit frame is
+//! `q_body_from_orbit = q_body_from_eci · q_orbit_from_eci⁻¹` with the SPS orbit frame, so the
+//! change of `q_orbit_from_eci` between cycles is what carries the attitude in the orbit frame
+//! (paper §2.6). The earth-sensor sample is used at the cycle it arrives in (its time tag is at
+//! most one cycle old; the attitude w.r.t. the orbit frame moves < 1e-6° in that time).
+
+use crate::control::{ControlOutput, Controller};
+use crate::gyro::GyroProcessor;
+use crate::kf::{idx, AttitudeFilter};
+use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
+use crate::telemetry::{Mode, OrbitSource, Telemetry};
+use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
+use nadir_geometry::{
+    attitude_angles, consts, q_body_from_orbit_from_angles, quat_from_rotvec, skew, Mat3, Quat,
+    Vec3,
+};
+use nadir_interfaces::{EarthSensorOutput, FswInputs, WheelCommand};
+
+/// Sun-sensor mounting known to the flight software.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SunSensorParams {
+    /// `q_sensor_from_body` as `[w, x, y, z]` (boresight = sensor +z).
+    pub q_sensor_from_body_wxyz: [f64; 4],
+}
+
+impl Default for SunSensorParams {
+    fn default() -> Self {
+        SunSensorParams {
+            q_sensor_from_body_wxyz: [1.0, 0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// The flight software. Fixed size; `step` does not allocate and never panics.
+#[derive(Clone, Debug)]
+pub struct FlightSoftware {
+    params: FswParams,
+    gyro: GyroProcessor,
+    orbit: OrbitFrame,
+    filter: AttitudeFilter,
+    control: Controller,
+    q_sensor_from_body: Quat,
+    /// Filter attitude, body from ECI (valid once initialised).
+    q_body_from_eci: Quat,
+    /// Direct-sensor attitude, body from ECI.
+    q_body_from_eci_direct: Quat,
+    initialised: bool,
+    have_fix: bool,
+    last_es: Option<(f64, f64)>,
+    pending_omega0e: Option<f64>,
+    mode: Mode,
+    tel: Telemetry,
+}
+
+impl FlightSoftware {
+    /// Validate the parameters and build the flight software.
+    pub fn new(params: FswParams) -> Result<Self, FswConfigError> {
+        params.filter.validate()?;
+        let gyro = GyroProcessor::new(params.gyro)?;
+        let orbit = OrbitFrame::new(params.orbit)?;
+        let control = Controller::new(params.control)?;
+        let q = params.sun_sensor.q_sensor_from_body_wxyz;
+        let qn = libm::sqrt(q.iter().map(|v| v * v).sum::<f64>());
+        if !(qn > 0.5 && qn < 2.0) || q.iter().any(|v| !v.is_finite()) {
+            return Err(FswConfigError {
+                field: "sun_sensor.q_sensor_from_body_wxyz",
+                value: qn,
+                allowed: "a finite quaternion of norm ~1",
+            });
+        }
+        if !params.tt_minus_utc_s.is_finite() || params.tt_minus_utc_s.abs() > 200.0 {
+            return Err(FswConfigError {
+                field: "tt_minus_utc_s",
+                value: params.tt_minus_utc_s,
+                allowed: "[-200, 200] s",
+            });
+        }
+        let q_sensor_from_body =
+            Quat::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+        Ok(FlightSoftware {
+            filter: AttitudeFilter::new(params.filter, params.gyro.interval_s),
+            params,
+            gyro,
+            orbit,
+            control,
+            q_sensor_from_body,
+            q_body_from_eci: Quat::identity(),
+            q_body_from_eci_direct: Quat::identity(),
+            initialised: false,
+            have_fix: false,
+            last_es: None,
+            pending_omega0e: None,
+            mode: Mode::DirectSensor,
+            tel: Telemetry::default(),
+        })
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &FswParams {
+        &self.params
+    }
+
+    /// The filter (read-only), for inspection and tests.
+    pub fn filter(&self) -> &AttitudeFilter {
+        &self.filter
+    }
+
+    fn sps_denied(&self, src: OrbitSource) -> bool {
+        self.params.control.orbit_rate_compensation && src == OrbitSource::Denied
+    }
+
+    /// One cycle.
+    pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
+        let t_ns = inputs.t_ns;
+        let dt = self.params.gyro.interval_s;
+        let mut tel = self.tel;
+        tel.t_ns = t_ns;
+        tel.es_updated = false;
+        tel.es_gated = false;
+        tel.dss_updated = false;
+        tel.dss_gated = false;
+        tel.covariance_reset = false;
+        let comp = self.params.control.orbit_rate_compensation;
+
+        // 1. SPS.
+        if let Some(fix) = inputs.sps.as_ref() {
+            if fix.valid && (comp || !self.have_fix) {
+                let st = self.orbit.ingest_fix(fix);
+                let _ = st;
+                self.have_fix = true;
+            }
+        }
+        // 2. Orbit frame.
+        let omega0e_for_frame = if comp {
+            self.filter.omega0e_rad_s()
+        } else {
+            0.0
+        };
+        let orb: OrbitFrameState = self.orbit.evaluate(t_ns, omega0e_for_frame);
+        if comp && orb.source == OrbitSource::Sps {
+            if let Some(fix) = inputs.sps.as_ref() {
+                if fix.valid && !orb.last_fix_rejected {
+                    self.pending_omega0e = Some(orb.sps_omega0e_rad_s);
+                }
+            }
+        }
+        let denied = self.sps_denied(orb.source);
+        tel.orbit_source = orb.source;
+        if orb.source == OrbitSource::Sps {
+            tel.sps_orbit_rate_rad_s = [
+                orb.omega_orbit_wrt_eci_in_orbit_rad_s.x,
+                orb.omega_orbit_wrt_eci_in_orbit_rad_s.y,
+                orb.omega_orbit_wrt_eci_in_orbit_rad_s.z,
+            ];
+        }
+        let q_oi = orb.q_orbit_from_eci;
+        let omega_o = if comp {
+            orb.omega_orbit_wrt_eci_in_orbit_rad_s
+        } else {
+            Vec3::new(0.0, -self.params.filter.omega0_rad_s, 0.0)
+        };
+
+        // 3. Gyro.
+        let mut omega_b = Vec3::zeros();
+        let mut dtheta_direct = Vec3::zeros();
+        if let Some(pkt) = inputs.gyro.as_ref() {
+            let inc = self.gyro.process(pkt);
+            let b = Vec3::from(self.filter.drift_rad_s());
+            let dtheta = inc.delta_theta_body_rad - b * dt;
+            omega_b = dtheta / dt;
+            dtheta_direct = if self.params.control.direct_mode_uses_filter_drift {
+                dtheta
+            } else {
+                inc.delta_theta_body_rad
+            };
+            if self.initialised {
+                self.q_body_from_eci = quat_from_rotvec(&-dtheta) * self.q_body_from_eci;
+                self.q_body_from_eci_direct =
+                    quat_from_rotvec(&-dtheta_direct) * self.q_body_from_eci_direct;
+                self.filter.propagate_cycle();
+            }
+        }
+        let _ = dtheta_direct;
+
+        // Latest ES sample.
+        let mut es_new: Option<(f64, f64)> = None;
+        if let Some(EarthSensorOutput::Angles(a)) = inputs.earth_sensor.as_ref() {
+            if a.valid && a.roll_rad.is_finite() && a.pitch_rad.is_finite() {
+                es_new = Some((a.roll_rad, a.pitch_rad));
+                self.last_es = es_new;
+            }
+        }
+
+        // Initialisation: needs an orbit frame and an ES sample; yaw starts at 0.
+        if !self.initialised {
+            if orb.source != OrbitSource::None {
+                if let Some((r, p)) = es_new {
+                    let q_bo = q_body_from_orbit_from_angles(&Vec3::new(r, p, 0.0));
+                    self.q_body_from_eci = q_bo * q_oi;
+                    self.q_body_from_eci_direct = self.q_body_from_eci;
+                    self.initialised = true;
+                }
+            }
+            if !self.initialised {
+                tel.wheel_torque_cmd_nm = [0.0; 4];
+                self.tel = tel;
+                return FswOutputs {
+                    wheel_command: WheelCommand::default(),
+                    telemetry: tel,
+                };
+            }
+        }
+
+        // 4. Measurements.
+        let dss_new = inputs
+            .sun_sensor
+            .filter(|s| s.valid && s.alpha_rad.is_finite() && s.beta_rad.is_finite());
+        let have_meas = es_new.is_some() || dss_new.is_some() || self.pending_omega0e.is_some();
+        if have_meas || self.filter.covariance_due() {
+            tel.covariance_reset |= self.filter.propagate_covariance(denied);
+        }
+        if let Some((r, p)) = es_new {
+            let att = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
+            let u = self.filter.update_earth_sensor(r, p, [att.x, att.y, att.z]);
+            tel.es_innovation_rad = u.innovation;
+            tel.es_nis = u.nis;
+            if u.accepted {
+                tel.es_updated = true;
+                tel.n_es_updates += 1;
+            } else {
+                tel.es_gated = true;
+                tel.n_es_gated += 1;
+            }
+            // Direct mode: roll and pitch from the ES, yaw kept.
+            let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+            self.q_body_from_eci_direct =
+                q_body_from_orbit_from_angles(&Vec3::new(r, p, att_d.z)) * q_oi;
+        }
+        if let Some(s) = dss_new {
+            if let Some(sun_o) = self.sun_in_orbit(t_ns, &orb) {
+                // Filter update (vector measurement).
+                let q_bo = self.q_body_from_eci * q_oi.inverse();
+                if let Some((z_nom, h_att)) =
+                    dss_prediction(&q_bo, &sun_o, &self.q_sensor_from_body)
+                {
+                    let u = self
+                        .filter
+                        .update_sun_sensor([s.alpha_rad, s.beta_rad], z_nom, h_att);
+                    tel.dss_nis = u.nis;
+                    if u.accepted {
+                        tel.dss_updated = true;
+                        tel.n_dss_updates += 1;
+                    } else {
+                        tel.dss_gated = true;
+                        tel.n_dss_gated += 1;
+                    }
+                }
+                // Direct mode: yaw from the sun azimuth in the body roll–pitch plane.
+                let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+                let q_bo0 = q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, 0.0));
+                let s_b0 = q_bo0 * sun_o;
+                let s_sens =
+                    Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
+                let s_bm = self.q_sensor_from_body.inverse() * s_sens;
+                let h0 = libm::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
+                let hm = libm::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
+                if h0 > 0.3 && hm > 0.3 {
+                    let yaw = wrap_pi(libm::atan2(s_b0.y, s_b0.x) - libm::atan2(s_bm.y, s_bm.x));
+                    self.q_body_from_eci_direct =
+                        q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, yaw)) * q_oi;
+                }
+            }
+        }
+        if let Some(w) = self.pending_omega0e.take() {
+            self.filter.update_omega0e(w);
+        }
+        let corr = self.filter.take_attitude_correction();
+        if corr.iter().any(|v| *v != 0.0) {
+            let q_bo = self.q_body_from_eci * q_oi.inverse();
+            let att = attitude_angles(&q_bo) + Vec3::from(corr);
+            self.q_body_from_eci = q_body_from_orbit_from_angles(&att) * q_oi;
+        }
+
+        // 5. Modes and control.
+        let t_s = t_ns as f64 * 1e-9;
+        let t_switch = self.params.control.filter_in_loop_after_s;
+        let new_mode = if t_s >= t_switch {
+            Mode::FilterInLoop
+        } else {
+            Mode::DirectSensor
+        };
+        self.mode = new_mode;
+        let q_bo_f = self.q_body_from_eci * q_oi.inverse();
+        let att_f = attitude_angles(&q_bo_f);
+        let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+        let lam = if new_mode == Mode::DirectSensor {
+            0.0
+        } else if self.params.control.handover_blend_s > 0.0 {
+            ((t_s - t_switch) / self.params.control.handover_blend_s).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let att_ctrl = att_d * (1.0 - lam) + att_f * lam;
+        let rate_bo = omega_b - q_bo_f * omega_o;
+        let wheels = inputs.wheels.map(|w| w.h_nms);
+        let ctrl: ControlOutput = self.control.step(att_ctrl, rate_bo, omega_b, wheels, dt);
+
+        // 6. Telemetry.
+        let x = self.filter.x();
+        let drift = self.filter.drift_rad_s();
+        let comp_d = self.params.gyro.drift_comp_rad_s;
+        tel.mode = new_mode;
+        tel.att_est_rad = [att_f.x, att_f.y, att_f.z];
+        tel.att_control_rad = [att_ctrl.x, att_ctrl.y, att_ctrl.z];
+        tel.rate_est_rad_s = [rate_bo.x, rate_bo.y, rate_bo.z];
+        // Total drift estimate = uplinked compensation (gyro axes ≈ body) + filter residual.
+        tel.drift_est_rad_s = [
+            drift[0] + comp_d[0],
+            drift[1] + comp_d[1],
+            drift[2] + comp_d[2],
+        ];
+        tel.omega0e_est_rad_s = x[idx::OMEGA0E.start];
+        tel.omega0e_dot_est_rad_s2 = x[idx::OMEGA0E.start + 1];
+        tel.es_sys_est_rad = [x[idx::ES_ROLL.start], x[idx::ES_PITCH.start]];
+        tel.sigma = self.filter.sigma();
+        tel.cov_att_drift = self.filter.cov_att_drift();
+        tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
+        self.tel = tel;
+        FswOutputs {
+            wheel_command: WheelCommand {
+                torque_nm: ctrl.wheel_torque_nm,
+            },
+            telemetry: tel,
+        }
+    }
+
+    /// Unit Sun vector from the spacecraft in the orbit frame (onboard ephemeris, parallax
+    /// corrected with a 1 AU distance).
+    fn sun_in_orbit(&self, t_ns: i64, orb: &OrbitFrameState) -> Option<Vec3> {
+        let jd0 = self.params.epoch_jd_utc;
+        let jd_tt = jd0.0 + (jd0.1 + (t_ns as f64 * 1e-9 + self.params.tt_minus_utc_s) / 86_400.0);
+        let s = sun_ephemeris::sun_dir_eci(jd_tt);
+        let v = s * consts::AU_M - orb.r_eci_m;
+        let n = v.norm();
+        if !(n > 0.0 && n.is_finite()) {
+            return None;
+        }
+        Some(orb.q_orbit_from_eci * (v / n))
+    }
+}
+
+/// Predicted DSS angles and their Jacobian w.r.t. the attitude error δα (rad/rad).
+///
+/// `α = atan2(s_x, s_z)`, `β = atan2(s_y, s_z)` of `s_sensor = C_sb q_bo s_orbit`. With the
+/// attitude error defined by `α_true = α̂ + δα` (rotation of the body w.r.t. the orbit frame),
+/// `δs_body = s_body × (R_bo δα) = skew(s_body) R_bo δα`, so
+/// `∂(α, β)/∂δα = ∂(α, β)/∂s_sensor · C_sb · skew(s_body) · R_bo`.
+/// Returns `None` when the Sun is behind the sensor plane. Test: `dss_jacobian_finite_difference`.
+pub fn dss_prediction(
+    q_body_from_orbit: &Quat,
+    sun_orbit: &Vec3,
+    q_sensor_from_body: &Quat,
+) -> Option<([f64; 2], [[f64; 3]; 2])> {
+    let r_bo: Mat3 = *q_body_from_orbit.to_rotation_matrix().matrix();
+    let s_b = q_body_from_orbit * sun_orbit;
+    let c_sb: Mat3 = *q_sensor_from_body.to_rotation_matrix().matrix();
+    let s_s = c_sb * s_b;
+    if s_s.z <= 1e-3 {
+        return None;
+    }
+    let z = [libm::atan2(s_s.x, s_s.z), libm::atan2(s_s.y, s_s.z)];
+    let dxz = s_s.x * s_s.x + s_s.z * s_s.z;
+    let dyz = s_s.y * s_s.y + s_s.z * s_s.z;
+    let da = Vec3::new(s_s.z / dxz, 0.0, -s_s.x / dxz);
+    let db = Vec3::new(0.0, s_s.z / dyz, -s_s.y / dyz);
+    let j = c_sb * skew(&s_b) * r_bo;
+    let ha = j.transpose() * da;
+    let hb = j.transpose() * db;
+    Some((z, [[ha.x, ha.y, ha.z], [hb.x, hb.y, hb.z]]))
+}
+
+fn wrap_pi(a: f64) -> f64 {
+    let two_pi = 2.0 * core::f64::consts::PI;
+    let mut x = a % two_pi;
+    if x > core::f64::consts::PI {
+        x -= two_pi;
+    } else if x < -core::f64::consts::PI {
+        x += two_pi;
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dss_jacobian_finite_difference() {
+        // Sun 19° out of the roll–pitch plane, sensor tilted; small attitude.
+        let sun_o = Vec3::new(-0.9, 0.2, -0.33).normalize();
+        // Sensor boresight 10° away from the Sun line.
+        let q_sb = quat_from_rotvec(&Vec3::new(0.1, 0.12, 0.3))
+            * Quat::rotation_between(&sun_o, &Vec3::z()).unwrap();
+        for (att, tol) in [(Vec3::zeros(), 1e-7), (Vec3::new(2e-3, -1e-3, 4e-3), 1e-2)] {
+            let q_bo = q_body_from_orbit_from_angles(&att);
+            let (z0, h) = dss_prediction(&q_bo, &sun_o, &q_sb).unwrap();
+            let eps = 1e-7;
+            for k in 0..3 {
+                let mut d = Vec3::zeros();
+                d[k] = eps;
+                let (zp, _) =
+                    dss_prediction(&q_body_from_orbit_from_angles(&(att + d)), &sun_o, &q_sb)
+                        .unwrap();
+                let (zm, _) =
+                    dss_prediction(&q_body_from_orbit_from_angles(&(att - d)), &sun_o, &q_sb)
+                        .unwrap();
+                for m in 0..2 {
+                    let fd = (zp[m] - zm[m]) / (2.0 * eps);
+                    // At α̂ = 0 the Jacobian is exact (central difference error ~1e-14/ε);
+                    // at α̂ ≠ 0 the additive-angle perturbation differs from the rotation
+                    // composition by O(|α̂|) relative (≈0.5% at 0.25°).
+                    let row = (h[m][0] * h[m][0] + h[m][1] * h[m][1] + h[m][2] * h[m][2]).sqrt();
+                    assert!(
+                        (fd - h[m][k]).abs() < tol * row,
+                        "att {att:?} angle {m} axis {k}: fd {fd} vs H {}",
+                        h[m][k]
+                    );
+                }
+            }
+            let _ = z0;
+        }
+    }
+}

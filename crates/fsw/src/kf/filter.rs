@@ -1,0 +1,375 @@
+//! The attitude filter: state, covariance, propagation and the per-sensor
+//! fusion steps. Control (validity, gating) sits with each update here;
+//! the math is in [`super::linear`] and [`super::model`].
+
+use super::linear::{nis2, update_scalar};
+use super::model::{oscillator_step, process_noise, transition, ProcessNoise};
+use super::{idx, Mat12, Vec12};
+use crate::FswConfigError;
+
+/// Filter tuning (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterParams {
+    /// Nominal orbit rate ω0 = 2π / nodal period, rad/s.
+    pub omega0_rad_s: f64,
+    /// Process-noise spectral densities.
+    pub noise: ProcessNoise,
+    /// Earth-sensor noise, 1σ per axis, rad.
+    pub es_noise_rad: f64,
+    /// Sun-sensor noise, 1σ per angle, rad.
+    pub dss_noise_rad: f64,
+    /// Noise of the SPS-derived ω0E pseudo-measurement, 1σ, rad/s.
+    pub sps_omega0e_noise_rad_s: f64,
+    /// NIS gate for the 2-axis ES sample (χ², 2 dof).
+    pub gate_es_nis: f64,
+    /// NIS gate for the 2-angle DSS sample (χ², 2 dof).
+    pub gate_dss_nis: f64,
+    /// Initial 1σ per state (layout of [`idx`]).
+    pub p0_sigma: [f64; idx::N],
+    /// Longest covariance propagation without a measurement, s.
+    pub max_propagation_s: f64,
+}
+
+impl FilterParams {
+    /// The paper's Table 1 tuning: ES 0.12° 3σ, DSS 0.03° 3σ, gyro white
+    /// rate noise 0.05 deg/h per 32.768 ms sample.
+    pub fn table1(omega0_rad_s: f64, gyro_interval_s: f64) -> Self {
+        let deg = core::f64::consts::PI / 180.0;
+        let deg_h = deg / 3600.0;
+        // White rate noise σ per sample ⇒ angle random walk density σ² Δt.
+        let sigma_rate = 0.05 * deg_h;
+        let att_q = sigma_rate * sigma_rate * gyro_interval_s;
+        FilterParams {
+            omega0_rad_s,
+            noise: ProcessNoise {
+                att_rad2_s: 4.0 * att_q,
+                drift_rad2_s3: 2e-12 * 2e-12,
+                omega0e: 2e-12 * 2e-12,
+                es_sys: 2e-11 * 2e-11,
+            },
+            es_noise_rad: 0.04 * deg,
+            dss_noise_rad: 0.01 * deg,
+            sps_omega0e_noise_rad_s: 3e-8,
+            gate_es_nis: 25.0,
+            gate_dss_nis: 25.0,
+            p0_sigma: [
+                1.0 * deg,
+                1.0 * deg,
+                3.0 * deg,
+                10.0 * deg_h,
+                10.0 * deg_h,
+                10.0 * deg_h,
+                1e-5,
+                1e-5 * omega0_rad_s,
+                0.5 * deg,
+                0.5 * deg * 2.0 * omega0_rad_s,
+                0.5 * deg,
+                0.5 * deg * 2.0 * omega0_rad_s,
+            ],
+            max_propagation_s: 1.0,
+        }
+    }
+
+    /// Check every parameter, naming the first bad one.
+    pub fn validate(&self) -> Result<(), FswConfigError> {
+        fn pos(field: &'static str, v: f64) -> Result<(), FswConfigError> {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(FswConfigError {
+                    field,
+                    value: v,
+                    allowed: "finite and > 0",
+                })
+            }
+        }
+        fn nonneg(field: &'static str, v: f64) -> Result<(), FswConfigError> {
+            if v >= 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(FswConfigError {
+                    field,
+                    value: v,
+                    allowed: "finite and >= 0",
+                })
+            }
+        }
+        pos("filter.omega0_rad_s", self.omega0_rad_s)?;
+        nonneg("filter.noise.att_rad2_s", self.noise.att_rad2_s)?;
+        nonneg("filter.noise.drift_rad2_s3", self.noise.drift_rad2_s3)?;
+        nonneg("filter.noise.omega0e", self.noise.omega0e)?;
+        nonneg("filter.noise.es_sys", self.noise.es_sys)?;
+        pos("filter.es_noise_rad", self.es_noise_rad)?;
+        pos("filter.dss_noise_rad", self.dss_noise_rad)?;
+        pos(
+            "filter.sps_omega0e_noise_rad_s",
+            self.sps_omega0e_noise_rad_s,
+        )?;
+        pos("filter.gate_es_nis", self.gate_es_nis)?;
+        pos("filter.gate_dss_nis", self.gate_dss_nis)?;
+        for s in self.p0_sigma {
+            pos("filter.p0_sigma", s)?;
+        }
+        pos("filter.max_propagation_s", self.max_propagation_s)?;
+        Ok(())
+    }
+}
+
+/// Result of fusing one 2-axis sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Update2 {
+    /// Innovations before the update.
+    pub innovation: [f64; 2],
+    /// Normalised innovation squared (2 dof).
+    pub nis: f64,
+    /// Fused (true) or rejected by the gate / numerically (false).
+    pub accepted: bool,
+}
+
+/// The 12-state filter. Fixed size, no allocation.
+#[derive(Clone, Debug)]
+pub struct AttitudeFilter {
+    params: FilterParams,
+    x: Vec12,
+    p: Mat12,
+    /// Time since the covariance was last propagated, s.
+    pending_dt_s: f64,
+    /// Exact oscillator steps over one gyro cycle, precomputed.
+    osc_w0: [[f64; 2]; 2],
+    osc_2w0: [[f64; 2]; 2],
+    cycle_s: f64,
+}
+
+impl AttitudeFilter {
+    /// New filter with zero state and the initial covariance of `params`.
+    pub fn new(params: FilterParams, cycle_s: f64) -> Self {
+        let mut p = Mat12::zeros();
+        for i in 0..idx::N {
+            p[(i, i)] = params.p0_sigma[i] * params.p0_sigma[i];
+        }
+        AttitudeFilter {
+            params,
+            x: Vec12::zeros(),
+            p,
+            pending_dt_s: 0.0,
+            osc_w0: oscillator_step(params.omega0_rad_s, cycle_s),
+            osc_2w0: oscillator_step(2.0 * params.omega0_rad_s, cycle_s),
+            cycle_s,
+        }
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &FilterParams {
+        &self.params
+    }
+    /// State vector.
+    pub fn x(&self) -> &Vec12 {
+        &self.x
+    }
+    /// Covariance.
+    pub fn p(&self) -> &Mat12 {
+        &self.p
+    }
+    /// Estimated residual drift, body axes, rad/s.
+    pub fn drift_rad_s(&self) -> [f64; 3] {
+        [
+            self.x[idx::DRIFT.start],
+            self.x[idx::DRIFT.start + 1],
+            self.x[idx::DRIFT.start + 2],
+        ]
+    }
+    /// Estimated ω0E, rad/s.
+    pub fn omega0e_rad_s(&self) -> f64 {
+        self.x[idx::OMEGA0E.start]
+    }
+    /// Add to the drift estimate (used when the ground uplinks a new compensation).
+    pub fn set_state(&mut self, i: usize, v: f64) {
+        if i < idx::N {
+            self.x[i] = v;
+        }
+    }
+
+    /// Advance the deterministic states over one gyro cycle (the attitude is
+    /// carried by the quaternion outside; drifts are constant) and book the
+    /// time for the next covariance propagation.
+    pub fn propagate_cycle(&mut self) {
+        let step = |x: &mut Vec12, s: usize, o: &[[f64; 2]; 2]| {
+            let (a, b) = (x[s], x[s + 1]);
+            x[s] = o[0][0] * a + o[0][1] * b;
+            x[s + 1] = o[1][0] * a + o[1][1] * b;
+        };
+        step(&mut self.x, idx::OMEGA0E.start, &self.osc_w0);
+        step(&mut self.x, idx::ES_ROLL.start, &self.osc_2w0);
+        step(&mut self.x, idx::ES_PITCH.start, &self.osc_2w0);
+        self.pending_dt_s += self.cycle_s;
+    }
+
+    /// True when the covariance has not been propagated for too long.
+    pub fn covariance_due(&self) -> bool {
+        self.pending_dt_s >= self.params.max_propagation_s
+    }
+
+    /// Propagate the covariance over the time booked since the last call.
+    /// Returns true if the covariance had to be repaired.
+    pub fn propagate_covariance(&mut self, sps_denied: bool) -> bool {
+        let dt = self.pending_dt_s;
+        if dt <= 0.0 {
+            return false;
+        }
+        self.pending_dt_s = 0.0;
+        let w = self.params.omega0_rad_s;
+        let phi = transition(w, dt, sps_denied);
+        let q = process_noise(w, dt, sps_denied, &self.params.noise);
+        let pp = phi * self.p * phi.transpose() + q;
+        self.p = (pp + pp.transpose()) * 0.5;
+        self.repair()
+    }
+
+    /// Reset the covariance to its initial value if it became non-finite or
+    /// lost a positive diagonal. Returns true if it did.
+    fn repair(&mut self) -> bool {
+        let bad = (0..idx::N).any(|i| !(self.p[(i, i)] > 0.0) || !self.p[(i, i)].is_finite())
+            || self.x.iter().any(|v| !v.is_finite());
+        if bad {
+            *self = {
+                let mut f = AttitudeFilter::new(self.params, self.cycle_s);
+                f.pending_dt_s = 0.0;
+                f
+            };
+        }
+        bad
+    }
+
+    /// Fuse a 2-axis measurement `z = z_nom + H x + v` with independent noise
+    /// `r` per axis, gated on its NIS.
+    pub fn update2(
+        &mut self,
+        z: [f64; 2],
+        z_nom: [f64; 2],
+        h: [Vec12; 2],
+        r: [f64; 2],
+        gate: f64,
+    ) -> Update2 {
+        let nu = [
+            z[0] - z_nom[0] - h[0].dot(&self.x),
+            z[1] - z_nom[1] - h[1].dot(&self.x),
+        ];
+        let ph0 = self.p * h[0];
+        let ph1 = self.p * h[1];
+        let s = [
+            [h[0].dot(&ph0) + r[0], h[0].dot(&ph1)],
+            [h[1].dot(&ph0), h[1].dot(&ph1) + r[1]],
+        ];
+        let nis = match nis2(nu, s) {
+            Some(n) => n,
+            None => {
+                return Update2 {
+                    innovation: nu,
+                    nis: f64::NAN,
+                    accepted: false,
+                }
+            }
+        };
+        if !(nis <= gate) || nu.iter().any(|v| !v.is_finite()) {
+            return Update2 {
+                innovation: nu,
+                nis,
+                accepted: false,
+            };
+        }
+        let ok0 = update_scalar(&mut self.x, &mut self.p, &h[0], z[0], z_nom[0], r[0]).is_some();
+        let ok1 = update_scalar(&mut self.x, &mut self.p, &h[1], z[1], z_nom[1], r[1]).is_some();
+        self.repair();
+        Update2 {
+            innovation: nu,
+            nis,
+            accepted: ok0 && ok1,
+        }
+    }
+
+    /// ES roll/pitch update: `z = α̂ + δα + (φ_E, θ_E) + v`.
+    pub fn update_earth_sensor(
+        &mut self,
+        roll_rad: f64,
+        pitch_rad: f64,
+        att_nominal_rad: [f64; 3],
+    ) -> Update2 {
+        let mut h0 = Vec12::zeros();
+        h0[idx::ATT.start] = 1.0;
+        h0[idx::ES_ROLL.start] = 1.0;
+        let mut h1 = Vec12::zeros();
+        h1[idx::ATT.start + 1] = 1.0;
+        h1[idx::ES_PITCH.start] = 1.0;
+        let r = self.params.es_noise_rad * self.params.es_noise_rad;
+        let gate = self.params.gate_es_nis;
+        self.update2(
+            [roll_rad, pitch_rad],
+            [att_nominal_rad[0], att_nominal_rad[1]],
+            [h0, h1],
+            [r, r],
+            gate,
+        )
+    }
+
+    /// DSS two-angle update with the attitude Jacobian `h_att` (2×3, rad/rad)
+    /// and the angles predicted from the nominal attitude.
+    pub fn update_sun_sensor(
+        &mut self,
+        z: [f64; 2],
+        z_nom: [f64; 2],
+        h_att: [[f64; 3]; 2],
+    ) -> Update2 {
+        let mut h = [Vec12::zeros(), Vec12::zeros()];
+        for (row, ha) in h.iter_mut().zip(h_att.iter()) {
+            for (j, v) in ha.iter().enumerate() {
+                row[idx::ATT.start + j] = *v;
+            }
+        }
+        let r = self.params.dss_noise_rad * self.params.dss_noise_rad;
+        let gate = self.params.gate_dss_nis;
+        self.update2(z, z_nom, h, [r, r], gate)
+    }
+
+    /// SPS-derived ω0E pseudo-measurement (no gate: SPS is trusted when valid).
+    pub fn update_omega0e(&mut self, omega0e_sps_rad_s: f64) -> bool {
+        if !omega0e_sps_rad_s.is_finite() {
+            return false;
+        }
+        let mut h = Vec12::zeros();
+        h[idx::OMEGA0E.start] = 1.0;
+        let r = self.params.sps_omega0e_noise_rad_s * self.params.sps_omega0e_noise_rad_s;
+        let ok = update_scalar(&mut self.x, &mut self.p, &h, omega0e_sps_rad_s, 0.0, r).is_some();
+        self.repair();
+        ok
+    }
+
+    /// Take the accumulated attitude error (to fold into the attitude
+    /// quaternion) and reset it to zero.
+    pub fn take_attitude_correction(&mut self) -> [f64; 3] {
+        let c = [self.x[0], self.x[1], self.x[2]];
+        self.x[0] = 0.0;
+        self.x[1] = 0.0;
+        self.x[2] = 0.0;
+        c
+    }
+
+    /// 1σ per state.
+    pub fn sigma(&self) -> [f64; idx::N] {
+        let mut s = [0.0; idx::N];
+        for (i, v) in s.iter_mut().enumerate() {
+            *v = libm::sqrt(self.p[(i, i)].max(0.0));
+        }
+        s
+    }
+
+    /// Covariance of attitude and drift (6×6).
+    pub fn cov_att_drift(&self) -> [[f64; 6]; 6] {
+        let mut c = [[0.0; 6]; 6];
+        for (i, row) in c.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = self.p[(i, j)];
+            }
+        }
+        c
+    }
+}

@@ -1,0 +1,118 @@
+//! Discrete model of the 12-state filter: closed-form transition matrix and
+//! process noise (see the module docs of [`crate::kf`] for the equations).
+
+use super::{idx, Mat12};
+
+/// Continuous process-noise spectral densities (white noise driving each state).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProcessNoise {
+    /// Gyro angle random walk on each attitude axis, rad²/s.
+    pub att_rad2_s: f64,
+    /// Drift random walk, (rad/s)²/s.
+    pub drift_rad2_s3: f64,
+    /// Drives ω̇0E, (rad/s²)²/s.
+    pub omega0e: f64,
+    /// Drives φ̇_E and θ̇_E, (rad/s)²/s.
+    pub es_sys: f64,
+}
+
+/// Continuous system matrix A (for tests and observability).
+pub fn system_matrix(omega0_rad_s: f64, sps_denied: bool) -> Mat12 {
+    let w = omega0_rad_s;
+    let mut a = Mat12::zeros();
+    let (r, p, y) = (idx::ATT.start, idx::ATT.start + 1, idx::ATT.start + 2);
+    let b = idx::DRIFT.start;
+    a[(r, y)] = w;
+    a[(y, r)] = -w;
+    a[(r, b)] = -1.0;
+    a[(p, b + 1)] = -1.0;
+    a[(y, b + 2)] = -1.0;
+    if sps_denied {
+        a[(p, idx::OMEGA0E.start)] = 1.0;
+    }
+    for (s, om) in [
+        (idx::OMEGA0E.start, w),
+        (idx::ES_ROLL.start, 2.0 * w),
+        (idx::ES_PITCH.start, 2.0 * w),
+    ] {
+        a[(s, s + 1)] = 1.0;
+        a[(s + 1, s)] = -om * om;
+    }
+    a
+}
+
+/// Exact oscillator step `[x, ẋ] ← Φ [x, ẋ]` for `ẍ = −Ω² x` over `dt`.
+#[inline]
+pub fn oscillator_step(omega: f64, dt: f64) -> [[f64; 2]; 2] {
+    let (s, c) = (libm::sin(omega * dt), libm::cos(omega * dt));
+    [[c, s / omega], [-omega * s, c]]
+}
+
+/// Exact transition matrix `Φ = exp(A dt)` in closed form.
+pub fn transition(omega0_rad_s: f64, dt_s: f64, sps_denied: bool) -> Mat12 {
+    let w = omega0_rad_s;
+    let (s, c) = (libm::sin(w * dt_s), libm::cos(w * dt_s));
+    let mut f = Mat12::identity();
+    let (r, p, y) = (idx::ATT.start, idx::ATT.start + 1, idx::ATT.start + 2);
+    let b = idx::DRIFT.start;
+    // (φ, ψ) rotate: [φ; ψ]' = [[0, ω0], [−ω0, 0]] [φ; ψ] − [b_x; b_z].
+    f[(r, r)] = c;
+    f[(r, y)] = s;
+    f[(y, r)] = -s;
+    f[(y, y)] = c;
+    // 1 − cos x = 2 sin²(x/2), free of cancellation at ω0Δt ~ 1e-4.
+    let sh = libm::sin(0.5 * w * dt_s);
+    let one_minus_c = 2.0 * sh * sh;
+    let si = s / w; // ∫0^dt cos
+    let ci = one_minus_c / w; // ∫0^dt sin
+    f[(r, b)] = -si;
+    f[(r, b + 2)] = -ci;
+    f[(y, b)] = ci;
+    f[(y, b + 2)] = -si;
+    f[(p, b + 1)] = -dt_s;
+    if sps_denied {
+        // θ += ∫ ω0E: ω0E(t) = cos(ω0 t) ω0E + sin(ω0 t)/ω0 ω̇0E.
+        f[(p, idx::OMEGA0E.start)] = si;
+        f[(p, idx::OMEGA0E.start + 1)] = one_minus_c / (w * w);
+    }
+    for (st, om) in [
+        (idx::OMEGA0E.start, w),
+        (idx::ES_ROLL.start, 2.0 * w),
+        (idx::ES_PITCH.start, 2.0 * w),
+    ] {
+        let o = oscillator_step(om, dt_s);
+        f[(st, st)] = o[0][0];
+        f[(st, st + 1)] = o[0][1];
+        f[(st + 1, st)] = o[1][0];
+        f[(st + 1, st + 1)] = o[1][1];
+    }
+    f
+}
+
+/// Continuous noise matrix `G Qc Gᵀ` (diagonal).
+pub fn continuous_noise(q: &ProcessNoise) -> Mat12 {
+    let mut qc = Mat12::zeros();
+    for i in idx::ATT {
+        qc[(i, i)] = q.att_rad2_s;
+    }
+    for i in idx::DRIFT {
+        qc[(i, i)] = q.drift_rad2_s3;
+    }
+    qc[(idx::OMEGA0E.start + 1, idx::OMEGA0E.start + 1)] = q.omega0e;
+    qc[(idx::ES_ROLL.start + 1, idx::ES_ROLL.start + 1)] = q.es_sys;
+    qc[(idx::ES_PITCH.start + 1, idx::ES_PITCH.start + 1)] = q.es_sys;
+    qc
+}
+
+/// Discrete process noise: the Van Loan integral truncated after Δt³ (module docs).
+pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &ProcessNoise) -> Mat12 {
+    let a = system_matrix(omega0_rad_s, sps_denied);
+    let qc = continuous_noise(q);
+    let aq = a * qc;
+    let mut qd = qc * dt_s
+        + (aq + aq.transpose()) * (0.5 * dt_s * dt_s)
+        + aq * a.transpose() * (dt_s * dt_s * dt_s / 3.0);
+    // Symmetrise exactly.
+    qd = (qd + qd.transpose()) * 0.5;
+    qd
+}
