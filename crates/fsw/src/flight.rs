@@ -64,6 +64,8 @@ pub struct FlightSoftware {
     pending_omega0e: Option<f64>,
     mode: Mode,
     tel: Telemetry,
+    /// Without orbit-rate compensation: (t_ns, argument of latitude) at the first fix.
+    uniform_anchor: Option<(i64, f64)>,
 }
 
 impl FlightSoftware {
@@ -106,6 +108,7 @@ impl FlightSoftware {
             pending_omega0e: None,
             mode: Mode::DirectSensor,
             tel: Telemetry::default(),
+            uniform_anchor: None,
         })
     }
 
@@ -138,7 +141,7 @@ impl FlightSoftware {
 
         // 1. SPS.
         if let Some(fix) = inputs.sps.as_ref() {
-            if fix.valid && (comp || !self.have_fix) {
+            if fix.valid {
                 let st = self.orbit.ingest_fix(fix);
                 let _ = st;
                 self.have_fix = true;
@@ -150,7 +153,18 @@ impl FlightSoftware {
         } else {
             0.0
         };
-        let orb: OrbitFrameState = self.orbit.evaluate(t_ns, omega0e_for_frame);
+        let mut orb: OrbitFrameState = self.orbit.evaluate(t_ns, omega0e_for_frame);
+        if !comp && orb.source != OrbitSource::None {
+            // The earlier scheme: the orbit plane from SPS, but the in-plane (pitch) angle
+            // advanced at the mean rate ω0 from the first fix on.
+            if let Some(u) = argument_of_latitude(&orb.r_eci_m, &orb.v_eci_m_s) {
+                let (t0, u0) = *self.uniform_anchor.get_or_insert((t_ns, u));
+                let u_unif = u0 + self.params.filter.omega0_rad_s * (t_ns - t0) as f64 * 1e-9;
+                let du = wrap_pi(u_unif - u);
+                orb.q_orbit_from_eci =
+                    quat_from_rotvec(&Vec3::new(0.0, du, 0.0)) * orb.q_orbit_from_eci;
+            }
+        }
         if comp && orb.source == OrbitSource::Sps {
             if let Some(fix) = inputs.sps.as_ref() {
                 if fix.valid && !orb.last_fix_rejected {
@@ -252,16 +266,36 @@ impl FlightSoftware {
         }
         if let Some(s) = dss_new {
             if let Some(sun_o) = self.sun_in_orbit(t_ns, &orb) {
-                // Filter update (vector measurement).
                 let q_bo = self.q_body_from_eci * q_oi.inverse();
-                if let Some((z_nom, h_att)) =
+                let s_sens =
+                    Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
+                let s_bm = self.q_sensor_from_body.inverse() * s_sens;
+                let mut fused: Option<(f64, bool)> = None;
+                if self.params.filter.dss_yaw_only {
+                    // Yaw measurement (paper: Z1 = ψ): the Sun azimuth in the body roll–pitch
+                    // plane, predicted from the estimated attitude vs measured.
+                    let s_bp = q_bo * sun_o;
+                    let hp = libm::sqrt(s_bp.x * s_bp.x + s_bp.y * s_bp.y);
+                    let hm = libm::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
+                    let cmin = self.params.filter.dss_min_cos_elevation;
+                    if hp > cmin && hm > cmin {
+                        let dpsi =
+                            wrap_pi(libm::atan2(s_bp.y, s_bp.x) - libm::atan2(s_bm.y, s_bm.x));
+                        let sigma = self.params.filter.dss_noise_rad / hm;
+                        let (_, nis, ok) = self.filter.update_yaw(dpsi, sigma);
+                        fused = Some((nis, ok));
+                    }
+                } else if let Some((z_nom, h_att)) =
                     dss_prediction(&q_bo, &sun_o, &self.q_sensor_from_body)
                 {
                     let u = self
                         .filter
                         .update_sun_sensor([s.alpha_rad, s.beta_rad], z_nom, h_att);
-                    tel.dss_nis = u.nis;
-                    if u.accepted {
+                    fused = Some((u.nis, u.accepted));
+                }
+                if let Some((nis, ok)) = fused {
+                    tel.dss_nis = nis;
+                    if ok {
                         tel.dss_updated = true;
                         tel.n_dss_updates += 1;
                     } else {
@@ -273,9 +307,6 @@ impl FlightSoftware {
                 let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
                 let q_bo0 = q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, 0.0));
                 let s_b0 = q_bo0 * sun_o;
-                let s_sens =
-                    Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
-                let s_bm = self.q_sensor_from_body.inverse() * s_sens;
                 let h0 = libm::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
                 let hm = libm::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
                 if h0 > 0.3 && hm > 0.3 {
@@ -338,6 +369,7 @@ impl FlightSoftware {
         tel.es_sys_est_rad = [x[idx::ES_ROLL.start], x[idx::ES_PITCH.start]];
         tel.sigma = self.filter.sigma();
         tel.cov_att_drift = self.filter.cov_att_drift();
+        tel.n_covariance_reopened = self.filter.n_reopened();
         tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
         self.tel = tel;
         FswOutputs {
@@ -391,6 +423,20 @@ pub fn dss_prediction(
     let ha = j.transpose() * da;
     let hb = j.transpose() * db;
     Some((z, [[ha.x, ha.y, ha.z], [hb.x, hb.y, hb.z]]))
+}
+
+/// Argument of latitude u of the position r (angle from the ascending node in the orbit
+/// plane, ECI z = pole). `None` for degenerate or equatorial orbits.
+fn argument_of_latitude(r: &Vec3, v: &Vec3) -> Option<f64> {
+    let h = r.cross(v);
+    let node = Vec3::z().cross(&h);
+    let (hn, nn) = (h.norm(), node.norm());
+    if !(hn > 0.0 && nn > 1e-9 * hn) {
+        return None;
+    }
+    let n = node / nn;
+    let m = (h / hn).cross(&n);
+    Some(libm::atan2(r.dot(&m), r.dot(&n)))
 }
 
 fn wrap_pi(a: f64) -> f64 {

@@ -154,25 +154,29 @@ impl GyroProcessingParams {
             self.interval_s > 0.0 && self.interval_s <= 10.0,
             "(0, 10] s",
         )?;
-        for i in 0..3 {
-            let b = self.drift_comp_rad_s[i];
+        for (i, (&b, &s)) in self
+            .drift_comp_rad_s
+            .iter()
+            .zip(self.scale_factor.iter())
+            .enumerate()
+        {
             check(
                 DRIFT_NAMES[i],
                 b,
                 libm::fabs(b) <= MAX_DRIFT_COMP_RAD_S,
                 "|b| <= 1e-2 rad/s",
             )?;
-            let s = self.scale_factor[i];
             check(
                 SCALE_NAMES[i],
                 s,
                 libm::fabs(s) <= MAX_SCALE_FACTOR,
                 "|s| <= 0.1",
             )?;
-            for j in 0..3 {
-                let m = self.misalignment[i][j];
+        }
+        for (row, names) in self.misalignment.iter().zip(MIS_NAMES.iter()) {
+            for (&m, &name) in row.iter().zip(names.iter()) {
                 check(
-                    MIS_NAMES[i][j],
+                    name,
                     m,
                     libm::fabs(m) <= MAX_MISALIGNMENT,
                     "|M_ij| <= 0.1 rad",

@@ -21,6 +21,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 
 pub mod control;
+pub mod earth_sensor;
 pub mod gyro;
 pub mod kf;
 pub mod orbit_frame;

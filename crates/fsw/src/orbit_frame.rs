@@ -43,15 +43,23 @@
 //! **from the fix** (no state carried between cycles, so the result does not
 //! depend on how often `evaluate` is called). The frame and the rate are then
 //! computed from the propagated r, v, so eccentricity (pitch-rate) and J2
-//! (yaw-rate) variations are carried through the extrapolation. RK4
-//! truncation error over 20 s is ~ r (nΔt)⁵/120 ≈ 1e-4 m (≈1e-11 rad),
-//! far below SPS noise; measured numbers are in the tests. Unmodelled forces
-//! (J3+, drag: ≲ 1e-5 m/s²) give ≲ ½·1e-5·Δt² m, i.e. < 2e-10 rad at 10 s.
+//! (yaw-rate) variations are carried through the extrapolation. Measured
+//! (vs the Kepler solution / a 1 ms-step integration): frame error 4e-16 rad
+//! over 1 s, 1e-12 rad (7e-6 m) over 10 s (the default timeout, one step),
+//! 7e-10 rad (7 mm) over 600 s (the largest timeout) — far below SPS noise.
+//! Unmodelled forces (J3+, drag: ≲ 1e-5 m/s²) add ≲ ½·1e-5·Δt² m, i.e.
+//! < 1e-10 rad at 10 s. Cost ≈ 0.3–0.4 µs per `evaluate` (test `cost_per_cycle`).
 //!
-//! Optional smoothing: with `fix_blend_gain` k < 1, a new fix is blended
-//! with the state propagated from the previous one, `x ← x_prop + k (x_fix −
-//! x_prop)` (a fading-memory filter for SPS noise); k = 1 (default) uses the
-//! raw fix.
+//! Smoothing and gating: a new fix whose previous fix has not expired
+//! (`age ≤ sps_timeout_s`) is compared with the state propagated from that
+//! fix; if |Δr| > `fix_gate_m` or |Δv| > `fix_gate_m_s` it is rejected
+//! ([`FixStatus::Gated`]), else blended, `x ← x_prop + k (x_fix − x_prop)`
+//! for r and v (a constant-gain fading-memory filter; memory ≈ 1/k fixes).
+//! k = 1 uses the raw fix. Default k = 0.2: with 10 m / 0.1 m/s SPS noise
+//! the frame error falls from 1.4e-5 rad RMS (raw; the cross-track velocity
+//! noise tilts ĥ about r̂ by σ_v/v) to 5.0e-6 rad RMS (test
+//! `sps_noise_sensitivity_and_blending`). After an expiry the next fix is
+//! taken raw and ungated, so a persistent jump recovers after one timeout.
 //!
 //! ## SPS denied / no fix
 //!
@@ -64,7 +72,8 @@
 //! * Before any fix: source = None, identity quaternion, ω = (0, −(ω0+ω0E), 0).
 //!
 //! Invalid fixes (flag false, non-finite, |r| or |v| out of range, degenerate
-//! r × v, time tag not newer than the current fix) are ignored and counted;
+//! r × v, time tag not newer than the current fix, outside the innovation
+//! gate) are ignored and counted;
 //! [`OrbitFrame::ingest_fix`] says why.
 //!
 //! ## Limitations
@@ -75,8 +84,11 @@
 //! **Verified by** `tests/val_fsw_frontend.rs`: `val_closed_form_lvlh_*`,
 //! `val_closed_form_orbit_rate_circular`, `val_closed_form_j2_yaw_term_table1`,
 //! `val_closed_form_ecef_eci_*`, `val_kepler_extrapolation_error_*`,
-//! `val_fine_rk4_extrapolation_error_j2`, `sps_denied_fallback_*`,
-//! `invalid_fixes_ignored`.
+//! `val_fine_rk4_extrapolation_error_j2`, `val_finite_difference_orbit_rate_j2`
+//! (independent check of the sign and size of ω_z), `extrapolation_continuous_across_fixes`,
+//! `sps_noise_sensitivity_and_blending`, `sps_denied_fallback_rotates_at_nominal_rate`,
+//! `sps_denied_one_orbit`, `invalid_fixes_ignored`, `extreme_time_tags_do_not_panic`,
+//! `orbit_params_validation`.
 
 use crate::sidereal::gmst82_at_rad;
 use crate::{FswConfigError, OrbitSource};
@@ -104,6 +116,11 @@ pub struct OrbitFrameParams {
     pub epoch_jd_utc: (f64, f64),
     /// Blend gain for new fixes, (0, 1]; 1 = use raw fixes.
     pub fix_blend_gain: f64,
+    /// Innovation gate on position: a fix farther than this from the state
+    /// propagated from the previous (non-expired) fix is rejected, m.
+    pub fix_gate_m: f64,
+    /// Innovation gate on velocity (ECI), m/s.
+    pub fix_gate_m_s: f64,
     /// Smallest accepted |r| of a fix, m.
     pub r_min_m: f64,
     /// Largest accepted |r| of a fix, m.
@@ -114,14 +131,17 @@ pub struct OrbitFrameParams {
 
 impl Default for OrbitFrameParams {
     /// Table 1: ω0 = 2π/6080.929 s, epoch 2002-01-01 03:50:00 UTC, 10 s SPS
-    /// timeout, J2 yaw term on, raw fixes.
+    /// timeout, J2 yaw term on, blend gain 0.2 (see the module docs), gates
+    /// 1 km / 10 m/s.
     fn default() -> Self {
         Self {
             sps_timeout_s: 10.0,
             omega0_rad_s: 2.0 * PI / 6080.929,
             j2_yaw_term: true,
             epoch_jd_utc: (2_452_275.5, 230.0 / 1440.0),
-            fix_blend_gain: 1.0,
+            fix_blend_gain: 0.2,
+            fix_gate_m: 1_000.0,
+            fix_gate_m_s: 10.0,
             r_min_m: 6.2e6,
             r_max_m: 5.0e7,
             v_max_m_s: 2.0e4,
@@ -180,6 +200,18 @@ impl OrbitFrameParams {
             p.fix_blend_gain > 0.0 && p.fix_blend_gain <= 1.0,
             "(0, 1]",
         )?;
+        check(
+            "orbit.fix_gate_m",
+            p.fix_gate_m,
+            p.fix_gate_m > 0.0,
+            "> 0 m",
+        )?;
+        check(
+            "orbit.fix_gate_m_s",
+            p.fix_gate_m_s,
+            p.fix_gate_m_s > 0.0,
+            "> 0 m/s",
+        )?;
         check("orbit.r_min_m", p.r_min_m, p.r_min_m > 0.0, "> 0 m")?;
         check(
             "orbit.r_max_m",
@@ -232,6 +264,9 @@ pub enum FixStatus {
     OutOfRange,
     /// Time tag not newer than the current fix.
     Stale,
+    /// Too far from the state propagated from the previous fix
+    /// (`fix_gate_m` / `fix_gate_m_s`).
+    Gated,
 }
 
 /// Orbit state at a time: ECI position and velocity.
@@ -468,14 +503,15 @@ impl OrbitFrame {
             return FixStatus::OutOfRange;
         }
         let k = p.fix_blend_gain;
-        if k < 1.0 {
-            if let Some(prev) = &self.fix {
-                let age = ns_to_s(fix.t_ns - prev.t_ns);
-                if age <= p.sps_timeout_s {
-                    let (rp, vp) = propagate_rv(&prev.r, &prev.v, age);
-                    r = rp + k * (r - rp);
-                    v = vp + k * (v - vp);
+        if let Some(prev) = &self.fix {
+            let age = ns_to_s(fix.t_ns.saturating_sub(prev.t_ns));
+            if age <= p.sps_timeout_s {
+                let (rp, vp) = propagate_rv(&prev.r, &prev.v, age);
+                if (r - rp).norm() > p.fix_gate_m || (v - vp).norm() > p.fix_gate_m_s {
+                    return FixStatus::Gated;
                 }
+                r = rp + k * (r - rp);
+                v = vp + k * (v - vp);
             }
         }
         self.fix = Some(Rv {
@@ -512,7 +548,7 @@ impl OrbitFrame {
         let Some(fix) = self.fix else {
             return base;
         };
-        let age = ns_to_s(t_ns - fix.t_ns);
+        let age = ns_to_s(t_ns.saturating_sub(fix.t_ns));
         if libm::fabs(age) <= p.sps_timeout_s {
             let (r, v) = propagate_rv(&fix.r, &fix.v, age);
             if let (Some(q), Some(w)) = (
@@ -555,7 +591,7 @@ impl OrbitFrame {
             let dt_ns = (t_ref_s * 1e9) as i64;
             self.denied = Some(DeniedRef {
                 from_fix_t_ns: fix.t_ns,
-                t_ns: fix.t_ns + dt_ns,
+                t_ns: fix.t_ns.saturating_add(dt_ns),
                 q_orbit_from_eci: q,
                 r,
                 v,
@@ -568,11 +604,12 @@ impl OrbitFrame {
                 ..base
             };
         };
-        let dt = ns_to_s(t_ns - d.t_ns);
+        let dt = ns_to_s(t_ns.saturating_sub(d.t_ns));
         // Orbit frame rotates at ω = (0, −(ω0+ω0E), 0) w.r.t. ECI; as a
         // coordinate map the new-from-old rotation is rotvec(−ω dt).
         let q_new_from_old = quat_from_rotvec(&(-nominal * dt));
-        let q = q_new_from_old * d.q_orbit_from_eci;
+        // Renormalised: this product accumulates over the whole outage.
+        let q = Quat::new_normalize((q_new_from_old * d.q_orbit_from_eci).into_inner());
         // r, v rotate with the frame: x_eci(t) = C_eo(t) C_oe(ref) x_eci(ref).
         let c = q.inverse() * d.q_orbit_from_eci;
         d.r = c * d.r;

@@ -44,7 +44,7 @@ const DJ00: f64 = 2_451_545.0;
 /// Days per Julian century.
 const DJC: f64 = 36_525.0;
 /// Seconds of time to radians.
-const DS2R: f64 = 7.272_205_216_643_039_903_848_712e-5;
+const DS2R: f64 = 2.0 * PI / DAYSEC;
 
 /// GMST (IAU 1982), rad in [0, 2π), from a two-part UT1 Julian date
 /// `jd_ut1_whole + jd_ut1_frac`. Non-finite input gives NaN (never panics).
@@ -98,7 +98,7 @@ mod tests {
     #[test]
     fn val_erfa_testvalue_gmst82() {
         let g = gmst82_rad(2_400_000.5, 53_736.0);
-        assert!((g - 1.754_174_981_860_675_096).abs() < 1e-12, "{g}");
+        assert!((g - 1.754_174_981_860_675).abs() < 1e-12, "{g}");
         // Order of the two parts does not matter.
         let g2 = gmst82_rad(53_736.0, 2_400_000.5);
         assert!((g2 - g).abs() < 1e-12);

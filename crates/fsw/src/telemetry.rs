@@ -88,4 +88,6 @@ pub struct Telemetry {
     pub n_dss_gated: u32,
     /// Covariance had to be repaired (non-finite or non-positive diagonal).
     pub covariance_reset: bool,
+    /// Times the attitude covariance was re-opened after consecutive gated ES samples.
+    pub n_covariance_reopened: u32,
 }

@@ -230,6 +230,7 @@ fn val_closed_form_gyro_pure_drift_and_scale() {
         (0.0 - -2e-5 * dt) / (1.0 - 2e-4),
         (-3.0 * q - 3e-5 * dt) / (1.0 + 3e-4),
     ];
+    #[allow(clippy::needless_range_loop)]
     for i in 0..3 {
         assert!(
             (out.delta_theta_body_rad[i] - expect[i]).abs() <= 4e-16 * expect[i].abs(),
@@ -647,15 +648,29 @@ fn invalid_fixes_ignored() {
     zero.v_ecef_m_s = [0.0, -OMEGA_EARTH_RAD_S * 7.0e6, 0.0];
     assert_eq!(of.ingest_fix(&zero), FixStatus::OutOfRange);
     assert_eq!(of.ingest_fix(&good), FixStatus::Stale);
+    // 2 km off the propagated state (gate 1 km) one second later.
+    let (r1, v1) = propagate_rv(&r0, &v0, 1.0);
+    let off = Vec3::new(0.0, 2_000.0, 0.0);
+    let mut jump = fix_from_eci(&p, 3_000_000_000, &(r1 + off), &v1);
+    assert_eq!(of.ingest_fix(&jump), FixStatus::Gated);
+    jump = fix_from_eci(&p, 3_000_000_000, &r1, &(v1 + Vec3::new(0.0, 0.0, 20.0)));
+    assert_eq!(of.ingest_fix(&jump), FixStatus::Gated);
     let st = of.evaluate(2_500_000_000, f64::NAN);
     assert_eq!(st.q_orbit_from_eci, ref_state.q_orbit_from_eci);
     assert_eq!(st.r_eci_m, ref_state.r_eci_m);
     assert!(st.last_fix_rejected);
-    assert_eq!((st.n_fixes_accepted, st.n_fixes_rejected), (1, 6));
+    assert_eq!((st.n_fixes_accepted, st.n_fixes_rejected), (1, 8));
     // NaN ω0E in denied mode is taken as 0: the output stays finite.
     let st = of.evaluate(200_000_000_000, f64::NAN);
     assert_eq!(st.source, OrbitSource::Denied);
     assert!(st.q_orbit_from_eci.coords.iter().all(|x| x.is_finite()));
+    // After the previous fix expired, a far fix is taken (no gate) raw.
+    let (r2, v2) = propagate_rv(&r0, &v0, 198.0);
+    let off = Vec3::new(5_000.0, 0.0, 0.0);
+    let far_ok = fix_from_eci(&p, 200_000_000_000, &(r2 + off), &v2);
+    assert_eq!(of.ingest_fix(&far_ok), FixStatus::Accepted);
+    let (_, rf, _) = of.fix_state_eci().unwrap();
+    assert!((rf - r2 - off).norm() < 1e-6);
 }
 
 #[test]
@@ -688,6 +703,13 @@ fn orbit_params_validation() {
     .validate()
     .unwrap_err();
     assert_eq!(e.field, "orbit.r_max_m");
+    let e = OrbitFrameParams {
+        fix_gate_m: -1.0,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap_err();
+    assert_eq!(e.field, "orbit.fix_gate_m");
     let e = OrbitFrameParams {
         epoch_jd_utc: (0.0, 0.0),
         ..Default::default()
@@ -847,8 +869,8 @@ fn val_skyfield_onboard_sun() {
     );
     assert!(rows.len() >= 90);
     assert!(w_jd < 1e-3);
-    // Measured 0.0030 deg (2002-01-01..03); the target is 0.01 deg.
-    assert!(w_app < 0.004 && w_geo < 0.004, "{w_app} {w_geo}");
+    // Measured 0.00023 deg (2002-01-01..03); the target is 0.01 deg.
+    assert!(w_app < 0.0005 && w_geo < 0.0005, "{w_app} {w_geo}");
     assert!(w_dist < 1e-4);
 }
 
@@ -884,7 +906,10 @@ fn val_finite_difference_orbit_rate_j2() {
 struct Lcg(u64);
 impl Lcg {
     fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     fn normal(&mut self) -> f64 {
@@ -900,7 +925,11 @@ fn sps_noise_sensitivity_and_blending() {
     let (r0, v0, _) = rv_from_elements(&table1());
     let mut out = Vec::new();
     for &k in &[1.0, 0.2] {
-        let mut of = OrbitFrame::new(OrbitFrameParams { fix_blend_gain: k, ..p }).unwrap();
+        let mut of = OrbitFrame::new(OrbitFrameParams {
+            fix_blend_gain: k,
+            ..p
+        })
+        .unwrap();
         let mut rng = Lcg(42);
         let (mut rf, mut vf) = (r0, v0);
         let (mut rc, mut vc) = (r0, v0);
@@ -963,19 +992,104 @@ fn cost_per_cycle() {
     let g = GyroProcessor::new(forward_setup().3).unwrap();
     let t1 = std::time::Instant::now();
     for k in 0..n {
-        let pkt = GyroPacket { t_ns: k as i64, delta_counts: [k % 50, 31, -(k % 7)], saturated: [false; 3] };
+        let pkt = GyroPacket {
+            t_ns: k as i64,
+            delta_counts: [k % 50, 31, -(k % 7)],
+            saturated: [false; 3],
+        };
         acc += g.process(std::hint::black_box(&pkt)).delta_theta_body_rad.x;
     }
     let dt_gyro = t1.elapsed().as_secs_f64() / n as f64;
-    println!("cost: OrbitFrame::evaluate {:.0} ns/call, GyroProcessor::process {:.1} ns/call ({acc:.1})", dt_eval * 1e9, dt_gyro * 1e9);
+    println!(
+        "cost: OrbitFrame::evaluate {:.0} ns/call, GyroProcessor::process {:.1} ns/call ({acc:.1})",
+        dt_eval * 1e9,
+        dt_gyro * 1e9
+    );
     // Budget: a 32.768 ms cycle; anything under 50 µs is negligible.
     assert!(dt_eval < 50e-6 && dt_gyro < 5e-6);
 }
 
 #[test]
 fn fsw_depends_on_no_truth_or_rand() {
-    let toml = std::fs::read_to_string(format!("{}/Cargo.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let toml =
+        std::fs::read_to_string(format!("{}/Cargo.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
     for bad in ["nadir-truth", "rand"] {
-        assert!(!toml.lines().any(|l| l.trim_start().starts_with(bad)), "nadir-fsw must not depend on {bad}");
+        assert!(
+            !toml.lines().any(|l| l.trim_start().starts_with(bad)),
+            "nadir-fsw must not depend on {bad}"
+        );
     }
+}
+
+#[test]
+fn extreme_time_tags_do_not_panic() {
+    let p = params();
+    let (r0, v0, _) = rv_from_elements(&table1());
+    let mut of = OrbitFrame::new(p).unwrap();
+    of.ingest_fix(&fix_from_eci(&p, i64::MIN + 1, &r0, &v0));
+    for &t in &[i64::MAX, i64::MIN, 0] {
+        let st = of.evaluate(t, 0.0);
+        assert!(st.q_orbit_from_eci.coords.iter().all(|x| x.is_finite()));
+    }
+    let _ = of.ingest_fix(&fix_from_eci(&p, i64::MAX, &r0, &v0));
+    let st = of.evaluate(i64::MIN, 1.0);
+    assert!(st.q_orbit_from_eci.coords.iter().all(|x| x.is_finite()));
+    let g = GyroProcessor::new(GyroProcessingParams::default()).unwrap();
+    let pkt = GyroPacket {
+        t_ns: 0,
+        delta_counts: [i32::MAX, i32::MIN, 0],
+        saturated: [true; 3],
+    };
+    assert!(g
+        .process(&pkt)
+        .delta_theta_body_rad
+        .iter()
+        .all(|x| x.is_finite()));
+}
+
+#[test]
+fn sps_denied_one_orbit() {
+    // One orbit of SPS denial at 32.768 ms cycles with ω0E = 0: the frame
+    // still rotates exactly at ω0 (closed form) and departs from the true
+    // (μ + J2) orbit frame by the eccentricity pitch excursion (≈ 2e rad)
+    // plus the J2 yaw and nodal effects.
+    let p = params();
+    let (r0, v0, _) = rv_from_elements(&table1());
+    let mut of = OrbitFrame::new(p).unwrap();
+    of.ingest_fix(&fix_from_eci(&p, 0, &r0, &v0));
+    let t_to = (p.sps_timeout_s * 1e9) as i64;
+    let q_to = of.evaluate(t_to, 0.0).q_orbit_from_eci;
+    let (mut r, mut v) = propagate_rv_steps(&r0, &v0, p.sps_timeout_s, 100, accel_j2_eci);
+    let cycle = 32_768_000_i64;
+    let n_cycles = (6080.929e9 / cycle as f64) as i64;
+    let (mut worst_cf, mut max_err, mut max_pitch, mut max_yaw) =
+        (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+    for k in 1..=n_cycles {
+        let t = t_to + k * cycle;
+        let st = of.evaluate(t, 0.0);
+        (r, v) = propagate_rv_steps(&r, &v, cycle as f64 * 1e-9, 1, accel_j2_eci);
+        if k % 100 == 0 {
+            let ang = p.omega0_rad_s * (t - t_to) as f64 * 1e-9;
+            let q_cf = nadir_geometry::quat_from_rotvec(&Vec3::new(0.0, ang, 0.0)) * q_to;
+            worst_cf = worst_cf.max(angle_between(&st.q_orbit_from_eci, &q_cf));
+            // error rotation in orbit axes: q_true * q_est⁻¹
+            let e = rotvec(&(q_orbit_from_eci(&r, &v).unwrap() * st.q_orbit_from_eci.inverse()));
+            max_err = max_err.max(e.norm());
+            max_pitch = max_pitch.max(e.y.abs());
+            max_yaw = max_yaw.max(e.z.abs());
+        }
+    }
+    println!(
+        "SPS denied one orbit, ω0E = 0: vs closed form {worst_cf:.2e} rad; vs true frame max {:.3} deg (pitch {:.3} deg, yaw {:.4} deg)",
+        max_err / RAD_PER_DEG,
+        max_pitch / RAD_PER_DEG,
+        max_yaw / RAD_PER_DEG
+    );
+    assert!(worst_cf < 1e-11);
+    // Pitch excursion ≈ 2e = 0.25 deg (SPEC §1 / domain.md §5) peak-to-mean; the
+    // error starts at 0 so its max is up to ~2× that.
+    assert!(
+        max_pitch > 0.1 * RAD_PER_DEG && max_pitch < 0.6 * RAD_PER_DEG,
+        "{max_pitch}"
+    );
 }

@@ -28,6 +28,16 @@ pub struct FilterParams {
     pub p0_sigma: [f64; idx::N],
     /// Longest covariance propagation without a measurement, s.
     pub max_propagation_s: f64,
+    /// After this many consecutive gated ES samples the attitude covariance is re-opened to
+    /// its initial value so the filter re-acquires instead of locking itself out (0 = never).
+    pub es_reject_reset_count: u32,
+    /// Same for consecutive gated DSS samples.
+    pub dss_reject_reset_count: u32,
+    /// Fuse the DSS as a yaw measurement only (the paper's `Z1 = ψ`, SPEC §3) rather than as a
+    /// two-angle vector measurement of the whole attitude.
+    pub dss_yaw_only: bool,
+    /// Smallest cos ε (Sun elevation ε above the roll–pitch plane) for a yaw measurement.
+    pub dss_min_cos_elevation: f64,
 }
 
 impl FilterParams {
@@ -67,6 +77,10 @@ impl FilterParams {
                 0.5 * deg * 2.0 * omega0_rad_s,
             ],
             max_propagation_s: 1.0,
+            es_reject_reset_count: 40,
+            dss_reject_reset_count: 20,
+            dss_yaw_only: true,
+            dss_min_cos_elevation: 0.3,
         }
     }
 
@@ -111,6 +125,13 @@ impl FilterParams {
             pos("filter.p0_sigma", s)?;
         }
         pos("filter.max_propagation_s", self.max_propagation_s)?;
+        if !(self.dss_min_cos_elevation > 0.0 && self.dss_min_cos_elevation < 1.0) {
+            return Err(FswConfigError {
+                field: "filter.dss_min_cos_elevation",
+                value: self.dss_min_cos_elevation,
+                allowed: "(0, 1)",
+            });
+        }
         Ok(())
     }
 }
@@ -138,6 +159,9 @@ pub struct AttitudeFilter {
     osc_w0: [[f64; 2]; 2],
     osc_2w0: [[f64; 2]; 2],
     cycle_s: f64,
+    es_rejects: u32,
+    dss_rejects: u32,
+    reopened: u32,
 }
 
 impl AttitudeFilter {
@@ -155,6 +179,9 @@ impl AttitudeFilter {
             osc_w0: oscillator_step(params.omega0_rad_s, cycle_s),
             osc_2w0: oscillator_step(2.0 * params.omega0_rad_s, cycle_s),
             cycle_s,
+            es_rejects: 0,
+            dss_rejects: 0,
+            reopened: 0,
         }
     }
 
@@ -302,13 +329,71 @@ impl AttitudeFilter {
         h1[idx::ES_PITCH.start] = 1.0;
         let r = self.params.es_noise_rad * self.params.es_noise_rad;
         let gate = self.params.gate_es_nis;
-        self.update2(
+        let u = self.update2(
             [roll_rad, pitch_rad],
             [att_nominal_rad[0], att_nominal_rad[1]],
             [h0, h1],
             [r, r],
             gate,
-        )
+        );
+        if u.accepted {
+            self.es_rejects = 0;
+        } else {
+            self.es_rejects += 1;
+            let n = self.params.es_reject_reset_count;
+            if n > 0 && self.es_rejects >= n {
+                self.reopen_attitude();
+                self.es_rejects = 0;
+            }
+        }
+        u
+    }
+
+    /// DSS yaw update: `δψ_meas = δψ + v` with the measured yaw offset `dpsi_rad` (predicted
+    /// minus measured Sun azimuth in the body roll–pitch plane) and noise `sigma_rad`
+    /// (σ_DSS / cos ε). Returns (innovation, NIS, accepted).
+    pub fn update_yaw(&mut self, dpsi_rad: f64, sigma_rad: f64) -> (f64, f64, bool) {
+        let mut h = Vec12::zeros();
+        h[idx::ATT.start + 2] = 1.0;
+        let r = sigma_rad * sigma_rad;
+        let nu = dpsi_rad - self.x[idx::ATT.start + 2];
+        let s = self.p[(2, 2)] + r;
+        let nis = nu * nu / s;
+        let ok = nis.is_finite()
+            && nis <= self.params.gate_dss_nis
+            && update_scalar(&mut self.x, &mut self.p, &h, dpsi_rad, 0.0, r).is_some();
+        self.count_dss(ok);
+        (nu, nis, ok)
+    }
+
+    fn count_dss(&mut self, accepted: bool) {
+        if accepted {
+            self.dss_rejects = 0;
+        } else {
+            self.dss_rejects += 1;
+            let n = self.params.dss_reject_reset_count;
+            if n > 0 && self.dss_rejects >= n {
+                self.reopen_attitude();
+                self.dss_rejects = 0;
+            }
+        }
+    }
+
+    /// Re-open the attitude covariance to its initial value (correlations dropped).
+    pub fn reopen_attitude(&mut self) {
+        for i in idx::ATT {
+            for j in 0..idx::N {
+                self.p[(i, j)] = 0.0;
+                self.p[(j, i)] = 0.0;
+            }
+            self.p[(i, i)] = self.params.p0_sigma[i] * self.params.p0_sigma[i];
+        }
+        self.reopened += 1;
+    }
+
+    /// Number of times the attitude covariance was re-opened.
+    pub fn n_reopened(&self) -> u32 {
+        self.reopened
     }
 
     /// DSS two-angle update with the attitude Jacobian `h_att` (2×3, rad/rad)
@@ -327,7 +412,9 @@ impl AttitudeFilter {
         }
         let r = self.params.dss_noise_rad * self.params.dss_noise_rad;
         let gate = self.params.gate_dss_nis;
-        self.update2(z, z_nom, h, [r, r], gate)
+        let u = self.update2(z, z_nom, h, [r, r], gate);
+        self.count_dss(u.accepted);
+        u
     }
 
     /// SPS-derived ω0E pseudo-measurement (no gate: SPS is trusted when valid).

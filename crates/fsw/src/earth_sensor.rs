@@ -1,0 +1,1 @@
+//! TODO(earth_sensor): conical-scan chord processing (being written).
