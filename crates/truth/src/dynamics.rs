@@ -1,1 +1,595 @@
-//! TODO(dynamics): being written.
+//! # Attitude dynamics: rigid body + reaction wheels (gyrostat)
+//!
+//! * State ([`AttitudeState`]): `q_body_from_eci` (maps ECI coordinates to
+//!   body coordinates), `ω` = body rate w.r.t. ECI in body axes (rad/s), and
+//!   the wheel spin-axis angular momenta `h_w` (N m s, absolute: wheel spin
+//!   inertia × wheel inertial spin rate).
+//! * Inputs: commanded wheel torques `τ_c` (N m, positive spins the wheel up,
+//!   zero-order hold over the step), external torques in body axes.
+//! * Equations (gyrostat, Hughes, *Spacecraft Attitude Dynamics*, ch. 5):
+//!   ```text
+//!   I ω̇ = −ω × (I ω + A h_w) − A τ_w + τ_ext,     ḣ_w = τ_w
+//!   q̇  = −½ (0, ω) ⊗ q          (q = q_body_from_eci, Hamilton, scalar first)
+//!   τ_gg = 3 μ/r³ · n̂_b × (I n̂_b),  n̂_b = nadir (−r̂) in body axes
+//!   ```
+//!   `A` (3×n) holds the wheel spin axes in body axes: the three body axes
+//!   ([`WheelLayout::ThreeOrthogonal`]) or four skewed wheels in a pyramid
+//!   ([`WheelLayout::Pyramid4`]). `I` is the spacecraft inertia with the wheels'
+//!   transverse inertia included (the wheel spin-axis inertia, ~0.01 kg m², is
+//!   lumped into `I`; its double counting is < 1e-5 of `I`).
+//! * Saturation: `τ_w = clamp(τ_c, ±τ_max)` (non-finite commands → 0); a wheel
+//!   that reaches `±h_max` has its torque cut to zero exactly at that instant
+//!   (the step is split at the crossing time, which is exact because `h_w` is
+//!   linear in time under a constant torque) and stays at the limit while the
+//!   command pushes outward.
+//! * Integration: classical RK4 on ω (Euler's equation) with `h_w(t)` known in
+//!   closed form over the step, and the quaternion advanced by the 4th-order
+//!   Magnus expansion `q1 = exp(−½Θ) ⊗ q0`, `Θ = ∫ω dt + (h²/12) ω0 × ω1`
+//!   (∫ω from the cubic Hermite of the RK4 stage derivatives) — both fourth
+//!   order, cheaper than RK4 on the 7-state (q, ω) system; q renormalised. The external torque
+//!   (gravity gradient + disturbances) is evaluated **once per step** at the
+//!   mid-step orbit position and the mid-step attitude predicted to first order
+//!   (`n̂_b(mid) = n̂_b(0) − ½Δt ω × n̂_b(0)`): a midpoint rule, second order in
+//!   Δt for that (slowly varying, ~1e-5 N m) term; the error per 32.768 ms step
+//!   is ~Δt³ τ̈/I ≈ 1e-17 rad/s. The gyrostat terms are fully fourth order.
+//! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
+//!   torque, and a residual magnetic dipole `τ = m × B_b` in a non-tilted
+//!   dipole field (`B = B0 (R_E/r)³ [3 (m̂_E·r̂) r̂ − m̂_E]`, m̂_E = −ẑ_ECI,
+//!   B0 = 3.12e-5 T): simple and honest, good to the ~10° tilt of the real
+//!   dipole. Aerodynamic and solar-pressure torques are **not modelled**.
+//! * Validation: [`Inertia::validate`] (finite, symmetric by construction,
+//!   positive definite, triangle inequalities of the principal moments) and
+//!   [`WheelConfig::validate`] give [`DynamicsError`] naming the field.
+//! * Tests: unit tests here and `tests/val_dynamics.rs` (torque-free momentum and
+//!   energy conservation, wheel momentum exchange, gravity-gradient closed
+//!   form, saturation limits, pitch libration frequency).
+
+use crate::{Mat3, Quat, Vec3};
+use nadir_geometry::consts::{MU_EARTH_M3_S2, R_EARTH_M};
+use nadir_geometry::Quaternion;
+use nadir_interfaces::MAX_WHEELS;
+
+/// A bad parameter: names the field, the value and the allowed range.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum DynamicsError {
+    /// A parameter outside its allowed range (or NaN / infinite).
+    #[error("spacecraft parameter `{field}` = {value} is outside the allowed range {range}")]
+    OutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// Offending value.
+        value: f64,
+        /// Allowed range, human readable.
+        range: &'static str,
+    },
+}
+
+/// Inertia tensor about the centre of mass, body axes, kg m². `xy`, `xz`,
+/// `yz` are the tensor's off-diagonal elements (`I[0][1]` etc., i.e. minus
+/// the products of inertia).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Inertia {
+    /// I_xx (roll), kg m².
+    pub xx: f64,
+    /// I_yy (pitch), kg m².
+    pub yy: f64,
+    /// I_zz (yaw), kg m².
+    pub zz: f64,
+    /// Tensor element I_xy, kg m².
+    #[serde(default)]
+    pub xy: f64,
+    /// Tensor element I_xz, kg m².
+    #[serde(default)]
+    pub xz: f64,
+    /// Tensor element I_yz, kg m².
+    #[serde(default)]
+    pub yz: f64,
+}
+
+impl Inertia {
+    /// Table 1 (SPEC §2): I_xx = 1419 (roll), I_yy = 1025 (pitch), I_zz = 1920 (yaw), principal.
+    pub fn table1() -> Inertia {
+        Inertia { xx: 1419.0, yy: 1025.0, zz: 1920.0, xy: 0.0, xz: 0.0, yz: 0.0 }
+    }
+    /// The tensor as a matrix.
+    pub fn matrix(&self) -> Mat3 {
+        Mat3::new(self.xx, self.xy, self.xz, self.xy, self.yy, self.yz, self.xz, self.yz, self.zz)
+    }
+    /// Finite, positive definite, principal moments obey the triangle inequalities.
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        for (field, v) in [("inertia.xx", self.xx), ("inertia.yy", self.yy), ("inertia.zz", self.zz), ("inertia.xy", self.xy), ("inertia.xz", self.xz), ("inertia.yz", self.yz)] {
+            if !v.is_finite() {
+                return Err(DynamicsError::OutOfRange { field, value: v, range: "finite" });
+            }
+        }
+        for (field, v) in [("inertia.xx", self.xx), ("inertia.yy", self.yy), ("inertia.zz", self.zz)] {
+            if v <= 0.0 {
+                return Err(DynamicsError::OutOfRange { field, value: v, range: "(0, ∞) kg m²" });
+            }
+        }
+        let ev = self.matrix().symmetric_eigenvalues();
+        let (mut l0, mut l1, mut l2) = (ev[0], ev[1], ev[2]);
+        if l0 > l1 {
+            core::mem::swap(&mut l0, &mut l1);
+        }
+        if l1 > l2 {
+            core::mem::swap(&mut l1, &mut l2);
+        }
+        if l0 > l1 {
+            core::mem::swap(&mut l0, &mut l1);
+        }
+        if l0 <= 0.0 {
+            return Err(DynamicsError::OutOfRange { field: "inertia (smallest principal moment)", value: l0, range: "(0, ∞) kg m² (positive definite)" });
+        }
+        // Triangle inequality: largest ≤ sum of the other two (tolerance for rounding).
+        if l2 > (l0 + l1) * (1.0 + 1e-12) {
+            return Err(DynamicsError::OutOfRange { field: "inertia (largest principal moment)", value: l2, range: "≤ sum of the other two principal moments (triangle inequality)" });
+        }
+        Ok(())
+    }
+}
+
+/// Wheel spin-axis layout.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum WheelLayout {
+    /// Three wheels on the body x, y, z axes.
+    ThreeOrthogonal,
+    /// Four wheels with spin axes `(cos e cos α_k, cos e sin α_k, sin e)`,
+    /// α_k = 45°, 135°, 225°, 315°, `e` = elevation above the body x–y plane.
+    Pyramid4 {
+        /// Elevation of the spin axes above the x–y plane, rad (0, π/2).
+        elevation_rad: f64,
+    },
+}
+
+/// Reaction wheels.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WheelConfig {
+    /// Layout of the spin axes.
+    pub layout: WheelLayout,
+    /// Momentum limit per wheel, N m s (Table 1: 5).
+    pub h_max_nms: f64,
+    /// Torque limit per wheel, N m (Table 1: 0.05).
+    pub tau_max_nm: f64,
+}
+
+impl WheelConfig {
+    /// Table 1: three wheels on the body axes, 5 N m s, 0.05 N m.
+    pub fn table1() -> WheelConfig {
+        WheelConfig { layout: WheelLayout::ThreeOrthogonal, h_max_nms: 5.0, tau_max_nm: 0.05 }
+    }
+    /// Number of wheels.
+    pub fn n_wheels(&self) -> usize {
+        match self.layout {
+            WheelLayout::ThreeOrthogonal => 3,
+            WheelLayout::Pyramid4 { .. } => 4,
+        }
+    }
+    /// Spin axes in body axes (unused entries zero).
+    pub fn axes(&self) -> [Vec3; MAX_WHEELS] {
+        match self.layout {
+            WheelLayout::ThreeOrthogonal => [Vec3::x(), Vec3::y(), Vec3::z(), Vec3::zeros()],
+            WheelLayout::Pyramid4 { elevation_rad } => {
+                let (se, ce) = elevation_rad.sin_cos();
+                let mut a = [Vec3::zeros(); MAX_WHEELS];
+                for (k, ak) in a.iter_mut().enumerate() {
+                    let az = core::f64::consts::FRAC_PI_4 + k as f64 * core::f64::consts::FRAC_PI_2;
+                    *ak = Vec3::new(ce * az.cos(), ce * az.sin(), se);
+                }
+                a
+            }
+        }
+    }
+    /// Check the limits (finite, > 0) and the pyramid elevation (0, π/2).
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        if !(self.h_max_nms > 0.0 && self.h_max_nms.is_finite()) {
+            return Err(DynamicsError::OutOfRange { field: "wheels.h_max_nms", value: self.h_max_nms, range: "(0, ∞) N m s" });
+        }
+        if !(self.tau_max_nm > 0.0 && self.tau_max_nm.is_finite()) {
+            return Err(DynamicsError::OutOfRange { field: "wheels.tau_max_nm", value: self.tau_max_nm, range: "(0, ∞) N m" });
+        }
+        if let WheelLayout::Pyramid4 { elevation_rad } = self.layout {
+            if !(elevation_rad > 0.0 && elevation_rad < core::f64::consts::FRAC_PI_2) {
+                return Err(DynamicsError::OutOfRange { field: "wheels.layout.elevation_rad", value: elevation_rad, range: "(0, π/2) rad" });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Optional named disturbance torques (all off by default).
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Disturbances {
+    /// Constant torque in body axes, N m (a generic bias disturbance).
+    #[serde(default)]
+    pub constant_body_torque_nm: [f64; 3],
+    /// Residual magnetic dipole in body axes, A m² (torque `m × B` in the
+    /// non-tilted dipole field, see the module docs).
+    #[serde(default)]
+    pub residual_dipole_body_am2: [f64; 3],
+}
+
+impl Disturbances {
+    /// True if any disturbance is on.
+    pub fn any(&self) -> bool {
+        self.constant_body_torque_nm.iter().chain(self.residual_dipole_body_am2.iter()).any(|v| *v != 0.0)
+    }
+    fn validate(&self) -> Result<(), DynamicsError> {
+        for (field, v) in [
+            ("disturbances.constant_body_torque_nm", &self.constant_body_torque_nm),
+            ("disturbances.residual_dipole_body_am2", &self.residual_dipole_body_am2),
+        ] {
+            for x in v {
+                if !x.is_finite() {
+                    return Err(DynamicsError::OutOfRange { field, value: *x, range: "finite" });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Equatorial dipole field strength at R_E, T (IGRF ~2000: g10 ≈ −29 600 nT,
+/// total dipole ≈ 30 000 nT; 3.12e-5 T is the conventional round value).
+pub const DIPOLE_B0_T: f64 = 3.12e-5;
+
+/// Earth magnetic field of a non-tilted dipole (dipole moment along −z_ECI),
+/// ECI, T: `B = B0 (R_E/r)³ [3 (m̂·r̂) r̂ − m̂]`, m̂ = −ẑ.
+pub fn dipole_field_eci_t(r_eci_m: &Vec3) -> Vec3 {
+    let rn = r_eci_m.norm();
+    let rh = r_eci_m / rn;
+    let m = Vec3::new(0.0, 0.0, -1.0);
+    (rh * (3.0 * m.dot(&rh)) - m) * (DIPOLE_B0_T * (R_EARTH_M / rn).powi(3))
+}
+
+/// Everything about the spacecraft the dynamics need.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SpacecraftConfig {
+    /// Inertia tensor (body axes).
+    pub inertia: Inertia,
+    /// Reaction wheels.
+    pub wheels: WheelConfig,
+    /// Apply the gravity-gradient torque.
+    pub gravity_gradient: bool,
+    /// Optional disturbances.
+    #[serde(default)]
+    pub disturbances: Disturbances,
+}
+
+impl SpacecraftConfig {
+    /// Table 1 spacecraft with gravity gradient on, no other disturbances.
+    pub fn table1() -> SpacecraftConfig {
+        SpacecraftConfig { inertia: Inertia::table1(), wheels: WheelConfig::table1(), gravity_gradient: true, disturbances: Disturbances::default() }
+    }
+    /// Validate inertia, wheels and disturbances.
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        self.inertia.validate()?;
+        self.wheels.validate()?;
+        self.disturbances.validate()
+    }
+}
+
+/// Attitude state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttitudeState {
+    /// Maps ECI coordinates to body coordinates.
+    pub q_body_from_eci: Quat,
+    /// Body angular velocity w.r.t. ECI, body axes, rad/s.
+    pub omega_body_wrt_eci_rad_s: Vec3,
+    /// Wheel spin-axis momenta, N m s (unused entries 0).
+    pub wheel_h_nms: [f64; MAX_WHEELS],
+}
+
+/// Orbit information for the external torques over one step: the nadir unit
+/// vector (ECI) at the start and end of the step and the position at mid-step.
+#[derive(Clone, Copy, Debug)]
+pub struct OrbitContext {
+    /// −r̂ at the step start, ECI.
+    pub nadir0_eci: Vec3,
+    /// −r̂ at the step end, ECI.
+    pub nadir1_eci: Vec3,
+    /// 3 μ / r³ at mid-step, 1/s².
+    pub gg_k_s2: f64,
+    /// Position at mid-step, ECI, m (for the magnetic field).
+    pub r_mid_eci_m: Vec3,
+}
+
+impl OrbitContext {
+    /// Context for a step from `r0` to `r1`.
+    #[inline]
+    pub fn from_positions(r0: &Vec3, r1: &Vec3) -> OrbitContext {
+        Self::from_positions_inv(r0, 1.0 / r0.norm(), r1, 1.0 / r1.norm())
+    }
+    /// Same with the reciprocal norms `1/|r0|`, `1/|r1|` given (no division).
+    /// `1/r_mid ≈ ½(1/r0 + 1/r1)`, exact to O((Δr/r)²) ≈ 1e-14 per event.
+    #[inline]
+    pub fn from_positions_inv(r0: &Vec3, inv0: f64, r1: &Vec3, inv1: f64) -> OrbitContext {
+        let im = 0.5 * (inv0 + inv1);
+        OrbitContext { nadir0_eci: -r0 * inv0, nadir1_eci: -r1 * inv1, gg_k_s2: 3.0 * MU_EARTH_M3_S2 * im * im * im, r_mid_eci_m: (r0 + r1) * 0.5 }
+    }
+}
+
+/// Gravity-gradient torque, body axes, N m: `3μ/r³ n̂_b × (I n̂_b)`.
+#[inline]
+pub fn gravity_gradient_torque(inertia: &Mat3, nadir_body: &Vec3, k_3mu_r3: f64) -> Vec3 {
+    nadir_body.cross(&(inertia * nadir_body)) * k_3mu_r3
+}
+
+/// The gyrostat: precomputed matrices and limits. No allocation in `step`.
+#[derive(Clone, Debug)]
+pub struct Gyrostat {
+    i: Mat3,
+    i_inv: Mat3,
+    diag: Option<(Vec3, Vec3)>,
+    axes: [Vec3; MAX_WHEELS],
+    n_wheels: usize,
+    h_max: f64,
+    tau_max: f64,
+    gravity_gradient: bool,
+    dist: Disturbances,
+    dist_on: bool,
+}
+
+impl Gyrostat {
+    /// Build from a validated configuration.
+    pub fn new(cfg: &SpacecraftConfig) -> Result<Gyrostat, DynamicsError> {
+        cfg.validate()?;
+        let i = cfg.inertia.matrix();
+        let i_inv = i.try_inverse().ok_or(DynamicsError::OutOfRange { field: "inertia", value: i.determinant(), range: "non-singular" })?;
+        let diag = if cfg.inertia.xy == 0.0 && cfg.inertia.xz == 0.0 && cfg.inertia.yz == 0.0 {
+            Some((Vec3::new(cfg.inertia.xx, cfg.inertia.yy, cfg.inertia.zz), Vec3::new(1.0 / cfg.inertia.xx, 1.0 / cfg.inertia.yy, 1.0 / cfg.inertia.zz)))
+        } else {
+            None
+        };
+        Ok(Gyrostat {
+            i,
+            i_inv,
+            diag,
+            axes: cfg.wheels.axes(),
+            n_wheels: cfg.wheels.n_wheels(),
+            h_max: cfg.wheels.h_max_nms,
+            tau_max: cfg.wheels.tau_max_nm,
+            gravity_gradient: cfg.gravity_gradient,
+            dist: cfg.disturbances,
+            dist_on: cfg.disturbances.any(),
+        })
+    }
+    /// Inertia matrix.
+    pub fn inertia(&self) -> &Mat3 {
+        &self.i
+    }
+    /// Number of wheels.
+    pub fn n_wheels(&self) -> usize {
+        self.n_wheels
+    }
+    /// Wheel spin axes (body).
+    pub fn axes(&self) -> &[Vec3; MAX_WHEELS] {
+        &self.axes
+    }
+    /// Momentum limit, N m s.
+    pub fn h_max_nms(&self) -> f64 {
+        self.h_max
+    }
+    /// Torque limit, N m.
+    pub fn tau_max_nm(&self) -> f64 {
+        self.tau_max
+    }
+    /// `A h` (body axes) for per-wheel values `h`.
+    #[inline]
+    pub fn wheels_to_body(&self, h: &[f64; MAX_WHEELS]) -> Vec3 {
+        let mut s = self.axes[0] * h[0] + self.axes[1] * h[1] + self.axes[2] * h[2];
+        if self.n_wheels == 4 {
+            s += self.axes[3] * h[3];
+        }
+        s
+    }
+    /// Total angular momentum (body + wheels) in ECI, N m s.
+    pub fn momentum_eci(&self, st: &AttitudeState) -> Vec3 {
+        st.q_body_from_eci.inverse() * (self.i * st.omega_body_wrt_eci_rad_s + self.wheels_to_body(&st.wheel_h_nms))
+    }
+    /// Body rotational kinetic energy ½ ωᵀ I ω, J.
+    pub fn kinetic_energy(&self, st: &AttitudeState) -> f64 {
+        0.5 * st.omega_body_wrt_eci_rad_s.dot(&(self.i * st.omega_body_wrt_eci_rad_s))
+    }
+    /// Saturated wheel torques actually applied for a command (torque limit;
+    /// non-finite → 0; unused wheels 0). Momentum limits are applied in `step`.
+    #[inline]
+    pub fn limit_torque(&self, cmd: &[f64; MAX_WHEELS]) -> [f64; MAX_WHEELS] {
+        let mut t = [0.0; MAX_WHEELS];
+        for k in 0..self.n_wheels {
+            let c = cmd[k];
+            t[k] = if c.is_finite() { c.clamp(-self.tau_max, self.tau_max) } else { 0.0 };
+        }
+        t
+    }
+
+    #[inline]
+    fn mul_i(&self, v: &Vec3) -> Vec3 {
+        match &self.diag {
+            Some((d, _)) => v.component_mul(d),
+            None => self.i * v,
+        }
+    }
+    #[inline]
+    fn mul_i_inv(&self, v: &Vec3) -> Vec3 {
+        match &self.diag {
+            Some((_, d)) => v.component_mul(d),
+            None => self.i_inv * v,
+        }
+    }
+
+    /// External torque (gravity gradient + disturbances) at the mid-point of
+    /// the sub-step `[f0, f1]` (fractions of the full step of length `dt`).
+    #[inline]
+    fn external_torque(&self, st: &AttitudeState, ctx: Option<&OrbitContext>, f_mid: f64, half_sub_dt: f64) -> Vec3 {
+        let mut tau = Vec3::zeros();
+        let Some(ctx) = ctx else {
+            if self.dist_on {
+                tau += Vec3::from(self.dist.constant_body_torque_nm);
+            }
+            return tau;
+        };
+        let w = &st.omega_body_wrt_eci_rad_s;
+        if self.gravity_gradient {
+            let n_eci = ctx.nadir0_eci + (ctx.nadir1_eci - ctx.nadir0_eci) * f_mid;
+            let n0 = st.q_body_from_eci * n_eci;
+            // First-order prediction of the body attitude at the sub-step mid-point.
+            let n = n0 - w.cross(&n0) * half_sub_dt;
+            tau += n.cross(&self.mul_i(&n)) * ctx.gg_k_s2;
+        }
+        if self.dist_on {
+            tau += Vec3::from(self.dist.constant_body_torque_nm);
+            let m = Vec3::from(self.dist.residual_dipole_body_am2);
+            if m != Vec3::zeros() {
+                let b_body = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m);
+                tau += m.cross(&b_body);
+            }
+        }
+        tau
+    }
+
+    /// Advance `st` by `dt_s` with the wheel command held constant. `ctx` is the
+    /// orbit over the step (None: no orbit-dependent torques).
+    pub fn step(&self, st: &mut AttitudeState, dt_s: f64, cmd_nm: &[f64; MAX_WHEELS], ctx: Option<&OrbitContext>) {
+        if !(dt_s > 0.0) {
+            return;
+        }
+        let mut tau = self.limit_torque(cmd_nm);
+        let mut done = 0.0;
+        // At most one split per wheel reaching its limit.
+        for _ in 0..=MAX_WHEELS {
+            let remaining = dt_s - done;
+            if remaining <= 0.0 {
+                break;
+            }
+            let mut sub = remaining;
+            let mut hit: Option<(usize, f64)> = None;
+            for k in 0..self.n_wheels {
+                let h = st.wheel_h_nms[k];
+                if (h >= self.h_max && tau[k] > 0.0) || (h <= -self.h_max && tau[k] < 0.0) {
+                    tau[k] = 0.0;
+                }
+                if tau[k] != 0.0 && (h + tau[k] * sub).abs() > self.h_max {
+                    let lim = if tau[k] > 0.0 { self.h_max } else { -self.h_max };
+                    let ts = (lim - h) / tau[k];
+                    if ts < sub {
+                        sub = ts.max(0.0);
+                        hit = Some((k, lim));
+                    }
+                }
+            }
+            let f_mid = (done + 0.5 * sub) / dt_s;
+            let tau_ext = self.external_torque(st, ctx, f_mid, 0.5 * sub);
+            self.rk4(st, sub, &tau, &tau_ext);
+            if let Some((k, lim)) = hit {
+                st.wheel_h_nms[k] = lim;
+                tau[k] = 0.0;
+            } else {
+                break;
+            }
+            done += sub;
+        }
+    }
+
+    /// One RK4 step of (q, ω); h_w advanced exactly (linear).
+    #[inline]
+    fn rk4(&self, st: &mut AttitudeState, h: f64, tau_w: &[f64; MAX_WHEELS], tau_ext: &Vec3) {
+        match &self.diag {
+            Some((d, dinv)) => {
+                let (d, dinv) = (*d, *dinv);
+                self.rk4_with(st, h, tau_w, tau_ext, |v: &Vec3| v.component_mul(&d), |v: &Vec3| v.component_mul(&dinv))
+            }
+            None => self.rk4_with(st, h, tau_w, tau_ext, |v: &Vec3| self.i * v, |v: &Vec3| self.i_inv * v),
+        }
+    }
+
+    #[inline(always)]
+    fn rk4_with<FI: Fn(&Vec3) -> Vec3, FJ: Fn(&Vec3) -> Vec3>(&self, st: &mut AttitudeState, h: f64, tau_w: &[f64; MAX_WHEELS], tau_ext: &Vec3, mul_i: FI, mul_i_inv: FJ) {
+        let hb0 = self.wheels_to_body(&st.wheel_h_nms);
+        let hbd = self.wheels_to_body(tau_w);
+        let tau_net = tau_ext - hbd;
+        let w0 = st.omega_body_wrt_eci_rad_s;
+        // Euler's equation does not involve q while the external torque is held
+        // over the step: RK4 on ω alone, ω̇ = I⁻¹(τ_net − ω × (Iω + hb0 + hbd s)).
+        let f = |w: &Vec3, s: f64| -> Vec3 { mul_i_inv(&(tau_net - w.cross(&(mul_i(w) + hb0 + hbd * s)))) };
+        let hh = 0.5 * h;
+        let k1 = f(&w0, 0.0);
+        let k2 = f(&(w0 + k1 * hh), hh);
+        let k3 = f(&(w0 + k2 * hh), hh);
+        let k4 = f(&(w0 + k3 * h), h);
+        let w1 = w0 + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        st.omega_body_wrt_eci_rad_s = w1;
+        // Kinematics q̇ = −½ (0, ω) ⊗ q by the 4th-order Magnus expansion:
+        // q1 = exp(−½ Θ) ⊗ q0, Θ = ∫ω dt + (h²/12) ω0 × ω1, with ∫ω from the
+        // cubic Hermite of ω (ω̇0 = k1, ω̇1 ≈ k4, an O(h³) estimate that keeps
+        // the integral O(h⁵)).
+        let theta = (w0 + w1) * hh + (k1 - k4) * (h * h / 12.0) + w0.cross(&w1) * (h * h / 12.0);
+        let phi2 = theta.norm_squared();
+        let (c, s_over_phi) = if phi2 < 1e-4 {
+            // Taylor of cos(φ/2), sin(φ/2)/φ; truncation < φ⁶/46080 ≈ 2e-17.
+            (1.0 - phi2 / 8.0 + phi2 * phi2 / 384.0, 0.5 - phi2 / 48.0 + phi2 * phi2 / 3840.0)
+        } else {
+            let phi = phi2.sqrt();
+            let (sn, cs) = (0.5 * phi).sin_cos();
+            (cs, sn / phi)
+        };
+        let dv = theta * (-s_over_phi);
+        let q0 = st.q_body_from_eci.into_inner();
+        let (qw, qv) = (q0.w, q0.imag());
+        // (c, dv) ⊗ (qw, qv)
+        let qw1 = c * qw - dv.dot(&qv);
+        let qv1 = qv * c + dv * qw + dv.cross(&qv);
+        // Renormalise: |q|² − 1 is O(1e-16) per step, so the first-order
+        // correction (3 − |q|²)/2 is exact to O(1e-32) without a sqrt.
+        let n2 = qw1 * qw1 + qv1.norm_squared();
+        let cn = if (n2 - 1.0).abs() < 1e-6 { 0.5 * (3.0 - n2) } else { 1.0 / n2.sqrt() };
+        st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(qw1 * cn, qv1.x * cn, qv1.y * cn, qv1.z * cn));
+        for k in 0..self.n_wheels {
+            st.wheel_h_nms[k] += tau_w[k] * h;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inertia_errors_name_the_field() {
+        let mut i = Inertia::table1();
+        i.yy = -1.0;
+        assert!(matches!(i.validate(), Err(DynamicsError::OutOfRange { field: "inertia.yy", .. })));
+        let mut i = Inertia::table1();
+        i.zz = f64::NAN;
+        let e = i.validate().unwrap_err();
+        assert!(e.to_string().contains("inertia.zz") && e.to_string().contains("NaN"));
+        // Triangle inequality: 1000 + 1000 < 2500.
+        let i = Inertia { xx: 1000.0, yy: 1000.0, zz: 2500.0, xy: 0.0, xz: 0.0, yz: 0.0 };
+        assert!(matches!(i.validate(), Err(DynamicsError::OutOfRange { field: "inertia (largest principal moment)", .. })));
+        // Not positive definite although the diagonal is positive.
+        let i = Inertia { xx: 1000.0, yy: 1000.0, zz: 1000.0, xy: 1200.0, xz: 0.0, yz: 0.0 };
+        assert!(matches!(i.validate(), Err(DynamicsError::OutOfRange { field: "inertia (smallest principal moment)", .. })));
+        assert!(Inertia::table1().validate().is_ok());
+        let mut w = WheelConfig::table1();
+        w.tau_max_nm = 0.0;
+        assert!(matches!(w.validate(), Err(DynamicsError::OutOfRange { field: "wheels.tau_max_nm", .. })));
+        w = WheelConfig::table1();
+        w.h_max_nms = f64::INFINITY;
+        assert!(matches!(w.validate(), Err(DynamicsError::OutOfRange { field: "wheels.h_max_nms", .. })));
+        w.h_max_nms = 5.0;
+        w.layout = WheelLayout::Pyramid4 { elevation_rad: 2.0 };
+        assert!(matches!(w.validate(), Err(DynamicsError::OutOfRange { field: "wheels.layout.elevation_rad", .. })));
+    }
+
+    #[test]
+    fn pyramid_axes_are_unit_and_span() {
+        let w = WheelConfig { layout: WheelLayout::Pyramid4 { elevation_rad: 0.5 }, ..WheelConfig::table1() };
+        let a = w.axes();
+        let mut m = Mat3::zeros();
+        for ak in &a {
+            assert!((ak.norm() - 1.0).abs() < 1e-15);
+            m += ak * ak.transpose();
+        }
+        assert!(m.determinant() > 0.1);
+    }
+}

@@ -1,1 +1,252 @@
-//! TODO(world): being written.
+//! # World: orbit + attitude + environment on integer time
+//!
+//! * Inputs: [`WorldConfig`] (epoch, elements, force model, spacecraft,
+//!   initial attitude/rates/wheel momenta, shadow model) and, at every
+//!   [`World::advance_to`], the wheel torque command (zero-order hold).
+//! * Output: [`crate::TruthSnapshot`] at the current time ([`World::snapshot`]),
+//!   the sub-satellite point ([`World::geodetic_lat_lon_rad`]).
+//! * How it works (see each module for the equations):
+//!   - orbit: RK4 at 1 s on its own grid ([`crate::orbit::OrbitTrack`]),
+//!     quintic Hermite interpolation at event times — off the fast step;
+//!   - attitude: one RK4 gyrostat step per event (events longer than
+//!     [`MAX_ATTITUDE_STEP_NS`] are split), gravity gradient at mid-step
+//!     ([`crate::dynamics::Gyrostat`]);
+//!   - Sun: series every 300 s, linear interpolation ([`crate::sun::SunTrack`]),
+//!     apparent direction;
+//!   - eclipse: [`crate::eclipse`] with early-outs;
+//!   - GMST: IAU-82 evaluated at `UT1 = UTC(epoch) + t` (continuous; a leap
+//!     second inside a run does not make the Earth jump — within the SPEC's
+//!     UT1 = UTC approximation).
+//! * `advance_to` does not allocate; the snapshot is computed once at the end
+//!   of `advance_to` and `snapshot()` is a copy.
+//! * Initial attitude: `q_body_from_eci = q_body_from_orbit(angles) ⊗ q_orbit_from_eci(r0, v0)`;
+//!   initial rate `ω_b/eci = ω_b/o + C_bo ω_o/eci` with the orbit-frame rate of SPEC §1.
+//! * Tests: `tests/val_world.rs` (world end to end vs the orbit propagator,
+//!   rates and frames), `tests/val_dynamics.rs`, benchmark `benches/truth_step.rs`.
+
+use crate::dynamics::{AttitudeState, DynamicsError, Gyrostat, OrbitContext, SpacecraftConfig};
+use crate::eclipse::{self, ShadowModel};
+use crate::frames;
+use crate::orbit::{self, ForceModel, OrbitError, OrbitTrack, Propagator};
+use crate::sun::SunTrack;
+use crate::time;
+use crate::{TruthSnapshot, Vec3};
+use hifitime::Epoch;
+use nadir_interfaces::{WheelCommand, MAX_WHEELS};
+
+/// Longest attitude integration step, ns (events longer than this are split).
+pub const MAX_ATTITUDE_STEP_NS: i64 = 50_000_000;
+
+/// Everything needed to start the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldConfig {
+    /// Scenario epoch (simulation time 0).
+    pub epoch: Epoch,
+    /// Osculating elements at the epoch.
+    pub elements: orbit::Elements,
+    /// Gravity model.
+    pub force_model: ForceModel,
+    /// Inertia, wheels, gravity gradient, disturbances.
+    pub spacecraft: SpacecraftConfig,
+    /// Roll, pitch, yaw of the body w.r.t. the orbit frame at t = 0, rad
+    /// ([`nadir_geometry::q_body_from_orbit_from_angles`]).
+    pub initial_attitude_rad: Vec3,
+    /// Body rate w.r.t. the orbit frame at t = 0, body axes, rad/s.
+    pub initial_rate_body_wrt_orbit_rad_s: Vec3,
+    /// Wheel momenta at t = 0, N m s (entries beyond the wheel count ignored).
+    pub initial_wheel_h_nms: [f64; 4],
+    /// Shadow model.
+    pub eclipse_model: ShadowModel,
+}
+
+impl WorldConfig {
+    /// The paper's Table 1 scenario as SPEC §2 reads it: epoch
+    /// 2002-01-01T03:50:00 UTC, J2, Table-1 spacecraft with gravity gradient,
+    /// nadir attitude at rest in the orbit frame, idle wheels, conical shadow.
+    pub fn table1() -> WorldConfig {
+        WorldConfig {
+            epoch: time::parse_epoch_utc("2002-01-01T03:50:00Z").expect("valid literal"),
+            elements: orbit::Elements::table1(),
+            force_model: ForceModel::J2,
+            spacecraft: SpacecraftConfig::table1(),
+            initial_attitude_rad: Vec3::zeros(),
+            initial_rate_body_wrt_orbit_rad_s: Vec3::zeros(),
+            initial_wheel_h_nms: [0.0; 4],
+            eclipse_model: ShadowModel::Conical,
+        }
+    }
+}
+
+/// A bad world parameter (the field, its value and the allowed range).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum WorldError {
+    /// Orbit elements.
+    #[error(transparent)]
+    Orbit(#[from] OrbitError),
+    /// Spacecraft.
+    #[error(transparent)]
+    Spacecraft(#[from] DynamicsError),
+    /// Initial conditions.
+    #[error("world parameter `{field}` = {value} is outside the allowed range {range}")]
+    OutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// Offending value.
+        value: f64,
+        /// Allowed range.
+        range: &'static str,
+    },
+}
+
+/// The simulated world.
+#[derive(Clone, Debug)]
+pub struct World {
+    epoch: Epoch,
+    jd_utc_whole: f64,
+    jd_utc_frac0: f64,
+    orbit: OrbitTrack,
+    dyn_: Gyrostat,
+    att: AttitudeState,
+    need_ctx: bool,
+    shadow: ShadowModel,
+    sun: SunTrack,
+    /// 1/|r| at the current time.
+    inv_r: f64,
+    snap: TruthSnapshot,
+}
+
+impl World {
+    /// Validate the configuration and set up the world at t = 0.
+    pub fn new(cfg: &WorldConfig) -> Result<World, WorldError> {
+        let prop = Propagator::from_elements(&cfg.elements, cfg.force_model)?;
+        let dyn_ = Gyrostat::new(&cfg.spacecraft)?;
+        for (field, v) in [
+            ("initial_attitude_rad", &cfg.initial_attitude_rad),
+            ("initial_rate_body_wrt_orbit_rad_s", &cfg.initial_rate_body_wrt_orbit_rad_s),
+        ] {
+            for x in v.iter() {
+                if !x.is_finite() {
+                    return Err(WorldError::OutOfRange { field, value: *x, range: "finite" });
+                }
+            }
+        }
+        let n = dyn_.n_wheels();
+        let mut h = [0.0; MAX_WHEELS];
+        for k in 0..n {
+            let v = cfg.initial_wheel_h_nms[k];
+            if !(v.is_finite() && v.abs() <= dyn_.h_max_nms()) {
+                return Err(WorldError::OutOfRange { field: "initial_wheel_h_nms", value: v, range: "[−h_max, h_max] (wheels.h_max_nms)" });
+            }
+            h[k] = v;
+        }
+        let r0 = prop.state().r_m;
+        let v0 = prop.state().v_m_s;
+        let a0 = prop.state().a_m_s2;
+        let q_oe = nadir_geometry::q_orbit_from_eci(&r0, &v0).ok_or(WorldError::OutOfRange { field: "elements", value: r0.norm(), range: "non-degenerate r, v" })?;
+        let q_bo = nadir_geometry::q_body_from_orbit_from_angles(&cfg.initial_attitude_rad);
+        let w_oe = frames::omega_orbit_wrt_eci_in_orbit(&r0, &v0, &a0);
+        let att = AttitudeState {
+            q_body_from_eci: q_bo * q_oe,
+            omega_body_wrt_eci_rad_s: cfg.initial_rate_body_wrt_orbit_rad_s + q_bo * w_oe,
+            wheel_h_nms: h,
+        };
+        let (jd_w, jd_f) = time::jd_utc_split(&cfg.epoch);
+        let sun = SunTrack::new(time::jd_tt(&cfg.epoch));
+        let need_ctx = cfg.spacecraft.gravity_gradient || cfg.spacecraft.disturbances.any();
+        let snap = TruthSnapshot {
+            t_ns: 0,
+            r_eci_m: r0,
+            v_eci_m_s: v0,
+            a_grav_eci_m_s2: a0,
+            q_body_from_eci: att.q_body_from_eci,
+            omega_body_wrt_eci_rad_s: att.omega_body_wrt_eci_rad_s,
+            wheel_h_nms: h,
+            n_wheels: n,
+            sun_dir_eci: Vec3::x(),
+            sun_dist_m: 1.0,
+            sun_visible_fraction: 1.0,
+            gmst_rad: 0.0,
+        };
+        let mut w = World { epoch: cfg.epoch, jd_utc_whole: jd_w, jd_utc_frac0: jd_f, orbit: OrbitTrack::new(prop), dyn_, att, need_ctx, shadow: cfg.eclipse_model, sun, inv_r: 1.0 / r0.norm(), snap };
+        w.finish_snapshot();
+        Ok(w)
+    }
+
+    /// Current simulation time, ns since the epoch.
+    #[inline]
+    pub fn t_ns(&self) -> i64 {
+        self.snap.t_ns
+    }
+
+    /// Scenario epoch.
+    pub fn epoch(&self) -> Epoch {
+        self.epoch
+    }
+
+    /// The gyrostat model (inertia, wheel axes, limits).
+    pub fn dynamics(&self) -> &Gyrostat {
+        &self.dyn_
+    }
+
+    /// Integrate from the current time to `t_ns` (> current) with the wheel
+    /// command held constant (zero-order hold). Times not after the current
+    /// time are ignored. No allocation.
+    pub fn advance_to(&mut self, t_ns: i64, cmd: &WheelCommand) {
+        while self.snap.t_ns < t_ns {
+            let t0 = self.snap.t_ns;
+            let t1 = t_ns.min(t0 + MAX_ATTITUDE_STEP_NS);
+            let (r1, v1) = self.orbit.eval(t1);
+            let inv1 = 1.0 / r1.norm();
+            let dt = (t1 - t0) as f64 * 1e-9;
+            if self.need_ctx {
+                let ctx = OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1);
+                self.dyn_.step(&mut self.att, dt, &cmd.torque_nm, Some(&ctx));
+            } else {
+                self.dyn_.step(&mut self.att, dt, &cmd.torque_nm, None);
+            }
+            self.snap.t_ns = t1;
+            self.snap.r_eci_m = r1;
+            self.snap.v_eci_m_s = v1;
+            self.inv_r = inv1;
+        }
+        self.finish_snapshot();
+    }
+
+    /// Fill the derived fields of the snapshot at the current time.
+    #[inline]
+    fn finish_snapshot(&mut self) {
+        let t = self.snap.t_ns;
+        let s = &mut self.snap;
+        s.a_grav_eci_m_s2 = self.orbit.model().accel_inv(&s.r_eci_m, self.inv_r);
+        s.q_body_from_eci = self.att.q_body_from_eci;
+        s.omega_body_wrt_eci_rad_s = self.att.omega_body_wrt_eci_rad_s;
+        s.wheel_h_nms = self.att.wheel_h_nms;
+        let (u, d) = self.sun.eval(t);
+        s.sun_dir_eci = u;
+        s.sun_dist_m = d;
+        s.sun_visible_fraction = eclipse::visible_fraction(self.shadow, &s.r_eci_m, &u, d);
+        s.gmst_rad = frames::gmst82_rad(self.jd_utc_whole, self.jd_utc_frac0 + t as f64 * (1.0 / 86_400e9));
+    }
+
+    /// Everything at the current time (a copy; cheap).
+    #[inline]
+    pub fn snapshot(&self) -> TruthSnapshot {
+        self.snap
+    }
+
+    /// Attitude state (quaternion, rate, wheel momenta).
+    pub fn attitude(&self) -> &AttitudeState {
+        &self.att
+    }
+
+    /// Geodetic latitude and longitude (WGS-84) of the sub-satellite point, rad.
+    pub fn geodetic_lat_lon_rad(&self) -> (f64, f64) {
+        let g = frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(&self.snap.r_eci_m, self.snap.gmst_rad));
+        (g.lat_rad, g.lon_rad)
+    }
+
+    /// Geodetic coordinates (lat, lon, height) of the spacecraft.
+    pub fn geodetic(&self) -> frames::Geodetic {
+        frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(&self.snap.r_eci_m, self.snap.gmst_rad))
+    }
+}

@@ -53,7 +53,7 @@ impl FilterParams {
             omega0_rad_s,
             noise: ProcessNoise {
                 att_rad2_s: 4.0 * att_q,
-                drift_rad2_s3: 2e-12 * 2e-12,
+                drift_rad2_s3: 1e-12 * 1e-12,
                 omega0e: 2e-12 * 2e-12,
                 es_sys: 2e-11 * 2e-11,
             },

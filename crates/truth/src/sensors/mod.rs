@@ -6,3 +6,6 @@ pub mod earth_sensor;
 pub mod gyro;
 pub mod sps;
 pub mod sun_sensor;
+
+pub mod conical;
+pub mod horizon;

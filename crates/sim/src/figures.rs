@@ -1,0 +1,415 @@
+//! The paper's Figures 5–11 redrawn from a run's time series, as PNG and SVG.
+//!
+//! Each figure is a stack of panels (one per axis or quantity) sharing the
+//! time axis; titles read "Paper Fig. N — …", axes carry units. Text uses
+//! DejaVu Sans embedded from `assets/fonts/` (registered with plotters'
+//! `register_font`, no system font library). The data are the decimated
+//! time-series rows (`output.interval_s`), so short spikes between rows are
+//! not drawn; the metrics in `summary.json` use every flight-software cycle.
+//!
+//! Verified by the end-to-end tests (files exist, non-empty PNG signature)
+//! and by eye (PNG viewed during development).
+
+use crate::output::{Col, TimeSeries};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+const FONT: &str = "sans-serif";
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES);
+        let _ = plotters::style::register_font("dejavu-sans", FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+/// One line on a panel.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// Colour index into the palette.
+    pub color: usize,
+    /// Samples (t_s, y); non-finite y are skipped.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One panel (a y quantity).
+#[derive(Clone, Debug)]
+pub struct Panel {
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Lines.
+    pub series: Vec<Series>,
+    /// Horizontal reference lines (value, legend), drawn dashed-grey.
+    pub hlines: Vec<(f64, String)>,
+}
+
+/// A whole figure.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    /// File stem, e.g. `fig05_attitude_drift`.
+    pub stem: String,
+    /// Title ("Paper Fig. N — …").
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// Panels, top to bottom (`columns` per row).
+    pub panels: Vec<Panel>,
+    /// Panels per row.
+    pub columns: usize,
+}
+
+const PALETTE: [RGBColor; 5] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+];
+
+fn y_range(p: &Panel) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for s in &p.series {
+        for &(_, y) in &s.points {
+            if y.is_finite() {
+                lo = lo.min(y);
+                hi = hi.max(y);
+            }
+        }
+    }
+    for (v, _) in &p.hlines {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 { 0.06 * span } else { (hi.abs() * 0.1).max(1e-12) };
+    (lo - pad, hi + pad)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    x: (f64, f64),
+    x_label: &str,
+) -> Result<(), String> {
+    let (ylo, yhi) = y_range(p);
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(38)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x.0..x.1, ylo..yhi)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(p.y_label.as_str())
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .y_label_formatter(&|v| format_tick(*v, yhi - ylo))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let grey = RGBColor(120, 120, 120);
+    for (v, label) in &p.hlines {
+        let v = *v;
+        let anno = chart
+            .draw_series(DashedLineSeries::new([(x.0, v), (x.1, v)], 6, 4, grey.stroke_width(1)))
+            .map_err(|e| e.to_string())?;
+        if !label.is_empty() {
+            anno.label(label.as_str()).legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 18, b)], grey));
+        }
+    }
+    for s in &p.series {
+        let c = PALETTE[s.color % PALETTE.len()];
+        let anno = chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied().filter(|(_, y)| y.is_finite()),
+                c.stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?;
+        if !s.label.is_empty() {
+            anno.label(s.label.as_str())
+                .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 18, b)], c.stroke_width(2)));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT, 12))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn format_tick(v: f64, span: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let s = span.abs();
+    if !(1e-3..1e5).contains(&s) {
+        format!("{v:.2e}")
+    } else if s >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        let digits = (2.0 - s.log10().floor()).clamp(0.0, 6.0) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let area = root.titled(&f.title, (FONT, 20)).map_err(|e| e.to_string())?;
+    let cols = f.columns.max(1);
+    let rows = f.panels.len().div_ceil(cols);
+    let cells = area.split_evenly((rows, cols));
+    let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &f.panels {
+        for s in &p.series {
+            if let (Some(a), Some(b)) = (s.points.first(), s.points.last()) {
+                x0 = x0.min(a.0);
+                x1 = x1.max(b.0);
+            }
+        }
+    }
+    if !(x0.is_finite() && x1 > x0) {
+        x0 = 0.0;
+        x1 = 1.0;
+    }
+    for (cell, p) in cells.iter().zip(&f.panels) {
+        draw_panel(cell, p, (x0, x1), &f.x_label)?;
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Pixel size of a figure.
+fn size(f: &Figure) -> (u32, u32) {
+    let cols = f.columns.max(1) as u32;
+    let rows = f.panels.len().div_ceil(f.columns.max(1)) as u32;
+    (if cols > 1 { 1400 } else { 1100 }, 60 + 260 * rows)
+}
+
+/// Render `f` to `<dir>/<stem>.png` and `<dir>/<stem>.svg`.
+pub fn render(f: &Figure, dir: &Path) -> Result<(), String> {
+    register_font();
+    let png = dir.join(format!("{}.png", f.stem));
+    let svg = dir.join(format!("{}.svg", f.stem));
+    let sz = size(f);
+    draw(BitMapBackend::new(&png, sz).into_drawing_area(), f).map_err(|e| format!("{}: {e}", png.display()))?;
+    draw(SVGBackend::new(&svg, sz).into_drawing_area(), f).map_err(|e| format!("{}: {e}", svg.display()))?;
+    Ok(())
+}
+
+/// Context numbers the figures need.
+#[derive(Clone, Copy, Debug)]
+pub struct FigureContext {
+    /// Steady-state window start, s.
+    pub steady_state_start_s: f64,
+    /// Filter in the loop after, s.
+    pub filter_in_loop_after_s: f64,
+    /// Nominal orbit rate ω0, rad/s.
+    pub omega0_rad_s: f64,
+}
+
+fn series(ts: &TimeSeries, c: Col, t_min: f64, scale: f64, offset: f64, label: &str, color: usize) -> Series {
+    let t = Col::T as usize;
+    Series {
+        label: label.to_string(),
+        color,
+        points: ts.rows.iter().filter(|r| r[t] >= t_min).map(|r| (r[t], r[c as usize] * scale + offset)).collect(),
+    }
+}
+
+fn band(v: f64, label: &str) -> Vec<(f64, String)> {
+    vec![(v, label.to_string()), (-v, String::new())]
+}
+
+/// The paper's Figures 5–11 from the time series.
+pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
+    let x_label = "time since epoch (s)".to_string();
+    let ss = ctx.steady_state_start_s;
+    let fil = ctx.filter_in_loop_after_s;
+    let axes = ["roll", "pitch", "yaw"];
+    let xyz = ["x (roll)", "y (pitch)", "z (yaw)"];
+    let mut out = Vec::new();
+
+    // Fig. 5: attitude and drift estimates vs truth.
+    let mut p5 = Vec::new();
+    let att = [(Col::ROLL_TRUE, Col::ROLL_EST), (Col::PITCH_TRUE, Col::PITCH_EST), (Col::YAW_TRUE, Col::YAW_EST)];
+    let dr = [
+        (Col::DRIFT_TRUE_X, Col::DRIFT_EST_X),
+        (Col::DRIFT_TRUE_Y, Col::DRIFT_EST_Y),
+        (Col::DRIFT_TRUE_Z, Col::DRIFT_EST_Z),
+    ];
+    for i in 0..3 {
+        p5.push(Panel {
+            y_label: format!("{} (deg)", axes[i]),
+            series: vec![
+                series(ts, att[i].0, 0.0, 1.0, 0.0, "true", 0),
+                series(ts, att[i].1, 0.0, 1.0, 0.0, "estimate", 1),
+            ],
+            hlines: vec![],
+        });
+        p5.push(Panel {
+            y_label: format!("drift {} (deg/h)", xyz[i]),
+            series: vec![
+                series(ts, dr[i].0, 0.0, 1.0, 0.0, "true", 0),
+                series(ts, dr[i].1, 0.0, 1.0, 0.0, "estimate", 1),
+            ],
+            hlines: vec![],
+        });
+    }
+    out.push(Figure {
+        stem: "fig05_attitude_drift".into(),
+        title: format!("Paper Fig. 5 — attitude and gyro-drift estimates vs truth (filter in loop from {fil:.0} s)"),
+        x_label: x_label.clone(),
+        panels: p5,
+        columns: 2,
+    });
+
+    // Fig. 6: ω0E and ES systematic errors.
+    out.push(Figure {
+        stem: "fig06_orbit_rate_es_systematic".into(),
+        title: "Paper Fig. 6 — pitch orbit-rate variation ω0E and earth-sensor systematic errors".into(),
+        x_label: x_label.clone(),
+        panels: vec![
+            Panel {
+                y_label: "ω0E (deg/s)".into(),
+                series: vec![
+                    series(ts, Col::OR_VAR_TRUE, 0.0, crate::DEG, 0.0, "true h/r² − ω0", 0),
+                    series(ts, Col::OR_VAR_SPS, 0.0, crate::DEG, 0.0, "from SPS", 2),
+                    series(ts, Col::OR_VAR_EST, 0.0, crate::DEG, 0.0, "filter estimate", 1),
+                ],
+                hlines: vec![],
+            },
+            Panel {
+                y_label: "ES roll systematic (deg)".into(),
+                series: vec![
+                    series(ts, Col::ES_ROLL_SYS_TRUE, 0.0, 1.0, 0.0, "true", 0),
+                    series(ts, Col::ES_ROLL_SYS_EST, 0.0, 1.0, 0.0, "estimate", 1),
+                ],
+                hlines: vec![],
+            },
+            Panel {
+                y_label: "ES pitch systematic (deg)".into(),
+                series: vec![
+                    series(ts, Col::ES_PITCH_SYS_TRUE, 0.0, 1.0, 0.0, "true", 0),
+                    series(ts, Col::ES_PITCH_SYS_EST, 0.0, 1.0, 0.0, "estimate", 1),
+                ],
+                hlines: vec![],
+            },
+        ],
+        columns: 1,
+    });
+
+    // Fig. 7: steady-state estimation error.
+    let err = [Col::ROLL_ERR, Col::PITCH_ERR, Col::YAW_ERR];
+    let sig = [Col::SIG_ROLL, Col::SIG_PITCH, Col::SIG_YAW];
+    out.push(Figure {
+        stem: "fig07_estimation_error".into(),
+        title: "Paper Fig. 7 — steady-state attitude estimation error (estimate − truth)".into(),
+        x_label: x_label.clone(),
+        panels: (0..3)
+            .map(|i| Panel {
+                y_label: format!("{} error (deg)", axes[i]),
+                series: vec![
+                    series(ts, err[i], ss, 1.0, 0.0, "error", 0),
+                    series(ts, sig[i], ss, 3.0, 0.0, "filter ±3σ", 3),
+                    series(ts, sig[i], ss, -3.0, 0.0, "", 3),
+                ],
+                hlines: band(0.02, "±0.02° claim"),
+            })
+            .collect(),
+        columns: 1,
+    });
+
+    // Fig. 8: residual drift.
+    let res = [Col::DRIFT_RES_X, Col::DRIFT_RES_Y, Col::DRIFT_RES_Z];
+    out.push(Figure {
+        stem: "fig08_residual_drift".into(),
+        title: "Paper Fig. 8 — residual gyro drift (estimate − truth), steady state".into(),
+        x_label: x_label.clone(),
+        panels: (0..3)
+            .map(|i| Panel {
+                y_label: format!("residual drift {} (deg/h)", xyz[i]),
+                series: vec![series(ts, res[i], ss, 1.0, 0.0, "residual drift", 0)],
+                hlines: band(0.05, "±0.05 deg/h claim"),
+            })
+            .collect(),
+        columns: 1,
+    });
+
+    // Fig. 9: orbit-rate components from SPS.
+    let w0_deg = ctx.omega0_rad_s * crate::DEG;
+    out.push(Figure {
+        stem: "fig09_sps_orbit_rate".into(),
+        title: "Paper Fig. 9 — orbit-rate variations along the orbit axes derived from SPS".into(),
+        x_label: x_label.clone(),
+        panels: vec![
+            Panel {
+                y_label: "ω_x (deg/s)".into(),
+                series: vec![series(ts, Col::SPS_OR_X, 0.0, crate::DEG, 0.0, "SPS", 0)],
+                hlines: vec![],
+            },
+            Panel {
+                y_label: "−ω_y − ω0 (deg/s)".into(),
+                series: vec![
+                    series(ts, Col::SPS_OR_Y, 0.0, -crate::DEG, -w0_deg, "SPS", 0),
+                    series(ts, Col::OR_VAR_TRUE, 0.0, crate::DEG, 0.0, "truth", 1),
+                ],
+                hlines: vec![],
+            },
+            Panel {
+                y_label: "ω_z (deg/s)".into(),
+                series: vec![series(ts, Col::SPS_OR_Z, 0.0, crate::DEG, 0.0, "SPS", 0)],
+                hlines: vec![],
+            },
+        ],
+        columns: 1,
+    });
+
+    // Fig. 10: pointing error with the filter in the loop.
+    let tru = [Col::ROLL_TRUE, Col::PITCH_TRUE, Col::YAW_TRUE];
+    out.push(Figure {
+        stem: "fig10_pointing_error".into(),
+        title: format!("Paper Fig. 10 — pointing error w.r.t. the true orbit frame, filter in the loop (t ≥ {fil:.0} s)"),
+        x_label: x_label.clone(),
+        panels: (0..3)
+            .map(|i| Panel {
+                y_label: format!("{} (deg)", axes[i]),
+                series: vec![series(ts, tru[i], fil, 1.0, 0.0, "pointing error", 0)],
+                hlines: band(0.02, "±0.02°"),
+            })
+            .collect(),
+        columns: 1,
+    });
+
+    // Fig. 11: drift rate.
+    let rate = [Col::RATE_X, Col::RATE_Y, Col::RATE_Z];
+    out.push(Figure {
+        stem: "fig11_drift_rate".into(),
+        title: format!("Paper Fig. 11 — body drift rate w.r.t. the orbit frame, filter in the loop (t ≥ {fil:.0} s)"),
+        x_label,
+        panels: (0..3)
+            .map(|i| Panel {
+                y_label: format!("rate {} (deg/s)", xyz[i]),
+                series: vec![series(ts, rate[i], fil, 1.0, 0.0, "drift rate", 0)],
+                hlines: band(5e-5, "±5e-5 deg/s claim"),
+            })
+            .collect(),
+        columns: 1,
+    });
+    out
+}

@@ -1,0 +1,371 @@
+//! Streaming metrics (SPEC §4): RMS, max |·| and the 99.73rd percentile of
+//! |·| ("3σ") per axis, accumulated at every flight-software cycle of the
+//! steady-state window without storing the samples; filter consistency
+//! (NEES, NIS) against χ² bounds.
+//!
+//! ## Percentile
+//! [`Accumulator`] bins |x| in a log-linear histogram built on the IEEE-754
+//! bit pattern: the binary exponent (2⁻⁴⁰ … 2²⁴ of the input unit) and the top
+//! [`SUB_BITS`] mantissa bits, so each bin spans a relative width of
+//! 2⁻⁹ ≈ 0.2 %. The percentile p is the nearest-rank order statistic
+//! `x_(⌈p n⌉)`; the histogram returns the midpoint of the bin holding that
+//! rank, clamped to the exact running min/max, so its relative error is at
+//! most 2⁻¹⁰ ≈ 0.1 % (values below 2⁻⁴⁰ share bin 0 and are reported as
+//! the exact min when they hold the rank). Memory: 32 768 `u32` = 128 KiB
+//! per accumulator.
+//!
+//! ## Consistency
+//! NEES ε = eᵀP⁻¹e with e the 6-vector of attitude and drift errors and P
+//! the filter's 6×6 covariance (Cholesky; a non-positive-definite P is
+//! counted as `n_singular`); NIS values are the flight software's own
+//! (2 dof each). For each, the fraction of samples inside the two-sided
+//! 95 % χ² interval of a single sample, the mean and the count are reported.
+//! χ² quantiles are tabulated below for 2 and 6 dof (independent oracle:
+//! standard tables, e.g. NIST/SEMATECH e-Handbook §1.3.6.7.4).
+//!
+//! Verified by `crates/sim/tests/metrics.rs` against a brute-force sort of
+//! synthetic data (RMS exact to 1e-12, p99.73 to 0.1 %).
+
+use serde::Serialize;
+
+/// Mantissa bits per octave.
+pub const SUB_BITS: u32 = 9;
+const SUB: usize = 1 << SUB_BITS;
+/// Lowest binary exponent resolved (values below share bin 0).
+const EXP_MIN: i32 = -40;
+/// Highest binary exponent resolved (values above share the last bin).
+const EXP_MAX: i32 = 24;
+const N_OCT: usize = (EXP_MAX - EXP_MIN) as usize;
+/// Number of histogram bins.
+pub const N_BINS: usize = N_OCT * SUB;
+
+/// The percentile quoted as "3σ" (SPEC §4).
+pub const P9973: f64 = 0.9973;
+
+/// Streaming statistics of one scalar: count, RMS, max |·| and a histogram of |·|.
+#[derive(Clone)]
+pub struct Accumulator {
+    n: u64,
+    sum: f64,
+    sum_sq: f64,
+    max_abs: f64,
+    min_abs: f64,
+    n_nonfinite: u64,
+    bins: Box<[u32]>,
+}
+
+impl Default for Accumulator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl std::fmt::Debug for Accumulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Accumulator").field("n", &self.n).field("rms", &self.rms()).field("max", &self.max_abs).finish()
+    }
+}
+
+#[inline]
+fn bin_of(a: f64) -> usize {
+    // a >= 0, finite.
+    let bits = a.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i32 - 1023;
+    if exp < EXP_MIN {
+        return 0;
+    }
+    if exp >= EXP_MAX {
+        return N_BINS - 1;
+    }
+    let sub = ((bits >> (52 - SUB_BITS)) & (SUB as u64 - 1)) as usize;
+    (exp - EXP_MIN) as usize * SUB + sub
+}
+
+/// Lower and upper edge of a bin.
+fn bin_edges(i: usize) -> (f64, f64) {
+    let oct = (i / SUB) as i32 + EXP_MIN;
+    let sub = (i % SUB) as f64;
+    let base = 2f64.powi(oct);
+    (base * (1.0 + sub / SUB as f64), base * (1.0 + (sub + 1.0) / SUB as f64))
+}
+
+impl Accumulator {
+    /// Empty accumulator (allocates its histogram once).
+    pub fn new() -> Self {
+        Accumulator {
+            n: 0,
+            sum: 0.0,
+            sum_sq: 0.0,
+            max_abs: 0.0,
+            min_abs: f64::INFINITY,
+            n_nonfinite: 0,
+            bins: vec![0u32; N_BINS].into_boxed_slice(),
+        }
+    }
+
+    /// Add one sample (no allocation). Non-finite samples are counted apart
+    /// and excluded from the statistics.
+    #[inline]
+    pub fn push(&mut self, x: f64) {
+        if !x.is_finite() {
+            self.n_nonfinite += 1;
+            return;
+        }
+        let a = x.abs();
+        self.n += 1;
+        self.sum += x;
+        self.sum_sq += x * x;
+        if a > self.max_abs {
+            self.max_abs = a;
+        }
+        if a < self.min_abs {
+            self.min_abs = a;
+        }
+        let b = bin_of(a);
+        self.bins[b] = self.bins[b].saturating_add(1);
+    }
+
+    /// Number of finite samples.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+
+    /// Number of non-finite samples rejected.
+    pub fn nonfinite(&self) -> u64 {
+        self.n_nonfinite
+    }
+
+    /// Root mean square (NaN when empty).
+    pub fn rms(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            (self.sum_sq / self.n as f64).sqrt()
+        }
+    }
+
+    /// Mean (NaN when empty).
+    pub fn mean(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.sum / self.n as f64
+        }
+    }
+
+    /// Largest |x| (NaN when empty).
+    pub fn max_abs(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.max_abs
+        }
+    }
+
+    /// Nearest-rank percentile `p` ∈ (0, 1] of |x| (NaN when empty).
+    pub fn percentile_abs(&self, p: f64) -> f64 {
+        if self.n == 0 {
+            return f64::NAN;
+        }
+        let rank = ((p * self.n as f64).ceil() as u64).clamp(1, self.n);
+        let mut cum = 0u64;
+        for (i, &c) in self.bins.iter().enumerate() {
+            cum += c as u64;
+            if cum >= rank {
+                if i == 0 {
+                    return self.min_abs;
+                }
+                let (lo, hi) = bin_edges(i);
+                return (0.5 * (lo + hi)).clamp(self.min_abs, self.max_abs);
+            }
+        }
+        self.max_abs
+    }
+
+    /// The "3σ" value: percentile 99.73 of |x|.
+    pub fn p9973(&self) -> f64 {
+        self.percentile_abs(P9973)
+    }
+
+    /// Summary for output, with every value multiplied by `scale` (unit change).
+    pub fn stats(&self, scale: f64) -> Stats {
+        Stats {
+            n: self.n,
+            rms: self.rms() * scale,
+            max_abs: self.max_abs() * scale,
+            p9973_abs: self.p9973() * scale,
+            mean: self.mean() * scale,
+        }
+    }
+}
+
+/// Output form of an [`Accumulator`].
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Stats {
+    /// Samples.
+    pub n: u64,
+    /// RMS.
+    pub rms: f64,
+    /// max |·|.
+    pub max_abs: f64,
+    /// 99.73rd percentile of |·|.
+    pub p9973_abs: f64,
+    /// Mean (sign included).
+    pub mean: f64,
+}
+
+/// Three accumulators, one per axis (x roll, y pitch, z yaw).
+#[derive(Clone, Debug, Default)]
+pub struct Axes3 {
+    /// Per axis.
+    pub axis: [Accumulator; 3],
+}
+
+impl Axes3 {
+    /// Empty.
+    pub fn new() -> Self {
+        Axes3 { axis: [Accumulator::new(), Accumulator::new(), Accumulator::new()] }
+    }
+    /// Add one 3-vector.
+    #[inline]
+    pub fn push(&mut self, v: [f64; 3]) {
+        for (a, x) in self.axis.iter_mut().zip(v) {
+            a.push(x);
+        }
+    }
+    /// Per-axis stats scaled to the output unit.
+    pub fn stats(&self, scale: f64, unit: &'static str) -> AxesStats {
+        AxesStats {
+            unit,
+            roll_x: self.axis[0].stats(scale),
+            pitch_y: self.axis[1].stats(scale),
+            yaw_z: self.axis[2].stats(scale),
+        }
+    }
+}
+
+/// Output form of [`Axes3`].
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct AxesStats {
+    /// Unit of every number.
+    pub unit: &'static str,
+    /// x (roll).
+    pub roll_x: Stats,
+    /// y (pitch).
+    pub pitch_y: Stats,
+    /// z (yaw).
+    pub yaw_z: Stats,
+}
+
+impl AxesStats {
+    /// Per-axis stats in x, y, z order.
+    pub fn axes(&self) -> [&Stats; 3] {
+        [&self.roll_x, &self.pitch_y, &self.yaw_z]
+    }
+}
+
+/// Two-sided 95 % χ² interval [χ²(0.025), χ²(0.975)] for `dof` degrees of
+/// freedom (tabulated for 1 ..= 6).
+pub fn chi2_95(dof: usize) -> (f64, f64) {
+    match dof {
+        1 => (0.000982, 5.0239),
+        2 => (0.050636, 7.3778),
+        3 => (0.215795, 9.3484),
+        4 => (0.484419, 11.1433),
+        5 => (0.831212, 12.8325),
+        6 => (1.237344, 14.4494),
+        _ => (f64::NAN, f64::NAN),
+    }
+}
+
+/// Streaming consistency statistic (NEES or NIS) against the 95 % χ² interval.
+#[derive(Clone, Copy, Debug)]
+pub struct ChiSquareStat {
+    dof: usize,
+    lo: f64,
+    hi: f64,
+    n: u64,
+    n_inside: u64,
+    n_above: u64,
+    sum: f64,
+    n_invalid: u64,
+}
+
+impl ChiSquareStat {
+    /// For `dof` degrees of freedom.
+    pub fn new(dof: usize) -> Self {
+        let (lo, hi) = chi2_95(dof);
+        ChiSquareStat { dof, lo, hi, n: 0, n_inside: 0, n_above: 0, sum: 0.0, n_invalid: 0 }
+    }
+    /// Add one value; non-finite or negative values are counted as invalid.
+    #[inline]
+    pub fn push(&mut self, v: f64) {
+        if !(v.is_finite() && v >= 0.0) {
+            self.n_invalid += 1;
+            return;
+        }
+        self.n += 1;
+        self.sum += v;
+        if v >= self.lo && v <= self.hi {
+            self.n_inside += 1;
+        } else if v > self.hi {
+            self.n_above += 1;
+        }
+    }
+    /// Count an invalid sample (e.g. a singular covariance).
+    pub fn push_invalid(&mut self) {
+        self.n_invalid += 1;
+    }
+    /// Output form.
+    pub fn summary(&self) -> ChiSquareSummary {
+        let n = self.n as f64;
+        ChiSquareSummary {
+            dof: self.dof,
+            n: self.n,
+            mean: if self.n > 0 { self.sum / n } else { f64::NAN },
+            expected_mean: self.dof as f64,
+            bound_lo: self.lo,
+            bound_hi: self.hi,
+            fraction_inside: if self.n > 0 { self.n_inside as f64 / n } else { f64::NAN },
+            fraction_above: if self.n > 0 { self.n_above as f64 / n } else { f64::NAN },
+            expected_fraction_inside: 0.95,
+            n_invalid: self.n_invalid,
+        }
+    }
+}
+
+/// Output form of [`ChiSquareStat`].
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ChiSquareSummary {
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// Samples.
+    pub n: u64,
+    /// Mean value.
+    pub mean: f64,
+    /// Expected mean (= dof) for a consistent filter.
+    pub expected_mean: f64,
+    /// χ²(0.025).
+    pub bound_lo: f64,
+    /// χ²(0.975).
+    pub bound_hi: f64,
+    /// Fraction of samples in [lo, hi].
+    pub fraction_inside: f64,
+    /// Fraction above hi (filter over-confident when ≫ 0.025).
+    pub fraction_above: f64,
+    /// 0.95.
+    pub expected_fraction_inside: f64,
+    /// Samples that could not be evaluated (singular covariance, NaN).
+    pub n_invalid: u64,
+}
+
+/// NEES ε = eᵀP⁻¹e for a 6-vector and a 6×6 covariance (Cholesky, no
+/// allocation). `None` when P is not positive definite.
+pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
+    let m = nalgebra::Matrix6::from_fn(|i, j| p[i][j]);
+    let m = 0.5 * (m + m.transpose());
+    let chol = nalgebra::Cholesky::new(m)?;
+    let v = nalgebra::Vector6::from_column_slice(e);
+    let y = chol.l().solve_lower_triangular(&v)?;
+    Some(y.norm_squared())
+}

@@ -1,0 +1,511 @@
+//! The scenario runner: an event scheduler on integer nanoseconds that holds
+//! the truth world, the sensor models and the flight software together.
+//!
+//! ## Loop
+//! Rate groups (period, ns): gyro = flight-software cycle, earth sensor, sun
+//! sensor, SPS, time-series logging. The k-th event of a group is at
+//! `k · period` exactly (no accumulated rounding). The next event time is
+//! the minimum over the groups; at each event time, in this order:
+//! 1. `world.advance_to(t, &latched_command)`, snapshot;
+//! 2. each due sensor samples the snapshot and enqueues its bus message with
+//!    `deliver_at = t + latency` (SPS latency from the scenario; others 0);
+//! 3. at a gyro tick: the gyro packet for the interval ending at t and every
+//!    message delivered by t (the latest of each kind; `None` when none
+//!    arrived since the previous cycle) plus the wheel tachometers go to
+//!    `FlightSoftware::step`; the wheel command is latched (zero-order hold)
+//!    until the next cycle; the metrics of that cycle are accumulated;
+//! 4. at a log tick a time-series row is recorded (after the cycle when both
+//!    fall on the same instant).
+//!
+//! The first gyro tick (t = 0) only latches the gyro's reference attitude;
+//! the first flight-software cycle is at one gyro period.
+//!
+//! The flight software sees bus messages only; truth is read for metrics,
+//! events and logs. The wheel tachometer is ideal (truth momenta), a
+//! documented simplification.
+//!
+//! ## Metrics (SPEC §4), every flight-software cycle with t ≥ steady-state start
+//! * estimation error `e = rotvec(q_true_body_from_orbit · q_est_body_from_orbit⁻¹)`
+//!   (the rotation from the estimated to the true body, body axes; ≈ est − true),
+//!   with `q_est_body_from_orbit` from the telemetry's roll/pitch/yaw estimate;
+//! * residual drift = telemetry drift estimate − (true drift − uplinked compensation);
+//! * pointing error = true roll/pitch/yaw w.r.t. the true orbit frame;
+//! * drift rate = true body rate w.r.t. the true orbit frame;
+//! * NEES of [e, residual drift] against `telemetry.cov_att_drift`, evaluated
+//!   every [`NEES_DECIMATION`]-th cycle (consecutive cycles are almost
+//!   perfectly correlated; this keeps the loop cheap);
+//! * NIS of each applied ES / DSS update (telemetry);
+//! * ω0E vs the SPS-derived pitch-rate variation `−ω_y,SPS − ω0` and vs the
+//!   truth `h/r² − ω0`.
+//!
+//! No allocation per step: the time series is preallocated; the event list
+//! grows amortised (rare events).
+//!
+//! Verified by `crates/sim/tests/end_to_end.rs` (short scenario metric
+//! bounds, determinism).
+
+use crate::metrics::{nees6, Accumulator, Axes3, ChiSquareStat};
+use crate::output::{Col, Event, EventKind, Row, TimeSeries, N_COLS};
+use crate::scenario::Scenario;
+use crate::DEG;
+use nadir_fsw::{FlightSoftware, Mode, OrbitSource, Telemetry};
+use nadir_geometry::consts::S_PER_H;
+use nadir_geometry::{q_body_from_orbit_from_angles, rotvec, Vec3};
+use nadir_interfaces::{EarthSensorOutput, FswInputs, SpsFix, SunSensorAngles, WheelCommand, WheelTach};
+use nadir_truth::rng::RngStreams;
+use nadir_truth::sensors::earth_sensor::{EarthSensor, EarthSensorModel, ParametricEarthSensor};
+use nadir_truth::sensors::gyro::Gyro;
+use nadir_truth::sensors::sps::Sps;
+use nadir_truth::sensors::sun_sensor::SunSensor;
+use nadir_truth::world::World;
+use nadir_truth::TruthSnapshot;
+use std::time::Instant;
+
+/// NEES is evaluated every this many flight-software cycles.
+pub const NEES_DECIMATION: u64 = 8;
+
+/// Runner errors (construction only; the loop itself cannot fail).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A model rejected its configuration (should have been caught by the scenario).
+    #[error("model configuration rejected: {0}")]
+    Config(String),
+}
+
+/// Streaming metrics of one run.
+#[derive(Clone, Debug)]
+pub struct RunMetrics {
+    /// Estimation error, rad.
+    pub estimation_error: Axes3,
+    /// Residual drift, rad/s.
+    pub residual_drift: Axes3,
+    /// Pointing error, rad.
+    pub pointing: Axes3,
+    /// Drift rate (body w.r.t. orbit), rad/s.
+    pub drift_rate: Axes3,
+    /// NEES (6 dof).
+    pub nees: ChiSquareStat,
+    /// ES NIS (2 dof).
+    pub es_nis: ChiSquareStat,
+    /// DSS NIS (2 dof).
+    pub dss_nis: ChiSquareStat,
+    /// ω0E estimate − SPS-derived variation, rad/s.
+    pub omega0e_minus_sps: Accumulator,
+    /// ω0E estimate − truth variation, rad/s.
+    pub omega0e_minus_truth: Accumulator,
+    /// SPS-derived variation itself, rad/s.
+    pub omega0e_sps: Accumulator,
+    /// Truth variation itself, rad/s.
+    pub omega0e_truth: Accumulator,
+    /// Flight-software cycles run.
+    pub n_cycles: u64,
+    /// Cycles in the steady-state window.
+    pub n_cycles_steady: u64,
+    /// ES updates applied / gated, DSS updates applied / gated (final telemetry counters).
+    pub es_updates: u32,
+    /// ES samples gated.
+    pub es_gated: u32,
+    /// DSS updates.
+    pub dss_updates: u32,
+    /// DSS samples gated.
+    pub dss_gated: u32,
+    /// Cycles with a covariance repair.
+    pub covariance_resets: u64,
+}
+
+impl RunMetrics {
+    fn new() -> Self {
+        RunMetrics {
+            estimation_error: Axes3::new(),
+            residual_drift: Axes3::new(),
+            pointing: Axes3::new(),
+            drift_rate: Axes3::new(),
+            nees: ChiSquareStat::new(6),
+            es_nis: ChiSquareStat::new(2),
+            dss_nis: ChiSquareStat::new(2),
+            omega0e_minus_sps: Accumulator::new(),
+            omega0e_minus_truth: Accumulator::new(),
+            omega0e_sps: Accumulator::new(),
+            omega0e_truth: Accumulator::new(),
+            n_cycles: 0,
+            n_cycles_steady: 0,
+            es_updates: 0,
+            es_gated: 0,
+            dss_updates: 0,
+            dss_gated: 0,
+            covariance_resets: 0,
+        }
+    }
+}
+
+/// What a run produces.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// Metrics.
+    pub metrics: RunMetrics,
+    /// Time series (empty when not recorded).
+    pub timeseries: TimeSeries,
+    /// Events.
+    pub events: Vec<Event>,
+    /// Wall time of the simulation loop, s.
+    pub wall_time_s: f64,
+    /// Final telemetry.
+    pub final_telemetry: Telemetry,
+}
+
+/// A message waiting for delivery (fixed capacity, no allocation).
+struct Pending<T: Copy, const N: usize> {
+    buf: [(i64, T); N],
+    len: usize,
+}
+
+impl<T: Copy + Default, const N: usize> Pending<T, N> {
+    fn new() -> Self {
+        Pending { buf: [(0, T::default()); N], len: 0 }
+    }
+    fn push(&mut self, deliver_at: i64, m: T) {
+        if self.len == N {
+            // Oldest is dropped (cannot happen with latency < one period · N).
+            self.buf.copy_within(1.., 0);
+            self.len -= 1;
+        }
+        self.buf[self.len] = (deliver_at, m);
+        self.len += 1;
+    }
+    /// The latest message delivered by `t` (older delivered ones are discarded).
+    fn take_delivered(&mut self, t: i64) -> Option<T> {
+        let mut latest = None;
+        let mut keep = 0;
+        for i in 0..self.len {
+            let (d, m) = self.buf[i];
+            if d <= t {
+                latest = Some(m);
+            } else {
+                self.buf[keep] = (d, m);
+                keep += 1;
+            }
+        }
+        self.len = keep;
+        latest
+    }
+}
+
+#[derive(Clone, Copy)]
+struct EsMsg(EarthSensorOutput);
+impl Default for EsMsg {
+    fn default() -> Self {
+        EsMsg(EarthSensorOutput::Angles(Default::default()))
+    }
+}
+
+fn arr(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Truth pitch orbit-rate variation h/r² − ω0, rad/s.
+fn orbit_rate_var_true(s: &TruthSnapshot, omega0: f64) -> f64 {
+    let r = s.r_eci_m.norm();
+    s.r_eci_m.cross(&s.v_eci_m_s).norm() / (r * r) - omega0
+}
+
+/// Estimation error (rad, body axes, ≈ est − true) from the truth and the telemetry.
+#[inline]
+pub fn estimation_error(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> Vec3 {
+    let q_true_bo = snap.q_body_from_orbit();
+    let q_est_bo = q_body_from_orbit_from_angles(&Vec3::from(*att_est_rad));
+    rotvec(&(q_true_bo * q_est_bo.inverse()))
+}
+
+/// Run a scenario. `record` keeps the time series and events; `progress` is
+/// called now and then with the simulation time reached (ns).
+pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Result<RunResult, RunError> {
+    let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
+    let mut world = World::new(&scn.world).map_err(|e| cfg_err(&e))?;
+    let streams = RngStreams::new(scn.seed);
+    let mut gyro = Gyro::new(scn.gyro, &streams).map_err(|e| cfg_err(&e))?;
+    let mut es = EarthSensor::Parametric(
+        ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams).map_err(|e| cfg_err(&e))?,
+    );
+    let mut dss = SunSensor::new(scn.sun_sensor, &streams).map_err(|e| cfg_err(&e))?;
+    let mut sps = Sps::new(scn.sps.clone(), &streams).map_err(|e| cfg_err(&e))?;
+    let mut fsw = FlightSoftware::new(scn.fsw).map_err(|e| cfg_err(&e))?;
+
+    let omega0 = scn.orbit.omega0_rad_s();
+    let drift_comp = Vec3::from(scn.fsw.gyro.drift_comp_rad_s);
+    let end = scn.duration_ns;
+    let ss_start = scn.steady_state_start_ns;
+    let p_gyro = scn.gyro.period_ns;
+    let p_es = scn.earth_sensor.period_ns;
+    let p_dss = scn.sun_sensor.period_ns;
+    let p_sps = scn.sps.period_ns;
+    let p_log = scn.output_interval_ns;
+    let sps_latency = scn.sps.latency_ns;
+    let (mut k_gyro, mut k_es, mut k_dss, mut k_sps, mut k_log) = (0i64, 0i64, 0i64, 0i64, 0i64);
+
+    let n_rows = if record { (end / p_log + 2) as usize } else { 0 };
+    let mut ts = TimeSeries::with_capacity(n_rows, scn.wheels.count);
+    let mut events: Vec<Event> = Vec::with_capacity(if record { 16_384 } else { 0 });
+    let mut m = RunMetrics::new();
+
+    let mut q_es: Pending<EsMsg, 4> = Pending::new();
+    let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
+    let mut q_sps: Pending<SpsFix, 64> = Pending::new();
+    let mut cmd = WheelCommand::default();
+    let mut tel = Telemetry::default();
+    let mut last_es: Option<EarthSensorOutput> = None;
+    let mut prev_eclipse = world.snapshot().in_eclipse();
+    let mut prev_outage = false;
+    let mut prev_mode = Mode::DirectSensor;
+    let mut have_tel = false;
+
+    let t_wall = Instant::now();
+    loop {
+        let next_gyro = k_gyro * p_gyro;
+        let next_es = k_es * p_es;
+        let next_dss = k_dss * p_dss;
+        let next_sps = k_sps * p_sps;
+        let next_log = k_log * p_log;
+        let t = next_gyro.min(next_es).min(next_dss).min(next_sps).min(next_log);
+        if t > end {
+            break;
+        }
+        world.advance_to(t, &cmd);
+        let snap = world.snapshot();
+
+        if t == next_es {
+            let msg = es.sample(&snap);
+            q_es.push(t, EsMsg(msg));
+            k_es += 1;
+        }
+        if t == next_dss {
+            q_dss.push(t, dss.sample(&snap));
+            k_dss += 1;
+        }
+        if t == next_sps {
+            q_sps.push(t + sps_latency, sps.sample(&snap));
+            k_sps += 1;
+        }
+
+        if t == next_gyro {
+            if k_gyro == 0 {
+                gyro.reset(&snap);
+            } else {
+                let pkt = gyro.sample(&snap);
+                let es_msg = q_es.take_delivered(t).map(|e| e.0);
+                if es_msg.is_some() {
+                    last_es = es_msg;
+                }
+                let inputs = FswInputs {
+                    t_ns: t,
+                    gyro: Some(pkt),
+                    earth_sensor: es_msg,
+                    sun_sensor: q_dss.take_delivered(t),
+                    sps: q_sps.take_delivered(t),
+                    wheels: Some(WheelTach { t_ns: t, h_nms: snap.wheel_h_nms }),
+                };
+                let out = fsw.step(&inputs);
+                cmd = out.wheel_command;
+                tel = out.telemetry;
+                have_tel = true;
+                m.n_cycles += 1;
+                if tel.covariance_reset {
+                    m.covariance_resets += 1;
+                }
+
+                if t >= ss_start {
+                    m.n_cycles_steady += 1;
+                    let e = estimation_error(&snap, &tel.att_est_rad);
+                    let true_drift = gyro.true_drift_rate_body_rad_s() - drift_comp;
+                    let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
+                    m.estimation_error.push(arr(&e));
+                    m.residual_drift.push(arr(&res));
+                    m.pointing.push(arr(&snap.attitude_angles_rad()));
+                    m.drift_rate.push(arr(&snap.omega_body_wrt_orbit_rad_s()));
+                    if m.n_cycles_steady % NEES_DECIMATION == 0 {
+                        match nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
+                            Some(v) => m.nees.push(v),
+                            None => m.nees.push_invalid(),
+                        }
+                    }
+                    if tel.es_updated {
+                        m.es_nis.push(tel.es_nis);
+                    }
+                    if tel.dss_updated {
+                        m.dss_nis.push(tel.dss_nis);
+                    }
+                    let var_true = orbit_rate_var_true(&snap, omega0);
+                    m.omega0e_truth.push(var_true);
+                    m.omega0e_minus_truth.push(tel.omega0e_est_rad_s - var_true);
+                    if tel.orbit_source == OrbitSource::Sps {
+                        let var_sps = -tel.sps_orbit_rate_rad_s[1] - omega0;
+                        m.omega0e_sps.push(var_sps);
+                        m.omega0e_minus_sps.push(tel.omega0e_est_rad_s - var_sps);
+                    }
+                }
+
+                if record {
+                    let mut ev = |kind: EventKind, value: f64| events.push(Event { t_ns: t, kind, value });
+                    if tel.mode != prev_mode {
+                        ev(EventKind::ModeChange, tel.mode.code() as f64);
+                        prev_mode = tel.mode;
+                    }
+                    if tel.dss_updated {
+                        ev(EventKind::DssUpdate, tel.dss_nis);
+                    }
+                    if tel.es_gated {
+                        ev(EventKind::EsGated, tel.es_nis);
+                    }
+                    if tel.dss_gated {
+                        ev(EventKind::DssGated, tel.dss_nis);
+                    }
+                    if tel.covariance_reset {
+                        ev(EventKind::CovarianceReset, f64::NAN);
+                    }
+                    let ecl = snap.in_eclipse();
+                    if ecl != prev_eclipse {
+                        ev(if ecl { EventKind::EclipseEntry } else { EventKind::EclipseExit }, snap.sun_visible_fraction);
+                        prev_eclipse = ecl;
+                    }
+                    let outage = sps.in_outage(t);
+                    if outage != prev_outage {
+                        ev(if outage { EventKind::SpsOutageStart } else { EventKind::SpsOutageEnd }, f64::NAN);
+                        prev_outage = outage;
+                    }
+                }
+                if k_gyro & 0x3fff == 0 {
+                    progress(t);
+                }
+            }
+            k_gyro += 1;
+        }
+
+        if t == next_log {
+            if record {
+                let (lat, lon) = world.geodetic_lat_lon_rad();
+                let row = fill_row(&snap, &tel, have_tel, last_es.as_ref(), &es, &gyro, drift_comp, omega0, (lat, lon));
+                if ts.rows.len() < ts.rows.capacity() {
+                    ts.rows.push(row);
+                }
+            }
+            k_log += 1;
+        }
+    }
+    let wall_time_s = t_wall.elapsed().as_secs_f64();
+    progress(end);
+    m.es_updates = tel.n_es_updates;
+    m.es_gated = tel.n_es_gated;
+    m.dss_updates = tel.n_dss_updates;
+    m.dss_gated = tel.n_dss_gated;
+    Ok(RunResult { metrics: m, timeseries: ts, events, wall_time_s, final_telemetry: tel })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fill_row(
+    snap: &TruthSnapshot,
+    tel: &Telemetry,
+    have_tel: bool,
+    last_es: Option<&EarthSensorOutput>,
+    es: &EarthSensor,
+    gyro: &Gyro,
+    drift_comp: Vec3,
+    omega0: f64,
+    (lat, lon): (f64, f64),
+) -> Row {
+    let mut r: Row = [f64::NAN; N_COLS];
+    let mut set = |c: Col, v: f64| r[c as usize] = v;
+    let dph = DEG * S_PER_H;
+    set(Col::T, snap.t_ns as f64 * 1e-9);
+    set(Col::MODE, tel.mode.code() as f64);
+    set(Col::R_X, snap.r_eci_m.x);
+    set(Col::R_Y, snap.r_eci_m.y);
+    set(Col::R_Z, snap.r_eci_m.z);
+    set(Col::V_X, snap.v_eci_m_s.x);
+    set(Col::V_Y, snap.v_eci_m_s.y);
+    set(Col::V_Z, snap.v_eci_m_s.z);
+    set(Col::SUN_X, snap.sun_dir_eci.x);
+    set(Col::SUN_Y, snap.sun_dir_eci.y);
+    set(Col::SUN_Z, snap.sun_dir_eci.z);
+    set(Col::ECLIPSE, if snap.in_eclipse() { 1.0 } else { 0.0 });
+    set(Col::LAT, lat * DEG);
+    set(Col::LON, lon * DEG);
+    let att = snap.attitude_angles_rad();
+    set(Col::ROLL_TRUE, att.x * DEG);
+    set(Col::PITCH_TRUE, att.y * DEG);
+    set(Col::YAW_TRUE, att.z * DEG);
+    let rate = snap.omega_body_wrt_orbit_rad_s();
+    set(Col::RATE_X, rate.x * DEG);
+    set(Col::RATE_Y, rate.y * DEG);
+    set(Col::RATE_Z, rate.z * DEG);
+    let true_drift = gyro.true_drift_rate_body_rad_s() - drift_comp;
+    set(Col::DRIFT_TRUE_X, true_drift.x * dph);
+    set(Col::DRIFT_TRUE_Y, true_drift.y * dph);
+    set(Col::DRIFT_TRUE_Z, true_drift.z * dph);
+    let sys = es.systematic_error_rad(snap.t_ns);
+    set(Col::ES_ROLL_SYS_TRUE, sys[0] * DEG);
+    set(Col::ES_PITCH_SYS_TRUE, sys[1] * DEG);
+    if let Some(EarthSensorOutput::Angles(a)) = last_es {
+        if a.valid {
+            set(Col::ES_ROLL_MEAS, a.roll_rad * DEG);
+            set(Col::ES_PITCH_MEAS, a.pitch_rad * DEG);
+        }
+    }
+    set(Col::OR_VAR_TRUE, orbit_rate_var_true(snap, omega0));
+    for (k, c) in [Col::WHEEL_H_X, Col::WHEEL_H_Y, Col::WHEEL_H_Z, Col::WHEEL_H_S].into_iter().enumerate() {
+        if k < snap.n_wheels {
+            set(c, snap.wheel_h_nms[k]);
+        }
+    }
+    if have_tel {
+        set(Col::ROLL_EST, tel.att_est_rad[0] * DEG);
+        set(Col::PITCH_EST, tel.att_est_rad[1] * DEG);
+        set(Col::YAW_EST, tel.att_est_rad[2] * DEG);
+        let e = estimation_error(snap, &tel.att_est_rad);
+        set(Col::ROLL_ERR, e.x * DEG);
+        set(Col::PITCH_ERR, e.y * DEG);
+        set(Col::YAW_ERR, e.z * DEG);
+        let d = Vec3::from(tel.drift_est_rad_s);
+        set(Col::DRIFT_EST_X, d.x * dph);
+        set(Col::DRIFT_EST_Y, d.y * dph);
+        set(Col::DRIFT_EST_Z, d.z * dph);
+        let res = d - true_drift;
+        set(Col::DRIFT_RES_X, res.x * dph);
+        set(Col::DRIFT_RES_Y, res.y * dph);
+        set(Col::DRIFT_RES_Z, res.z * dph);
+        set(Col::ES_ROLL_SYS_EST, tel.es_sys_est_rad[0] * DEG);
+        set(Col::ES_PITCH_SYS_EST, tel.es_sys_est_rad[1] * DEG);
+        set(Col::OR_VAR_EST, tel.omega0e_est_rad_s);
+        if tel.orbit_source != OrbitSource::None {
+            set(Col::SPS_OR_X, tel.sps_orbit_rate_rad_s[0]);
+            set(Col::SPS_OR_Y, tel.sps_orbit_rate_rad_s[1]);
+            set(Col::SPS_OR_Z, tel.sps_orbit_rate_rad_s[2]);
+            if tel.orbit_source == OrbitSource::Sps {
+                set(Col::OR_VAR_SPS, -tel.sps_orbit_rate_rad_s[1] - omega0);
+            }
+        }
+        if let Some(v) = nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
+            set(Col::NEES, v);
+        }
+        set(Col::ES_NIS, tel.es_nis);
+        set(Col::DSS_NIS, tel.dss_nis);
+        let s = &tel.sigma;
+        let scale = [DEG, DEG, DEG, dph, dph, dph, 1.0, 1.0, DEG, DEG, DEG, DEG];
+        let cols = [
+            Col::SIG_ROLL,
+            Col::SIG_PITCH,
+            Col::SIG_YAW,
+            Col::SIG_DRIFT_X,
+            Col::SIG_DRIFT_Y,
+            Col::SIG_DRIFT_Z,
+            Col::SIG_W0E,
+            Col::SIG_W0E_DOT,
+            Col::SIG_ES_ROLL,
+            Col::SIG_ES_ROLL_DOT,
+            Col::SIG_ES_PITCH,
+            Col::SIG_ES_PITCH_DOT,
+        ];
+        for i in 0..12 {
+            set(cols[i], s[i] * scale[i]);
+        }
+    }
+    r
+}

@@ -1,0 +1,1075 @@
+//! Scenario files: TOML in datasheet units → validated SI [`Scenario`].
+//!
+//! Two stages (SPEC §3 / aesthetics §4.6):
+//! 1. [`ScenarioFile`] mirrors the file (serde, `deny_unknown_fields` on every
+//!    table, the unit in every key). A user file is deep-merged over the
+//!    built-in [`PAPER_TOML`] (keys it leaves out keep the paper's values),
+//!    then `--set key.path=value` overrides are applied to the merged
+//!    `toml::Value`, then the value is typed with `serde_path_to_error`, so a
+//!    type error or an unknown key names its dotted key path.
+//! 2. [`Scenario::from_file`] converts to SI (radians, metres, seconds,
+//!    integer nanoseconds) and range-checks every number; a bad value gives
+//!    [`ScenarioError::Range`] with the key path, the value and the allowed
+//!    range.
+//!
+//! Nothing here touches the filesystem except [`load`], which reads the file
+//! and names it in errors.
+//!
+//! Verified by `crates/sim/tests/scenario.rs` (malformed TOML, unknown key,
+//! wrong type, out-of-range value, `--set` overrides, paper defaults).
+
+use nadir_geometry::consts::{NS_PER_S, RAD_PER_DEG, S_PER_H};
+use nadir_fsw::FswParams;
+use nadir_truth::sensors::earth_sensor::{EarthSensorConfig, EsGlitch, EsSystematic};
+use nadir_truth::sensors::gyro::{GaussMarkovBias, GyroConfig, GyroRandomDrift, SensorConfigError};
+use nadir_truth::sensors::sps::SpsConfig;
+use nadir_truth::sensors::sun_sensor::{mount_from_boresight, DssConfig, FovShape};
+use nadir_truth::dynamics::{Disturbances, Inertia, SpacecraftConfig, WheelConfig, WheelLayout};
+use nadir_truth::eclipse::ShadowModel;
+use nadir_truth::orbit::{Elements, ForceModel};
+use nadir_truth::world::{World, WorldConfig};
+use nadir_truth::Vec3;
+use serde::Deserialize;
+use std::path::Path;
+
+/// The paper's scenario (Table 1 read as SPEC §2), embedded.
+pub const PAPER_TOML: &str = include_str!("../../../scenarios/paper.toml");
+
+/// Errors raised while reading, overriding, typing or validating a scenario.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario file `{path}`: {message}")]
+    Io {
+        /// File path.
+        path: String,
+        /// OS error text.
+        message: String,
+    },
+    /// The text is not valid TOML.
+    #[error("scenario `{source_name}` is not valid TOML: {message}")]
+    Syntax {
+        /// File name (or `--set`).
+        source_name: String,
+        /// Parser message with line and column.
+        message: String,
+    },
+    /// A key is unknown or its value has the wrong type.
+    #[error("scenario key `{key}`: {message}")]
+    Type {
+        /// Dotted key path.
+        key: String,
+        /// What was wrong.
+        message: String,
+    },
+    /// A value is outside its allowed range.
+    #[error("scenario key `{key}` = {value} is out of range (allowed: {allowed})")]
+    Range {
+        /// Dotted key path.
+        key: String,
+        /// The rejected value as written.
+        value: String,
+        /// The allowed range in words.
+        allowed: String,
+    },
+    /// A `--set` argument is malformed.
+    #[error("--set `{arg}`: {message}")]
+    Override {
+        /// The argument as given.
+        arg: String,
+        /// What was wrong.
+        message: String,
+    },
+}
+
+impl ScenarioError {
+    /// The dotted key path the error is about, when there is one.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ScenarioError::Type { key, .. } | ScenarioError::Range { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Stage 1: the file as written.
+// ---------------------------------------------------------------------------
+
+/// The scenario file as written (datasheet units).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Master seed.
+    pub seed: u64,
+    /// `[duration]`.
+    pub duration: DurationFile,
+    /// `[output]`.
+    pub output: OutputFile,
+    /// `[epoch]`.
+    pub epoch: EpochFile,
+    /// `[orbit]`.
+    pub orbit: OrbitFile,
+    /// `[spacecraft]`.
+    pub spacecraft: SpacecraftFile,
+    /// `[wheels]`.
+    pub wheels: WheelsFile,
+    /// `[gyro]`.
+    pub gyro: GyroFile,
+    /// `[earth_sensor]`.
+    pub earth_sensor: EarthSensorFile,
+    /// `[sun_sensor]`.
+    pub sun_sensor: SunSensorFile,
+    /// `[sps]`.
+    pub sps: SpsFile,
+    /// `[uplink]`.
+    pub uplink: UplinkFile,
+    /// `[filter]`.
+    pub filter: FilterFile,
+    /// `[control]`.
+    pub control: ControlFile,
+}
+
+/// `[duration]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DurationFile {
+    /// Duration in nodal orbits.
+    pub orbits: f64,
+}
+
+/// `[output]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputFile {
+    /// Time-series row interval, s.
+    pub interval_s: f64,
+    /// Start of the steady-state metric window, s.
+    pub steady_state_start_s: f64,
+}
+
+/// `[epoch]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpochFile {
+    /// ISO 8601 UTC, e.g. `2002-01-01T03:50:00`.
+    pub utc: String,
+}
+
+/// `[orbit]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitFile {
+    /// Semi-major axis, km.
+    pub semi_major_axis_km: f64,
+    /// Eccentricity.
+    pub eccentricity: f64,
+    /// Inclination, deg.
+    pub inclination_deg: f64,
+    /// Right ascension of the ascending node, deg.
+    pub raan_deg: f64,
+    /// Argument of perigee, deg.
+    pub arg_perigee_deg: f64,
+    /// Mean anomaly, deg.
+    pub mean_anomaly_deg: f64,
+    /// Nodal period, s.
+    pub nodal_period_s: f64,
+    /// Force model.
+    pub force_model: ForceModelKind,
+    /// Earth-shadow model.
+    pub eclipse_model: EclipseModelKind,
+}
+
+/// Earth-shadow model.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EclipseModelKind {
+    /// Umbra and penumbra cones.
+    Conical,
+    /// Cylinder of Earth radius.
+    Cylindrical,
+    /// Never eclipsed.
+    None,
+}
+
+/// Orbit force model.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceModelKind {
+    /// Point-mass Earth.
+    TwoBody,
+    /// Point mass + J2.
+    J2,
+}
+
+/// `[spacecraft]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpacecraftFile {
+    /// Principal inertia (roll x, pitch y, yaw z), kg m².
+    pub inertia_kg_m2: [f64; 3],
+    /// Initial roll, pitch, yaw w.r.t. the orbit frame, deg.
+    pub initial_attitude_deg: [f64; 3],
+    /// Initial body rate w.r.t. the orbit frame, deg/s.
+    pub initial_rate_deg_s: [f64; 3],
+    /// Gravity-gradient torque on.
+    pub gravity_gradient: bool,
+}
+
+/// `[wheels]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelsFile {
+    /// Number of wheels: 3 (body axes) or 4 (pyramid).
+    pub count: u32,
+    /// Elevation of the pyramid spin axes above the body x–y plane, deg (4 wheels).
+    pub pyramid_elevation_deg: f64,
+    /// Momentum limit per wheel, N m s.
+    pub h_max_nms: f64,
+    /// Torque limit per wheel, N m.
+    pub torque_max_nm: f64,
+    /// Initial momentum per wheel, N m s.
+    pub initial_h_nms: Vec<f64>,
+}
+
+/// Gyro random-drift model family.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GyroModelKind {
+    /// Fixed drift + white rate noise (the paper).
+    White,
+    /// ARW + rate random walk (+ optional Gauss–Markov bias).
+    Farrenkopf,
+}
+
+/// `[gyro]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GyroFile {
+    /// Sync interval, ms.
+    pub period_ms: f64,
+    /// Random-drift model.
+    pub random_drift_model: GyroModelKind,
+    /// Fixed drift (x, y, z), deg/h.
+    pub fixed_drift_deg_h: [f64; 3],
+    /// White rate noise 3σ per sample, deg/h.
+    pub random_drift_deg_h_3sigma: f64,
+    /// Angle random walk, deg/√h.
+    pub arw_deg_sqrt_h: f64,
+    /// Rate random walk, deg/h/√h.
+    pub rrw_deg_h_sqrt_h: f64,
+    /// Gauss–Markov bias stationary σ, deg/h (0 = none).
+    pub bias_gm_sigma_deg_h: f64,
+    /// Gauss–Markov correlation time, h.
+    pub bias_gm_tau_h: f64,
+    /// Angle per count, deg.
+    pub quantization_deg: f64,
+    /// Scale-factor error per channel, ppm.
+    pub scale_factor_ppm: [f64; 3],
+    /// Misalignments [kU1, kU2, kU3, kL1, kL2, kL3], µrad.
+    pub misalignment_urad: [f64; 6],
+    /// Saturation rate, deg/s.
+    pub max_rate_deg_s: f64,
+}
+
+/// Earth-sensor model family.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EarthSensorModelKind {
+    /// The paper's sinusoidal systematic errors + white noise.
+    Parametric,
+}
+
+/// `[earth_sensor.roll]` / `[earth_sensor.pitch]`: systematic error of one axis.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EsAxisFile {
+    /// 2ω0 amplitude, deg.
+    pub amp_2w0_deg: f64,
+    /// 2ω0 phase, deg.
+    pub phase_2w0_deg: f64,
+    /// 1ω0 amplitude, deg.
+    pub amp_1w0_deg: f64,
+    /// 1ω0 phase, deg.
+    pub phase_1w0_deg: f64,
+    /// Constant bias, deg.
+    pub bias_deg: f64,
+}
+
+/// One `[[earth_sensor.glitches]]` entry.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EsGlitchFile {
+    /// Start, s.
+    pub t_start_s: f64,
+    /// End, s.
+    pub t_end_s: f64,
+    /// Offset [roll, pitch], deg.
+    pub offset_deg: [f64; 2],
+    /// Flag the samples invalid.
+    #[serde(default)]
+    pub invalidate: bool,
+}
+
+/// `[earth_sensor]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EarthSensorFile {
+    /// Model family.
+    pub model: EarthSensorModelKind,
+    /// Output rate, Hz.
+    pub rate_hz: f64,
+    /// White noise 3σ per axis, deg.
+    pub noise_deg_3sigma: f64,
+    /// Lock range, deg.
+    pub lock_range_deg: f64,
+    /// Roll systematic error.
+    pub roll: EsAxisFile,
+    /// Pitch systematic error.
+    pub pitch: EsAxisFile,
+    /// Scheduled glitches.
+    pub glitches: Vec<EsGlitchFile>,
+}
+
+/// Sun-sensor FOV shape.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FovShapeKind {
+    /// Square.
+    Square,
+    /// Circular.
+    Circular,
+}
+
+/// `[sun_sensor]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SunSensorFile {
+    /// Output rate, Hz.
+    pub rate_hz: f64,
+    /// Boresight azimuth in the body x–y plane (from +x towards +y), deg.
+    pub boresight_azimuth_deg: f64,
+    /// Boresight elevation above the x–y plane (towards −z), deg.
+    pub boresight_elevation_deg: f64,
+    /// FOV shape.
+    pub fov_shape: FovShapeKind,
+    /// FOV half-angle, deg.
+    pub fov_half_angle_deg: f64,
+    /// Noise 3σ per angle, deg.
+    pub noise_deg_3sigma: f64,
+    /// Quantisation step, deg (0 = none).
+    pub lsb_deg: f64,
+}
+
+/// `[sps]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpsFile {
+    /// Fix rate, Hz.
+    pub rate_hz: f64,
+    /// Position noise 1σ per component, m.
+    pub position_noise_m: f64,
+    /// Velocity noise 1σ per component, m/s.
+    pub velocity_noise_m_s: f64,
+    /// Delivery latency, ms.
+    pub latency_ms: f64,
+    /// Outage windows `[start_s, end_s]`.
+    pub outages_s: Vec<[f64; 2]>,
+}
+
+/// `[uplink]`: ground-calibrated gyro corrections the flight software applies.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UplinkFile {
+    /// Fixed drift to compensate (x, y, z), deg/h.
+    pub gyro_drift_comp_deg_h: [f64; 3],
+    /// Scale-factor correction per channel, ppm.
+    pub gyro_scale_factor_ppm: [f64; 3],
+}
+
+/// `[filter]`: Kalman-filter tuning; a key left out keeps the flight
+/// software's Table 1 default (measurement noises default to the sensor
+/// sections' values).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterFile {
+    /// Earth-sensor noise the filter assumes, 3σ per axis, deg.
+    pub es_noise_deg_3sigma: Option<f64>,
+    /// Sun-sensor noise the filter assumes, 3σ per angle, deg.
+    pub dss_noise_deg_3sigma: Option<f64>,
+    /// NIS gate, earth sensor (χ², 2 dof).
+    pub gate_es_nis: Option<f64>,
+    /// NIS gate, sun sensor (χ², 2 dof).
+    pub gate_dss_nis: Option<f64>,
+    /// SPS ω0E pseudo-measurement noise 1σ, rad/s.
+    pub sps_omega0e_noise_rad_s: Option<f64>,
+    /// Process noise on attitude, rad²/s.
+    pub q_att_rad2_s: Option<f64>,
+    /// Process noise on drift, (rad/s)²/s.
+    pub q_drift_rad2_s3: Option<f64>,
+    /// Process noise driving dω0E/dt, (rad/s²)²/s.
+    pub q_omega0e_rad2_s5: Option<f64>,
+    /// Process noise driving the ES systematic-error rates, (rad/s)²/s.
+    pub q_es_sys_rad2_s3: Option<f64>,
+}
+
+/// `[control]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlFile {
+    /// Filter in the loop after, s.
+    pub filter_in_loop_after_s: f64,
+    /// Use the SPS-derived orbit-frame motion.
+    pub orbit_rate_compensation: bool,
+    /// Closed-loop natural frequency, rad/s (default: flight software's).
+    pub natural_freq_rad_s: Option<f64>,
+    /// Closed-loop damping ratio.
+    pub damping: Option<f64>,
+    /// Direct-sensor → filter handover blend, s.
+    pub handover_blend_s: Option<f64>,
+    /// Rate-feedback low-pass time constant, s.
+    pub rate_filter_tau_s: Option<f64>,
+}
+
+// ---------------------------------------------------------------------------
+// Stage 2: validated SI scenario.
+// ---------------------------------------------------------------------------
+
+/// Orbit, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct OrbitSi {
+    /// Semi-major axis, m.
+    pub a_m: f64,
+    /// Eccentricity.
+    pub e: f64,
+    /// Inclination, rad.
+    pub i_rad: f64,
+    /// RAAN, rad.
+    pub raan_rad: f64,
+    /// Argument of perigee, rad.
+    pub argp_rad: f64,
+    /// Mean anomaly, rad.
+    pub mean_anomaly_rad: f64,
+    /// Nodal period, s.
+    pub nodal_period_s: f64,
+    /// Force model.
+    pub force_model: ForceModelKind,
+}
+
+impl OrbitSi {
+    /// Nominal orbit rate ω0 = 2π / nodal period, rad/s.
+    pub fn omega0_rad_s(&self) -> f64 {
+        core::f64::consts::TAU / self.nodal_period_s
+    }
+}
+
+/// Spacecraft, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct SpacecraftSi {
+    /// Principal inertia (x, y, z), kg m².
+    pub inertia_kg_m2: [f64; 3],
+    /// Initial roll, pitch, yaw, rad.
+    pub initial_attitude_rad: [f64; 3],
+    /// Initial body rate w.r.t. the orbit frame, rad/s.
+    pub initial_rate_body_wrt_orbit_rad_s: [f64; 3],
+    /// Gravity-gradient torque on.
+    pub gravity_gradient: bool,
+}
+
+/// Wheels, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelsSi {
+    /// Number of wheels (1..=4).
+    pub count: usize,
+    /// Momentum limit, N m s.
+    pub h_max_nms: f64,
+    /// Torque limit, N m.
+    pub torque_max_nm: f64,
+    /// Initial momenta, N m s (unused entries 0).
+    pub initial_h_nms: [f64; 4],
+}
+
+/// Control, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlSi {
+    /// Filter in the loop after, s.
+    pub filter_in_loop_after_s: f64,
+    /// Use the SPS-derived orbit-frame motion.
+    pub orbit_rate_compensation: bool,
+}
+
+/// A validated scenario, SI units.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Where it came from (file path or `paper`).
+    pub source_name: String,
+    /// The effective scenario (after merging and overrides), as TOML text.
+    pub effective_toml: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Simulated duration, ns.
+    pub duration_ns: i64,
+    /// Time-series interval, ns.
+    pub output_interval_ns: i64,
+    /// Steady-state window start, ns.
+    pub steady_state_start_ns: i64,
+    /// Epoch (UTC).
+    pub epoch: hifitime::Epoch,
+    /// Orbit.
+    pub orbit: OrbitSi,
+    /// Spacecraft.
+    pub spacecraft: SpacecraftSi,
+    /// Wheels.
+    pub wheels: WheelsSi,
+    /// Gyro (truth model).
+    pub gyro: GyroConfig,
+    /// Earth sensor (truth model).
+    pub earth_sensor: EarthSensorConfig,
+    /// Sun sensor (truth model).
+    pub sun_sensor: DssConfig,
+    /// SPS receiver (truth model).
+    pub sps: SpsConfig,
+    /// Control.
+    pub control: ControlSi,
+    /// The flight software's parameters (Table 1 defaults with the scenario's
+    /// overrides), validated.
+    pub fsw: FswParams,
+    /// The truth world's configuration, validated.
+    pub world: WorldConfig,
+}
+
+fn range_err(key: &str, value: impl std::fmt::Display, allowed: &str) -> ScenarioError {
+    ScenarioError::Range { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
+}
+
+/// `lo <= v <= hi` (and finite), else a range error.
+fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(range_err(key, v, &format!("{lo} ..= {hi}")))
+    }
+}
+
+/// `lo < v <= hi` (and finite), else a range error.
+fn check_pos(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v > lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(range_err(key, v, &format!("> {lo} and <= {hi}")))
+    }
+}
+
+fn check_arr<const N: usize>(key: &str, v: &[f64; N], lo: f64, hi: f64) -> Result<[f64; N], ScenarioError> {
+    for (i, x) in v.iter().enumerate() {
+        check(&format!("{key}[{i}]"), *x, lo, hi)?;
+    }
+    Ok(*v)
+}
+
+/// A sensor model's own validation error, as a scenario range error.
+fn sensor_err(e: SensorConfigError) -> ScenarioError {
+    range_err(e.field, e.value, e.allowed)
+}
+
+/// Julian date (UTC) of `epoch` split into a whole and a fractional part.
+pub fn split_jd_utc(epoch: &hifitime::Epoch) -> (f64, f64) {
+    let d = epoch.to_jde_utc_duration();
+    let days = d.to_unit(hifitime::Unit::Day).floor();
+    let frac = (d - hifitime::Unit::Day * days).to_unit(hifitime::Unit::Day);
+    (days, frac)
+}
+
+/// TT − UTC at `epoch`, s (32.184 s + TAI − UTC).
+pub fn tt_minus_utc_s(epoch: &hifitime::Epoch) -> f64 {
+    32.184 + (epoch.to_tai_seconds() - epoch.to_utc_seconds())
+}
+
+fn s_to_ns(s: f64) -> i64 {
+    (s * NS_PER_S as f64).round() as i64
+}
+
+fn deg3(v: [f64; 3]) -> [f64; 3] {
+    v.map(|x| x * RAD_PER_DEG)
+}
+
+
+impl Scenario {
+    /// Validate and convert a typed file to SI.
+    pub fn from_file(f: &ScenarioFile, source_name: &str, effective_toml: String) -> Result<Scenario, ScenarioError> {
+        // Orbit.
+        let o = &f.orbit;
+        let a_km = check("orbit.semi_major_axis_km", o.semi_major_axis_km, 6378.137 + 100.0, 100_000.0)?;
+        let e = check("orbit.eccentricity", o.eccentricity, 0.0, 0.5)?;
+        if a_km * (1.0 - e) < 6378.137 + 100.0 {
+            return Err(range_err(
+                "orbit.eccentricity",
+                e,
+                "perigee radius a(1 − e) at least 100 km above the equatorial radius",
+            ));
+        }
+        let orbit = OrbitSi {
+            a_m: a_km * 1e3,
+            e,
+            i_rad: check("orbit.inclination_deg", o.inclination_deg, 0.0, 180.0)? * RAD_PER_DEG,
+            raan_rad: check("orbit.raan_deg", o.raan_deg, -360.0, 360.0)? * RAD_PER_DEG,
+            argp_rad: check("orbit.arg_perigee_deg", o.arg_perigee_deg, -360.0, 360.0)? * RAD_PER_DEG,
+            mean_anomaly_rad: check("orbit.mean_anomaly_deg", o.mean_anomaly_deg, -360.0, 360.0)? * RAD_PER_DEG,
+            nodal_period_s: check_pos("orbit.nodal_period_s", o.nodal_period_s, 0.0, 1.0e6)?,
+            force_model: o.force_model,
+        };
+        // Kepler period check: the nodal period must be close to it (within 5 %).
+        let kepler_s = core::f64::consts::TAU * (orbit.a_m.powi(3) / nadir_geometry::consts::MU_EARTH_M3_S2).sqrt();
+        if (orbit.nodal_period_s / kepler_s - 1.0).abs() > 0.05 {
+            return Err(range_err(
+                "orbit.nodal_period_s",
+                o.nodal_period_s,
+                &format!("within 5 % of the Kepler period from the semi-major axis ({kepler_s:.3} s)"),
+            ));
+        }
+
+        let orbits = check_pos("duration.orbits", f.duration.orbits, 0.0, 1000.0)?;
+        let duration_s = orbits * orbit.nodal_period_s;
+        let interval_s = check_pos("output.interval_s", f.output.interval_s, 0.0, duration_s.max(1.0))?;
+        if duration_s / interval_s > 2.0e6 {
+            return Err(range_err(
+                "output.interval_s",
+                interval_s,
+                &format!("at least duration / 2e6 = {:.3} s (time-series memory)", duration_s / 2.0e6),
+            ));
+        }
+        let ss_s = check("output.steady_state_start_s", f.output.steady_state_start_s, 0.0, duration_s)?;
+        if ss_s >= duration_s {
+            return Err(range_err(
+                "output.steady_state_start_s",
+                ss_s,
+                &format!("0 ..< the duration ({duration_s:.3} s)"),
+            ));
+        }
+
+        let utc = f.epoch.utc.trim();
+        let with_scale = if utc.ends_with("UTC") { utc.to_string() } else { format!("{utc} UTC") };
+        let epoch = hifitime::Epoch::from_gregorian_str(&with_scale).map_err(|e| ScenarioError::Type {
+            key: "epoch.utc".into(),
+            message: format!("`{}` is not an ISO 8601 UTC date-time like 2002-01-01T03:50:00 ({e})", f.epoch.utc),
+        })?;
+        let year = epoch.year();
+        if !(1980..=2100).contains(&year) {
+            return Err(range_err("epoch.utc", &f.epoch.utc, "years 1980 ..= 2100 (analytic ephemerides)"));
+        }
+
+        let sc = &f.spacecraft;
+        let inertia = check_arr("spacecraft.inertia_kg_m2", &sc.inertia_kg_m2, 1e-3, 1e7)?;
+        for i in 0..3 {
+            let (a, b, c) = (inertia[i], inertia[(i + 1) % 3], inertia[(i + 2) % 3]);
+            if a > b + c {
+                return Err(range_err(
+                    &format!("spacecraft.inertia_kg_m2[{i}]"),
+                    a,
+                    "principal moments obeying the triangle inequality (each <= the sum of the others)",
+                ));
+            }
+        }
+        let spacecraft = SpacecraftSi {
+            inertia_kg_m2: inertia,
+            initial_attitude_rad: deg3(check_arr("spacecraft.initial_attitude_deg", &sc.initial_attitude_deg, -30.0, 30.0)?),
+            initial_rate_body_wrt_orbit_rad_s: deg3(check_arr(
+                "spacecraft.initial_rate_deg_s",
+                &sc.initial_rate_deg_s,
+                -5.0,
+                5.0,
+            )?),
+            gravity_gradient: sc.gravity_gradient,
+        };
+
+        let w = &f.wheels;
+        if !(3..=4).contains(&w.count) {
+            return Err(range_err("wheels.count", w.count, "3 (body axes) or 4 (pyramid)"));
+        }
+        if w.initial_h_nms.len() != w.count as usize {
+            return Err(range_err(
+                "wheels.initial_h_nms",
+                format!("{} values", w.initial_h_nms.len()),
+                &format!("exactly wheels.count = {} values", w.count),
+            ));
+        }
+        let h_max = check_pos("wheels.h_max_nms", w.h_max_nms, 0.0, 1000.0)?;
+        let mut initial_h_nms = [0.0; 4];
+        for (i, h) in w.initial_h_nms.iter().enumerate() {
+            initial_h_nms[i] = check(&format!("wheels.initial_h_nms[{i}]"), *h, -h_max, h_max)?;
+        }
+        let wheels = WheelsSi {
+            count: w.count as usize,
+            h_max_nms: h_max,
+            torque_max_nm: check_pos("wheels.torque_max_nm", w.torque_max_nm, 0.0, 100.0)?,
+            initial_h_nms,
+        };
+
+        let deg_h = RAD_PER_DEG / S_PER_H;
+        let g = &f.gyro;
+        let gyro_period_s = check_pos("gyro.period_ms", g.period_ms, 0.0, 1000.0)? * 1e-3;
+        check_arr("gyro.fixed_drift_deg_h", &g.fixed_drift_deg_h, -3600.0, 3600.0)?;
+        check_arr("gyro.scale_factor_ppm", &g.scale_factor_ppm, -1.0e5, 1.0e5)?;
+        check_arr("gyro.misalignment_urad", &g.misalignment_urad, -1.0e5, 1.0e5)?;
+        let random_drift = match g.random_drift_model {
+            GyroModelKind::White => GyroRandomDrift::White {
+                sigma_rad_s: check("gyro.random_drift_deg_h_3sigma", g.random_drift_deg_h_3sigma, 0.0, 3600.0)? / 3.0
+                    * deg_h,
+            },
+            GyroModelKind::Farrenkopf => {
+                let gm_sigma = check("gyro.bias_gm_sigma_deg_h", g.bias_gm_sigma_deg_h, 0.0, 3600.0)?;
+                let gm_tau_h = check_pos("gyro.bias_gm_tau_h", g.bias_gm_tau_h, 0.0, 1.0e5)?;
+                GyroRandomDrift::Farrenkopf {
+                    arw_rad_sqrt_s: check("gyro.arw_deg_sqrt_h", g.arw_deg_sqrt_h, 0.0, 10.0)? * RAD_PER_DEG / 60.0,
+                    rrw_rad_s_sqrt_s: check("gyro.rrw_deg_h_sqrt_h", g.rrw_deg_h_sqrt_h, 0.0, 100.0)? * RAD_PER_DEG
+                        / (S_PER_H * 60.0),
+                    gauss_markov: (gm_sigma > 0.0)
+                        .then_some(GaussMarkovBias { sigma_rad_s: gm_sigma * deg_h, tau_s: gm_tau_h * S_PER_H }),
+                }
+            }
+        };
+        let gyro = GyroConfig {
+            period_ns: s_to_ns(gyro_period_s),
+            quantization_rad: check_pos("gyro.quantization_deg", g.quantization_deg, 0.0, 1.0)? * RAD_PER_DEG,
+            scale_factor: g.scale_factor_ppm.map(|x| x * 1e-6),
+            misalignment_rad: g.misalignment_urad.map(|x| x * 1e-6),
+            fixed_drift_rad_s: g.fixed_drift_deg_h.map(|x| x * deg_h),
+            max_rate_rad_s: check_pos("gyro.max_rate_deg_s", g.max_rate_deg_s, 0.0, 1000.0)? * RAD_PER_DEG,
+            random_drift,
+        };
+        gyro.validate().map_err(sensor_err)?;
+
+        let es = &f.earth_sensor;
+        let es_rate = check("earth_sensor.rate_hz", es.rate_hz, 0.01, 1000.0)?;
+        let es_noise = check("earth_sensor.noise_deg_3sigma", es.noise_deg_3sigma, 0.0, 5.0)? / 3.0 * RAD_PER_DEG;
+        let axis = |name: &str, a: &EsAxisFile| -> Result<EsSystematic, ScenarioError> {
+            Ok(EsSystematic {
+                amp_2w0_rad: check(&format!("earth_sensor.{name}.amp_2w0_deg"), a.amp_2w0_deg, 0.0, 10.0)? * RAD_PER_DEG,
+                phase_2w0_rad: check(&format!("earth_sensor.{name}.phase_2w0_deg"), a.phase_2w0_deg, -360.0, 360.0)?
+                    * RAD_PER_DEG,
+                amp_1w0_rad: check(&format!("earth_sensor.{name}.amp_1w0_deg"), a.amp_1w0_deg, 0.0, 10.0)? * RAD_PER_DEG,
+                phase_1w0_rad: check(&format!("earth_sensor.{name}.phase_1w0_deg"), a.phase_1w0_deg, -360.0, 360.0)?
+                    * RAD_PER_DEG,
+                bias_rad: check(&format!("earth_sensor.{name}.bias_deg"), a.bias_deg, -10.0, 10.0)? * RAD_PER_DEG,
+            })
+        };
+        let mut glitches = Vec::with_capacity(es.glitches.len());
+        for (i, gl) in es.glitches.iter().enumerate() {
+            let k = format!("earth_sensor.glitches[{i}]");
+            check(&format!("{k}.t_start_s"), gl.t_start_s, 0.0, duration_s)?;
+            if !(gl.t_end_s.is_finite() && gl.t_end_s > gl.t_start_s) {
+                return Err(range_err(&format!("{k}.t_end_s"), gl.t_end_s, "> t_start_s"));
+            }
+            check_arr(&format!("{k}.offset_deg"), &gl.offset_deg, -57.0, 57.0)?;
+            glitches.push(EsGlitch {
+                t_start_s: gl.t_start_s,
+                t_end_s: gl.t_end_s,
+                offset_rad: gl.offset_deg.map(|x| x * RAD_PER_DEG),
+                invalidate: gl.invalidate,
+            });
+        }
+        let earth_sensor = EarthSensorConfig {
+            period_ns: s_to_ns(1.0 / es_rate),
+            noise_sigma_rad: [es_noise; 2],
+            systematic: [axis("roll", &es.roll)?, axis("pitch", &es.pitch)?],
+            orbit_period_s: orbit.nodal_period_s,
+            lock_range_rad: check_pos("earth_sensor.lock_range_deg", es.lock_range_deg, 0.0, 90.0)? * RAD_PER_DEG,
+            glitches,
+        };
+        earth_sensor.validate().map_err(sensor_err)?;
+
+        let ss = &f.sun_sensor;
+        let ss_rate = check("sun_sensor.rate_hz", ss.rate_hz, 0.01, 1000.0)?;
+        let az = check("sun_sensor.boresight_azimuth_deg", ss.boresight_azimuth_deg, -360.0, 360.0)?;
+        let el = check("sun_sensor.boresight_elevation_deg", ss.boresight_elevation_deg, -89.0, 89.0)?;
+        let sun_sensor = DssConfig {
+            period_ns: s_to_ns(1.0 / ss_rate),
+            q_sensor_from_body: mount_from_boresight(az * RAD_PER_DEG, el * RAD_PER_DEG),
+            fov_shape: match ss.fov_shape {
+                FovShapeKind::Square => FovShape::Square,
+                FovShapeKind::Circular => FovShape::Circular,
+            },
+            fov_half_angle_rad: check_pos("sun_sensor.fov_half_angle_deg", ss.fov_half_angle_deg, 0.0, 88.9)?
+                * RAD_PER_DEG,
+            noise_sigma_rad: check("sun_sensor.noise_deg_3sigma", ss.noise_deg_3sigma, 0.0, 5.0)? / 3.0 * RAD_PER_DEG,
+            lsb_rad: check("sun_sensor.lsb_deg", ss.lsb_deg, 0.0, 1.0)? * RAD_PER_DEG,
+        };
+        sun_sensor.validate().map_err(sensor_err)?;
+
+        let sp = &f.sps;
+        let sps_rate = check("sps.rate_hz", sp.rate_hz, 0.01, 1000.0)?;
+        for (i, [a, b]) in sp.outages_s.iter().enumerate() {
+            let key = format!("sps.outages_s[{i}]");
+            check(&format!("{key}[0]"), *a, 0.0, duration_s)?;
+            if !(b.is_finite() && *b > *a) {
+                return Err(range_err(&format!("{key}[1]"), b, &format!("> the window start {a}")));
+            }
+        }
+        let sps = SpsConfig {
+            period_ns: s_to_ns(1.0 / sps_rate),
+            position_noise_m: check("sps.position_noise_m", sp.position_noise_m, 0.0, 1.0e5)?,
+            velocity_noise_m_s: check("sps.velocity_noise_m_s", sp.velocity_noise_m_s, 0.0, 1.0e3)?,
+            latency_ns: s_to_ns(check("sps.latency_ms", sp.latency_ms, 0.0, 60_000.0)? * 1e-3),
+            outages_s: sp.outages_s.clone(),
+        };
+        sps.validate().map_err(sensor_err)?;
+
+        let c = &f.control;
+        let control = ControlSi {
+            filter_in_loop_after_s: check("control.filter_in_loop_after_s", c.filter_in_loop_after_s, 0.0, 1.0e9)?,
+            orbit_rate_compensation: c.orbit_rate_compensation,
+        };
+
+        // Flight-software parameters: Table 1 defaults, then what the
+        // scenario says the ground knows (orbit period, sensors, inertia,
+        // wheels, uplinked calibration), then [filter]/[control] overrides.
+        let mut fsw = FswParams::table1(split_jd_utc(&epoch));
+        let omega0 = orbit.omega0_rad_s();
+        fsw.orbit.omega0_rad_s = omega0;
+        fsw.filter.omega0_rad_s = omega0;
+        fsw.tt_minus_utc_s = tt_minus_utc_s(&epoch);
+        fsw.gyro.count_rad = gyro.quantization_rad;
+        fsw.gyro.interval_s = gyro_period_s;
+        let up = &f.uplink;
+        fsw.gyro.drift_comp_rad_s =
+            check_arr("uplink.gyro_drift_comp_deg_h", &up.gyro_drift_comp_deg_h, -3600.0, 3600.0)?.map(|x| x * deg_h);
+        fsw.gyro.scale_factor = check_arr("uplink.gyro_scale_factor_ppm", &up.gyro_scale_factor_ppm, -1.0e5, 1.0e5)?
+            .map(|x| x * 1e-6);
+        fsw.sun_sensor.q_sensor_from_body_wxyz = nadir_geometry::quat_wxyz(&sun_sensor.q_sensor_from_body);
+        fsw.control.filter_in_loop_after_s = control.filter_in_loop_after_s;
+        fsw.control.orbit_rate_compensation = control.orbit_rate_compensation;
+        fsw.control.inertia_kg_m2 = spacecraft.inertia_kg_m2;
+        fsw.control.n_wheels = wheels.count;
+        fsw.control.wheel_torque_max_nm = wheels.torque_max_nm;
+        fsw.control.wheel_h_max_nms = wheels.h_max_nms;
+        if let Some(v) = c.natural_freq_rad_s {
+            fsw.control.natural_freq_rad_s = check_pos("control.natural_freq_rad_s", v, 0.0, 4.99)?;
+        }
+        if let Some(v) = c.damping {
+            fsw.control.damping = check_pos("control.damping", v, 0.0, 5.0)?;
+        }
+        if let Some(v) = c.handover_blend_s {
+            fsw.control.handover_blend_s = check("control.handover_blend_s", v, 0.0, 1.0e6)?;
+        }
+        if let Some(v) = c.rate_filter_tau_s {
+            fsw.control.rate_filter_tau_s = check("control.rate_filter_tau_s", v, 0.0, 1.0e3)?;
+        }
+        let fl = &f.filter;
+        fsw.filter.es_noise_rad = match fl.es_noise_deg_3sigma {
+            Some(v) => check_pos("filter.es_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
+            None => es_noise.max(1e-6 * RAD_PER_DEG),
+        };
+        fsw.filter.dss_noise_rad = match fl.dss_noise_deg_3sigma {
+            Some(v) => check_pos("filter.dss_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
+            None => {
+                let q = sun_sensor.lsb_rad;
+                (sun_sensor.noise_sigma_rad.powi(2) + q * q / 12.0).sqrt().max(1e-6 * RAD_PER_DEG)
+            }
+        };
+        if let Some(v) = fl.gate_es_nis {
+            fsw.filter.gate_es_nis = check_pos("filter.gate_es_nis", v, 0.0, 1.0e6)?;
+        }
+        if let Some(v) = fl.gate_dss_nis {
+            fsw.filter.gate_dss_nis = check_pos("filter.gate_dss_nis", v, 0.0, 1.0e6)?;
+        }
+        if let Some(v) = fl.sps_omega0e_noise_rad_s {
+            fsw.filter.sps_omega0e_noise_rad_s = check_pos("filter.sps_omega0e_noise_rad_s", v, 0.0, 1.0)?;
+        }
+        if let Some(v) = fl.q_att_rad2_s {
+            fsw.filter.noise.att_rad2_s = check("filter.q_att_rad2_s", v, 0.0, 1.0)?;
+        }
+        if let Some(v) = fl.q_drift_rad2_s3 {
+            fsw.filter.noise.drift_rad2_s3 = check("filter.q_drift_rad2_s3", v, 0.0, 1.0)?;
+        }
+        if let Some(v) = fl.q_omega0e_rad2_s5 {
+            fsw.filter.noise.omega0e = check("filter.q_omega0e_rad2_s5", v, 0.0, 1.0)?;
+        }
+        if let Some(v) = fl.q_es_sys_rad2_s3 {
+            fsw.filter.noise.es_sys = check("filter.q_es_sys_rad2_s3", v, 0.0, 1.0)?;
+        }
+        // The truth world.
+        let layout = if wheels.count == 4 {
+            let e = check_pos("wheels.pyramid_elevation_deg", w.pyramid_elevation_deg, 0.0, 89.9)?;
+            WheelLayout::Pyramid4 { elevation_rad: e * RAD_PER_DEG }
+        } else {
+            WheelLayout::ThreeOrthogonal
+        };
+        let wheel_cfg = WheelConfig { layout, h_max_nms: wheels.h_max_nms, tau_max_nm: wheels.torque_max_nm };
+        let axes = wheel_cfg.axes();
+        for (k, a) in axes.iter().enumerate() {
+            fsw.control.wheel_axes_body[k] = [a.x, a.y, a.z];
+        }
+        let world = WorldConfig {
+            epoch,
+            elements: Elements {
+                a_m: orbit.a_m,
+                e: orbit.e,
+                i_rad: orbit.i_rad,
+                raan_rad: orbit.raan_rad,
+                argp_rad: orbit.argp_rad,
+                mean_anomaly_rad: orbit.mean_anomaly_rad,
+            },
+            force_model: match orbit.force_model {
+                ForceModelKind::TwoBody => ForceModel::TwoBody,
+                ForceModelKind::J2 => ForceModel::J2,
+            },
+            spacecraft: SpacecraftConfig {
+                inertia: Inertia {
+                    xx: spacecraft.inertia_kg_m2[0],
+                    yy: spacecraft.inertia_kg_m2[1],
+                    zz: spacecraft.inertia_kg_m2[2],
+                    xy: 0.0,
+                    xz: 0.0,
+                    yz: 0.0,
+                },
+                wheels: wheel_cfg,
+                gravity_gradient: spacecraft.gravity_gradient,
+                disturbances: Disturbances::default(),
+            },
+            initial_attitude_rad: Vec3::from(spacecraft.initial_attitude_rad),
+            initial_rate_body_wrt_orbit_rad_s: Vec3::from(spacecraft.initial_rate_body_wrt_orbit_rad_s),
+            initial_wheel_h_nms: wheels.initial_h_nms,
+            eclipse_model: match o.eclipse_model {
+                EclipseModelKind::Conical => ShadowModel::Conical,
+                EclipseModelKind::Cylindrical => ShadowModel::Cylindrical,
+                EclipseModelKind::None => ShadowModel::None,
+            },
+        };
+        World::new(&world).map_err(|e| ScenarioError::Range {
+            key: "(truth world)".into(),
+            value: String::new(),
+            allowed: e.to_string(),
+        })?;
+
+        nadir_fsw::FlightSoftware::new(fsw).map_err(|e| ScenarioError::Range {
+            key: format!("(flight software) {}", e.field),
+            value: e.value.to_string(),
+            allowed: e.allowed.to_string(),
+        })?;
+
+        Ok(Scenario {
+            source_name: source_name.to_string(),
+            effective_toml,
+            seed: f.seed,
+            duration_ns: s_to_ns(duration_s),
+            output_interval_ns: s_to_ns(interval_s),
+            steady_state_start_ns: s_to_ns(ss_s),
+            epoch,
+            orbit,
+            spacecraft,
+            wheels,
+            gyro,
+            earth_sensor,
+            sun_sensor,
+            sps,
+            control,
+            fsw,
+            world,
+        })
+    }
+
+    /// Duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.duration_ns as f64 / NS_PER_S as f64
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Parsing, merging, overrides.
+// ---------------------------------------------------------------------------
+
+/// Parse TOML text into a table; a syntax error names the source and the
+/// line/column.
+pub fn parse_toml(text: &str, source_name: &str) -> Result<toml::Table, ScenarioError> {
+    text.parse::<toml::Table>().map_err(|e| ScenarioError::Syntax {
+        source_name: source_name.to_string(),
+        message: e.to_string().trim_end().replace('\n', " | "),
+    })
+}
+
+/// Deep-merge `over` into `base` (tables merge key by key; any other value replaces).
+pub fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Apply one `--set KEY=VALUE` override. `KEY` is a dotted path; `VALUE` is
+/// parsed as a TOML value, falling back to a plain string.
+pub fn apply_override(root: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
+    let oerr = |m: &str| ScenarioError::Override { arg: arg.to_string(), message: m.to_string() };
+    let (key, raw) = arg.split_once('=').ok_or_else(|| oerr("expected KEY=VALUE, e.g. gyro.period_ms=32.768"))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
+        return Err(oerr("the key must be a dotted path like control.orbit_rate_compensation"));
+    }
+    let raw = raw.trim();
+    let value = match format!("v = {raw}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+    let mut table = root;
+    for (depth, p) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = table.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        table = match entry {
+            toml::Value::Table(t) => t,
+            _ => {
+                return Err(oerr(&format!("`{}` is a value, not a table", parts[..=depth].join("."))));
+            }
+        };
+    }
+    table.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+/// Type a merged table into a [`ScenarioFile`]; errors carry the key path.
+pub fn type_table(table: toml::Table) -> Result<ScenarioFile, ScenarioError> {
+    let value = toml::Value::Table(table);
+    serde_path_to_error::deserialize::<_, ScenarioFile>(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        let inner = inner.trim_end().replace('\n', " | ");
+        let key = if path == "." { String::new() } else { path };
+        ScenarioError::Type { key, message: inner }
+    })
+}
+
+/// Build a scenario from an optional user TOML text (merged over the paper's
+/// defaults) and `--set` overrides.
+pub fn build(user_text: Option<(&str, &str)>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    let mut root = parse_toml(PAPER_TOML, "built-in paper.toml")?;
+    let source_name = match user_text {
+        Some((text, name)) => {
+            let user = parse_toml(text, name)?;
+            merge(&mut root, user);
+            name.to_string()
+        }
+        None => "paper (built-in scenarios/paper.toml)".to_string(),
+    };
+    for o in overrides {
+        apply_override(&mut root, o)?;
+    }
+    let effective = toml::to_string(&root).unwrap_or_default();
+    let file = type_table(root)?;
+    Scenario::from_file(&file, &source_name, effective)
+}
+
+/// Read a scenario file (or the built-in paper scenario when `path` is `None`)
+/// and apply overrides.
+pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    match path {
+        None => build(None, overrides),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| ScenarioError::Io { path: p.display().to_string(), message: e.to_string() })?;
+            build(Some((&text, &p.display().to_string())), overrides)
+        }
+    }
+}

@@ -1,0 +1,255 @@
+//! `summary.json`: the scenario, the seed, the wall time, every metric of
+//! SPEC §4, the filter-consistency statistics and the paper's claims table.
+//!
+//! Claims and their pass rules (each per axis where it has axes):
+//! * estimation error p99.73 < 0.02°;
+//! * residual drift p99.73 < 0.05 deg/h;
+//! * pointing error p99.73 ≤ 0.02° (paper: "of the order of 0.01 to 0.02°");
+//! * drift rate p99.73 < 5e-5 deg/s;
+//! * pointing without orbit-rate compensation degrades by ~0.2°: the largest
+//!   per-axis increase of the pointing p99.73 between a second run with
+//!   `control.orbit_rate_compensation = false` and the nominal run; passes
+//!   within a factor of two (0.1° ..= 0.4°);
+//! * the filter's ω0E matches the SPS-derived pitch orbit-rate variation:
+//!   RMS(ω̂0E − ω0E,SPS) / RMS(ω0E,SPS) over the steady state; passes below 0.2.
+
+use crate::metrics::{AxesStats, ChiSquareSummary};
+use crate::runner::RunResult;
+use crate::scenario::Scenario;
+use crate::DEG;
+use nadir_geometry::consts::S_PER_H;
+use serde::Serialize;
+
+/// The scenario as run.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScenarioInfo {
+    /// Where it came from.
+    pub source: String,
+    /// FNV-1a 64 of the effective TOML text, hex.
+    pub fnv1a64: String,
+    /// The effective scenario (after merging over the paper's defaults and `--set`).
+    pub toml: String,
+}
+
+/// Metrics of one run in output units.
+#[derive(Clone, Debug, Serialize)]
+pub struct MetricsOut {
+    /// Estimation error, deg.
+    pub estimation_error_deg: AxesStats,
+    /// Residual drift, deg/h.
+    pub residual_drift_deg_h: AxesStats,
+    /// Pointing error, deg.
+    pub pointing_error_deg: AxesStats,
+    /// Drift rate, deg/s.
+    pub drift_rate_deg_s: AxesStats,
+}
+
+/// Filter consistency.
+#[derive(Clone, Debug, Serialize)]
+pub struct ConsistencyOut {
+    /// NEES of attitude + drift (6 dof), every 8th cycle of the steady state.
+    pub nees_att_drift: ChiSquareSummary,
+    /// NIS of applied earth-sensor updates (2 dof).
+    pub es_nis: ChiSquareSummary,
+    /// NIS of applied sun-sensor updates (2 dof).
+    pub dss_nis: ChiSquareSummary,
+}
+
+/// ω0E comparison, steady state.
+#[derive(Clone, Debug, Serialize)]
+pub struct Omega0eOut {
+    /// RMS of the SPS-derived variation −ω_y,SPS − ω0, rad/s.
+    pub rms_sps_variation_rad_s: f64,
+    /// Max |SPS-derived variation|, rad/s.
+    pub max_sps_variation_rad_s: f64,
+    /// RMS(ω̂0E − SPS-derived), rad/s.
+    pub rms_est_minus_sps_rad_s: f64,
+    /// RMS of the truth variation h/r² − ω0, rad/s.
+    pub rms_truth_variation_rad_s: f64,
+    /// RMS(ω̂0E − truth), rad/s.
+    pub rms_est_minus_truth_rad_s: f64,
+}
+
+/// The comparison run without orbit-rate compensation.
+#[derive(Clone, Debug, Serialize)]
+pub struct NoCompensationOut {
+    /// Pointing error, deg.
+    pub pointing_error_deg: AxesStats,
+    /// p99.73 increase per axis (x, y, z), deg.
+    pub p9973_increase_deg: [f64; 3],
+    /// Wall time of that loop, s.
+    pub wall_time_s: f64,
+}
+
+/// One row of the claims table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Claim {
+    /// What the paper claims.
+    pub claim: String,
+    /// The paper's number, as it states it.
+    pub paper_value: String,
+    /// Our number.
+    pub nadir_value: f64,
+    /// Its unit.
+    pub unit: String,
+    /// The statistic used.
+    pub statistic: String,
+    /// Whether our number meets the claim (false when it could not be evaluated).
+    pub pass: bool,
+}
+
+/// Counters of the run.
+#[derive(Clone, Debug, Serialize)]
+pub struct CountersOut {
+    /// Flight-software cycles.
+    pub fsw_cycles: u64,
+    /// Cycles in the steady-state window.
+    pub fsw_cycles_steady_state: u64,
+    /// ES updates applied.
+    pub es_updates: u32,
+    /// ES samples gated.
+    pub es_gated: u32,
+    /// DSS updates applied.
+    pub dss_updates: u32,
+    /// DSS samples gated.
+    pub dss_gated: u32,
+    /// Covariance repairs.
+    pub covariance_resets: u64,
+    /// Time-series rows.
+    pub timeseries_rows: usize,
+    /// Events.
+    pub events: usize,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// nadir version.
+    pub nadir_version: &'static str,
+    /// The scenario.
+    pub scenario: ScenarioInfo,
+    /// Master seed.
+    pub seed: u64,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// Steady-state window start, s.
+    pub steady_state_start_s: f64,
+    /// Wall time of the simulation loop, s.
+    pub wall_time_s: f64,
+    /// Metrics (steady state).
+    pub metrics: MetricsOut,
+    /// Filter consistency (steady state).
+    pub consistency: ConsistencyOut,
+    /// ω0E vs SPS and truth.
+    pub omega0e: Omega0eOut,
+    /// The comparison run, when made.
+    pub no_orbit_rate_compensation: Option<NoCompensationOut>,
+    /// Counters.
+    pub counters: CountersOut,
+    /// The claims table.
+    pub claims: Vec<Claim>,
+}
+
+fn metrics_out(r: &RunResult) -> MetricsOut {
+    let m = &r.metrics;
+    MetricsOut {
+        estimation_error_deg: m.estimation_error.stats(DEG, "deg"),
+        residual_drift_deg_h: m.residual_drift.stats(DEG * S_PER_H, "deg/h"),
+        pointing_error_deg: m.pointing.stats(DEG, "deg"),
+        drift_rate_deg_s: m.drift_rate.stats(DEG, "deg/s"),
+    }
+}
+
+const AXES: [&str; 3] = ["roll (x)", "pitch (y)", "yaw (z)"];
+
+/// Build the summary of a run (and of its no-compensation twin, if made).
+pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summary {
+    let metrics = metrics_out(a);
+    let mut claims = Vec::new();
+    let mut per_axis = |name: &str, stats: &AxesStats, paper: &str, unit: &str, ok: &dyn Fn(f64) -> bool| {
+        for (i, s) in stats.axes().iter().enumerate() {
+            claims.push(Claim {
+                claim: format!("{name}, {}", AXES[i]),
+                paper_value: paper.to_string(),
+                nadir_value: s.p9973_abs,
+                unit: unit.to_string(),
+                statistic: "p99.73 of |·|, steady state".into(),
+                pass: s.p9973_abs.is_finite() && ok(s.p9973_abs),
+            });
+        }
+    };
+    per_axis("estimation error", &metrics.estimation_error_deg, "< 0.02", "deg", &|v| v < 0.02);
+    per_axis("residual drift", &metrics.residual_drift_deg_h, "< 0.05", "deg/h", &|v| v < 0.05);
+    per_axis("pointing error, filter in the loop", &metrics.pointing_error_deg, "0.01 to 0.02", "deg", &|v| v <= 0.02);
+    per_axis("drift rate", &metrics.drift_rate_deg_s, "< 5e-5", "deg/s", &|v| v < 5e-5);
+
+    let no_comp = b.map(|b| {
+        let pe = b.metrics.pointing.stats(DEG, "deg");
+        let inc = [
+            pe.roll_x.p9973_abs - metrics.pointing_error_deg.roll_x.p9973_abs,
+            pe.pitch_y.p9973_abs - metrics.pointing_error_deg.pitch_y.p9973_abs,
+            pe.yaw_z.p9973_abs - metrics.pointing_error_deg.yaw_z.p9973_abs,
+        ];
+        NoCompensationOut { pointing_error_deg: pe, p9973_increase_deg: inc, wall_time_s: b.wall_time_s }
+    });
+    let worst_inc = no_comp.as_ref().map(|n| n.p9973_increase_deg.iter().cloned().fold(f64::NAN, f64::max));
+    claims.push(Claim {
+        claim: "pointing degradation without orbit-rate compensation (largest per-axis p99.73 increase)".into(),
+        paper_value: "~0.2".into(),
+        nadir_value: worst_inc.unwrap_or(f64::NAN),
+        unit: "deg".into(),
+        statistic: "p99.73(no compensation) − p99.73(nominal); pass within a factor 2 (0.1 ..= 0.4)".into(),
+        pass: worst_inc.is_some_and(|v| (0.1..=0.4).contains(&v)),
+    });
+
+    let m = &a.metrics;
+    let omega0e = Omega0eOut {
+        rms_sps_variation_rad_s: m.omega0e_sps.rms(),
+        max_sps_variation_rad_s: m.omega0e_sps.max_abs(),
+        rms_est_minus_sps_rad_s: m.omega0e_minus_sps.rms(),
+        rms_truth_variation_rad_s: m.omega0e_truth.rms(),
+        rms_est_minus_truth_rad_s: m.omega0e_minus_truth.rms(),
+    };
+    let ratio = omega0e.rms_est_minus_sps_rad_s / omega0e.rms_sps_variation_rad_s;
+    claims.push(Claim {
+        claim: "filter ω0E matches the SPS-derived pitch orbit-rate variation".into(),
+        paper_value: "matches (Figs. 6 and 9)".into(),
+        nadir_value: ratio,
+        unit: "-".into(),
+        statistic: "RMS(ω̂0E − ω0E,SPS) / RMS(ω0E,SPS), steady state; pass < 0.2".into(),
+        pass: ratio.is_finite() && ratio < 0.2,
+    });
+
+    Summary {
+        nadir_version: env!("CARGO_PKG_VERSION"),
+        scenario: ScenarioInfo {
+            source: scn.source_name.clone(),
+            fnv1a64: format!("{:016x}", nadir_truth::rng::fnv1a64(scn.effective_toml.as_bytes())),
+            toml: scn.effective_toml.clone(),
+        },
+        seed: scn.seed,
+        duration_s: scn.duration_s(),
+        steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+        wall_time_s: a.wall_time_s,
+        metrics,
+        consistency: ConsistencyOut {
+            nees_att_drift: m.nees.summary(),
+            es_nis: m.es_nis.summary(),
+            dss_nis: m.dss_nis.summary(),
+        },
+        omega0e,
+        no_orbit_rate_compensation: no_comp,
+        counters: CountersOut {
+            fsw_cycles: m.n_cycles,
+            fsw_cycles_steady_state: m.n_cycles_steady,
+            es_updates: m.es_updates,
+            es_gated: m.es_gated,
+            dss_updates: m.dss_updates,
+            dss_gated: m.dss_gated,
+            covariance_resets: m.covariance_resets,
+            timeseries_rows: a.timeseries.rows.len(),
+            events: a.events.len(),
+        },
+        claims,
+    }
+}

@@ -1,0 +1,128 @@
+//! Scenario parsing and validation: every bad input gives one error that
+//! names the dotted key path (oracle: the key we broke on purpose).
+
+use nadir_sim::scenario::{self, ScenarioError};
+
+fn build(text: &str, sets: &[&str]) -> Result<scenario::Scenario, ScenarioError> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    scenario::build(Some((text, "test.toml")), &sets)
+}
+
+#[test]
+fn paper_defaults_parse_and_convert_to_si() {
+    let s = scenario::build(None, &[]).expect("paper.toml is valid");
+    assert_eq!(s.seed, 20020101);
+    // 15 nodal orbits of 6080.929 s.
+    assert_eq!(s.duration_ns, 91_213_935_000_000);
+    assert_eq!(s.gyro.period_ns, 32_768_000);
+    assert!((s.orbit.a_m - 7_204_086.1827).abs() < 1e-6);
+    assert!((s.orbit.i_rad.to_degrees() - 98.6839699).abs() < 1e-12);
+    // Fixed drift x = -5 deg/h in rad/s.
+    assert!((s.gyro.fixed_drift_rad_s[0] + 5.0_f64.to_radians() / 3600.0).abs() < 1e-18);
+    assert!((s.earth_sensor.noise_sigma_rad[0] - 0.04_f64.to_radians()).abs() < 1e-15);
+    assert!((s.earth_sensor.systematic[1].amp_2w0_rad - 0.3_f64.to_radians()).abs() < 1e-15);
+    assert!((s.fsw.filter.omega0_rad_s - 2.0 * std::f64::consts::PI / 6080.929).abs() < 1e-18);
+    assert!((s.fsw.tt_minus_utc_s - 64.184).abs() < 1e-9, "TT-UTC {}", s.fsw.tt_minus_utc_s);
+    // JD of 2002-01-01 03:50 UTC = 2452275.5 + 3h50m.
+    let jd = s.fsw.epoch_jd_utc.0 + s.fsw.epoch_jd_utc.1;
+    assert!((jd - (2_452_275.5 + (3.0 + 50.0 / 60.0) / 24.0)).abs() < 1e-9, "jd {jd}");
+}
+
+#[test]
+fn malformed_toml_is_one_syntax_error_with_line() {
+    let e = build("seed = 1\n[orbit\neccentricity = 0.1\n", &[]).unwrap_err();
+    match &e {
+        ScenarioError::Syntax { source_name, message } => {
+            assert_eq!(source_name, "test.toml");
+            assert!(message.contains("line 2"), "{message}");
+        }
+        other => panic!("expected a syntax error, got {other}"),
+    }
+}
+
+#[test]
+fn unknown_key_names_its_path() {
+    let e = build("[gyro]\nperiod_msec = 32.768\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("gyro.period_msec"), "{e}");
+    let e = build("[earth_sensor.roll]\namp_3w0_deg = 0.1\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("earth_sensor.roll.amp_3w0_deg"), "{e}");
+    let e = build("[nonsense]\nx = 1\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("nonsense"), "{e}");
+}
+
+#[test]
+fn wrong_type_names_its_path() {
+    let e = build("[orbit]\neccentricity = \"small\"\n", &[]).unwrap_err();
+    assert!(matches!(e, ScenarioError::Type { .. }), "{e}");
+    assert_eq!(e.key(), Some("orbit.eccentricity"), "{e}");
+    let e = build("[gyro]\nfixed_drift_deg_h = [1.0, 2.0]\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("gyro.fixed_drift_deg_h"), "{e}");
+    let e = build("[control]\norbit_rate_compensation = 1\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("control.orbit_rate_compensation"), "{e}");
+}
+
+#[test]
+fn out_of_range_names_key_value_and_range() {
+    let e = build("[orbit]\neccentricity = 0.9\n", &[]).unwrap_err();
+    match &e {
+        ScenarioError::Range { key, value, allowed } => {
+            assert_eq!(key, "orbit.eccentricity");
+            assert_eq!(value, "0.9");
+            assert!(!allowed.is_empty());
+        }
+        other => panic!("expected a range error, got {other}"),
+    }
+    let e = build("[gyro]\nquantization_deg = -1.0\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("gyro.quantization_deg"), "{e}");
+    let e = build("[sun_sensor]\nfov_half_angle_deg = 95.0\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("sun_sensor.fov_half_angle_deg"), "{e}");
+    let e = build("[gyro]\nfixed_drift_deg_h = [0.0, 1e9, 0.0]\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("gyro.fixed_drift_deg_h[1]"), "{e}");
+    let e = build("[sps]\noutages_s = [[100.0, 50.0]]\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("sps.outages_s[0][1]"), "{e}");
+    let e = build("[wheels]\ncount = 4\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("wheels.initial_h_nms"), "{e}");
+    let e = build("[output]\nsteady_state_start_s = 1e9\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("output.steady_state_start_s"), "{e}");
+}
+
+#[test]
+fn set_overrides_any_key_by_dotted_path() {
+    let s = build("", &["seed=7", "control.orbit_rate_compensation=false", "earth_sensor.pitch.amp_2w0_deg=0.1"])
+        .unwrap();
+    assert_eq!(s.seed, 7);
+    assert!(!s.control.orbit_rate_compensation);
+    assert!(!s.fsw.control.orbit_rate_compensation);
+    assert!((s.earth_sensor.systematic[1].amp_2w0_rad - 0.1_f64.to_radians()).abs() < 1e-15);
+    // Arrays and strings (the string falls back when the value is not TOML).
+    let s = build("", &["gyro.fixed_drift_deg_h=[1, 2, 3]", "epoch.utc=2003-06-01T00:00:00"]).unwrap();
+    assert!((s.gyro.fixed_drift_rad_s[2] - 3.0_f64.to_radians() / 3600.0).abs() < 1e-18);
+    assert_eq!(s.epoch.year(), 2003);
+    // Integer into a float key works (TOML integer → f64).
+    let s = build("", &["duration.orbits=2", "output.steady_state_start_s=6000"]).unwrap();
+    assert_eq!(s.duration_ns, 2 * 6_080_929_000_000);
+    // --set wins over the file.
+    let s = build("seed = 3\n", &["seed=4"]).unwrap();
+    assert_eq!(s.seed, 4);
+    // The effective scenario records the override.
+    assert!(s.effective_toml.contains("seed = 4"));
+    // Errors.
+    let e = build("", &["gyro.period_ms"]).unwrap_err();
+    assert!(matches!(e, ScenarioError::Override { .. }), "{e}");
+    let e = build("", &["seed.x=1"]).unwrap_err();
+    assert!(matches!(e, ScenarioError::Override { .. }), "{e}");
+    let e = build("", &["gyro.bogus=1"]).unwrap_err();
+    assert_eq!(e.key(), Some("gyro.bogus"), "{e}");
+    let e = build("", &["orbit.eccentricity=abc"]).unwrap_err();
+    assert_eq!(e.key(), Some("orbit.eccentricity"), "{e}");
+}
+
+#[test]
+fn filter_and_control_overrides_reach_the_flight_software() {
+    let s = build("[filter]\ngate_es_nis = 16.0\nes_noise_deg_3sigma = 0.3\n[control]\ndamping = 0.7\n", &[]).unwrap();
+    assert_eq!(s.fsw.filter.gate_es_nis, 16.0);
+    assert!((s.fsw.filter.es_noise_rad - 0.1_f64.to_radians()).abs() < 1e-15);
+    assert_eq!(s.fsw.control.damping, 0.7);
+    let e = build("[filter]\ngate_es_nis = -1.0\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("filter.gate_es_nis"), "{e}");
+}

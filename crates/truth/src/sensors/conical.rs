@@ -1,0 +1,637 @@
+//! # Conical-scan IR earth sensor — the physical model
+//!
+//! Each scan head sweeps its boresight on a cone of half-angle γ about its
+//! scan axis, once per revolution (4 Hz: one chord pair per revolution per
+//! head, SPEC §2). The detector fires where the boresight ray crosses the
+//! effective CO₂ horizon ([`super::horizon`]): an oblate, seasonally shifted
+//! ellipsoid. The head reports the Earth chord **width** (out − in phase) and
+//! the **mid-chord phase** w.r.t. its reference pulse
+//! ([`nadir_interfaces::EarthSensorChords`]); the flight software turns them
+//! into roll and pitch (`nadir_fsw::earth_sensor`). The 2ω0 and 1ω0
+//! systematic errors of the paper are **not injected**: they emerge from the
+//! horizon geometry along the orbit.
+//!
+//! ## Inputs / outputs
+//! * Input: [`crate::TruthSnapshot`]: `r_eci_m`, `q_body_from_eci`,
+//!   `sun_dir_eci` (its z component is sin δ☉, the season of the horizon
+//!   model), `v_eci_m_s` (for the truth-logged error), `t_ns`.
+//! * Output: [`EarthSensorOutput::Chords`] with per-head width and mid-phase
+//!   (rad) and validity, time-tagged `t_ns` (the crossings are solved on the
+//!   snapshot geometry, see Limitations).
+//! * Truth logging: [`ConicalEarthSensor::geometric_error_rad`]: the roll/pitch
+//!   error that the *standard* processing (spherical horizon of radius
+//!   R_E + h0, ρ from the true |r|, two-head averaging; no onboard
+//!   corrections) makes on the noise-free, bias-free crossings of the last
+//!   sample: the error "the geometry alone produces".
+//!
+//! ## Equations
+//! Head frame `h` (`q_head_from_body`): z_h = scan axis, phase φ measured from
+//! x_h towards y_h (the scan direction), boresight
+//! `b(φ) = sin γ (cos φ x_h + sin φ y_h) + cos γ z_h`.
+//! Horizon crossing = the ray `P + t b`, t > 0, tangent to the ellipsoid
+//! `(x² + y²)/A² + (z − z0)²/B² = 1`. With S = diag(1/A, 1/A, 1/B) the
+//! ellipsoid becomes the unit sphere and tangency is preserved, so with
+//! `P' = S(P − c)`, `d'(φ) = S b(φ)`:
+//!
+//! ```text
+//!   F(φ) = −P̂'·d'(φ) / |d'(φ)| − cos ρ',   sin ρ' = 1/|P'|
+//!   F > 0: the ray hits the horizon surface;  F = 0: crossing.
+//! ```
+//! `−P̂'·d'(φ) = α0 + α1 cos φ + α2 sin φ`. On a sphere |d'| is constant and
+//! `φ_in,out = φ_c ∓ acos κ`, `φ_c = atan2(α2, α1)`,
+//! `κ = (cos ρ' |d'| − α0)/√(α1² + α2²)` exactly (this is the spherical
+//! relation `cos ρ = cos γ cos η + sin γ sin η cos(Ω/2)` written in vectors).
+//! On the oblate surface the same formula with |d'| at φ_c is the initial
+//! guess, refined by Newton on F (analytic F', ≤ 4 steps, |Δφ| < 1e-13 rad).
+//! |κ| ≥ 1 (cone entirely off or entirely on the Earth) or a degenerate
+//! geometry gives `valid = false` for that head.
+//!
+//! Measured phases (per head): `φ_m = φ + b_in/out + σ N`, N ~ N(0,1) from
+//! the streams `earth_sensor/head<i>/in` and `.../out` (drawn every sample,
+//! valid or not); then relative to the reference pulse, `φ_m − φ_ref`, and
+//! quantised to `phase_quantum_rad` (counter resolution; 0 = off).
+//! `width = out − in`, `mid = (in + out)/2`.
+//!
+//! ## Defaults ([`ConicalEarthSensorConfig::default_two_head`]) and why
+//! * Two heads, scan axes along body +y and −y (pitch axis), γ = 45°. The
+//!   cone then meets the Earth disc (ρ ≈ 61.9–62.4° on this orbit) in a
+//!   ~97° chord on either side of the ground track; roll tilts the two scan
+//!   axes towards/away from nadir in opposite senses (width difference ⇒
+//!   roll, common-mode ρ errors such as altitude and a latitude-uniform
+//!   horizon height cancel), pitch rotates nadir about the scan axes (mid-chord
+//!   phase ⇒ pitch). Head x axis = body +z (nadir): zero attitude gives
+//!   mid-phase 0 on both heads; head 0 scans from nadir towards +x (velocity),
+//!   head 1 towards −x. Reference pulse at head phase 0.
+//! * Crossing noise σ = 0.08° per crossing: the processed pitch noise is
+//!   σ/2 = 0.04° (Table 1's 0.12° 3σ), roll ≈ 0.37 σ = 0.03°.
+//! * Phase quantum 0.01° (a 144 kHz counter at 4 rev/s); crossing biases 0.
+//! * Horizon: [`HorizonConfig::default_co2`] (SeaWiFS model, h0 = 40 km).
+//!
+//! ## Limitations
+//! Crossings are solved on the snapshot geometry (no scan-time smear: the
+//! ~0.07 s between in and out crossings moves nadir by ≈ 0.004° at orbit rate;
+//! not modelled); no Sun/Moon interference; no detector FOV/radiance-profile
+//! convolution (the triggering surface stands for it); no temperature drift of
+//! the crossing biases.
+//!
+//! ## References
+//! domain.md §1.1–§1.3; Wertz (ed.) 1978 §4.2 and §7.1; SeaWiFS
+//! `libswfnav/earth.f` (koscHeo/seadas_kosc); Alex & Shrivastava, IEEE TAES
+//! 25(3) 1989 (systematic errors and their onboard correction).
+//!
+//! ## Verified by
+//! `tests/val_conical.rs`: `val_closed_form_spherical_chord_width`,
+//! `val_brute_force_tangency_oblate`, `val_tangent_point_on_surface_and_grazing`,
+//! `val_table1_orbit_systematic_harmonics` (end to end through the flight
+//! processing), `val_no_crossing_is_invalid`, `invalid_conical_parameters_name_the_field`,
+//! `bench_conical_sample_cost`.
+
+use super::earth_sensor::EarthSensorModel;
+use super::gyro::{ensure, SensorConfigError};
+use super::horizon::{HorizonConfig, HorizonEllipsoid};
+use crate::rng::{RngStreams, Stream};
+use crate::{Mat3, Quat, TruthSnapshot, Vec3};
+use nadir_geometry::consts::{DEG_PER_RAD, RAD_PER_DEG};
+use nadir_interfaces::{EarthSensorChords, EarthSensorOutput, ScanChord};
+
+/// Noise stream names: `[head][in, out]`.
+pub const CONICAL_STREAMS: [[&str; 2]; 2] = [
+    ["earth_sensor/head0/in", "earth_sensor/head0/out"],
+    ["earth_sensor/head1/in", "earth_sensor/head1/out"],
+];
+
+/// Number of harmonics (k = 0 … N−1 of the argument of latitude) of the
+/// ground-predicted correction tables (must equal
+/// `nadir_fsw::earth_sensor::ES_CORRECTION_HARMONICS`).
+pub const GROUND_FIT_HARMONICS: usize = 7;
+
+/// One scan head.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScanHeadConfig {
+    /// Mounting: head z = scan axis, phase 0 on head x, scanning towards head y
+    /// (key `earth_sensor.heads[i].q_head_from_body`).
+    pub q_head_from_body: Quat,
+    /// Head phase of the reference pulse, rad (key `earth_sensor.heads[i].reference_phase_deg`).
+    pub reference_phase_rad: f64,
+    /// Triggering bias added to the [in, out] crossing phases, rad
+    /// (key `earth_sensor.heads[i].crossing_bias_deg`).
+    pub crossing_bias_rad: [f64; 2],
+}
+
+/// Conical-scan earth-sensor configuration (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConicalEarthSensorConfig {
+    /// Revolution (= output) period, ns (key `earth_sensor.scan_rate_hz`; 4 Hz ⇒ 250 ms).
+    pub period_ns: i64,
+    /// Cone half-angle γ, rad (key `earth_sensor.cone_half_angle_deg`).
+    pub cone_half_angle_rad: f64,
+    /// Number of heads fitted, 1 or 2 (key `earth_sensor.n_heads`).
+    pub n_heads: u8,
+    /// Heads (entry 1 unused when `n_heads` = 1).
+    pub heads: [ScanHeadConfig; 2],
+    /// Crossing timing noise, phase 1σ per crossing, rad (key `earth_sensor.crossing_noise_deg`).
+    pub crossing_noise_rad: f64,
+    /// Phase quantum of the crossing counter, rad; 0 = none (key `earth_sensor.phase_quantum_deg`).
+    pub phase_quantum_rad: f64,
+    /// Effective CO₂ horizon (keys `earth_sensor.horizon.*`).
+    pub horizon: HorizonConfig,
+}
+
+/// `q_head_from_body` with head z = `axis_body`, head x = `x_body` (both unit, orthogonal).
+pub fn q_head_from_body_axes(axis_body: &Vec3, x_body: &Vec3) -> Quat {
+    let z = axis_body.normalize();
+    let x = (x_body - z * z.dot(x_body)).normalize();
+    let y = z.cross(&x);
+    let c = Mat3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
+    Quat::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(c))
+}
+
+impl ConicalEarthSensorConfig {
+    /// The default two-head sensor (module docs).
+    pub fn default_two_head() -> Self {
+        let head = |axis: Vec3| ScanHeadConfig {
+            q_head_from_body: q_head_from_body_axes(&axis, &Vec3::z()),
+            reference_phase_rad: 0.0,
+            crossing_bias_rad: [0.0; 2],
+        };
+        Self {
+            period_ns: 250_000_000,
+            cone_half_angle_rad: 45.0 * RAD_PER_DEG,
+            n_heads: 2,
+            heads: [head(Vec3::y()), head(-Vec3::y())],
+            crossing_noise_rad: 0.08 * RAD_PER_DEG,
+            phase_quantum_rad: 0.01 * RAD_PER_DEG,
+            horizon: HorizonConfig::default_co2(),
+        }
+    }
+
+    /// The same sensor with only head 0 (+y) fitted.
+    pub fn default_one_head() -> Self {
+        Self { n_heads: 1, ..Self::default_two_head() }
+    }
+
+    /// Noise, quantisation and biases off (for geometry tests).
+    pub fn noise_free(mut self) -> Self {
+        self.crossing_noise_rad = 0.0;
+        self.phase_quantum_rad = 0.0;
+        for h in self.heads.iter_mut() {
+            h.crossing_bias_rad = [0.0; 2];
+        }
+        self
+    }
+
+    /// Check every parameter; the error names the scenario key (in the key's unit).
+    pub fn validate(&self) -> Result<(), SensorConfigError> {
+        let p = self.period_ns;
+        ensure(p >= 10_000_000 && p <= 10_000_000_000, "earth_sensor.scan_rate_hz", if p > 0 { 1e9 / p as f64 } else { f64::INFINITY }, "0.1 to 100 Hz")?;
+        let g = self.cone_half_angle_rad;
+        ensure(g.is_finite() && g >= 5.0 * RAD_PER_DEG && g <= 85.0 * RAD_PER_DEG, "earth_sensor.cone_half_angle_deg", g * DEG_PER_RAD, "5 to 85 deg")?;
+        ensure(self.n_heads == 1 || self.n_heads == 2, "earth_sensor.n_heads", self.n_heads as f64, "1 or 2")?;
+        let n = self.crossing_noise_rad;
+        ensure(n.is_finite() && (0.0..=RAD_PER_DEG * 5.0).contains(&n), "earth_sensor.crossing_noise_deg", n * DEG_PER_RAD, "0 to 5 deg")?;
+        let q = self.phase_quantum_rad;
+        ensure(q.is_finite() && (0.0..=RAD_PER_DEG).contains(&q), "earth_sensor.phase_quantum_deg", q * DEG_PER_RAD, "0 to 1 deg")?;
+        const KEYS: [[&str; 3]; 2] = [
+            ["earth_sensor.heads[0].q_head_from_body", "earth_sensor.heads[0].reference_phase_deg", "earth_sensor.heads[0].crossing_bias_deg"],
+            ["earth_sensor.heads[1].q_head_from_body", "earth_sensor.heads[1].reference_phase_deg", "earth_sensor.heads[1].crossing_bias_deg"],
+        ];
+        for (h, k) in self.heads.iter().zip(KEYS.iter()).take(self.n_heads as usize) {
+            let qn = h.q_head_from_body.into_inner().norm();
+            ensure(qn.is_finite() && (qn - 1.0).abs() < 1e-9, k[0], qn, "a unit quaternion")?;
+            let r = h.reference_phase_rad;
+            ensure(r.is_finite() && r.abs() <= std::f64::consts::TAU, k[1], r * DEG_PER_RAD, "|·| ≤ 360 deg")?;
+            for b in h.crossing_bias_rad {
+                ensure(b.is_finite() && b.abs() <= 5.0 * RAD_PER_DEG, k[2], b * DEG_PER_RAD, "|·| ≤ 5 deg")?;
+            }
+        }
+        self.horizon.validate()
+    }
+}
+
+impl Default for ConicalEarthSensorConfig {
+    fn default() -> Self {
+        Self::default_two_head()
+    }
+}
+
+/// One head's scan geometry in the horizon frame (ECI, pole z), m and unit vectors.
+#[derive(Clone, Copy, Debug)]
+pub struct ScanGeometry {
+    /// Head x (phase 0), ECI.
+    pub x: Vec3,
+    /// Head y (phase 90°), ECI.
+    pub y: Vec3,
+    /// Scan axis, ECI.
+    pub axis: Vec3,
+    /// Cone half-angle γ, rad.
+    pub gamma_rad: f64,
+}
+
+impl ScanGeometry {
+    /// Boresight direction at head phase `phi_rad`, ECI.
+    #[inline]
+    pub fn boresight(&self, phi_rad: f64) -> Vec3 {
+        let (s, c) = phi_rad.sin_cos();
+        let (sg, cg) = self.gamma_rad.sin_cos();
+        (self.x * c + self.y * s) * sg + self.axis * cg
+    }
+}
+
+/// Horizon crossings (in, out) of one head, head phase (rad, in < out,
+/// out − in < 2π), of the ray from `r_m` (ECI) on the ellipsoid; `None` when
+/// the cone is entirely off or entirely on the horizon surface, or the
+/// spacecraft is inside it. See the module docs for the method.
+#[inline]
+pub fn solve_crossings(ell: &HorizonEllipsoid, r_m: &Vec3, g: &ScanGeometry) -> Option<(f64, f64)> {
+    let p = ell.to_unit_space(r_m);
+    let p2 = p.norm_squared();
+    if !(p2 > 1.0) {
+        return None;
+    }
+    let pn = p / p2.sqrt();
+    let cos_rho = (1.0 - 1.0 / p2).sqrt();
+    let (sg, cg) = g.gamma_rad.sin_cos();
+    let u = ell.dir_to_unit_space(&g.x) * sg;
+    let w = ell.dir_to_unit_space(&g.y) * sg;
+    let a = ell.dir_to_unit_space(&g.axis) * cg;
+    let (a0, a1, a2) = (-pn.dot(&a), -pn.dot(&u), -pn.dot(&w));
+    let m = (a1 * a1 + a2 * a2).sqrt();
+    if !(m > 1e-12) {
+        return None;
+    }
+    let phc = a2.atan2(a1);
+    let (sc, cc) = phc.sin_cos();
+    let d0 = (u * cc + w * sc + a).norm();
+    let kappa = (cos_rho * d0 - a0) / m;
+    if !(kappa.abs() < 1.0) {
+        return None;
+    }
+    let half = kappa.acos();
+    // Newton on F(φ) = N(φ)/D(φ) − cos ρ'.
+    let refine = |mut phi: f64| -> f64 {
+        for _ in 0..4 {
+            let (s, c) = phi.sin_cos();
+            let d = u * c + w * s + a;
+            let dd = w * c - u * s;
+            let dn = d.norm();
+            let n = a0 + a1 * c + a2 * s;
+            let np = a2 * c - a1 * s;
+            let f = n / dn - cos_rho;
+            let fp = np / dn - n * d.dot(&dd) / (dn * dn * dn);
+            let step = f / fp;
+            phi -= step;
+            if step.abs() < 1e-13 {
+                break;
+            }
+        }
+        phi
+    };
+    let phi_in = refine(phc - half);
+    let phi_out = refine(phc + half);
+    if !(phi_out > phi_in && phi_out - phi_in < std::f64::consts::TAU) {
+        return None;
+    }
+    Some((phi_in, phi_out))
+}
+
+/// Wrap to (−π, π].
+#[inline]
+fn wrap_pi(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let mut x = a.rem_euclid(t);
+    if x > std::f64::consts::PI {
+        x -= t;
+    }
+    x
+}
+
+/// Roll, pitch (rad, zero-yaw rotation vector) of the body whose nadir has
+/// body coordinates `n` (any length): `acos(n̂_z) (n_y, −n_x)/|n_xy|`.
+#[inline]
+pub fn roll_pitch_from_nadir_body(n: &Vec3) -> [f64; 2] {
+    let n = n.normalize();
+    let nxy = (n.x * n.x + n.y * n.y).sqrt();
+    if nxy < 1e-300 {
+        return [0.0, 0.0];
+    }
+    let ang = n.z.clamp(-1.0, 1.0).acos();
+    [ang * n.y / nxy, -ang * n.x / nxy]
+}
+
+/// Standard (spherical-horizon) processing of noise-free crossings, truth-side
+/// copy used for truth logging: per head, η from the width relation with
+/// ρ = asin(R_h/|r|), nadir in head axes from (η, mid-phase), averaged over the
+/// valid heads, → roll/pitch. `crossings[i]` are head phases (not relative to
+/// the reference pulse).
+pub fn reference_roll_pitch(
+    cfg: &ConicalEarthSensorConfig,
+    crossings: &[Option<(f64, f64)>; 2],
+    r_norm_m: f64,
+    horizon_radius_m: f64,
+) -> Option<[f64; 2]> {
+    let rho = (horizon_radius_m / r_norm_m).asin();
+    let (sg, cg) = cfg.cone_half_angle_rad.sin_cos();
+    let mut sum = Vec3::zeros();
+    let mut k = 0;
+    for (h, c) in cfg.heads.iter().zip(crossings.iter()).take(cfg.n_heads as usize) {
+        let Some((pin, pout)) = *c else { continue };
+        let axis_b = h.q_head_from_body.inverse() * Vec3::z();
+        let eta_nom = axis_b.z.clamp(-1.0, 1.0).acos();
+        let ch = (0.5 * (pout - pin)).cos();
+        // cos ρ = cg cos η + sg ch sin η = R cos(η − ψ)
+        let (aa, bb) = (cg, sg * ch);
+        let rr = (aa * aa + bb * bb).sqrt();
+        let psi = bb.atan2(aa);
+        let x = rho.cos() / rr;
+        if !(x.abs() <= 1.0) {
+            continue;
+        }
+        let e1 = psi + x.acos();
+        let e2 = psi - x.acos();
+        let eta = if (e1 - eta_nom).abs() <= (e2 - eta_nom).abs() { e1 } else { e2 };
+        let mu = 0.5 * (pin + pout);
+        let n_h = Vec3::new(eta.sin() * mu.cos(), eta.sin() * mu.sin(), eta.cos());
+        sum += h.q_head_from_body.inverse() * n_h;
+        k += 1;
+    }
+    if k == 0 {
+        return None;
+    }
+    Some(roll_pitch_from_nadir_body(&sum))
+}
+
+/// The conical-scan earth sensor. See the module docs.
+#[derive(Clone, Debug)]
+pub struct ConicalEarthSensor {
+    cfg: ConicalEarthSensorConfig,
+    noise: [[Stream; 2]; 2],
+    last_crossings: [Option<(f64, f64)>; 2],
+    last_geometric_error: [f64; 2],
+    last_t_ns: i64,
+}
+
+impl ConicalEarthSensor {
+    /// Build the model; validates `cfg`.
+    pub fn new(cfg: ConicalEarthSensorConfig, streams: &RngStreams) -> Result<Self, SensorConfigError> {
+        cfg.validate()?;
+        let s = |i: usize, j: usize| streams.stream(CONICAL_STREAMS[i][j]);
+        Ok(Self {
+            cfg,
+            noise: [[s(0, 0), s(0, 1)], [s(1, 0), s(1, 1)]],
+            last_crossings: [None; 2],
+            last_geometric_error: [f64::NAN; 2],
+            last_t_ns: i64::MIN,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ConicalEarthSensorConfig {
+        &self.cfg
+    }
+
+    /// Scan geometry of head `i` for the attitude `q_body_from_eci`.
+    #[inline]
+    pub fn scan_geometry(&self, i: usize, q_body_from_eci: &Quat) -> ScanGeometry {
+        scan_geometry(&self.cfg, i, q_body_from_eci)
+    }
+
+    /// Noise-free crossings (head phases, rad) of the last sample.
+    pub fn last_crossings_rad(&self) -> [Option<(f64, f64)>; 2] {
+        self.last_crossings
+    }
+
+    /// Roll/pitch error the geometry alone produced at the last sample
+    /// (module docs), rad; NaN when no head was valid.
+    pub fn geometric_error_rad(&self) -> [f64; 2] {
+        self.last_geometric_error
+    }
+
+    /// Time of the last sample, ns.
+    pub fn last_t_ns(&self) -> i64 {
+        self.last_t_ns
+    }
+
+    /// Sample as the concrete message type. No allocation.
+    pub fn sample_chords(&mut self, snap: &TruthSnapshot) -> EarthSensorChords {
+        let ell = self.cfg.horizon.ellipsoid(snap.sun_dir_eci.z);
+        let mut out = EarthSensorChords { t_ns: snap.t_ns, heads: [ScanChord::default(); 2], n_heads: self.cfg.n_heads };
+        let nh = self.cfg.n_heads as usize;
+        for i in 0..2 {
+            if i >= nh {
+                self.last_crossings[i] = None;
+                continue;
+            }
+            let g = scan_geometry(&self.cfg, i, &snap.q_body_from_eci);
+            let c = solve_crossings(&ell, &snap.r_eci_m, &g);
+            self.last_crossings[i] = c;
+            let n_in = self.noise[i][0].normal();
+            let n_out = self.noise[i][1].normal();
+            if let Some((pin, pout)) = c {
+                let h = &self.cfg.heads[i];
+                let sig = self.cfg.crossing_noise_rad;
+                let m_in = pin + h.crossing_bias_rad[0] + sig * n_in;
+                let m_out = pout + h.crossing_bias_rad[1] + sig * n_out;
+                let rel_in = wrap_pi(m_in - h.reference_phase_rad);
+                let mut rel_out = rel_in + (m_out - m_in);
+                let mut rel_in_q = rel_in;
+                let q = self.cfg.phase_quantum_rad;
+                if q > 0.0 {
+                    rel_in_q = (rel_in / q).round() * q;
+                    rel_out = (rel_out / q).round() * q;
+                }
+                let width = rel_out - rel_in_q;
+                out.heads[i] = ScanChord { width_rad: width, mid_phase_rad: 0.5 * (rel_in_q + rel_out), valid: width > 0.0 };
+            }
+        }
+        let truth = snap.attitude_angles_rad();
+        let rn = snap.r_eci_m.norm();
+        let rh = nadir_geometry::consts::R_EARTH_M + self.cfg.horizon.height_m;
+        self.last_geometric_error = match reference_roll_pitch(&self.cfg, &self.last_crossings, rn, rh) {
+            Some(rp) => [rp[0] - truth.x, rp[1] - truth.y],
+            None => [f64::NAN; 2],
+        };
+        self.last_t_ns = snap.t_ns;
+        out
+    }
+}
+
+/// Scan geometry of head `i` of `cfg` for the attitude `q_body_from_eci`.
+#[inline]
+pub fn scan_geometry(cfg: &ConicalEarthSensorConfig, i: usize, q_body_from_eci: &Quat) -> ScanGeometry {
+    let q_eci_from_head = q_body_from_eci.inverse() * cfg.heads[i].q_head_from_body.inverse();
+    let m = q_eci_from_head.to_rotation_matrix();
+    let m = m.matrix();
+    ScanGeometry {
+        x: m.column(0).into_owned(),
+        y: m.column(1).into_owned(),
+        axis: m.column(2).into_owned(),
+        gamma_rad: cfg.cone_half_angle_rad,
+    }
+}
+
+impl EarthSensorModel for ConicalEarthSensor {
+    fn period_ns(&self) -> i64 {
+        self.cfg.period_ns
+    }
+    fn sample(&mut self, snap: &TruthSnapshot) -> EarthSensorOutput {
+        EarthSensorOutput::Chords(self.sample_chords(snap))
+    }
+    /// The geometric error of the last sample (the model cannot evaluate
+    /// other times without the truth snapshot); NaN before the first sample.
+    fn systematic_error_rad(&self, _t_ns: i64) -> [f64; 2] {
+        self.last_geometric_error
+    }
+}
+
+/// Argument of latitude u (rad, [0, 2π)) from ECI r, v: the angle from the
+/// ascending node `N = ẑ × ĥ` to r in the orbit plane.
+pub fn argument_of_latitude_rad(r: &Vec3, v: &Vec3) -> f64 {
+    let h = r.cross(v).normalize();
+    let node = Vec3::z().cross(&h);
+    let node = if node.norm() > 1e-12 { node.normalize() } else { Vec3::x() };
+    let y = h.cross(&node);
+    r.dot(&y).atan2(r.dot(&node)).rem_euclid(std::f64::consts::TAU)
+}
+
+/// Ground-predicted correction table for one axis: the processed error at
+/// zero attitude, `e(u, s) = Σ_k [(c_k + c'_k s) cos k u + (d_k + d'_k s) sin k u]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GroundHarmonicFit {
+    /// c_k, rad.
+    pub cos: [f64; GROUND_FIT_HARMONICS],
+    /// d_k, rad (d_0 unused, 0).
+    pub sin: [f64; GROUND_FIT_HARMONICS],
+    /// c'_k, rad per unit sin δ☉.
+    pub cos_per_sin_dec: [f64; GROUND_FIT_HARMONICS],
+    /// d'_k, rad per unit sin δ☉.
+    pub sin_per_sin_dec: [f64; GROUND_FIT_HARMONICS],
+    /// RMS of the fit residual over the samples, rad.
+    pub rms_residual_rad: f64,
+}
+
+/// The ground segment's prediction of the processed earth-sensor systematic
+/// error (Alex & Shrivastava 1989: least-squares curve fits uplinked for
+/// onboard correction).
+///
+/// For every orbit state `(r_eci_m, v_eci_m_s)` (spanning at least one orbit)
+/// and each season `s ∈ {s0 − 0.1, s0, s0 + 0.1}` (s0 = `sin_sun_dec`), the
+/// sensor `cfg` (the ground's model of sensor and horizon; noise and
+/// quantisation are ignored, biases kept) is put at zero attitude in the
+/// orbit frame; its chords go through `process(chords, r, v, s)` (the flight
+/// algorithm with its corrections off), and the resulting roll/pitch (= the
+/// error) is least-squares fitted by the series of [`GroundHarmonicFit`] in
+/// the argument of latitude u. Returns `[roll, pitch]`.
+pub fn ground_predict_corrections<F>(
+    cfg: &ConicalEarthSensorConfig,
+    orbit_states: &[(Vec3, Vec3)],
+    sin_sun_dec: f64,
+    mut process: F,
+) -> Result<[GroundHarmonicFit; 2], SensorConfigError>
+where
+    F: FnMut(&EarthSensorChords, &Vec3, &Vec3, f64) -> Option<(f64, f64)>,
+{
+    cfg.validate()?;
+    let cfg = ConicalEarthSensorConfig { crossing_noise_rad: 0.0, phase_quantum_rad: 0.0, ..*cfg };
+    let streams = RngStreams::new(0);
+    let mut sensor = ConicalEarthSensor::new(cfg, &streams)?;
+    const NK: usize = GROUND_FIT_HARMONICS;
+    let ncol = 4 * NK;
+    let mut rows: Vec<(Vec<f64>, [f64; 2])> = Vec::with_capacity(orbit_states.len() * 3);
+    for ds in [-0.1, 0.0, 0.1] {
+        let s = (sin_sun_dec + ds).clamp(-0.99, 0.99);
+        let sun = Vec3::new((1.0 - s * s).sqrt(), 0.0, s);
+        for (r, v) in orbit_states {
+            let q_oe = nadir_geometry::q_orbit_from_eci(r, v).unwrap_or_else(Quat::identity);
+            let snap = TruthSnapshot {
+                t_ns: 0,
+                r_eci_m: *r,
+                v_eci_m_s: *v,
+                a_grav_eci_m_s2: Vec3::zeros(),
+                q_body_from_eci: q_oe,
+                omega_body_wrt_eci_rad_s: Vec3::zeros(),
+                wheel_h_nms: [0.0; 4],
+                n_wheels: 0,
+                sun_dir_eci: sun,
+                sun_dist_m: nadir_geometry::consts::AU_M,
+                sun_visible_fraction: 1.0,
+                gmst_rad: 0.0,
+            };
+            let ch = sensor.sample_chords(&snap);
+            let Some((er, ep)) = process(&ch, r, v, s) else { continue };
+            let u = argument_of_latitude_rad(r, v);
+            let mut row = vec![0.0; ncol];
+            for k in 0..NK {
+                let (sk, ck) = (k as f64 * u).sin_cos();
+                row[k] = ck;
+                row[NK + k] = sk;
+                row[2 * NK + k] = ck * s;
+                row[3 * NK + k] = sk * s;
+            }
+            rows.push((row, [er, ep]));
+        }
+    }
+    // Columns: sin 0u and s·sin 0u are identically 0: drop them.
+    let keep: Vec<usize> = (0..ncol).filter(|&j| j != NK && j != 3 * NK).collect();
+    let nr = rows.len();
+    if nr < keep.len() * 2 {
+        return Err(SensorConfigError { field: "ground_predict.orbit_states", value: nr as f64, allowed: "enough valid samples (≥ 2 per coefficient)" });
+    }
+    let a = nalgebra::DMatrix::from_fn(nr, keep.len(), |i, j| rows[i].0[keep[j]]);
+    let svd = a.clone().svd(true, true);
+    let mut fits = [GroundHarmonicFit::default(); 2];
+    for (ax, fit) in fits.iter_mut().enumerate() {
+        let b = nalgebra::DVector::from_fn(nr, |i, _| rows[i].1[ax]);
+        let x = svd.solve(&b, 1e-12).map_err(|_| SensorConfigError { field: "ground_predict.orbit_states", value: nr as f64, allowed: "a well-conditioned fit" })?;
+        let res = &a * &x - &b;
+        fit.rms_residual_rad = (res.norm_squared() / nr as f64).sqrt();
+        for (j, &col) in keep.iter().enumerate() {
+            let k = col % NK;
+            match col / NK {
+                0 => fit.cos[k] = x[j],
+                1 => fit.sin[k] = x[j],
+                2 => fit.cos_per_sin_dec[k] = x[j],
+                _ => fit.sin_per_sin_dec[k] = x[j],
+            }
+        }
+    }
+    Ok(fits)
+}
+
+/// Evaluate a [`GroundHarmonicFit`] at argument of latitude `u` and season `s`.
+pub fn eval_ground_fit(f: &GroundHarmonicFit, u_rad: f64, sin_sun_dec: f64) -> f64 {
+    let mut e = 0.0;
+    for k in 0..GROUND_FIT_HARMONICS {
+        let (sk, ck) = (k as f64 * u_rad).sin_cos();
+        e += (f.cos[k] + f.cos_per_sin_dec[k] * sin_sun_dec) * ck + (f.sin[k] + f.sin_per_sin_dec[k] * sin_sun_dec) * sk;
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_heads_point_as_documented() {
+        let c = ConicalEarthSensorConfig::default_two_head();
+        let q0 = c.heads[0].q_head_from_body;
+        let q1 = c.heads[1].q_head_from_body;
+        // head z = ±body y, head x = body z (nadir).
+        assert!((q0.inverse() * Vec3::z() - Vec3::y()).norm() < 1e-15);
+        assert!((q1.inverse() * Vec3::z() + Vec3::y()).norm() < 1e-15);
+        assert!((q0.inverse() * Vec3::x() - Vec3::z()).norm() < 1e-15);
+        // head 0 scans towards +x (velocity), head 1 towards −x.
+        assert!((q0.inverse() * Vec3::y() - Vec3::x()).norm() < 1e-15);
+        assert!((q1.inverse() * Vec3::y() + Vec3::x()).norm() < 1e-15);
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn roll_pitch_from_nadir_matches_attitude_angles() {
+        let ang = Vec3::new(0.01, -0.02, 0.0);
+        let q_bo = nadir_geometry::q_body_from_orbit_from_angles(&ang);
+        let n = q_bo * Vec3::z();
+        let rp = roll_pitch_from_nadir_body(&n);
+        assert!((rp[0] - ang.x).abs() < 1e-15 && (rp[1] - ang.y).abs() < 1e-15, "{rp:?}");
+    }
+}
