@@ -1,1 +1,397 @@
-//! TODO(earth_sensor): conical-scan chord processing (being written).
+//! # Conical-scan earth-sensor processing: chords → roll, pitch
+//!
+//! Converts the per-head Earth chord width Ω and mid-chord phase μ of a
+//! conical-scan sensor ([`nadir_interfaces::EarthSensorChords`]) into roll and
+//! pitch of the body w.r.t. the orbit frame, with altitude compensation from
+//! the SPS orbit and the onboard "ground-predicted" correction of the modelled
+//! systematic errors (paper §2.5, last paragraph; Alex & Shrivastava 1989), so
+//! that the Kalman filter's 2ω0 states only have to estimate what remains.
+//!
+//! ## Inputs / outputs
+//! * [`EarthSensorChords`]: per head `width_rad`, `mid_phase_rad` (relative
+//!   to the head's reference pulse), `valid`.
+//! * Optional [`EsNavContext`]: onboard ECI r (m), v (m/s) from the SPS orbit
+//!   frame, and sin δ☉ from the onboard Sun ephemeris.
+//! * [`ConicalProcessingParams`]: γ, head mountings, nominal horizon height,
+//!   the correction tables.
+//! * Output: `(roll_rad, pitch_rad)` — the zero-yaw rotation vector
+//!   components of the body w.r.t. the orbit frame seen through the nadir.
+//!
+//! ## Equations
+//! Per valid head (head frame: z = scan axis, phase from x towards y):
+//! 1. Horizon angular radius (altitude compensation) `ρ = asin(R_h / r)`,
+//!    `R_h = R_E + h_nom`, r = |r_SPS| (else `nominal_orbit_radius_m`).
+//! 2. Nadir angle η of the scan axis from the chord-width relation
+//!    `cos ρ = cos γ cos η + sin γ sin η cos(Ω/2)`: with `a = cos γ`,
+//!    `b = sin γ cos(Ω/2)`, `a cos η + b sin η = √(a²+b²) cos(η − ψ)`,
+//!    `ψ = atan2(b, a)`, so `η = ψ ± acos(cos ρ / √(a²+b²))`; the root nearest
+//!    the nominal nadir angle of the mounting is kept (the nadir-angle
+//!    ambiguity of PSS `CW2Roll`).
+//! 3. Nadir in head axes `n_h = (sin η cos μ', sin η sin μ', cos η)`,
+//!    `μ' = μ + φ_ref` (mid-chord phase ⇒ rotation about the scan axis), to
+//!    body axes with the mounting.
+//! 4. Two heads: the mean of the two nadir vectors. With opposite scan axes
+//!    (default ±y) this is `roll = (η₁ − η₀)/2`, `pitch = (μ₁ − μ₀)/2`: the
+//!    width *difference* gives roll, so common-mode ρ errors (altitude,
+//!    uniform horizon height) cancel to first order. One head (or one valid):
+//!    that head alone (roll then carries every ρ error).
+//! 5. `(roll, pitch) = atan2(|n_xy|, n_z) (n_y, −n_x)/|n_xy|`.
+//! 6. Onboard corrections (if enabled and the orbit is known): with the
+//!    argument of latitude u (from r, v: angle from the ascending node
+//!    `ẑ × ĥ`) and s = sin δ☉, subtract
+//!    `e_a(u, s) = Σ_{k<N} [(c_k + c'_k s) cos ku + (d_k + d'_k s) sin ku]`
+//!    per axis — the uplinked, ground-predicted systematic error at zero
+//!    attitude (oblateness: k = 2 mainly; seasonal N–S horizon asymmetry:
+//!    k = 1; constant: k = 0). The tables come from the ground's model of the
+//!    sensor and the horizon (nadir: `nadir_truth::sensors::conical::ground_predict_corrections`
+//!    run with this very function, corrections off).
+//!
+//! ## Assumptions / limitations
+//! Spherical horizon in steps 1–5 (the oblate/seasonal part is what the
+//! corrections remove); the nadir is the geocentric direction (orbit frame
+//! z = −r̂); no yaw coupling (nadir sensors cannot see yaw); no Sun/Moon
+//! rejection logic beyond the per-head `valid` flag.
+//!
+//! ## References
+//! domain.md §1.1–§1.2; Wertz (ed.) 1978 §7.1; Alex & Shrivastava, IEEE TAES
+//! 25(3):373–379, 1989; paper §2.2, §2.5.
+//!
+//! ## Verified by
+//! `tests/val_es_processing.rs` (zero attitude on a spherical Earth → 0 with
+//! chords from a brute-force ray–sphere search, attitude recovery, invalid
+//! parameters); `nadir-truth/tests/val_conical.rs` (Table 1 orbit: the
+//! systematic harmonics with the corrections off and on).
+
+use crate::FswConfigError;
+use libm::{acos, asin, atan2, cos, sin, sqrt};
+use nadir_geometry::consts::{RAD_PER_DEG, R_EARTH_M};
+use nadir_geometry::{Quat, Vec3};
+use nadir_interfaces::EarthSensorChords;
+
+/// Number of harmonics k = 0 … N−1 in the correction tables.
+pub const ES_CORRECTION_HARMONICS: usize = 7;
+
+/// Uplinked correction table for one axis (see the module docs, step 6).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HarmonicCorrection {
+    /// c_k, rad.
+    pub cos: [f64; ES_CORRECTION_HARMONICS],
+    /// d_k, rad (d_0 unused).
+    pub sin: [f64; ES_CORRECTION_HARMONICS],
+    /// c'_k, rad per unit sin δ☉.
+    pub cos_per_sin_dec: [f64; ES_CORRECTION_HARMONICS],
+    /// d'_k, rad per unit sin δ☉.
+    pub sin_per_sin_dec: [f64; ES_CORRECTION_HARMONICS],
+}
+
+impl HarmonicCorrection {
+    /// No correction.
+    pub const ZERO: Self = Self {
+        cos: [0.0; ES_CORRECTION_HARMONICS],
+        sin: [0.0; ES_CORRECTION_HARMONICS],
+        cos_per_sin_dec: [0.0; ES_CORRECTION_HARMONICS],
+        sin_per_sin_dec: [0.0; ES_CORRECTION_HARMONICS],
+    };
+
+    /// The correction `e(u, s)`, rad.
+    #[inline]
+    pub fn eval(&self, u_rad: f64, sin_sun_dec: f64) -> f64 {
+        let mut e = 0.0;
+        for k in 0..ES_CORRECTION_HARMONICS {
+            let ku = k as f64 * u_rad;
+            let (sk, ck) = (sin(ku), cos(ku));
+            e += (self.cos[k] + self.cos_per_sin_dec[k] * sin_sun_dec) * ck
+                + (self.sin[k] + self.sin_per_sin_dec[k] * sin_sun_dec) * sk;
+        }
+        e
+    }
+
+    /// The same table with harmonic `k` removed (e.g. k = 2, to leave the
+    /// 2ω0 term to the Kalman filter as in the paper).
+    pub fn without_harmonic(mut self, k: usize) -> Self {
+        if k < ES_CORRECTION_HARMONICS {
+            self.cos[k] = 0.0;
+            self.sin[k] = 0.0;
+            self.cos_per_sin_dec[k] = 0.0;
+            self.sin_per_sin_dec[k] = 0.0;
+        }
+        self
+    }
+}
+
+/// One head as the flight software knows it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EsHeadParams {
+    /// Mounting: head z = scan axis, phase 0 on head x, phase increasing towards head y.
+    pub q_head_from_body: Quat,
+    /// Head phase of the reference pulse, rad.
+    pub reference_phase_rad: f64,
+}
+
+/// Conical earth-sensor processing parameters (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConicalProcessingParams {
+    /// Cone half-angle γ, rad.
+    pub cone_half_angle_rad: f64,
+    /// Heads fitted (1 or 2).
+    pub n_heads: u8,
+    /// Head mountings.
+    pub heads: [EsHeadParams; 2],
+    /// Nominal CO₂ horizon height above R_E, m (R_h = R_E + h).
+    pub nominal_horizon_height_m: f64,
+    /// Orbit radius used when no orbit is available, m.
+    pub nominal_orbit_radius_m: f64,
+    /// Apply the ground-predicted corrections (needs the orbit).
+    pub apply_corrections: bool,
+    /// Correction tables [roll, pitch].
+    pub corrections: [HarmonicCorrection; 2],
+}
+
+/// What the processing takes from the rest of the flight software.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EsNavContext {
+    /// Onboard ECI position (from SPS), m.
+    pub r_eci_m: Vec3,
+    /// Onboard ECI velocity (from SPS), m/s.
+    pub v_eci_m_s: Vec3,
+    /// sin of the solar declination (onboard Sun ephemeris, ECI z component of the Sun direction).
+    pub sin_sun_dec: f64,
+}
+
+/// `q_head_from_body` whose head z is `axis_body` and head x is `x_body`
+/// (orthogonalised).
+pub fn q_head_from_body_axes(axis_body: &Vec3, x_body: &Vec3) -> Quat {
+    let z = axis_body.normalize();
+    let x = (x_body - z * z.dot(x_body)).normalize();
+    let y = z.cross(&x);
+    let c = nadir_geometry::Mat3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
+    Quat::from_rotation_matrix(&nadir_geometry::nalgebra::Rotation3::from_matrix_unchecked(
+        c,
+    ))
+}
+
+impl ConicalProcessingParams {
+    /// Matches `ConicalEarthSensorConfig::default_two_head` of the truth
+    /// sensor: γ = 45°, scan axes ±body y, head x = body z, pulses at phase 0;
+    /// h_nom = 40 km; r_nom = 7204 km (Table 1 a); corrections off (tables 0).
+    pub fn default_two_head() -> Self {
+        let head = |axis: Vec3| EsHeadParams {
+            q_head_from_body: q_head_from_body_axes(&axis, &Vec3::z()),
+            reference_phase_rad: 0.0,
+        };
+        Self {
+            cone_half_angle_rad: 45.0 * RAD_PER_DEG,
+            n_heads: 2,
+            heads: [head(Vec3::y()), head(-Vec3::y())],
+            nominal_horizon_height_m: 40_000.0,
+            nominal_orbit_radius_m: 7_204_086.2,
+            apply_corrections: false,
+            corrections: [HarmonicCorrection::ZERO; 2],
+        }
+    }
+
+    /// Check every parameter.
+    pub fn validate(&self) -> Result<(), FswConfigError> {
+        let chk = |ok: bool, field: &'static str, value: f64, allowed: &'static str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(FswConfigError {
+                    field,
+                    value,
+                    allowed,
+                })
+            }
+        };
+        let g = self.cone_half_angle_rad;
+        chk(
+            g.is_finite() && g >= 5.0 * RAD_PER_DEG && g <= 85.0 * RAD_PER_DEG,
+            "es_processing.cone_half_angle_rad",
+            g,
+            "0.087 to 1.48 rad (5 to 85 deg)",
+        )?;
+        chk(
+            self.n_heads == 1 || self.n_heads == 2,
+            "es_processing.n_heads",
+            self.n_heads as f64,
+            "1 or 2",
+        )?;
+        for h in self.heads.iter().take(self.n_heads as usize) {
+            let qn = h.q_head_from_body.into_inner().norm();
+            chk(
+                qn.is_finite() && (qn - 1.0).abs() < 1e-9,
+                "es_processing.heads.q_head_from_body",
+                qn,
+                "a unit quaternion",
+            )?;
+            let r = h.reference_phase_rad;
+            chk(
+                r.is_finite() && r.abs() <= 2.0 * core::f64::consts::PI,
+                "es_processing.heads.reference_phase_rad",
+                r,
+                "|·| ≤ 2π",
+            )?;
+        }
+        let hh = self.nominal_horizon_height_m;
+        chk(
+            hh.is_finite() && (0.0..=100_000.0).contains(&hh),
+            "es_processing.nominal_horizon_height_m",
+            hh,
+            "0 to 100000 m",
+        )?;
+        let r = self.nominal_orbit_radius_m;
+        chk(
+            r.is_finite() && r > R_EARTH_M + hh + 1_000.0 && r < 5.0e7,
+            "es_processing.nominal_orbit_radius_m",
+            r,
+            "above the horizon (R_E + h + 1 km) and < 5e7 m",
+        )?;
+        for c in &self.corrections {
+            for v in c
+                .cos
+                .iter()
+                .chain(c.sin.iter())
+                .chain(c.cos_per_sin_dec.iter())
+                .chain(c.sin_per_sin_dec.iter())
+            {
+                chk(
+                    v.is_finite() && v.abs() <= 0.2,
+                    "es_processing.corrections",
+                    *v,
+                    "finite, |·| ≤ 0.2 rad",
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for ConicalProcessingParams {
+    fn default() -> Self {
+        Self::default_two_head()
+    }
+}
+
+/// Nadir angle η of a scan axis from the chord width (step 2 of the module
+/// docs), the root nearest `eta_nominal_rad`; `None` if no root exists.
+#[inline]
+pub fn nadir_angle_from_width(
+    width_rad: f64,
+    rho_rad: f64,
+    gamma_rad: f64,
+    eta_nominal_rad: f64,
+) -> Option<f64> {
+    let a = cos(gamma_rad);
+    let b = sin(gamma_rad) * cos(0.5 * width_rad);
+    let rr = sqrt(a * a + b * b);
+    let x = cos(rho_rad) / rr;
+    if !(x.abs() <= 1.0) {
+        return None;
+    }
+    let psi = atan2(b, a);
+    let d = acos(x);
+    let (e1, e2) = (psi + d, psi - d);
+    Some(
+        if (e1 - eta_nominal_rad).abs() <= (e2 - eta_nominal_rad).abs() {
+            e1
+        } else {
+            e2
+        },
+    )
+}
+
+/// Argument of latitude u (rad, (−π, π]) from ECI r, v; `None` if degenerate.
+#[inline]
+pub fn argument_of_latitude_rad(r: &Vec3, v: &Vec3) -> Option<f64> {
+    let h = r.cross(v);
+    let hn = h.norm();
+    if !(hn > 0.0) {
+        return None;
+    }
+    let h = h / hn;
+    let node = Vec3::new(-h.y, h.x, 0.0); // ẑ × ĥ
+    let nn = node.norm();
+    let node = if nn > 1e-12 {
+        node / nn
+    } else {
+        Vec3::new(1.0, 0.0, 0.0)
+    };
+    let y = h.cross(&node);
+    Some(atan2(r.dot(&y), r.dot(&node)))
+}
+
+/// Ground-predicted correction [roll, pitch] at the orbit position `nav`, rad.
+#[inline]
+pub fn systematic_correction_rad(
+    nav: &EsNavContext,
+    p: &ConicalProcessingParams,
+) -> Option<(f64, f64)> {
+    let u = argument_of_latitude_rad(&nav.r_eci_m, &nav.v_eci_m_s)?;
+    Some((
+        p.corrections[0].eval(u, nav.sin_sun_dec),
+        p.corrections[1].eval(u, nav.sin_sun_dec),
+    ))
+}
+
+/// Chords → (roll, pitch), rad (module docs). `None` when no fitted head is
+/// valid or no nadir-angle root exists. Corrections are applied only when
+/// `p.apply_corrections` and `nav` is given. No allocation, no panic.
+pub fn chords_to_roll_pitch(
+    chords: &EarthSensorChords,
+    nav: Option<&EsNavContext>,
+    p: &ConicalProcessingParams,
+) -> Option<(f64, f64)> {
+    let r = match nav {
+        Some(n) => n.r_eci_m.norm(),
+        None => p.nominal_orbit_radius_m,
+    };
+    let rh = R_EARTH_M + p.nominal_horizon_height_m;
+    if !(r > rh) {
+        return None;
+    }
+    let rho = asin(rh / r);
+    let n_used = (p.n_heads.min(chords.n_heads) as usize).min(2);
+    let mut sum = Vec3::zeros();
+    let mut k = 0;
+    for (h, c) in p.heads.iter().zip(chords.heads.iter()).take(n_used) {
+        if !c.valid || !c.width_rad.is_finite() || !c.mid_phase_rad.is_finite() {
+            continue;
+        }
+        let q_body_from_head = h.q_head_from_body.inverse();
+        let axis_b = q_body_from_head * Vec3::new(0.0, 0.0, 1.0);
+        let eta_nom = acos(axis_b.z.clamp(-1.0, 1.0));
+        let Some(eta) = nadir_angle_from_width(c.width_rad, rho, p.cone_half_angle_rad, eta_nom)
+        else {
+            continue;
+        };
+        let mu = c.mid_phase_rad + h.reference_phase_rad;
+        let se = sin(eta);
+        let n_h = Vec3::new(se * cos(mu), se * sin(mu), cos(eta));
+        sum += q_body_from_head * n_h;
+        k += 1;
+    }
+    if k == 0 {
+        return None;
+    }
+    let nn = sum.norm();
+    if !(nn > 0.0) {
+        return None;
+    }
+    let n = sum / nn;
+    let nxy = sqrt(n.x * n.x + n.y * n.y);
+    let (mut roll, mut pitch) = if nxy > 0.0 {
+        let ang = atan2(nxy, n.z);
+        (ang * n.y / nxy, -ang * n.x / nxy)
+    } else {
+        (0.0, 0.0)
+    };
+    if p.apply_corrections {
+        if let Some(nav) = nav {
+            if let Some((cr, cp)) = systematic_correction_rad(nav, p) {
+                roll -= cr;
+                pitch -= cp;
+            }
+        }
+    }
+    Some((roll, pitch))
+}

@@ -3,7 +3,7 @@
 //! the math is in [`super::linear`] and [`super::model`].
 
 use super::linear::{nis2, update_scalar};
-use super::model::{oscillator_step, process_noise, transition, ProcessNoise};
+use super::model::{oscillator_step, propagate_sparse, transition, NoiseCache, ProcessNoise};
 use super::{idx, Mat12, Vec12};
 use crate::FswConfigError;
 
@@ -159,6 +159,7 @@ pub struct AttitudeFilter {
     osc_w0: [[f64; 2]; 2],
     osc_2w0: [[f64; 2]; 2],
     cycle_s: f64,
+    q_cache: NoiseCache,
     es_rejects: u32,
     dss_rejects: u32,
     reopened: u32,
@@ -179,6 +180,7 @@ impl AttitudeFilter {
             osc_w0: oscillator_step(params.omega0_rad_s, cycle_s),
             osc_2w0: oscillator_step(2.0 * params.omega0_rad_s, cycle_s),
             cycle_s,
+            q_cache: NoiseCache::default(),
             es_rejects: 0,
             dss_rejects: 0,
             reopened: 0,
@@ -246,9 +248,8 @@ impl AttitudeFilter {
         self.pending_dt_s = 0.0;
         let w = self.params.omega0_rad_s;
         let phi = transition(w, dt, sps_denied);
-        let q = process_noise(w, dt, sps_denied, &self.params.noise);
-        let pp = phi * self.p * phi.transpose() + q;
-        self.p = (pp + pp.transpose()) * 0.5;
+        let q = *self.q_cache.get(w, dt, sps_denied, &self.params.noise);
+        self.p = propagate_sparse(&phi, &self.p) + q;
         self.repair()
     }
 

@@ -116,3 +116,116 @@ pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &Process
     qd = (qd + qd.transpose()) * 0.5;
     qd
 }
+
+/// `Φ P Φᵀ` using only the non-zeros of `Φ` (about 40 of 144 for this model), exactly equal
+/// in value to the dense product up to summation order. Test: `sparse_propagation_matches_dense`.
+pub fn propagate_sparse(phi: &Mat12, p: &Mat12) -> Mat12 {
+    // Non-zeros per row of Φ (fixed capacity, no allocation).
+    let mut nz_idx = [[0usize; idx::N]; idx::N];
+    let mut nz_val = [[0.0f64; idx::N]; idx::N];
+    let mut nz_n = [0usize; idx::N];
+    for i in 0..idx::N {
+        for j in 0..idx::N {
+            let v = phi[(i, j)];
+            if v != 0.0 {
+                nz_idx[i][nz_n[i]] = j;
+                nz_val[i][nz_n[i]] = v;
+                nz_n[i] += 1;
+            }
+        }
+    }
+    // M = Φ P (row i of M = Σ_j Φ_ij P_j·); P is symmetric so rows are columns.
+    let mut m = [[0.0f64; idx::N]; idx::N];
+    for i in 0..idx::N {
+        let row = &mut m[i];
+        for k in 0..nz_n[i] {
+            let (j, v) = (nz_idx[i][k], nz_val[i][k]);
+            for (c, r) in row.iter_mut().enumerate() {
+                *r += v * p[(j, c)];
+            }
+        }
+    }
+    // P' = M Φᵀ: P'_ri = Σ_j M_rj Φ_ij; fill the upper triangle and mirror.
+    let mut out = Mat12::zeros();
+    for i in 0..idx::N {
+        for r in 0..=i {
+            let mut s = 0.0;
+            for k in 0..nz_n[i] {
+                s += m[r][nz_idx[i][k]] * nz_val[i][k];
+            }
+            out[(r, i)] = s;
+            out[(i, r)] = s;
+        }
+    }
+    out
+}
+
+/// A small cache of discrete process-noise matrices keyed by (Δt, SPS-denied): the filter
+/// propagates over a whole number of gyro cycles (7 or 8 between ES samples), so a handful of
+/// entries serves every call.
+#[derive(Clone, Debug)]
+pub struct NoiseCache {
+    keys: [(u64, bool); 4],
+    vals: [Mat12; 4],
+    used: [bool; 4],
+    next: usize,
+}
+
+impl Default for NoiseCache {
+    fn default() -> Self {
+        NoiseCache {
+            keys: [(0, false); 4],
+            vals: [Mat12::zeros(); 4],
+            used: [false; 4],
+            next: 0,
+        }
+    }
+}
+
+impl NoiseCache {
+    /// `process_noise(ω0, dt, denied, q)`, computed once per distinct (dt, denied).
+    pub fn get(
+        &mut self,
+        omega0_rad_s: f64,
+        dt_s: f64,
+        sps_denied: bool,
+        q: &ProcessNoise,
+    ) -> &Mat12 {
+        let key = (dt_s.to_bits(), sps_denied);
+        for k in 0..4 {
+            if self.used[k] && self.keys[k] == key {
+                return &self.vals[k];
+            }
+        }
+        let k = self.next;
+        self.next = (self.next + 1) % 4;
+        self.keys[k] = key;
+        self.vals[k] = process_noise(omega0_rad_s, dt_s, sps_denied, q);
+        self.used[k] = true;
+        &self.vals[k]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sparse_propagation_matches_dense() {
+        let w = 2.0 * core::f64::consts::PI / 6080.929;
+        let mut p = Mat12::zeros();
+        for i in 0..idx::N {
+            for j in 0..idx::N {
+                p[(i, j)] =
+                    1e-3 * (((i * 7 + j * 3) % 11) as f64 - 5.0) + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let p = (p + p.transpose()) * 0.5;
+        for denied in [false, true] {
+            let phi = transition(w, 0.262144, denied);
+            let dense = phi * p * phi.transpose();
+            let sparse = propagate_sparse(&phi, &p);
+            assert!((dense - sparse).abs().max() < 1e-15, "denied={denied}");
+        }
+    }
+}
