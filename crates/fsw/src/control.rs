@@ -18,8 +18,10 @@
 //!
 //! **Modes** (paper §4): until `filter_in_loop_after_s` the controller uses direct sensor
 //! attitude — ES roll and pitch, and a gyro-propagated yaw reset by each DSS sample; after that
-//! the Kalman filter estimate. The handover blends the two attitudes linearly over
-//! `handover_blend_s`, so the switch is a bounded, monotonic slew rather than a step.
+//! the Kalman filter estimate. At the switch the difference between the two attitudes is
+//! frozen and faded out with a smoothstep over `handover_blend_s`, so the pointing error decays
+//! monotonically from its pre-switch value with no rate step (test: the runner's
+//! `handover_is_monotonic` end-to-end check).
 //!
 //! Assumptions: rigid body, principal inertia known to the flight software, wheels aligned with
 //! the body axes by default (any 3 or 4 axes supported through A⁺).

@@ -66,6 +66,8 @@ pub struct FlightSoftware {
     tel: Telemetry,
     /// Without orbit-rate compensation: (t_ns, argument of latitude) at the first fix.
     uniform_anchor: Option<(i64, f64)>,
+    /// Direct minus filter attitude at the mode switch, rad.
+    handover_offset: Vec3,
 }
 
 impl FlightSoftware {
@@ -109,6 +111,7 @@ impl FlightSoftware {
             mode: Mode::DirectSensor,
             tel: Telemetry::default(),
             uniform_anchor: None,
+            handover_offset: Vec3::zeros(),
         })
     }
 
@@ -334,18 +337,29 @@ impl FlightSoftware {
         } else {
             Mode::DirectSensor
         };
+        if new_mode == Mode::FilterInLoop && self.mode == Mode::DirectSensor {
+            // Freeze the difference between the two attitudes at the switch; it is faded out
+            // so the pointing error decays monotonically from its pre-switch value.
+            let att_f0 = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
+            let att_d0 = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+            self.handover_offset = att_d0 - att_f0;
+        }
         self.mode = new_mode;
         let q_bo_f = self.q_body_from_eci * q_oi.inverse();
         let att_f = attitude_angles(&q_bo_f);
-        let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
-        let lam = if new_mode == Mode::DirectSensor {
-            0.0
-        } else if self.params.control.handover_blend_s > 0.0 {
-            ((t_s - t_switch) / self.params.control.handover_blend_s).clamp(0.0, 1.0)
+        let att_ctrl = if new_mode == Mode::DirectSensor {
+            attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()))
         } else {
-            1.0
+            let tb = self.params.control.handover_blend_s;
+            let x = if tb > 0.0 {
+                ((t_s - t_switch) / tb).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            // Smoothstep: zero slope at both ends (no rate step at the switch).
+            let fade = 1.0 - x * x * (3.0 - 2.0 * x);
+            att_f + self.handover_offset * fade
         };
-        let att_ctrl = att_d * (1.0 - lam) + att_f * lam;
         let rate_bo = omega_b - q_bo_f * omega_o;
         let wheels = inputs.wheels.map(|w| w.h_nms);
         let ctrl: ControlOutput = self.control.step(att_ctrl, rate_bo, omega_b, wheels, dt);
