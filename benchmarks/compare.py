@@ -14,7 +14,7 @@ For each of --repeat runs it measures
 The headline numbers are the minimum over the repeats (the least-disturbed run: the machine is
 shared); every run is kept in the results file.
 
-Writes benchmarks/results/<UTC date>-<host>.json (or --output) with the machine description and
+Writes benchmarks/results/<UTC date>-<host>.json (<...>-<N>orbits.json when N != 1; or --output) with the machine description and
 the raw numbers, and prints a table.
 """
 
@@ -36,6 +36,7 @@ REPO = os.path.dirname(HERE)
 ORBIT_PERIOD_S = 6080.929
 STEP_NS = 32_768_000
 GNU_TIME = "/usr/bin/time"
+PAPER_STEADY_STATE_START_S = 40000.0
 
 
 def sh(cmd):
@@ -75,6 +76,7 @@ def machine_description(python_exe):
         "cargo": sh(["cargo", "--version"]),
         "python": sh([python_exe, "-c", "import sys; print(sys.version.split()[0])"]),
         "bsk": bsk_version,
+        "numpy": sh([python_exe, "-c", "import numpy; print(numpy.__version__)"]),
         "nadir_commit": sh(["git", "-C", REPO, "rev-parse", "HEAD"]),
         "nadir_worktree_dirty": bool(sh(["git", "-C", REPO, "status", "--porcelain"])),
         "loadavg_at_start": list(os.getloadavg()),
@@ -187,6 +189,14 @@ def run_nadir(nadir_bin, args, workdir, k):
         return {"ok": False, "error": f"nadir binary not found or not executable: {nadir_bin}"}
     out_dir = tempfile.mkdtemp(prefix=f"nadir_run{k}_", dir=workdir)
     cmd = [nadir_bin, "run", "--set", f"duration.orbits={args.orbits!r}", "--out", out_dir]
+    if args.orbits * ORBIT_PERIOD_S < PAPER_STEADY_STATE_START_S:
+        # the paper scenario's metric window starts at 40 000 s; nadir rejects a window that
+        # starts after the end, so short benchmark runs take their metrics over the whole run
+        cmd += ["--set", "output.steady_state_start_s=0"]
+    if not args.nadir_full:
+        # one simulation on one thread, as Basilisk: no twin run without orbit-rate
+        # compensation (it runs on a second thread) and no figures/report after the loop
+        cmd += ["--no-compare", "--no-figures"]
     cmd += args.nadir_arg
     rc, out, err, proc = run_measured(cmd, workdir, f"nadir{k}", cwd=REPO)
     res = {"command": cmd, "process": proc}
@@ -214,14 +224,14 @@ def run_nadir(nadir_bin, args, workdir, k):
     if not isinstance(wall, (int, float)) or not wall > 0:
         res.update(ok=False, error=f"{summary_path}: {field} = {wall!r} is not a positive number")
         return res
-    steps_hit = find_key(summary, "steps")
+    steps_hit = find_key(summary, "fsw_cycles") or find_key(summary, "steps")
     steps = steps_hit[1] if steps_hit and isinstance(steps_hit[1], int) else None
     res.update(
         ok=True,
         loop_wall_s=float(wall),
         wall_time_field=field,
         steps=steps,
-        steps_source="summary.json" if steps is not None else "computed (orbits x 6080.929 s / 32.768 ms)",
+        steps_source=f"summary.json {steps_hit[0]}" if steps is not None else "computed (orbits x 6080.929 s / 32.768 ms)",
         summary_path=summary_path,
     )
     if steps is None:
@@ -251,9 +261,11 @@ def main():
     ap.add_argument("--gravity-gradient", action="store_true", help="Basilisk: add the gravity-gradient torque")
     ap.add_argument("--basilisk-recorder-interval-s", type=float, default=0.0,
                     help="Basilisk: one spacecraft-state recorder at this interval (default none)")
+    ap.add_argument("--nadir-full", action="store_true",
+                    help="nadir: keep the twin run and the figures (default: --no-compare --no-figures)")
     ap.add_argument("--nadir-arg", action="append", default=[],
                     help="extra argument for `nadir run` (repeatable), e.g. --nadir-arg=--quiet")
-    ap.add_argument("--output", help="results file (default benchmarks/results/<UTC date>-<host>.json)")
+    ap.add_argument("--output", help="results file (default benchmarks/results/<UTC date>-<host>[-<N>orbits].json)")
     ap.add_argument("--keep-tmp", action="store_true", help="keep the temporary directory (logs, nadir outputs)")
     args = ap.parse_args()
     if not (0.0 < args.orbits <= 1000.0):
@@ -337,6 +349,13 @@ def main():
              for r in bsk_runs if r.get("ok") and r["process"].get("user_s") is not None]
     headline["basilisk_process_cpu_s"] = min(bcpus) if bcpus else None
 
+    b_pcpu, n_pcpu = headline["basilisk_process_cpu_s"], headline["nadir_process_cpu_s"]
+    # CPU-time view, robust to other load on the machine: Basilisk's loop CPU against nadir's
+    # whole-process CPU (setup and output writing included, so it flatters Basilisk)
+    headline["ratio_cpu_basilisk_loop_over_nadir_process"] = (b_cpu / n_pcpu) if (b_cpu and n_pcpu) else None
+    headline["ratio_process_cpu_basilisk_over_nadir"] = (b_pcpu / n_pcpu) if (b_pcpu and n_pcpu) else None
+    headline["basilisk_steps_per_cpu_s"] = (b_steps / b_cpu) if b_cpu else None
+
     results = {
         "schema": "nadir-benchmark-basilisk-compare/1",
         "started_utc": started.isoformat(timespec="seconds"),
@@ -350,6 +369,7 @@ def main():
             "orbit_period_s": ORBIT_PERIOD_S,
             "basilisk_gravity_gradient": args.gravity_gradient,
             "basilisk_recorder_interval_s": args.basilisk_recorder_interval_s,
+            "nadir_full": args.nadir_full,
             "nadir_extra_args": args.nadir_arg,
             "headline_statistic": "minimum over repeats",
         },
@@ -359,8 +379,9 @@ def main():
         "nadir_runs": nadir_runs,
         "problems": problems,
     }
+    suffix = "" if args.orbits == 1.0 else f"-{args.orbits:g}orbits"
     out_path = args.output or os.path.join(
-        HERE, "results", f"{started.strftime('%Y-%m-%d')}-{machine['host']}.json")
+        HERE, "results", f"{started.strftime('%Y-%m-%d')}-{machine['host']}{suffix}.json")
     os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
     with open(out_path, "w") as f:
         json.dump(results, f, indent=2)
@@ -371,6 +392,8 @@ def main():
     print()
     print(f"Table 1 scenario, {args.orbits:g} orbit(s) = {h['sim_time_s']:.1f} s simulated, "
           f"{fmt(steps, 'd')} steps of 32.768 ms; best of {args.repeat}")
+    print(f"Basilisk gravity gradient: {'on' if args.gravity_gradient else 'off'}; "
+          f"nadir: {'full run (twin + figures)' if args.nadir_full else '--no-compare --no-figures'}")
     print(f"machine: {machine['cpu_model']}, {machine['nproc']} cores, load avg at start "
           f"{machine['loadavg_at_start'][0]:.2f}; {machine['rustc']}; Python {machine['python']}; bsk {machine['bsk']}")
     print()
@@ -378,15 +401,19 @@ def main():
         ("", "Basilisk", "nadir"),
         ("loop wall time (s)", fmt(b_loop, ".3f"), fmt(n_loop, ".3f")),
         ("loop CPU time (s)", fmt(b_cpu, ".3f"), "n/a"),
-        ("steps/s (loop)", fmt(h["basilisk_steps_per_s"], ",.0f"), fmt(h["nadir_steps_per_s"], ",.0f")),
+        ("steps/s (loop wall)", fmt(h["basilisk_steps_per_s"], ",.0f"), fmt(h["nadir_steps_per_s"], ",.0f")),
+        ("steps/s (loop CPU)", fmt(h["basilisk_steps_per_cpu_s"], ",.0f"), "n/a"),
         ("process wall time (s)", fmt(h["basilisk_process_wall_s"], ".3f"), fmt(h["nadir_process_wall_s"], ".3f")),
         ("process CPU user+sys (s)", fmt(h["basilisk_process_cpu_s"], ".3f"), fmt(h["nadir_process_cpu_s"], ".3f")),
         ("peak RSS (MB)", fmt(h["basilisk_peak_rss_mb"], ".1f"), fmt(h["nadir_peak_rss_mb"], ".1f")),
     ]
-    w0 = max(len(r[0]) for r in rows)
+    w0 = len("ratio Basilisk loop CPU / nadir process CPU")
     for r in rows:
         print(f"  {r[0]:<{w0}}  {r[1]:>12}  {r[2]:>12}")
-    print(f"  {'ratio Basilisk/nadir (loop wall)':<{w0}}  {fmt(h['ratio_loop_basilisk_over_nadir'], '.2f'):>12}")
+    print(f"  {'ratio Basilisk/nadir, loop wall time':<{w0}}  {fmt(h['ratio_loop_basilisk_over_nadir'], '.1f'):>12}")
+    print(f"  {'ratio Basilisk loop CPU / nadir process CPU':<{w0}}  "
+          f"{fmt(h['ratio_cpu_basilisk_loop_over_nadir_process'], '.1f'):>12}")
+    print(f"  {'ratio process CPU, Basilisk/nadir':<{w0}}  {fmt(h['ratio_process_cpu_basilisk_over_nadir'], '.1f'):>12}")
     print()
     for p in problems:
         print("PROBLEM: " + p)

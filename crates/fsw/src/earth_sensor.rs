@@ -62,6 +62,9 @@
 //! parameters); `nadir-truth/tests/val_conical.rs` (Table 1 orbit: the
 //! systematic harmonics with the corrections off and on).
 
+// `!(x > y)` comparisons are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::FswConfigError;
 use libm::{acos, asin, atan2, cos, sin, sqrt};
 use nadir_geometry::consts::{RAD_PER_DEG, R_EARTH_M};
@@ -205,7 +208,7 @@ impl ConicalProcessingParams {
         };
         let g = self.cone_half_angle_rad;
         chk(
-            g.is_finite() && g >= 5.0 * RAD_PER_DEG && g <= 85.0 * RAD_PER_DEG,
+            (5.0 * RAD_PER_DEG..=85.0 * RAD_PER_DEG).contains(&g),
             "es_processing.cone_half_angle_rad",
             g,
             "0.087 to 1.48 rad (5 to 85 deg)",
