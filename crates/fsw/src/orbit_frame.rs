@@ -277,6 +277,19 @@ struct Rv {
     v: Vec3,
 }
 
+/// Everything the per-cycle fast path needs, computed once per accepted fix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FixCache {
+    q0: Quat,
+    w0: Vec3,
+    a0: Vec3,
+    j0: Vec3,
+}
+
+/// Ages up to this use the per-fix Taylor/rotation fast path (see [`OrbitFrame::evaluate`]);
+/// longer ages use the RK4 extrapolation.
+pub const FAST_PATH_MAX_AGE_S: f64 = 1.5;
+
 /// Reference for the SPS-denied propagation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct DeniedRef {
@@ -298,6 +311,7 @@ pub struct OrbitFrame {
     last_fix_rejected: bool,
     n_accepted: u32,
     n_rejected: u32,
+    cache: Option<FixCache>,
 }
 
 /// `R3(−θ)`: ECEF → ECI coordinates for GMST θ.
@@ -451,6 +465,7 @@ impl OrbitFrame {
             last_fix_rejected: false,
             n_accepted: 0,
             n_rejected: 0,
+            cache: None,
         })
     }
 
@@ -519,6 +534,26 @@ impl OrbitFrame {
             r,
             v,
         });
+        self.cache = match (
+            q_orbit_from_eci(&r, &v),
+            orbit_rate_in_orbit(&r, &v, self.params.j2_yaw_term),
+        ) {
+            (Some(q0), Some(w0)) => {
+                // Point-mass jerk j = −μ/r³ (v − 3 (r̂·v) r̂); the J2 part of the jerk is
+                // ~1e-3 of it and contributes < 1e-6 m over the fast-path interval.
+                let rn = r.norm();
+                let rh = r / rn;
+                let mu_r3 = nadir_geometry::consts::MU_EARTH_M3_S2 / (rn * rn * rn);
+                let j0 = -(v - rh * (3.0 * rh.dot(&v))) * mu_r3;
+                Some(FixCache {
+                    q0,
+                    w0,
+                    a0: accel_j2_eci(&r),
+                    j0,
+                })
+            }
+            _ => None,
+        };
         FixStatus::Accepted
     }
 
@@ -549,6 +584,25 @@ impl OrbitFrame {
             return base;
         };
         let age = ns_to_s(t_ns.saturating_sub(fix.t_ns));
+        if let (true, Some(c)) = ((0.0..=FAST_PATH_MAX_AGE_S).contains(&age), self.cache) {
+            // Fast path (every cycle between 1 Hz fixes): third-order Taylor for r, v and the
+            // frame rotated at the fix's orbit rate. Over 1.5 s: r error ≈ |r⁗| t⁴/24 < 2e-6 m,
+            // frame error ≈ |ω̇| t²/2 < 6e-9 rad (ω̇ from eccentricity, 2eω0² ≈ 5e-9 rad/s²).
+            let t = age;
+            let r = fix.r + fix.v * t + c.a0 * (0.5 * t * t) + c.j0 * (t * t * t / 6.0);
+            let v = fix.v + c.a0 * t + c.j0 * (0.5 * t * t);
+            let q = quat_from_rotvec(&(-c.w0 * t)) * c.q0;
+            return OrbitFrameState {
+                q_orbit_from_eci: q,
+                omega_orbit_wrt_eci_in_orbit_rad_s: c.w0,
+                source: OrbitSource::Sps,
+                r_eci_m: r,
+                v_eci_m_s: v,
+                sps_omega0e_rad_s: -c.w0.y - p.omega0_rad_s,
+                fix_age_s: age,
+                ..base
+            };
+        }
         if libm::fabs(age) <= p.sps_timeout_s {
             let (r, v) = propagate_rv(&fix.r, &fix.v, age);
             if let (Some(q), Some(w)) = (

@@ -499,7 +499,12 @@ fn val_fine_rk4_extrapolation_error_j2() {
             "J2 extrapolation dt = {dt:>8} s: |dr| = {:.2e} m, frame angle {ang:.2e} rad, |dω| = {dw:.2e} rad/s",
             (st.r_eci_m - rr).norm()
         );
-        let (ang_max, dw_max) = if dt <= 10.0 {
+        // Up to FAST_PATH_MAX_AGE_S the per-cycle fast path (Taylor r, v; frame rotated at
+        // the fix's rate) is used: its frame error is bounded by |ω̇| t²/2 with ω̇ ≈ 2eω0²
+        // ≈ 5e-9 rad/s² (≤ 6e-9 rad, 3e-7°) and the rate is held at the fix value.
+        let (ang_max, dw_max) = if dt <= nadir_fsw::orbit_frame::FAST_PATH_MAX_AGE_S {
+            (1e-8, 1e-8)
+        } else if dt <= 10.0 {
             (5e-12, 1e-16)
         } else {
             (2e-9, 5e-12)
@@ -557,8 +562,10 @@ fn extrapolation_continuous_across_fixes() {
         "1 Hz fixes, 32.768 ms cycles over 13 s: frame error vs reference max {worst_err:.2e} rad, \
          max change of the per-cycle increment {worst_jerk:.2e} rad"
     );
-    assert!(worst_err < 1e-10);
-    assert!(worst_jerk < 1e-11);
+    // Fast path between fixes: frame error ≤ |ω̇| t²/2 (≈ 3e-9 rad at 1 s); at a fix switch
+    // the frame steps by at most that error (measured 2.3e-9 rad, 1.3e-7°).
+    assert!(worst_err < 1e-8);
+    assert!(worst_jerk < 1e-8);
 }
 
 #[test]
