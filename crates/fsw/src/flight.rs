@@ -19,6 +19,7 @@
 //! most one cycle old; the attitude w.r.t. the orbit frame moves < 1e-6° in that time).
 
 use crate::control::{ControlOutput, Controller};
+use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
@@ -74,6 +75,7 @@ impl FlightSoftware {
     /// Validate the parameters and build the flight software.
     pub fn new(params: FswParams) -> Result<Self, FswConfigError> {
         params.filter.validate()?;
+        params.earth_sensor.validate()?;
         let gyro = GyroProcessor::new(params.gyro)?;
         let orbit = OrbitFrame::new(params.orbit)?;
         let control = Controller::new(params.control)?;
@@ -215,11 +217,40 @@ impl FlightSoftware {
 
         // Latest ES sample.
         let mut es_new: Option<(f64, f64)> = None;
-        if let Some(EarthSensorOutput::Angles(a)) = inputs.earth_sensor.as_ref() {
-            if a.valid && a.roll_rad.is_finite() && a.pitch_rad.is_finite() {
-                es_new = Some((a.roll_rad, a.pitch_rad));
-                self.last_es = es_new;
+        match inputs.earth_sensor.as_ref() {
+            Some(EarthSensorOutput::Angles(a)) => {
+                if a.valid && a.roll_rad.is_finite() && a.pitch_rad.is_finite() {
+                    es_new = Some((a.roll_rad, a.pitch_rad));
+                }
             }
+            Some(EarthSensorOutput::Chords(c)) => {
+                // Chord widths and phases → roll, pitch (altitude from SPS, 2-head difference,
+                // ground-predicted systematic corrections), then the filter as usual.
+                let nav = if orb.source != OrbitSource::None {
+                    let jd0 = self.params.epoch_jd_utc;
+                    let jd_tt = jd0.0
+                        + (jd0.1 + (t_ns as f64 * 1e-9 + self.params.tt_minus_utc_s) / 86_400.0);
+                    let sin_dec = sun_ephemeris::sun_dir_eci(jd_tt).z;
+                    Some(EsNavContext {
+                        r_eci_m: orb.r_eci_m,
+                        v_eci_m_s: orb.v_eci_m_s,
+                        sin_sun_dec: sin_dec,
+                    })
+                } else {
+                    None
+                };
+                if let Some((r, p)) =
+                    chords_to_roll_pitch(c, nav.as_ref(), &self.params.earth_sensor)
+                {
+                    if r.is_finite() && p.is_finite() {
+                        es_new = Some((r, p));
+                    }
+                }
+            }
+            None => {}
+        }
+        if es_new.is_some() {
+            self.last_es = es_new;
         }
 
         // Initialisation: needs an orbit frame and an ES sample; yaw starts at 0.

@@ -53,6 +53,8 @@ pub struct FswParams {
     pub control: control::ControlParams,
     /// Sun-sensor mounting as the flight software knows it.
     pub sun_sensor: SunSensorParams,
+    /// Conical-scan earth-sensor processing (used when the sensor sends chords).
+    pub earth_sensor: earth_sensor::ConicalProcessingParams,
     /// TT − UTC for the onboard Sun ephemeris, s (64.184 s in 2002).
     pub tt_minus_utc_s: f64,
 }
@@ -74,6 +76,7 @@ impl FswParams {
             orbit,
             control: control::ControlParams::table1(),
             sun_sensor: SunSensorParams::default(),
+            earth_sensor: earth_sensor::ConicalProcessingParams::default_two_head(),
             tt_minus_utc_s: 64.184,
         }
     }

@@ -42,9 +42,18 @@
 //! `κ = (cos ρ' |d'| − α0)/√(α1² + α2²)` exactly (this is the spherical
 //! relation `cos ρ = cos γ cos η + sin γ sin η cos(Ω/2)` written in vectors).
 //! On the oblate surface the same formula with |d'| at φ_c is the initial
-//! guess, refined by Newton on F (analytic F', ≤ 4 steps, |Δφ| < 1e-13 rad).
+//! guess, refined by Newton on F (analytic F', ≤ 4 steps, stopping after a step
+//! < 1e-9 rad, i.e. at ~1e-18 rad by quadratic convergence; typically 2–3 steps).
 //! |κ| ≥ 1 (cone entirely off or entirely on the Earth) or a degenerate
 //! geometry gives `valid = false` for that head.
+//!
+//! Optional horizon "weather" (the stochastic part of the horizon height,
+//! which GSFC flight experience puts on a par with the climatological one,
+//! domain.md §1.2): each crossing `j` sees the ellipsoid raised by
+//! `Δh_j` (A + Δh, B + Δh), a first-order Gauss–Markov process
+//! `Δh_{k+1} = e^{−T/τ} Δh_k + √(1 − e^{−2T/τ}) σ_w N` (stationary start),
+//! streams `earth_sensor/head<i>/{in,out}/weather`; off by default (σ_w = 0).
+//! It is part of the geometry, so it is in the truth-logged geometric error.
 //!
 //! Measured phases (per head): `φ_m = φ + b_in/out + σ N`, N ~ N(0,1) from
 //! the streams `earth_sensor/head<i>/in` and `.../out` (drawn every sample,
@@ -55,7 +64,7 @@
 //! ## Defaults ([`ConicalEarthSensorConfig::default_two_head`]) and why
 //! * Two heads, scan axes along body +y and −y (pitch axis), γ = 45°. The
 //!   cone then meets the Earth disc (ρ ≈ 61.9–62.4° on this orbit) in a
-//!   ~97° chord on either side of the ground track; roll tilts the two scan
+//!   ~100° chord (2 acos(cos ρ / sin γ)) on either side of the ground track; roll tilts the two scan
 //!   axes towards/away from nadir in opposite senses (width difference ⇒
 //!   roll, common-mode ρ errors such as altitude and a latitude-uniform
 //!   horizon height cancel), pitch rotates nadir about the scan axes (mid-chord
@@ -63,9 +72,34 @@
 //!   mid-phase 0 on both heads; head 0 scans from nadir towards +x (velocity),
 //!   head 1 towards −x. Reference pulse at head phase 0.
 //! * Crossing noise σ = 0.08° per crossing: the processed pitch noise is
-//!   σ/2 = 0.04° (Table 1's 0.12° 3σ), roll ≈ 0.37 σ = 0.03°.
+//!   σ/2 = 0.04° (Table 1's 0.12° 3σ), roll σ/(2 |∂(Ω/2)/∂η|) ≈ 0.38 σ = 0.031°
+//!   (measured: 0.0309° roll, 0.0402° pitch).
 //! * Phase quantum 0.01° (a 144 kHz counter at 4 rev/s); crossing biases 0.
-//! * Horizon: [`HorizonConfig::default_co2`] (SeaWiFS model, h0 = 40 km).
+//! * Horizon: [`HorizonConfig::default_co2`] (SeaWiFS model, h0 = 40 km);
+//!   weather off (σ_w = 0, τ = 600 s when switched on).
+//! * [`ConicalEarthSensorConfig::default_one_head`]: head 0 only; its roll
+//!   then carries the common-mode (latitude) horizon term at 2ω0, which
+//!   reproduces the paper's roll/pitch 2ω0 pattern (see the test report).
+//!
+//! ## Emergent systematic errors (measured by `val_table1_orbit_systematic_harmonics`)
+//! Table 1 orbit (J2), January (δ☉ = −23°), zero attitude, SPS altitude
+//! compensation, onboard corrections off; amplitudes of the fitted harmonics:
+//!
+//! | design, horizon | roll 1ω0 | roll 2ω0 | pitch 1ω0 | pitch 2ω0 |
+//! |---|---|---|---|---|
+//! | 2 heads, SeaWiFS (default) | 0.081° | 0.0002° | 0.035° | 0.267° |
+//! | 1 head, SeaWiFS | 0.172° | 0.294° | 0.068° | 0.267° |
+//! | 2 heads, WGS-84 + 40 km | 0.045° | 0.0002° | 0.0003° | 0.148° |
+//! | 1 head, WGS-84 + 40 km | 0.049° | 0.164° | 0.018° | 0.148° |
+//!
+//! Pitch 2ω0: fore/aft horizon asymmetry from the oblateness, linear in the
+//! effective flattening (ratio 1.805 vs flattening ratio 1.806). Roll 2ω0:
+//! the latitude-dependent (common-mode) horizon radius, cancelled by two
+//! heads. Roll 1ω0 on two heads: the N–S tilt of the oblate horizon cone
+//! projected cross-track by the 8.7° orbit tilt (∝ f sin λ cos i). Pitch
+//! 1ω0: SeaWiFS's seasonal centre shift. Without SPS altitude, one head's
+//! roll gains 0.293° at 1ω0 from the eccentricity (two heads: 0.0001°).
+//! Paper (Table 1): 0.2° roll, 0.3° pitch at 2ω0.
 //!
 //! ## Limitations
 //! Crossings are solved on the snapshot geometry (no scan-time smear: the
@@ -81,10 +115,16 @@
 //!
 //! ## Verified by
 //! `tests/val_conical.rs`: `val_closed_form_spherical_chord_width`,
-//! `val_brute_force_tangency_oblate`, `val_tangent_point_on_surface_and_grazing`,
-//! `val_table1_orbit_systematic_harmonics` (end to end through the flight
-//! processing), `val_no_crossing_is_invalid`, `invalid_conical_parameters_name_the_field`,
-//! `bench_conical_sample_cost`.
+//! `val_brute_force_tangency_oblate` (also checks that the rays at the solved
+//! phases graze the surface), `val_table1_orbit_systematic_harmonics` (end to
+//! end through the flight processing, corrections off/on, weather),
+//! `val_processed_noise_matches_linearised_prediction`,
+//! `val_truth_reference_processing_matches_flight_processing`,
+//! `val_no_crossing_is_invalid`, `invalid_conical_parameters_name_the_field`,
+//! `bench_conical_sample_cost` (prints the per-sample cost with `--nocapture`).
+
+// `!(x > y)` comparisons are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::earth_sensor::EarthSensorModel;
 use super::gyro::{ensure, SensorConfigError};
@@ -94,10 +134,22 @@ use crate::{Mat3, Quat, TruthSnapshot, Vec3};
 use nadir_geometry::consts::{DEG_PER_RAD, RAD_PER_DEG};
 use nadir_interfaces::{EarthSensorChords, EarthSensorOutput, ScanChord};
 
-/// Noise stream names: `[head][in, out]`.
+/// Crossing-noise stream names: `[head][in, out]`.
 pub const CONICAL_STREAMS: [[&str; 2]; 2] = [
     ["earth_sensor/head0/in", "earth_sensor/head0/out"],
     ["earth_sensor/head1/in", "earth_sensor/head1/out"],
+];
+
+/// Horizon-weather stream names: `[head][in, out]`.
+pub const CONICAL_WEATHER_STREAMS: [[&str; 2]; 2] = [
+    [
+        "earth_sensor/head0/in/weather",
+        "earth_sensor/head0/out/weather",
+    ],
+    [
+        "earth_sensor/head1/in/weather",
+        "earth_sensor/head1/out/weather",
+    ],
 ];
 
 /// Number of harmonics (k = 0 … N−1 of the argument of latitude) of the
@@ -135,6 +187,12 @@ pub struct ConicalEarthSensorConfig {
     pub phase_quantum_rad: f64,
     /// Effective CO₂ horizon (keys `earth_sensor.horizon.*`).
     pub horizon: HorizonConfig,
+    /// "Weather": stationary 1σ of a first-order Gauss–Markov horizon-height
+    /// perturbation, independent per crossing, m; 0 = off
+    /// (key `earth_sensor.horizon.weather_sigma_km`).
+    pub horizon_weather_sigma_m: f64,
+    /// Correlation time of the weather term, s (key `earth_sensor.horizon.weather_tau_s`).
+    pub horizon_weather_tau_s: f64,
 }
 
 /// `q_head_from_body` with head z = `axis_body`, head x = `x_body` (both unit, orthogonal).
@@ -162,18 +220,24 @@ impl ConicalEarthSensorConfig {
             crossing_noise_rad: 0.08 * RAD_PER_DEG,
             phase_quantum_rad: 0.01 * RAD_PER_DEG,
             horizon: HorizonConfig::default_co2(),
+            horizon_weather_sigma_m: 0.0,
+            horizon_weather_tau_s: 600.0,
         }
     }
 
     /// The same sensor with only head 0 (+y) fitted.
     pub fn default_one_head() -> Self {
-        Self { n_heads: 1, ..Self::default_two_head() }
+        Self {
+            n_heads: 1,
+            ..Self::default_two_head()
+        }
     }
 
-    /// Noise, quantisation and biases off (for geometry tests).
+    /// Noise, quantisation, weather and biases off (for geometry tests).
     pub fn noise_free(mut self) -> Self {
         self.crossing_noise_rad = 0.0;
         self.phase_quantum_rad = 0.0;
+        self.horizon_weather_sigma_m = 0.0;
         for h in self.heads.iter_mut() {
             h.crossing_bias_rad = [0.0; 2];
         }
@@ -183,27 +247,94 @@ impl ConicalEarthSensorConfig {
     /// Check every parameter; the error names the scenario key (in the key's unit).
     pub fn validate(&self) -> Result<(), SensorConfigError> {
         let p = self.period_ns;
-        ensure(p >= 10_000_000 && p <= 10_000_000_000, "earth_sensor.scan_rate_hz", if p > 0 { 1e9 / p as f64 } else { f64::INFINITY }, "0.1 to 100 Hz")?;
+        ensure(
+            (10_000_000..=10_000_000_000).contains(&p),
+            "earth_sensor.scan_rate_hz",
+            if p > 0 { 1e9 / p as f64 } else { f64::INFINITY },
+            "0.1 to 100 Hz",
+        )?;
         let g = self.cone_half_angle_rad;
-        ensure(g.is_finite() && g >= 5.0 * RAD_PER_DEG && g <= 85.0 * RAD_PER_DEG, "earth_sensor.cone_half_angle_deg", g * DEG_PER_RAD, "5 to 85 deg")?;
-        ensure(self.n_heads == 1 || self.n_heads == 2, "earth_sensor.n_heads", self.n_heads as f64, "1 or 2")?;
+        ensure(
+            (5.0 * RAD_PER_DEG..=85.0 * RAD_PER_DEG).contains(&g),
+            "earth_sensor.cone_half_angle_deg",
+            g * DEG_PER_RAD,
+            "5 to 85 deg",
+        )?;
+        ensure(
+            self.n_heads == 1 || self.n_heads == 2,
+            "earth_sensor.n_heads",
+            self.n_heads as f64,
+            "1 or 2",
+        )?;
         let n = self.crossing_noise_rad;
-        ensure(n.is_finite() && (0.0..=RAD_PER_DEG * 5.0).contains(&n), "earth_sensor.crossing_noise_deg", n * DEG_PER_RAD, "0 to 5 deg")?;
+        ensure(
+            n.is_finite() && (0.0..=RAD_PER_DEG * 5.0).contains(&n),
+            "earth_sensor.crossing_noise_deg",
+            n * DEG_PER_RAD,
+            "0 to 5 deg",
+        )?;
         let q = self.phase_quantum_rad;
-        ensure(q.is_finite() && (0.0..=RAD_PER_DEG).contains(&q), "earth_sensor.phase_quantum_deg", q * DEG_PER_RAD, "0 to 1 deg")?;
+        ensure(
+            q.is_finite() && (0.0..=RAD_PER_DEG).contains(&q),
+            "earth_sensor.phase_quantum_deg",
+            q * DEG_PER_RAD,
+            "0 to 1 deg",
+        )?;
         const KEYS: [[&str; 3]; 2] = [
-            ["earth_sensor.heads[0].q_head_from_body", "earth_sensor.heads[0].reference_phase_deg", "earth_sensor.heads[0].crossing_bias_deg"],
-            ["earth_sensor.heads[1].q_head_from_body", "earth_sensor.heads[1].reference_phase_deg", "earth_sensor.heads[1].crossing_bias_deg"],
+            [
+                "earth_sensor.heads[0].q_head_from_body",
+                "earth_sensor.heads[0].reference_phase_deg",
+                "earth_sensor.heads[0].crossing_bias_deg",
+            ],
+            [
+                "earth_sensor.heads[1].q_head_from_body",
+                "earth_sensor.heads[1].reference_phase_deg",
+                "earth_sensor.heads[1].crossing_bias_deg",
+            ],
         ];
-        for (h, k) in self.heads.iter().zip(KEYS.iter()).take(self.n_heads as usize) {
+        for (h, k) in self
+            .heads
+            .iter()
+            .zip(KEYS.iter())
+            .take(self.n_heads as usize)
+        {
             let qn = h.q_head_from_body.into_inner().norm();
-            ensure(qn.is_finite() && (qn - 1.0).abs() < 1e-9, k[0], qn, "a unit quaternion")?;
+            ensure(
+                qn.is_finite() && (qn - 1.0).abs() < 1e-9,
+                k[0],
+                qn,
+                "a unit quaternion",
+            )?;
             let r = h.reference_phase_rad;
-            ensure(r.is_finite() && r.abs() <= std::f64::consts::TAU, k[1], r * DEG_PER_RAD, "|·| ≤ 360 deg")?;
+            ensure(
+                r.is_finite() && r.abs() <= std::f64::consts::TAU,
+                k[1],
+                r * DEG_PER_RAD,
+                "|·| ≤ 360 deg",
+            )?;
             for b in h.crossing_bias_rad {
-                ensure(b.is_finite() && b.abs() <= 5.0 * RAD_PER_DEG, k[2], b * DEG_PER_RAD, "|·| ≤ 5 deg")?;
+                ensure(
+                    b.is_finite() && b.abs() <= 5.0 * RAD_PER_DEG,
+                    k[2],
+                    b * DEG_PER_RAD,
+                    "|·| ≤ 5 deg",
+                )?;
             }
         }
+        let w = self.horizon_weather_sigma_m;
+        ensure(
+            w.is_finite() && (0.0..=20_000.0).contains(&w),
+            "earth_sensor.horizon.weather_sigma_km",
+            w * 1e-3,
+            "0 to 20 km",
+        )?;
+        let tau = self.horizon_weather_tau_s;
+        ensure(
+            (1.0..=1e6).contains(&tau),
+            "earth_sensor.horizon.weather_tau_s",
+            tau,
+            "1 to 1e6 s",
+        )?;
         self.horizon.validate()
     }
 }
@@ -280,7 +411,8 @@ pub fn solve_crossings(ell: &HorizonEllipsoid, r_m: &Vec3, g: &ScanGeometry) -> 
             let fp = np / dn - n * d.dot(&dd) / (dn * dn * dn);
             let step = f / fp;
             phi -= step;
-            if step.abs() < 1e-13 {
+            // Quadratic convergence: after a step below 1e-9 rad the error is ~1e-18.
+            if step.abs() < 1e-9 {
                 break;
             }
         }
@@ -306,7 +438,7 @@ fn wrap_pi(a: f64) -> f64 {
 }
 
 /// Roll, pitch (rad, zero-yaw rotation vector) of the body whose nadir has
-/// body coordinates `n` (any length): `acos(n̂_z) (n_y, −n_x)/|n_xy|`.
+/// body coordinates `n` (any length): `atan2(|n_xy|, n_z) (n_y, −n_x)/|n_xy|`.
 #[inline]
 pub fn roll_pitch_from_nadir_body(n: &Vec3) -> [f64; 2] {
     let n = n.normalize();
@@ -314,7 +446,7 @@ pub fn roll_pitch_from_nadir_body(n: &Vec3) -> [f64; 2] {
     if nxy < 1e-300 {
         return [0.0, 0.0];
     }
-    let ang = n.z.clamp(-1.0, 1.0).acos();
+    let ang = nxy.atan2(n.z);
     [ang * n.y / nxy, -ang * n.x / nxy]
 }
 
@@ -333,7 +465,12 @@ pub fn reference_roll_pitch(
     let (sg, cg) = cfg.cone_half_angle_rad.sin_cos();
     let mut sum = Vec3::zeros();
     let mut k = 0;
-    for (h, c) in cfg.heads.iter().zip(crossings.iter()).take(cfg.n_heads as usize) {
+    for (h, c) in cfg
+        .heads
+        .iter()
+        .zip(crossings.iter())
+        .take(cfg.n_heads as usize)
+    {
         let Some((pin, pout)) = *c else { continue };
         let axis_b = h.q_head_from_body.inverse() * Vec3::z();
         let eta_nom = axis_b.z.clamp(-1.0, 1.0).acos();
@@ -348,7 +485,11 @@ pub fn reference_roll_pitch(
         }
         let e1 = psi + x.acos();
         let e2 = psi - x.acos();
-        let eta = if (e1 - eta_nom).abs() <= (e2 - eta_nom).abs() { e1 } else { e2 };
+        let eta = if (e1 - eta_nom).abs() <= (e2 - eta_nom).abs() {
+            e1
+        } else {
+            e2
+        };
         let mu = 0.5 * (pin + pout);
         let n_h = Vec3::new(eta.sin() * mu.cos(), eta.sin() * mu.sin(), eta.cos());
         sum += h.q_head_from_body.inverse() * n_h;
@@ -365,6 +506,10 @@ pub fn reference_roll_pitch(
 pub struct ConicalEarthSensor {
     cfg: ConicalEarthSensorConfig,
     noise: [[Stream; 2]; 2],
+    weather_noise: [[Stream; 2]; 2],
+    /// Weather horizon-height offsets `[head][in, out]`, m (NaN before the first sample).
+    weather_m: [[f64; 2]; 2],
+    weather_phi: f64,
     last_crossings: [Option<(f64, f64)>; 2],
     last_geometric_error: [f64; 2],
     last_t_ns: i64,
@@ -372,12 +517,19 @@ pub struct ConicalEarthSensor {
 
 impl ConicalEarthSensor {
     /// Build the model; validates `cfg`.
-    pub fn new(cfg: ConicalEarthSensorConfig, streams: &RngStreams) -> Result<Self, SensorConfigError> {
+    pub fn new(
+        cfg: ConicalEarthSensorConfig,
+        streams: &RngStreams,
+    ) -> Result<Self, SensorConfigError> {
         cfg.validate()?;
         let s = |i: usize, j: usize| streams.stream(CONICAL_STREAMS[i][j]);
+        let w = |i: usize, j: usize| streams.stream(CONICAL_WEATHER_STREAMS[i][j]);
         Ok(Self {
+            weather_phi: (-(cfg.period_ns as f64 * 1e-9) / cfg.horizon_weather_tau_s).exp(),
             cfg,
             noise: [[s(0, 0), s(0, 1)], [s(1, 0), s(1, 1)]],
+            weather_noise: [[w(0, 0), w(0, 1)], [w(1, 0), w(1, 1)]],
+            weather_m: [[f64::NAN; 2]; 2],
             last_crossings: [None; 2],
             last_geometric_error: [f64::NAN; 2],
             last_t_ns: i64::MIN,
@@ -406,6 +558,11 @@ impl ConicalEarthSensor {
         self.last_geometric_error
     }
 
+    /// Weather horizon-height offsets `[head][in, out]` of the last sample, m.
+    pub fn weather_m(&self) -> [[f64; 2]; 2] {
+        self.weather_m
+    }
+
     /// Time of the last sample, ns.
     pub fn last_t_ns(&self) -> i64 {
         self.last_t_ns
@@ -414,7 +571,11 @@ impl ConicalEarthSensor {
     /// Sample as the concrete message type. No allocation.
     pub fn sample_chords(&mut self, snap: &TruthSnapshot) -> EarthSensorChords {
         let ell = self.cfg.horizon.ellipsoid(snap.sun_dir_eci.z);
-        let mut out = EarthSensorChords { t_ns: snap.t_ns, heads: [ScanChord::default(); 2], n_heads: self.cfg.n_heads };
+        let mut out = EarthSensorChords {
+            t_ns: snap.t_ns,
+            heads: [ScanChord::default(); 2],
+            n_heads: self.cfg.n_heads,
+        };
         let nh = self.cfg.n_heads as usize;
         for i in 0..2 {
             if i >= nh {
@@ -422,7 +583,36 @@ impl ConicalEarthSensor {
                 continue;
             }
             let g = scan_geometry(&self.cfg, i, &snap.q_body_from_eci);
-            let c = solve_crossings(&ell, &snap.r_eci_m, &g);
+            let sw = self.cfg.horizon_weather_sigma_m;
+            let c = if sw > 0.0 {
+                let phi = self.weather_phi;
+                for (x, st) in self.weather_m[i]
+                    .iter_mut()
+                    .zip(self.weather_noise[i].iter_mut())
+                {
+                    let n = st.normal();
+                    *x = if x.is_nan() {
+                        sw * n
+                    } else {
+                        phi * *x + (1.0 - phi * phi).sqrt() * sw * n
+                    };
+                }
+                let dh = self.weather_m[i];
+                let raise = |d: f64| HorizonEllipsoid {
+                    a_m: ell.a_m + d,
+                    b_m: ell.b_m + d,
+                    z0_m: ell.z0_m,
+                };
+                match (
+                    solve_crossings(&raise(dh[0]), &snap.r_eci_m, &g),
+                    solve_crossings(&raise(dh[1]), &snap.r_eci_m, &g),
+                ) {
+                    (Some((pin, _)), Some((_, pout))) if pout > pin => Some((pin, pout)),
+                    _ => None,
+                }
+            } else {
+                solve_crossings(&ell, &snap.r_eci_m, &g)
+            };
             self.last_crossings[i] = c;
             let n_in = self.noise[i][0].normal();
             let n_out = self.noise[i][1].normal();
@@ -440,16 +630,21 @@ impl ConicalEarthSensor {
                     rel_out = (rel_out / q).round() * q;
                 }
                 let width = rel_out - rel_in_q;
-                out.heads[i] = ScanChord { width_rad: width, mid_phase_rad: 0.5 * (rel_in_q + rel_out), valid: width > 0.0 };
+                out.heads[i] = ScanChord {
+                    width_rad: width,
+                    mid_phase_rad: 0.5 * (rel_in_q + rel_out),
+                    valid: width > 0.0,
+                };
             }
         }
         let truth = snap.attitude_angles_rad();
         let rn = snap.r_eci_m.norm();
         let rh = nadir_geometry::consts::R_EARTH_M + self.cfg.horizon.height_m;
-        self.last_geometric_error = match reference_roll_pitch(&self.cfg, &self.last_crossings, rn, rh) {
-            Some(rp) => [rp[0] - truth.x, rp[1] - truth.y],
-            None => [f64::NAN; 2],
-        };
+        self.last_geometric_error =
+            match reference_roll_pitch(&self.cfg, &self.last_crossings, rn, rh) {
+                Some(rp) => [rp[0] - truth.x, rp[1] - truth.y],
+                None => [f64::NAN; 2],
+            };
         self.last_t_ns = snap.t_ns;
         out
     }
@@ -457,7 +652,11 @@ impl ConicalEarthSensor {
 
 /// Scan geometry of head `i` of `cfg` for the attitude `q_body_from_eci`.
 #[inline]
-pub fn scan_geometry(cfg: &ConicalEarthSensorConfig, i: usize, q_body_from_eci: &Quat) -> ScanGeometry {
+pub fn scan_geometry(
+    cfg: &ConicalEarthSensorConfig,
+    i: usize,
+    q_body_from_eci: &Quat,
+) -> ScanGeometry {
     let q_eci_from_head = q_body_from_eci.inverse() * cfg.heads[i].q_head_from_body.inverse();
     let m = q_eci_from_head.to_rotation_matrix();
     let m = m.matrix();
@@ -488,9 +687,15 @@ impl EarthSensorModel for ConicalEarthSensor {
 pub fn argument_of_latitude_rad(r: &Vec3, v: &Vec3) -> f64 {
     let h = r.cross(v).normalize();
     let node = Vec3::z().cross(&h);
-    let node = if node.norm() > 1e-12 { node.normalize() } else { Vec3::x() };
+    let node = if node.norm() > 1e-12 {
+        node.normalize()
+    } else {
+        Vec3::x()
+    };
     let y = h.cross(&node);
-    r.dot(&y).atan2(r.dot(&node)).rem_euclid(std::f64::consts::TAU)
+    r.dot(&y)
+        .atan2(r.dot(&node))
+        .rem_euclid(std::f64::consts::TAU)
 }
 
 /// Ground-predicted correction table for one axis: the processed error at
@@ -531,7 +736,12 @@ where
     F: FnMut(&EarthSensorChords, &Vec3, &Vec3, f64) -> Option<(f64, f64)>,
 {
     cfg.validate()?;
-    let cfg = ConicalEarthSensorConfig { crossing_noise_rad: 0.0, phase_quantum_rad: 0.0, ..*cfg };
+    let cfg = ConicalEarthSensorConfig {
+        crossing_noise_rad: 0.0,
+        phase_quantum_rad: 0.0,
+        horizon_weather_sigma_m: 0.0,
+        ..*cfg
+    };
     let streams = RngStreams::new(0);
     let mut sensor = ConicalEarthSensor::new(cfg, &streams)?;
     const NK: usize = GROUND_FIT_HARMONICS;
@@ -557,7 +767,9 @@ where
                 gmst_rad: 0.0,
             };
             let ch = sensor.sample_chords(&snap);
-            let Some((er, ep)) = process(&ch, r, v, s) else { continue };
+            let Some((er, ep)) = process(&ch, r, v, s) else {
+                continue;
+            };
             let u = argument_of_latitude_rad(r, v);
             let mut row = vec![0.0; ncol];
             for k in 0..NK {
@@ -574,14 +786,22 @@ where
     let keep: Vec<usize> = (0..ncol).filter(|&j| j != NK && j != 3 * NK).collect();
     let nr = rows.len();
     if nr < keep.len() * 2 {
-        return Err(SensorConfigError { field: "ground_predict.orbit_states", value: nr as f64, allowed: "enough valid samples (≥ 2 per coefficient)" });
+        return Err(SensorConfigError {
+            field: "ground_predict.orbit_states",
+            value: nr as f64,
+            allowed: "enough valid samples (≥ 2 per coefficient)",
+        });
     }
     let a = nalgebra::DMatrix::from_fn(nr, keep.len(), |i, j| rows[i].0[keep[j]]);
     let svd = a.clone().svd(true, true);
     let mut fits = [GroundHarmonicFit::default(); 2];
     for (ax, fit) in fits.iter_mut().enumerate() {
         let b = nalgebra::DVector::from_fn(nr, |i, _| rows[i].1[ax]);
-        let x = svd.solve(&b, 1e-12).map_err(|_| SensorConfigError { field: "ground_predict.orbit_states", value: nr as f64, allowed: "a well-conditioned fit" })?;
+        let x = svd.solve(&b, 1e-12).map_err(|_| SensorConfigError {
+            field: "ground_predict.orbit_states",
+            value: nr as f64,
+            allowed: "a well-conditioned fit",
+        })?;
         let res = &a * &x - &b;
         fit.rms_residual_rad = (res.norm_squared() / nr as f64).sqrt();
         for (j, &col) in keep.iter().enumerate() {
@@ -602,7 +822,8 @@ pub fn eval_ground_fit(f: &GroundHarmonicFit, u_rad: f64, sin_sun_dec: f64) -> f
     let mut e = 0.0;
     for k in 0..GROUND_FIT_HARMONICS {
         let (sk, ck) = (k as f64 * u_rad).sin_cos();
-        e += (f.cos[k] + f.cos_per_sin_dec[k] * sin_sun_dec) * ck + (f.sin[k] + f.sin_per_sin_dec[k] * sin_sun_dec) * sk;
+        e += (f.cos[k] + f.cos_per_sin_dec[k] * sin_sun_dec) * ck
+            + (f.sin[k] + f.sin_per_sin_dec[k] * sin_sun_dec) * sk;
     }
     e
 }
@@ -632,6 +853,9 @@ mod tests {
         let q_bo = nadir_geometry::q_body_from_orbit_from_angles(&ang);
         let n = q_bo * Vec3::z();
         let rp = roll_pitch_from_nadir_body(&n);
-        assert!((rp[0] - ang.x).abs() < 1e-15 && (rp[1] - ang.y).abs() < 1e-15, "{rp:?}");
+        assert!(
+            (rp[0] - ang.x).abs() < 1e-15 && (rp[1] - ang.y).abs() < 1e-15,
+            "{rp:?}"
+        );
     }
 }

@@ -331,22 +331,27 @@ impl EarthSensorModel for ParametricEarthSensor {
 pub enum EarthSensor {
     /// The paper's parametric model.
     Parametric(ParametricEarthSensor),
+    /// The physical conical-scan model ([`super::conical`]).
+    Conical(super::conical::ConicalEarthSensor),
 }
 
 impl EarthSensorModel for EarthSensor {
     fn period_ns(&self) -> i64 {
         match self {
             EarthSensor::Parametric(m) => m.period_ns(),
+            EarthSensor::Conical(m) => m.period_ns(),
         }
     }
     fn sample(&mut self, snap: &TruthSnapshot) -> EarthSensorOutput {
         match self {
             EarthSensor::Parametric(m) => m.sample(snap),
+            EarthSensor::Conical(m) => m.sample(snap),
         }
     }
     fn systematic_error_rad(&self, t_ns: i64) -> [f64; 2] {
         match self {
             EarthSensor::Parametric(m) => m.systematic_error_rad(t_ns),
+            EarthSensor::Conical(m) => m.systematic_error_rad(t_ns),
         }
     }
 }

@@ -120,16 +120,46 @@ impl HorizonConfig {
     /// Check every parameter; errors name the scenario key (unit of the key).
     pub fn validate(&self) -> Result<(), SensorConfigError> {
         let h = self.height_m;
-        ensure(h.is_finite() && (0.0..=100_000.0).contains(&h), "earth_sensor.horizon.height_km", h * 1e-3, "0 to 100 km")?;
+        ensure(
+            h.is_finite() && (0.0..=100_000.0).contains(&h),
+            "earth_sensor.horizon.height_km",
+            h * 1e-3,
+            "0 to 100 km",
+        )?;
         let f = self.flattening;
-        ensure(f.is_finite() && (0.0..=0.05).contains(&f), "earth_sensor.horizon.flattening", f, "0 to 0.05")?;
+        ensure(
+            f.is_finite() && (0.0..=0.05).contains(&f),
+            "earth_sensor.horizon.flattening",
+            f,
+            "0 to 0.05",
+        )?;
         let kf = self.flattening_per_sin_dec;
-        ensure(kf.is_finite() && kf.abs() <= 0.01, "earth_sensor.horizon.flattening_per_sin_dec", kf, "|·| ≤ 0.01")?;
-        ensure(f - kf.abs() >= 0.0, "earth_sensor.horizon.flattening_per_sin_dec", kf, "|·| ≤ flattening (f stays ≥ 0)")?;
+        ensure(
+            kf.is_finite() && kf.abs() <= 0.01,
+            "earth_sensor.horizon.flattening_per_sin_dec",
+            kf,
+            "|·| ≤ 0.01",
+        )?;
+        ensure(
+            f - kf.abs() >= 0.0,
+            "earth_sensor.horizon.flattening_per_sin_dec",
+            kf,
+            "|·| ≤ flattening (f stays ≥ 0)",
+        )?;
         let kr = self.radius_per_sin_dec_m;
-        ensure(kr.is_finite() && kr.abs() <= 50_000.0, "earth_sensor.horizon.radius_per_sin_dec_km", kr * 1e-3, "|·| ≤ 50 km")?;
+        ensure(
+            kr.is_finite() && kr.abs() <= 50_000.0,
+            "earth_sensor.horizon.radius_per_sin_dec_km",
+            kr * 1e-3,
+            "|·| ≤ 50 km",
+        )?;
         let kz = self.centre_shift_per_sin_dec_m;
-        ensure(kz.is_finite() && kz.abs() <= 50_000.0, "earth_sensor.horizon.centre_shift_per_sin_dec_km", kz * 1e-3, "|·| ≤ 50 km")?;
+        ensure(
+            kz.is_finite() && kz.abs() <= 50_000.0,
+            "earth_sensor.horizon.centre_shift_per_sin_dec_km",
+            kz * 1e-3,
+            "|·| ≤ 50 km",
+        )?;
         Ok(())
     }
 
@@ -139,7 +169,11 @@ impl HorizonConfig {
         let s = sin_sun_dec.clamp(-1.0, 1.0);
         let a = R_EARTH_M + self.height_m + self.radius_per_sin_dec_m * s;
         let f = self.flattening + self.flattening_per_sin_dec * s;
-        HorizonEllipsoid { a_m: a, b_m: a * (1.0 - f), z0_m: self.centre_shift_per_sin_dec_m * s }
+        HorizonEllipsoid {
+            a_m: a,
+            b_m: a * (1.0 - f),
+            z0_m: self.centre_shift_per_sin_dec_m * s,
+        }
     }
 }
 
@@ -189,7 +223,11 @@ impl HorizonEllipsoid {
         let c = Vec3::new(0.0, 0.0, self.z0_m);
         let su = self.dir_to_unit_space(&u);
         let sc = self.dir_to_unit_space(&c);
-        let (qa, qb, qc) = (su.norm_squared(), -2.0 * su.dot(&sc), sc.norm_squared() - 1.0);
+        let (qa, qb, qc) = (
+            su.norm_squared(),
+            -2.0 * su.dot(&sc),
+            sc.norm_squared() - 1.0,
+        );
         let t = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
         let b_wgs = R_EARTH_M * (1.0 - WGS84_F);
         let r_wgs = 1.0 / ((u.x / R_EARTH_M).powi(2) + (u.z / b_wgs).powi(2)).sqrt();
@@ -209,30 +247,48 @@ mod tests {
         assert_eq!(e.z0_m, 0.0);
         // Constant 40 km above WGS-84 at the equator and the pole (±1 m between).
         for lat in [0.0f64, 0.5, 1.0, std::f64::consts::FRAC_PI_2] {
-            assert!((e.height_above_wgs84_m(lat) - 40e3).abs() < 1.0, "lat {lat}");
+            assert!(
+                (e.height_above_wgs84_m(lat) - 40e3).abs() < 1.0,
+                "lat {lat}"
+            );
         }
         let s = HorizonConfig::seawifs(40e3).ellipsoid(-0.4);
         assert!((s.a_m - (R_EARTH_M + 40e3 + 1800.0)).abs() < 1e-6);
         assert!((s.b_m - s.a_m * (1.0 - (1.0 / 185.0 + 0.4 / 640.0))).abs() < 1e-6);
         assert!((s.z0_m + 4600.0).abs() < 1e-9);
         // Winter (north) pole lower than the summer (south) pole; both lower than the equator.
-        let hn = s.height_above_wgs84_m(1.5707);
-        let hs = s.height_above_wgs84_m(-1.5707);
+        let hn = s.height_above_wgs84_m(1.57);
+        let hs = s.height_above_wgs84_m(-1.57);
         let he = s.height_above_wgs84_m(0.0);
         assert!(hn < hs && hs < he, "{hn} {hs} {he}");
     }
 
     #[test]
     fn invalid_horizon_parameters_name_the_key() {
-        let mut c = HorizonConfig::default();
-        c.height_m = -1.0;
-        assert_eq!(c.validate().unwrap_err().field, "earth_sensor.horizon.height_km");
-        let mut c = HorizonConfig::default();
-        c.flattening = f64::NAN;
-        assert_eq!(c.validate().unwrap_err().field, "earth_sensor.horizon.flattening");
-        let mut c = HorizonConfig::default();
-        c.centre_shift_per_sin_dec_m = 1e6;
-        assert_eq!(c.validate().unwrap_err().field, "earth_sensor.horizon.centre_shift_per_sin_dec_km");
+        let c = HorizonConfig {
+            height_m: -1.0,
+            ..Default::default()
+        };
+        assert_eq!(
+            c.validate().unwrap_err().field,
+            "earth_sensor.horizon.height_km"
+        );
+        let c = HorizonConfig {
+            flattening: f64::NAN,
+            ..Default::default()
+        };
+        assert_eq!(
+            c.validate().unwrap_err().field,
+            "earth_sensor.horizon.flattening"
+        );
+        let c = HorizonConfig {
+            centre_shift_per_sin_dec_m: 1e6,
+            ..Default::default()
+        };
+        assert_eq!(
+            c.validate().unwrap_err().field,
+            "earth_sensor.horizon.centre_shift_per_sin_dec_km"
+        );
         assert!(HorizonConfig::default().validate().is_ok());
     }
 }
