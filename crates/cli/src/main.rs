@@ -11,12 +11,16 @@ use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use nadir_sim::app::{self, Format, RunOptions};
 use nadir_sim::scenario;
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "nadir", version, about = "Gyro-based attitude reference with horizon-sensor updates: simulator and flight software")]
+#[command(
+    name = "nadir",
+    version,
+    about = "Gyro-based attitude reference with horizon-sensor updates: simulator and flight software"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -83,14 +87,16 @@ fn main() -> ExitCode {
 
 fn real_main(cli: Cli) -> Result<ExitCode> {
     match cli.cmd {
-        Cmd::Scenario { cmd: ScenarioCmd::Show { scenario, set } } => {
+        Cmd::Scenario {
+            cmd: ScenarioCmd::Show { scenario, set },
+        } => {
             if scenario.is_none() && set.is_empty() {
-                print!("{}", scenario::PAPER_TOML);
+                let _ = write!(std::io::stdout().lock(), "{}", scenario::PAPER_TOML);
                 return Ok(ExitCode::SUCCESS);
             }
             match scenario::load(scenario.as_deref(), &set) {
                 Ok(s) => {
-                    print!("{}", s.effective_toml);
+                    let _ = write!(std::io::stdout().lock(), "{}", s.effective_toml);
                     Ok(ExitCode::SUCCESS)
                 }
                 Err(e) => {
@@ -99,7 +105,14 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
                 }
             }
         }
-        Cmd::Run { scenario: path, out, set, format, no_compare, no_figures } => {
+        Cmd::Run {
+            scenario: path,
+            out,
+            set,
+            format,
+            no_compare,
+            no_figures,
+        } => {
             let opts = RunOptions {
                 out_dir: out,
                 format: match format {
@@ -124,12 +137,18 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
             let tty = std::io::stdout().is_terminal();
             let pb = ProgressBar::with_draw_target(
                 Some(scn.duration_ns as u64 / 1_000_000_000),
-                if tty { ProgressDrawTarget::stdout() } else { ProgressDrawTarget::hidden() },
+                if tty {
+                    ProgressDrawTarget::stdout()
+                } else {
+                    ProgressDrawTarget::hidden()
+                },
             );
             pb.set_style(
-                ProgressStyle::with_template("{spinner} simulating [{bar:40}] {pos}/{len} s ({eta})")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar())
-                    .progress_chars("=> "),
+                ProgressStyle::with_template(
+                    "{spinner} simulating [{bar:40}] {pos}/{len} s ({eta})",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
             );
             let pb2 = pb.clone();
             let mut progress = move |t_ns: i64| pb2.set_position((t_ns / 1_000_000_000) as u64);
@@ -137,16 +156,20 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
             pb.finish_and_clear();
             let s = &report.summary;
             let n_pass = s.claims.iter().filter(|c| c.pass).count();
-            println!(
+            // Write errors (e.g. a closed pipe) are ignored: the outputs are already on disk.
+            let mut so = std::io::stdout().lock();
+            let _ = writeln!(
+                so,
                 "nadir: {:.0} s simulated in {:.3} s (loop); outputs in {} ({:.3} s to write)",
                 s.duration_s,
                 s.wall_time_s,
                 report.out_dir.display(),
                 report.write_time_s
             );
-            println!("claims: {n_pass} of {} pass", s.claims.len());
+            let _ = writeln!(so, "claims: {n_pass} of {} pass", s.claims.len());
             for c in &s.claims {
-                println!(
+                let _ = writeln!(
+                    so,
                     "  [{}] {}: {} {} (paper {})",
                     if c.pass { "pass" } else { "FAIL" },
                     c.claim,

@@ -16,7 +16,7 @@ use std::time::Instant;
 pub enum Format {
     /// CSV (built in).
     Csv,
-    /// Apache Parquet (not built in).
+    /// Apache Parquet (uncompressed, PLAIN; [`crate::parquet`]).
     Parquet,
 }
 
@@ -60,20 +60,27 @@ pub struct RunReport {
 
 /// Check the options before anything is run or created.
 pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
-    if opts.format == Format::Parquet {
+    if opts.out_dir.as_os_str().is_empty() {
         return Err(OutputError::Unsupported(
-            "--format parquet is not built into this nadir (no Parquet writer); use --format csv".into(),
+            "--out must name a directory".into(),
         ));
     }
     Ok(())
 }
 
 /// Run the scenario and write all outputs.
-pub fn run_and_write(scn: &Scenario, opts: &RunOptions, progress: &mut (dyn FnMut(i64) + Send)) -> Result<RunReport, AppError> {
+pub fn run_and_write(
+    scn: &Scenario,
+    opts: &RunOptions,
+    progress: &mut (dyn FnMut(i64) + Send),
+) -> Result<RunReport, AppError> {
     check_options(opts)?;
     let dir = OutputDir::create(&opts.out_dir)?;
 
-    let (a, b): (Result<RunResult, RunError>, Option<Result<RunResult, RunError>>) = std::thread::scope(|s| {
+    let (a, b): (
+        Result<RunResult, RunError>,
+        Option<Result<RunResult, RunError>>,
+    ) = std::thread::scope(|s| {
         let twin = opts.compare_no_compensation.then(|| {
             let mut scn_b = scn.clone();
             scn_b.control.orbit_rate_compensation = false;
@@ -81,7 +88,10 @@ pub fn run_and_write(scn: &Scenario, opts: &RunOptions, progress: &mut (dyn FnMu
             s.spawn(move || runner::run(&scn_b, false, &mut |_| {}))
         });
         let a = runner::run(scn, true, progress);
-        let b = twin.map(|h| h.join().unwrap_or_else(|_| Err(RunError::Config("comparison run panicked".into()))));
+        let b = twin.map(|h| {
+            h.join()
+                .unwrap_or_else(|_| Err(RunError::Config("comparison run panicked".into())))
+        });
         (a, b)
     });
     let a = a?;
@@ -89,9 +99,15 @@ pub fn run_and_write(scn: &Scenario, opts: &RunOptions, progress: &mut (dyn FnMu
 
     let t_write = Instant::now();
     let summary = summarize(scn, &a, b.as_ref());
-    dir.write_with("timeseries.csv", |w| a.timeseries.write_csv(w))?;
+    match opts.format {
+        Format::Csv => dir.write_with("timeseries.csv", |w| a.timeseries.write_csv(w))?,
+        Format::Parquet => dir.write_with("timeseries.parquet", |w| {
+            crate::parquet::write_parquet(&a.timeseries, w)
+        })?,
+    }
     dir.write_with("events.csv", |w| write_events_csv(&a.events, w))?;
-    let json = serde_json::to_string_pretty(&summary).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    let json = serde_json::to_string_pretty(&summary)
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
     dir.write("summary.json", json.as_bytes())?;
 
     let mut figs_png = Vec::new();
@@ -103,23 +119,32 @@ pub fn run_and_write(scn: &Scenario, opts: &RunOptions, progress: &mut (dyn FnMu
         };
         let figs = figures::paper_figures(&a.timeseries, &ctx);
         let fig_dir = dir.path("figures");
-        let results: Vec<Result<(), String>> = std::thread::scope(|s| {
-            let handles: Vec<_> = figs.iter().map(|f| s.spawn(|| figures::render(f, &fig_dir))).collect();
-            handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err("figure thread panicked".into()))).collect()
-        });
+        // Sequential: each bitmap plus its PNG encoder takes ~10 MB, and the
+        // peak-memory target (32 MB) matters more than ~0.1 s here.
+        let results: Vec<Result<(), String>> =
+            figs.iter().map(|f| figures::render(f, &fig_dir)).collect();
         for r in results {
             r.map_err(AppError::Figure)?;
         }
         for f in &figs {
             let p = fig_dir.join(format!("{}.png", f.stem));
-            let bytes = std::fs::read(&p)
-                .map_err(|e| OutputError::Io { path: p.display().to_string(), message: e.to_string() })?;
+            let bytes = std::fs::read(&p).map_err(|e| OutputError::Io {
+                path: p.display().to_string(),
+                message: e.to_string(),
+            })?;
             figs_png.push((f.title.clone(), bytes));
         }
-        dir.write("report.html", crate::report::render(&summary, &figs_png).as_bytes())?;
+        dir.write(
+            "report.html",
+            crate::report::render(&summary, &figs_png).as_bytes(),
+        )?;
     }
     let out_dir = dir.commit()?;
-    Ok(RunReport { summary, out_dir, write_time_s: t_write.elapsed().as_secs_f64() })
+    Ok(RunReport {
+        summary,
+        out_dir,
+        write_time_s: t_write.elapsed().as_secs_f64(),
+    })
 }
 
 /// Convenience: the directory a run would write to, resolved against the

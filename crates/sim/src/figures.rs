@@ -91,7 +91,11 @@ fn y_range(p: &Panel) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let span = hi - lo;
-    let pad = if span > 0.0 { 0.06 * span } else { (hi.abs() * 0.1).max(1e-12) };
+    let pad = if span > 0.0 {
+        0.06 * span
+    } else {
+        (hi.abs() * 0.1).max(1e-12)
+    };
     (lo - pad, hi + pad)
 }
 
@@ -123,10 +127,16 @@ fn draw_panel<DB: DrawingBackend>(
     for (v, label) in &p.hlines {
         let v = *v;
         let anno = chart
-            .draw_series(DashedLineSeries::new([(x.0, v), (x.1, v)], 6, 4, grey.stroke_width(1)))
+            .draw_series(DashedLineSeries::new(
+                [(x.0, v), (x.1, v)],
+                6,
+                4,
+                grey.stroke_width(1),
+            ))
             .map_err(|e| e.to_string())?;
         if !label.is_empty() {
-            anno.label(label.as_str()).legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 18, b)], grey));
+            anno.label(label.as_str())
+                .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 18, b)], grey));
         }
     }
     for s in &p.series {
@@ -138,8 +148,9 @@ fn draw_panel<DB: DrawingBackend>(
             ))
             .map_err(|e| e.to_string())?;
         if !s.label.is_empty() {
-            anno.label(s.label.as_str())
-                .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 18, b)], c.stroke_width(2)));
+            anno.label(s.label.as_str()).legend(move |(a, b)| {
+                PathElement::new(vec![(a, b), (a + 18, b)], c.stroke_width(2))
+            });
         }
     }
     chart
@@ -154,7 +165,7 @@ fn draw_panel<DB: DrawingBackend>(
 }
 
 fn format_tick(v: f64, span: f64) -> String {
-    if v == 0.0 {
+    if v.abs() < 1e-9 * span.abs().max(1e-300) {
         return "0".into();
     }
     let s = span.abs();
@@ -163,14 +174,25 @@ fn format_tick(v: f64, span: f64) -> String {
     } else if s >= 10.0 {
         format!("{v:.1}")
     } else {
-        let digits = (2.0 - s.log10().floor()).clamp(0.0, 6.0) as usize;
-        format!("{v:.digits$}")
+        let digits = (1.0 - s.log10().floor()).clamp(0.0, 6.0) as usize;
+        let out = format!("{v:.digits$}");
+        if out
+            .trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            "0".into()
+        } else {
+            out
+        }
     }
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let area = root.titled(&f.title, (FONT, 20)).map_err(|e| e.to_string())?;
+    let area = root
+        .titled(&f.title, (FONT, 20))
+        .map_err(|e| e.to_string())?;
     let cols = f.columns.max(1);
     let rows = f.panels.len().div_ceil(cols);
     let cells = area.split_evenly((rows, cols));
@@ -207,8 +229,10 @@ pub fn render(f: &Figure, dir: &Path) -> Result<(), String> {
     let png = dir.join(format!("{}.png", f.stem));
     let svg = dir.join(format!("{}.svg", f.stem));
     let sz = size(f);
-    draw(BitMapBackend::new(&png, sz).into_drawing_area(), f).map_err(|e| format!("{}: {e}", png.display()))?;
-    draw(SVGBackend::new(&svg, sz).into_drawing_area(), f).map_err(|e| format!("{}: {e}", svg.display()))?;
+    draw(BitMapBackend::new(&png, sz).into_drawing_area(), f)
+        .map_err(|e| format!("{}: {e}", png.display()))?;
+    draw(SVGBackend::new(&svg, sz).into_drawing_area(), f)
+        .map_err(|e| format!("{}: {e}", svg.display()))?;
     Ok(())
 }
 
@@ -223,12 +247,25 @@ pub struct FigureContext {
     pub omega0_rad_s: f64,
 }
 
-fn series(ts: &TimeSeries, c: Col, t_min: f64, scale: f64, offset: f64, label: &str, color: usize) -> Series {
+fn series(
+    ts: &TimeSeries,
+    c: Col,
+    t_min: f64,
+    scale: f64,
+    offset: f64,
+    label: &str,
+    color: usize,
+) -> Series {
     let t = Col::T as usize;
     Series {
         label: label.to_string(),
         color,
-        points: ts.rows.iter().filter(|r| r[t] >= t_min).map(|r| (r[t], r[c as usize] * scale + offset)).collect(),
+        points: ts
+            .rows
+            .iter()
+            .filter(|r| r[t] >= t_min)
+            .map(|r| (r[t], r[c as usize] * scale + offset))
+            .collect(),
     }
 }
 
@@ -247,7 +284,11 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
 
     // Fig. 5: attitude and drift estimates vs truth.
     let mut p5 = Vec::new();
-    let att = [(Col::ROLL_TRUE, Col::ROLL_EST), (Col::PITCH_TRUE, Col::PITCH_EST), (Col::YAW_TRUE, Col::YAW_EST)];
+    let att = [
+        (Col::ROLL_TRUE, Col::ROLL_EST),
+        (Col::PITCH_TRUE, Col::PITCH_EST),
+        (Col::YAW_TRUE, Col::YAW_EST),
+    ];
     let dr = [
         (Col::DRIFT_TRUE_X, Col::DRIFT_EST_X),
         (Col::DRIFT_TRUE_Y, Col::DRIFT_EST_Y),
@@ -282,15 +323,32 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
     // Fig. 6: ω0E and ES systematic errors.
     out.push(Figure {
         stem: "fig06_orbit_rate_es_systematic".into(),
-        title: "Paper Fig. 6 — pitch orbit-rate variation ω0E and earth-sensor systematic errors".into(),
+        title: "Paper Fig. 6 — pitch orbit-rate variation ω0E and earth-sensor systematic errors"
+            .into(),
         x_label: x_label.clone(),
         panels: vec![
             Panel {
                 y_label: "ω0E (deg/s)".into(),
                 series: vec![
-                    series(ts, Col::OR_VAR_TRUE, 0.0, crate::DEG, 0.0, "true h/r² − ω0", 0),
+                    series(
+                        ts,
+                        Col::OR_VAR_TRUE,
+                        0.0,
+                        crate::DEG,
+                        0.0,
+                        "true h/r² − ω0",
+                        0,
+                    ),
                     series(ts, Col::OR_VAR_SPS, 0.0, crate::DEG, 0.0, "from SPS", 2),
-                    series(ts, Col::OR_VAR_EST, 0.0, crate::DEG, 0.0, "filter estimate", 1),
+                    series(
+                        ts,
+                        Col::OR_VAR_EST,
+                        0.0,
+                        crate::DEG,
+                        0.0,
+                        "filter estimate",
+                        1,
+                    ),
                 ],
                 hlines: vec![],
             },
@@ -384,12 +442,12 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
     let tru = [Col::ROLL_TRUE, Col::PITCH_TRUE, Col::YAW_TRUE];
     out.push(Figure {
         stem: "fig10_pointing_error".into(),
-        title: format!("Paper Fig. 10 — pointing error w.r.t. the true orbit frame, filter in the loop (t ≥ {fil:.0} s)"),
+        title: format!("Paper Fig. 10 — pointing error w.r.t. the true orbit frame, filter in the loop since {fil:.0} s (t ≥ {ss:.0} s)"),
         x_label: x_label.clone(),
         panels: (0..3)
             .map(|i| Panel {
                 y_label: format!("{} (deg)", axes[i]),
-                series: vec![series(ts, tru[i], fil, 1.0, 0.0, "pointing error", 0)],
+                series: vec![series(ts, tru[i], ss, 1.0, 0.0, "pointing error", 0)],
                 hlines: band(0.02, "±0.02°"),
             })
             .collect(),
@@ -400,12 +458,12 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
     let rate = [Col::RATE_X, Col::RATE_Y, Col::RATE_Z];
     out.push(Figure {
         stem: "fig11_drift_rate".into(),
-        title: format!("Paper Fig. 11 — body drift rate w.r.t. the orbit frame, filter in the loop (t ≥ {fil:.0} s)"),
+        title: format!("Paper Fig. 11 — body drift rate w.r.t. the orbit frame, filter in the loop since {fil:.0} s (t ≥ {ss:.0} s)"),
         x_label,
         panels: (0..3)
             .map(|i| Panel {
                 y_label: format!("rate {} (deg/s)", xyz[i]),
-                series: vec![series(ts, rate[i], fil, 1.0, 0.0, "drift rate", 0)],
+                series: vec![series(ts, rate[i], ss, 1.0, 0.0, "drift rate", 0)],
                 hlines: band(5e-5, "±5e-5 deg/s claim"),
             })
             .collect(),

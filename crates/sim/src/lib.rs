@@ -6,6 +6,7 @@
 //! * [`metrics`] — streaming RMS / max / p99.73 accumulators and NEES/NIS statistics (SPEC §4).
 //! * [`output`] — time-series columns, events, `summary.json`, CSV writers, the output directory.
 //! * [`figures`] — the paper's Figures 5–11 from our data (PNG + SVG, embedded font).
+//! * [`parquet`] — a minimal Parquet writer for the time series (`--format parquet`).
 //! * [`report`] — a self-contained `report.html`.
 //!
 //! **Architecture invariant:** the flight software is handed bus messages only
@@ -15,6 +16,7 @@ pub mod app;
 pub mod figures;
 pub mod metrics;
 pub mod output;
+pub mod parquet;
 pub mod report;
 pub mod runner;
 pub mod scenario;

@@ -62,7 +62,11 @@ impl Default for Accumulator {
 
 impl std::fmt::Debug for Accumulator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Accumulator").field("n", &self.n).field("rms", &self.rms()).field("max", &self.max_abs).finish()
+        f.debug_struct("Accumulator")
+            .field("n", &self.n)
+            .field("rms", &self.rms())
+            .field("max", &self.max_abs)
+            .finish()
     }
 }
 
@@ -86,7 +90,10 @@ fn bin_edges(i: usize) -> (f64, f64) {
     let oct = (i / SUB) as i32 + EXP_MIN;
     let sub = (i % SUB) as f64;
     let base = 2f64.powi(oct);
-    (base * (1.0 + sub / SUB as f64), base * (1.0 + (sub + 1.0) / SUB as f64))
+    (
+        base * (1.0 + sub / SUB as f64),
+        base * (1.0 + (sub + 1.0) / SUB as f64),
+    )
 }
 
 impl Accumulator {
@@ -224,7 +231,9 @@ pub struct Axes3 {
 impl Axes3 {
     /// Empty.
     pub fn new() -> Self {
-        Axes3 { axis: [Accumulator::new(), Accumulator::new(), Accumulator::new()] }
+        Axes3 {
+            axis: [Accumulator::new(), Accumulator::new(), Accumulator::new()],
+        }
     }
     /// Add one 3-vector.
     #[inline]
@@ -295,7 +304,16 @@ impl ChiSquareStat {
     /// For `dof` degrees of freedom.
     pub fn new(dof: usize) -> Self {
         let (lo, hi) = chi2_95(dof);
-        ChiSquareStat { dof, lo, hi, n: 0, n_inside: 0, n_above: 0, sum: 0.0, n_invalid: 0 }
+        ChiSquareStat {
+            dof,
+            lo,
+            hi,
+            n: 0,
+            n_inside: 0,
+            n_above: 0,
+            sum: 0.0,
+            n_invalid: 0,
+        }
     }
     /// Add one value; non-finite or negative values are counted as invalid.
     #[inline]
@@ -326,8 +344,16 @@ impl ChiSquareStat {
             expected_mean: self.dof as f64,
             bound_lo: self.lo,
             bound_hi: self.hi,
-            fraction_inside: if self.n > 0 { self.n_inside as f64 / n } else { f64::NAN },
-            fraction_above: if self.n > 0 { self.n_above as f64 / n } else { f64::NAN },
+            fraction_inside: if self.n > 0 {
+                self.n_inside as f64 / n
+            } else {
+                f64::NAN
+            },
+            fraction_above: if self.n > 0 {
+                self.n_above as f64 / n
+            } else {
+                f64::NAN
+            },
             expected_fraction_inside: 0.95,
             n_invalid: self.n_invalid,
         }

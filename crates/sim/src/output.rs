@@ -116,6 +116,38 @@ fn is_int_col(i: usize) -> bool {
     i == Col::MODE as usize || i == Col::ECLIPSE as usize
 }
 
+/// Write a float: shortest round-trip decimal, in scientific notation when
+/// |v| < 1e-4 or ≥ 1e15 (Rust's plain `{}` never uses an exponent).
+pub fn write_f64<W: Write>(w: &mut W, v: f64) -> std::io::Result<()> {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
+        write!(w, "{v}")
+    } else {
+        write!(w, "{v:e}")
+    }
+}
+
+/// Write a time in seconds rounded to the nanosecond, without trailing zeros.
+pub fn write_time_s<W: Write>(w: &mut W, t_s: f64) -> std::io::Result<()> {
+    if !t_s.is_finite() {
+        return write!(w, "{t_s}");
+    }
+    write_time_ns(w, (t_s * 1e9).round() as i64)
+}
+
+/// Write integer nanoseconds as seconds (exact decimal, no trailing zeros).
+pub fn write_time_ns<W: Write>(w: &mut W, t_ns: i64) -> std::io::Result<()> {
+    let sign = if t_ns < 0 { "-" } else { "" };
+    let a = t_ns.unsigned_abs();
+    let (s, ns) = (a / 1_000_000_000, a % 1_000_000_000);
+    if ns == 0 {
+        write!(w, "{sign}{s}")
+    } else {
+        let frac = format!("{ns:09}");
+        write!(w, "{sign}{s}.{}", frac.trim_end_matches('0'))
+    }
+}
+
 /// Preallocated, decimated time series.
 #[derive(Clone, Debug, Default)]
 pub struct TimeSeries {
@@ -128,7 +160,10 @@ pub struct TimeSeries {
 impl TimeSeries {
     /// With room for `capacity` rows.
     pub fn with_capacity(capacity: usize, n_wheels: usize) -> Self {
-        TimeSeries { rows: Vec::with_capacity(capacity), n_wheels }
+        TimeSeries {
+            rows: Vec::with_capacity(capacity),
+            n_wheels,
+        }
     }
 
     /// Whether column `i` is written for this run.
@@ -155,8 +190,10 @@ impl TimeSeries {
                 let v = r[i];
                 if is_int_col(i) && v.is_finite() {
                     write!(w, "{}", v as i64)?;
+                } else if i == Col::T as usize {
+                    write_time_s(w, v)?;
                 } else {
-                    write!(w, "{v}")?;
+                    write_f64(w, v)?;
                 }
             }
             w.write_all(b"\n")?;
@@ -221,7 +258,10 @@ pub struct Event {
 pub fn write_events_csv<W: Write>(events: &[Event], w: &mut W) -> std::io::Result<()> {
     writeln!(w, "t_s,event,value")?;
     for e in events {
-        writeln!(w, "{},{},{}", e.t_ns as f64 * 1e-9, e.kind.name(), e.value)?;
+        write_time_ns(w, e.t_ns)?;
+        write!(w, ",{},", e.kind.name())?;
+        write_f64(w, e.value)?;
+        w.write_all(b"\n")?;
     }
     Ok(())
 }
@@ -256,7 +296,10 @@ pub enum OutputError {
 }
 
 fn io_err(p: &Path, e: std::io::Error) -> OutputError {
-    OutputError::Io { path: p.display().to_string(), message: e.to_string() }
+    OutputError::Io {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    }
 }
 
 impl OutputDir {
@@ -264,12 +307,17 @@ impl OutputDir {
     pub fn create(final_path: &Path) -> Result<OutputDir, OutputError> {
         if final_path.exists() {
             let ours = final_path.join("summary.json").is_file()
-                || std::fs::read_dir(final_path).map(|mut d| d.next().is_none()).unwrap_or(false);
+                || std::fs::read_dir(final_path)
+                    .map(|mut d| d.next().is_none())
+                    .unwrap_or(false);
             if !ours {
                 return Err(OutputError::NotOurs(final_path.display().to_string()));
             }
         }
-        let name = final_path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "nadir-out".into());
+        let name = final_path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "nadir-out".into());
         let parent = match final_path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -280,7 +328,11 @@ impl OutputDir {
             let _ = std::fs::remove_dir_all(&tmp_path);
         }
         std::fs::create_dir_all(tmp_path.join("figures")).map_err(|e| io_err(&tmp_path, e))?;
-        Ok(OutputDir { final_path: final_path.to_path_buf(), tmp_path, committed: false })
+        Ok(OutputDir {
+            final_path: final_path.to_path_buf(),
+            tmp_path,
+            committed: false,
+        })
     }
 
     /// Path of a file inside the (temporary) directory.
@@ -311,7 +363,8 @@ impl OutputDir {
         if self.final_path.exists() {
             std::fs::remove_dir_all(&self.final_path).map_err(|e| io_err(&self.final_path, e))?;
         }
-        std::fs::rename(&self.tmp_path, &self.final_path).map_err(|e| io_err(&self.final_path, e))?;
+        std::fs::rename(&self.tmp_path, &self.final_path)
+            .map_err(|e| io_err(&self.final_path, e))?;
         self.committed = true;
         Ok(self.final_path.clone())
     }

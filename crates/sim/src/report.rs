@@ -8,7 +8,10 @@ use base64::Engine;
 use std::fmt::Write;
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn num(v: f64) -> String {
@@ -27,7 +30,7 @@ fn axes_rows(out: &mut String, name: &str, s: &AxesStats) {
     for (axis, st) in ["x (roll)", "y (pitch)", "z (yaw)"].iter().zip(s.axes()) {
         let _ = writeln!(
             out,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
             esc(name),
             axis,
             esc(s.unit),
@@ -68,6 +71,7 @@ body {{ font-family: "DejaVu Sans", Verdana, sans-serif; margin: 2em auto; max-w
 table {{ border-collapse: collapse; margin: 0.6em 0 1.4em; font-size: 0.9em; }}
 th, td {{ border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }}
 th {{ background: #f0f0f0; }}
+td.n {{ white-space: nowrap; text-align: right; font-variant-numeric: tabular-nums; }}
 td.pass {{ background: #dff3df; }} td.fail {{ background: #f8dcdc; }}
 img {{ max-width: 100%; border: 1px solid #ddd; margin: 0.4em 0 1.6em; }}
 code, pre {{ background: #f6f6f6; }} pre {{ padding: 0.8em; overflow-x: auto; font-size: 0.8em; }}
@@ -92,7 +96,7 @@ Simulation loop wall time {:.3} s. nadir {}.</p>
     for c in &s.claims {
         let _ = writeln!(
             o,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
             esc(&c.claim),
             esc(&c.paper_value),
             num(c.nadir_value),
@@ -109,11 +113,19 @@ Simulation loop wall time {:.3} s. nadir {}.</p>
     axes_rows(&mut o, "pointing error", &s.metrics.pointing_error_deg);
     axes_rows(&mut o, "drift rate", &s.metrics.drift_rate_deg_s);
     if let Some(n) = &s.no_orbit_rate_compensation {
-        axes_rows(&mut o, "pointing error, no orbit-rate compensation", &n.pointing_error_deg);
+        axes_rows(
+            &mut o,
+            "pointing error, no orbit-rate compensation",
+            &n.pointing_error_deg,
+        );
     }
     o.push_str("</table>\n<h2>Filter consistency</h2>\n");
     o.push_str("<table><tr><th>statistic</th><th>dof</th><th>samples</th><th>mean</th><th>95 % bounds</th><th>fraction inside</th><th>fraction above</th><th>invalid</th></tr>\n");
-    chi_row(&mut o, "NEES attitude + drift", &s.consistency.nees_att_drift);
+    chi_row(
+        &mut o,
+        "NEES attitude + drift",
+        &s.consistency.nees_att_drift,
+    );
     chi_row(&mut o, "NIS earth sensor", &s.consistency.es_nis);
     chi_row(&mut o, "NIS sun sensor", &s.consistency.dss_nis);
     let w = &s.omega0e;
@@ -137,8 +149,18 @@ Simulation loop wall time {:.3} s. nadir {}.</p>
     o.push_str("<h2>Figures</h2>\n");
     let b64 = base64::engine::general_purpose::STANDARD;
     for (title, png) in figures {
-        let _ = writeln!(o, "<h3>{}</h3>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">", esc(title), esc(title), b64.encode(png));
+        let _ = writeln!(
+            o,
+            "<h3>{}</h3>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
+            esc(title),
+            esc(title),
+            b64.encode(png)
+        );
     }
-    let _ = write!(o, "<h2>Scenario (effective)</h2>\n<pre>{}</pre>\n</body></html>\n", esc(&s.scenario.toml));
+    let _ = write!(
+        o,
+        "<h2>Scenario (effective)</h2>\n<pre>{}</pre>\n</body></html>\n",
+        esc(&s.scenario.toml)
+    );
     o
 }

@@ -50,9 +50,12 @@ use crate::scenario::Scenario;
 use crate::DEG;
 use nadir_fsw::{FlightSoftware, Mode, OrbitSource, Telemetry};
 use nadir_geometry::consts::S_PER_H;
-use nadir_geometry::{q_body_from_orbit_from_angles, rotvec, Vec3};
-use nadir_interfaces::{EarthSensorOutput, FswInputs, SpsFix, SunSensorAngles, WheelCommand, WheelTach};
+use nadir_geometry::{attitude_angles, q_body_from_orbit_from_angles, rotvec, Quat, Vec3};
+use nadir_interfaces::{
+    EarthSensorOutput, FswInputs, SpsFix, SunSensorAngles, WheelCommand, WheelTach,
+};
 use nadir_truth::rng::RngStreams;
+use nadir_truth::sensors::conical::ConicalEarthSensor;
 use nadir_truth::sensors::earth_sensor::{EarthSensor, EarthSensorModel, ParametricEarthSensor};
 use nadir_truth::sensors::gyro::Gyro;
 use nadir_truth::sensors::sps::Sps;
@@ -161,7 +164,10 @@ struct Pending<T: Copy, const N: usize> {
 
 impl<T: Copy + Default, const N: usize> Pending<T, N> {
     fn new() -> Self {
-        Pending { buf: [(0, T::default()); N], len: 0 }
+        Pending {
+            buf: [(0, T::default()); N],
+            len: 0,
+        }
     }
     fn push(&mut self, deliver_at: i64, m: T) {
         if self.len == N {
@@ -211,21 +217,36 @@ fn orbit_rate_var_true(s: &TruthSnapshot, omega0: f64) -> f64 {
 /// Estimation error (rad, body axes, ≈ est − true) from the truth and the telemetry.
 #[inline]
 pub fn estimation_error(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> Vec3 {
-    let q_true_bo = snap.q_body_from_orbit();
+    estimation_error_q(&snap.q_body_from_orbit(), att_est_rad)
+}
+
+/// [`estimation_error`] from the true `q_body_from_orbit`.
+#[inline]
+pub fn estimation_error_q(q_true_bo: &Quat, att_est_rad: &[f64; 3]) -> Vec3 {
     let q_est_bo = q_body_from_orbit_from_angles(&Vec3::from(*att_est_rad));
     rotvec(&(q_true_bo * q_est_bo.inverse()))
 }
 
 /// Run a scenario. `record` keeps the time series and events; `progress` is
 /// called now and then with the simulation time reached (ns).
-pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Result<RunResult, RunError> {
+pub fn run(
+    scn: &Scenario,
+    record: bool,
+    progress: &mut dyn FnMut(i64),
+) -> Result<RunResult, RunError> {
     let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
     let mut world = World::new(&scn.world).map_err(|e| cfg_err(&e))?;
     let streams = RngStreams::new(scn.seed);
     let mut gyro = Gyro::new(scn.gyro, &streams).map_err(|e| cfg_err(&e))?;
-    let mut es = EarthSensor::Parametric(
-        ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams).map_err(|e| cfg_err(&e))?,
-    );
+    let mut es = match &scn.conical_earth_sensor {
+        Some(c) => {
+            EarthSensor::Conical(ConicalEarthSensor::new(*c, &streams).map_err(|e| cfg_err(&e))?)
+        }
+        None => EarthSensor::Parametric(
+            ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams)
+                .map_err(|e| cfg_err(&e))?,
+        ),
+    };
     let mut dss = SunSensor::new(scn.sun_sensor, &streams).map_err(|e| cfg_err(&e))?;
     let mut sps = Sps::new(scn.sps.clone(), &streams).map_err(|e| cfg_err(&e))?;
     let mut fsw = FlightSoftware::new(scn.fsw).map_err(|e| cfg_err(&e))?;
@@ -235,14 +256,18 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
     let end = scn.duration_ns;
     let ss_start = scn.steady_state_start_ns;
     let p_gyro = scn.gyro.period_ns;
-    let p_es = scn.earth_sensor.period_ns;
+    let p_es = es.period_ns();
     let p_dss = scn.sun_sensor.period_ns;
     let p_sps = scn.sps.period_ns;
     let p_log = scn.output_interval_ns;
     let sps_latency = scn.sps.latency_ns;
     let (mut k_gyro, mut k_es, mut k_dss, mut k_sps, mut k_log) = (0i64, 0i64, 0i64, 0i64, 0i64);
 
-    let n_rows = if record { (end / p_log + 2) as usize } else { 0 };
+    let n_rows = if record {
+        (end / p_log + 2) as usize
+    } else {
+        0
+    };
     let mut ts = TimeSeries::with_capacity(n_rows, scn.wheels.count);
     let mut events: Vec<Event> = Vec::with_capacity(if record { 16_384 } else { 0 });
     let mut m = RunMetrics::new();
@@ -251,7 +276,7 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
     let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
     let mut q_sps: Pending<SpsFix, 64> = Pending::new();
     let mut cmd = WheelCommand::default();
-    let mut tel = Telemetry::default();
+    let mut fsw_out = nadir_fsw::FswOutputs::default();
     let mut last_es: Option<EarthSensorOutput> = None;
     let mut prev_eclipse = world.snapshot().in_eclipse();
     let mut prev_outage = false;
@@ -265,7 +290,11 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
         let next_dss = k_dss * p_dss;
         let next_sps = k_sps * p_sps;
         let next_log = k_log * p_log;
-        let t = next_gyro.min(next_es).min(next_dss).min(next_sps).min(next_log);
+        let t = next_gyro
+            .min(next_es)
+            .min(next_dss)
+            .min(next_sps)
+            .min(next_log);
         if t > end {
             break;
         }
@@ -301,11 +330,14 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
                     earth_sensor: es_msg,
                     sun_sensor: q_dss.take_delivered(t),
                     sps: q_sps.take_delivered(t),
-                    wheels: Some(WheelTach { t_ns: t, h_nms: snap.wheel_h_nms }),
+                    wheels: Some(WheelTach {
+                        t_ns: t,
+                        h_nms: snap.wheel_h_nms,
+                    }),
                 };
-                let out = fsw.step(&inputs);
-                cmd = out.wheel_command;
-                tel = out.telemetry;
+                fsw_out = fsw.step(&inputs);
+                cmd = fsw_out.wheel_command;
+                let tel = &fsw_out.telemetry;
                 have_tel = true;
                 m.n_cycles += 1;
                 if tel.covariance_reset {
@@ -314,14 +346,18 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
 
                 if t >= ss_start {
                     m.n_cycles_steady += 1;
-                    let e = estimation_error(&snap, &tel.att_est_rad);
+                    // The true orbit frame once per cycle (the snapshot's helpers would recompute it).
+                    let q_bo = snap.q_body_from_eci * snap.q_orbit_from_eci().inverse();
+                    let e = estimation_error_q(&q_bo, &tel.att_est_rad);
                     let true_drift = gyro.true_drift_rate_body_rad_s() - drift_comp;
                     let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
                     m.estimation_error.push(arr(&e));
                     m.residual_drift.push(arr(&res));
-                    m.pointing.push(arr(&snap.attitude_angles_rad()));
-                    m.drift_rate.push(arr(&snap.omega_body_wrt_orbit_rad_s()));
-                    if m.n_cycles_steady % NEES_DECIMATION == 0 {
+                    m.pointing.push(arr(&attitude_angles(&q_bo)));
+                    let w_bo = snap.omega_body_wrt_eci_rad_s
+                        - q_bo * snap.omega_orbit_wrt_eci_in_orbit_rad_s();
+                    m.drift_rate.push(arr(&w_bo));
+                    if m.n_cycles_steady.is_multiple_of(NEES_DECIMATION) {
                         match nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
                             Some(v) => m.nees.push(v),
                             None => m.nees.push_invalid(),
@@ -344,7 +380,13 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
                 }
 
                 if record {
-                    let mut ev = |kind: EventKind, value: f64| events.push(Event { t_ns: t, kind, value });
+                    let mut ev = |kind: EventKind, value: f64| {
+                        events.push(Event {
+                            t_ns: t,
+                            kind,
+                            value,
+                        })
+                    };
                     if tel.mode != prev_mode {
                         ev(EventKind::ModeChange, tel.mode.code() as f64);
                         prev_mode = tel.mode;
@@ -363,12 +405,26 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
                     }
                     let ecl = snap.in_eclipse();
                     if ecl != prev_eclipse {
-                        ev(if ecl { EventKind::EclipseEntry } else { EventKind::EclipseExit }, snap.sun_visible_fraction);
+                        ev(
+                            if ecl {
+                                EventKind::EclipseEntry
+                            } else {
+                                EventKind::EclipseExit
+                            },
+                            snap.sun_visible_fraction,
+                        );
                         prev_eclipse = ecl;
                     }
                     let outage = sps.in_outage(t);
                     if outage != prev_outage {
-                        ev(if outage { EventKind::SpsOutageStart } else { EventKind::SpsOutageEnd }, f64::NAN);
+                        ev(
+                            if outage {
+                                EventKind::SpsOutageStart
+                            } else {
+                                EventKind::SpsOutageEnd
+                            },
+                            f64::NAN,
+                        );
                         prev_outage = outage;
                     }
                 }
@@ -382,7 +438,17 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
         if t == next_log {
             if record {
                 let (lat, lon) = world.geodetic_lat_lon_rad();
-                let row = fill_row(&snap, &tel, have_tel, last_es.as_ref(), &es, &gyro, drift_comp, omega0, (lat, lon));
+                let row = fill_row(
+                    &snap,
+                    &fsw_out.telemetry,
+                    have_tel,
+                    last_es.as_ref(),
+                    &es,
+                    &gyro,
+                    drift_comp,
+                    omega0,
+                    (lat, lon),
+                );
                 if ts.rows.len() < ts.rows.capacity() {
                     ts.rows.push(row);
                 }
@@ -392,11 +458,18 @@ pub fn run(scn: &Scenario, record: bool, progress: &mut dyn FnMut(i64)) -> Resul
     }
     let wall_time_s = t_wall.elapsed().as_secs_f64();
     progress(end);
+    let tel = fsw_out.telemetry;
     m.es_updates = tel.n_es_updates;
     m.es_gated = tel.n_es_gated;
     m.dss_updates = tel.n_dss_updates;
     m.dss_gated = tel.n_dss_gated;
-    Ok(RunResult { metrics: m, timeseries: ts, events, wall_time_s, final_telemetry: tel })
+    Ok(RunResult {
+        metrics: m,
+        timeseries: ts,
+        events,
+        wall_time_s,
+        final_telemetry: tel,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -414,7 +487,7 @@ fn fill_row(
     let mut r: Row = [f64::NAN; N_COLS];
     let mut set = |c: Col, v: f64| r[c as usize] = v;
     let dph = DEG * S_PER_H;
-    set(Col::T, snap.t_ns as f64 * 1e-9);
+    set(Col::T, snap.t_ns as f64 / 1e9);
     set(Col::MODE, tel.mode.code() as f64);
     set(Col::R_X, snap.r_eci_m.x);
     set(Col::R_Y, snap.r_eci_m.y);
@@ -450,7 +523,15 @@ fn fill_row(
         }
     }
     set(Col::OR_VAR_TRUE, orbit_rate_var_true(snap, omega0));
-    for (k, c) in [Col::WHEEL_H_X, Col::WHEEL_H_Y, Col::WHEEL_H_Z, Col::WHEEL_H_S].into_iter().enumerate() {
+    for (k, c) in [
+        Col::WHEEL_H_X,
+        Col::WHEEL_H_Y,
+        Col::WHEEL_H_Z,
+        Col::WHEEL_H_S,
+    ]
+    .into_iter()
+    .enumerate()
+    {
         if k < snap.n_wheels {
             set(c, snap.wheel_h_nms[k]);
         }

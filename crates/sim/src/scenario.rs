@@ -18,15 +18,17 @@
 //! Verified by `crates/sim/tests/scenario.rs` (malformed TOML, unknown key,
 //! wrong type, out-of-range value, `--set` overrides, paper defaults).
 
-use nadir_geometry::consts::{NS_PER_S, RAD_PER_DEG, S_PER_H};
 use nadir_fsw::FswParams;
-use nadir_truth::sensors::earth_sensor::{EarthSensorConfig, EsGlitch, EsSystematic};
-use nadir_truth::sensors::gyro::{GaussMarkovBias, GyroConfig, GyroRandomDrift, SensorConfigError};
-use nadir_truth::sensors::sps::SpsConfig;
-use nadir_truth::sensors::sun_sensor::{mount_from_boresight, DssConfig, FovShape};
+use nadir_geometry::consts::{NS_PER_S, RAD_PER_DEG, S_PER_H};
 use nadir_truth::dynamics::{Disturbances, Inertia, SpacecraftConfig, WheelConfig, WheelLayout};
 use nadir_truth::eclipse::ShadowModel;
 use nadir_truth::orbit::{Elements, ForceModel};
+use nadir_truth::sensors::conical::ConicalEarthSensorConfig;
+use nadir_truth::sensors::earth_sensor::{EarthSensorConfig, EsGlitch, EsSystematic};
+use nadir_truth::sensors::gyro::{GaussMarkovBias, GyroConfig, GyroRandomDrift, SensorConfigError};
+use nadir_truth::sensors::horizon::HorizonConfig;
+use nadir_truth::sensors::sps::SpsConfig;
+use nadir_truth::sensors::sun_sensor::{mount_from_boresight, DssConfig, FovShape};
 use nadir_truth::world::{World, WorldConfig};
 use nadir_truth::Vec3;
 use serde::Deserialize;
@@ -279,6 +281,44 @@ pub struct GyroFile {
 pub enum EarthSensorModelKind {
     /// The paper's sinusoidal systematic errors + white noise.
     Parametric,
+    /// The physical conical-scan sensor (systematic errors emerge from the horizon geometry).
+    Conical,
+}
+
+/// CO₂ horizon model of the conical sensor.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HorizonModelKind {
+    /// SeaWiFS empirical flattening and seasonal shift on top of the height.
+    Seawifs,
+    /// WGS-84 raised by the height, no season.
+    Wgs84,
+    /// Sphere of radius R_E + height.
+    Spherical,
+}
+
+/// `[earth_sensor.conical]`: used when `earth_sensor.model = "conical"`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConicalFile {
+    /// Heads fitted (1: +y only, 2: ±y).
+    pub n_heads: u8,
+    /// Cone half-angle, deg.
+    pub cone_half_angle_deg: f64,
+    /// Crossing timing noise, 1σ phase per crossing, deg.
+    pub crossing_noise_deg: f64,
+    /// Phase quantum of the crossing counter, deg (0 = none).
+    pub phase_quantum_deg: f64,
+    /// Horizon model.
+    pub horizon_model: HorizonModelKind,
+    /// Horizon height above R_E, km.
+    pub horizon_height_km: f64,
+    /// Horizon "weather" 1σ, km (0 = off).
+    pub weather_sigma_km: f64,
+    /// Weather correlation time, s.
+    pub weather_tau_s: f64,
+    /// The ground predicts the systematic error and the flight software corrects it.
+    pub ground_corrections: bool,
 }
 
 /// `[earth_sensor.roll]` / `[earth_sensor.pitch]`: systematic error of one axis.
@@ -330,6 +370,8 @@ pub struct EarthSensorFile {
     pub pitch: EsAxisFile,
     /// Scheduled glitches.
     pub glitches: Vec<EsGlitchFile>,
+    /// Conical-scan model parameters.
+    pub conical: ConicalFile,
 }
 
 /// Sun-sensor FOV shape.
@@ -524,8 +566,12 @@ pub struct Scenario {
     pub wheels: WheelsSi,
     /// Gyro (truth model).
     pub gyro: GyroConfig,
-    /// Earth sensor (truth model).
+    /// Earth-sensor model in use.
+    pub earth_sensor_model: EarthSensorModelKind,
+    /// Earth sensor, parametric model (built and validated in every case; used when selected).
     pub earth_sensor: EarthSensorConfig,
+    /// Earth sensor, conical-scan model (when selected).
+    pub conical_earth_sensor: Option<ConicalEarthSensorConfig>,
     /// Sun sensor (truth model).
     pub sun_sensor: DssConfig,
     /// SPS receiver (truth model).
@@ -540,7 +586,11 @@ pub struct Scenario {
 }
 
 fn range_err(key: &str, value: impl std::fmt::Display, allowed: &str) -> ScenarioError {
-    ScenarioError::Range { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
+    ScenarioError::Range {
+        key: key.to_string(),
+        value: value.to_string(),
+        allowed: allowed.to_string(),
+    }
 }
 
 /// `lo <= v <= hi` (and finite), else a range error.
@@ -561,11 +611,59 @@ fn check_pos(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> 
     }
 }
 
-fn check_arr<const N: usize>(key: &str, v: &[f64; N], lo: f64, hi: f64) -> Result<[f64; N], ScenarioError> {
+fn check_arr<const N: usize>(
+    key: &str,
+    v: &[f64; N],
+    lo: f64,
+    hi: f64,
+) -> Result<[f64; N], ScenarioError> {
     for (i, x) in v.iter().enumerate() {
         check(&format!("{key}[{i}]"), *x, lo, hi)?;
     }
     Ok(*v)
+}
+
+/// The ground segment's prediction of the conical sensor's systematic error
+/// (truth `ground_predict_corrections` over one nodal period of the
+/// scenario's orbit, sampled every 30 s, Sun declination at the epoch),
+/// processed by the flight algorithm with its corrections off.
+fn ground_fit(
+    world: &WorldConfig,
+    cfg: &ConicalEarthSensorConfig,
+    p: &nadir_fsw::earth_sensor::ConicalProcessingParams,
+    period_s: f64,
+) -> Result<[nadir_truth::sensors::conical::GroundHarmonicFit; 2], ScenarioError> {
+    let w_err = |e: &dyn std::fmt::Display| ScenarioError::Range {
+        key: "(truth world)".into(),
+        value: String::new(),
+        allowed: e.to_string(),
+    };
+    let mut w = World::new(world).map_err(|e| w_err(&e))?;
+    let sin_dec = w.snapshot().sun_dir_eci.z;
+    let n = (period_s / 30.0).ceil() as i64;
+    let mut states = Vec::with_capacity(n as usize + 1);
+    let cmd = nadir_interfaces::WheelCommand::default();
+    for k in 0..=n {
+        w.advance_to(k * 30_000_000_000, &cmd);
+        let sn = w.snapshot();
+        states.push((sn.r_eci_m, sn.v_eci_m_s));
+    }
+    let mut p_off = *p;
+    p_off.apply_corrections = false;
+    nadir_truth::sensors::conical::ground_predict_corrections(
+        cfg,
+        &states,
+        sin_dec,
+        |ch, r, v, s| {
+            let nav = nadir_fsw::earth_sensor::EsNavContext {
+                r_eci_m: *r,
+                v_eci_m_s: *v,
+                sin_sun_dec: s,
+            };
+            nadir_fsw::earth_sensor::chords_to_roll_pitch(ch, Some(&nav), &p_off)
+        },
+    )
+    .map_err(sensor_err)
 }
 
 /// A sensor model's own validation error, as a scenario range error.
@@ -594,13 +692,21 @@ fn deg3(v: [f64; 3]) -> [f64; 3] {
     v.map(|x| x * RAD_PER_DEG)
 }
 
-
 impl Scenario {
     /// Validate and convert a typed file to SI.
-    pub fn from_file(f: &ScenarioFile, source_name: &str, effective_toml: String) -> Result<Scenario, ScenarioError> {
+    pub fn from_file(
+        f: &ScenarioFile,
+        source_name: &str,
+        effective_toml: String,
+    ) -> Result<Scenario, ScenarioError> {
         // Orbit.
         let o = &f.orbit;
-        let a_km = check("orbit.semi_major_axis_km", o.semi_major_axis_km, 6378.137 + 100.0, 100_000.0)?;
+        let a_km = check(
+            "orbit.semi_major_axis_km",
+            o.semi_major_axis_km,
+            6378.137 + 100.0,
+            100_000.0,
+        )?;
         let e = check("orbit.eccentricity", o.eccentricity, 0.0, 0.5)?;
         if a_km * (1.0 - e) < 6378.137 + 100.0 {
             return Err(range_err(
@@ -614,32 +720,50 @@ impl Scenario {
             e,
             i_rad: check("orbit.inclination_deg", o.inclination_deg, 0.0, 180.0)? * RAD_PER_DEG,
             raan_rad: check("orbit.raan_deg", o.raan_deg, -360.0, 360.0)? * RAD_PER_DEG,
-            argp_rad: check("orbit.arg_perigee_deg", o.arg_perigee_deg, -360.0, 360.0)? * RAD_PER_DEG,
-            mean_anomaly_rad: check("orbit.mean_anomaly_deg", o.mean_anomaly_deg, -360.0, 360.0)? * RAD_PER_DEG,
+            argp_rad: check("orbit.arg_perigee_deg", o.arg_perigee_deg, -360.0, 360.0)?
+                * RAD_PER_DEG,
+            mean_anomaly_rad: check("orbit.mean_anomaly_deg", o.mean_anomaly_deg, -360.0, 360.0)?
+                * RAD_PER_DEG,
             nodal_period_s: check_pos("orbit.nodal_period_s", o.nodal_period_s, 0.0, 1.0e6)?,
             force_model: o.force_model,
         };
         // Kepler period check: the nodal period must be close to it (within 5 %).
-        let kepler_s = core::f64::consts::TAU * (orbit.a_m.powi(3) / nadir_geometry::consts::MU_EARTH_M3_S2).sqrt();
+        let kepler_s = core::f64::consts::TAU
+            * (orbit.a_m.powi(3) / nadir_geometry::consts::MU_EARTH_M3_S2).sqrt();
         if (orbit.nodal_period_s / kepler_s - 1.0).abs() > 0.05 {
             return Err(range_err(
                 "orbit.nodal_period_s",
                 o.nodal_period_s,
-                &format!("within 5 % of the Kepler period from the semi-major axis ({kepler_s:.3} s)"),
+                &format!(
+                    "within 5 % of the Kepler period from the semi-major axis ({kepler_s:.3} s)"
+                ),
             ));
         }
 
         let orbits = check_pos("duration.orbits", f.duration.orbits, 0.0, 1000.0)?;
         let duration_s = orbits * orbit.nodal_period_s;
-        let interval_s = check_pos("output.interval_s", f.output.interval_s, 0.0, duration_s.max(1.0))?;
+        let interval_s = check_pos(
+            "output.interval_s",
+            f.output.interval_s,
+            0.0,
+            duration_s.max(1.0),
+        )?;
         if duration_s / interval_s > 2.0e6 {
             return Err(range_err(
                 "output.interval_s",
                 interval_s,
-                &format!("at least duration / 2e6 = {:.3} s (time-series memory)", duration_s / 2.0e6),
+                &format!(
+                    "at least duration / 2e6 = {:.3} s (time-series memory)",
+                    duration_s / 2.0e6
+                ),
             ));
         }
-        let ss_s = check("output.steady_state_start_s", f.output.steady_state_start_s, 0.0, duration_s)?;
+        let ss_s = check(
+            "output.steady_state_start_s",
+            f.output.steady_state_start_s,
+            0.0,
+            duration_s,
+        )?;
         if ss_s >= duration_s {
             return Err(range_err(
                 "output.steady_state_start_s",
@@ -649,14 +773,26 @@ impl Scenario {
         }
 
         let utc = f.epoch.utc.trim();
-        let with_scale = if utc.ends_with("UTC") { utc.to_string() } else { format!("{utc} UTC") };
-        let epoch = hifitime::Epoch::from_gregorian_str(&with_scale).map_err(|e| ScenarioError::Type {
-            key: "epoch.utc".into(),
-            message: format!("`{}` is not an ISO 8601 UTC date-time like 2002-01-01T03:50:00 ({e})", f.epoch.utc),
-        })?;
+        let with_scale = if utc.ends_with("UTC") {
+            utc.to_string()
+        } else {
+            format!("{utc} UTC")
+        };
+        let epoch =
+            hifitime::Epoch::from_gregorian_str(&with_scale).map_err(|e| ScenarioError::Type {
+                key: "epoch.utc".into(),
+                message: format!(
+                    "`{}` is not an ISO 8601 UTC date-time like 2002-01-01T03:50:00 ({e})",
+                    f.epoch.utc
+                ),
+            })?;
         let year = epoch.year();
         if !(1980..=2100).contains(&year) {
-            return Err(range_err("epoch.utc", &f.epoch.utc, "years 1980 ..= 2100 (analytic ephemerides)"));
+            return Err(range_err(
+                "epoch.utc",
+                &f.epoch.utc,
+                "years 1980 ..= 2100 (analytic ephemerides)",
+            ));
         }
 
         let sc = &f.spacecraft;
@@ -673,7 +809,12 @@ impl Scenario {
         }
         let spacecraft = SpacecraftSi {
             inertia_kg_m2: inertia,
-            initial_attitude_rad: deg3(check_arr("spacecraft.initial_attitude_deg", &sc.initial_attitude_deg, -30.0, 30.0)?),
+            initial_attitude_rad: deg3(check_arr(
+                "spacecraft.initial_attitude_deg",
+                &sc.initial_attitude_deg,
+                -30.0,
+                30.0,
+            )?),
             initial_rate_body_wrt_orbit_rad_s: deg3(check_arr(
                 "spacecraft.initial_rate_deg_s",
                 &sc.initial_rate_deg_s,
@@ -685,7 +826,11 @@ impl Scenario {
 
         let w = &f.wheels;
         if !(3..=4).contains(&w.count) {
-            return Err(range_err("wheels.count", w.count, "3 (body axes) or 4 (pyramid)"));
+            return Err(range_err(
+                "wheels.count",
+                w.count,
+                "3 (body axes) or 4 (pyramid)",
+            ));
         }
         if w.initial_h_nms.len() != w.count as usize {
             return Err(range_err(
@@ -709,49 +854,109 @@ impl Scenario {
         let deg_h = RAD_PER_DEG / S_PER_H;
         let g = &f.gyro;
         let gyro_period_s = check_pos("gyro.period_ms", g.period_ms, 0.0, 1000.0)? * 1e-3;
-        check_arr("gyro.fixed_drift_deg_h", &g.fixed_drift_deg_h, -3600.0, 3600.0)?;
+        check_arr(
+            "gyro.fixed_drift_deg_h",
+            &g.fixed_drift_deg_h,
+            -3600.0,
+            3600.0,
+        )?;
         check_arr("gyro.scale_factor_ppm", &g.scale_factor_ppm, -1.0e5, 1.0e5)?;
-        check_arr("gyro.misalignment_urad", &g.misalignment_urad, -1.0e5, 1.0e5)?;
+        check_arr(
+            "gyro.misalignment_urad",
+            &g.misalignment_urad,
+            -1.0e5,
+            1.0e5,
+        )?;
         let random_drift = match g.random_drift_model {
             GyroModelKind::White => GyroRandomDrift::White {
-                sigma_rad_s: check("gyro.random_drift_deg_h_3sigma", g.random_drift_deg_h_3sigma, 0.0, 3600.0)? / 3.0
+                sigma_rad_s: check(
+                    "gyro.random_drift_deg_h_3sigma",
+                    g.random_drift_deg_h_3sigma,
+                    0.0,
+                    3600.0,
+                )? / 3.0
                     * deg_h,
             },
             GyroModelKind::Farrenkopf => {
-                let gm_sigma = check("gyro.bias_gm_sigma_deg_h", g.bias_gm_sigma_deg_h, 0.0, 3600.0)?;
+                let gm_sigma = check(
+                    "gyro.bias_gm_sigma_deg_h",
+                    g.bias_gm_sigma_deg_h,
+                    0.0,
+                    3600.0,
+                )?;
                 let gm_tau_h = check_pos("gyro.bias_gm_tau_h", g.bias_gm_tau_h, 0.0, 1.0e5)?;
                 GyroRandomDrift::Farrenkopf {
-                    arw_rad_sqrt_s: check("gyro.arw_deg_sqrt_h", g.arw_deg_sqrt_h, 0.0, 10.0)? * RAD_PER_DEG / 60.0,
-                    rrw_rad_s_sqrt_s: check("gyro.rrw_deg_h_sqrt_h", g.rrw_deg_h_sqrt_h, 0.0, 100.0)? * RAD_PER_DEG
+                    arw_rad_sqrt_s: check("gyro.arw_deg_sqrt_h", g.arw_deg_sqrt_h, 0.0, 10.0)?
+                        * RAD_PER_DEG
+                        / 60.0,
+                    rrw_rad_s_sqrt_s: check(
+                        "gyro.rrw_deg_h_sqrt_h",
+                        g.rrw_deg_h_sqrt_h,
+                        0.0,
+                        100.0,
+                    )? * RAD_PER_DEG
                         / (S_PER_H * 60.0),
-                    gauss_markov: (gm_sigma > 0.0)
-                        .then_some(GaussMarkovBias { sigma_rad_s: gm_sigma * deg_h, tau_s: gm_tau_h * S_PER_H }),
+                    gauss_markov: (gm_sigma > 0.0).then_some(GaussMarkovBias {
+                        sigma_rad_s: gm_sigma * deg_h,
+                        tau_s: gm_tau_h * S_PER_H,
+                    }),
                 }
             }
         };
         let gyro = GyroConfig {
             period_ns: s_to_ns(gyro_period_s),
-            quantization_rad: check_pos("gyro.quantization_deg", g.quantization_deg, 0.0, 1.0)? * RAD_PER_DEG,
+            quantization_rad: check_pos("gyro.quantization_deg", g.quantization_deg, 0.0, 1.0)?
+                * RAD_PER_DEG,
             scale_factor: g.scale_factor_ppm.map(|x| x * 1e-6),
             misalignment_rad: g.misalignment_urad.map(|x| x * 1e-6),
             fixed_drift_rad_s: g.fixed_drift_deg_h.map(|x| x * deg_h),
-            max_rate_rad_s: check_pos("gyro.max_rate_deg_s", g.max_rate_deg_s, 0.0, 1000.0)? * RAD_PER_DEG,
+            max_rate_rad_s: check_pos("gyro.max_rate_deg_s", g.max_rate_deg_s, 0.0, 1000.0)?
+                * RAD_PER_DEG,
             random_drift,
         };
         gyro.validate().map_err(sensor_err)?;
 
         let es = &f.earth_sensor;
         let es_rate = check("earth_sensor.rate_hz", es.rate_hz, 0.01, 1000.0)?;
-        let es_noise = check("earth_sensor.noise_deg_3sigma", es.noise_deg_3sigma, 0.0, 5.0)? / 3.0 * RAD_PER_DEG;
+        let es_noise = check(
+            "earth_sensor.noise_deg_3sigma",
+            es.noise_deg_3sigma,
+            0.0,
+            5.0,
+        )? / 3.0
+            * RAD_PER_DEG;
         let axis = |name: &str, a: &EsAxisFile| -> Result<EsSystematic, ScenarioError> {
             Ok(EsSystematic {
-                amp_2w0_rad: check(&format!("earth_sensor.{name}.amp_2w0_deg"), a.amp_2w0_deg, 0.0, 10.0)? * RAD_PER_DEG,
-                phase_2w0_rad: check(&format!("earth_sensor.{name}.phase_2w0_deg"), a.phase_2w0_deg, -360.0, 360.0)?
-                    * RAD_PER_DEG,
-                amp_1w0_rad: check(&format!("earth_sensor.{name}.amp_1w0_deg"), a.amp_1w0_deg, 0.0, 10.0)? * RAD_PER_DEG,
-                phase_1w0_rad: check(&format!("earth_sensor.{name}.phase_1w0_deg"), a.phase_1w0_deg, -360.0, 360.0)?
-                    * RAD_PER_DEG,
-                bias_rad: check(&format!("earth_sensor.{name}.bias_deg"), a.bias_deg, -10.0, 10.0)? * RAD_PER_DEG,
+                amp_2w0_rad: check(
+                    &format!("earth_sensor.{name}.amp_2w0_deg"),
+                    a.amp_2w0_deg,
+                    0.0,
+                    10.0,
+                )? * RAD_PER_DEG,
+                phase_2w0_rad: check(
+                    &format!("earth_sensor.{name}.phase_2w0_deg"),
+                    a.phase_2w0_deg,
+                    -360.0,
+                    360.0,
+                )? * RAD_PER_DEG,
+                amp_1w0_rad: check(
+                    &format!("earth_sensor.{name}.amp_1w0_deg"),
+                    a.amp_1w0_deg,
+                    0.0,
+                    10.0,
+                )? * RAD_PER_DEG,
+                phase_1w0_rad: check(
+                    &format!("earth_sensor.{name}.phase_1w0_deg"),
+                    a.phase_1w0_deg,
+                    -360.0,
+                    360.0,
+                )? * RAD_PER_DEG,
+                bias_rad: check(
+                    &format!("earth_sensor.{name}.bias_deg"),
+                    a.bias_deg,
+                    -10.0,
+                    10.0,
+                )? * RAD_PER_DEG,
             })
         };
         let mut glitches = Vec::with_capacity(es.glitches.len());
@@ -759,7 +964,11 @@ impl Scenario {
             let k = format!("earth_sensor.glitches[{i}]");
             check(&format!("{k}.t_start_s"), gl.t_start_s, 0.0, duration_s)?;
             if !(gl.t_end_s.is_finite() && gl.t_end_s > gl.t_start_s) {
-                return Err(range_err(&format!("{k}.t_end_s"), gl.t_end_s, "> t_start_s"));
+                return Err(range_err(
+                    &format!("{k}.t_end_s"),
+                    gl.t_end_s,
+                    "> t_start_s",
+                ));
             }
             check_arr(&format!("{k}.offset_deg"), &gl.offset_deg, -57.0, 57.0)?;
             glitches.push(EsGlitch {
@@ -774,15 +983,26 @@ impl Scenario {
             noise_sigma_rad: [es_noise; 2],
             systematic: [axis("roll", &es.roll)?, axis("pitch", &es.pitch)?],
             orbit_period_s: orbit.nodal_period_s,
-            lock_range_rad: check_pos("earth_sensor.lock_range_deg", es.lock_range_deg, 0.0, 90.0)? * RAD_PER_DEG,
+            lock_range_rad: check_pos("earth_sensor.lock_range_deg", es.lock_range_deg, 0.0, 90.0)?
+                * RAD_PER_DEG,
             glitches,
         };
         earth_sensor.validate().map_err(sensor_err)?;
 
         let ss = &f.sun_sensor;
         let ss_rate = check("sun_sensor.rate_hz", ss.rate_hz, 0.01, 1000.0)?;
-        let az = check("sun_sensor.boresight_azimuth_deg", ss.boresight_azimuth_deg, -360.0, 360.0)?;
-        let el = check("sun_sensor.boresight_elevation_deg", ss.boresight_elevation_deg, -89.0, 89.0)?;
+        let az = check(
+            "sun_sensor.boresight_azimuth_deg",
+            ss.boresight_azimuth_deg,
+            -360.0,
+            360.0,
+        )?;
+        let el = check(
+            "sun_sensor.boresight_elevation_deg",
+            ss.boresight_elevation_deg,
+            -89.0,
+            89.0,
+        )?;
         let sun_sensor = DssConfig {
             period_ns: s_to_ns(1.0 / ss_rate),
             q_sensor_from_body: mount_from_boresight(az * RAD_PER_DEG, el * RAD_PER_DEG),
@@ -790,9 +1010,15 @@ impl Scenario {
                 FovShapeKind::Square => FovShape::Square,
                 FovShapeKind::Circular => FovShape::Circular,
             },
-            fov_half_angle_rad: check_pos("sun_sensor.fov_half_angle_deg", ss.fov_half_angle_deg, 0.0, 88.9)?
+            fov_half_angle_rad: check_pos(
+                "sun_sensor.fov_half_angle_deg",
+                ss.fov_half_angle_deg,
+                0.0,
+                88.9,
+            )? * RAD_PER_DEG,
+            noise_sigma_rad: check("sun_sensor.noise_deg_3sigma", ss.noise_deg_3sigma, 0.0, 5.0)?
+                / 3.0
                 * RAD_PER_DEG,
-            noise_sigma_rad: check("sun_sensor.noise_deg_3sigma", ss.noise_deg_3sigma, 0.0, 5.0)? / 3.0 * RAD_PER_DEG,
             lsb_rad: check("sun_sensor.lsb_deg", ss.lsb_deg, 0.0, 1.0)? * RAD_PER_DEG,
         };
         sun_sensor.validate().map_err(sensor_err)?;
@@ -803,7 +1029,11 @@ impl Scenario {
             let key = format!("sps.outages_s[{i}]");
             check(&format!("{key}[0]"), *a, 0.0, duration_s)?;
             if !(b.is_finite() && *b > *a) {
-                return Err(range_err(&format!("{key}[1]"), b, &format!("> the window start {a}")));
+                return Err(range_err(
+                    &format!("{key}[1]"),
+                    b,
+                    &format!("> the window start {a}"),
+                ));
             }
         }
         let sps = SpsConfig {
@@ -814,10 +1044,25 @@ impl Scenario {
             outages_s: sp.outages_s.clone(),
         };
         sps.validate().map_err(sensor_err)?;
+        if sps.latency_ns >= 60 * sps.period_ns {
+            return Err(range_err(
+                "sps.latency_ms",
+                sp.latency_ms,
+                &format!(
+                    "< 60 fix periods ({} ms; the runner's delivery queue)",
+                    60.0e3 / sps_rate
+                ),
+            ));
+        }
 
         let c = &f.control;
         let control = ControlSi {
-            filter_in_loop_after_s: check("control.filter_in_loop_after_s", c.filter_in_loop_after_s, 0.0, 1.0e9)?,
+            filter_in_loop_after_s: check(
+                "control.filter_in_loop_after_s",
+                c.filter_in_loop_after_s,
+                0.0,
+                1.0e9,
+            )?,
             orbit_rate_compensation: c.orbit_rate_compensation,
         };
 
@@ -832,11 +1077,22 @@ impl Scenario {
         fsw.gyro.count_rad = gyro.quantization_rad;
         fsw.gyro.interval_s = gyro_period_s;
         let up = &f.uplink;
-        fsw.gyro.drift_comp_rad_s =
-            check_arr("uplink.gyro_drift_comp_deg_h", &up.gyro_drift_comp_deg_h, -3600.0, 3600.0)?.map(|x| x * deg_h);
-        fsw.gyro.scale_factor = check_arr("uplink.gyro_scale_factor_ppm", &up.gyro_scale_factor_ppm, -1.0e5, 1.0e5)?
-            .map(|x| x * 1e-6);
-        fsw.sun_sensor.q_sensor_from_body_wxyz = nadir_geometry::quat_wxyz(&sun_sensor.q_sensor_from_body);
+        fsw.gyro.drift_comp_rad_s = check_arr(
+            "uplink.gyro_drift_comp_deg_h",
+            &up.gyro_drift_comp_deg_h,
+            -3600.0,
+            3600.0,
+        )?
+        .map(|x| x * deg_h);
+        fsw.gyro.scale_factor = check_arr(
+            "uplink.gyro_scale_factor_ppm",
+            &up.gyro_scale_factor_ppm,
+            -1.0e5,
+            1.0e5,
+        )?
+        .map(|x| x * 1e-6);
+        fsw.sun_sensor.q_sensor_from_body_wxyz =
+            nadir_geometry::quat_wxyz(&sun_sensor.q_sensor_from_body);
         fsw.control.filter_in_loop_after_s = control.filter_in_loop_after_s;
         fsw.control.orbit_rate_compensation = control.orbit_rate_compensation;
         fsw.control.inertia_kg_m2 = spacecraft.inertia_kg_m2;
@@ -864,7 +1120,9 @@ impl Scenario {
             Some(v) => check_pos("filter.dss_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
             None => {
                 let q = sun_sensor.lsb_rad;
-                (sun_sensor.noise_sigma_rad.powi(2) + q * q / 12.0).sqrt().max(1e-6 * RAD_PER_DEG)
+                (sun_sensor.noise_sigma_rad.powi(2) + q * q / 12.0)
+                    .sqrt()
+                    .max(1e-6 * RAD_PER_DEG)
             }
         };
         if let Some(v) = fl.gate_es_nis {
@@ -874,7 +1132,8 @@ impl Scenario {
             fsw.filter.gate_dss_nis = check_pos("filter.gate_dss_nis", v, 0.0, 1.0e6)?;
         }
         if let Some(v) = fl.sps_omega0e_noise_rad_s {
-            fsw.filter.sps_omega0e_noise_rad_s = check_pos("filter.sps_omega0e_noise_rad_s", v, 0.0, 1.0)?;
+            fsw.filter.sps_omega0e_noise_rad_s =
+                check_pos("filter.sps_omega0e_noise_rad_s", v, 0.0, 1.0)?;
         }
         if let Some(v) = fl.q_att_rad2_s {
             fsw.filter.noise.att_rad2_s = check("filter.q_att_rad2_s", v, 0.0, 1.0)?;
@@ -890,12 +1149,23 @@ impl Scenario {
         }
         // The truth world.
         let layout = if wheels.count == 4 {
-            let e = check_pos("wheels.pyramid_elevation_deg", w.pyramid_elevation_deg, 0.0, 89.9)?;
-            WheelLayout::Pyramid4 { elevation_rad: e * RAD_PER_DEG }
+            let e = check_pos(
+                "wheels.pyramid_elevation_deg",
+                w.pyramid_elevation_deg,
+                0.0,
+                89.9,
+            )?;
+            WheelLayout::Pyramid4 {
+                elevation_rad: e * RAD_PER_DEG,
+            }
         } else {
             WheelLayout::ThreeOrthogonal
         };
-        let wheel_cfg = WheelConfig { layout, h_max_nms: wheels.h_max_nms, tau_max_nm: wheels.torque_max_nm };
+        let wheel_cfg = WheelConfig {
+            layout,
+            h_max_nms: wheels.h_max_nms,
+            tau_max_nm: wheels.torque_max_nm,
+        };
         let axes = wheel_cfg.axes();
         for (k, a) in axes.iter().enumerate() {
             fsw.control.wheel_axes_body[k] = [a.x, a.y, a.z];
@@ -928,7 +1198,9 @@ impl Scenario {
                 disturbances: Disturbances::default(),
             },
             initial_attitude_rad: Vec3::from(spacecraft.initial_attitude_rad),
-            initial_rate_body_wrt_orbit_rad_s: Vec3::from(spacecraft.initial_rate_body_wrt_orbit_rad_s),
+            initial_rate_body_wrt_orbit_rad_s: Vec3::from(
+                spacecraft.initial_rate_body_wrt_orbit_rad_s,
+            ),
             initial_wheel_h_nms: wheels.initial_h_nms,
             eclipse_model: match o.eclipse_model {
                 EclipseModelKind::Conical => ShadowModel::Conical,
@@ -941,6 +1213,93 @@ impl Scenario {
             value: String::new(),
             allowed: e.to_string(),
         })?;
+
+        // Conical-scan earth sensor: truth model and the flight processing that matches it.
+        let conical_earth_sensor = if es.model == EarthSensorModelKind::Conical {
+            let c = &es.conical;
+            if !(1..=2).contains(&c.n_heads) {
+                return Err(range_err(
+                    "earth_sensor.conical.n_heads",
+                    c.n_heads,
+                    "1 or 2",
+                ));
+            }
+            let h_m = check_pos(
+                "earth_sensor.conical.horizon_height_km",
+                c.horizon_height_km,
+                0.0,
+                200.0,
+            )? * 1e3;
+            let base = if c.n_heads == 1 {
+                ConicalEarthSensorConfig::default_one_head()
+            } else {
+                ConicalEarthSensorConfig::default_two_head()
+            };
+            let cfg = ConicalEarthSensorConfig {
+                period_ns: s_to_ns(1.0 / es_rate),
+                cone_half_angle_rad: check(
+                    "earth_sensor.conical.cone_half_angle_deg",
+                    c.cone_half_angle_deg,
+                    5.0,
+                    85.0,
+                )? * RAD_PER_DEG,
+                crossing_noise_rad: check(
+                    "earth_sensor.conical.crossing_noise_deg",
+                    c.crossing_noise_deg,
+                    0.0,
+                    5.0,
+                )? * RAD_PER_DEG,
+                phase_quantum_rad: check(
+                    "earth_sensor.conical.phase_quantum_deg",
+                    c.phase_quantum_deg,
+                    0.0,
+                    1.0,
+                )? * RAD_PER_DEG,
+                horizon: match c.horizon_model {
+                    HorizonModelKind::Seawifs => HorizonConfig::seawifs(h_m),
+                    HorizonModelKind::Wgs84 => HorizonConfig::wgs84_raised(h_m),
+                    HorizonModelKind::Spherical => HorizonConfig::spherical(h_m),
+                },
+                horizon_weather_sigma_m: check(
+                    "earth_sensor.conical.weather_sigma_km",
+                    c.weather_sigma_km,
+                    0.0,
+                    50.0,
+                )? * 1e3,
+                horizon_weather_tau_s: check_pos(
+                    "earth_sensor.conical.weather_tau_s",
+                    c.weather_tau_s,
+                    0.0,
+                    1.0e7,
+                )?,
+                ..base
+            };
+            cfg.validate().map_err(sensor_err)?;
+            let mut p = fsw.earth_sensor;
+            p.cone_half_angle_rad = cfg.cone_half_angle_rad;
+            p.n_heads = cfg.n_heads;
+            for (ph, th) in p.heads.iter_mut().zip(cfg.heads.iter()) {
+                ph.q_head_from_body = th.q_head_from_body;
+                ph.reference_phase_rad = th.reference_phase_rad;
+            }
+            p.nominal_horizon_height_m = h_m;
+            p.nominal_orbit_radius_m = orbit.a_m;
+            p.apply_corrections = false;
+            if c.ground_corrections {
+                let fits = ground_fit(&world, &cfg, &p, orbit.nodal_period_s)?;
+                for (corr, fit) in p.corrections.iter_mut().zip(fits.iter()) {
+                    corr.cos = fit.cos;
+                    corr.sin = fit.sin;
+                    corr.cos_per_sin_dec = fit.cos_per_sin_dec;
+                    corr.sin_per_sin_dec = fit.sin_per_sin_dec;
+                }
+                p.apply_corrections = true;
+            }
+            fsw.earth_sensor = p;
+            Some(cfg)
+        } else {
+            None
+        };
 
         nadir_fsw::FlightSoftware::new(fsw).map_err(|e| ScenarioError::Range {
             key: format!("(flight software) {}", e.field),
@@ -960,7 +1319,9 @@ impl Scenario {
             spacecraft,
             wheels,
             gyro,
+            earth_sensor_model: es.model,
             earth_sensor,
+            conical_earth_sensor,
             sun_sensor,
             sps,
             control,
@@ -982,10 +1343,11 @@ impl Scenario {
 /// Parse TOML text into a table; a syntax error names the source and the
 /// line/column.
 pub fn parse_toml(text: &str, source_name: &str) -> Result<toml::Table, ScenarioError> {
-    text.parse::<toml::Table>().map_err(|e| ScenarioError::Syntax {
-        source_name: source_name.to_string(),
-        message: e.to_string().trim_end().replace('\n', " | "),
-    })
+    text.parse::<toml::Table>()
+        .map_err(|e| ScenarioError::Syntax {
+            source_name: source_name.to_string(),
+            message: e.to_string().trim_end().replace('\n', " | "),
+        })
 }
 
 /// Deep-merge `over` into `base` (tables merge key by key; any other value replaces).
@@ -1003,25 +1365,39 @@ pub fn merge(base: &mut toml::Table, over: toml::Table) {
 /// Apply one `--set KEY=VALUE` override. `KEY` is a dotted path; `VALUE` is
 /// parsed as a TOML value, falling back to a plain string.
 pub fn apply_override(root: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
-    let oerr = |m: &str| ScenarioError::Override { arg: arg.to_string(), message: m.to_string() };
-    let (key, raw) = arg.split_once('=').ok_or_else(|| oerr("expected KEY=VALUE, e.g. gyro.period_ms=32.768"))?;
+    let oerr = |m: &str| ScenarioError::Override {
+        arg: arg.to_string(),
+        message: m.to_string(),
+    };
+    let (key, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| oerr("expected KEY=VALUE, e.g. gyro.period_ms=32.768"))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
-        return Err(oerr("the key must be a dotted path like control.orbit_rate_compensation"));
+        return Err(oerr(
+            "the key must be a dotted path like control.orbit_rate_compensation",
+        ));
     }
     let raw = raw.trim();
     let value = match format!("v = {raw}").parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(raw.to_string())),
         Err(_) => toml::Value::String(raw.to_string()),
     };
     let parts: Vec<&str> = key.split('.').map(str::trim).collect();
     let mut table = root;
     for (depth, p) in parts[..parts.len() - 1].iter().enumerate() {
-        let entry = table.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = table
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         table = match entry {
             toml::Value::Table(t) => t,
             _ => {
-                return Err(oerr(&format!("`{}` is a value, not a table", parts[..=depth].join("."))));
+                return Err(oerr(&format!(
+                    "`{}` is a value, not a table",
+                    parts[..=depth].join(".")
+                )));
             }
         };
     }
@@ -1037,13 +1413,19 @@ pub fn type_table(table: toml::Table) -> Result<ScenarioFile, ScenarioError> {
         let inner = e.into_inner().to_string();
         let inner = inner.trim_end().replace('\n', " | ");
         let key = if path == "." { String::new() } else { path };
-        ScenarioError::Type { key, message: inner }
+        ScenarioError::Type {
+            key,
+            message: inner,
+        }
     })
 }
 
 /// Build a scenario from an optional user TOML text (merged over the paper's
 /// defaults) and `--set` overrides.
-pub fn build(user_text: Option<(&str, &str)>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+pub fn build(
+    user_text: Option<(&str, &str)>,
+    overrides: &[String],
+) -> Result<Scenario, ScenarioError> {
     let mut root = parse_toml(PAPER_TOML, "built-in paper.toml")?;
     let source_name = match user_text {
         Some((text, name)) => {
@@ -1067,8 +1449,10 @@ pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scenario, Scena
     match path {
         None => build(None, overrides),
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| ScenarioError::Io { path: p.display().to_string(), message: e.to_string() })?;
+            let text = std::fs::read_to_string(p).map_err(|e| ScenarioError::Io {
+                path: p.display().to_string(),
+                message: e.to_string(),
+            })?;
             build(Some((&text, &p.display().to_string())), overrides)
         }
     }

@@ -166,22 +166,47 @@ const AXES: [&str; 3] = ["roll (x)", "pitch (y)", "yaw (z)"];
 pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summary {
     let metrics = metrics_out(a);
     let mut claims = Vec::new();
-    let mut per_axis = |name: &str, stats: &AxesStats, paper: &str, unit: &str, ok: &dyn Fn(f64) -> bool| {
-        for (i, s) in stats.axes().iter().enumerate() {
-            claims.push(Claim {
-                claim: format!("{name}, {}", AXES[i]),
-                paper_value: paper.to_string(),
-                nadir_value: s.p9973_abs,
-                unit: unit.to_string(),
-                statistic: "p99.73 of |·|, steady state".into(),
-                pass: s.p9973_abs.is_finite() && ok(s.p9973_abs),
-            });
-        }
-    };
-    per_axis("estimation error", &metrics.estimation_error_deg, "< 0.02", "deg", &|v| v < 0.02);
-    per_axis("residual drift", &metrics.residual_drift_deg_h, "< 0.05", "deg/h", &|v| v < 0.05);
-    per_axis("pointing error, filter in the loop", &metrics.pointing_error_deg, "0.01 to 0.02", "deg", &|v| v <= 0.02);
-    per_axis("drift rate", &metrics.drift_rate_deg_s, "< 5e-5", "deg/s", &|v| v < 5e-5);
+    let mut per_axis =
+        |name: &str, stats: &AxesStats, paper: &str, unit: &str, ok: &dyn Fn(f64) -> bool| {
+            for (i, s) in stats.axes().iter().enumerate() {
+                claims.push(Claim {
+                    claim: format!("{name}, {}", AXES[i]),
+                    paper_value: paper.to_string(),
+                    nadir_value: s.p9973_abs,
+                    unit: unit.to_string(),
+                    statistic: "p99.73 of |·|, steady state".into(),
+                    pass: s.p9973_abs.is_finite() && ok(s.p9973_abs),
+                });
+            }
+        };
+    per_axis(
+        "estimation error",
+        &metrics.estimation_error_deg,
+        "< 0.02",
+        "deg",
+        &|v| v < 0.02,
+    );
+    per_axis(
+        "residual drift",
+        &metrics.residual_drift_deg_h,
+        "< 0.05",
+        "deg/h",
+        &|v| v < 0.05,
+    );
+    per_axis(
+        "pointing error, filter in the loop",
+        &metrics.pointing_error_deg,
+        "0.01 to 0.02",
+        "deg",
+        &|v| v <= 0.02,
+    );
+    per_axis(
+        "drift rate",
+        &metrics.drift_rate_deg_s,
+        "< 5e-5",
+        "deg/s",
+        &|v| v < 5e-5,
+    );
 
     let no_comp = b.map(|b| {
         let pe = b.metrics.pointing.stats(DEG, "deg");
@@ -190,9 +215,18 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
             pe.pitch_y.p9973_abs - metrics.pointing_error_deg.pitch_y.p9973_abs,
             pe.yaw_z.p9973_abs - metrics.pointing_error_deg.yaw_z.p9973_abs,
         ];
-        NoCompensationOut { pointing_error_deg: pe, p9973_increase_deg: inc, wall_time_s: b.wall_time_s }
+        NoCompensationOut {
+            pointing_error_deg: pe,
+            p9973_increase_deg: inc,
+            wall_time_s: b.wall_time_s,
+        }
     });
-    let worst_inc = no_comp.as_ref().map(|n| n.p9973_increase_deg.iter().cloned().fold(f64::NAN, f64::max));
+    let worst_inc = no_comp.as_ref().map(|n| {
+        n.p9973_increase_deg
+            .iter()
+            .cloned()
+            .fold(f64::NAN, f64::max)
+    });
     claims.push(Claim {
         claim: "pointing degradation without orbit-rate compensation (largest per-axis p99.73 increase)".into(),
         paper_value: "~0.2".into(),
@@ -224,7 +258,10 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         nadir_version: env!("CARGO_PKG_VERSION"),
         scenario: ScenarioInfo {
             source: scn.source_name.clone(),
-            fnv1a64: format!("{:016x}", nadir_truth::rng::fnv1a64(scn.effective_toml.as_bytes())),
+            fnv1a64: format!(
+                "{:016x}",
+                nadir_truth::rng::fnv1a64(scn.effective_toml.as_bytes())
+            ),
             toml: scn.effective_toml.clone(),
         },
         seed: scn.seed,

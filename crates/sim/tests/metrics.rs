@@ -34,15 +34,29 @@ fn check(xs: &[f64]) {
         acc.push(x);
     }
     let (rms, max, p) = brute(xs, P9973);
-    assert!((acc.rms() / rms - 1.0).abs() < 1e-12, "rms {} vs {}", acc.rms(), rms);
+    assert!(
+        (acc.rms() / rms - 1.0).abs() < 1e-12,
+        "rms {} vs {}",
+        acc.rms(),
+        rms
+    );
     assert_eq!(acc.max_abs(), max);
     // Histogram bins are 2^-9 wide (relative); midpoint ⇒ ≤ 2^-10 error.
     let rel = (acc.p9973() / p - 1.0).abs();
-    assert!(rel <= 1.0 / 1024.0 + 1e-12, "p9973 {} vs brute {} (rel {rel})", acc.p9973(), p);
+    assert!(
+        rel <= 1.0 / 1024.0 + 1e-12,
+        "p9973 {} vs brute {} (rel {rel})",
+        acc.p9973(),
+        p
+    );
     for q in [0.5, 0.9, 0.99, 1.0] {
         let (_, _, pq) = brute(xs, q);
         let r = (acc.percentile_abs(q) / pq - 1.0).abs();
-        assert!(r <= 1.0 / 1024.0 + 1e-12, "p{q}: {} vs {pq}", acc.percentile_abs(q));
+        assert!(
+            r <= 1.0 / 1024.0 + 1e-12,
+            "p{q}: {} vs {pq}",
+            acc.percentile_abs(q)
+        );
     }
 }
 
@@ -118,7 +132,11 @@ fn chi2_bounds_match_tables_and_gaussian_nees_is_consistent() {
     }
     let s = st.summary();
     assert!((s.mean - 6.0).abs() < 0.1, "mean NEES {}", s.mean);
-    assert!((s.fraction_inside - 0.95).abs() < 0.005, "inside {}", s.fraction_inside);
+    assert!(
+        (s.fraction_inside - 0.95).abs() < 0.005,
+        "inside {}",
+        s.fraction_inside
+    );
     // Not positive definite ⇒ None.
     let mut bad = p;
     bad[0][0] = -1.0;

@@ -15,24 +15,34 @@ fn paper_defaults_parse_and_convert_to_si() {
     // 15 nodal orbits of 6080.929 s.
     assert_eq!(s.duration_ns, 91_213_935_000_000);
     assert_eq!(s.gyro.period_ns, 32_768_000);
-    assert!((s.orbit.a_m - 7_204_086.1827).abs() < 1e-6);
+    assert!((s.orbit.a_m - 7_204_086.182_7).abs() < 1e-6);
     assert!((s.orbit.i_rad.to_degrees() - 98.6839699).abs() < 1e-12);
     // Fixed drift x = -5 deg/h in rad/s.
     assert!((s.gyro.fixed_drift_rad_s[0] + 5.0_f64.to_radians() / 3600.0).abs() < 1e-18);
     assert!((s.earth_sensor.noise_sigma_rad[0] - 0.04_f64.to_radians()).abs() < 1e-15);
     assert!((s.earth_sensor.systematic[1].amp_2w0_rad - 0.3_f64.to_radians()).abs() < 1e-15);
     assert!((s.fsw.filter.omega0_rad_s - 2.0 * std::f64::consts::PI / 6080.929).abs() < 1e-18);
-    assert!((s.fsw.tt_minus_utc_s - 64.184).abs() < 1e-9, "TT-UTC {}", s.fsw.tt_minus_utc_s);
+    assert!(
+        (s.fsw.tt_minus_utc_s - 64.184).abs() < 1e-9,
+        "TT-UTC {}",
+        s.fsw.tt_minus_utc_s
+    );
     // JD of 2002-01-01 03:50 UTC = 2452275.5 + 3h50m.
     let jd = s.fsw.epoch_jd_utc.0 + s.fsw.epoch_jd_utc.1;
-    assert!((jd - (2_452_275.5 + (3.0 + 50.0 / 60.0) / 24.0)).abs() < 1e-9, "jd {jd}");
+    assert!(
+        (jd - (2_452_275.5 + (3.0 + 50.0 / 60.0) / 24.0)).abs() < 1e-9,
+        "jd {jd}"
+    );
 }
 
 #[test]
 fn malformed_toml_is_one_syntax_error_with_line() {
     let e = build("seed = 1\n[orbit\neccentricity = 0.1\n", &[]).unwrap_err();
     match &e {
-        ScenarioError::Syntax { source_name, message } => {
+        ScenarioError::Syntax {
+            source_name,
+            message,
+        } => {
             assert_eq!(source_name, "test.toml");
             assert!(message.contains("line 2"), "{message}");
         }
@@ -65,7 +75,11 @@ fn wrong_type_names_its_path() {
 fn out_of_range_names_key_value_and_range() {
     let e = build("[orbit]\neccentricity = 0.9\n", &[]).unwrap_err();
     match &e {
-        ScenarioError::Range { key, value, allowed } => {
+        ScenarioError::Range {
+            key,
+            value,
+            allowed,
+        } => {
             assert_eq!(key, "orbit.eccentricity");
             assert_eq!(value, "0.9");
             assert!(!allowed.is_empty());
@@ -88,18 +102,36 @@ fn out_of_range_names_key_value_and_range() {
 
 #[test]
 fn set_overrides_any_key_by_dotted_path() {
-    let s = build("", &["seed=7", "control.orbit_rate_compensation=false", "earth_sensor.pitch.amp_2w0_deg=0.1"])
-        .unwrap();
+    let s = build(
+        "",
+        &[
+            "seed=7",
+            "control.orbit_rate_compensation=false",
+            "earth_sensor.pitch.amp_2w0_deg=0.1",
+        ],
+    )
+    .unwrap();
     assert_eq!(s.seed, 7);
     assert!(!s.control.orbit_rate_compensation);
     assert!(!s.fsw.control.orbit_rate_compensation);
     assert!((s.earth_sensor.systematic[1].amp_2w0_rad - 0.1_f64.to_radians()).abs() < 1e-15);
     // Arrays and strings (the string falls back when the value is not TOML).
-    let s = build("", &["gyro.fixed_drift_deg_h=[1, 2, 3]", "epoch.utc=2003-06-01T00:00:00"]).unwrap();
+    let s = build(
+        "",
+        &[
+            "gyro.fixed_drift_deg_h=[1, 2, 3]",
+            "epoch.utc=2003-06-01T00:00:00",
+        ],
+    )
+    .unwrap();
     assert!((s.gyro.fixed_drift_rad_s[2] - 3.0_f64.to_radians() / 3600.0).abs() < 1e-18);
     assert_eq!(s.epoch.year(), 2003);
     // Integer into a float key works (TOML integer → f64).
-    let s = build("", &["duration.orbits=2", "output.steady_state_start_s=6000"]).unwrap();
+    let s = build(
+        "",
+        &["duration.orbits=2", "output.steady_state_start_s=6000"],
+    )
+    .unwrap();
     assert_eq!(s.duration_ns, 2 * 6_080_929_000_000);
     // --set wins over the file.
     let s = build("seed = 3\n", &["seed=4"]).unwrap();
@@ -119,10 +151,57 @@ fn set_overrides_any_key_by_dotted_path() {
 
 #[test]
 fn filter_and_control_overrides_reach_the_flight_software() {
-    let s = build("[filter]\ngate_es_nis = 16.0\nes_noise_deg_3sigma = 0.3\n[control]\ndamping = 0.7\n", &[]).unwrap();
+    let s = build(
+        "[filter]\ngate_es_nis = 16.0\nes_noise_deg_3sigma = 0.3\n[control]\ndamping = 0.7\n",
+        &[],
+    )
+    .unwrap();
     assert_eq!(s.fsw.filter.gate_es_nis, 16.0);
     assert!((s.fsw.filter.es_noise_rad - 0.1_f64.to_radians()).abs() < 1e-15);
     assert_eq!(s.fsw.control.damping, 0.7);
     let e = build("[filter]\ngate_es_nis = -1.0\n", &[]).unwrap_err();
     assert_eq!(e.key(), Some("filter.gate_es_nis"), "{e}");
+}
+
+#[test]
+fn every_shipped_scenario_file_is_valid() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            scenario::load(Some(&p), &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            n += 1;
+        }
+    }
+    assert!(n >= 5, "{n} scenario files");
+}
+
+#[test]
+fn conical_model_builds_matching_flight_processing() {
+    let s = build("[earth_sensor]\nmodel = \"conical\"\n", &[]).unwrap();
+    let c = s.conical_earth_sensor.expect("conical config");
+    assert_eq!(c.n_heads, 2);
+    assert_eq!(s.fsw.earth_sensor.n_heads, 2);
+    assert_eq!(
+        s.fsw.earth_sensor.cone_half_angle_rad,
+        c.cone_half_angle_rad
+    );
+    assert_eq!(
+        s.fsw.earth_sensor.heads[1].q_head_from_body,
+        c.heads[1].q_head_from_body
+    );
+    assert!(s.fsw.earth_sensor.apply_corrections);
+    // The ground fit found a non-trivial systematic error (the oblate horizon's 2ω0 term).
+    let k2 =
+        s.fsw.earth_sensor.corrections[1].cos[2].hypot(s.fsw.earth_sensor.corrections[1].sin[2]);
+    assert!(k2 > 1e-4, "2u pitch harmonic {k2} rad");
+    let e = build(
+        "[earth_sensor]\nmodel = \"conical\"\n[earth_sensor.conical]\nn_heads = 3\n",
+        &[],
+    )
+    .unwrap_err();
+    assert_eq!(e.key(), Some("earth_sensor.conical.n_heads"), "{e}");
+    let e = build("[earth_sensor]\nmodel = \"scanning\"\n", &[]).unwrap_err();
+    assert_eq!(e.key(), Some("earth_sensor.model"), "{e}");
 }

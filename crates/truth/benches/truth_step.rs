@@ -12,7 +12,9 @@ const ORBIT_S: f64 = 6080.929;
 fn one_orbit(c: &mut Criterion) {
     let cfg = WorldConfig::table1();
     let n_steps = (ORBIT_S * 1e9 / GYRO_NS as f64).ceil() as i64;
-    let cmd = WheelCommand { torque_nm: [1e-4, -2e-4, 5e-5, 0.0] };
+    let cmd = WheelCommand {
+        torque_nm: [1e-4, -2e-4, 5e-5, 0.0],
+    };
     let mut g = c.benchmark_group("truth");
     g.sample_size(10);
     g.bench_function("one_orbit_32ms_steps", |b| {

@@ -89,22 +89,50 @@ pub struct Inertia {
 impl Inertia {
     /// Table 1 (SPEC §2): I_xx = 1419 (roll), I_yy = 1025 (pitch), I_zz = 1920 (yaw), principal.
     pub fn table1() -> Inertia {
-        Inertia { xx: 1419.0, yy: 1025.0, zz: 1920.0, xy: 0.0, xz: 0.0, yz: 0.0 }
+        Inertia {
+            xx: 1419.0,
+            yy: 1025.0,
+            zz: 1920.0,
+            xy: 0.0,
+            xz: 0.0,
+            yz: 0.0,
+        }
     }
     /// The tensor as a matrix.
     pub fn matrix(&self) -> Mat3 {
-        Mat3::new(self.xx, self.xy, self.xz, self.xy, self.yy, self.yz, self.xz, self.yz, self.zz)
+        Mat3::new(
+            self.xx, self.xy, self.xz, self.xy, self.yy, self.yz, self.xz, self.yz, self.zz,
+        )
     }
     /// Finite, positive definite, principal moments obey the triangle inequalities.
     pub fn validate(&self) -> Result<(), DynamicsError> {
-        for (field, v) in [("inertia.xx", self.xx), ("inertia.yy", self.yy), ("inertia.zz", self.zz), ("inertia.xy", self.xy), ("inertia.xz", self.xz), ("inertia.yz", self.yz)] {
+        for (field, v) in [
+            ("inertia.xx", self.xx),
+            ("inertia.yy", self.yy),
+            ("inertia.zz", self.zz),
+            ("inertia.xy", self.xy),
+            ("inertia.xz", self.xz),
+            ("inertia.yz", self.yz),
+        ] {
             if !v.is_finite() {
-                return Err(DynamicsError::OutOfRange { field, value: v, range: "finite" });
+                return Err(DynamicsError::OutOfRange {
+                    field,
+                    value: v,
+                    range: "finite",
+                });
             }
         }
-        for (field, v) in [("inertia.xx", self.xx), ("inertia.yy", self.yy), ("inertia.zz", self.zz)] {
+        for (field, v) in [
+            ("inertia.xx", self.xx),
+            ("inertia.yy", self.yy),
+            ("inertia.zz", self.zz),
+        ] {
             if v <= 0.0 {
-                return Err(DynamicsError::OutOfRange { field, value: v, range: "(0, ∞) kg m²" });
+                return Err(DynamicsError::OutOfRange {
+                    field,
+                    value: v,
+                    range: "(0, ∞) kg m²",
+                });
             }
         }
         let ev = self.matrix().symmetric_eigenvalues();
@@ -119,11 +147,19 @@ impl Inertia {
             core::mem::swap(&mut l0, &mut l1);
         }
         if l0 <= 0.0 {
-            return Err(DynamicsError::OutOfRange { field: "inertia (smallest principal moment)", value: l0, range: "(0, ∞) kg m² (positive definite)" });
+            return Err(DynamicsError::OutOfRange {
+                field: "inertia (smallest principal moment)",
+                value: l0,
+                range: "(0, ∞) kg m² (positive definite)",
+            });
         }
         // Triangle inequality: largest ≤ sum of the other two (tolerance for rounding).
         if l2 > (l0 + l1) * (1.0 + 1e-12) {
-            return Err(DynamicsError::OutOfRange { field: "inertia (largest principal moment)", value: l2, range: "≤ sum of the other two principal moments (triangle inequality)" });
+            return Err(DynamicsError::OutOfRange {
+                field: "inertia (largest principal moment)",
+                value: l2,
+                range: "≤ sum of the other two principal moments (triangle inequality)",
+            });
         }
         Ok(())
     }
@@ -156,7 +192,11 @@ pub struct WheelConfig {
 impl WheelConfig {
     /// Table 1: three wheels on the body axes, 5 N m s, 0.05 N m.
     pub fn table1() -> WheelConfig {
-        WheelConfig { layout: WheelLayout::ThreeOrthogonal, h_max_nms: 5.0, tau_max_nm: 0.05 }
+        WheelConfig {
+            layout: WheelLayout::ThreeOrthogonal,
+            h_max_nms: 5.0,
+            tau_max_nm: 0.05,
+        }
     }
     /// Number of wheels.
     pub fn n_wheels(&self) -> usize {
@@ -183,14 +223,26 @@ impl WheelConfig {
     /// Check the limits (finite, > 0) and the pyramid elevation (0, π/2).
     pub fn validate(&self) -> Result<(), DynamicsError> {
         if !(self.h_max_nms > 0.0 && self.h_max_nms.is_finite()) {
-            return Err(DynamicsError::OutOfRange { field: "wheels.h_max_nms", value: self.h_max_nms, range: "(0, ∞) N m s" });
+            return Err(DynamicsError::OutOfRange {
+                field: "wheels.h_max_nms",
+                value: self.h_max_nms,
+                range: "(0, ∞) N m s",
+            });
         }
         if !(self.tau_max_nm > 0.0 && self.tau_max_nm.is_finite()) {
-            return Err(DynamicsError::OutOfRange { field: "wheels.tau_max_nm", value: self.tau_max_nm, range: "(0, ∞) N m" });
+            return Err(DynamicsError::OutOfRange {
+                field: "wheels.tau_max_nm",
+                value: self.tau_max_nm,
+                range: "(0, ∞) N m",
+            });
         }
         if let WheelLayout::Pyramid4 { elevation_rad } = self.layout {
             if !(elevation_rad > 0.0 && elevation_rad < core::f64::consts::FRAC_PI_2) {
-                return Err(DynamicsError::OutOfRange { field: "wheels.layout.elevation_rad", value: elevation_rad, range: "(0, π/2) rad" });
+                return Err(DynamicsError::OutOfRange {
+                    field: "wheels.layout.elevation_rad",
+                    value: elevation_rad,
+                    range: "(0, π/2) rad",
+                });
             }
         }
         Ok(())
@@ -212,16 +264,29 @@ pub struct Disturbances {
 impl Disturbances {
     /// True if any disturbance is on.
     pub fn any(&self) -> bool {
-        self.constant_body_torque_nm.iter().chain(self.residual_dipole_body_am2.iter()).any(|v| *v != 0.0)
+        self.constant_body_torque_nm
+            .iter()
+            .chain(self.residual_dipole_body_am2.iter())
+            .any(|v| *v != 0.0)
     }
     fn validate(&self) -> Result<(), DynamicsError> {
         for (field, v) in [
-            ("disturbances.constant_body_torque_nm", &self.constant_body_torque_nm),
-            ("disturbances.residual_dipole_body_am2", &self.residual_dipole_body_am2),
+            (
+                "disturbances.constant_body_torque_nm",
+                &self.constant_body_torque_nm,
+            ),
+            (
+                "disturbances.residual_dipole_body_am2",
+                &self.residual_dipole_body_am2,
+            ),
         ] {
             for x in v {
                 if !x.is_finite() {
-                    return Err(DynamicsError::OutOfRange { field, value: *x, range: "finite" });
+                    return Err(DynamicsError::OutOfRange {
+                        field,
+                        value: *x,
+                        range: "finite",
+                    });
                 }
             }
         }
@@ -259,7 +324,12 @@ pub struct SpacecraftConfig {
 impl SpacecraftConfig {
     /// Table 1 spacecraft with gravity gradient on, no other disturbances.
     pub fn table1() -> SpacecraftConfig {
-        SpacecraftConfig { inertia: Inertia::table1(), wheels: WheelConfig::table1(), gravity_gradient: true, disturbances: Disturbances::default() }
+        SpacecraftConfig {
+            inertia: Inertia::table1(),
+            wheels: WheelConfig::table1(),
+            gravity_gradient: true,
+            disturbances: Disturbances::default(),
+        }
     }
     /// Validate inertia, wheels and disturbances.
     pub fn validate(&self) -> Result<(), DynamicsError> {
@@ -305,7 +375,12 @@ impl OrbitContext {
     #[inline]
     pub fn from_positions_inv(r0: &Vec3, inv0: f64, r1: &Vec3, inv1: f64) -> OrbitContext {
         let im = 0.5 * (inv0 + inv1);
-        OrbitContext { nadir0_eci: -r0 * inv0, nadir1_eci: -r1 * inv1, gg_k_s2: 3.0 * MU_EARTH_M3_S2 * im * im * im, r_mid_eci_m: (r0 + r1) * 0.5 }
+        OrbitContext {
+            nadir0_eci: -r0 * inv0,
+            nadir1_eci: -r1 * inv1,
+            gg_k_s2: 3.0 * MU_EARTH_M3_S2 * im * im * im,
+            r_mid_eci_m: (r0 + r1) * 0.5,
+        }
     }
 }
 
@@ -335,9 +410,20 @@ impl Gyrostat {
     pub fn new(cfg: &SpacecraftConfig) -> Result<Gyrostat, DynamicsError> {
         cfg.validate()?;
         let i = cfg.inertia.matrix();
-        let i_inv = i.try_inverse().ok_or(DynamicsError::OutOfRange { field: "inertia", value: i.determinant(), range: "non-singular" })?;
+        let i_inv = i.try_inverse().ok_or(DynamicsError::OutOfRange {
+            field: "inertia",
+            value: i.determinant(),
+            range: "non-singular",
+        })?;
         let diag = if cfg.inertia.xy == 0.0 && cfg.inertia.xz == 0.0 && cfg.inertia.yz == 0.0 {
-            Some((Vec3::new(cfg.inertia.xx, cfg.inertia.yy, cfg.inertia.zz), Vec3::new(1.0 / cfg.inertia.xx, 1.0 / cfg.inertia.yy, 1.0 / cfg.inertia.zz)))
+            Some((
+                Vec3::new(cfg.inertia.xx, cfg.inertia.yy, cfg.inertia.zz),
+                Vec3::new(
+                    1.0 / cfg.inertia.xx,
+                    1.0 / cfg.inertia.yy,
+                    1.0 / cfg.inertia.zz,
+                ),
+            ))
         } else {
             None
         };
@@ -385,11 +471,14 @@ impl Gyrostat {
     }
     /// Total angular momentum (body + wheels) in ECI, N m s.
     pub fn momentum_eci(&self, st: &AttitudeState) -> Vec3 {
-        st.q_body_from_eci.inverse() * (self.i * st.omega_body_wrt_eci_rad_s + self.wheels_to_body(&st.wheel_h_nms))
+        st.q_body_from_eci.inverse()
+            * (self.i * st.omega_body_wrt_eci_rad_s + self.wheels_to_body(&st.wheel_h_nms))
     }
     /// Body rotational kinetic energy ½ ωᵀ I ω, J.
     pub fn kinetic_energy(&self, st: &AttitudeState) -> f64 {
-        0.5 * st.omega_body_wrt_eci_rad_s.dot(&(self.i * st.omega_body_wrt_eci_rad_s))
+        0.5 * st
+            .omega_body_wrt_eci_rad_s
+            .dot(&(self.i * st.omega_body_wrt_eci_rad_s))
     }
     /// Saturated wheel torques actually applied for a command (torque limit;
     /// non-finite → 0; unused wheels 0). Momentum limits are applied in `step`.
@@ -398,7 +487,11 @@ impl Gyrostat {
         let mut t = [0.0; MAX_WHEELS];
         for k in 0..self.n_wheels {
             let c = cmd[k];
-            t[k] = if c.is_finite() { c.clamp(-self.tau_max, self.tau_max) } else { 0.0 };
+            t[k] = if c.is_finite() {
+                c.clamp(-self.tau_max, self.tau_max)
+            } else {
+                0.0
+            };
         }
         t
     }
@@ -410,18 +503,16 @@ impl Gyrostat {
             None => self.i * v,
         }
     }
-    #[inline]
-    fn mul_i_inv(&self, v: &Vec3) -> Vec3 {
-        match &self.diag {
-            Some((_, d)) => v.component_mul(d),
-            None => self.i_inv * v,
-        }
-    }
-
     /// External torque (gravity gradient + disturbances) at the mid-point of
     /// the sub-step `[f0, f1]` (fractions of the full step of length `dt`).
     #[inline]
-    fn external_torque(&self, st: &AttitudeState, ctx: Option<&OrbitContext>, f_mid: f64, half_sub_dt: f64) -> Vec3 {
+    fn external_torque(
+        &self,
+        st: &AttitudeState,
+        ctx: Option<&OrbitContext>,
+        f_mid: f64,
+        half_sub_dt: f64,
+    ) -> Vec3 {
         let mut tau = Vec3::zeros();
         let Some(ctx) = ctx else {
             if self.dist_on {
@@ -450,8 +541,14 @@ impl Gyrostat {
 
     /// Advance `st` by `dt_s` with the wheel command held constant. `ctx` is the
     /// orbit over the step (None: no orbit-dependent torques).
-    pub fn step(&self, st: &mut AttitudeState, dt_s: f64, cmd_nm: &[f64; MAX_WHEELS], ctx: Option<&OrbitContext>) {
-        if !(dt_s > 0.0) {
+    pub fn step(
+        &self,
+        st: &mut AttitudeState,
+        dt_s: f64,
+        cmd_nm: &[f64; MAX_WHEELS],
+        ctx: Option<&OrbitContext>,
+    ) {
+        if dt_s.is_nan() || dt_s <= 0.0 {
             return;
         }
         let mut tau = self.limit_torque(cmd_nm);
@@ -464,13 +561,18 @@ impl Gyrostat {
             }
             let mut sub = remaining;
             let mut hit: Option<(usize, f64)> = None;
+            #[allow(clippy::needless_range_loop)]
             for k in 0..self.n_wheels {
                 let h = st.wheel_h_nms[k];
                 if (h >= self.h_max && tau[k] > 0.0) || (h <= -self.h_max && tau[k] < 0.0) {
                     tau[k] = 0.0;
                 }
                 if tau[k] != 0.0 && (h + tau[k] * sub).abs() > self.h_max {
-                    let lim = if tau[k] > 0.0 { self.h_max } else { -self.h_max };
+                    let lim = if tau[k] > 0.0 {
+                        self.h_max
+                    } else {
+                        -self.h_max
+                    };
                     let ts = (lim - h) / tau[k];
                     if ts < sub {
                         sub = ts.max(0.0);
@@ -478,7 +580,11 @@ impl Gyrostat {
                     }
                 }
             }
-            let f_mid = (done + 0.5 * sub) / dt_s;
+            let f_mid = if sub == dt_s {
+                0.5
+            } else {
+                (done + 0.5 * sub) / dt_s
+            };
             let tau_ext = self.external_torque(st, ctx, f_mid, 0.5 * sub);
             self.rk4(st, sub, &tau, &tau_ext);
             if let Some((k, lim)) = hit {
@@ -495,39 +601,171 @@ impl Gyrostat {
     #[inline]
     fn rk4(&self, st: &mut AttitudeState, h: f64, tau_w: &[f64; MAX_WHEELS], tau_ext: &Vec3) {
         match &self.diag {
-            Some((d, dinv)) => {
-                let (d, dinv) = (*d, *dinv);
-                self.rk4_with(st, h, tau_w, tau_ext, |v: &Vec3| v.component_mul(&d), |v: &Vec3| v.component_mul(&dinv))
-            }
-            None => self.rk4_with(st, h, tau_w, tau_ext, |v: &Vec3| self.i * v, |v: &Vec3| self.i_inv * v),
+            Some((d, dinv)) => self.rk4_diag(st, h, tau_w, tau_ext, d, dinv),
+            None => self.rk4_with(
+                st,
+                h,
+                tau_w,
+                tau_ext,
+                |v: &Vec3| self.i * v,
+                |v: &Vec3| self.i_inv * v,
+            ),
         }
     }
 
+    /// [`Self::rk4_with`] for a principal-axes inertia, written out in scalars
+    /// (same equations, ~2× faster than the generic vector code).
     #[inline(always)]
-    fn rk4_with<FI: Fn(&Vec3) -> Vec3, FJ: Fn(&Vec3) -> Vec3>(&self, st: &mut AttitudeState, h: f64, tau_w: &[f64; MAX_WHEELS], tau_ext: &Vec3, mul_i: FI, mul_i_inv: FJ) {
+    fn rk4_diag(
+        &self,
+        st: &mut AttitudeState,
+        h: f64,
+        tau_w: &[f64; MAX_WHEELS],
+        tau_ext: &Vec3,
+        d: &Vec3,
+        dinv: &Vec3,
+    ) {
+        let hb0 = self.wheels_to_body(&st.wheel_h_nms);
+        let hbd = self.wheels_to_body(tau_w);
+        let (ix, iy, iz) = (d.x, d.y, d.z);
+        let (jx, jy, jz) = (dinv.x, dinv.y, dinv.z);
+        let (tx, ty, tz) = (tau_ext.x - hbd.x, tau_ext.y - hbd.y, tau_ext.z - hbd.z);
+        let (bx, by, bz) = (hb0.x, hb0.y, hb0.z);
+        let (dx, dy, dz) = (hbd.x, hbd.y, hbd.z);
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn f(
+            w: [f64; 3],
+            s: f64,
+            i: [f64; 3],
+            j: [f64; 3],
+            b: [f64; 3],
+            db: [f64; 3],
+            t: [f64; 3],
+        ) -> [f64; 3] {
+            let hx = i[0] * w[0] + b[0] + db[0] * s;
+            let hy = i[1] * w[1] + b[1] + db[1] * s;
+            let hz = i[2] * w[2] + b[2] + db[2] * s;
+            [
+                j[0] * (t[0] - (w[1] * hz - w[2] * hy)),
+                j[1] * (t[1] - (w[2] * hx - w[0] * hz)),
+                j[2] * (t[2] - (w[0] * hy - w[1] * hx)),
+            ]
+        }
+        let (i3, j3, b3, d3, t3) = (
+            [ix, iy, iz],
+            [jx, jy, jz],
+            [bx, by, bz],
+            [dx, dy, dz],
+            [tx, ty, tz],
+        );
+        let w0 = st.omega_body_wrt_eci_rad_s;
+        let w0a = [w0.x, w0.y, w0.z];
+        let hh = 0.5 * h;
+        let k1 = f(w0a, 0.0, i3, j3, b3, d3, t3);
+        let k2 = f(
+            [
+                w0a[0] + k1[0] * hh,
+                w0a[1] + k1[1] * hh,
+                w0a[2] + k1[2] * hh,
+            ],
+            hh,
+            i3,
+            j3,
+            b3,
+            d3,
+            t3,
+        );
+        let k3 = f(
+            [
+                w0a[0] + k2[0] * hh,
+                w0a[1] + k2[1] * hh,
+                w0a[2] + k2[2] * hh,
+            ],
+            hh,
+            i3,
+            j3,
+            b3,
+            d3,
+            t3,
+        );
+        let k4 = f(
+            [w0a[0] + k3[0] * h, w0a[1] + k3[1] * h, w0a[2] + k3[2] * h],
+            h,
+            i3,
+            j3,
+            b3,
+            d3,
+            t3,
+        );
+        let h6 = h * (1.0 / 6.0);
+        let w1 = Vec3::new(
+            w0a[0] + (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]) * h6,
+            w0a[1] + (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]) * h6,
+            w0a[2] + (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]) * h6,
+        );
+        let k1v = Vec3::new(k1[0], k1[1], k1[2]);
+        let k4v = Vec3::new(k4[0], k4[1], k4[2]);
+        self.finish_step(st, h, tau_w, &w0, &w1, &k1v, &k4v);
+    }
+
+    #[inline(always)]
+    fn rk4_with<FI: Fn(&Vec3) -> Vec3, FJ: Fn(&Vec3) -> Vec3>(
+        &self,
+        st: &mut AttitudeState,
+        h: f64,
+        tau_w: &[f64; MAX_WHEELS],
+        tau_ext: &Vec3,
+        mul_i: FI,
+        mul_i_inv: FJ,
+    ) {
         let hb0 = self.wheels_to_body(&st.wheel_h_nms);
         let hbd = self.wheels_to_body(tau_w);
         let tau_net = tau_ext - hbd;
         let w0 = st.omega_body_wrt_eci_rad_s;
         // Euler's equation does not involve q while the external torque is held
         // over the step: RK4 on ω alone, ω̇ = I⁻¹(τ_net − ω × (Iω + hb0 + hbd s)).
-        let f = |w: &Vec3, s: f64| -> Vec3 { mul_i_inv(&(tau_net - w.cross(&(mul_i(w) + hb0 + hbd * s)))) };
+        let f = |w: &Vec3, s: f64| -> Vec3 {
+            mul_i_inv(&(tau_net - w.cross(&(mul_i(w) + hb0 + hbd * s))))
+        };
         let hh = 0.5 * h;
         let k1 = f(&w0, 0.0);
         let k2 = f(&(w0 + k1 * hh), hh);
         let k3 = f(&(w0 + k2 * hh), hh);
         let k4 = f(&(w0 + k3 * h), h);
-        let w1 = w0 + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        let w1 = w0 + (k1 + (k2 + k3) * 2.0 + k4) * (h * (1.0 / 6.0));
+        self.finish_step(st, h, tau_w, &w0, &w1, &k1, &k4);
+    }
+
+    /// Quaternion (Magnus) and wheel update after ω has been advanced to `w1`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn finish_step(
+        &self,
+        st: &mut AttitudeState,
+        h: f64,
+        tau_w: &[f64; MAX_WHEELS],
+        w0: &Vec3,
+        w1: &Vec3,
+        k1: &Vec3,
+        k4: &Vec3,
+    ) {
+        let (w0, w1, k1, k4) = (*w0, *w1, *k1, *k4);
+        let hh = 0.5 * h;
         st.omega_body_wrt_eci_rad_s = w1;
         // Kinematics q̇ = −½ (0, ω) ⊗ q by the 4th-order Magnus expansion:
         // q1 = exp(−½ Θ) ⊗ q0, Θ = ∫ω dt + (h²/12) ω0 × ω1, with ∫ω from the
         // cubic Hermite of ω (ω̇0 = k1, ω̇1 ≈ k4, an O(h³) estimate that keeps
         // the integral O(h⁵)).
-        let theta = (w0 + w1) * hh + (k1 - k4) * (h * h / 12.0) + w0.cross(&w1) * (h * h / 12.0);
+        let h2_12 = h * h * (1.0 / 12.0);
+        let theta = (w0 + w1) * hh + (k1 - k4 + w0.cross(&w1)) * h2_12;
         let phi2 = theta.norm_squared();
         let (c, s_over_phi) = if phi2 < 1e-4 {
             // Taylor of cos(φ/2), sin(φ/2)/φ; truncation < φ⁶/46080 ≈ 2e-17.
-            (1.0 - phi2 / 8.0 + phi2 * phi2 / 384.0, 0.5 - phi2 / 48.0 + phi2 * phi2 / 3840.0)
+            (
+                1.0 - phi2 * 0.125 + phi2 * phi2 * (1.0 / 384.0),
+                0.5 - phi2 * (1.0 / 48.0) + phi2 * phi2 * (1.0 / 3840.0),
+            )
         } else {
             let phi = phi2.sqrt();
             let (sn, cs) = (0.5 * phi).sin_cos();
@@ -542,10 +780,24 @@ impl Gyrostat {
         // Renormalise: |q|² − 1 is O(1e-16) per step, so the first-order
         // correction (3 − |q|²)/2 is exact to O(1e-32) without a sqrt.
         let n2 = qw1 * qw1 + qv1.norm_squared();
-        let cn = if (n2 - 1.0).abs() < 1e-6 { 0.5 * (3.0 - n2) } else { 1.0 / n2.sqrt() };
-        st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(qw1 * cn, qv1.x * cn, qv1.y * cn, qv1.z * cn));
-        for k in 0..self.n_wheels {
-            st.wheel_h_nms[k] += tau_w[k] * h;
+        let cn = if (n2 - 1.0).abs() < 1e-6 {
+            0.5 * (3.0 - n2)
+        } else {
+            1.0 / n2.sqrt()
+        };
+        st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(
+            qw1 * cn,
+            qv1.x * cn,
+            qv1.y * cn,
+            qv1.z * cn,
+        ));
+        for (hw, t) in st
+            .wheel_h_nms
+            .iter_mut()
+            .zip(tau_w.iter())
+            .take(self.n_wheels)
+        {
+            *hw += t * h;
         }
     }
 }
@@ -558,32 +810,120 @@ mod tests {
     fn inertia_errors_name_the_field() {
         let mut i = Inertia::table1();
         i.yy = -1.0;
-        assert!(matches!(i.validate(), Err(DynamicsError::OutOfRange { field: "inertia.yy", .. })));
+        assert!(matches!(
+            i.validate(),
+            Err(DynamicsError::OutOfRange {
+                field: "inertia.yy",
+                ..
+            })
+        ));
         let mut i = Inertia::table1();
         i.zz = f64::NAN;
         let e = i.validate().unwrap_err();
         assert!(e.to_string().contains("inertia.zz") && e.to_string().contains("NaN"));
         // Triangle inequality: 1000 + 1000 < 2500.
-        let i = Inertia { xx: 1000.0, yy: 1000.0, zz: 2500.0, xy: 0.0, xz: 0.0, yz: 0.0 };
-        assert!(matches!(i.validate(), Err(DynamicsError::OutOfRange { field: "inertia (largest principal moment)", .. })));
+        let i = Inertia {
+            xx: 1000.0,
+            yy: 1000.0,
+            zz: 2500.0,
+            xy: 0.0,
+            xz: 0.0,
+            yz: 0.0,
+        };
+        assert!(matches!(
+            i.validate(),
+            Err(DynamicsError::OutOfRange {
+                field: "inertia (largest principal moment)",
+                ..
+            })
+        ));
         // Not positive definite although the diagonal is positive.
-        let i = Inertia { xx: 1000.0, yy: 1000.0, zz: 1000.0, xy: 1200.0, xz: 0.0, yz: 0.0 };
-        assert!(matches!(i.validate(), Err(DynamicsError::OutOfRange { field: "inertia (smallest principal moment)", .. })));
+        let i = Inertia {
+            xx: 1000.0,
+            yy: 1000.0,
+            zz: 1000.0,
+            xy: 1200.0,
+            xz: 0.0,
+            yz: 0.0,
+        };
+        assert!(matches!(
+            i.validate(),
+            Err(DynamicsError::OutOfRange {
+                field: "inertia (smallest principal moment)",
+                ..
+            })
+        ));
         assert!(Inertia::table1().validate().is_ok());
         let mut w = WheelConfig::table1();
         w.tau_max_nm = 0.0;
-        assert!(matches!(w.validate(), Err(DynamicsError::OutOfRange { field: "wheels.tau_max_nm", .. })));
+        assert!(matches!(
+            w.validate(),
+            Err(DynamicsError::OutOfRange {
+                field: "wheels.tau_max_nm",
+                ..
+            })
+        ));
         w = WheelConfig::table1();
         w.h_max_nms = f64::INFINITY;
-        assert!(matches!(w.validate(), Err(DynamicsError::OutOfRange { field: "wheels.h_max_nms", .. })));
+        assert!(matches!(
+            w.validate(),
+            Err(DynamicsError::OutOfRange {
+                field: "wheels.h_max_nms",
+                ..
+            })
+        ));
         w.h_max_nms = 5.0;
         w.layout = WheelLayout::Pyramid4 { elevation_rad: 2.0 };
-        assert!(matches!(w.validate(), Err(DynamicsError::OutOfRange { field: "wheels.layout.elevation_rad", .. })));
+        assert!(matches!(
+            w.validate(),
+            Err(DynamicsError::OutOfRange {
+                field: "wheels.layout.elevation_rad",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn closed_form_dipole_field_and_disturbance_torques() {
+        // Equator: B = B0 (R/r)³ pointing north; north pole: −2 B0 (R/r)³ ẑ (downward).
+        let r = 2.0 * R_EARTH_M;
+        let b_eq = dipole_field_eci_t(&Vec3::new(r, 0.0, 0.0));
+        assert!((b_eq - Vec3::new(0.0, 0.0, DIPOLE_B0_T / 8.0)).norm() < 1e-20);
+        let b_np = dipole_field_eci_t(&Vec3::new(0.0, 0.0, r));
+        assert!((b_np - Vec3::new(0.0, 0.0, -2.0 * DIPOLE_B0_T / 8.0)).norm() < 1e-20);
+        // A constant body torque and a dipole m = 1 A m² along body x over the
+        // equator (body = ECI): Δω = τ Δt / I.
+        let mut cfg = SpacecraftConfig::table1();
+        cfg.gravity_gradient = false;
+        cfg.disturbances = Disturbances {
+            constant_body_torque_nm: [0.0, 1e-3, 0.0],
+            residual_dipole_body_am2: [1.0, 0.0, 0.0],
+        };
+        let g = Gyrostat::new(&cfg).unwrap();
+        let mut st = AttitudeState {
+            q_body_from_eci: Quat::identity(),
+            omega_body_wrt_eci_rad_s: Vec3::zeros(),
+            wheel_h_nms: [0.0; 4],
+        };
+        let rr = Vec3::new(7.0e6, 0.0, 0.0);
+        let ctx = OrbitContext::from_positions(&rr, &rr);
+        g.step(&mut st, 1.0, &[0.0; 4], Some(&ctx));
+        let b = dipole_field_eci_t(&rr);
+        let tau = Vec3::new(0.0, 1e-3, 0.0) + Vec3::x().cross(&b);
+        let expect = Vec3::new(tau.x / 1419.0, tau.y / 1025.0, tau.z / 1920.0);
+        assert!(
+            (st.omega_body_wrt_eci_rad_s - expect).norm() < 1e-12 * expect.norm(),
+            "{:?} vs {expect:?}",
+            st.omega_body_wrt_eci_rad_s
+        );
     }
 
     #[test]
     fn pyramid_axes_are_unit_and_span() {
-        let w = WheelConfig { layout: WheelLayout::Pyramid4 { elevation_rad: 0.5 }, ..WheelConfig::table1() };
+        let w = WheelConfig {
+            layout: WheelLayout::Pyramid4 { elevation_rad: 0.5 },
+            ..WheelConfig::table1()
+        };
         let a = w.axes();
         let mut m = Mat3::zeros();
         for ak in &a {

@@ -37,7 +37,12 @@ pub enum ShadowModel {
 
 /// Visible fraction of the solar disc (0..1) at `r_eci_m`.
 #[inline]
-pub fn visible_fraction(model: ShadowModel, r_eci_m: &Vec3, sun_dir_eci: &Vec3, sun_dist_m: f64) -> f64 {
+pub fn visible_fraction(
+    model: ShadowModel,
+    r_eci_m: &Vec3,
+    sun_dir_eci: &Vec3,
+    sun_dist_m: f64,
+) -> f64 {
     match model {
         ShadowModel::None => 1.0,
         ShadowModel::Cylindrical => cylindrical(r_eci_m, sun_dir_eci),
@@ -106,7 +111,9 @@ pub fn conical_exact(r: &Vec3, u: &Vec3, d: f64) -> f64 {
     } else {
         let x = (c * c + a * a - b * b) / (2.0 * c);
         let y = (a * a - x * x).max(0.0).sqrt();
-        let area = a * a * (x / a).clamp(-1.0, 1.0).acos() + b * b * ((c - x) / b).clamp(-1.0, 1.0).acos() - c * y;
+        let area = a * a * (x / a).clamp(-1.0, 1.0).acos()
+            + b * b * ((c - x) / b).clamp(-1.0, 1.0).acos()
+            - c * y;
         (1.0 - area / (core::f64::consts::PI * a * a)).clamp(0.0, 1.0)
     }
 }
@@ -126,8 +133,14 @@ mod tests {
         assert_eq!(conical_exact(&Vec3::new(-rs, 0.0, 0.0), &u, AU), 0.0);
         assert_eq!(conical(&Vec3::new(-rs * 0.1, rs, 0.0), &u, AU), 1.0);
         assert_eq!(cylindrical(&Vec3::new(-rs, 0.0, 0.0), &u), 0.0);
-        assert_eq!(cylindrical(&Vec3::new(-rs, R_EARTH_M * 1.0001, 0.0), &u), 1.0);
-        assert_eq!(visible_fraction(ShadowModel::None, &Vec3::new(-rs, 0.0, 0.0), &u, AU), 1.0);
+        assert_eq!(
+            cylindrical(&Vec3::new(-rs, R_EARTH_M * 1.0001, 0.0), &u),
+            1.0
+        );
+        assert_eq!(
+            visible_fraction(ShadowModel::None, &Vec3::new(-rs, 0.0, 0.0), &u, AU),
+            1.0
+        );
     }
 
     #[test]

@@ -77,7 +77,11 @@ pub fn gmst82_rad(jd_whole: f64, jd_frac: f64) -> f64 {
     const B: f64 = 8_640_184.812_866;
     const C: f64 = 0.093_104;
     const D: f64 = -6.2e-6;
-    let (d1, d2) = if jd_whole < jd_frac { (jd_whole, jd_frac) } else { (jd_frac, jd_whole) };
+    let (d1, d2) = if jd_whole < jd_frac {
+        (jd_whole, jd_frac)
+    } else {
+        (jd_frac, jd_whole)
+    };
     let t = (d1 + (d2 - DJ00)) * (1.0 / DJC);
     let f = DAYSEC * (frac(d1) + frac(d2));
     wrap_2pi(DS2R * ((A + (B + (C + D * t) * t) * t) + f))
@@ -119,7 +123,10 @@ pub fn eci_to_ecef(r_eci_m: &Vec3, v_eci_m_s: &Vec3, gmst_rad: f64) -> (Vec3, Ve
 /// ECEF state → ECI state: `r_eci = R3(−g) r_ecef`, `v_eci = R3(−g)(v_ecef + ω_E × r_ecef)`.
 pub fn ecef_to_eci(r_ecef_m: &Vec3, v_ecef_m_s: &Vec3, gmst_rad: f64) -> (Vec3, Vec3) {
     let m = r3(-gmst_rad);
-    (m * r_ecef_m, m * (v_ecef_m_s + omega_earth().cross(r_ecef_m)))
+    (
+        m * r_ecef_m,
+        m * (v_ecef_m_s + omega_earth().cross(r_ecef_m)),
+    )
 }
 
 /// Geodetic coordinates on WGS-84.
@@ -159,14 +166,22 @@ pub fn ecef_to_geodetic(r_ecef_m: &Vec3) -> Geodetic {
     let (s, c) = lat.sin_cos();
     let n = a / (1.0 - e2 * s * s).sqrt();
     let h = p * c + z * s - a * a / n;
-    Geodetic { lat_rad: lat, lon_rad: lon, height_m: h }
+    Geodetic {
+        lat_rad: lat,
+        lon_rad: lon,
+        height_m: h,
+    }
 }
 
 /// Geodetic → ECEF (closed form, WGS-84).
 pub fn geodetic_to_ecef(g: &Geodetic) -> Vec3 {
     let (s, c) = g.lat_rad.sin_cos();
     let n = R_EARTH_M / (1.0 - WGS84_E2 * s * s).sqrt();
-    Vec3::new((n + g.height_m) * c * g.lon_rad.cos(), (n + g.height_m) * c * g.lon_rad.sin(), (n * (1.0 - WGS84_E2) + g.height_m) * s)
+    Vec3::new(
+        (n + g.height_m) * c * g.lon_rad.cos(),
+        (n + g.height_m) * c * g.lon_rad.sin(),
+        (n * (1.0 - WGS84_E2) + g.height_m) * s,
+    )
 }
 
 #[cfg(test)]
@@ -201,12 +216,26 @@ mod tests {
 
     #[test]
     fn closed_form_geodetic_round_trip() {
-        for &(lat_deg, lon_deg, h) in &[(0.0, 0.0, 0.0), (45.0, 10.0, 825e3), (-89.9, -170.0, 830e3), (89.99999, 30.0, 1e3), (-30.0, 179.0, 0.0)] {
-            let g = Geodetic { lat_rad: f64::to_radians(lat_deg), lon_rad: f64::to_radians(lon_deg), height_m: h };
+        for &(lat_deg, lon_deg, h) in &[
+            (0.0, 0.0, 0.0),
+            (45.0, 10.0, 825e3),
+            (-89.9, -170.0, 830e3),
+            (89.99999, 30.0, 1e3),
+            (-30.0, 179.0, 0.0),
+        ] {
+            let g = Geodetic {
+                lat_rad: f64::to_radians(lat_deg),
+                lon_rad: f64::to_radians(lon_deg),
+                height_m: h,
+            };
             let back = ecef_to_geodetic(&geodetic_to_ecef(&g));
             assert!((back.lat_rad - g.lat_rad).abs() < 1e-12, "lat {lat_deg}");
             assert!((back.lon_rad - g.lon_rad).abs() < 1e-12);
-            assert!((back.height_m - h).abs() < 1e-6, "h {} vs {h}", back.height_m);
+            assert!(
+                (back.height_m - h).abs() < 1e-6,
+                "h {} vs {h}",
+                back.height_m
+            );
         }
     }
 }

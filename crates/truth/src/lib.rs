@@ -65,7 +65,8 @@ pub struct TruthSnapshot {
 impl TruthSnapshot {
     /// The true orbit frame (CCSDS LVLH).
     pub fn q_orbit_from_eci(&self) -> Quat {
-        nadir_geometry::q_orbit_from_eci(&self.r_eci_m, &self.v_eci_m_s).unwrap_or_else(Quat::identity)
+        nadir_geometry::q_orbit_from_eci(&self.r_eci_m, &self.v_eci_m_s)
+            .unwrap_or_else(Quat::identity)
     }
     /// True attitude of the body w.r.t. the true orbit frame.
     pub fn q_body_from_orbit(&self) -> Quat {

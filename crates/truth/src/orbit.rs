@@ -87,14 +87,33 @@ impl Elements {
             if ok && value.is_finite() {
                 Ok(())
             } else {
-                Err(OrbitError::OutOfRange { field, value, range })
+                Err(OrbitError::OutOfRange {
+                    field,
+                    value,
+                    range,
+                })
             }
         };
-        chk("a_m", self.a_m, self.a_m > R_EARTH_M, "(R_E = 6378137 m, ∞)")?;
+        chk(
+            "a_m",
+            self.a_m,
+            self.a_m > R_EARTH_M,
+            "(R_E = 6378137 m, ∞)",
+        )?;
         chk("e", self.e, (0.0..1.0).contains(&self.e), "[0, 1)")?;
         let rp = self.a_m * (1.0 - self.e);
-        chk("e", self.e, rp > R_EARTH_M, "perigee radius a(1−e) > R_E = 6378137 m")?;
-        chk("i_rad", self.i_rad, (0.0..=core::f64::consts::PI).contains(&self.i_rad), "[0, π]")?;
+        chk(
+            "e",
+            self.e,
+            rp > R_EARTH_M,
+            "perigee radius a(1−e) > R_E = 6378137 m",
+        )?;
+        chk(
+            "i_rad",
+            self.i_rad,
+            (0.0..=core::f64::consts::PI).contains(&self.i_rad),
+            "[0, π]",
+        )?;
         chk("raan_rad", self.raan_rad, true, "finite")?;
         chk("argp_rad", self.argp_rad, true, "finite")?;
         chk("mean_anomaly_rad", self.mean_anomaly_rad, true, "finite")?;
@@ -105,7 +124,11 @@ impl Elements {
     pub fn eccentric_anomaly_rad(&self) -> f64 {
         let m = self.mean_anomaly_rad.rem_euclid(core::f64::consts::TAU);
         let e = self.e;
-        let mut ea = if e < 0.8 { m + e * m.sin() } else { core::f64::consts::PI };
+        let mut ea = if e < 0.8 {
+            m + e * m.sin()
+        } else {
+            core::f64::consts::PI
+        };
         for _ in 0..50 {
             let f = ea - e * ea.sin() - m;
             let d = f / (1.0 - e * ea.cos());
@@ -201,7 +224,11 @@ pub fn rk4_step(model: ForceModel, s: &OrbitState, h: f64) -> OrbitState {
     let k4v = model.accel(&(r0 + k3r * h));
     let r = r0 + (k1r + (k2r + k3r) * 2.0 + k4r) * (h / 6.0);
     let v = v0 + (k1v + (k2v + k3v) * 2.0 + k4v) * (h / 6.0);
-    OrbitState { r_m: r, v_m_s: v, a_m_s2: model.accel(&r) }
+    OrbitState {
+        r_m: r,
+        v_m_s: v,
+        a_m_s2: model.accel(&r),
+    }
 }
 
 /// Fixed-step orbit propagator on an integer-ns grid.
@@ -222,7 +249,16 @@ impl Propagator {
     /// Start at `t = 0` from a Cartesian state with step `step_ns` (> 0).
     pub fn from_state(r_m: Vec3, v_m_s: Vec3, model: ForceModel, step_ns: i64) -> Propagator {
         let step_ns = step_ns.max(1);
-        Propagator { model, step_ns, t_ns: 0, state: OrbitState { r_m, v_m_s, a_m_s2: model.accel(&r_m) } }
+        Propagator {
+            model,
+            step_ns,
+            t_ns: 0,
+            state: OrbitState {
+                r_m,
+                v_m_s,
+                a_m_s2: model.accel(&r_m),
+            },
+        }
     }
     /// Current node time.
     pub fn t_ns(&self) -> i64 {
@@ -266,6 +302,7 @@ pub struct Segment {
     t0_ns: i64,
     h_ns: i64,
     inv_h_s: f64,
+    inv_h_ns: f64,
     c: [Vec3; 6],
 }
 
@@ -280,7 +317,13 @@ impl Segment {
         let c3 = dp * 10.0 - v0 * 6.0 - a0 * 1.5 - v1 * 4.0 + a1 * 0.5;
         let c4 = dp * -15.0 + v0 * 8.0 + a0 * 1.5 + v1 * 7.0 - a1;
         let c5 = dp * 6.0 - v0 * 3.0 - a0 * 0.5 - v1 * 3.0 + a1 * 0.5;
-        Segment { t0_ns, h_ns, inv_h_s: 1.0 / h, c: [p0, v0, a0 * 0.5, c3, c4, c5] }
+        Segment {
+            t0_ns,
+            h_ns,
+            inv_h_s: 1.0 / h,
+            inv_h_ns: 1.0 / h_ns as f64,
+            c: [p0, v0, a0 * 0.5, c3, c4, c5],
+        }
     }
     /// Start time, ns.
     pub fn t0_ns(&self) -> i64 {
@@ -293,7 +336,7 @@ impl Segment {
     /// Position and velocity at `t_ns` (meant for `t0 ≤ t ≤ t1`).
     #[inline]
     pub fn eval(&self, t_ns: i64) -> (Vec3, Vec3) {
-        let s = (t_ns - self.t0_ns) as f64 / self.h_ns as f64;
+        let s = (t_ns - self.t0_ns) as f64 * self.inv_h_ns;
         let c = &self.c;
         let dpos = ((((c[5] * s + c[4]) * s + c[3]) * s + c[2]) * s + c[1]) * s;
         let vel = (((c[5] * (5.0 * s) + c[4] * 4.0) * s + c[3] * 3.0) * s + c[2] * 2.0) * s + c[1];
@@ -317,7 +360,11 @@ impl OrbitTrack {
         let s0 = *prop.state();
         prop.step();
         let seg = Segment::new(t0, prop.step_ns(), &s0, prop.state());
-        OrbitTrack { prop, prev: s0, seg }
+        OrbitTrack {
+            prop,
+            prev: s0,
+            seg,
+        }
     }
     /// Force model.
     pub fn model(&self) -> ForceModel {
@@ -354,9 +401,15 @@ mod tests {
         }
         let mut el = Elements::table1();
         el.e = 1.0;
-        assert!(matches!(el.validate(), Err(OrbitError::OutOfRange { field: "e", .. })));
+        assert!(matches!(
+            el.validate(),
+            Err(OrbitError::OutOfRange { field: "e", .. })
+        ));
         el.e = -0.1;
-        assert!(matches!(el.validate(), Err(OrbitError::OutOfRange { field: "e", .. })));
+        assert!(matches!(
+            el.validate(),
+            Err(OrbitError::OutOfRange { field: "e", .. })
+        ));
         let mut el = Elements::table1();
         el.i_rad = f64::NAN;
         let err = el.validate().unwrap_err();
@@ -364,10 +417,19 @@ mod tests {
         assert!(err.to_string().contains("i_rad") && err.to_string().contains("NaN"));
         let mut el = Elements::table1();
         el.mean_anomaly_rad = f64::INFINITY;
-        assert!(matches!(el.validate(), Err(OrbitError::OutOfRange { field: "mean_anomaly_rad", .. })));
+        assert!(matches!(
+            el.validate(),
+            Err(OrbitError::OutOfRange {
+                field: "mean_anomaly_rad",
+                ..
+            })
+        ));
         let mut el = Elements::table1();
         el.e = 0.2; // perigee inside the Earth
-        assert!(matches!(el.validate(), Err(OrbitError::OutOfRange { field: "e", .. })));
+        assert!(matches!(
+            el.validate(),
+            Err(OrbitError::OutOfRange { field: "e", .. })
+        ));
         assert!(Elements::table1().validate().is_ok());
     }
 
@@ -379,7 +441,9 @@ mod tests {
         let energy = v.norm_squared() / 2.0 - MU_EARTH_M3_S2 / r.norm();
         assert!((energy + MU_EARTH_M3_S2 / (2.0 * el.a_m)).abs() < 1e-9 * energy.abs());
         let h = r.cross(&v);
-        assert!((h.norm() / (MU_EARTH_M3_S2 * el.a_m * (1.0 - el.e * el.e)).sqrt() - 1.0).abs() < 1e-13);
+        assert!(
+            (h.norm() / (MU_EARTH_M3_S2 * el.a_m * (1.0 - el.e * el.e)).sqrt() - 1.0).abs() < 1e-13
+        );
         // Inclination and node from h.
         assert!(((h.z / h.norm()).acos() - el.i_rad).abs() < 1e-12);
         assert!((h.x.atan2(-h.y) - el.raan_rad).abs() < 1e-12);

@@ -114,7 +114,11 @@ pub fn sun_at_jd_tt(jd_tt: f64) -> SunState {
     let (sl, cl) = l.sin_cos();
     let (sb, cb) = b.sin_cos();
     let e_ecl = Vec3::new(r * cb * cl, r * cb * sl, r * sb);
-    let de_ecl = Vec3::new(dr * cb * cl - r * sb * db * cl - r * cb * sl * dl, dr * cb * sl - r * sb * db * sl + r * cb * cl * dl, dr * sb + r * cb * db);
+    let de_ecl = Vec3::new(
+        dr * cb * cl - r * sb * db * cl - r * cb * sl * dl,
+        dr * cb * sl - r * sb * db * sl + r * cb * cl * dl,
+        dr * sb + r * cb * db,
+    );
     // Ecliptic of date → equator of date → J2000.
     let eps = mean_obliquity_rad(t);
     let (se, ce) = eps.sin_cos();
@@ -127,7 +131,11 @@ pub fn sun_at_jd_tt(jd_tt: f64) -> SunState {
     let dist_au = sun_geo.norm();
     let u = sun_geo / dist_au;
     let app = (u + v_earth_m_s / C_LIGHT_M_S).normalize();
-    SunState { dir_geometric_eci: u, dir_apparent_eci: app, dist_m: dist_au * AU_M }
+    SunState {
+        dir_geometric_eci: u,
+        dir_apparent_eci: app,
+        dist_m: dist_au * AU_M,
+    }
 }
 
 /// Sparse Sun evaluation with linear interpolation, for monotonically
@@ -148,21 +156,34 @@ impl SunTrack {
         let s0 = sun_at_jd_tt(jd_tt0);
         let s1 = sun_at_jd_tt(jd_tt0 + SUN_NODE_NS as f64 / 86_400e9);
         let one_minus_cos = 1.0 - s0.dir_apparent_eci.dot(&s1.dir_apparent_eci);
-        SunTrack { jd_tt0, t0_ns: 0, s0, s1, one_minus_cos }
+        SunTrack {
+            jd_tt0,
+            t0_ns: 0,
+            s0,
+            s1,
+            one_minus_cos,
+        }
     }
 
     /// Apparent Sun direction (unit, ECI) and distance (m) at `t_ns`.
     #[inline]
     pub fn eval(&mut self, t_ns: i64) -> (Vec3, f64) {
         if t_ns > self.t0_ns + SUN_NODE_NS || t_ns < self.t0_ns {
-            self.t0_ns = t_ns.div_euclid(SUN_NODE_NS) * SUN_NODE_NS;
+            let t0 = t_ns.div_euclid(SUN_NODE_NS) * SUN_NODE_NS;
             let jd = |t: i64| self.jd_tt0 + t as f64 / 86_400e9;
-            self.s0 = sun_at_jd_tt(jd(self.t0_ns));
-            self.s1 = sun_at_jd_tt(jd(self.t0_ns + SUN_NODE_NS));
+            // Moving forward by one node (the usual case) reuses the end node.
+            self.s0 = if t0 == self.t0_ns + SUN_NODE_NS {
+                self.s1
+            } else {
+                sun_at_jd_tt(jd(t0))
+            };
+            self.t0_ns = t0;
+            self.s1 = sun_at_jd_tt(jd(t0 + SUN_NODE_NS));
             self.one_minus_cos = 1.0 - self.s0.dir_apparent_eci.dot(&self.s1.dir_apparent_eci);
         }
         let f = (t_ns - self.t0_ns) as f64 * (1.0 / SUN_NODE_NS as f64);
-        let d = self.s0.dir_apparent_eci + (self.s1.dir_apparent_eci - self.s0.dir_apparent_eci) * f;
+        let d =
+            self.s0.dir_apparent_eci + (self.s1.dir_apparent_eci - self.s0.dir_apparent_eci) * f;
         let dist = self.s0.dist_m + (self.s1.dist_m - self.s0.dist_m) * f;
         // |d|² = 1 − 2f(1−f)(1 − cos θ) for unit end points; renormalise to
         // first order (residual O(θ⁴) ≈ 1e-17) without a sqrt.
@@ -170,43 +191,9 @@ impl SunTrack {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn closed_form_distance_and_aberration() {
-        // 2002-01-02 ~ perihelion: distance ≈ 0.98329 AU.
-        let s = sun_at_jd_tt(2_452_277.0);
-        assert!((s.dist_m / AU_M - 0.983_29).abs() < 2e-4, "{}", s.dist_m / AU_M);
-        // Aberration ≈ 20.5″ / R.
-        let ab = s.dir_geometric_eci.dot(&s.dir_apparent_eci).clamp(-1.0, 1.0).acos() / ARCSEC;
-        assert!((ab - 20.4898 / (s.dist_m / AU_M)).abs() < 0.5, "{ab}");
-        // Early January: declination ≈ −23°, RA ≈ 18.8 h.
-        let d = s.dir_apparent_eci;
-        let dec = d.z.asin() / DEG;
-        let ra_h = d.y.atan2(d.x).rem_euclid(core::f64::consts::TAU) / DEG / 15.0;
-        assert!((dec + 22.9).abs() < 0.3 && (ra_h - 18.85).abs() < 0.2, "dec {dec} ra {ra_h}");
-    }
-
-    #[test]
-    fn track_interpolates_the_series() {
-        let jd0 = 2_452_275.659_722;
-        let mut tr = SunTrack::new(jd0);
-        let mut max_err: f64 = 0.0;
-        for k in 0..500i64 {
-            let t = k * 7_777_000_000;
-            let (d, dist) = tr.eval(t);
-            let s = sun_at_jd_tt(jd0 + t as f64 / 86_400e9);
-            max_err = max_err.max((d - s.dir_apparent_eci).norm());
-            assert!((dist - s.dist_m).abs() < 10.0);
-        }
-        assert!(max_err < 1e-8, "{max_err}");
-    }
-}
-
 // Truncated VSOP87D Earth series (Meeus Appendix III / NREL SPA tables);
 // units 1e-8 rad (L, B) and 1e-8 AU (R); [A, B, C] → A cos(B + C τ).
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_L0: [[f64; 3]; 64] = [
     [175347046.0, 0.0, 0.0],
     [3341656.0, 4.6692568, 6283.07585],
@@ -273,6 +260,7 @@ const VSOP_L0: [[f64; 3]; 64] = [
     [30.0, 2.74, 1349.87],
     [25.0, 3.16, 4690.48],
 ];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_L1: [[f64; 3]; 34] = [
     [628331966747.0, 0.0, 0.0],
     [206059.0, 2.678235, 6283.07585],
@@ -309,6 +297,7 @@ const VSOP_L1: [[f64; 3]; 34] = [
     [6.0, 2.65, 9437.76],
     [6.0, 4.67, 4690.48],
 ];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_L2: [[f64; 3]; 20] = [
     [52919.0, 0.0, 0.0],
     [8720.0, 1.0721, 6283.0758],
@@ -331,6 +320,7 @@ const VSOP_L2: [[f64; 3]; 20] = [
     [2.0, 4.38, 5223.69],
     [2.0, 3.75, 0.98],
 ];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_L3: [[f64; 3]; 7] = [
     [289.0, 5.844, 6283.076],
     [35.0, 0.0, 0.0],
@@ -340,15 +330,17 @@ const VSOP_L3: [[f64; 3]; 7] = [
     [1.0, 5.3, 18849.23],
     [1.0, 5.97, 242.73],
 ];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_L4: [[f64; 3]; 3] = [
     [114.0, 3.142, 0.0],
     [8.0, 4.13, 6283.08],
     [1.0, 3.84, 12566.15],
 ];
-const VSOP_L5: [[f64; 3]; 1] = [
-    [1.0, 3.14, 0.0],
-];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
+const VSOP_L5: [[f64; 3]; 1] = [[1.0, 3.14, 0.0]];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_L: [&[[f64; 3]]; 6] = [&VSOP_L0, &VSOP_L1, &VSOP_L2, &VSOP_L3, &VSOP_L4, &VSOP_L5];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_B0: [[f64; 3]; 5] = [
     [280.0, 3.199, 84334.662],
     [102.0, 5.422, 5507.553],
@@ -356,11 +348,11 @@ const VSOP_B0: [[f64; 3]; 5] = [
     [44.0, 3.7, 2352.87],
     [32.0, 4.0, 1577.34],
 ];
-const VSOP_B1: [[f64; 3]; 2] = [
-    [9.0, 3.9, 5507.55],
-    [6.0, 1.73, 5223.69],
-];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
+const VSOP_B1: [[f64; 3]; 2] = [[9.0, 3.9, 5507.55], [6.0, 1.73, 5223.69]];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_B: [&[[f64; 3]]; 2] = [&VSOP_B0, &VSOP_B1];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_R0: [[f64; 3]; 40] = [
     [100013989.0, 0.0, 0.0],
     [1670700.0, 3.0984635, 6283.07585],
@@ -403,6 +395,7 @@ const VSOP_R0: [[f64; 3]; 40] = [
     [28.0, 1.9, 6279.55],
     [26.0, 4.59, 10447.39],
 ];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_R1: [[f64; 3]; 10] = [
     [103019.0, 1.10749, 6283.07585],
     [1721.0, 1.0644, 12566.1517],
@@ -415,6 +408,7 @@ const VSOP_R1: [[f64; 3]; 10] = [
     [9.0, 1.42, 6275.96],
     [9.0, 0.27, 5486.78],
 ];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_R2: [[f64; 3]; 6] = [
     [4359.0, 5.7846, 6283.0758],
     [124.0, 5.579, 12566.152],
@@ -423,11 +417,56 @@ const VSOP_R2: [[f64; 3]; 6] = [
     [6.0, 1.87, 5573.14],
     [3.0, 5.47, 18849.0],
 ];
-const VSOP_R3: [[f64; 3]; 2] = [
-    [145.0, 4.273, 6283.076],
-    [7.0, 3.92, 12566.15],
-];
-const VSOP_R4: [[f64; 3]; 1] = [
-    [4.0, 2.56, 6283.08],
-];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
+const VSOP_R3: [[f64; 3]; 2] = [[145.0, 4.273, 6283.076], [7.0, 3.92, 12566.15]];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
+const VSOP_R4: [[f64; 3]; 1] = [[4.0, 2.56, 6283.08]];
+#[allow(clippy::approx_constant)] // phases such as 3.142 are series data, not π
 const VSOP_R: [&[[f64; 3]]; 5] = [&VSOP_R0, &VSOP_R1, &VSOP_R2, &VSOP_R3, &VSOP_R4];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closed_form_distance_and_aberration() {
+        // 2002-01-02 ~ perihelion: distance ≈ 0.98329 AU.
+        let s = sun_at_jd_tt(2_452_277.0);
+        assert!(
+            (s.dist_m / AU_M - 0.983_29).abs() < 2e-4,
+            "{}",
+            s.dist_m / AU_M
+        );
+        // Aberration ≈ 20.5″ / R.
+        let ab = s
+            .dir_geometric_eci
+            .dot(&s.dir_apparent_eci)
+            .clamp(-1.0, 1.0)
+            .acos()
+            / ARCSEC;
+        assert!((ab - 20.4898 / (s.dist_m / AU_M)).abs() < 0.5, "{ab}");
+        // Early January: declination ≈ −23°, RA ≈ 18.8 h.
+        let d = s.dir_apparent_eci;
+        let dec = d.z.asin() / DEG;
+        let ra_h = d.y.atan2(d.x).rem_euclid(core::f64::consts::TAU) / DEG / 15.0;
+        assert!(
+            (dec + 22.9).abs() < 0.3 && (ra_h - 18.85).abs() < 0.2,
+            "dec {dec} ra {ra_h}"
+        );
+    }
+
+    #[test]
+    fn track_interpolates_the_series() {
+        let jd0 = 2_452_275.659_722;
+        let mut tr = SunTrack::new(jd0);
+        let mut max_err: f64 = 0.0;
+        for k in 0..500i64 {
+            let t = k * 7_777_000_000;
+            let (d, dist) = tr.eval(t);
+            let s = sun_at_jd_tt(jd0 + t as f64 / 86_400e9);
+            max_err = max_err.max((d - s.dir_apparent_eci).norm());
+            assert!((dist - s.dist_m).abs() < 10.0);
+        }
+        assert!(max_err < 1e-8, "{max_err}");
+    }
+}

@@ -37,7 +37,10 @@ pub enum TimeError {
 /// Parse an ISO-8601 date-time (UTC unless a time scale suffix is given),
 /// e.g. `"2002-01-01T03:50:00Z"` or `"2002-01-01 03:50:00 UTC"`.
 pub fn parse_epoch_utc(s: &str) -> Result<Epoch, TimeError> {
-    Epoch::from_gregorian_str(s.trim()).map_err(|e| TimeError::Parse { input: s.to_string(), reason: e.to_string() })
+    Epoch::from_gregorian_str(s.trim()).map_err(|e| TimeError::Parse {
+        input: s.to_string(),
+        reason: e.to_string(),
+    })
 }
 
 /// Simulation seconds (f64) of integer nanoseconds.

@@ -17,8 +17,13 @@
 //!   - GMST: IAU-82 evaluated at `UT1 = UTC(epoch) + t` (continuous; a leap
 //!     second inside a run does not make the Earth jump — within the SPEC's
 //!     UT1 = UTC approximation).
-//! * `advance_to` does not allocate; the snapshot is computed once at the end
-//!   of `advance_to` and `snapshot()` is a copy.
+//! * `advance_to` does not allocate (`tests/world_no_alloc.rs`); the snapshot
+//!   is computed once at the end of `advance_to` and `snapshot()` is a copy.
+//! * Cost (benches/truth_step.rs, one orbit in 32.768 ms events + snapshot):
+//!   ≈ 22–30 ms per simulated orbit (≈ 120–160 ns per event) measured on the
+//!   shared 2-core build machine; the attitude step (RK4 + Magnus + gravity
+//!   gradient) is ~70 % of it and is latency-bound (a ~250-cycle dependency
+//!   chain per event), the orbit (RK4 at 1 s + Hermite) ~5 %.
 //! * Initial attitude: `q_body_from_eci = q_body_from_orbit(angles) ⊗ q_orbit_from_eci(r0, v0)`;
 //!   initial rate `ω_b/eci = ω_b/o + C_bo ω_o/eci` with the orbit-frame rate of SPEC §1.
 //! * Tests: `tests/val_world.rs` (world end to end vs the orbit propagator,
@@ -122,27 +127,41 @@ impl World {
         let dyn_ = Gyrostat::new(&cfg.spacecraft)?;
         for (field, v) in [
             ("initial_attitude_rad", &cfg.initial_attitude_rad),
-            ("initial_rate_body_wrt_orbit_rad_s", &cfg.initial_rate_body_wrt_orbit_rad_s),
+            (
+                "initial_rate_body_wrt_orbit_rad_s",
+                &cfg.initial_rate_body_wrt_orbit_rad_s,
+            ),
         ] {
             for x in v.iter() {
                 if !x.is_finite() {
-                    return Err(WorldError::OutOfRange { field, value: *x, range: "finite" });
+                    return Err(WorldError::OutOfRange {
+                        field,
+                        value: *x,
+                        range: "finite",
+                    });
                 }
             }
         }
         let n = dyn_.n_wheels();
         let mut h = [0.0; MAX_WHEELS];
-        for k in 0..n {
-            let v = cfg.initial_wheel_h_nms[k];
+        for (k, &v) in cfg.initial_wheel_h_nms.iter().enumerate().take(n) {
             if !(v.is_finite() && v.abs() <= dyn_.h_max_nms()) {
-                return Err(WorldError::OutOfRange { field: "initial_wheel_h_nms", value: v, range: "[−h_max, h_max] (wheels.h_max_nms)" });
+                return Err(WorldError::OutOfRange {
+                    field: "initial_wheel_h_nms",
+                    value: v,
+                    range: "[−h_max, h_max] (wheels.h_max_nms)",
+                });
             }
             h[k] = v;
         }
         let r0 = prop.state().r_m;
         let v0 = prop.state().v_m_s;
         let a0 = prop.state().a_m_s2;
-        let q_oe = nadir_geometry::q_orbit_from_eci(&r0, &v0).ok_or(WorldError::OutOfRange { field: "elements", value: r0.norm(), range: "non-degenerate r, v" })?;
+        let q_oe = nadir_geometry::q_orbit_from_eci(&r0, &v0).ok_or(WorldError::OutOfRange {
+            field: "elements",
+            value: r0.norm(),
+            range: "non-degenerate r, v",
+        })?;
         let q_bo = nadir_geometry::q_body_from_orbit_from_angles(&cfg.initial_attitude_rad);
         let w_oe = frames::omega_orbit_wrt_eci_in_orbit(&r0, &v0, &a0);
         let att = AttitudeState {
@@ -167,7 +186,19 @@ impl World {
             sun_visible_fraction: 1.0,
             gmst_rad: 0.0,
         };
-        let mut w = World { epoch: cfg.epoch, jd_utc_whole: jd_w, jd_utc_frac0: jd_f, orbit: OrbitTrack::new(prop), dyn_, att, need_ctx, shadow: cfg.eclipse_model, sun, inv_r: 1.0 / r0.norm(), snap };
+        let mut w = World {
+            epoch: cfg.epoch,
+            jd_utc_whole: jd_w,
+            jd_utc_frac0: jd_f,
+            orbit: OrbitTrack::new(prop),
+            dyn_,
+            att,
+            need_ctx,
+            shadow: cfg.eclipse_model,
+            sun,
+            inv_r: 1.0 / r0.norm(),
+            snap,
+        };
         w.finish_snapshot();
         Ok(w)
     }
@@ -199,8 +230,10 @@ impl World {
             let inv1 = 1.0 / r1.norm();
             let dt = (t1 - t0) as f64 * 1e-9;
             if self.need_ctx {
-                let ctx = OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1);
-                self.dyn_.step(&mut self.att, dt, &cmd.torque_nm, Some(&ctx));
+                let ctx =
+                    OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1);
+                self.dyn_
+                    .step(&mut self.att, dt, &cmd.torque_nm, Some(&ctx));
             } else {
                 self.dyn_.step(&mut self.att, dt, &cmd.torque_nm, None);
             }
@@ -225,7 +258,10 @@ impl World {
         s.sun_dir_eci = u;
         s.sun_dist_m = d;
         s.sun_visible_fraction = eclipse::visible_fraction(self.shadow, &s.r_eci_m, &u, d);
-        s.gmst_rad = frames::gmst82_rad(self.jd_utc_whole, self.jd_utc_frac0 + t as f64 * (1.0 / 86_400e9));
+        s.gmst_rad = frames::gmst82_rad(
+            self.jd_utc_whole,
+            self.jd_utc_frac0 + t as f64 * (1.0 / 86_400e9),
+        );
     }
 
     /// Everything at the current time (a copy; cheap).
@@ -241,12 +277,18 @@ impl World {
 
     /// Geodetic latitude and longitude (WGS-84) of the sub-satellite point, rad.
     pub fn geodetic_lat_lon_rad(&self) -> (f64, f64) {
-        let g = frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(&self.snap.r_eci_m, self.snap.gmst_rad));
+        let g = frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(
+            &self.snap.r_eci_m,
+            self.snap.gmst_rad,
+        ));
         (g.lat_rad, g.lon_rad)
     }
 
     /// Geodetic coordinates (lat, lon, height) of the spacecraft.
     pub fn geodetic(&self) -> frames::Geodetic {
-        frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(&self.snap.r_eci_m, self.snap.gmst_rad))
+        frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(
+            &self.snap.r_eci_m,
+            self.snap.gmst_rad,
+        ))
     }
 }

@@ -1,0 +1,236 @@
+//! The `nadir` binary: bad input gives one error naming the key path, a
+//! non-zero exit status and no output directory; good input writes every
+//! output file. Oracle: the key we broke, and the file system afterwards.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_nadir"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("nadir-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Nothing but the scenario file is left in `dir` (no output, no partial directory).
+fn only_scenario_left(dir: &Path) {
+    let names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| n == "s.toml"),
+        "left behind: {names:?}"
+    );
+}
+
+fn bad_run(name: &str, toml: &str, sets: &[&str], key: &str) {
+    let d = tmp(name);
+    std::fs::write(d.join("s.toml"), toml).unwrap();
+    let mut c = bin();
+    c.current_dir(&d).args(["run", "s.toml", "--out", "out"]);
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{name}: should fail");
+    assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{name}: one error line, got: {err}"
+    );
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(
+        err.contains(key),
+        "{name}: error should name `{key}`: {err}"
+    );
+    only_scenario_left(&d);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn malformed_toml_fails_cleanly() {
+    bad_run("malformed", "seed = 1\n[orbit\n", &[], "line 2");
+}
+
+#[test]
+fn unknown_key_fails_cleanly() {
+    bad_run(
+        "unknown",
+        "[sps]\nrate_hertz = 1.0\n",
+        &[],
+        "sps.rate_hertz",
+    );
+}
+
+#[test]
+fn wrong_type_fails_cleanly() {
+    bad_run("type", "[wheels]\ncount = \"three\"\n", &[], "wheels.count");
+}
+
+#[test]
+fn out_of_range_fails_cleanly() {
+    bad_run(
+        "range",
+        "[earth_sensor]\nrate_hz = -4.0\n",
+        &[],
+        "earth_sensor.rate_hz",
+    );
+}
+
+#[test]
+fn bad_set_fails_cleanly() {
+    bad_run(
+        "set",
+        "",
+        &["gyro.quantization_deg=0"],
+        "gyro.quantization_deg",
+    );
+    bad_run("set2", "", &["control.nonsense=1"], "control.nonsense");
+}
+
+#[test]
+fn parquet_format_writes_timeseries_parquet() {
+    let d = tmp("parquet");
+    std::fs::write(
+        d.join("s.toml"),
+        "[duration]\norbits = 0.05\n[output]\nsteady_state_start_s = 100.0\n",
+    )
+    .unwrap();
+    let o = bin()
+        .current_dir(&d)
+        .args([
+            "run",
+            "s.toml",
+            "--out",
+            "out",
+            "--format",
+            "parquet",
+            "--no-compare",
+            "--no-figures",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let b = std::fs::read(d.join("out").join("timeseries.parquet")).unwrap();
+    assert_eq!(&b[..4], b"PAR1");
+    assert_eq!(&b[b.len() - 4..], b"PAR1");
+    assert!(!d.join("out").join("timeseries.csv").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_format_is_rejected_by_the_parser() {
+    let d = tmp("format");
+    std::fs::write(d.join("s.toml"), "").unwrap();
+    let o = bin()
+        .current_dir(&d)
+        .args(["run", "s.toml", "--out", "out", "--format", "hdf5"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    only_scenario_left(&d);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn scenario_show_prints_the_paper_scenario() {
+    let o = bin().args(["scenario", "show"]).output().unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(text, nadir_sim::scenario::PAPER_TOML);
+    // And it parses back.
+    assert!(nadir_sim::scenario::build(Some((&text, "shown")), &[]).is_ok());
+    let o = bin()
+        .args(["scenario", "show", "--set", "seed=5"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8(o.stdout).unwrap().contains("seed = 5"));
+}
+
+#[test]
+fn short_run_writes_every_output() {
+    let d = tmp("short");
+    std::fs::write(
+        d.join("s.toml"),
+        "[duration]\norbits = 0.2\n[output]\nsteady_state_start_s = 600.0\n",
+    )
+    .unwrap();
+    let o = bin()
+        .current_dir(&d)
+        .args([
+            "run",
+            "s.toml",
+            "--out",
+            "out",
+            "--set",
+            "control.filter_in_loop_after_s=300",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = d.join("out");
+    for f in [
+        "summary.json",
+        "timeseries.csv",
+        "events.csv",
+        "report.html",
+    ] {
+        assert!(out.join(f).metadata().unwrap().len() > 0, "{f}");
+    }
+    for n in 5..=11 {
+        let stem = std::fs::read_dir(out.join("figures"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .find(|s| s.starts_with(&format!("fig{n:02}_")) && s.ends_with(".png"))
+            .unwrap_or_else(|| panic!("figure {n} missing"));
+        let png = std::fs::read(out.join("figures").join(&stem)).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}");
+        assert!(out
+            .join("figures")
+            .join(stem.replace(".png", ".svg"))
+            .is_file());
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("data:image/png;base64,") && !html.contains("src=\"http"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(json["claims"].as_array().unwrap().len() >= 14);
+    assert!(json["wall_time_s"].as_f64().unwrap() > 0.0);
+    // Re-running into the same directory replaces it; no partial directory is left.
+    let o = bin()
+        .current_dir(&d)
+        .args([
+            "run",
+            "s.toml",
+            "--out",
+            "out",
+            "--no-compare",
+            "--no-figures",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(left.iter().all(|n| n == "s.toml" || n == "out"), "{left:?}");
+    // A directory that is not a nadir output is never replaced.
+    std::fs::create_dir_all(d.join("mine")).unwrap();
+    std::fs::write(d.join("mine").join("keep.txt"), "x").unwrap();
+    let o = bin()
+        .current_dir(&d)
+        .args(["run", "s.toml", "--out", "mine", "--no-compare"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(d.join("mine").join("keep.txt").is_file());
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -1,0 +1,123 @@
+//! End to end on a shortened paper scenario: 3 orbits, filter in the loop
+//! from 1 orbit, steady state from 1.5 orbits. The bounds are the paper's
+//! claims (oracle: the paper's §4 numbers), plus filter-consistency sanity
+//! bounds on the ES NIS. Determinism: same seed ⇒ identical metrics and
+//! time-series bytes; another seed ⇒ different bytes.
+
+use nadir_sim::runner;
+use nadir_sim::scenario::{self, Scenario};
+use nadir_sim::summary::summarize;
+
+fn short(extra: &[&str]) -> Scenario {
+    let mut sets: Vec<String> = [
+        "duration.orbits=3",
+        "control.filter_in_loop_after_s=6081",
+        "output.steady_state_start_s=9000",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    scenario::build(None, &sets).expect("valid")
+}
+
+#[test]
+fn e2e_three_orbits_meets_the_paper_claims() {
+    let scn = short(&[]);
+    let a = runner::run(&scn, true, &mut |_| {}).unwrap();
+    let s = summarize(&scn, &a, None);
+    let m = &s.metrics;
+    eprintln!("{}", serde_json::to_string_pretty(&s.metrics).unwrap());
+    eprintln!("{}", serde_json::to_string_pretty(&s.consistency).unwrap());
+    for (i, st) in m.estimation_error_deg.axes().iter().enumerate() {
+        assert!(
+            st.p9973_abs < 0.02,
+            "estimation error axis {i}: {} deg",
+            st.p9973_abs
+        );
+        assert!(st.n > 250_000, "steady-state samples {}", st.n);
+    }
+    for (i, st) in m.residual_drift_deg_h.axes().iter().enumerate() {
+        assert!(
+            st.p9973_abs < 0.05,
+            "residual drift axis {i}: {} deg/h",
+            st.p9973_abs
+        );
+    }
+    for (i, st) in m.pointing_error_deg.axes().iter().enumerate() {
+        assert!(
+            st.p9973_abs <= 0.02,
+            "pointing axis {i}: {} deg",
+            st.p9973_abs
+        );
+    }
+    for (i, st) in m.drift_rate_deg_s.axes().iter().enumerate() {
+        assert!(
+            st.p9973_abs < 5e-5,
+            "drift rate axis {i}: {} deg/s",
+            st.p9973_abs
+        );
+    }
+    // ES NIS: a consistent filter has mean 2 and ~95 % inside the bounds.
+    let nis = &s.consistency.es_nis;
+    assert!(
+        nis.n > 10_000 && (1.5..2.5).contains(&nis.mean),
+        "ES NIS {nis:?}"
+    );
+    assert!(nis.fraction_inside > 0.85, "ES NIS {nis:?}");
+    // ω0E follows the SPS-derived pitch-rate variation.
+    let w = &s.omega0e;
+    assert!(w.rms_sps_variation_rad_s > 2e-6, "{w:?}");
+    assert!(
+        w.rms_est_minus_sps_rad_s < 0.2 * w.rms_sps_variation_rad_s,
+        "{w:?}"
+    );
+    // The run went through the mode change and logged rows at 10 s.
+    assert_eq!(
+        a.timeseries.rows.len(),
+        (scn.duration_ns / 10_000_000_000 + 1) as usize
+    );
+    assert!(a
+        .events
+        .iter()
+        .any(|e| e.kind == nadir_sim::output::EventKind::ModeChange));
+}
+
+fn csv_bytes(r: &runner::RunResult) -> Vec<u8> {
+    let mut v = Vec::new();
+    r.timeseries.write_csv(&mut v).unwrap();
+    v
+}
+
+#[test]
+fn determinism_same_seed_same_bytes_other_seed_differs() {
+    let sets = [
+        "duration.orbits=0.5",
+        "output.steady_state_start_s=1500",
+        "control.filter_in_loop_after_s=1000",
+    ];
+    let scn = scenario::build(
+        None,
+        &sets.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let a = runner::run(&scn, true, &mut |_| {}).unwrap();
+    let b = runner::run(&scn, true, &mut |_| {}).unwrap();
+    let sa = summarize(&scn, &a, None);
+    let sb = summarize(&scn, &b, None);
+    assert_eq!(
+        serde_json::to_string(&sa.metrics).unwrap(),
+        serde_json::to_string(&sb.metrics).unwrap()
+    );
+    assert_eq!(
+        serde_json::to_string(&sa.consistency).unwrap(),
+        serde_json::to_string(&sb.consistency).unwrap()
+    );
+    assert_eq!(csv_bytes(&a), csv_bytes(&b));
+    assert_eq!(a.events, b.events);
+    let mut sets2: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    sets2.push("seed=12345".into());
+    let scn2 = scenario::build(None, &sets2).unwrap();
+    let c = runner::run(&scn2, true, &mut |_| {}).unwrap();
+    assert_ne!(csv_bytes(&a), csv_bytes(&c));
+}

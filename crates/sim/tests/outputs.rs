@@ -1,0 +1,192 @@
+//! Output formats: the time-series header has every column the issue
+//! requires, spelled exactly; docs/outputs.md documents every column; time
+//! and float formatting.
+
+use nadir_sim::output::{write_f64, write_time_ns, TimeSeries, COLUMNS, N_COLS};
+
+const REQUIRED: &[&str] = &[
+    "t_s",
+    "mode",
+    "r_eci_x_m",
+    "r_eci_y_m",
+    "r_eci_z_m",
+    "v_eci_x_m_s",
+    "v_eci_y_m_s",
+    "v_eci_z_m_s",
+    "sun_eci_x",
+    "sun_eci_y",
+    "sun_eci_z",
+    "eclipse",
+    "lat_deg",
+    "lon_deg",
+    "roll_true_deg",
+    "pitch_true_deg",
+    "yaw_true_deg",
+    "roll_est_deg",
+    "pitch_est_deg",
+    "yaw_est_deg",
+    "roll_err_deg",
+    "pitch_err_deg",
+    "yaw_err_deg",
+    "rate_x_deg_s",
+    "rate_y_deg_s",
+    "rate_z_deg_s",
+    "drift_true_x_deg_h",
+    "drift_true_y_deg_h",
+    "drift_true_z_deg_h",
+    "drift_est_x_deg_h",
+    "drift_est_y_deg_h",
+    "drift_est_z_deg_h",
+    "es_roll_meas_deg",
+    "es_pitch_meas_deg",
+    "es_roll_sys_true_deg",
+    "es_roll_sys_est_deg",
+    "es_pitch_sys_true_deg",
+    "es_pitch_sys_est_deg",
+    "orbit_rate_var_true_rad_s",
+    "orbit_rate_var_est_rad_s",
+    "sps_orbit_rate_x_rad_s",
+    "sps_orbit_rate_y_rad_s",
+    "sps_orbit_rate_z_rad_s",
+    "wheel_h_x_nms",
+    "wheel_h_y_nms",
+    "wheel_h_z_nms",
+];
+
+#[test]
+fn header_has_every_required_column_and_sigmas() {
+    let ts = TimeSeries {
+        rows: vec![[0.0; N_COLS]],
+        n_wheels: 3,
+    };
+    let mut v = Vec::new();
+    ts.write_csv(&mut v).unwrap();
+    let text = String::from_utf8(v).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for r in REQUIRED {
+        assert!(header.contains(r), "missing column {r}");
+    }
+    assert!(
+        !header.contains(&"wheel_h_s_nms"),
+        "4th wheel column only with 4 wheels"
+    );
+    assert_eq!(
+        header.iter().filter(|h| h.starts_with("sigma_")).count(),
+        12
+    );
+    assert_eq!(
+        text.lines().nth(1).unwrap().split(',').count(),
+        header.len()
+    );
+}
+
+#[test]
+fn docs_outputs_md_documents_every_column() {
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/outputs.md"
+    ))
+    .unwrap();
+    for c in COLUMNS {
+        assert!(
+            doc.contains(&format!("`{}`", c.name)),
+            "docs/outputs.md lacks `{}`",
+            c.name
+        );
+    }
+}
+
+#[test]
+fn number_formats() {
+    let f = |v: f64| {
+        let mut b = Vec::new();
+        write_f64(&mut b, v).unwrap();
+        String::from_utf8(b).unwrap()
+    };
+    assert_eq!(f(0.25), "0.25");
+    assert_eq!(f(-1.5e-18), "-1.5e-18");
+    assert_eq!(f(0.0), "0");
+    assert_eq!(f(f64::NAN), "NaN");
+    assert_eq!(f(7.2e6), "7200000");
+    assert_eq!(f(1.0e-18).parse::<f64>().unwrap(), 1.0e-18);
+    let t = |ns: i64| {
+        let mut b = Vec::new();
+        write_time_ns(&mut b, ns).unwrap();
+        String::from_utf8(b).unwrap()
+    };
+    assert_eq!(t(1_410_007_040_000), "1410.00704");
+    assert_eq!(t(10_000_000_000), "10");
+    assert_eq!(t(32_768_000), "0.032768");
+}
+
+fn small_series() -> TimeSeries {
+    let mut rows = Vec::new();
+    for k in 0..20 {
+        let mut r = [0.0; N_COLS];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = (k * N_COLS + i) as f64 * 0.37 - 3.0;
+        }
+        r[nadir_sim::output::Col::T as usize] = k as f64 * 10.0;
+        r[nadir_sim::output::Col::MODE as usize] = (k % 2) as f64;
+        r[nadir_sim::output::Col::ECLIPSE as usize] = 1.0;
+        r[nadir_sim::output::Col::NEES as usize] = f64::NAN;
+        rows.push(r);
+    }
+    TimeSeries { rows, n_wheels: 3 }
+}
+
+#[test]
+fn parquet_structure() {
+    let ts = small_series();
+    let mut b = Vec::new();
+    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
+    assert_eq!(&b[..4], b"PAR1");
+    assert_eq!(&b[b.len() - 4..], b"PAR1");
+    let footer = u32::from_le_bytes(b[b.len() - 8..b.len() - 4].try_into().unwrap()) as usize;
+    assert!(footer > 0 && footer < b.len() - 12);
+    // Data: 2 INT32 columns, the rest DOUBLE, 20 rows each, plus page headers and the footer.
+    let n_cols = (0..N_COLS).filter(|&i| ts.written(i)).count();
+    let data = 20 * (2 * 4 + (n_cols - 2) * 8);
+    assert!(b.len() > data + footer + 12, "{} bytes", b.len());
+    // The first column's values (t_s) follow its page header, little-endian f64.
+    let needle = 10.0f64.to_le_bytes();
+    assert!(b.windows(8).any(|w| w == needle));
+}
+
+/// Independent oracle: pyarrow reads the file back (run with `--ignored`;
+/// needs `python3 -c "import pyarrow"`).
+#[test]
+#[ignore = "needs python3 with pyarrow"]
+fn val_pyarrow_reads_parquet() {
+    let ts = small_series();
+    let dir = std::env::temp_dir().join(format!("nadir-pq-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (pq, csv) = (dir.join("t.parquet"), dir.join("t.csv"));
+    let mut b = Vec::new();
+    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
+    std::fs::write(&pq, b).unwrap();
+    let mut c = Vec::new();
+    ts.write_csv(&mut c).unwrap();
+    std::fs::write(&csv, c).unwrap();
+    let script = r#"
+import sys, csv, math, pyarrow.parquet as pq
+t = pq.read_table(sys.argv[1]); rows = list(csv.reader(open(sys.argv[2]))); hdr = rows[0]
+assert hdr == t.column_names, (hdr, t.column_names)
+assert t.num_rows == len(rows) - 1
+for j, name in enumerate(hdr):
+    col = t.column(name).to_pylist()
+    for i, r in enumerate(rows[1:]):
+        a, b = float(r[j]), float(col[i])
+        assert (math.isnan(a) and math.isnan(b)) or a == b, (name, i, a, b)
+print("ok")
+"#;
+    let o = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&pq)
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}
