@@ -234,6 +234,18 @@ pub fn run(
     record: bool,
     progress: &mut dyn FnMut(i64),
 ) -> Result<RunResult, RunError> {
+    run_observed(scn, record, progress, &mut |_, _| {})
+}
+
+/// [`run`], calling `bus_observer` with every flight-software cycle's inputs (exactly the bus
+/// messages the flight software was given) and outputs. Used by the replay test
+/// (`crates/sim/tests/replay.rs`) to prove the flight software needs nothing but the bus.
+pub fn run_observed(
+    scn: &Scenario,
+    record: bool,
+    progress: &mut dyn FnMut(i64),
+    bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
+) -> Result<RunResult, RunError> {
     let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
     let mut world = World::new(&scn.world).map_err(|e| cfg_err(&e))?;
     let streams = RngStreams::new(scn.seed);
@@ -336,6 +348,7 @@ pub fn run(
                     }),
                 };
                 fsw_out = fsw.step(&inputs);
+                bus_observer(&inputs, &fsw_out);
                 cmd = fsw_out.wheel_command;
                 let tel = &fsw_out.telemetry;
                 have_tel = true;

@@ -1,0 +1,72 @@
+//! Replay: record every bus message the flight software received in a closed-loop run, feed
+//! them into a fresh `FlightSoftware` built from the same parameters, and require bit-identical
+//! outputs (wheel commands and telemetry) cycle by cycle. This proves the flight software
+//! depends on nothing but the bus and its own parameters, and that `step` is deterministic.
+//! The parametric and the conical earth sensor are both covered.
+
+use nadir_fsw::{FlightSoftware, FswOutputs};
+use nadir_interfaces::FswInputs;
+use nadir_sim::runner;
+use nadir_sim::scenario;
+
+/// Bit pattern of every field of the outputs (`Debug` prints f64 in round-trip form; NaN
+/// payloads aside, equal strings mean equal bits). Hashed to keep memory small.
+fn digest(o: &FswOutputs) -> u64 {
+    let s = format!("{:?}", o);
+    // FNV-1a 64.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in s.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn replay_case(sets: &[&str]) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let scn = scenario::build(None, &sets).expect("valid scenario");
+    let mut bus: Vec<FswInputs> = Vec::new();
+    let mut digests: Vec<u64> = Vec::new();
+    runner::run_observed(&scn, false, &mut |_| {}, &mut |inp, out| {
+        bus.push(*inp);
+        digests.push(digest(out));
+    })
+    .expect("run");
+    assert!(bus.len() > 10_000, "cycles recorded: {}", bus.len());
+    assert!(
+        bus.iter().any(|b| b.sun_sensor.is_some()),
+        "the run must include DSS samples"
+    );
+    assert!(bus.iter().any(|b| b.sps.is_some()) && bus.iter().any(|b| b.earth_sensor.is_some()));
+    let mut fresh = FlightSoftware::new(scn.fsw).expect("same parameters");
+    for (k, (inp, d)) in bus.iter().zip(&digests).enumerate() {
+        let out = fresh.step(inp);
+        assert_eq!(
+            digest(&out),
+            *d,
+            "replayed cycle {k} (t = {} ns) differs",
+            inp.t_ns
+        );
+    }
+}
+
+#[test]
+fn replay_bus_messages_give_bit_identical_telemetry() {
+    // 2000 s: covers SPS fixes, ES samples, the first south-pole DSS window (~1410–1640 s),
+    // and the handover (moved to 1800 s).
+    replay_case(&[
+        "duration.orbits=0.33",
+        "control.filter_in_loop_after_s=1800",
+        "output.steady_state_start_s=0",
+    ]);
+}
+
+#[test]
+fn replay_conical_earth_sensor() {
+    replay_case(&[
+        "duration.orbits=0.33",
+        "control.filter_in_loop_after_s=1800",
+        "output.steady_state_start_s=0",
+        "earth_sensor.model=conical",
+    ]);
+}
