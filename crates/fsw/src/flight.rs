@@ -62,7 +62,10 @@ pub struct FlightSoftware {
     initialised: bool,
     have_fix: bool,
     last_es: Option<(f64, f64)>,
-    pending_omega0e: Option<f64>,
+    /// SPS-derived ω0E awaiting fusion, with its time tag: fused at the next covariance
+    /// propagation (the next ES sample, ≤ 250 ms later), extrapolated to that time with the
+    /// filter's ω̇0E, so SPS fixes add no covariance propagations of their own.
+    pending_omega0e: Option<(f64, i64)>,
     mode: Mode,
     tel: Telemetry,
     /// Without orbit-rate compensation: (t_ns, argument of latitude) at the first fix.
@@ -173,7 +176,7 @@ impl FlightSoftware {
         if comp && orb.source == OrbitSource::Sps {
             if let Some(fix) = inputs.sps.as_ref() {
                 if fix.valid && !orb.last_fix_rejected {
-                    self.pending_omega0e = Some(orb.sps_omega0e_rad_s);
+                    self.pending_omega0e = Some((orb.sps_omega0e_rad_s, t_ns));
                 }
             }
         }
@@ -208,8 +211,10 @@ impl FlightSoftware {
             };
             if self.initialised {
                 self.q_body_from_eci = quat_from_rotvec(&-dtheta) * self.q_body_from_eci;
-                self.q_body_from_eci_direct =
-                    quat_from_rotvec(&-dtheta_direct) * self.q_body_from_eci_direct;
+                if self.mode == Mode::DirectSensor {
+                    self.q_body_from_eci_direct =
+                        quat_from_rotvec(&-dtheta_direct) * self.q_body_from_eci_direct;
+                }
                 self.filter.propagate_cycle();
             }
         }
@@ -277,8 +282,9 @@ impl FlightSoftware {
         let dss_new = inputs
             .sun_sensor
             .filter(|s| s.valid && s.alpha_rad.is_finite() && s.beta_rad.is_finite());
-        let have_meas = es_new.is_some() || dss_new.is_some() || self.pending_omega0e.is_some();
-        if have_meas || self.filter.covariance_due() {
+        let have_meas = es_new.is_some() || dss_new.is_some();
+        let cov_changed = have_meas || self.filter.covariance_due();
+        if cov_changed {
             tel.covariance_reset |= self.filter.propagate_covariance(denied);
         }
         if let Some((r, p)) = es_new {
@@ -293,10 +299,13 @@ impl FlightSoftware {
                 tel.es_gated = true;
                 tel.n_es_gated += 1;
             }
-            // Direct mode: roll and pitch from the ES, yaw kept.
-            let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
-            self.q_body_from_eci_direct =
-                q_body_from_orbit_from_angles(&Vec3::new(r, p, att_d.z)) * q_oi;
+            // Direct mode: roll and pitch from the ES, yaw kept (not needed once the filter
+            // is in the loop: the handover offset is frozen at the switch).
+            if self.mode == Mode::DirectSensor {
+                let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+                self.q_body_from_eci_direct =
+                    q_body_from_orbit_from_angles(&Vec3::new(r, p, att_d.z)) * q_oi;
+            }
         }
         if let Some(s) = dss_new {
             if let Some(sun_o) = self.sun_in_orbit(t_ns, &orb) {
@@ -350,8 +359,12 @@ impl FlightSoftware {
                 }
             }
         }
-        if let Some(w) = self.pending_omega0e.take() {
-            self.filter.update_omega0e(w);
+        if cov_changed {
+            if let Some((w, t_fix)) = self.pending_omega0e.take() {
+                let age_s = (t_ns - t_fix) as f64 * 1e-9;
+                self.filter
+                    .update_omega0e(w + self.filter.x()[idx::OMEGA0E.start + 1] * age_s);
+            }
         }
         let corr = self.filter.take_attitude_correction();
         if corr.iter().any(|v| *v != 0.0) {
@@ -412,8 +425,11 @@ impl FlightSoftware {
         tel.omega0e_est_rad_s = x[idx::OMEGA0E.start];
         tel.omega0e_dot_est_rad_s2 = x[idx::OMEGA0E.start + 1];
         tel.es_sys_est_rad = [x[idx::ES_ROLL.start], x[idx::ES_PITCH.start]];
-        tel.sigma = self.filter.sigma();
-        tel.cov_att_drift = self.filter.cov_att_drift();
+        if cov_changed {
+            // Only when the covariance changed (4 Hz); telemetry keeps the last values otherwise.
+            tel.sigma = self.filter.sigma();
+            tel.cov_att_drift = self.filter.cov_att_drift();
+        }
         tel.n_covariance_reopened = self.filter.n_reopened();
         tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
         self.tel = tel;

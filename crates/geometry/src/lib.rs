@@ -71,11 +71,24 @@ pub mod consts {
     pub const NS_PER_S: i64 = 1_000_000_000;
 }
 
+/// Below this rotation angle (rad) [`quat_from_rotvec`] and [`rotvec`] use their Taylor
+/// series, whose first neglected terms (θ⁶/46080 and x⁶/7) are below 2e-19 relative: exact in
+/// double precision, and free of trigonometric calls on the per-cycle path.
+pub const SMALL_ANGLE_RAD: f64 = 1e-3;
+
 /// Quaternion from a rotation vector (axis × angle, rad): the rotation by
 /// `|v|` about `v̂` (`UnitQuaternion::from_scaled_axis`).
 #[inline]
 pub fn quat_from_rotvec(v: &Vec3) -> Quat {
-    Quat::from_scaled_axis(*v)
+    let t2 = v.norm_squared();
+    if t2 < SMALL_ANGLE_RAD * SMALL_ANGLE_RAD {
+        // cos(θ/2) = 1 − θ²/8 + θ⁴/384, sin(θ/2)/θ = 1/2 − θ²/48 + θ⁴/3840.
+        let w = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
+        let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
+        Quat::new_unchecked(Quaternion::new(w, s * v.x, s * v.y, s * v.z))
+    } else {
+        Quat::from_scaled_axis(*v)
+    }
 }
 
 /// Rotation vector of `q` (axis × angle, rad), with the angle in [0, π]
@@ -83,7 +96,16 @@ pub fn quat_from_rotvec(v: &Vec3) -> Quat {
 #[inline]
 pub fn rotvec(q: &Quat) -> Vec3 {
     let q = canonical(q);
-    q.scaled_axis()
+    let v = Vec3::new(q.i, q.j, q.k);
+    let n2 = v.norm_squared();
+    // |v| = sin(θ/2) < SMALL_ANGLE/2 ⇒ x = |v|/w small: θ v̂ = 2 atan(x)/x · v/w,
+    // atan(x)/x = 1 − x²/3 + x⁴/5.
+    if n2 < 0.25 * SMALL_ANGLE_RAD * SMALL_ANGLE_RAD && q.w > 0.0 {
+        let x2 = n2 / (q.w * q.w);
+        v * (2.0 / q.w * (1.0 - x2 / 3.0 + x2 * x2 / 5.0))
+    } else {
+        q.scaled_axis()
+    }
 }
 
 /// `q` with `w ≥ 0` (the same rotation).
@@ -182,6 +204,27 @@ mod tests {
         assert!((q * Vec3::y() - Vec3::x()).norm() < 1e-15);
         assert!((q * Vec3::z() + Vec3::y()).norm() < 1e-15);
         assert!(q_orbit_from_eci(&r, &r).is_none());
+    }
+
+    #[test]
+    fn small_angle_series_match_exact_forms() {
+        // Second formulation: nalgebra's trigonometric from_scaled_axis / scaled_axis.
+        for &th in &[0.0, 1e-12, 3e-5, 2e-4, 9.9e-4, 1.01e-3, 0.3] {
+            let v = Vec3::new(0.6, -0.48, 0.64) * th;
+            let q = quat_from_rotvec(&v);
+            let qe = Quat::from_scaled_axis(v);
+            assert!(
+                (q.into_inner() - qe.into_inner()).norm() < 4e-16,
+                "quat θ = {th}"
+            );
+            assert!((q.norm() - 1.0).abs() < 1e-15);
+            let r = rotvec(&qe);
+            let re = qe.scaled_axis();
+            assert!(
+                (r - re).norm() <= 1e-15 * th,
+                "rotvec θ = {th}: {r:?} vs {re:?}"
+            );
+        }
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! fusion steps. Control (validity, gating) sits with each update here;
 //! the math is in [`super::linear`] and [`super::model`].
 
-use super::linear::{nis2, update_scalar};
+use super::linear::{nis2, update_scalar, update_scalar_sparse};
 use super::model::{oscillator_step, propagate_sparse, transition, NoiseCache, ProcessNoise};
 use super::{idx, Mat12, Vec12};
 use crate::FswConfigError;
@@ -154,7 +154,9 @@ pub struct AttitudeFilter {
     x: Vec12,
     p: Mat12,
     /// Time since the covariance was last propagated, s.
-    pending_dt_s: f64,
+    /// Gyro cycles since the covariance was last propagated (an integer, so Δt is exactly
+    /// `n · cycle` and the process-noise cache hits).
+    pending_cycles: u32,
     /// Exact oscillator steps over one gyro cycle, precomputed.
     osc_w0: [[f64; 2]; 2],
     osc_2w0: [[f64; 2]; 2],
@@ -176,7 +178,7 @@ impl AttitudeFilter {
             params,
             x: Vec12::zeros(),
             p,
-            pending_dt_s: 0.0,
+            pending_cycles: 0,
             osc_w0: oscillator_step(params.omega0_rad_s, cycle_s),
             osc_2w0: oscillator_step(2.0 * params.omega0_rad_s, cycle_s),
             cycle_s,
@@ -230,25 +232,28 @@ impl AttitudeFilter {
         step(&mut self.x, idx::OMEGA0E.start, &self.osc_w0);
         step(&mut self.x, idx::ES_ROLL.start, &self.osc_2w0);
         step(&mut self.x, idx::ES_PITCH.start, &self.osc_2w0);
-        self.pending_dt_s += self.cycle_s;
+        self.pending_cycles = self.pending_cycles.saturating_add(1);
     }
 
     /// True when the covariance has not been propagated for too long.
     pub fn covariance_due(&self) -> bool {
-        self.pending_dt_s >= self.params.max_propagation_s
+        f64::from(self.pending_cycles) * self.cycle_s >= self.params.max_propagation_s
     }
 
     /// Propagate the covariance over the time booked since the last call.
     /// Returns true if the covariance had to be repaired.
     pub fn propagate_covariance(&mut self, sps_denied: bool) -> bool {
-        let dt = self.pending_dt_s;
+        let n_cycles = self.pending_cycles;
+        let dt = f64::from(n_cycles) * self.cycle_s;
         if dt <= 0.0 {
             return false;
         }
-        self.pending_dt_s = 0.0;
+        self.pending_cycles = 0;
         let w = self.params.omega0_rad_s;
         let phi = transition(w, dt, sps_denied);
-        let q = *self.q_cache.get(w, dt, sps_denied, &self.params.noise);
+        let q = *self
+            .q_cache
+            .get(w, n_cycles, self.cycle_s, sps_denied, &self.params.noise);
         self.p = propagate_sparse(&phi, &self.p) + q;
         self.repair()
     }
@@ -261,7 +266,7 @@ impl AttitudeFilter {
         if bad {
             *self = {
                 let mut f = AttitudeFilter::new(self.params, self.cycle_s);
-                f.pending_dt_s = 0.0;
+                f.pending_cycles = 0;
                 f
             };
         }
@@ -322,21 +327,66 @@ impl AttitudeFilter {
         pitch_rad: f64,
         att_nominal_rad: [f64; 3],
     ) -> Update2 {
-        let mut h0 = Vec12::zeros();
-        h0[idx::ATT.start] = 1.0;
-        h0[idx::ES_ROLL.start] = 1.0;
-        let mut h1 = Vec12::zeros();
-        h1[idx::ATT.start + 1] = 1.0;
-        h1[idx::ES_PITCH.start] = 1.0;
+        // h_roll = e_φ + e_φE, h_pitch = e_θ + e_θE: two non-zeros each, so S, the gate and the
+        // Joseph updates use the sparse forms.
+        let (a0, b0) = (idx::ATT.start, idx::ES_ROLL.start);
+        let (a1, b1) = (idx::ATT.start + 1, idx::ES_PITCH.start);
         let r = self.params.es_noise_rad * self.params.es_noise_rad;
-        let gate = self.params.gate_es_nis;
-        let u = self.update2(
-            [roll_rad, pitch_rad],
-            [att_nominal_rad[0], att_nominal_rad[1]],
-            [h0, h1],
-            [r, r],
-            gate,
-        );
+        let nu = [
+            roll_rad - att_nominal_rad[0] - self.x[a0] - self.x[b0],
+            pitch_rad - att_nominal_rad[1] - self.x[a1] - self.x[b1],
+        ];
+        let p = &self.p;
+        let s = [
+            [
+                p[(a0, a0)] + 2.0 * p[(a0, b0)] + p[(b0, b0)] + r,
+                p[(a0, a1)] + p[(a0, b1)] + p[(b0, a1)] + p[(b0, b1)],
+            ],
+            [
+                p[(a1, a0)] + p[(b1, a0)] + p[(a1, b0)] + p[(b1, b0)],
+                p[(a1, a1)] + 2.0 * p[(a1, b1)] + p[(b1, b1)] + r,
+            ],
+        ];
+        let u = match nis2(nu, s) {
+            Some(nis) if nis <= self.params.gate_es_nis && nu.iter().all(|v| v.is_finite()) => {
+                let ok0 = update_scalar_sparse(
+                    &mut self.x,
+                    &mut self.p,
+                    [a0, b0],
+                    [1.0, 1.0],
+                    roll_rad,
+                    att_nominal_rad[0],
+                    r,
+                )
+                .is_some();
+                let ok1 = update_scalar_sparse(
+                    &mut self.x,
+                    &mut self.p,
+                    [a1, b1],
+                    [1.0, 1.0],
+                    pitch_rad,
+                    att_nominal_rad[1],
+                    r,
+                )
+                .is_some();
+                self.repair();
+                Update2 {
+                    innovation: nu,
+                    nis,
+                    accepted: ok0 && ok1,
+                }
+            }
+            Some(nis) => Update2 {
+                innovation: nu,
+                nis,
+                accepted: false,
+            },
+            None => Update2 {
+                innovation: nu,
+                nis: f64::NAN,
+                accepted: false,
+            },
+        };
         if u.accepted {
             self.es_rejects = 0;
         } else {
@@ -354,15 +404,22 @@ impl AttitudeFilter {
     /// minus measured Sun azimuth in the body roll–pitch plane) and noise `sigma_rad`
     /// (σ_DSS / cos ε). Returns (innovation, NIS, accepted).
     pub fn update_yaw(&mut self, dpsi_rad: f64, sigma_rad: f64) -> (f64, f64, bool) {
-        let mut h = Vec12::zeros();
-        h[idx::ATT.start + 2] = 1.0;
         let r = sigma_rad * sigma_rad;
         let nu = dpsi_rad - self.x[idx::ATT.start + 2];
         let s = self.p[(2, 2)] + r;
         let nis = nu * nu / s;
         let ok = nis.is_finite()
             && nis <= self.params.gate_dss_nis
-            && update_scalar(&mut self.x, &mut self.p, &h, dpsi_rad, 0.0, r).is_some();
+            && update_scalar_sparse(
+                &mut self.x,
+                &mut self.p,
+                [idx::ATT.start + 2],
+                [1.0],
+                dpsi_rad,
+                0.0,
+                r,
+            )
+            .is_some();
         self.count_dss(ok);
         (nu, nis, ok)
     }
@@ -423,10 +480,17 @@ impl AttitudeFilter {
         if !omega0e_sps_rad_s.is_finite() {
             return false;
         }
-        let mut h = Vec12::zeros();
-        h[idx::OMEGA0E.start] = 1.0;
         let r = self.params.sps_omega0e_noise_rad_s * self.params.sps_omega0e_noise_rad_s;
-        let ok = update_scalar(&mut self.x, &mut self.p, &h, omega0e_sps_rad_s, 0.0, r).is_some();
+        let ok = update_scalar_sparse(
+            &mut self.x,
+            &mut self.p,
+            [idx::OMEGA0E.start],
+            [1.0],
+            omega0e_sps_rad_s,
+            0.0,
+            r,
+        )
+        .is_some();
         self.repair();
         ok
     }

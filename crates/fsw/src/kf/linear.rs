@@ -67,3 +67,84 @@ pub fn nis2(nu: [f64; 2], s: [[f64; 2]; 2]) -> Option<f64> {
         / det;
     Some(a)
 }
+
+/// [`update_scalar`] for a measurement row `h` with at most `M` non-zeros (`h_idx`, `h_val`),
+/// writing only the upper triangle of the Joseph form and mirroring it. Equal to the dense
+/// form up to round-off (test: `sparse_update_matches_dense`).
+pub fn update_scalar_sparse<const N: usize, const M: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    h_idx: [usize; M],
+    h_val: [f64; M],
+    z: f64,
+    z_nom: f64,
+    r: f64,
+) -> Option<ScalarUpdate> {
+    let mut ph = [0.0f64; N];
+    let mut hx = 0.0;
+    {
+        let ps = p.as_slice();
+        for m in 0..M {
+            let (j, v) = (h_idx[m], h_val[m]);
+            hx += v * x[j];
+            // P symmetric: column j (contiguous, column-major) equals row j.
+            for (e, c) in ph.iter_mut().zip(&ps[N * j..N * j + N]) {
+                *e += v * c;
+            }
+        }
+    }
+    let mut s = r;
+    for m in 0..M {
+        s += h_val[m] * ph[h_idx[m]];
+    }
+    if !(s > 0.0 && s.is_finite()) {
+        return None;
+    }
+    let innovation = z - z_nom - hx;
+    let mut k = [0.0f64; N];
+    for i in 0..N {
+        k[i] = ph[i] / s;
+        x[i] += k[i] * innovation;
+    }
+    let pm = p.as_mut_slice();
+    for j in 0..N {
+        let (kj, phj) = (k[j], ph[j]);
+        for i in 0..=j {
+            let v = pm[i + N * j] - k[i] * phj - ph[i] * kj + s * k[i] * kj;
+            pm[i + N * j] = v;
+            pm[j + N * i] = v;
+        }
+    }
+    Some(ScalarUpdate { innovation, s })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sparse_update_matches_dense() {
+        const N: usize = 12;
+        let mut p = SMatrix::<f64, N, N>::zeros();
+        for i in 0..N {
+            for j in 0..N {
+                p[(i, j)] = 1e-3 * (((i * 5 + j * 7) % 13) as f64 - 6.0)
+                    / (1.0 + (i as f64 - j as f64).abs());
+            }
+            p[(i, i)] += 1.0 + i as f64 * 0.1;
+        }
+        let p0 = (p + p.transpose()) * 0.5;
+        let x0 = SVector::<f64, N>::from_fn(|i, _| 0.01 * i as f64);
+        let mut h = SVector::<f64, N>::zeros();
+        h[1] = 1.0;
+        h[10] = 0.7;
+        let (mut xd, mut pd) = (x0, p0);
+        let (mut xs, mut ps) = (x0, p0);
+        let ud = update_scalar(&mut xd, &mut pd, &h, 0.3, 0.05, 0.2).unwrap();
+        let us =
+            update_scalar_sparse(&mut xs, &mut ps, [1, 10], [1.0, 0.7], 0.3, 0.05, 0.2).unwrap();
+        assert!((ud.innovation - us.innovation).abs() < 1e-15 && (ud.s - us.s).abs() < 1e-15);
+        assert!((xd - xs).abs().max() < 1e-15, "x");
+        assert!((pd - ps).abs().max() < 1e-14, "P");
+    }
+}

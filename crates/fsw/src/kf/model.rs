@@ -120,13 +120,17 @@ pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &Process
 /// `Φ P Φᵀ` using only the non-zeros of `Φ` (about 40 of 144 for this model), exactly equal
 /// in value to the dense product up to summation order. Test: `sparse_propagation_matches_dense`.
 pub fn propagate_sparse(phi: &Mat12, p: &Mat12) -> Mat12 {
-    // Non-zeros per row of Φ (fixed capacity, no allocation).
-    let mut nz_idx = [[0usize; idx::N]; idx::N];
-    let mut nz_val = [[0.0f64; idx::N]; idx::N];
-    let mut nz_n = [0usize; idx::N];
-    for i in 0..idx::N {
-        for j in 0..idx::N {
-            let v = phi[(i, j)];
+    const N: usize = idx::N;
+    // Non-zeros per row of Φ (fixed capacity, no allocation). Storage is column-major:
+    // element (i, j) is at i + N·j.
+    let f = phi.as_slice();
+    let ps = p.as_slice();
+    let mut nz_idx = [[0usize; N]; N];
+    let mut nz_val = [[0.0f64; N]; N];
+    let mut nz_n = [0usize; N];
+    for j in 0..N {
+        for i in 0..N {
+            let v = f[i + N * j];
             if v != 0.0 {
                 nz_idx[i][nz_n[i]] = j;
                 nz_val[i][nz_n[i]] = v;
@@ -134,75 +138,80 @@ pub fn propagate_sparse(phi: &Mat12, p: &Mat12) -> Mat12 {
             }
         }
     }
-    // M = Φ P (row i of M = Σ_j Φ_ij P_j·); P is symmetric so rows are columns.
-    let mut m = [[0.0f64; idx::N]; idx::N];
-    for i in 0..idx::N {
+    // M = Φ P; P symmetric, so row j of P is column j: M_i· = Σ_j Φ_ij P_·j.
+    let mut m = [[0.0f64; N]; N];
+    for i in 0..N {
         let row = &mut m[i];
         for k in 0..nz_n[i] {
             let (j, v) = (nz_idx[i][k], nz_val[i][k]);
-            for (c, r) in row.iter_mut().enumerate() {
-                *r += v * p[(j, c)];
+            let col = &ps[N * j..N * j + N];
+            for (r, c) in row.iter_mut().zip(col) {
+                *r += v * c;
             }
         }
     }
-    // P' = M Φᵀ: P'_ri = Σ_j M_rj Φ_ij; fill the upper triangle and mirror.
+    // P' = M Φᵀ: P'_ri = Σ_j M_rj Φ_ij; upper triangle, mirrored.
     let mut out = Mat12::zeros();
-    for i in 0..idx::N {
+    let o = out.as_mut_slice();
+    for i in 0..N {
         for r in 0..=i {
-            let mut s = 0.0;
+            let mr = &m[r];
+            let mut acc = 0.0;
             for k in 0..nz_n[i] {
-                s += m[r][nz_idx[i][k]] * nz_val[i][k];
+                acc += mr[nz_idx[i][k]] * nz_val[i][k];
             }
-            out[(r, i)] = s;
-            out[(i, r)] = s;
+            o[r + N * i] = acc;
+            o[i + N * r] = acc;
         }
     }
     out
 }
 
-/// A small cache of discrete process-noise matrices keyed by (Δt, SPS-denied): the filter
-/// propagates over a whole number of gyro cycles (7 or 8 between ES samples), so a handful of
-/// entries serves every call.
+/// Longest propagation (in gyro cycles) served from the process-noise table.
+pub const NOISE_TABLE_CYCLES: usize = 40;
+
+/// Discrete process-noise matrices by whole number of gyro cycles: the filter propagates the
+/// covariance over `n` cycles (7 or 8 between ES samples, fewer when an SPS or DSS sample comes
+/// in between), so each `Q(n·Δt)` is computed once, on first use, and then read from the table.
+/// Longer or SPS-denied propagations are computed directly.
 #[derive(Clone, Debug)]
 pub struct NoiseCache {
-    keys: [(u64, bool); 4],
-    vals: [Mat12; 4],
-    used: [bool; 4],
-    next: usize,
+    table: [Mat12; NOISE_TABLE_CYCLES + 1],
+    valid: [bool; NOISE_TABLE_CYCLES + 1],
+    scratch: Mat12,
 }
 
 impl Default for NoiseCache {
     fn default() -> Self {
         NoiseCache {
-            keys: [(0, false); 4],
-            vals: [Mat12::zeros(); 4],
-            used: [false; 4],
-            next: 0,
+            table: [Mat12::zeros(); NOISE_TABLE_CYCLES + 1],
+            valid: [false; NOISE_TABLE_CYCLES + 1],
+            scratch: Mat12::zeros(),
         }
     }
 }
 
 impl NoiseCache {
-    /// `process_noise(ω0, dt, denied, q)`, computed once per distinct (dt, denied).
+    /// `process_noise(ω0, n·cycle, denied, q)`.
     pub fn get(
         &mut self,
         omega0_rad_s: f64,
-        dt_s: f64,
+        n_cycles: u32,
+        cycle_s: f64,
         sps_denied: bool,
         q: &ProcessNoise,
     ) -> &Mat12 {
-        let key = (dt_s.to_bits(), sps_denied);
-        for k in 0..4 {
-            if self.used[k] && self.keys[k] == key {
-                return &self.vals[k];
-            }
+        let dt = f64::from(n_cycles) * cycle_s;
+        let n = n_cycles as usize;
+        if sps_denied || n > NOISE_TABLE_CYCLES {
+            self.scratch = process_noise(omega0_rad_s, dt, sps_denied, q);
+            return &self.scratch;
         }
-        let k = self.next;
-        self.next = (self.next + 1) % 4;
-        self.keys[k] = key;
-        self.vals[k] = process_noise(omega0_rad_s, dt_s, sps_denied, q);
-        self.used[k] = true;
-        &self.vals[k]
+        if !self.valid[n] {
+            self.table[n] = process_noise(omega0_rad_s, dt, false, q);
+            self.valid[n] = true;
+        }
+        &self.table[n]
     }
 }
 
