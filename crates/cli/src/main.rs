@@ -156,6 +156,7 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
             pb.finish_and_clear();
             let s = &report.summary;
             let n_pass = s.claims.iter().filter(|c| c.pass).count();
+            let n_eval = s.claims.iter().filter(|c| c.evaluated).count();
             // Write errors (e.g. a closed pipe) are ignored: the outputs are already on disk.
             let mut so = std::io::stdout().lock();
             let _ = writeln!(
@@ -166,12 +167,16 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
                 report.out_dir.display(),
                 report.write_time_s
             );
-            let _ = writeln!(so, "claims: {n_pass} of {} pass", s.claims.len());
+            let _ = writeln!(
+                so,
+                "claims: {n_pass} of {n_eval} evaluated pass ({} skipped)",
+                s.claims.len() - n_eval
+            );
             for c in &s.claims {
                 let _ = writeln!(
                     so,
                     "  [{}] {}: {} {} (paper {})",
-                    if c.pass { "pass" } else { "FAIL" },
+                    c.verdict(),
                     c.claim,
                     fmt_num(c.nadir_value),
                     c.unit,

@@ -62,6 +62,7 @@ fn chi_row(out: &mut String, name: &str, c: &ChiSquareSummary) {
 pub fn render(s: &Summary, figures: &[(String, Vec<u8>)]) -> String {
     let mut o = String::with_capacity(4 << 20);
     let n_pass = s.claims.iter().filter(|c| c.pass).count();
+    let n_eval = s.claims.iter().filter(|c| c.evaluated).count();
     let _ = write!(
         o,
         r#"<!DOCTYPE html>
@@ -79,7 +80,7 @@ code, pre {{ background: #f6f6f6; }} pre {{ padding: 0.8em; overflow-x: auto; fo
 <h1>nadir — run report</h1>
 <p>Scenario <code>{}</code> (FNV-1a {}), seed {}, {:.1} s simulated ({:.2} orbits of the scenario), steady state from {:.0} s.
 Simulation loop wall time {:.3} s. nadir {}.</p>
-<h2>Claims ({} of {} pass)</h2>
+<h2>Claims ({} of {} evaluated pass)</h2>
 <table><tr><th>claim</th><th>paper</th><th>nadir</th><th>unit</th><th>statistic</th><th>pass</th></tr>
 "#,
         esc(&s.scenario.source),
@@ -91,7 +92,7 @@ Simulation loop wall time {:.3} s. nadir {}.</p>
         s.wall_time_s,
         s.nadir_version,
         n_pass,
-        s.claims.len()
+        n_eval
     );
     for c in &s.claims {
         let _ = writeln!(
@@ -103,7 +104,7 @@ Simulation loop wall time {:.3} s. nadir {}.</p>
             esc(&c.unit),
             esc(&c.statistic),
             if c.pass { "pass" } else { "fail" },
-            if c.pass { "pass" } else { "FAIL" }
+            c.verdict()
         );
     }
     o.push_str("</table>\n<h2>Metrics (steady state, every flight-software cycle)</h2>\n");

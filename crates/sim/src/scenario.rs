@@ -319,6 +319,9 @@ pub struct ConicalFile {
     pub weather_tau_s: f64,
     /// The ground predicts the systematic error and the flight software corrects it.
     pub ground_corrections: bool,
+    /// Leave the 2ω0 harmonic out of the ground correction, so the filter's 2ω0 states
+    /// estimate it (the paper's §2.5 split: 2ω0 estimated onboard, the rest ground-predicted).
+    pub filter_estimates_2w0: bool,
 }
 
 /// `[earth_sensor.roll]` / `[earth_sensor.pitch]`: systematic error of one axis.
@@ -1292,6 +1295,9 @@ impl Scenario {
                     corr.sin = fit.sin;
                     corr.cos_per_sin_dec = fit.cos_per_sin_dec;
                     corr.sin_per_sin_dec = fit.sin_per_sin_dec;
+                    if c.filter_estimates_2w0 {
+                        *corr = corr.without_harmonic(2);
+                    }
                 }
                 p.apply_corrections = true;
             }

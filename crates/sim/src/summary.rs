@@ -96,6 +96,19 @@ pub struct Claim {
     pub statistic: String,
     /// Whether our number meets the claim (false when it could not be evaluated).
     pub pass: bool,
+    /// False when the claim could not be evaluated in this run (e.g. `--no-compare`).
+    pub evaluated: bool,
+}
+
+impl Claim {
+    /// "pass", "FAIL" or "skipped".
+    pub fn verdict(&self) -> &'static str {
+        match (self.evaluated, self.pass) {
+            (false, _) => "skipped",
+            (true, true) => "pass",
+            (true, false) => "FAIL",
+        }
+    }
 }
 
 /// Counters of the run.
@@ -176,6 +189,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
                     unit: unit.to_string(),
                     statistic: "p99.73 of |·|, steady state".into(),
                     pass: s.p9973_abs.is_finite() && ok(s.p9973_abs),
+                    evaluated: true,
                 });
             }
         };
@@ -234,6 +248,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         unit: "deg".into(),
         statistic: "p99.73(no compensation) − p99.73(nominal); pass within a factor 2 (0.1 ..= 0.4)".into(),
         pass: worst_inc.is_some_and(|v| (0.1..=0.4).contains(&v)),
+        evaluated: worst_inc.is_some(),
     });
 
     let m = &a.metrics;
@@ -252,6 +267,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         unit: "-".into(),
         statistic: "RMS(ω̂0E − ω0E,SPS) / RMS(ω0E,SPS), steady state; pass < 0.2".into(),
         pass: ratio.is_finite() && ratio < 0.2,
+        evaluated: ratio.is_finite(),
     });
 
     Summary {
