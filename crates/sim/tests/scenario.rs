@@ -192,9 +192,23 @@ fn conical_model_builds_matching_flight_processing() {
         c.heads[1].q_head_from_body
     );
     assert!(s.fsw.earth_sensor.apply_corrections);
-    // The ground fit found a non-trivial systematic error (the oblate horizon's 2ω0 term).
-    let k2 =
-        s.fsw.earth_sensor.corrections[1].cos[2].hypot(s.fsw.earth_sensor.corrections[1].sin[2]);
+    // The ground fit found a non-trivial systematic error: the 1ω0 roll term of the tilted
+    // horizon; the 2ω0 term is left to the filter by default (earth_sensor.conical.filter_estimates_2w0).
+    let c1 = &s.fsw.earth_sensor.corrections;
+    let k1 = c1[0].cos[1].hypot(c1[0].sin[1]);
+    assert!(k1 > 5e-4, "1u roll harmonic {k1} rad");
+    assert_eq!(
+        c1[1].cos[2].hypot(c1[1].sin[2]),
+        0.0,
+        "2u left to the filter"
+    );
+    let all = build(
+        "[earth_sensor]\nmodel = \"conical\"\n[earth_sensor.conical]\nfilter_estimates_2w0 = false\n",
+        &[],
+    )
+    .unwrap();
+    let k2 = all.fsw.earth_sensor.corrections[1].cos[2]
+        .hypot(all.fsw.earth_sensor.corrections[1].sin[2]);
     assert!(k2 > 1e-4, "2u pitch harmonic {k2} rad");
     let e = build(
         "[earth_sensor]\nmodel = \"conical\"\n[earth_sensor.conical]\nn_heads = 3\n",
