@@ -107,12 +107,17 @@ pub fn update_scalar_sparse<const N: usize, const M: usize>(
         x[i] += k[i] * innovation;
     }
     let pm = p.as_mut_slice();
+    // Upper triangle, column by column (contiguous), then mirrored.
     for j in 0..N {
         let (kj, phj) = (k[j], ph[j]);
-        for i in 0..=j {
-            let v = pm[i + N * j] - k[i] * phj - ph[i] * kj + s * k[i] * kj;
-            pm[i + N * j] = v;
-            pm[j + N * i] = v;
+        let col = &mut pm[N * j..N * j + j + 1];
+        for ((e, ki), phi) in col.iter_mut().zip(&k[..=j]).zip(&ph[..=j]) {
+            *e = *e - ki * phj - phi * kj + s * ki * kj;
+        }
+    }
+    for j in 1..N {
+        for i in 0..j {
+            pm[j + N * i] = pm[i + N * j];
         }
     }
     Some(ScalarUpdate { innovation, s })

@@ -121,31 +121,41 @@ pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &Process
 /// in value to the dense product up to summation order. Test: `sparse_propagation_matches_dense`.
 pub fn propagate_sparse(phi: &Mat12, p: &Mat12) -> Mat12 {
     const N: usize = idx::N;
-    // Non-zeros per row of Φ (fixed capacity, no allocation). Storage is column-major:
-    // element (i, j) is at i + N·j.
-    let f = phi.as_slice();
-    let ps = p.as_slice();
-    let mut nz_idx = [[0usize; N]; N];
-    let mut nz_val = [[0.0f64; N]; N];
-    let mut nz_n = [0usize; N];
-    for j in 0..N {
-        for i in 0..N {
-            let v = f[i + N * j];
-            if v != 0.0 {
-                nz_idx[i][nz_n[i]] = j;
-                nz_val[i][nz_n[i]] = v;
-                nz_n[i] += 1;
-            }
+    // The fixed sparsity pattern of `transition` (row i: its non-zero columns). Entries of Φ
+    // outside it are zero by construction (checked in debug builds and by
+    // `sparse_propagation_matches_dense`).
+    const PAT: [(usize, [usize; 4]); N] = [
+        (4, [0, 2, 3, 5]),
+        (4, [1, 4, 6, 7]),
+        (4, [0, 2, 3, 5]),
+        (1, [3, 0, 0, 0]),
+        (1, [4, 0, 0, 0]),
+        (1, [5, 0, 0, 0]),
+        (2, [6, 7, 0, 0]),
+        (2, [6, 7, 0, 0]),
+        (2, [8, 9, 0, 0]),
+        (2, [8, 9, 0, 0]),
+        (2, [10, 11, 0, 0]),
+        (2, [10, 11, 0, 0]),
+    ];
+    #[cfg(debug_assertions)]
+    for (i, (n, cols)) in PAT.iter().enumerate() {
+        for j in 0..N {
+            debug_assert!(
+                cols[..*n].contains(&j) || phi[(i, j)] == 0.0,
+                "Φ({i},{j}) outside the pattern"
+            );
         }
     }
-    // M = Φ P; P symmetric, so row j of P is column j: M_i· = Σ_j Φ_ij P_·j.
+    let f = phi.as_slice(); // column-major: (i, j) at i + N·j
+    let ps = p.as_slice();
+    // M = Φ P; P symmetric, so row j of P is its (contiguous) column j.
     let mut m = [[0.0f64; N]; N];
-    for i in 0..N {
+    for (i, (n, cols)) in PAT.iter().enumerate() {
         let row = &mut m[i];
-        for k in 0..nz_n[i] {
-            let (j, v) = (nz_idx[i][k], nz_val[i][k]);
-            let col = &ps[N * j..N * j + N];
-            for (r, c) in row.iter_mut().zip(col) {
+        for &j in &cols[..*n] {
+            let v = f[i + N * j];
+            for (r, c) in row.iter_mut().zip(&ps[N * j..N * j + N]) {
                 *r += v * c;
             }
         }
@@ -153,12 +163,12 @@ pub fn propagate_sparse(phi: &Mat12, p: &Mat12) -> Mat12 {
     // P' = M Φᵀ: P'_ri = Σ_j M_rj Φ_ij; upper triangle, mirrored.
     let mut out = Mat12::zeros();
     let o = out.as_mut_slice();
-    for i in 0..N {
+    for (i, (n, cols)) in PAT.iter().enumerate() {
         for r in 0..=i {
             let mr = &m[r];
             let mut acc = 0.0;
-            for k in 0..nz_n[i] {
-                acc += mr[nz_idx[i][k]] * nz_val[i][k];
+            for &j in &cols[..*n] {
+                acc += mr[j] * f[i + N * j];
             }
             o[r + N * i] = acc;
             o[i + N * r] = acc;
