@@ -72,6 +72,9 @@ pub struct FlightSoftware {
     uniform_anchor: Option<(i64, f64)>,
     /// Direct minus filter attitude at the mode switch, rad.
     handover_offset: Vec3,
+    /// Orbit-frame source and frame of the previous cycle.
+    last_source: OrbitSource,
+    last_q_oi: Quat,
 }
 
 impl FlightSoftware {
@@ -117,6 +120,8 @@ impl FlightSoftware {
             tel: Telemetry::default(),
             uniform_anchor: None,
             handover_offset: Vec3::zeros(),
+            last_source: OrbitSource::None,
+            last_q_oi: Quat::identity(),
         })
     }
 
@@ -190,6 +195,21 @@ impl FlightSoftware {
             ];
         }
         let q_oi = orb.q_orbit_from_eci;
+        if self.initialised
+            && self.last_source == OrbitSource::Denied
+            && orb.source == OrbitSource::Sps
+        {
+            // SPS is back: the frame jumps from the denied propagation to the SPS frame. The
+            // attitude w.r.t. the orbit frame was kept right by the ES (roll, pitch) and the
+            // gyrocompassing (yaw) relative to the frame in use, so keep it continuous and
+            // re-anchor the inertial attitude on the new frame (no spurious slew).
+            let q_bo = self.q_body_from_eci * self.last_q_oi.inverse();
+            self.q_body_from_eci = q_bo * q_oi;
+            let q_bo_d = self.q_body_from_eci_direct * self.last_q_oi.inverse();
+            self.q_body_from_eci_direct = q_bo_d * q_oi;
+        }
+        self.last_source = orb.source;
+        self.last_q_oi = q_oi;
         let omega_o = if comp {
             orb.omega_orbit_wrt_eci_in_orbit_rad_s
         } else {

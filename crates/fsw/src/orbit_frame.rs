@@ -659,9 +659,17 @@ impl OrbitFrame {
             };
         };
         let dt = ns_to_s(t_ns.saturating_sub(d.t_ns));
-        // Orbit frame rotates at ω = (0, −(ω0+ω0E), 0) w.r.t. ECI; as a
-        // coordinate map the new-from-old rotation is rotvec(−ω dt).
-        let q_new_from_old = quat_from_rotvec(&(-nominal * dt));
+        // Orbit frame rotates at ω = (0, −(ω0+ω0E), ω_z) w.r.t. ECI, with the J2 yaw rate
+        // ω_z = −r a_h/h evaluated on the propagated (circular) r, v when `j2_yaw_term` is on:
+        // integrated, it carries the orbit-plane motion (nodal regression and its periodic
+        // part) through the outage. As a coordinate map the new-from-old rotation is rotvec(−ω dt).
+        let wz = if p.j2_yaw_term {
+            orbit_rate_in_orbit(&d.r, &d.v, true).map_or(0.0, |w| w.z)
+        } else {
+            0.0
+        };
+        let w_prop = Vec3::new(0.0, nominal.y, wz);
+        let q_new_from_old = quat_from_rotvec(&(-w_prop * dt));
         // Renormalised: this product accumulates over the whole outage.
         let q = Quat::new_normalize((q_new_from_old * d.q_orbit_from_eci).into_inner());
         // r, v rotate with the frame: x_eci(t) = C_eo(t) C_oe(ref) x_eci(ref).
@@ -672,7 +680,7 @@ impl OrbitFrame {
         d.t_ns = t_ns;
         OrbitFrameState {
             q_orbit_from_eci: q,
-            omega_orbit_wrt_eci_in_orbit_rad_s: nominal,
+            omega_orbit_wrt_eci_in_orbit_rad_s: w_prop,
             source: OrbitSource::Denied,
             r_eci_m: d.r,
             v_eci_m_s: d.v,

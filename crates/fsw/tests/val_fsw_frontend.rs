@@ -572,6 +572,11 @@ fn extrapolation_continuous_across_fixes() {
 fn sps_denied_fallback_rotates_at_nominal_rate() {
     let p = params();
     let (r0, v0, _) = rv_from_elements(&table1());
+    // The closed form below is the pure pitch rotation: yaw term off.
+    let p = OrbitFrameParams {
+        j2_yaw_term: false,
+        ..p
+    };
     let mut of = OrbitFrame::new(p).unwrap();
     // No fix: None, identity, nominal rate.
     let st = of.evaluate(0, 1e-6);
@@ -1056,41 +1061,48 @@ fn extreme_time_tags_do_not_panic() {
 
 #[test]
 fn sps_denied_one_orbit() {
-    // One orbit of SPS denial at 32.768 ms cycles with ω0E = 0: the frame
-    // still rotates exactly at ω0 (closed form) and departs from the true
-    // (μ + J2) orbit frame by the eccentricity pitch excursion (≈ 2e rad)
-    // plus the J2 yaw and nodal effects.
-    let p = params();
-    let (r0, v0, _) = rv_from_elements(&table1());
-    let mut of = OrbitFrame::new(p).unwrap();
-    of.ingest_fix(&fix_from_eci(&p, 0, &r0, &v0));
-    let t_to = (p.sps_timeout_s * 1e9) as i64;
-    let q_to = of.evaluate(t_to, 0.0).q_orbit_from_eci;
-    let (mut r, mut v) = propagate_rv_steps(&r0, &v0, p.sps_timeout_s, 100, accel_j2_eci);
-    let cycle = 32_768_000_i64;
-    let n_cycles = (6080.929e9 / cycle as f64) as i64;
-    let (mut worst_cf, mut max_err, mut max_pitch, mut max_yaw) =
-        (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
-    for k in 1..=n_cycles {
-        let t = t_to + k * cycle;
-        let st = of.evaluate(t, 0.0);
-        (r, v) = propagate_rv_steps(&r, &v, cycle as f64 * 1e-9, 1, accel_j2_eci);
-        if k % 100 == 0 {
-            let ang = p.omega0_rad_s * (t - t_to) as f64 * 1e-9;
-            let q_cf = nadir_geometry::quat_from_rotvec(&Vec3::new(0.0, ang, 0.0)) * q_to;
-            worst_cf = worst_cf.max(angle_between(&st.q_orbit_from_eci, &q_cf));
-            // error rotation in orbit axes: q_true * q_est⁻¹
-            let e = rotvec(&(q_orbit_from_eci(&r, &v).unwrap() * st.q_orbit_from_eci.inverse()));
-            max_err = max_err.max(e.norm());
-            max_pitch = max_pitch.max(e.y.abs());
-            max_yaw = max_yaw.max(e.z.abs());
+    // One orbit of SPS denial at 32.768 ms cycles with ω0E = 0. Without the J2 yaw term the
+    // frame rotates exactly at ω0 (closed form) and departs from the true (μ + J2) orbit frame
+    // by the eccentricity pitch excursion (≈ 2e rad) plus the J2 yaw and nodal effects; with
+    // the yaw term (the default) the yaw/roll departure is much smaller.
+    let run = |yaw_term: bool| {
+        let p = OrbitFrameParams {
+            j2_yaw_term: yaw_term,
+            ..params()
+        };
+        let (r0, v0, _) = rv_from_elements(&table1());
+        let mut of = OrbitFrame::new(p).unwrap();
+        of.ingest_fix(&fix_from_eci(&p, 0, &r0, &v0));
+        let t_to = (p.sps_timeout_s * 1e9) as i64;
+        let q_to = of.evaluate(t_to, 0.0).q_orbit_from_eci;
+        let (mut r, mut v) = propagate_rv_steps(&r0, &v0, p.sps_timeout_s, 100, accel_j2_eci);
+        let cycle = 32_768_000_i64;
+        let n_cycles = (6080.929e9 / cycle as f64) as i64;
+        let (mut worst_cf, mut max_pitch, mut max_rollyaw) = (0.0_f64, 0.0_f64, 0.0_f64);
+        for k in 1..=n_cycles {
+            let t = t_to + k * cycle;
+            let st = of.evaluate(t, 0.0);
+            (r, v) = propagate_rv_steps(&r, &v, cycle as f64 * 1e-9, 1, accel_j2_eci);
+            if k % 100 == 0 {
+                let ang = p.omega0_rad_s * (t - t_to) as f64 * 1e-9;
+                let q_cf = nadir_geometry::quat_from_rotvec(&Vec3::new(0.0, ang, 0.0)) * q_to;
+                worst_cf = worst_cf.max(angle_between(&st.q_orbit_from_eci, &q_cf));
+                // error rotation in orbit axes: q_true * q_est⁻¹
+                let e =
+                    rotvec(&(q_orbit_from_eci(&r, &v).unwrap() * st.q_orbit_from_eci.inverse()));
+                max_pitch = max_pitch.max(e.y.abs());
+                max_rollyaw = max_rollyaw.max(e.x.hypot(e.z));
+            }
         }
-    }
+        (worst_cf, max_pitch, max_rollyaw)
+    };
+    let (worst_cf, max_pitch, ry_off) = run(false);
+    let (_, max_pitch_on, ry_on) = run(true);
     println!(
-        "SPS denied one orbit, ω0E = 0: vs closed form {worst_cf:.2e} rad; vs true frame max {:.3} deg (pitch {:.3} deg, yaw {:.4} deg)",
-        max_err / RAD_PER_DEG,
+        "SPS denied one orbit, ω0E = 0: no yaw term vs closed form {worst_cf:.2e} rad; vs true frame pitch {:.3} deg, roll/yaw {:.4} deg without / {:.4} deg with the J2 yaw term",
         max_pitch / RAD_PER_DEG,
-        max_yaw / RAD_PER_DEG
+        ry_off / RAD_PER_DEG,
+        ry_on / RAD_PER_DEG
     );
     assert!(worst_cf < 1e-11);
     // Pitch excursion ≈ 2e = 0.25 deg (SPEC §1 / domain.md §5) peak-to-mean; the
@@ -1098,5 +1110,10 @@ fn sps_denied_one_orbit() {
     assert!(
         max_pitch > 0.1 * RAD_PER_DEG && max_pitch < 0.6 * RAD_PER_DEG,
         "{max_pitch}"
+    );
+    assert!((max_pitch_on - max_pitch).abs() < 0.01 * RAD_PER_DEG);
+    assert!(
+        ry_on < 0.5 * ry_off,
+        "yaw term should cut the plane error: {ry_on} vs {ry_off}"
     );
 }
