@@ -8,12 +8,14 @@
 //! * [`figures`] — the paper's Figures 5–11 from our data (PNG + SVG, embedded font).
 //! * [`parquet`] — a minimal Parquet writer for the time series (`--format parquet`).
 //! * [`report`] — a self-contained `report.html`.
+//! * [`mc`] — `nadir mc`: a Monte Carlo over seeds, statistics across runs, the Monte Carlo NEES/NIS χ² test.
 //!
 //! **Architecture invariant:** the flight software is handed bus messages only
 //! (`nadir_interfaces`); truth is read here for metrics and logs only.
 
 pub mod app;
 pub mod figures;
+pub mod mc;
 pub mod metrics;
 pub mod output;
 pub mod parquet;

@@ -1,0 +1,1066 @@
+//! `nadir mc`: a Monte Carlo over seeds of one scenario.
+//!
+//! Run `i` (0-based) is the scenario with `seed = seed_base + i` and nothing
+//! else changed; every random stream derives from the master seed by name
+//! (`RngStreams`), so run `i` alone is `nadir run --set seed=<seed_base + i>`.
+//! Runs are independent and are shared between `jobs` threads through an
+//! atomic work index; each result is stored by its run index and every
+//! statistic across runs is computed afterwards, in index order, so the output
+//! does not depend on the number of threads (only the wall times do).
+//!
+//! Each run is [`runner::run`] without a time series and [`summarize`]; the
+//! run without orbit-rate compensation is made only with `--compare` (its
+//! claim is otherwise "skipped", `Claim::evaluated == false`).
+//!
+//! Across runs, per metric and axis: mean, max and 95th percentile (linear
+//! interpolation between order statistics, numpy's default) of the per-run
+//! p99.73. Per claim: the fraction of evaluated runs that pass and the worst
+//! run (a failing run first, then the largest value).
+//!
+//! **Monte Carlo consistency test** (Bar-Shalom, Li, Kirubarajan, *Estimation
+//! with Applications to Tracking and Navigation*, §5.4.2): with ε̄ the mean
+//! over the M runs of each run's time-averaged NEES (n = 6: attitude +
+//! drift), M·ε̄ is compared with the two-sided 95 % interval of χ²(M·n); below
+//! it the filter is *conservative* (covariance too large), above it
+//! *optimistic* (covariance too small), else *consistent*. The same for the
+//! earth-sensor NIS (n = 2). Each run's time average counts as one χ²(n)
+//! draw: the time average has the right mean and at most the variance of a
+//! single sample, so the interval is, if anything, wide (few false alarms).
+//! For the NIS, whose samples are white for a consistent filter, a second,
+//! much tighter test pools every sample of every run ([`PooledChi2`]: the
+//! mean of all N samples against χ²(N·n)/N).
+//! The χ² quantiles use the Wilson–Hilferty approximation
+//! χ²_p(k) ≈ k·(1 − 2/(9k) + z_p·√(2/(9k)))³ ([`chi2_quantile_wh`]), with
+//! z_p the standard normal quantile; its relative error is below 0.5 % for
+//! k ≥ 30 (pinned in `crates/sim/tests/mc.rs` against tabulated quantiles).
+//!
+//! Outputs ([`write_outputs`]): `mc_summary.json` and `mc_runs.csv`, written
+//! into a temporary sibling directory and renamed into place; nothing is
+//! created before every run has succeeded.
+
+use crate::output::write_f64;
+use crate::runner::{self, RunError};
+use crate::scenario::Scenario;
+use crate::summary::{summarize, ScenarioInfo, Summary};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// Largest `--runs`.
+pub const MAX_RUNS: u64 = 100_000;
+/// Largest `--jobs`.
+pub const MAX_JOBS: u64 = 1024;
+/// The file that marks a directory as a previous `nadir mc` output.
+pub const SUMMARY_FILE: &str = "mc_summary.json";
+/// One row per run.
+pub const RUNS_FILE: &str = "mc_runs.csv";
+
+/// Options of a Monte Carlo.
+#[derive(Clone, Debug)]
+pub struct McOptions {
+    /// Number of runs.
+    pub runs: usize,
+    /// Worker threads (clamped to `runs`).
+    pub jobs: usize,
+    /// Seed of run 0 (run i uses `seed_base + i`).
+    pub seed_base: u64,
+    /// Also run each seed without orbit-rate compensation (the degradation claim).
+    pub compare_no_compensation: bool,
+    /// Output directory.
+    pub out_dir: PathBuf,
+}
+
+/// Errors of the Monte Carlo.
+#[derive(Debug, thiserror::Error)]
+pub enum McError {
+    /// An option is malformed or out of range.
+    #[error("option `{option}` = {value} is out of range (allowed: {allowed})")]
+    Option {
+        /// The option, e.g. `--runs`.
+        option: String,
+        /// The value as given.
+        value: String,
+        /// The allowed range in words.
+        allowed: String,
+    },
+    /// The output directory exists and was not written by `nadir mc`.
+    #[error("output directory `{0}` exists and is not a nadir mc output directory (no mc_summary.json); refusing to replace it")]
+    NotOurs(String),
+    /// Filesystem error.
+    #[error("cannot write `{path}`: {message}")]
+    Io {
+        /// Path.
+        path: String,
+        /// OS message.
+        message: String,
+    },
+    /// A run failed.
+    #[error("run {run} (seed {seed}): {source}")]
+    Run {
+        /// Run index.
+        run: usize,
+        /// Its seed.
+        seed: u64,
+        /// What failed.
+        source: RunError,
+    },
+}
+
+fn opt_err(option: &str, value: impl std::fmt::Display, allowed: String) -> McError {
+    McError::Option {
+        option: option.to_string(),
+        value: value.to_string(),
+        allowed,
+    }
+}
+
+/// Parse an integer option given as text, with its allowed range
+/// (`lo ..= hi`), so that a bad value gives the same one-line error as a bad
+/// scenario key.
+pub fn parse_count(option: &str, text: &str, lo: u64, hi: u64) -> Result<u64, McError> {
+    let t = text.trim();
+    match t.parse::<u64>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(opt_err(option, t, format!("an integer in {lo} ..= {hi}"))),
+    }
+}
+
+/// Largest seed a run may use: the scenario key `seed` is a TOML integer
+/// (i64), and every run must be reproducible with `--set seed=<seed>`.
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// Check the options and the output directory before anything is run or
+/// created.
+pub fn check_options(opts: &McOptions) -> Result<(), McError> {
+    if opts.runs == 0 || opts.runs as u64 > MAX_RUNS {
+        return Err(opt_err(
+            "--runs",
+            opts.runs,
+            format!("an integer in 1 ..= {MAX_RUNS}"),
+        ));
+    }
+    if opts.jobs == 0 || opts.jobs as u64 > MAX_JOBS {
+        return Err(opt_err(
+            "--jobs",
+            opts.jobs,
+            format!("an integer in 1 ..= {MAX_JOBS}"),
+        ));
+    }
+    let max_base = MAX_SEED - (opts.runs as u64 - 1);
+    if opts.seed_base > max_base {
+        return Err(opt_err(
+            "--seed-base",
+            opts.seed_base,
+            format!(
+                "0 ..= {max_base} with --runs {} (seeds are TOML integers)",
+                opts.runs
+            ),
+        ));
+    }
+    check_out_dir(&opts.out_dir)
+}
+
+fn check_out_dir(p: &Path) -> Result<(), McError> {
+    if p.as_os_str().is_empty() {
+        return Err(opt_err("--out", "\"\"", "a directory path".into()));
+    }
+    if p.exists() {
+        let ours = p.is_dir()
+            && (p.join(SUMMARY_FILE).is_file()
+                || std::fs::read_dir(p)
+                    .map(|mut d| d.next().is_none())
+                    .unwrap_or(false));
+        if !ours {
+            return Err(McError::NotOurs(p.display().to_string()));
+        }
+    }
+    Ok(())
+}
+
+/// Per-axis values (roll x, pitch y, yaw z).
+pub type Axes = [f64; 3];
+
+/// The per-run p99.73 of |·| of every SPEC §4 metric, steady state.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct P9973 {
+    /// Estimation error, deg.
+    pub estimation_error_deg: Axes,
+    /// Residual drift, deg/h.
+    pub residual_drift_deg_h: Axes,
+    /// Pointing error, deg.
+    pub pointing_error_deg: Axes,
+    /// Drift rate, deg/s.
+    pub drift_rate_deg_s: Axes,
+}
+
+/// One claim's outcome in one run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunClaim {
+    /// Claim id (see [`claim_id`]).
+    pub id: String,
+    /// Our number.
+    pub value: f64,
+    /// "pass", "FAIL" or "skipped".
+    pub verdict: &'static str,
+}
+
+/// One run of the Monte Carlo.
+#[derive(Clone, Debug, Serialize)]
+pub struct McRun {
+    /// Run index (0-based).
+    pub run: usize,
+    /// Its master seed.
+    pub seed: u64,
+    /// Wall time of its simulation loop(s), s.
+    pub wall_time_s: f64,
+    /// p99.73 per axis of every metric.
+    pub p9973: P9973,
+    /// Time-averaged NEES of attitude + drift (6 dof).
+    pub nees_mean: f64,
+    /// NEES samples.
+    pub nees_n: u64,
+    /// Mean NIS of applied earth-sensor updates (2 dof).
+    pub es_nis_mean: f64,
+    /// ES NIS samples.
+    pub es_nis_n: u64,
+    /// Mean NIS of applied sun-sensor updates (2 dof).
+    pub dss_nis_mean: f64,
+    /// DSS NIS samples.
+    pub dss_nis_n: u64,
+    /// The claims, in the order of `summary.json`.
+    pub claims: Vec<RunClaim>,
+}
+
+impl McRun {
+    /// Extract the Monte Carlo record of one run from its summary.
+    pub fn from_summary(run: usize, s: &Summary) -> McRun {
+        let p = |st: &crate::metrics::AxesStats| -> Axes {
+            let a = st.axes();
+            [a[0].p9973_abs, a[1].p9973_abs, a[2].p9973_abs]
+        };
+        let m = &s.metrics;
+        let c = &s.consistency;
+        McRun {
+            run,
+            seed: s.seed,
+            wall_time_s: s.wall_time_s
+                + s.no_orbit_rate_compensation
+                    .as_ref()
+                    .map_or(0.0, |n| n.wall_time_s),
+            p9973: P9973 {
+                estimation_error_deg: p(&m.estimation_error_deg),
+                residual_drift_deg_h: p(&m.residual_drift_deg_h),
+                pointing_error_deg: p(&m.pointing_error_deg),
+                drift_rate_deg_s: p(&m.drift_rate_deg_s),
+            },
+            nees_mean: c.nees_att_drift.mean,
+            nees_n: c.nees_att_drift.n,
+            es_nis_mean: c.es_nis.mean,
+            es_nis_n: c.es_nis.n,
+            dss_nis_mean: c.dss_nis.mean,
+            dss_nis_n: c.dss_nis.n,
+            claims: s
+                .claims
+                .iter()
+                .map(|c| RunClaim {
+                    id: claim_id(&c.claim),
+                    value: c.nadir_value,
+                    verdict: c.verdict(),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A claim's name without long parenthesised remarks (axis letters such as
+/// "(x)" are kept): "pointing degradation without orbit-rate compensation
+/// (largest per-axis p99.73 increase)" → "pointing degradation without
+/// orbit-rate compensation".
+pub fn claim_label(name: &str) -> String {
+    let mut kept = String::new();
+    let mut rest = name;
+    while let Some(i) = rest.find('(') {
+        match rest[i..].find(')') {
+            Some(j) => {
+                if rest[i + 1..i + j].chars().count() <= 1 {
+                    kept.push_str(&rest[..i + j + 1]);
+                } else {
+                    kept.push_str(rest[..i].trim_end());
+                }
+                rest = &rest[i + j + 1..];
+            }
+            None => break,
+        }
+    }
+    kept.push_str(rest);
+    kept.trim().to_string()
+}
+
+/// A short, stable identifier of a claim: its [`claim_label`] with ω spelled
+/// `omega`, lower-case ASCII letters and digits joined by `_`
+/// ("estimation error, roll (x)" → `estimation_error_roll_x`).
+pub fn claim_id(name: &str) -> String {
+    let kept = claim_label(name).replace('ω', "omega");
+    let mut id = String::new();
+    for ch in kept.chars() {
+        if ch.is_ascii_alphanumeric() {
+            id.push(ch.to_ascii_lowercase());
+        } else if !id.is_empty() && !id.ends_with('_') {
+            id.push('_');
+        }
+    }
+    while id.ends_with('_') {
+        id.pop();
+    }
+    id
+}
+
+/// Mean, max and 95th percentile over runs of one per-run value (non-finite
+/// values excluded; `null` when none is finite).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct OverRuns {
+    /// Runs with a finite value.
+    pub n: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Max.
+    pub max: f64,
+    /// 95th percentile (linear interpolation between order statistics).
+    pub p95: f64,
+}
+
+impl OverRuns {
+    /// Of the finite values in `v`.
+    pub fn of(v: impl IntoIterator<Item = f64>) -> OverRuns {
+        let mut x: Vec<f64> = v.into_iter().filter(|x| x.is_finite()).collect();
+        x.sort_by(f64::total_cmp);
+        let n = x.len();
+        if n == 0 {
+            return OverRuns {
+                n,
+                mean: f64::NAN,
+                max: f64::NAN,
+                p95: f64::NAN,
+            };
+        }
+        OverRuns {
+            n,
+            mean: x.iter().sum::<f64>() / n as f64,
+            max: x[n - 1],
+            p95: percentile_sorted(&x, 0.95),
+        }
+    }
+}
+
+/// Percentile `p` ∈ [0, 1] of sorted values, linear interpolation between
+/// order statistics (h = (n − 1)·p; numpy's default "linear" method).
+pub fn percentile_sorted(x: &[f64], p: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let h = (x.len() - 1) as f64 * p.clamp(0.0, 1.0);
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(x.len() - 1);
+    x[lo] + (h - lo as f64) * (x[hi] - x[lo])
+}
+
+/// One metric across runs, per axis.
+#[derive(Clone, Debug, Serialize)]
+pub struct AxesOverRuns {
+    /// Unit.
+    pub unit: &'static str,
+    /// Roll (x).
+    pub roll_x: OverRuns,
+    /// Pitch (y).
+    pub pitch_y: OverRuns,
+    /// Yaw (z).
+    pub yaw_z: OverRuns,
+}
+
+fn axes_over_runs(runs: &[McRun], unit: &'static str, f: impl Fn(&P9973) -> Axes) -> AxesOverRuns {
+    let a = |k: usize| OverRuns::of(runs.iter().map(|r| f(&r.p9973)[k]));
+    AxesOverRuns {
+        unit,
+        roll_x: a(0),
+        pitch_y: a(1),
+        yaw_z: a(2),
+    }
+}
+
+/// Every metric across runs: statistics of the per-run p99.73.
+#[derive(Clone, Debug, Serialize)]
+pub struct MetricsOverRuns {
+    /// Estimation error, deg.
+    pub estimation_error_deg: AxesOverRuns,
+    /// Residual drift, deg/h.
+    pub residual_drift_deg_h: AxesOverRuns,
+    /// Pointing error, deg.
+    pub pointing_error_deg: AxesOverRuns,
+    /// Drift rate, deg/s.
+    pub drift_rate_deg_s: AxesOverRuns,
+}
+
+/// One claim across runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct ClaimOverRuns {
+    /// Claim id (per-run `claims[].id`, `mc_runs.csv` column `claim_<id>`).
+    pub id: String,
+    /// What the paper claims.
+    pub claim: String,
+    /// The paper's number.
+    pub paper_value: String,
+    /// Unit.
+    pub unit: String,
+    /// The statistic and its pass rule.
+    pub statistic: String,
+    /// Runs in which the claim was evaluated.
+    pub runs_evaluated: usize,
+    /// Runs that pass.
+    pub runs_pass: usize,
+    /// `runs_pass / runs_evaluated` (`null` when never evaluated).
+    pub pass_fraction: f64,
+    /// "pass" (every evaluated run passes), "FAIL" (some run fails) or "skipped".
+    pub verdict: &'static str,
+    /// The value over the evaluated runs.
+    pub value: OverRuns,
+    /// The worst run (a failing one first, then the largest value); `null` when skipped.
+    pub worst_run: Option<usize>,
+    /// Its seed.
+    pub worst_seed: Option<u64>,
+    /// Its value.
+    pub worst_value: f64,
+}
+
+/// The Monte Carlo χ² test of one consistency statistic.
+#[derive(Clone, Debug, Serialize)]
+pub struct McChi2 {
+    /// Degrees of freedom of one sample (n).
+    pub dof: usize,
+    /// Runs with at least one sample (M).
+    pub runs_used: usize,
+    /// Each run's time average, in run order (`null` for a run without samples).
+    pub per_run_mean: Vec<f64>,
+    /// ε̄: mean over the runs used of the per-run time averages (expected n).
+    pub mean_over_runs: f64,
+    /// M·ε̄, to compare with χ²(M·n).
+    pub statistic: f64,
+    /// M·n.
+    pub chi2_dof: usize,
+    /// χ²(M·n) 2.5 % quantile (Wilson–Hilferty).
+    pub bound_lo: f64,
+    /// χ²(M·n) 97.5 % quantile (Wilson–Hilferty).
+    pub bound_hi: f64,
+    /// The same bounds divided by M (compare with ε̄).
+    pub mean_bound_lo: f64,
+    /// Upper bound on ε̄.
+    pub mean_bound_hi: f64,
+    /// "consistent", "optimistic" (above: covariance too small),
+    /// "conservative" (below: covariance too large) or "n/a".
+    pub verdict: &'static str,
+    /// How the bounds were computed.
+    pub method: &'static str,
+    /// The pooled sample-level test (ES NIS only; `null` for the NEES).
+    pub pooled: Option<PooledChi2>,
+}
+
+/// The sample-level test: the mean of all N samples of all runs against
+/// χ²(N·n)/N. Valid only for a white sequence — the innovations of a
+/// consistent filter are white, so it applies to the NIS; successive NEES
+/// samples are strongly correlated, so it is not made for the NEES.
+#[derive(Clone, Debug, Serialize)]
+pub struct PooledChi2 {
+    /// Samples over all runs (N).
+    pub n_samples: u64,
+    /// Their mean (expected n).
+    pub mean: f64,
+    /// N·n.
+    pub chi2_dof: f64,
+    /// χ²_0.025(N·n) / N.
+    pub mean_bound_lo: f64,
+    /// χ²_0.975(N·n) / N.
+    pub mean_bound_hi: f64,
+    /// "consistent", "optimistic", "conservative" or "n/a".
+    pub verdict: &'static str,
+}
+
+fn chi2_verdict(x: f64, lo: f64, hi: f64) -> &'static str {
+    if !(x.is_finite() && lo.is_finite() && hi.is_finite()) {
+        "n/a"
+    } else if x < lo {
+        "conservative"
+    } else if x > hi {
+        "optimistic"
+    } else {
+        "consistent"
+    }
+}
+
+impl PooledChi2 {
+    /// From per-run (mean, samples) pairs of an `dof`-dof statistic.
+    pub fn of(dof: usize, runs: &[(f64, u64)]) -> PooledChi2 {
+        let (mut sum, mut n) = (0.0, 0u64);
+        for &(m, k) in runs {
+            if m.is_finite() && k > 0 {
+                sum += m * k as f64;
+                n += k;
+            }
+        }
+        let mean = if n > 0 { sum / n as f64 } else { f64::NAN };
+        let k = n as f64 * dof as f64;
+        let (lo, hi) = if n > 0 {
+            let (lo, hi) = chi2_bounds_95(k);
+            (lo / n as f64, hi / n as f64)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        PooledChi2 {
+            n_samples: n,
+            mean,
+            chi2_dof: k,
+            mean_bound_lo: lo,
+            mean_bound_hi: hi,
+            verdict: chi2_verdict(mean, lo, hi),
+        }
+    }
+}
+
+impl McChi2 {
+    /// The test of per-run time averages `per_run` of an `dof`-dof statistic.
+    pub fn of(dof: usize, per_run: Vec<f64>) -> McChi2 {
+        let used: Vec<f64> = per_run.iter().cloned().filter(|v| v.is_finite()).collect();
+        let m = used.len();
+        let mean = if m > 0 {
+            used.iter().sum::<f64>() / m as f64
+        } else {
+            f64::NAN
+        };
+        let k = m * dof;
+        let (lo, hi) = if k > 0 {
+            chi2_bounds_95(k as f64)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        let stat = m as f64 * mean;
+        let verdict = chi2_verdict(stat, lo, hi);
+        McChi2 {
+            dof,
+            runs_used: m,
+            per_run_mean: per_run,
+            mean_over_runs: mean,
+            statistic: stat,
+            chi2_dof: k,
+            bound_lo: lo,
+            bound_hi: hi,
+            mean_bound_lo: lo / m as f64,
+            mean_bound_hi: hi / m as f64,
+            verdict,
+            method: "M·ε̄ vs two-sided 95 % χ²(M·n) bounds, Wilson–Hilferty approximation",
+            pooled: None,
+        }
+    }
+}
+
+/// Filter consistency across runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct McConsistency {
+    /// NEES of attitude + drift, 6 dof.
+    pub nees_att_drift: McChi2,
+    /// NIS of applied earth-sensor updates, 2 dof.
+    pub es_nis: McChi2,
+}
+
+/// Wall-clock facts (the only part of `mc_summary.json` that depends on the
+/// machine and the number of threads).
+#[derive(Clone, Debug, Serialize)]
+pub struct McTiming {
+    /// Worker threads used.
+    pub jobs: usize,
+    /// Wall time of the whole Monte Carlo, s.
+    pub wall_time_s: f64,
+    /// Sum of the runs' loop wall times, s.
+    pub sum_run_wall_time_s: f64,
+}
+
+/// `mc_summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct McSummary {
+    /// nadir version.
+    pub nadir_version: &'static str,
+    /// The scenario (before the per-run seed).
+    pub scenario: ScenarioInfo,
+    /// Number of runs (M).
+    pub runs: usize,
+    /// Seed of run 0.
+    pub seed_base: u64,
+    /// Seed of every run (`seed_base + i`).
+    pub seeds: Vec<u64>,
+    /// Whether each run was also made without orbit-rate compensation.
+    pub compare_no_compensation: bool,
+    /// Simulated duration of each run, s.
+    pub duration_s: f64,
+    /// Steady-state window start, s.
+    pub steady_state_start_s: f64,
+    /// Per claim across runs.
+    pub claims: Vec<ClaimOverRuns>,
+    /// Per metric and axis: statistics over runs of the per-run p99.73.
+    pub across_runs: MetricsOverRuns,
+    /// Monte Carlo NEES / NIS tests.
+    pub consistency: McConsistency,
+    /// Every run.
+    pub per_run: Vec<McRun>,
+    /// Wall times.
+    pub timing: McTiming,
+}
+
+/// Standard normal quantile Φ⁻¹(p), p ∈ (0, 1) (Acklam's rational
+/// approximation, relative error < 1.2e-9).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.38357751867269e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    if !(p > 0.0 && p < 1.0) {
+        return f64::NAN;
+    }
+    let p_low = 0.02425;
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < p_low {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - p_low {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
+/// χ² quantile `p` for `k` degrees of freedom by Wilson–Hilferty:
+/// (χ²/k)^(1/3) is nearly normal with mean 1 − 2/(9k) and variance 2/(9k),
+/// so χ²_p(k) ≈ k·(1 − 2/(9k) + z_p·√(2/(9k)))³.
+pub fn chi2_quantile_wh(k: f64, p: f64) -> f64 {
+    let v = 2.0 / (9.0 * k);
+    let c = 1.0 - v + normal_quantile(p) * v.sqrt();
+    k * (c.max(0.0)).powi(3)
+}
+
+/// Two-sided 95 % bounds [χ²_0.025(k), χ²_0.975(k)] (Wilson–Hilferty).
+pub fn chi2_bounds_95(k: f64) -> (f64, f64) {
+    (chi2_quantile_wh(k, 0.025), chi2_quantile_wh(k, 0.975))
+}
+
+/// Run one seed of the Monte Carlo: the scenario with `seed` (and, with
+/// `compare`, its twin without orbit-rate compensation), summarised.
+pub fn run_one(base: &Scenario, run: usize, seed: u64, compare: bool) -> Result<McRun, RunError> {
+    run_one_texts(base, run, seed, compare).map(|r| r.0)
+}
+
+fn run_one_texts(
+    base: &Scenario,
+    run: usize,
+    seed: u64,
+    compare: bool,
+) -> Result<(McRun, ClaimTexts), RunError> {
+    let mut scn = base.clone();
+    scn.seed = seed;
+    let a = runner::run(&scn, false, &mut |_| {})?;
+    let b = if compare {
+        let mut scn_b = scn.clone();
+        scn_b.control.orbit_rate_compensation = false;
+        scn_b.fsw.control.orbit_rate_compensation = false;
+        Some(runner::run(&scn_b, false, &mut |_| {})?)
+    } else {
+        None
+    };
+    let s = summarize(&scn, &a, b.as_ref());
+    let texts = s
+        .claims
+        .iter()
+        .map(|c| {
+            (
+                c.claim.clone(),
+                c.paper_value.clone(),
+                c.unit.clone(),
+                c.statistic.clone(),
+            )
+        })
+        .collect();
+    Ok((McRun::from_summary(run, &s), texts))
+}
+
+/// Run the Monte Carlo (no I/O). `progress` is called with the number of
+/// runs completed so far, from the worker threads.
+pub fn run_mc(
+    scn: &Scenario,
+    opts: &McOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<McSummary, McError> {
+    let t0 = Instant::now();
+    let n = opts.runs;
+    let seeds: Vec<u64> = (0..n as u64).map(|i| opts.seed_base + i).collect();
+    let jobs = opts.jobs.clamp(1, n.max(1));
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let mut slots: Vec<Option<Result<(McRun, ClaimTexts), RunError>>> =
+        (0..n).map(|_| None).collect();
+    std::thread::scope(|s| {
+        let workers: Vec<_> = (0..jobs)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut out = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= n {
+                            break;
+                        }
+                        let r = run_one_texts(scn, i, seeds[i], opts.compare_no_compensation);
+                        let failed = r.is_err();
+                        out.push((i, r));
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                        if failed {
+                            // Stop handing out work; the first failure is reported.
+                            next.store(n, Ordering::Relaxed);
+                        }
+                    }
+                    out
+                })
+            })
+            .collect();
+        for w in workers {
+            match w.join() {
+                Ok(out) => {
+                    for (i, r) in out {
+                        slots[i] = Some(r);
+                    }
+                }
+                Err(_) => {
+                    // A panicking worker: mark its unfinished runs below.
+                }
+            }
+        }
+    });
+    let mut runs = Vec::with_capacity(n);
+    let mut texts = ClaimTexts::new();
+    for (i, slot) in slots.into_iter().enumerate() {
+        match slot {
+            Some(Ok((r, t))) => {
+                if i == 0 {
+                    texts = t;
+                }
+                runs.push(r)
+            }
+            Some(Err(e)) => {
+                return Err(McError::Run {
+                    run: i,
+                    seed: seeds[i],
+                    source: e,
+                })
+            }
+            None => return Err(McError::Run {
+                run: i,
+                seed: seeds[i],
+                source: RunError::Config(
+                    "run did not complete (worker panicked or stopped after an earlier failure)"
+                        .into(),
+                ),
+            }),
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    Ok(aggregate(scn, opts, seeds, runs, texts, jobs, wall))
+}
+
+/// (claim, paper value, unit, statistic) of each claims-table row.
+type ClaimTexts = Vec<(String, String, String, String)>;
+
+fn aggregate(
+    scn: &Scenario,
+    opts: &McOptions,
+    seeds: Vec<u64>,
+    runs: Vec<McRun>,
+    texts: ClaimTexts,
+    jobs: usize,
+    wall_time_s: f64,
+) -> McSummary {
+    // Claim texts (name, paper value, unit, statistic) from run 0's claims
+    // table; every run has the same rows in the same order.
+    let claims = texts
+        .into_iter()
+        .enumerate()
+        .map(|(k, t)| {
+            let mut n_eval = 0;
+            let mut n_pass = 0;
+            let mut vals = Vec::new();
+            // (failing, value, run) — the worst is the max of this key.
+            let mut worst: Option<(bool, f64, usize)> = None;
+            for r in &runs {
+                let Some(c) = r.claims.get(k) else { continue };
+                if c.verdict == "skipped" {
+                    continue;
+                }
+                n_eval += 1;
+                let fail = c.verdict == "FAIL";
+                if !fail {
+                    n_pass += 1;
+                }
+                vals.push(c.value);
+                let v = if c.value.is_nan() {
+                    f64::INFINITY
+                } else {
+                    c.value
+                };
+                let better = match worst {
+                    None => true,
+                    Some((wf, wv, _)) => (fail, v) > (wf, wv),
+                };
+                if better {
+                    worst = Some((fail, v, r.run));
+                }
+            }
+            let verdict = if n_eval == 0 {
+                "skipped"
+            } else if n_pass == n_eval {
+                "pass"
+            } else {
+                "FAIL"
+            };
+            ClaimOverRuns {
+                id: claim_id(&t.0),
+                claim: t.0,
+                paper_value: t.1,
+                unit: t.2,
+                statistic: t.3,
+                runs_evaluated: n_eval,
+                runs_pass: n_pass,
+                pass_fraction: if n_eval > 0 {
+                    n_pass as f64 / n_eval as f64
+                } else {
+                    f64::NAN
+                },
+                verdict,
+                value: OverRuns::of(vals),
+                worst_run: worst.map(|w| w.2),
+                worst_seed: worst.map(|w| seeds[w.2]),
+                worst_value: worst.map_or(f64::NAN, |w| runs[w.2].claims[k].value),
+            }
+        })
+        .collect();
+    let across_runs = MetricsOverRuns {
+        estimation_error_deg: axes_over_runs(&runs, "deg", |p| p.estimation_error_deg),
+        residual_drift_deg_h: axes_over_runs(&runs, "deg/h", |p| p.residual_drift_deg_h),
+        pointing_error_deg: axes_over_runs(&runs, "deg", |p| p.pointing_error_deg),
+        drift_rate_deg_s: axes_over_runs(&runs, "deg/s", |p| p.drift_rate_deg_s),
+    };
+    let consistency = McConsistency {
+        nees_att_drift: McChi2::of(6, runs.iter().map(|r| r.nees_mean).collect()),
+        es_nis: McChi2 {
+            pooled: Some(PooledChi2::of(
+                2,
+                &runs
+                    .iter()
+                    .map(|r| (r.es_nis_mean, r.es_nis_n))
+                    .collect::<Vec<_>>(),
+            )),
+            ..McChi2::of(2, runs.iter().map(|r| r.es_nis_mean).collect())
+        },
+    };
+    let sum_run = runs.iter().map(|r| r.wall_time_s).sum();
+    McSummary {
+        nadir_version: env!("CARGO_PKG_VERSION"),
+        scenario: ScenarioInfo {
+            source: scn.source_name.clone(),
+            fnv1a64: format!(
+                "{:016x}",
+                nadir_truth::rng::fnv1a64(scn.effective_toml.as_bytes())
+            ),
+            toml: scn.effective_toml.clone(),
+        },
+        runs: runs.len(),
+        seed_base: opts.seed_base,
+        seeds,
+        compare_no_compensation: opts.compare_no_compensation,
+        duration_s: scn.duration_s(),
+        steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+        claims,
+        across_runs,
+        consistency,
+        per_run: runs,
+        timing: McTiming {
+            jobs,
+            wall_time_s,
+            sum_run_wall_time_s: sum_run,
+        },
+    }
+}
+
+/// Write `mc_summary.json` and `mc_runs.csv` into a temporary sibling of
+/// `out_dir` and rename it into place (replacing a previous `nadir mc`
+/// output). Returns the final path.
+pub fn write_outputs(s: &McSummary, out_dir: &Path) -> Result<PathBuf, McError> {
+    check_out_dir(out_dir)?;
+    let io = |p: &Path, e: std::io::Error| McError::Io {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    };
+    let name = out_dir
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "nadir-mc".into());
+    let parent = match out_dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
+    let tmp = TmpDir(parent.join(format!(".{name}.partial-{}", std::process::id())));
+    if tmp.0.exists() {
+        let _ = std::fs::remove_dir_all(&tmp.0);
+    }
+    std::fs::create_dir_all(&tmp.0).map_err(|e| io(&tmp.0, e))?;
+
+    let json = serde_json::to_string_pretty(s).map_err(|e| McError::Io {
+        path: SUMMARY_FILE.into(),
+        message: e.to_string(),
+    })?;
+    let p = tmp.0.join(SUMMARY_FILE);
+    std::fs::write(&p, json.as_bytes()).map_err(|e| io(&p, e))?;
+
+    let p = tmp.0.join(RUNS_FILE);
+    let mut w = std::io::BufWriter::new(std::fs::File::create(&p).map_err(|e| io(&p, e))?);
+    write_runs_csv(s, &mut w)
+        .and_then(|_| w.flush())
+        .map_err(|e| io(&p, e))?;
+    drop(w);
+
+    if out_dir.exists() {
+        std::fs::remove_dir_all(out_dir).map_err(|e| io(out_dir, e))?;
+    }
+    std::fs::rename(&tmp.0, out_dir).map_err(|e| io(out_dir, e))?;
+    std::mem::forget(tmp);
+    Ok(out_dir.to_path_buf())
+}
+
+/// Removes the temporary directory unless forgotten after the rename.
+struct TmpDir(PathBuf);
+
+impl Drop for TmpDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// `mc_runs.csv`: one row per run.
+pub fn write_runs_csv<W: Write>(s: &McSummary, w: &mut W) -> std::io::Result<()> {
+    const AX: [&str; 3] = ["roll_x", "pitch_y", "yaw_z"];
+    const MET: [(&str, &str); 4] = [
+        ("estimation_error", "deg"),
+        ("residual_drift", "deg_h"),
+        ("pointing_error", "deg"),
+        ("drift_rate", "deg_s"),
+    ];
+    let mut head = vec!["run".to_string(), "seed".into(), "wall_time_s".into()];
+    for (m, u) in MET {
+        for a in AX {
+            head.push(format!("{m}_{a}_p9973_{u}"));
+        }
+    }
+    for h in [
+        "nees_mean",
+        "nees_n",
+        "es_nis_mean",
+        "es_nis_n",
+        "dss_nis_mean",
+        "dss_nis_n",
+        "claims_evaluated",
+        "claims_pass",
+    ] {
+        head.push(h.into());
+    }
+    for c in &s.claims {
+        head.push(format!("claim_{}", c.id));
+    }
+    writeln!(w, "{}", head.join(","))?;
+    for r in &s.per_run {
+        write!(w, "{},{},", r.run, r.seed)?;
+        write_f64(w, r.wall_time_s)?;
+        let p = &r.p9973;
+        for v in [
+            p.estimation_error_deg,
+            p.residual_drift_deg_h,
+            p.pointing_error_deg,
+            p.drift_rate_deg_s,
+        ]
+        .iter()
+        .flatten()
+        {
+            write!(w, ",")?;
+            write_f64(w, *v)?;
+        }
+        write!(w, ",")?;
+        write_f64(w, r.nees_mean)?;
+        write!(w, ",{},", r.nees_n)?;
+        write_f64(w, r.es_nis_mean)?;
+        write!(w, ",{},", r.es_nis_n)?;
+        write_f64(w, r.dss_nis_mean)?;
+        write!(w, ",{}", r.dss_nis_n)?;
+        let eval = r.claims.iter().filter(|c| c.verdict != "skipped").count();
+        let pass = r.claims.iter().filter(|c| c.verdict == "pass").count();
+        write!(w, ",{eval},{pass}")?;
+        for k in 0..s.claims.len() {
+            write!(w, ",{}", r.claims.get(k).map_or("", |c| c.verdict))?;
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
+/// What `nadir mc` did.
+#[derive(Debug)]
+pub struct McReport {
+    /// The summary written.
+    pub summary: McSummary,
+    /// The final output directory.
+    pub out_dir: PathBuf,
+}
+
+/// Check, run and write.
+pub fn run_and_write(
+    scn: &Scenario,
+    opts: &McOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<McReport, McError> {
+    check_options(opts)?;
+    let summary = run_mc(scn, opts, progress)?;
+    let out_dir = write_outputs(&summary, &opts.out_dir)?;
+    Ok(McReport { summary, out_dir })
+}

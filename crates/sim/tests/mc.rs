@@ -1,0 +1,268 @@
+//! `nadir mc` as a library: a tiny Monte Carlo (4 runs of 0.3 orbit, filter in
+//! the loop from 1000 s, metrics from t = 0) gives identical numbers with 1
+//! and 2 threads (oracle: the single-threaded result), and each run equals a
+//! single `runner::run` of the scenario built with `--set seed=<seed>`
+//! (oracle: `nadir run`'s own path). The Wilson–Hilferty χ² bounds against
+//! χ² quantiles computed with mpmath (oracle: the incomplete gamma function).
+
+use nadir_sim::mc::{self, McOptions, McRun};
+use nadir_sim::runner;
+use nadir_sim::scenario::{self, Scenario};
+use nadir_sim::summary::summarize;
+
+const SETS: [&str; 3] = [
+    "duration.orbits=0.3",
+    "output.steady_state_start_s=0",
+    "control.filter_in_loop_after_s=1000",
+];
+
+fn tiny(extra: &[String]) -> Scenario {
+    let mut sets: Vec<String> = SETS.iter().map(|s| s.to_string()).collect();
+    sets.extend(extra.iter().cloned());
+    scenario::build(None, &sets).expect("valid")
+}
+
+fn opts(jobs: usize, seed_base: u64) -> McOptions {
+    McOptions {
+        runs: 4,
+        jobs,
+        seed_base,
+        compare_no_compensation: false,
+        out_dir: std::env::temp_dir().join("unused"),
+    }
+}
+
+/// The summary as JSON without what legitimately depends on the machine
+/// and the thread count (wall times).
+fn numbers(s: &mc::McSummary) -> serde_json::Value {
+    let mut v = serde_json::to_value(s).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("timing");
+    for r in o["per_run"].as_array_mut().unwrap() {
+        r.as_object_mut().unwrap().remove("wall_time_s");
+    }
+    v
+}
+
+fn run_numbers(r: &McRun) -> serde_json::Value {
+    let mut v = serde_json::to_value(r).unwrap();
+    v.as_object_mut().unwrap().remove("wall_time_s");
+    v
+}
+
+#[test]
+fn mc_is_independent_of_threads_and_equals_single_runs() {
+    let scn = tiny(&[]);
+    let base = 7;
+    let one = mc::run_mc(&scn, &opts(1, base), &|_| {}).unwrap();
+    let two = mc::run_mc(&scn, &opts(2, base), &|_| {}).unwrap();
+    assert_eq!(one.timing.jobs, 1);
+    assert_eq!(two.timing.jobs, 2);
+    assert_eq!(numbers(&one), numbers(&two), "1 vs 2 threads");
+    assert_eq!(one.seeds, vec![7, 8, 9, 10]);
+    assert_eq!(one.per_run.len(), 4);
+
+    for (i, r) in one.per_run.iter().enumerate() {
+        assert_eq!(r.run, i);
+        let seed = base + i as u64;
+        assert_eq!(r.seed, seed);
+        // Exactly what `nadir run --set seed=<seed> --no-compare` computes.
+        let single = tiny(&[format!("seed={seed}")]);
+        let a = runner::run(&single, false, &mut |_| {}).unwrap();
+        let s = summarize(&single, &a, None);
+        let expect = McRun::from_summary(i, &s);
+        assert_eq!(run_numbers(r), run_numbers(&expect), "run {i}");
+        assert!(r.nees_n > 1000 && r.es_nis_n > 1000, "samples {r:?}");
+    }
+    // Different seeds, different numbers.
+    assert_ne!(
+        one.per_run[0].p9973.estimation_error_deg,
+        one.per_run[1].p9973.estimation_error_deg
+    );
+
+    // The no-compensation claim is skipped without --compare; every other is evaluated.
+    let skipped: Vec<&str> = one
+        .claims
+        .iter()
+        .filter(|c| c.verdict == "skipped")
+        .map(|c| c.id.as_str())
+        .collect();
+    assert_eq!(
+        skipped,
+        vec!["pointing_degradation_without_orbit_rate_compensation"]
+    );
+    for c in &one.claims {
+        if c.verdict != "skipped" {
+            assert_eq!(c.runs_evaluated, 4, "{}", c.id);
+            assert!(c.worst_run.is_some());
+        }
+    }
+
+    // Statistics across runs are those of the per-run values.
+    let v: Vec<f64> = one
+        .per_run
+        .iter()
+        .map(|r| r.p9973.pointing_error_deg[1])
+        .collect();
+    let st = &one.across_runs.pointing_error_deg.pitch_y;
+    assert_eq!(st.n, 4);
+    assert!((st.mean - v.iter().sum::<f64>() / 4.0).abs() <= 1e-15 * st.mean.abs());
+    assert_eq!(st.max, v.iter().cloned().fold(f64::MIN, f64::max));
+    assert!(st.p95 <= st.max && st.p95 >= st.mean.min(st.max));
+
+    // The Monte Carlo NEES test uses M = 4 runs, M·n = 24 dof.
+    let t = &one.consistency.nees_att_drift;
+    assert_eq!((t.dof, t.runs_used, t.chi2_dof), (6, 4, 24));
+    let mean = one.per_run.iter().map(|r| r.nees_mean).sum::<f64>() / 4.0;
+    assert!((t.mean_over_runs - mean).abs() <= 1e-12 * mean);
+    assert!((t.statistic - 4.0 * mean).abs() <= 1e-12 * mean);
+    assert!(t.pooled.is_none());
+    let nis = &one.consistency.es_nis;
+    assert_eq!(nis.chi2_dof, 8);
+    let pooled = nis.pooled.as_ref().unwrap();
+    let n: u64 = one.per_run.iter().map(|r| r.es_nis_n).sum();
+    assert_eq!(pooled.n_samples, n);
+    assert!(pooled.mean_bound_lo < 2.0 && pooled.mean_bound_hi > 2.0);
+    assert!(pooled.mean_bound_hi - pooled.mean_bound_lo < 0.1);
+}
+
+#[test]
+fn mc_compare_evaluates_the_degradation_claim() {
+    let scn = tiny(&[]);
+    let mut o = opts(2, 1);
+    o.runs = 2;
+    o.compare_no_compensation = true;
+    let s = mc::run_mc(&scn, &o, &|_| {}).unwrap();
+    let c = s
+        .claims
+        .iter()
+        .find(|c| c.id == "pointing_degradation_without_orbit_rate_compensation")
+        .unwrap();
+    assert_eq!(c.runs_evaluated, 2);
+    assert!(c.value.mean.is_finite());
+}
+
+#[test]
+fn mc_writes_both_files_and_rejects_bad_options() {
+    let scn = tiny(&[]);
+    let d = std::env::temp_dir().join(format!("nadir-mc-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let out = d.join("mc");
+    let mut o = opts(2, 3);
+    o.runs = 2;
+    o.out_dir = out.clone();
+    for _ in 0..2 {
+        // The second time replaces the first (it holds mc_summary.json).
+        let r = mc::run_and_write(&scn, &o, &|_| {}).unwrap();
+        assert_eq!(r.out_dir, out);
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("mc_summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["runs"], 2);
+    assert_eq!(json["seeds"], serde_json::json!([3, 4]));
+    let csv = std::fs::read_to_string(out.join("mc_runs.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3);
+    let cols = lines[0].split(',').count();
+    assert!(lines.iter().all(|l| l.split(',').count() == cols));
+    assert!(lines[1].starts_with("0,3,"));
+
+    // Bad options: one error naming the option, nothing created.
+    let bad = d.join("bad");
+    for (runs, jobs, seed, key) in [
+        (0, 1, 0, "--runs"),
+        (2, 0, 0, "--jobs"),
+        (2, 1, mc::MAX_SEED, "--seed-base"),
+    ] {
+        let o = McOptions {
+            runs,
+            jobs,
+            seed_base: seed,
+            compare_no_compensation: false,
+            out_dir: bad.clone(),
+        };
+        let e = mc::run_and_write(&scn, &o, &|_| {})
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key) && e.contains("allowed"), "{e}");
+        assert!(!bad.exists());
+    }
+    // A directory that is not ours is refused before anything runs.
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::write(bad.join("precious.txt"), "x").unwrap();
+    let mut o = opts(1, 0);
+    o.out_dir = bad.clone();
+    let e = mc::run_and_write(&scn, &o, &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a nadir mc output directory"), "{e}");
+    assert!(bad.join("precious.txt").exists());
+    let names: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.contains("partial")),
+        "left behind: {names:?}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn wilson_hilferty_chi2_bounds_match_tables() {
+    // (k, χ²_0.025(k), χ²_0.975(k)): the regularised incomplete gamma
+    // function inverted with mpmath 30 digits (`findroot(gammainc(k/2, 0,
+    // x/2, regularized=True) - p)`); 30, 60 and 120 agree with printed tables.
+    for (k, lo, hi) in [
+        (30.0, 16.790772, 46.979242),
+        (60.0, 40.481748, 83.297675),
+        (120.0, 91.572642, 152.2114),
+        (600.0, 534.01855, 669.76915),
+    ] {
+        let (l, h) = mc::chi2_bounds_95(k);
+        assert!((l / lo - 1.0).abs() < 5e-3, "k {k}: lo {l} vs {lo}");
+        assert!((h / hi - 1.0).abs() < 5e-3, "k {k}: hi {h} vs {hi}");
+    }
+    // The normal quantile itself.
+    assert!((mc::normal_quantile(0.975) - 1.959963984540054).abs() < 1e-8);
+    assert!((mc::normal_quantile(0.025) + 1.959963984540054).abs() < 1e-8);
+    assert!((mc::normal_quantile(0.001) + 3.090232306167813).abs() < 1e-8);
+    // Verdicts.
+    assert_eq!(mc::McChi2::of(6, vec![6.0; 20]).verdict, "consistent");
+    assert_eq!(mc::McChi2::of(6, vec![9.0; 20]).verdict, "optimistic");
+    assert_eq!(mc::McChi2::of(6, vec![3.0; 20]).verdict, "conservative");
+    let t = mc::McChi2::of(2, vec![2.0, f64::NAN, 2.0]);
+    assert_eq!((t.runs_used, t.chi2_dof), (2, 4));
+    // Pooled: 2·10⁶ samples of mean 2.01 are too many to be χ²(2) draws.
+    let p = mc::PooledChi2::of(2, &[(2.01, 1_000_000), (2.01, 1_000_000)]);
+    assert_eq!(p.verdict, "optimistic");
+    assert_eq!(
+        mc::PooledChi2::of(2, &[(2.0, 1_000_000), (f64::NAN, 0)]).verdict,
+        "consistent"
+    );
+}
+
+#[test]
+fn percentile_and_claim_ids() {
+    let x = [1.0, 2.0, 3.0, 4.0, 5.0];
+    assert_eq!(mc::percentile_sorted(&x, 0.5), 3.0);
+    assert!((mc::percentile_sorted(&x, 0.95) - 4.8).abs() < 1e-12);
+    assert_eq!(
+        mc::claim_id("estimation error, roll (x)"),
+        "estimation_error_roll_x"
+    );
+    assert_eq!(
+        mc::claim_id("pointing degradation without orbit-rate compensation (largest per-axis p99.73 increase)"),
+        "pointing_degradation_without_orbit_rate_compensation"
+    );
+    assert_eq!(
+        mc::claim_label("pointing degradation without orbit-rate compensation (largest per-axis p99.73 increase)"),
+        "pointing degradation without orbit-rate compensation"
+    );
+    assert_eq!(
+        mc::claim_id("filter ω0E matches the SPS-derived pitch orbit-rate variation"),
+        "filter_omega0e_matches_the_sps_derived_pitch_orbit_rate_variation"
+    );
+}
