@@ -14,6 +14,9 @@
 //! the exact min when they hold the rank). Memory: 32 768 `u32` = 128 KiB
 //! per accumulator.
 //!
+//! [`Moments`] is the same without the histogram (count, mean, RMS, max),
+//! for quantities whose percentiles are not reported (the ω0E comparisons).
+//!
 //! ## Consistency
 //! NEES ε = eᵀP⁻¹e with e the 6-vector of attitude and drift errors and P
 //! the filter's 6×6 covariance (Cholesky; a non-positive-definite P is
@@ -51,7 +54,7 @@ pub struct Accumulator {
     max_abs: f64,
     min_abs: f64,
     n_nonfinite: u64,
-    bins: Box<[u32]>,
+    bins: Box<[u32; N_BINS]>,
 }
 
 impl Default for Accumulator {
@@ -70,19 +73,14 @@ impl std::fmt::Debug for Accumulator {
     }
 }
 
-#[inline]
+/// Bin of `a` (≥ 0, finite): `(exp − EXP_MIN)·SUB + top SUB_BITS mantissa
+/// bits`, clamped to the first / last bin. For a non-negative double the
+/// bits above the low `52 − SUB_BITS` are exactly `(biased exp)·SUB + sub`,
+/// so the index is one shift and one subtraction.
+#[inline(always)]
 fn bin_of(a: f64) -> usize {
-    // a >= 0, finite.
-    let bits = a.to_bits();
-    let exp = ((bits >> 52) & 0x7ff) as i32 - 1023;
-    if exp < EXP_MIN {
-        return 0;
-    }
-    if exp >= EXP_MAX {
-        return N_BINS - 1;
-    }
-    let sub = ((bits >> (52 - SUB_BITS)) & (SUB as u64 - 1)) as usize;
-    (exp - EXP_MIN) as usize * SUB + sub
+    let i = (a.to_bits() >> (52 - SUB_BITS)) as i64 - ((1023 + EXP_MIN) as i64) * SUB as i64;
+    i.clamp(0, N_BINS as i64 - 1) as usize
 }
 
 /// Lower and upper edge of a bin.
@@ -106,13 +104,16 @@ impl Accumulator {
             max_abs: 0.0,
             min_abs: f64::INFINITY,
             n_nonfinite: 0,
-            bins: vec![0u32; N_BINS].into_boxed_slice(),
+            bins: vec![0u32; N_BINS]
+                .into_boxed_slice()
+                .try_into()
+                .expect("N_BINS elements"),
         }
     }
 
     /// Add one sample (no allocation). Non-finite samples are counted apart
     /// and excluded from the statistics.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, x: f64) {
         if !x.is_finite() {
             self.n_nonfinite += 1;
@@ -202,6 +203,72 @@ impl Accumulator {
             max_abs: self.max_abs() * scale,
             p9973_abs: self.p9973() * scale,
             mean: self.mean() * scale,
+        }
+    }
+}
+
+/// Streaming count, mean, RMS and max |·| of one scalar, without the
+/// percentile histogram (for quantities whose percentiles are not reported);
+/// the same arithmetic as [`Accumulator`] for those statistics.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Moments {
+    n: u64,
+    sum: f64,
+    sum_sq: f64,
+    max_abs: f64,
+    n_nonfinite: u64,
+}
+
+impl Moments {
+    /// Empty.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Add one sample (non-finite samples are counted apart and excluded).
+    #[inline(always)]
+    pub fn push(&mut self, x: f64) {
+        if !x.is_finite() {
+            self.n_nonfinite += 1;
+            return;
+        }
+        let a = x.abs();
+        self.n += 1;
+        self.sum += x;
+        self.sum_sq += x * x;
+        if a > self.max_abs {
+            self.max_abs = a;
+        }
+    }
+    /// Number of finite samples.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+    /// Number of non-finite samples rejected.
+    pub fn nonfinite(&self) -> u64 {
+        self.n_nonfinite
+    }
+    /// Root mean square (NaN when empty).
+    pub fn rms(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            (self.sum_sq / self.n as f64).sqrt()
+        }
+    }
+    /// Mean (NaN when empty).
+    pub fn mean(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.sum / self.n as f64
+        }
+    }
+    /// Largest |x| (NaN when empty).
+    pub fn max_abs(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.max_abs
         }
     }
 }
@@ -394,4 +461,72 @@ pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
     let v = nalgebra::Vector6::from_column_slice(e);
     let y = chol.l().solve_lower_triangular(&v)?;
     Some(y.norm_squared())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Moments` gives exactly the `Accumulator` count, mean, RMS and max.
+    #[test]
+    fn moments_equal_accumulator_statistics() {
+        let (mut a, mut m) = (Accumulator::new(), Moments::new());
+        for k in 0..10_000 {
+            let x = ((k as f64) * 0.37).sin() * 1e-6 * (1.0 + k as f64);
+            a.push(x);
+            m.push(x);
+        }
+        a.push(f64::NAN);
+        m.push(f64::INFINITY);
+        assert_eq!(a.count(), m.count());
+        assert_eq!(a.nonfinite(), m.nonfinite());
+        assert_eq!(a.rms().to_bits(), m.rms().to_bits());
+        assert_eq!(a.mean().to_bits(), m.mean().to_bits());
+        assert_eq!(a.max_abs().to_bits(), m.max_abs().to_bits());
+        assert!(Moments::new().rms().is_nan());
+    }
+
+    /// The bit-shift bin index against the exponent/mantissa decomposition
+    /// written out (the previous implementation), on every octave edge, bin
+    /// edge neighbourhood and a log-uniform sweep.
+    #[test]
+    fn bin_of_matches_exponent_mantissa_decomposition() {
+        fn reference(a: f64) -> usize {
+            let bits = a.to_bits();
+            let exp = ((bits >> 52) & 0x7ff) as i32 - 1023;
+            if exp < EXP_MIN {
+                return 0;
+            }
+            if exp >= EXP_MAX {
+                return N_BINS - 1;
+            }
+            let sub = ((bits >> (52 - SUB_BITS)) & (SUB as u64 - 1)) as usize;
+            (exp - EXP_MIN) as usize * SUB + sub
+        }
+        let mut xs = vec![
+            0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            1.0,
+            2f64.powi(EXP_MIN),
+        ];
+        for e in (EXP_MIN - 3)..(EXP_MAX + 3) {
+            let b = 2f64.powi(e);
+            for k in 0..SUB {
+                let x = b * (1.0 + k as f64 / SUB as f64);
+                xs.extend([
+                    x,
+                    f64::from_bits(x.to_bits() - 1),
+                    f64::from_bits(x.to_bits() + 1),
+                ]);
+            }
+        }
+        for k in 0..200_000 {
+            xs.push(10f64.powf(-16.0 + 24.0 * k as f64 / 200_000.0));
+        }
+        for x in xs {
+            assert_eq!(bin_of(x), reference(x), "{x:e}");
+        }
+    }
 }

@@ -25,9 +25,15 @@
 //! documented simplification.
 //!
 //! ## Metrics (SPEC §4), every flight-software cycle with t ≥ steady-state start
+//! The truth w.r.t. the true orbit frame (`q_body_from_orbit`, roll/pitch/yaw,
+//! body rate w.r.t. the orbit frame, `h/r²`) comes from one
+//! [`TruthSnapshot::orbit_relative`] per cycle (shared norms and cross
+//! product; the same values as the snapshot's step-by-step helpers to
+//! rounding).
 //! * estimation error `e = rotvec(q_true_body_from_orbit · q_est_body_from_orbit⁻¹)`
 //!   (the rotation from the estimated to the true body, body axes; ≈ est − true),
-//!   with `q_est_body_from_orbit` from the telemetry's roll/pitch/yaw estimate;
+//!   with `q_est_body_from_orbit` from the telemetry's roll/pitch/yaw estimate
+//!   (both conversions by the trig-free series of `nadir_truth::small_angle`);
 //! * residual drift = telemetry drift estimate − (true drift − uplinked compensation);
 //! * pointing error = true roll/pitch/yaw w.r.t. the true orbit frame;
 //! * drift rate = true body rate w.r.t. the true orbit frame;
@@ -36,21 +42,23 @@
 //!   perfectly correlated; this keeps the loop cheap);
 //! * NIS of each applied ES / DSS update (telemetry);
 //! * ω0E vs the SPS-derived pitch-rate variation `−ω_y,SPS − ω0` and vs the
-//!   truth `h/r² − ω0`.
+//!   truth `h/r² − ω0` (count, mean, RMS, max: [`crate::metrics::Moments`]).
 //!
 //! No allocation per step: the time series is preallocated; the event list
-//! grows amortised (rare events).
+//! grows amortised (rare events). No large copies per step: the snapshot is
+//! read by reference, and the cycle's telemetry (~650 bytes) is copied out
+//! only when a log row or the end of the run will read it.
 //!
 //! Verified by `crates/sim/tests/end_to_end.rs` (short scenario metric
 //! bounds, determinism).
 
-use crate::metrics::{nees6, Accumulator, Axes3, ChiSquareStat};
+use crate::metrics::{nees6, Axes3, ChiSquareStat, Moments};
 use crate::output::{Col, Event, EventKind, Row, TimeSeries, N_COLS};
 use crate::scenario::Scenario;
 use crate::DEG;
 use nadir_fsw::{FlightSoftware, Mode, OrbitSource, Telemetry};
 use nadir_geometry::consts::S_PER_H;
-use nadir_geometry::{attitude_angles, q_body_from_orbit_from_angles, rotvec, Quat, Vec3};
+use nadir_geometry::{Quat, Vec3};
 use nadir_interfaces::{
     EarthSensorOutput, FswInputs, SpsFix, SunSensorAngles, WheelCommand, WheelTach,
 };
@@ -60,6 +68,7 @@ use nadir_truth::sensors::earth_sensor::{EarthSensor, EarthSensorModel, Parametr
 use nadir_truth::sensors::gyro::Gyro;
 use nadir_truth::sensors::sps::Sps;
 use nadir_truth::sensors::sun_sensor::SunSensor;
+use nadir_truth::small_angle;
 use nadir_truth::world::World;
 use nadir_truth::TruthSnapshot;
 use std::time::Instant;
@@ -93,13 +102,13 @@ pub struct RunMetrics {
     /// DSS NIS (2 dof).
     pub dss_nis: ChiSquareStat,
     /// ω0E estimate − SPS-derived variation, rad/s.
-    pub omega0e_minus_sps: Accumulator,
+    pub omega0e_minus_sps: Moments,
     /// ω0E estimate − truth variation, rad/s.
-    pub omega0e_minus_truth: Accumulator,
+    pub omega0e_minus_truth: Moments,
     /// SPS-derived variation itself, rad/s.
-    pub omega0e_sps: Accumulator,
+    pub omega0e_sps: Moments,
     /// Truth variation itself, rad/s.
-    pub omega0e_truth: Accumulator,
+    pub omega0e_truth: Moments,
     /// Flight-software cycles run.
     pub n_cycles: u64,
     /// Cycles in the steady-state window.
@@ -126,10 +135,10 @@ impl RunMetrics {
             nees: ChiSquareStat::new(6),
             es_nis: ChiSquareStat::new(2),
             dss_nis: ChiSquareStat::new(2),
-            omega0e_minus_sps: Accumulator::new(),
-            omega0e_minus_truth: Accumulator::new(),
-            omega0e_sps: Accumulator::new(),
-            omega0e_truth: Accumulator::new(),
+            omega0e_minus_sps: Moments::new(),
+            omega0e_minus_truth: Moments::new(),
+            omega0e_sps: Moments::new(),
+            omega0e_truth: Moments::new(),
             n_cycles: 0,
             n_cycles_steady: 0,
             es_updates: 0,
@@ -208,7 +217,8 @@ fn arr(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// Truth pitch orbit-rate variation h/r² − ω0, rad/s.
+/// Truth pitch orbit-rate variation h/r² − ω0, rad/s (log rows; the per-cycle
+/// metrics take `h/r²` from [`TruthSnapshot::orbit_relative`]).
 fn orbit_rate_var_true(s: &TruthSnapshot, omega0: f64) -> f64 {
     let r = s.r_eci_m.norm();
     s.r_eci_m.cross(&s.v_eci_m_s).norm() / (r * r) - omega0
@@ -220,11 +230,15 @@ pub fn estimation_error(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> Vec3 {
     estimation_error_q(&snap.q_body_from_orbit(), att_est_rad)
 }
 
-/// [`estimation_error`] from the true `q_body_from_orbit`.
-#[inline]
+/// [`estimation_error`] from the true `q_body_from_orbit`:
+/// `rotvec(q_true_bo ⊗ q_est_bo⁻¹)` with `q_est_bo⁻¹ = q_est_orbit_from_body =
+/// quat(att_est)` (the angles are `rotvec(q_orbit_from_body)`), both
+/// conversions by the trig-free series of [`nadir_truth::small_angle`] (exact
+/// in double precision up to 0.1 rad, library routines beyond).
+#[inline(always)]
 pub fn estimation_error_q(q_true_bo: &Quat, att_est_rad: &[f64; 3]) -> Vec3 {
-    let q_est_bo = q_body_from_orbit_from_angles(&Vec3::from(*att_est_rad));
-    rotvec(&(q_true_bo * q_est_bo.inverse()))
+    let q_est_ob = small_angle::quat_from_rotvec(&Vec3::from(*att_est_rad));
+    small_angle::rotvec(&(q_true_bo * q_est_ob))
 }
 
 /// Run a scenario. `record` keeps the time series and events; `progress` is
@@ -288,9 +302,12 @@ pub fn run_observed(
     let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
     let mut q_sps: Pending<SpsFix, 64> = Pending::new();
     let mut cmd = WheelCommand::default();
-    let mut fsw_out = nadir_fsw::FswOutputs::default();
+    // Telemetry of the latest cycle, copied out of the cycle's outputs only
+    // when a log row or the end of the run will read it (a ~650-byte copy
+    // per cycle otherwise).
+    let mut last_tel = nadir_fsw::FswOutputs::default().telemetry;
     let mut last_es: Option<EarthSensorOutput> = None;
-    let mut prev_eclipse = world.snapshot().in_eclipse();
+    let mut prev_eclipse = world.snapshot_ref().in_eclipse();
     let mut prev_outage = false;
     let mut prev_mode = Mode::DirectSensor;
     let mut have_tel = false;
@@ -311,27 +328,27 @@ pub fn run_observed(
             break;
         }
         world.advance_to(t, &cmd);
-        let snap = world.snapshot();
+        let snap = world.snapshot_ref();
 
         if t == next_es {
-            let msg = es.sample(&snap);
+            let msg = es.sample(snap);
             q_es.push(t, EsMsg(msg));
             k_es += 1;
         }
         if t == next_dss {
-            q_dss.push(t, dss.sample(&snap));
+            q_dss.push(t, dss.sample(snap));
             k_dss += 1;
         }
         if t == next_sps {
-            q_sps.push(t + sps_latency, sps.sample(&snap));
+            q_sps.push(t + sps_latency, sps.sample(snap));
             k_sps += 1;
         }
 
         if t == next_gyro {
             if k_gyro == 0 {
-                gyro.reset(&snap);
+                gyro.reset(snap);
             } else {
-                let pkt = gyro.sample(&snap);
+                let pkt = gyro.sample(snap);
                 let es_msg = q_es.take_delivered(t).map(|e| e.0);
                 if es_msg.is_some() {
                     last_es = es_msg;
@@ -347,10 +364,14 @@ pub fn run_observed(
                         h_nms: snap.wheel_h_nms,
                     }),
                 };
-                fsw_out = fsw.step(&inputs);
-                bus_observer(&inputs, &fsw_out);
-                cmd = fsw_out.wheel_command;
-                let tel = &fsw_out.telemetry;
+                let out = fsw.step(&inputs);
+                bus_observer(&inputs, &out);
+                cmd = out.wheel_command;
+                let tel = &out.telemetry;
+                let next_cycle = (k_gyro + 1) * p_gyro;
+                if next_cycle > k_log * p_log || next_cycle > end {
+                    last_tel = *tel;
+                }
                 have_tel = true;
                 m.n_cycles += 1;
                 if tel.covariance_reset {
@@ -359,17 +380,15 @@ pub fn run_observed(
 
                 if t >= ss_start {
                     m.n_cycles_steady += 1;
-                    // The true orbit frame once per cycle (the snapshot's helpers would recompute it).
-                    let q_bo = snap.q_body_from_eci * snap.q_orbit_from_eci().inverse();
-                    let e = estimation_error_q(&q_bo, &tel.att_est_rad);
+                    // Everything w.r.t. the true orbit frame, once per cycle.
+                    let rel = snap.orbit_relative();
+                    let e = estimation_error_q(&rel.q_body_from_orbit, &tel.att_est_rad);
                     let true_drift = gyro.true_drift_rate_body_rad_s() - drift_comp;
                     let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
                     m.estimation_error.push(arr(&e));
                     m.residual_drift.push(arr(&res));
-                    m.pointing.push(arr(&attitude_angles(&q_bo)));
-                    let w_bo = snap.omega_body_wrt_eci_rad_s
-                        - q_bo * snap.omega_orbit_wrt_eci_in_orbit_rad_s();
-                    m.drift_rate.push(arr(&w_bo));
+                    m.pointing.push(arr(&rel.attitude_angles_rad));
+                    m.drift_rate.push(arr(&rel.omega_body_wrt_orbit_rad_s));
                     if m.n_cycles_steady.is_multiple_of(NEES_DECIMATION) {
                         match nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
                             Some(v) => m.nees.push(v),
@@ -382,7 +401,7 @@ pub fn run_observed(
                     if tel.dss_updated {
                         m.dss_nis.push(tel.dss_nis);
                     }
-                    let var_true = orbit_rate_var_true(&snap, omega0);
+                    let var_true = rel.h_over_r2_rad_s - omega0;
                     m.omega0e_truth.push(var_true);
                     m.omega0e_minus_truth.push(tel.omega0e_est_rad_s - var_true);
                     if tel.orbit_source == OrbitSource::Sps {
@@ -452,8 +471,8 @@ pub fn run_observed(
             if record {
                 let (lat, lon) = world.geodetic_lat_lon_rad();
                 let row = fill_row(
-                    &snap,
-                    &fsw_out.telemetry,
+                    snap,
+                    &last_tel,
                     have_tel,
                     last_es.as_ref(),
                     &es,
@@ -471,7 +490,7 @@ pub fn run_observed(
     }
     let wall_time_s = t_wall.elapsed().as_secs_f64();
     progress(end);
-    let tel = fsw_out.telemetry;
+    let tel = last_tel;
     m.es_updates = tel.n_es_updates;
     m.es_gated = tel.n_es_gated;
     m.dss_updates = tel.n_dss_updates;

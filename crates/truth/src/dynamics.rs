@@ -21,7 +21,9 @@
 //!   that reaches `±h_max` has its torque cut to zero exactly at that instant
 //!   (the step is split at the crossing time, which is exact because `h_w` is
 //!   linear in time under a constant torque) and stays at the limit while the
-//!   command pushes outward.
+//!   command pushes outward. When `|h_w| + |τ_w| Δt < h_max` for every wheel
+//!   no split can occur and the step is taken directly (the same arithmetic
+//!   as the split loop's single full step, without its bookkeeping).
 //! * Integration: classical RK4 on ω (Euler's equation) with `h_w(t)` known in
 //!   closed form over the step, and the quaternion advanced by the 4th-order
 //!   Magnus expansion `q1 = exp(−½Θ) ⊗ q0`, `Θ = ∫ω dt + (h²/12) ω0 × ω1`
@@ -403,6 +405,8 @@ pub struct Gyrostat {
     gravity_gradient: bool,
     dist: Disturbances,
     dist_on: bool,
+    /// Wheel spin axes are the body axes (`A = I`): `A h = h` exactly.
+    axes_identity: bool,
 }
 
 impl Gyrostat {
@@ -438,6 +442,7 @@ impl Gyrostat {
             gravity_gradient: cfg.gravity_gradient,
             dist: cfg.disturbances,
             dist_on: cfg.disturbances.any(),
+            axes_identity: cfg.wheels.layout == WheelLayout::ThreeOrthogonal,
         })
     }
     /// Inertia matrix.
@@ -463,6 +468,9 @@ impl Gyrostat {
     /// `A h` (body axes) for per-wheel values `h`.
     #[inline]
     pub fn wheels_to_body(&self, h: &[f64; MAX_WHEELS]) -> Vec3 {
+        if self.axes_identity {
+            return Vec3::new(h[0], h[1], h[2]);
+        }
         let mut s = self.axes[0] * h[0] + self.axes[1] * h[1] + self.axes[2] * h[2];
         if self.n_wheels == 4 {
             s += self.axes[3] * h[3];
@@ -505,7 +513,7 @@ impl Gyrostat {
     }
     /// External torque (gravity gradient + disturbances) at the mid-point of
     /// the sub-step `[f0, f1]` (fractions of the full step of length `dt`).
-    #[inline]
+    #[inline(always)]
     fn external_torque(
         &self,
         st: &AttitudeState,
@@ -551,7 +559,30 @@ impl Gyrostat {
         if dt_s.is_nan() || dt_s <= 0.0 {
             return;
         }
-        let mut tau = self.limit_torque(cmd_nm);
+        let tau = self.limit_torque(cmd_nm);
+        // Common case: no wheel is at its limit or can reach it within the
+        // step (|h| + |τ| Δt < h_max for every wheel; unused entries are 0).
+        // Then the loop below would take one full step with f_mid = ½: do
+        // exactly that without its bookkeeping.
+        if (0..MAX_WHEELS).all(|k| st.wheel_h_nms[k].abs() + tau[k].abs() * dt_s < self.h_max) {
+            let tau_ext = self.external_torque(st, ctx, 0.5, 0.5 * dt_s);
+            self.rk4(st, dt_s, &tau, &tau_ext);
+            return;
+        }
+        self.step_split(st, dt_s, tau, ctx);
+    }
+
+    /// [`Self::step`] when a wheel is at, or may reach, its momentum limit
+    /// within the step: sub-steps split at the crossing times.
+    #[cold]
+    #[inline(never)]
+    fn step_split(
+        &self,
+        st: &mut AttitudeState,
+        dt_s: f64,
+        mut tau: [f64; MAX_WHEELS],
+        ctx: Option<&OrbitContext>,
+    ) {
         let mut done = 0.0;
         // At most one split per wheel reaching its limit.
         for _ in 0..=MAX_WHEELS {

@@ -14,6 +14,7 @@
 //! * [`world`] — [`world::World`]: orbit + attitude + environment advanced on
 //!   integer time, producing a [`TruthSnapshot`].
 //! * [`rng`] — one named, seeded random stream per noise source.
+//! * [`small_angle`] — trig-free rotation vector ↔ quaternion up to 0.1 rad.
 //! * [`sensors`] — gyro, earth sensor, digital sun sensor and SPS receiver
 //!   models: the only code that reads truth and writes bus messages
 //!   ([`nadir_interfaces`]).
@@ -27,9 +28,11 @@ pub mod frames;
 pub mod orbit;
 pub mod rng;
 pub mod sensors;
+pub mod small_angle;
 pub mod sun;
 pub mod time;
 pub mod world;
+mod ziggurat_tables;
 
 pub use nadir_geometry::{Mat3, Quat, Vec3};
 
@@ -62,6 +65,23 @@ pub struct TruthSnapshot {
     pub gmst_rad: f64,
 }
 
+/// Everything about the body w.r.t. the true orbit frame at one instant,
+/// computed together by [`TruthSnapshot::orbit_relative`] (one cross product,
+/// two square roots shared by all the fields).
+#[derive(Clone, Copy, Debug)]
+pub struct OrbitRelative {
+    /// True attitude of the body w.r.t. the true orbit frame.
+    pub q_body_from_orbit: Quat,
+    /// True roll, pitch, yaw w.r.t. the true orbit frame (the pointing error), rad.
+    pub attitude_angles_rad: Vec3,
+    /// Angular velocity of the orbit frame w.r.t. ECI, orbit axes, rad/s.
+    pub omega_orbit_wrt_eci_in_orbit_rad_s: Vec3,
+    /// True body rate w.r.t. the orbit frame, body axes, rad/s.
+    pub omega_body_wrt_orbit_rad_s: Vec3,
+    /// `|r × v| / r²`, rad/s (the instantaneous orbit rate of the radius vector).
+    pub h_over_r2_rad_s: f64,
+}
+
 impl TruthSnapshot {
     /// The true orbit frame (CCSDS LVLH).
     pub fn q_orbit_from_eci(&self) -> Quat {
@@ -73,8 +93,100 @@ impl TruthSnapshot {
         self.q_body_from_eci * self.q_orbit_from_eci().inverse()
     }
     /// True roll, pitch, yaw w.r.t. the true orbit frame (the pointing error), rad.
+    /// (The sensor models use this step-by-step form; [`Self::orbit_relative`]
+    /// gives the same values to rounding, cheaper, for the per-cycle metrics.)
     pub fn attitude_angles_rad(&self) -> Vec3 {
         nadir_geometry::attitude_angles(&self.q_body_from_orbit())
+    }
+    /// [`OrbitRelative`] at this instant.
+    ///
+    /// Method: the orbit axes `x, y, z` (SPEC §1: `z = −r̂`, `y = −(r×v)/|r×v|`,
+    /// `x = y × z`) are the columns of `C_eci_from_orbit`, so
+    /// `C_body_from_orbit = C(q_body_from_eci) · [x y z]`; `q_body_from_orbit`
+    /// follows from its trace (`w = ½√(1 + tr C)`, taken when `tr C > 0`,
+    /// i.e. the body within 120° of the orbit frame; otherwise the quaternion
+    /// product `q_body_from_eci ⊗ q_orbit_from_eci⁻¹`). The angles are
+    /// `rotvec(q_orbit_from_body)` ([`small_angle::rotvec`]) and
+    /// `ω_b/o = ω_b/eci − C_bo ω_o/eci` with `ω_o/eci = (0, −h/r², −r a_h/h)`
+    /// (SPEC §1, [`frames::omega_orbit_wrt_eci_in_orbit`]). Same quantities as
+    /// the step-by-step helpers to rounding (unit test
+    /// `orbit_relative_matches_quaternion_products`).
+    /// A degenerate orbit (r = 0 or r ∥ v) uses the identity orbit frame, as
+    /// [`Self::q_orbit_from_eci`] does.
+    #[inline]
+    pub fn orbit_relative(&self) -> OrbitRelative {
+        let r = &self.r_eci_m;
+        let v = &self.v_eci_m_s;
+        let rn2 = r.norm_squared();
+        let h = r.cross(v);
+        let hn2 = h.norm_squared();
+        let q = &self.q_body_from_eci;
+        // Positive and finite (NaN fails every comparison).
+        if !(rn2 > 0.0 && hn2 > 0.0 && rn2 < f64::INFINITY && hn2 < f64::INFINITY) {
+            return self.orbit_relative_slow();
+        }
+        let rn = rn2.sqrt();
+        let hn = hn2.sqrt();
+        let (irn, ihn) = (1.0 / rn, 1.0 / hn);
+        let z = r * (-irn);
+        let y = h * (-ihn);
+        let x = y.cross(&z);
+        // C(q) for q = (w, a, b, c), Hamilton: q ⊗ v ⊗ q* = C v.
+        let (w, a, b, c) = (q.w, q.i, q.j, q.k);
+        let (aa, bb, cc) = (a * a, b * b, c * c);
+        let (ab, ac, bc) = (a * b, a * c, b * c);
+        let (wa, wb, wc) = (w * a, w * b, w * c);
+        let r0 = Vec3::new(1.0 - 2.0 * (bb + cc), 2.0 * (ab - wc), 2.0 * (ac + wb));
+        let r1 = Vec3::new(2.0 * (ab + wc), 1.0 - 2.0 * (aa + cc), 2.0 * (bc - wa));
+        let r2 = Vec3::new(2.0 * (ac - wb), 2.0 * (bc + wa), 1.0 - 2.0 * (aa + bb));
+        // C_bo[i][j] = row_i(C_be) · axis_j.
+        let m = [
+            [r0.dot(&x), r0.dot(&y), r0.dot(&z)],
+            [r1.dot(&x), r1.dot(&y), r1.dot(&z)],
+            [r2.dot(&x), r2.dot(&y), r2.dot(&z)],
+        ];
+        let tr = m[0][0] + m[1][1] + m[2][2];
+        if tr <= 0.0 || tr.is_nan() {
+            return self.orbit_relative_slow();
+        }
+        let s = (1.0 + tr).sqrt() * 2.0; // 4 w
+        let is = 1.0 / s;
+        let q_bo = Quat::new_unchecked(nadir_geometry::Quaternion::new(
+            0.25 * s,
+            (m[2][1] - m[1][2]) * is,
+            (m[0][2] - m[2][0]) * is,
+            (m[1][0] - m[0][1]) * is,
+        ));
+        let a_h = self.a_grav_eci_m_s2.dot(&h) * ihn;
+        let wy = -hn * (irn * irn);
+        let wz = -rn * a_h * ihn;
+        let w_oe = Vec3::new(0.0, wy, wz);
+        let w_oe_b = Vec3::new(
+            m[0][1] * wy + m[0][2] * wz,
+            m[1][1] * wy + m[1][2] * wz,
+            m[2][1] * wy + m[2][2] * wz,
+        );
+        OrbitRelative {
+            q_body_from_orbit: q_bo,
+            attitude_angles_rad: small_angle::rotvec(&q_bo.inverse()),
+            omega_orbit_wrt_eci_in_orbit_rad_s: w_oe,
+            omega_body_wrt_orbit_rad_s: self.omega_body_wrt_eci_rad_s - w_oe_b,
+            h_over_r2_rad_s: -wy,
+        }
+    }
+    /// [`Self::orbit_relative`] by quaternion products (the general path).
+    #[cold]
+    fn orbit_relative_slow(&self) -> OrbitRelative {
+        let q_bo = self.q_body_from_eci * self.q_orbit_from_eci().inverse();
+        let w_oe = self.omega_orbit_wrt_eci_in_orbit_rad_s();
+        let rn2 = self.r_eci_m.norm_squared();
+        OrbitRelative {
+            q_body_from_orbit: q_bo,
+            attitude_angles_rad: nadir_geometry::attitude_angles(&q_bo),
+            omega_orbit_wrt_eci_in_orbit_rad_s: w_oe,
+            omega_body_wrt_orbit_rad_s: self.omega_body_wrt_eci_rad_s - q_bo * w_oe,
+            h_over_r2_rad_s: self.r_eci_m.cross(&self.v_eci_m_s).norm() / rn2,
+        }
     }
     /// Angular velocity of the true orbit frame w.r.t. ECI, orbit components,
     /// rad/s: (0, −h/r², −r·a_h/h) with a_h the gravitational acceleration
@@ -90,5 +202,68 @@ impl TruthSnapshot {
     /// True when the spacecraft is in umbra or penumbra.
     pub fn in_eclipse(&self) -> bool {
         self.sun_visible_fraction < 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `orbit_relative` (rotation-matrix path) against the quaternion-product
+    /// path, over random orbits and attitudes up to 170° from the orbit frame.
+    #[test]
+    fn orbit_relative_matches_quaternion_products() {
+        let mut s = rng::RngStreams::new(3).stream("test/orbit_relative");
+        for k in 0..20_000 {
+            let r = Vec3::new(s.normal(), s.normal(), s.normal()) * 7.0e6;
+            let v = Vec3::new(s.normal(), s.normal(), s.normal()) * 7.5e3;
+            let a = -r * (3.986e14 / r.norm().powi(3))
+                + Vec3::new(s.normal(), s.normal(), s.normal()) * 1e-2;
+            let snap0 = TruthSnapshot {
+                t_ns: 0,
+                r_eci_m: r,
+                v_eci_m_s: v,
+                a_grav_eci_m_s2: a,
+                q_body_from_eci: Quat::identity(),
+                omega_body_wrt_eci_rad_s: Vec3::new(s.normal(), s.normal(), s.normal()) * 1e-2,
+                wheel_h_nms: [0.0; 4],
+                n_wheels: 3,
+                sun_dir_eci: Vec3::x(),
+                sun_dist_m: 1.0,
+                sun_visible_fraction: 1.0,
+                gmst_rad: 0.0,
+            };
+            // Attitude: orbit frame composed with an offset of 1e-9 … 3 rad.
+            let mag = 1e-9 * 10f64.powf(9.5 * s.uniform());
+            let off = Vec3::new(s.normal(), s.normal(), s.normal()).normalize() * mag;
+            let q_be = Quat::from_scaled_axis(off) * snap0.q_orbit_from_eci();
+            let snap = TruthSnapshot {
+                q_body_from_eci: q_be,
+                ..snap0
+            };
+            let f = snap.orbit_relative();
+            let g = snap.orbit_relative_slow();
+            let dq = (f.q_body_from_orbit.inverse() * g.q_body_from_orbit).angle();
+            assert!(dq < 2e-15, "{k}: dq {dq}");
+            let da = (f.attitude_angles_rad - g.attitude_angles_rad).norm();
+            assert!(da < 4e-15 * (1.0 + mag), "{k}: da {da} at {mag}");
+            let dw = (f.omega_body_wrt_orbit_rad_s - g.omega_body_wrt_orbit_rad_s).norm();
+            assert!(
+                dw < 1e-17 + 1e-14 * g.omega_body_wrt_orbit_rad_s.norm(),
+                "{k}: dw {dw}"
+            );
+            let dwo = (f.omega_orbit_wrt_eci_in_orbit_rad_s - g.omega_orbit_wrt_eci_in_orbit_rad_s)
+                .norm();
+            assert!(
+                // a_h = a·ĥ cancels (a is nearly radial): condition r|a|/h.
+                dwo <= 1e-15
+                    * (g.omega_orbit_wrt_eci_in_orbit_rad_s.norm()
+                        + r.norm() * a.norm() / r.cross(&v).norm()),
+                "{k}: {dwo} {:?} {:?}",
+                f.omega_orbit_wrt_eci_in_orbit_rad_s,
+                g.omega_orbit_wrt_eci_in_orbit_rad_s
+            );
+            assert!((f.h_over_r2_rad_s - g.h_over_r2_rad_s).abs() <= 1e-15 * g.h_over_r2_rad_s);
+        }
     }
 }

@@ -35,14 +35,21 @@
 //!
 //! ## Normal deviates
 //!
-//! [`Stream::normal`] returns an N(0, 1) deviate with rand_distr's
-//! `StandardNormal` (ziggurat; no allocation, ~4–6 ns measured on the shared
-//! build machine, `benches/sensors.rs`).
+//! [`Stream::normal`] returns an N(0, 1) deviate by rand_distr's
+//! `StandardNormal` algorithm (the ZIGNOR ziggurat of Doornik 2005 with
+//! rand_distr's tables, copied into `ziggurat_tables.rs`), written out here
+//! so that the fast path — one 64-bit draw, one table lookup, one multiply and
+//! one compare, taken ~98.8 % of the time — is inlined into the sensor models
+//! (≈ 25 instructions instead of ≈ 70 through the generic call). The rare
+//! paths (wedge rejection, base-strip tail) draw exactly as rand_distr does,
+//! so the deviates are **bit-identical** to `rng.sample(StandardNormal)`
+//! (unit test `normal_is_bit_identical_to_rand_distr`, 10⁶ draws).
 //!
 //! Verified by `tests/val_sensors.rs::determinism_*` and the unit tests below.
 
+use crate::ziggurat_tables::{ZIG_NORM_F, ZIG_NORM_R, ZIG_NORM_X};
+use rand::distr::Open01;
 use rand::{Rng, RngExt};
-use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 
 /// Registered stream names, one per noise source.
@@ -136,10 +143,57 @@ pub struct Stream {
 }
 
 impl Stream {
-    /// Standard normal deviate N(0, 1). No allocation.
-    #[inline]
+    /// Standard normal deviate N(0, 1). No allocation. Bit-identical to
+    /// `rand_distr::StandardNormal` on the same generator (module docs).
+    #[inline(always)]
     pub fn normal(&mut self) -> f64 {
-        self.rng.sample(StandardNormal)
+        // ZIGNOR fast path (rand_distr `utils::ziggurat`, symmetric case):
+        // the low 8 bits pick the strip, the top 52 bits make u ∈ [−1, 1).
+        let bits = self.rng.next_u64();
+        let i = (bits & 0xff) as usize;
+        let u = f64::from_bits((bits >> 12) | (1024u64 << 52)) - 3.0;
+        let x = u * ZIG_NORM_X[i];
+        if x.abs() < ZIG_NORM_X[i + 1] {
+            return x;
+        }
+        self.normal_slow(i, u, x)
+    }
+
+    /// The rest of rand_distr's ziggurat loop after a fast-path miss in strip
+    /// `i` with uniform `u` and candidate `x` (same draws, same order).
+    #[cold]
+    #[inline(never)]
+    fn normal_slow(&mut self, mut i: usize, mut u: f64, mut x: f64) -> f64 {
+        loop {
+            if i == 0 {
+                // Tail beyond R (Marsaglia), rand_distr `zero_case`.
+                let mut xt = 1.0f64;
+                let mut yt = 0.0f64;
+                while -2.0 * yt < xt * xt {
+                    let x_: f64 = self.rng.sample(Open01);
+                    let y_: f64 = self.rng.sample(Open01);
+                    xt = x_.ln() / ZIG_NORM_R;
+                    yt = y_.ln();
+                }
+                return if u < 0.0 {
+                    xt - ZIG_NORM_R
+                } else {
+                    ZIG_NORM_R - xt
+                };
+            }
+            // Wedge: f1 + U (f0 − f1) < pdf(x).
+            let uu: f64 = self.rng.random::<f64>();
+            if ZIG_NORM_F[i + 1] + (ZIG_NORM_F[i] - ZIG_NORM_F[i + 1]) * uu < (-x * x / 2.0).exp() {
+                return x;
+            }
+            let bits = self.rng.next_u64();
+            i = (bits & 0xff) as usize;
+            u = f64::from_bits((bits >> 12) | (1024u64 << 52)) - 3.0;
+            x = u * ZIG_NORM_X[i];
+            if x.abs() < ZIG_NORM_X[i + 1] {
+                return x;
+            }
+        }
     }
 
     /// Uniform deviate in [0, 1).
@@ -219,6 +273,27 @@ mod tests {
         assert_ne!(a, b);
         assert_ne!(a, c);
         assert_eq!(a, RngStreams::new(1).stream("gyro/x").next_u64());
+    }
+
+    #[test]
+    fn normal_is_bit_identical_to_rand_distr() {
+        // Oracle: rand_distr's own StandardNormal on an identical generator.
+        for seed in [1u64, 7, 0xdead_beef] {
+            let mut s = RngStreams::new(seed).stream("test/zig");
+            let mut reference = RngStreams::new(seed).stream("test/zig");
+            let mut n_tail = 0;
+            for _ in 0..1_000_000 {
+                let a = s.normal();
+                let b: f64 = reference.rng_mut().sample(rand_distr::StandardNormal);
+                assert_eq!(a.to_bits(), b.to_bits());
+                if a.abs() > ZIG_NORM_R {
+                    n_tail += 1;
+                }
+            }
+            // The tail path (|x| > R, P ≈ 2.6e-4) was exercised.
+            assert!(n_tail > 100, "{n_tail}");
+            assert_eq!(s.next_u64(), reference.next_u64());
+        }
     }
 
     #[test]

@@ -18,12 +18,14 @@
 //!     second inside a run does not make the Earth jump — within the SPEC's
 //!     UT1 = UTC approximation).
 //! * `advance_to` does not allocate (`tests/world_no_alloc.rs`); the snapshot
-//!   is computed once at the end of `advance_to` and `snapshot()` is a copy.
-//! * Cost (benches/truth_step.rs, one orbit in 32.768 ms events + snapshot):
-//!   ≈ 22–30 ms per simulated orbit (≈ 120–160 ns per event) measured on the
-//!   shared 2-core build machine; the attitude step (RK4 + Magnus + gravity
-//!   gradient) is ~70 % of it and is latency-bound (a ~250-cycle dependency
-//!   chain per event), the orbit (RK4 at 1 s + Hermite) ~5 %.
+//!   is computed once at the end of `advance_to`; `snapshot()` is a copy and
+//!   `snapshot_ref()` a reference (the runner's per-event path).
+//! * Cost (callgrind, default scenario, one orbit = 209 888 events):
+//!   ≈ 1 040 instructions per event — the attitude step (RK4 + Magnus +
+//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 570, the
+//!   snapshot (J2 acceleration, Sun, eclipse, GMST) ≈ 230, the orbit Hermite
+//!   evaluation and step bookkeeping ≈ 210 (the 1 s orbit RK4 amortised).
+//!   Wall time: benches/truth_step.rs.
 //! * Initial attitude: `q_body_from_eci = q_body_from_orbit(angles) ⊗ q_orbit_from_eci(r0, v0)`;
 //!   initial rate `ω_b/eci = ω_b/o + C_bo ω_o/eci` with the orbit-frame rate of SPEC §1.
 //! * Tests: `tests/val_world.rs` (world end to end vs the orbit propagator,
@@ -268,6 +270,13 @@ impl World {
     #[inline]
     pub fn snapshot(&self) -> TruthSnapshot {
         self.snap
+    }
+
+    /// Everything at the current time, by reference (no copy; the runner's
+    /// per-event path).
+    #[inline]
+    pub fn snapshot_ref(&self) -> &TruthSnapshot {
+        &self.snap
     }
 
     /// Attitude state (quaternion, rate, wheel momenta).

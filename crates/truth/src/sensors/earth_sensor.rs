@@ -281,9 +281,18 @@ impl ParametricEarthSensor {
         let w = self.omega0_rad_s;
         let mut e = [0.0; 2];
         for (ea, s) in e.iter_mut().zip(self.cfg.systematic.iter()) {
-            *ea = s.amp_2w0_rad * (2.0 * w * t + s.phase_2w0_rad).sin()
-                + s.amp_1w0_rad * (w * t + s.phase_1w0_rad).sin()
-                + s.bias_rad;
+            // A zero amplitude contributes ±0: skip its sine (same sum).
+            let h2 = if s.amp_2w0_rad != 0.0 {
+                s.amp_2w0_rad * (2.0 * w * t + s.phase_2w0_rad).sin()
+            } else {
+                0.0
+            };
+            let h1 = if s.amp_1w0_rad != 0.0 {
+                s.amp_1w0_rad * (w * t + s.phase_1w0_rad).sin()
+            } else {
+                0.0
+            };
+            *ea = h2 + h1 + s.bias_rad;
         }
         let mut invalid = false;
         for &(a, b, off, inv) in &self.glitches_ns {

@@ -42,7 +42,8 @@
 //!    output `C_k − C_{k−1}`. Implemented with a residual
 //!    `r ← r + Δθ; n = round(r/q); r ← r − n q`, which is algebraically the
 //!    same and keeps `|r| ≤ q/2`, so the error of the summed output never
-//!    exceeds half a count (no random walk).
+//!    exceeds half a count (no random walk). (`round` = nearest, ties away
+//!    from zero, evaluated without a libm call: `round_ties_away`.)
 //!
 //! The first call to [`Gyro::sample`] (or [`Gyro::reset`]) only latches the
 //! reference attitude and returns zero counts.
@@ -66,7 +67,7 @@
 //! `val_fixed_drift_long_average`, `val_closed_form_orbit_angle`,
 //! `val_saturation_clips_and_flags`, `val_farrenkopf_bias_walk_variance`,
 //! `determinism_*`, `invalid_parameters_are_rejected_naming_the_field`;
-//! `tests/sensors_no_alloc.rs`.
+//! `tests/sensors_no_alloc.rs`; unit test `round_ties_away_equals_f64_round`.
 
 use crate::rng::{names, RngStreams, Stream};
 use crate::{Mat3, Quat, TruthSnapshot, Vec3};
@@ -102,6 +103,29 @@ pub(crate) fn ensure(
             value,
             allowed,
         })
+    }
+}
+
+/// `x.round()` (nearest, ties away from zero) without the libm call that
+/// `f64::round` compiles to on the baseline x86-64 target (no SSE4.1):
+/// truncation through `i64` and the remainder `x − trunc(x)` are exact for
+/// |x| < 2⁵², so the result is the same value (a zero may differ in sign,
+/// which no caller can observe: it is cast to an integer or multiplied and
+/// subtracted). Larger or non-finite inputs use `f64::round`.
+#[inline(always)]
+pub(crate) fn round_ties_away(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = (x as i64) as f64;
+        let f = x - t;
+        if f >= 0.5 {
+            t + 1.0
+        } else if f <= -0.5 {
+            t - 1.0
+        } else {
+            t
+        }
+    } else {
+        x.round()
     }
 }
 
@@ -279,6 +303,8 @@ pub struct Gyro {
     cfg: GyroConfig,
     /// I + S.
     sense: Mat3,
+    /// S = 0 (no scale-factor or misalignment error): `(I + S) v = v`.
+    sense_identity: bool,
     fixed_drift: Vec3,
     q_prev: Option<Quat>,
     t_prev_ns: i64,
@@ -313,6 +339,7 @@ impl Gyro {
         let mut gyro = Self {
             cfg,
             sense,
+            sense_identity: cfg.scale_factor == [0.0; 3] && cfg.misalignment_rad == [0.0; 6],
             fixed_drift: Vec3::from(cfg.fixed_drift_rad_s),
             q_prev: None,
             t_prev_ns: 0,
@@ -377,7 +404,12 @@ impl Gyro {
         let dt_ns = snap.t_ns - self.t_prev_ns;
         let dt = dt_ns as f64 * 1e-9;
         let dtheta_true = nadir_geometry::rotvec(&(q_prev * snap.q_body_from_eci.inverse()));
-        let mut dtheta = self.sense * dtheta_true + self.fixed_drift * dt;
+        let sensed = if self.sense_identity {
+            dtheta_true
+        } else {
+            self.sense * dtheta_true
+        };
+        let mut dtheta = sensed + self.fixed_drift * dt;
 
         match self.cfg.random_drift {
             GyroRandomDrift::White { sigma_rad_s } => {
@@ -431,12 +463,53 @@ impl Gyro {
                 pkt.saturated[i] = true;
             }
             let r = self.residual_rad[i] + d;
-            let n = (r / q).round();
+            let n = round_ties_away(r / q);
             self.residual_rad[i] = r - n * q;
             pkt.delta_counts[i] = n as i32;
         }
         self.q_prev = Some(snap.q_body_from_eci);
         self.t_prev_ns = snap.t_ns;
         pkt
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_ties_away;
+
+    /// Oracle: `f64::round` (libm), on ties, their neighbours, large and
+    /// non-finite values, and a dense sweep.
+    #[test]
+    fn round_ties_away_equals_f64_round() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for k in -2000..=2000 {
+            let h = k as f64 * 0.5;
+            xs.extend([
+                h,
+                f64::from_bits(h.to_bits() + 1),
+                f64::from_bits(h.to_bits().wrapping_sub(1)),
+            ]);
+        }
+        for k in 0..100_000 {
+            xs.push((k as f64 * 0.618_033_988_749_895).sin() * 1e9);
+        }
+        for x in xs {
+            let (a, b) = (round_ties_away(x), x.round());
+            // (`==`: a zero may differ in sign, see the function docs.)
+            assert!(a == b || (a.is_nan() && b.is_nan()), "{x:e}: {a} vs {b}");
+        }
+        assert!(round_ties_away(f64::NAN).is_nan());
     }
 }

@@ -1,0 +1,122 @@
+//! # Rotation vector ↔ quaternion without trigonometric calls (angles ≤ 0.1 rad)
+//!
+//! The truth-side metrics and sensors convert attitude errors of up to a few
+//! degrees between quaternions and rotation vectors at every cycle. The
+//! library conversions (`scaled_axis`, `from_scaled_axis`) call `atan2` and
+//! `sin_cos` (~130 instructions each); [`nadir_geometry::rotvec`] and
+//! [`nadir_geometry::quat_from_rotvec`] have short series below 1 mrad only.
+//! These versions extend the series to 0.1 rad (5.7°), beyond which they fall
+//! back to the geometry crate:
+//!
+//! * [`rotvec`]: `θ v̂ = 2 atan(x)/x · v/w` with `x = |v|/w = tan(θ/2)` and
+//!   `atan(x)/x = Σ_{k=0..6} (−x²)^k/(2k+1)` for `x² ≤ 2.5e-3`; first
+//!   neglected term `x¹⁴/15 ≤ 4e-20` relative.
+//! * [`quat_from_rotvec`]: `cos(θ/2) = Σ_{k=0..4} (−y)^k/(2k)!`,
+//!   `sin(θ/2)/θ = ½ Σ_{k=0..4} (−y)^k/(2k+1)!`, `y = θ²/4 ≤ 2.5e-3`; first
+//!   neglected terms `y⁵/10! ≤ 3e-20`, `y⁵/11! ≤ 3e-21`.
+//!
+//! Both are therefore exact in double precision (the truncation is far below
+//! half an ulp); they differ from the library routines by rounding only.
+//! Verified by the unit tests below against `UnitQuaternion::scaled_axis` /
+//! `from_scaled_axis` over the whole range and across the switch-over.
+
+use crate::{Quat, Vec3};
+use nadir_geometry::Quaternion;
+
+/// Largest rotation angle handled by the series, rad.
+pub const SERIES_MAX_ANGLE_RAD: f64 = 0.1;
+
+/// Rotation vector (axis × angle, rad, angle in [0, π]) of `q`; same value
+/// as [`nadir_geometry::rotvec`].
+#[inline(always)]
+pub fn rotvec(q: &Quat) -> Vec3 {
+    let (w, x, y, z) = if q.w < 0.0 {
+        (-q.w, -q.i, -q.j, -q.k)
+    } else {
+        (q.w, q.i, q.j, q.k)
+    };
+    let n2 = x * x + y * y + z * z;
+    // x² = tan²(θ/2) ≤ tan²(0.05) ≈ 2.504e-3.
+    if n2 < 2.5e-3 * (w * w) {
+        let iw = 1.0 / w;
+        let t = n2 * (iw * iw);
+        let s = 1.0
+            - t * (1.0 / 3.0
+                - t * (1.0 / 5.0
+                    - t * (1.0 / 7.0 - t * (1.0 / 9.0 - t * (1.0 / 11.0 - t * (1.0 / 13.0))))));
+        let f = 2.0 * iw * s;
+        Vec3::new(x * f, y * f, z * f)
+    } else {
+        nadir_geometry::rotvec(q)
+    }
+}
+
+/// Quaternion of the rotation by `|v|` about `v̂`; same value as
+/// [`nadir_geometry::quat_from_rotvec`].
+#[inline(always)]
+pub fn quat_from_rotvec(v: &Vec3) -> Quat {
+    let t2 = v.x * v.x + v.y * v.y + v.z * v.z;
+    if t2 <= SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
+        let y = 0.25 * t2;
+        let c = 1.0 - y * (1.0 / 2.0 - y * (1.0 / 24.0 - y * (1.0 / 720.0 - y * (1.0 / 40_320.0))));
+        let s = 0.5
+            * (1.0
+                - y * (1.0 / 6.0 - y * (1.0 / 120.0 - y * (1.0 / 5040.0 - y * (1.0 / 362_880.0)))));
+        Quat::new_unchecked(Quaternion::new(c, s * v.x, s * v.y, s * v.z))
+    } else {
+        nadir_geometry::quat_from_rotvec(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dirs() -> Vec<Vec3> {
+        vec![
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, -1.0, 0.0),
+            Vec3::new(0.3, -0.5, 0.81).normalize(),
+            Vec3::new(-0.7, 0.1, -0.2).normalize(),
+        ]
+    }
+
+    #[test]
+    fn rotvec_matches_scaled_axis() {
+        // Oracle: nalgebra's atan2-based scaled_axis.
+        for d in dirs() {
+            for k in 0..=400 {
+                let ang = 1e-9 * 10f64.powf(k as f64 * 0.025); // 1e-9 … 1e1 rad
+                if ang > 3.0 {
+                    continue;
+                }
+                let v = d * ang;
+                let q = Quat::from_scaled_axis(v);
+                for qq in [q, Quat::new_unchecked(-q.into_inner())] {
+                    let a = rotvec(&qq);
+                    let b = q.scaled_axis();
+                    assert!((a - b).norm() <= 1e-15 * ang, "ang {ang}: {a:?} vs {b:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn quat_from_rotvec_matches_from_scaled_axis() {
+        for d in dirs() {
+            for k in 0..=400 {
+                let ang = 1e-9 * 10f64.powf(k as f64 * 0.025);
+                if ang > 3.0 {
+                    continue;
+                }
+                let v = d * ang;
+                let a = quat_from_rotvec(&v);
+                let b = Quat::from_scaled_axis(v);
+                let diff = (a.into_inner().coords - b.into_inner().coords).norm();
+                assert!(diff <= 3e-16, "ang {ang}: {a:?} vs {b:?}");
+                // Unit norm to round-off.
+                assert!((a.into_inner().norm() - 1.0).abs() < 3e-16);
+            }
+        }
+    }
+}
