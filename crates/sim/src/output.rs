@@ -90,7 +90,7 @@ columns! {
     WHEEL_H_S: "wheel_h_s_nms", "N m s", "momentum of wheel 4 (skew; only written when wheels.count = 4)";
     NEES: "nees", "-", "NEES of attitude + drift error (6 dof) at this row";
     ES_NIS: "es_nis", "-", "NIS of the latest earth-sensor update (2 dof)";
-    DSS_NIS: "dss_nis", "-", "NIS of the latest sun-sensor update (2 dof)";
+    DSS_NIS: "dss_nis", "-", "NIS of the latest sun-sensor update (1 dof as a yaw measurement, the default; 2 dof as two angles)";
     SIG_ROLL: "sigma_roll_deg", "deg", "filter 1σ, roll";
     SIG_PITCH: "sigma_pitch_deg", "deg", "filter 1σ, pitch";
     SIG_YAW: "sigma_yaw_deg", "deg", "filter 1σ, yaw";

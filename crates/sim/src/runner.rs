@@ -34,7 +34,7 @@
 //!   (the rotation from the estimated to the true body, body axes; ≈ est − true),
 //!   with `q_est_body_from_orbit` from the telemetry's roll/pitch/yaw estimate
 //!   (both conversions by the trig-free series of `nadir_truth::small_angle`);
-//! * residual drift = telemetry drift estimate − (true drift − uplinked compensation);
+//! * residual drift = telemetry drift estimate (uplinked compensation + filter residual) − true drift;
 //! * pointing error = true roll/pitch/yaw w.r.t. the true orbit frame;
 //! * drift rate = true body rate w.r.t. the true orbit frame;
 //! * NEES of [e, residual drift] against `telemetry.cov_att_drift`, evaluated
@@ -126,7 +126,7 @@ pub struct RunMetrics {
 }
 
 impl RunMetrics {
-    fn new() -> Self {
+    fn new(dss_nis_dof: usize) -> Self {
         RunMetrics {
             estimation_error: Axes3::new(),
             residual_drift: Axes3::new(),
@@ -134,7 +134,7 @@ impl RunMetrics {
             drift_rate: Axes3::new(),
             nees: ChiSquareStat::new(6),
             es_nis: ChiSquareStat::new(2),
-            dss_nis: ChiSquareStat::new(2),
+            dss_nis: ChiSquareStat::new(dss_nis_dof),
             omega0e_minus_sps: Moments::new(),
             omega0e_minus_truth: Moments::new(),
             omega0e_sps: Moments::new(),
@@ -278,7 +278,6 @@ pub fn run_observed(
     let mut fsw = FlightSoftware::new(scn.fsw).map_err(|e| cfg_err(&e))?;
 
     let omega0 = scn.orbit.omega0_rad_s();
-    let drift_comp = Vec3::from(scn.fsw.gyro.drift_comp_rad_s);
     let end = scn.duration_ns;
     let ss_start = scn.steady_state_start_ns;
     let p_gyro = scn.gyro.period_ns;
@@ -296,7 +295,8 @@ pub fn run_observed(
     };
     let mut ts = TimeSeries::with_capacity(n_rows, scn.wheels.count);
     let mut events: Vec<Event> = Vec::with_capacity(if record { 16_384 } else { 0 });
-    let mut m = RunMetrics::new();
+    // The DSS is fused as a yaw measurement (1 dof) by default, or as two angles (2 dof).
+    let mut m = RunMetrics::new(if scn.fsw.filter.dss_yaw_only { 1 } else { 2 });
 
     let mut q_es: Pending<EsMsg, 4> = Pending::new();
     let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
@@ -383,7 +383,9 @@ pub fn run_observed(
                     // Everything w.r.t. the true orbit frame, once per cycle.
                     let rel = snap.orbit_relative();
                     let e = estimation_error_q(&rel.q_body_from_orbit, &tel.att_est_rad);
-                    let true_drift = gyro.true_drift_rate_body_rad_s() - drift_comp;
+                    // Telemetry carries the total drift estimate (uplinked compensation +
+                    // filter residual), so it is compared with the total true drift.
+                    let true_drift = gyro.true_drift_rate_body_rad_s();
                     let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
                     m.estimation_error.push(arr(&e));
                     m.residual_drift.push(arr(&res));
@@ -477,7 +479,6 @@ pub fn run_observed(
                     last_es.as_ref(),
                     &es,
                     &gyro,
-                    drift_comp,
                     omega0,
                     (lat, lon),
                 );
@@ -512,7 +513,6 @@ fn fill_row(
     last_es: Option<&EarthSensorOutput>,
     es: &EarthSensor,
     gyro: &Gyro,
-    drift_comp: Vec3,
     omega0: f64,
     (lat, lon): (f64, f64),
 ) -> Row {
@@ -541,7 +541,7 @@ fn fill_row(
     set(Col::RATE_X, rate.x * DEG);
     set(Col::RATE_Y, rate.y * DEG);
     set(Col::RATE_Z, rate.z * DEG);
-    let true_drift = gyro.true_drift_rate_body_rad_s() - drift_comp;
+    let true_drift = gyro.true_drift_rate_body_rad_s();
     set(Col::DRIFT_TRUE_X, true_drift.x * dph);
     set(Col::DRIFT_TRUE_Y, true_drift.y * dph);
     set(Col::DRIFT_TRUE_Z, true_drift.z * dph);

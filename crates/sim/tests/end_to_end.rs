@@ -121,3 +121,21 @@ fn determinism_same_seed_same_bytes_other_seed_differs() {
     let c = runner::run(&scn2, true, &mut |_| {}).unwrap();
     assert_ne!(csv_bytes(&a), csv_bytes(&c));
 }
+
+#[test]
+fn e2e_uplinked_drift_compensation_is_accounted_once() {
+    // With a ground-calibrated drift compensation uplinked, the filter estimates only the
+    // remainder; the residual drift (total estimate − total true drift) must stay small.
+    let scn = short(&["uplink.gyro_drift_comp_deg_h=[-4.0, 4.0, 4.5]"]);
+    let a = runner::run(&scn, false, &mut |_| {}).unwrap();
+    let s = summarize(&scn, &a, None);
+    for (i, st) in s.metrics.residual_drift_deg_h.axes().iter().enumerate() {
+        assert!(
+            st.p9973_abs < 0.05,
+            "residual drift axis {i}: {} deg/h",
+            st.p9973_abs
+        );
+    }
+    let nees = &s.consistency.nees_att_drift;
+    assert!(nees.mean < 30.0, "NEES {nees:?}");
+}
