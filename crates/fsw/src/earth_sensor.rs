@@ -46,6 +46,17 @@
 //!    sensor and the horizon (nadir: `nadir_truth::sensors::conical::ground_predict_corrections`
 //!    run with this very function, corrections off).
 //!
+//! ## Implementation (cost)
+//! The same equations with trig replaced by identities where one exists:
+//! `cos ρ = √(1 − (R_h/r)²)`; `sin η`, `cos η` from `cos ψ = a/√(a²+b²)`,
+//! `sin ψ = b/√(a²+b²)`, `cos d = x`, `sin d = √(1 − x²)` by the angle sums
+//! (the nearest-root rule becomes `η = ψ + d` iff η_nom ≥ ψ); the scan axis'
+//! body z from the mounting quaternion; `cos u`, `sin u` straight from r in
+//! the node frame and `cos ku`, `sin ku` by the angle-sum recurrence, both
+//! tables in one pass. Trig left per call: sincos γ, per head cos(Ω/2) and
+//! sincos μ', and the final atan2 (was ~53 calls; ≈ 1.1 k instructions per
+//! call with corrections, was 4.5 k). Matches the trig forms to ~1e-16 rad.
+//!
 //! ## Assumptions / limitations
 //! Spherical horizon in steps 1–5 (the oblate/seasonal part is what the
 //! corrections remove); the nadir is the geocentric direction (orbit frame
@@ -66,7 +77,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::FswConfigError;
-use libm::{acos, asin, atan2, cos, sin, sqrt};
+use libm::{acos, atan2, cos, sin, sincos, sqrt};
 use nadir_geometry::consts::{RAD_PER_DEG, R_EARTH_M};
 use nadir_geometry::{Quat, Vec3};
 use nadir_interfaces::EarthSensorChords;
@@ -105,6 +116,23 @@ impl HarmonicCorrection {
             let (sk, ck) = (sin(ku), cos(ku));
             e += (self.cos[k] + self.cos_per_sin_dec[k] * sin_sun_dec) * ck
                 + (self.sin[k] + self.sin_per_sin_dec[k] * sin_sun_dec) * sk;
+        }
+        e
+    }
+
+    /// The correction `e(u, s)` from `cos u`, `sin u` (unit), rad: the same
+    /// series with `cos ku`, `sin ku` by the angle-sum recurrence (no trig;
+    /// agrees with [`Self::eval`] to a few ulp of the coefficients).
+    #[inline]
+    pub fn eval_cos_sin(&self, cos_u: f64, sin_u: f64, sin_sun_dec: f64) -> f64 {
+        let mut e = self.cos[0] + self.cos_per_sin_dec[0] * sin_sun_dec;
+        let (mut ck, mut sk) = (cos_u, sin_u);
+        for k in 1..ES_CORRECTION_HARMONICS {
+            e += (self.cos[k] + self.cos_per_sin_dec[k] * sin_sun_dec) * ck
+                + (self.sin[k] + self.sin_per_sin_dec[k] * sin_sun_dec) * sk;
+            let c1 = ck * cos_u - sk * sin_u;
+            sk = sk * cos_u + ck * sin_u;
+            ck = c1;
         }
         e
     }
@@ -303,9 +331,56 @@ pub fn nadir_angle_from_width(
     )
 }
 
+/// `(sin η, cos η)` of [`nadir_angle_from_width`] without trig: with
+/// `cos ψ = a/√(a²+b²)`, `sin ψ = b/√(a²+b²)`, `cos d = x`, `sin d = √(1 − x²)`,
+/// `η = ψ ± d` by the angle-sum identities. The root nearest the nominal
+/// nadir angle η_nom = acos(`axis_z`) is `ψ + d` iff η_nom ≥ ψ (ψ is the
+/// midpoint of the two roots), i.e. iff `sin ψ ≤ 0` or `axis_z ≤ cos ψ`
+/// (ψ ∈ (−π/2, π/2) as cos γ > 0, η_nom ∈ [0, π]).
+#[inline]
+fn nadir_angle_cos_sin(
+    width_rad: f64,
+    cos_rho: f64,
+    sin_gamma: f64,
+    cos_gamma: f64,
+    axis_z: f64,
+) -> Option<(f64, f64)> {
+    let a = cos_gamma;
+    let b = sin_gamma * cos(0.5 * width_rad);
+    let rr = sqrt(a * a + b * b);
+    let x = cos_rho / rr;
+    if !(x.abs() <= 1.0) {
+        return None;
+    }
+    let (cp, sp) = (a / rr, b / rr);
+    let sd = sqrt((1.0 - x) * (1.0 + x));
+    let plus = sp <= 0.0 || axis_z <= cp;
+    let sd = if plus { sd } else { -sd };
+    Some((sp * x + cp * sd, cp * x - sp * sd))
+}
+
 /// Argument of latitude u (rad, (−π, π]) from ECI r, v; `None` if degenerate.
 #[inline]
 pub fn argument_of_latitude_rad(r: &Vec3, v: &Vec3) -> Option<f64> {
+    let (x, y) = argument_of_latitude_xy(r, v)?;
+    Some(atan2(y, x))
+}
+
+/// `(cos u, sin u)` of the argument of latitude (unit; `(1, 0)` when r has
+/// no in-plane component); `None` if degenerate.
+#[inline]
+pub fn argument_of_latitude_cos_sin(r: &Vec3, v: &Vec3) -> Option<(f64, f64)> {
+    let (x, y) = argument_of_latitude_xy(r, v)?;
+    let n = sqrt(x * x + y * y);
+    if !(n > 0.0) {
+        return Some((1.0, 0.0));
+    }
+    Some((x / n, y / n))
+}
+
+/// `|r| (cos u, sin u)`: r along the ascending node and along ĥ × node.
+#[inline]
+fn argument_of_latitude_xy(r: &Vec3, v: &Vec3) -> Option<(f64, f64)> {
     let h = r.cross(v);
     let hn = h.norm();
     if !(hn > 0.0) {
@@ -320,7 +395,7 @@ pub fn argument_of_latitude_rad(r: &Vec3, v: &Vec3) -> Option<f64> {
         Vec3::new(1.0, 0.0, 0.0)
     };
     let y = h.cross(&node);
-    Some(atan2(r.dot(&y), r.dot(&node)))
+    Some((r.dot(&node), r.dot(&y)))
 }
 
 /// Ground-predicted correction [roll, pitch] at the orbit position `nav`, rad.
@@ -329,11 +404,24 @@ pub fn systematic_correction_rad(
     nav: &EsNavContext,
     p: &ConicalProcessingParams,
 ) -> Option<(f64, f64)> {
-    let u = argument_of_latitude_rad(&nav.r_eci_m, &nav.v_eci_m_s)?;
-    Some((
-        p.corrections[0].eval(u, nav.sin_sun_dec),
-        p.corrections[1].eval(u, nav.sin_sun_dec),
-    ))
+    let (cu, su) = argument_of_latitude_cos_sin(&nav.r_eci_m, &nav.v_eci_m_s)?;
+    // Both tables in one pass of the cos ku, sin ku recurrence
+    // (= `eval_cos_sin` per table).
+    let s = nav.sin_sun_dec;
+    let [t0, t1] = &p.corrections;
+    let mut e0 = t0.cos[0] + t0.cos_per_sin_dec[0] * s;
+    let mut e1 = t1.cos[0] + t1.cos_per_sin_dec[0] * s;
+    let (mut ck, mut sk) = (cu, su);
+    for k in 1..ES_CORRECTION_HARMONICS {
+        e0 += (t0.cos[k] + t0.cos_per_sin_dec[k] * s) * ck
+            + (t0.sin[k] + t0.sin_per_sin_dec[k] * s) * sk;
+        e1 += (t1.cos[k] + t1.cos_per_sin_dec[k] * s) * ck
+            + (t1.sin[k] + t1.sin_per_sin_dec[k] * s) * sk;
+        let c1 = ck * cu - sk * su;
+        sk = sk * cu + ck * su;
+        ck = c1;
+    }
+    Some((e0, e1))
 }
 
 /// Chords → (roll, pitch), rad (module docs). `None` when no fitted head is
@@ -352,8 +440,11 @@ pub fn chords_to_roll_pitch(
     if !(r > rh) {
         return None;
     }
-    let rho = asin(rh / r);
+    // sin ρ = R_h / r, cos ρ = √(1 − sin²ρ) (no asin/cos).
+    let sin_rho = rh / r;
+    let cos_rho = sqrt((1.0 - sin_rho) * (1.0 + sin_rho));
     let n_used = (p.n_heads.min(chords.n_heads) as usize).min(2);
+    let (sg, cg) = sincos(p.cone_half_angle_rad);
     let mut sum = Vec3::zeros();
     let mut k = 0;
     for (h, c) in p.heads.iter().zip(chords.heads.iter()).take(n_used) {
@@ -361,15 +452,14 @@ pub fn chords_to_roll_pitch(
             continue;
         }
         let q_body_from_head = h.q_head_from_body.inverse();
-        let axis_b = q_body_from_head * Vec3::new(0.0, 0.0, 1.0);
-        let eta_nom = acos(axis_b.z.clamp(-1.0, 1.0));
-        let Some(eta) = nadir_angle_from_width(c.width_rad, rho, p.cone_half_angle_rad, eta_nom)
-        else {
+        // Body z of the scan axis = C_body_from_head[2][2] = 1 − 2(q_i² + q_j²).
+        let qv = h.q_head_from_body.quaternion();
+        let axis_z = 1.0 - 2.0 * (qv.i * qv.i + qv.j * qv.j);
+        let Some((se, ce)) = nadir_angle_cos_sin(c.width_rad, cos_rho, sg, cg, axis_z) else {
             continue;
         };
-        let mu = c.mid_phase_rad + h.reference_phase_rad;
-        let se = sin(eta);
-        let n_h = Vec3::new(se * cos(mu), se * sin(mu), cos(eta));
+        let (sm, cm) = sincos(c.mid_phase_rad + h.reference_phase_rad);
+        let n_h = Vec3::new(se * cm, se * sm, ce);
         sum += q_body_from_head * n_h;
         k += 1;
     }

@@ -811,3 +811,157 @@ fn bench_conical_sample_cost() {
     );
     assert!(dt < 50e-6, "{dt}");
 }
+
+/// The former solver (Newton on F with trig in every step, run to a 1e-12
+/// rad step) as a reference implementation of the same tangency condition.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn reference_newton_crossings(
+    ell: &HorizonEllipsoid,
+    r_m: &Vec3,
+    g: &ScanGeometry,
+) -> Option<(f64, f64)> {
+    let p = ell.to_unit_space(r_m);
+    let p2 = p.norm_squared();
+    if !(p2 > 1.0) {
+        return None;
+    }
+    let pn = p / p2.sqrt();
+    let cos_rho = (1.0 - 1.0 / p2).sqrt();
+    let (sg, cg) = g.gamma_rad.sin_cos();
+    let u = ell.dir_to_unit_space(&g.x) * sg;
+    let w = ell.dir_to_unit_space(&g.y) * sg;
+    let a = ell.dir_to_unit_space(&g.axis) * cg;
+    let (a0, a1, a2) = (-pn.dot(&a), -pn.dot(&u), -pn.dot(&w));
+    let m = (a1 * a1 + a2 * a2).sqrt();
+    if !(m > 1e-12) {
+        return None;
+    }
+    let phc = a2.atan2(a1);
+    let (sc, cc) = phc.sin_cos();
+    let kappa = (cos_rho * (u * cc + w * sc + a).norm() - a0) / m;
+    if !(kappa.abs() < 1.0) {
+        return None;
+    }
+    let half = kappa.acos();
+    let refine = |mut phi: f64| -> f64 {
+        for _ in 0..10 {
+            let (s, c) = phi.sin_cos();
+            let d = u * c + w * s + a;
+            let dd = w * c - u * s;
+            let dn = d.norm();
+            let n = a0 + a1 * c + a2 * s;
+            let np = a2 * c - a1 * s;
+            let step = (n / dn - cos_rho) / (np / dn - n * d.dot(&dd) / (dn * dn * dn));
+            phi -= step;
+            if step.abs() < 1e-12 {
+                break;
+            }
+        }
+        phi
+    };
+    let (pin, pout) = (refine(phc - half), refine(phc + half));
+    (pout > pin && pout - pin < std::f64::consts::TAU).then_some((pin, pout))
+}
+
+#[test]
+fn val_solver_matches_reference_newton_wide_geometry() {
+    // Random orbits and large attitudes (roll/pitch ±17°, any yaw) on the
+    // default horizon, a strongly exaggerated one (f = 0.05, 50 km centre
+    // shift), WGS-84 + 40 km and the sphere: the production solver (spherical
+    // start + Halley, no trig per step) equals the reference Newton solver.
+    let mut exaggerated = HorizonConfig::seawifs(40e3);
+    exaggerated.flattening = 0.05;
+    exaggerated.flattening_per_sin_dec = 0.0;
+    exaggerated.centre_shift_per_sin_dec_m = 50e3;
+    let mut rng = Lcg(99);
+    let mut worst = 0.0f64;
+    let (mut n, mut grazing) = (0, 0);
+    for (hz, s) in [
+        (HorizonConfig::default_co2(), -0.39),
+        (exaggerated, 1.0),
+        (HorizonConfig::wgs84_raised(40e3), 0.0),
+        (HorizonConfig::spherical(40e3), 0.0),
+    ] {
+        let mut cfg = ConicalEarthSensorConfig::default_two_head().noise_free();
+        cfg.horizon = hz;
+        let ell = hz.ellipsoid(s);
+        for _ in 0..5000 {
+            let (r, v) = random_state(&mut rng);
+            let att = Vec3::new(rng.sym(0.3), rng.sym(0.3), rng.sym(3.0));
+            let q = q_body_from_orbit_from_angles(&att) * q_orbit_from_eci(&r, &v).unwrap();
+            for i in 0..2 {
+                let g = scan_geometry(&cfg, i, &q);
+                match (
+                    reference_newton_crossings(&ell, &r, &g),
+                    solve_crossings(&ell, &r, &g),
+                ) {
+                    (Some(a), Some(b)) => {
+                        worst = worst.max((a.0 - b.0).abs()).max((a.1 - b.1).abs());
+                        n += 1;
+                    }
+                    (None, None) => {}
+                    // Only a vanishing (grazing) chord may be valid for one
+                    // and not the other.
+                    (Some(a), None) | (None, Some(a)) => {
+                        assert!(a.1 - a.0 < 1e-6, "valid chord {a:?} missed");
+                        grazing += 1;
+                    }
+                }
+            }
+        }
+    }
+    println!("solver vs reference Newton: {n} chords, max |Δφ| = {worst:.2e} rad, {grazing} grazing chords differ in validity");
+    assert!(n > 30_000);
+    assert!(worst < 1e-12, "{worst}");
+}
+
+#[test]
+fn val_warm_started_crossings_equal_cold_solves_along_an_orbit() {
+    // The sensor warm-starts each head's Halley iteration from the crossings
+    // one period earlier; along an orbit at 4 Hz (attitude wobble, a 90° roll
+    // jump that empties both chords, a 0.3 rad yaw jump, back) its crossings
+    // must equal the cold solve of the same geometry.
+    let cfg = ConicalEarthSensorConfig::default_two_head().noise_free();
+    let mut es = ConicalEarthSensor::new(cfg, &RngStreams::new(1)).unwrap();
+    let prop = Propagator::from_elements(&Elements::table1(), ForceModel::J2).unwrap();
+    let mut track = OrbitTrack::new(prop);
+    let sun = Vec3::new(0.92, 0.0, -0.39).normalize();
+    let ell = cfg.horizon.ellipsoid(sun.z);
+    let wrap = |a: f64| {
+        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+    };
+    let (mut worst, mut n, mut n_none) = (0.0f64, 0, 0);
+    for k in 0..(6081 * 4) {
+        let t_ns = k as i64 * cfg.period_ns;
+        let (r, v) = track.eval(t_ns);
+        let a = k as f64 * 1e-3;
+        let mut att = Vec3::new(
+            0.02 * a.sin(),
+            -0.03 * (0.7 * a).cos(),
+            0.05 * (0.3 * a).sin(),
+        );
+        if (5000..5004).contains(&k) {
+            att.x -= std::f64::consts::FRAC_PI_2;
+        }
+        if (12000..12400).contains(&k) {
+            att.z += 0.3;
+        }
+        let q = q_body_from_orbit_from_angles(&att) * q_orbit_from_eci(&r, &v).unwrap();
+        es.sample(&snap(r, v, q, sun, t_ns));
+        let got = es.last_crossings_rad();
+        for (i, g) in got.iter().enumerate() {
+            let cold = solve_crossings(&ell, &r, &scan_geometry(&cfg, i, &q));
+            match (g, cold) {
+                (Some(a), Some(b)) => {
+                    worst = worst.max(wrap(a.0 - b.0).abs()).max(wrap(a.1 - b.1).abs());
+                    n += 1;
+                }
+                (None, None) => n_none += 1,
+                _ => panic!("sample {k} head {i}: warm {g:?} cold {cold:?}"),
+            }
+        }
+    }
+    println!("warm vs cold crossings along the orbit: {n} chords ({n_none} empty), max |Δφ| = {worst:.2e} rad");
+    assert!(n > 48_000 && n_none >= 8);
+    assert!(worst < 1e-13, "{worst}");
+}

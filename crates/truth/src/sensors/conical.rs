@@ -18,8 +18,9 @@
 //! * Output: [`EarthSensorOutput::Chords`] with per-head width and mid-phase
 //!   (rad) and validity, time-tagged `t_ns` (the crossings are solved on the
 //!   snapshot geometry, see Limitations).
-//! * Truth logging: [`ConicalEarthSensor::geometric_error_rad`]: the roll/pitch
-//!   error that the *standard* processing (spherical horizon of radius
+//! * Truth logging: [`ConicalEarthSensor::geometric_error_rad`] (evaluated on
+//!   demand from the stored crossings and snapshot, so only at the output
+//!   interval): the roll/pitch error that the *standard* processing (spherical horizon of radius
 //!   R_E + h0, ρ from the true |r|, two-head averaging; no onboard
 //!   corrections) makes on the noise-free, bias-free crossings of the last
 //!   sample: the error "the geometry alone produces".
@@ -42,10 +43,30 @@
 //! `κ = (cos ρ' |d'| − α0)/√(α1² + α2²)` exactly (this is the spherical
 //! relation `cos ρ = cos γ cos η + sin γ sin η cos(Ω/2)` written in vectors).
 //! On the oblate surface the same formula with |d'| at φ_c is the initial
-//! guess, refined by Newton on F (analytic F', ≤ 4 steps, stopping after a step
-//! < 1e-9 rad, i.e. at ~1e-18 rad by quadratic convergence; typically 2–3 steps).
+//! guess (error ~1e-3 rad on the SeaWiFS horizon), refined by Halley steps on
+//! the equivalent `G(φ) = N² − cos²ρ' |d'|²` (N > 0 at the root). Scaled by A,
+//! `|d'|² = 1 + ε b_z(φ)²` (ε = A²/B² − 1, b_z the boresight's polar
+//! component), so N, b_z and their derivatives are scalar first-order
+//! trigonometric polynomials; (cos φ, sin φ) are rotated by each step (series
+//! for small steps), so the only trig per head is the atan2 and acos of the
+//! start. Steps stop after one < 1e-8 rad (error left ~1e-24 rad by cubic
+//! convergence; typically 2 steps per crossing, ≤ 6). Agrees with the former
+//! Newton-with-trig solver to ≤ 1e-13 rad over random geometries (rounding).
+//! In the sensor, a head whose previous sample (exactly one period earlier)
+//! had a chord starts instead from those crossings and their cos/sin (they
+//! move ~1e-4 rad per revolution): no trig at all; the result is accepted only
+//! if both iterations converge from a first step < 0.02 rad onto the right
+//! nappe (N > 0) with the right crossing sense (G' > 0 in, < 0 out), else the
+//! cold start is used; a cold solve re-anchors at least every 64 samples.
+//! Same roots as the cold start (≤ 3e-15 rad along an orbit, tested).
 //! |κ| ≥ 1 (cone entirely off or entirely on the Earth) or a degenerate
 //! geometry gives `valid = false` for that head.
+//!
+//! Cost (criterion `benches/conical.rs`; callgrind instruction counts on the
+//! conical scenario): `sample` ≈ 2.0 k instructions (≈ 0.27 µs) per sample
+//! for two heads (was 7.0 k, 0.90 µs); the horizon ellipsoid and its unit-space map are cached per
+//! season (recomputed only when sin δ☉ changes); sin γ, cos γ cached; the
+//! truth-logged geometric error is evaluated only when asked for.
 //!
 //! Optional horizon "weather" (the stochastic part of the horizon height,
 //! which GSFC flight experience puts on a par with the climatological one,
@@ -121,6 +142,9 @@
 //! `val_processed_noise_matches_linearised_prediction`,
 //! `val_truth_reference_processing_matches_flight_processing`,
 //! `val_no_crossing_is_invalid`, `invalid_conical_parameters_name_the_field`,
+//! `val_solver_matches_reference_newton_wide_geometry` (the former solver as
+//! reference, 38 k chords, large attitudes, exaggerated horizon),
+//! `val_warm_started_crossings_equal_cold_solves_along_an_orbit`,
 //! `bench_conical_sample_cost` (prints the per-sample cost with `--nocapture`).
 
 // `!(x > y)` comparisons are deliberate: they also reject NaN.
@@ -128,7 +152,7 @@
 
 use super::earth_sensor::EarthSensorModel;
 use super::gyro::{ensure, SensorConfigError};
-use super::horizon::{HorizonConfig, HorizonEllipsoid};
+use super::horizon::{HorizonConfig, HorizonEllipsoid, UnitSpaceMap};
 use crate::rng::{RngStreams, Stream};
 use crate::{Mat3, Quat, TruthSnapshot, Vec3};
 use nadir_geometry::consts::{DEG_PER_RAD, RAD_PER_DEG};
@@ -374,67 +398,262 @@ impl ScanGeometry {
 /// spacecraft is inside it. See the module docs for the method.
 #[inline]
 pub fn solve_crossings(ell: &HorizonEllipsoid, r_m: &Vec3, g: &ScanGeometry) -> Option<(f64, f64)> {
-    let p = ell.to_unit_space(r_m);
-    let p2 = p.norm_squared();
-    if !(p2 > 1.0) {
-        return None;
-    }
-    let pn = p / p2.sqrt();
-    let cos_rho = (1.0 - 1.0 / p2).sqrt();
     let (sg, cg) = g.gamma_rad.sin_cos();
-    let u = ell.dir_to_unit_space(&g.x) * sg;
-    let w = ell.dir_to_unit_space(&g.y) * sg;
-    let a = ell.dir_to_unit_space(&g.axis) * cg;
-    let (a0, a1, a2) = (-pn.dot(&a), -pn.dot(&u), -pn.dot(&w));
+    solve_crossings_unit(&ell.unit_space(), r_m, g, sg, cg)
+}
+
+/// Stop the Halley iteration after a step below this (rad): the error left
+/// is then ~K·step³ ≈ 1e-24 rad (cubic convergence, K ≈ 0.7 measured).
+const HALLEY_STOP_RAD: f64 = 1e-8;
+/// At most this many Halley steps per crossing (2–3 are used from the
+/// spherical starting guess on the validated parameter range).
+const HALLEY_MAX_STEPS: usize = 6;
+
+/// `(sin x, cos x)`; Taylor series for |x| < 0.05 (truncation < 1e-17), else `sin_cos`.
+#[inline(always)]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 0.05 {
+        let x2 = x * x;
+        let s =
+            x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
+        let c = 1.0
+            - x2 * 0.5
+                * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
+        (s, c)
+    } else {
+        x.sin_cos()
+    }
+}
+
+/// The crossing solver on a pre-mapped ellipsoid with `sin γ`, `cos γ` given
+/// (what the sensor caches). Same result as [`solve_crossings`].
+///
+/// Scaled by A (S̃ = A S = diag(1, 1, A/B)), with `t = S̃ P̂'`:
+/// `N(φ) = −t·b(φ) = α0 + α1 cos φ + α2 sin φ` and, the boresight being a
+/// unit vector, `|S̃ b|² = 1 + ε b_z²` with `b_z(φ) = β0 + β1 cos φ + β2 sin φ`
+/// (ε = A²/B² − 1): every φ-dependent quantity is a scalar first-order
+/// trigonometric polynomial. Start: the spherical closed form
+/// `φ_c ∓ acos κ` with |S̃ b| at φ_c (its cosine and sine by the angle-sum
+/// identities, no trig). Then Halley steps on
+/// `G(φ) = N² − cos²ρ' (1 + ε b_z²)` (same root as F, N > 0 there), rotating
+/// (cos φ, sin φ) by each step (series for small steps: no trig per step),
+/// until a step is below [`HALLEY_STOP_RAD`] (typically 2 steps). Two trig
+/// calls per head (atan2 for φ_c, acos for the half chord).
+#[inline]
+pub(crate) fn solve_crossings_unit(
+    us: &UnitSpaceMap,
+    r_m: &Vec3,
+    g: &ScanGeometry,
+    sg: f64,
+    cg: f64,
+) -> Option<(f64, f64)> {
+    let co = TangencyCoeffs::new(us, r_m, g, sg, cg)?;
+    solve_cold(&co).map(|x| (x.phi[0], x.phi[1]))
+}
+
+/// Solved crossings (in, out) with the cosine and sine of each phase.
+#[derive(Clone, Copy, Debug)]
+struct CrossingPair {
+    phi: [f64; 2],
+    cos: [f64; 2],
+    sin: [f64; 2],
+}
+
+/// The coefficients of `N(φ)` and `b_z(φ)` (see [`solve_crossings_unit`]),
+/// `cos²ρ'` and `ε cos²ρ'` for one head and sample.
+#[derive(Clone, Copy, Debug)]
+struct TangencyCoeffs {
+    a: (f64, f64, f64),
+    b: (f64, f64, f64),
+    k2: f64,
+    ke: f64,
+    eps: f64,
+}
+
+impl TangencyCoeffs {
+    /// `None` when the spacecraft is not outside the surface.
+    #[inline(always)]
+    fn new(us: &UnitSpaceMap, r_m: &Vec3, g: &ScanGeometry, sg: f64, cg: f64) -> Option<Self> {
+        let p = us.point(r_m);
+        let p2 = p.norm_squared();
+        if !(p2 > 1.0) {
+            return None;
+        }
+        let ipn = 1.0 / p2.sqrt();
+        // cos²ρ' = 1 − 1/|P'|².
+        let k2 = 1.0 - 1.0 / p2;
+        let t = Vec3::new(p.x * ipn, p.y * ipn, p.z * (ipn * us.a_over_b));
+        Some(Self {
+            a: (-cg * t.dot(&g.axis), -sg * t.dot(&g.x), -sg * t.dot(&g.y)),
+            b: (cg * g.axis.z, sg * g.x.z, sg * g.y.z),
+            k2,
+            ke: k2 * us.eps,
+            eps: us.eps,
+        })
+    }
+}
+
+/// Result of the Halley iteration from one start.
+struct HalleyResult {
+    phi: f64,
+    c: f64,
+    s: f64,
+    /// G' at the last evaluation (sign: + at the in crossing, − at the out).
+    g1: f64,
+    /// N at the last evaluation (> 0 on the right nappe).
+    n: f64,
+    first_step: f64,
+    converged: bool,
+}
+
+/// Halley steps on G(φ) from (φ0, cos φ0, sin φ0), see [`solve_crossings_unit`].
+#[inline(always)]
+fn halley(mut phi: f64, mut c: f64, mut s: f64, co: &TangencyCoeffs) -> HalleyResult {
+    let (a0, a1, a2) = co.a;
+    let (b0, b1, b2) = co.b;
+    let (k2, ke) = (co.k2, co.ke);
+    let mut r = HalleyResult {
+        phi,
+        c,
+        s,
+        g1: 0.0,
+        n: 0.0,
+        first_step: f64::NAN,
+        converged: false,
+    };
+    for it in 0..HALLEY_MAX_STEPS {
+        let n = a0 + a1 * c + a2 * s;
+        let np = a2 * c - a1 * s;
+        let bz = b0 + b1 * c + b2 * s;
+        let bzp = b2 * c - b1 * s;
+        let g0 = n * n - k2 - ke * bz * bz;
+        let g1 = 2.0 * (n * np - ke * bz * bzp);
+        let g2 = 2.0 * (np * np + n * (a0 - n) - ke * (bzp * bzp + bz * (b0 - bz)));
+        let step = 2.0 * g0 * g1 / (2.0 * g1 * g1 - g0 * g2);
+        if it == 0 {
+            r.first_step = step;
+        }
+        phi -= step;
+        let (ss, cs) = small_sin_cos(step);
+        // Rotate (c, s) by −step.
+        let c1 = c * cs + s * ss;
+        s = s * cs - c * ss;
+        c = c1;
+        r.g1 = g1;
+        r.n = n;
+        if !(step.abs() >= HALLEY_STOP_RAD) {
+            r.converged = true;
+            break;
+        }
+    }
+    r.phi = phi;
+    r.c = c;
+    r.s = s;
+    r
+}
+
+/// Cold start: the spherical closed form, then Halley.
+#[inline(always)]
+fn solve_cold(co: &TangencyCoeffs) -> Option<CrossingPair> {
+    let (a0, a1, a2) = co.a;
+    let (b0, b1, b2) = co.b;
     let m = (a1 * a1 + a2 * a2).sqrt();
     if !(m > 1e-12) {
         return None;
     }
-    let phc = a2.atan2(a1);
-    let (sc, cc) = phc.sin_cos();
-    let d0 = (u * cc + w * sc + a).norm();
-    let kappa = (cos_rho * d0 - a0) / m;
+    let (cc, sc) = (a1 / m, a2 / m);
+    let bzc = b0 + b1 * cc + b2 * sc;
+    let d0 = (1.0 + co.eps * bzc * bzc).sqrt();
+    let kappa = (co.k2.sqrt() * d0 - a0) / m;
     if !(kappa.abs() < 1.0) {
         return None;
     }
+    let phc = a2.atan2(a1);
     let half = kappa.acos();
-    // Newton on F(φ) = N(φ)/D(φ) − cos ρ'.
-    let refine = |mut phi: f64| -> f64 {
-        for _ in 0..4 {
-            let (s, c) = phi.sin_cos();
-            let d = u * c + w * s + a;
-            let dd = w * c - u * s;
-            let dn = d.norm();
-            let n = a0 + a1 * c + a2 * s;
-            let np = a2 * c - a1 * s;
-            let f = n / dn - cos_rho;
-            let fp = np / dn - n * d.dot(&dd) / (dn * dn * dn);
-            let step = f / fp;
-            phi -= step;
-            // Quadratic convergence: after a step below 1e-9 rad the error is ~1e-18.
-            if step.abs() < 1e-9 {
-                break;
-            }
-        }
-        phi
-    };
-    let phi_in = refine(phc - half);
-    let phi_out = refine(phc + half);
-    if !(phi_out > phi_in && phi_out - phi_in < std::f64::consts::TAU) {
+    let sh = (1.0 - kappa * kappa).sqrt();
+    let i = halley(phc - half, cc * kappa + sc * sh, sc * kappa - cc * sh, co);
+    let o = halley(phc + half, cc * kappa - sc * sh, sc * kappa + cc * sh, co);
+    if !(o.phi > i.phi && o.phi - i.phi < std::f64::consts::TAU) {
         return None;
     }
-    Some((phi_in, phi_out))
+    Some(CrossingPair {
+        phi: [i.phi, o.phi],
+        cos: [i.c, o.c],
+        sin: [i.s, o.s],
+    })
 }
 
-/// Wrap to (−π, π].
+/// Warm start from the previous sample's crossings (a quarter second earlier
+/// the crossings moved by ~1e-4 rad). Accepted only if both iterations
+/// converged, started with a step < [`WARM_MAX_FIRST_STEP_RAD`], end on the
+/// right nappe (N > 0) with the right crossing sense (G' > 0 in, < 0 out)
+/// and in < out < in + 2π: then they are the same roots the cold start finds.
+/// `None`: use the cold start.
+#[inline(always)]
+fn solve_warm(co: &TangencyCoeffs, prev: &CrossingPair) -> Option<CrossingPair> {
+    let i = halley(prev.phi[0], prev.cos[0], prev.sin[0], co);
+    let o = halley(prev.phi[1], prev.cos[1], prev.sin[1], co);
+    let ok = i.converged
+        && o.converged
+        && i.first_step.abs() < WARM_MAX_FIRST_STEP_RAD
+        && o.first_step.abs() < WARM_MAX_FIRST_STEP_RAD
+        && i.n > 0.0
+        && o.n > 0.0
+        && i.g1 > 0.0
+        && o.g1 < 0.0
+        && o.phi > i.phi
+        && o.phi - i.phi < std::f64::consts::TAU;
+    ok.then_some(CrossingPair {
+        phi: [i.phi, o.phi],
+        cos: [i.c, o.c],
+        sin: [i.s, o.s],
+    })
+}
+
+/// Largest first Halley step accepted from a warm start, rad.
+const WARM_MAX_FIRST_STEP_RAD: f64 = 0.02;
+/// A cold solve at least every this many samples per head (re-anchors the
+/// phase and its cosine/sine against accumulated rounding).
+const WARM_MAX_RUN: u32 = 64;
+
+/// `x.round()` (half away from zero), bit for bit, without the library call
+/// on targets without a rounding instruction: for |x| < 2^52 the truncation
+/// by conversion and `x − trunc x` are exact.
+#[inline(always)]
+fn round_half_away(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = (x as i64) as f64;
+        let f = x - t;
+        if f >= 0.5 {
+            t + 1.0
+        } else if f <= -0.5 {
+            t - 1.0
+        } else {
+            // Keeps the sign of zero as `round` does (−0.3 → −0).
+            t.copysign(x)
+        }
+    } else {
+        x.round()
+    }
+}
+
+/// Wrap to (−π, π] (no division in the usual case |a| ≤ 3π).
 #[inline]
 fn wrap_pi(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let mut x = a.rem_euclid(t);
-    if x > std::f64::consts::PI {
-        x -= t;
+    use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        a
+    } else if a > PI && a <= 3.0 * PI {
+        a - TAU
+    } else if a <= -PI && a > -3.0 * PI {
+        a + TAU
+    } else {
+        let mut x = a.rem_euclid(TAU);
+        if x > PI {
+            x -= TAU;
+        }
+        x
     }
-    x
 }
 
 /// Roll, pitch (rad, zero-yaw rotation vector) of the body whose nadir has
@@ -510,8 +729,22 @@ pub struct ConicalEarthSensor {
     /// Weather horizon-height offsets `[head][in, out]`, m (NaN before the first sample).
     weather_m: [[f64; 2]; 2],
     weather_phi: f64,
+    /// sin γ, cos γ.
+    sin_cos_gamma: (f64, f64),
+    /// sin δ☉ of the cached horizon (NaN: none yet).
+    season: f64,
+    /// The horizon at `season` and its unit-space map.
+    ell: HorizonEllipsoid,
+    unit: UnitSpaceMap,
     last_crossings: [Option<(f64, f64)>; 2],
-    last_geometric_error: [f64; 2],
+    /// Per head: the last crossings with their cos/sin (warm start of the
+    /// next sample) and the number of warm-started samples since the last
+    /// cold solve.
+    warm: [Option<CrossingPair>; 2],
+    warm_run: [u32; 2],
+    /// The snapshot of the last sample (the truth-logged geometric error is
+    /// evaluated from it and the crossings only when asked for).
+    last_snap: Option<TruthSnapshot>,
     last_t_ns: i64,
 }
 
@@ -530,8 +763,14 @@ impl ConicalEarthSensor {
             noise: [[s(0, 0), s(0, 1)], [s(1, 0), s(1, 1)]],
             weather_noise: [[w(0, 0), w(0, 1)], [w(1, 0), w(1, 1)]],
             weather_m: [[f64::NAN; 2]; 2],
+            sin_cos_gamma: cfg.cone_half_angle_rad.sin_cos(),
+            season: f64::NAN,
+            ell: cfg.horizon.ellipsoid(0.0),
+            unit: cfg.horizon.ellipsoid(0.0).unit_space(),
             last_crossings: [None; 2],
-            last_geometric_error: [f64::NAN; 2],
+            warm: [None; 2],
+            warm_run: [0; 2],
+            last_snap: None,
             last_t_ns: i64::MIN,
         })
     }
@@ -553,9 +792,22 @@ impl ConicalEarthSensor {
     }
 
     /// Roll/pitch error the geometry alone produced at the last sample
-    /// (module docs), rad; NaN when no head was valid.
+    /// (module docs), rad; NaN when no head was valid or before the first
+    /// sample. Evaluated on demand from the stored noise-free crossings and
+    /// snapshot (truth logging asks for it at the output interval only).
     pub fn geometric_error_rad(&self) -> [f64; 2] {
-        self.last_geometric_error
+        let Some(snap) = &self.last_snap else {
+            return [f64::NAN; 2];
+        };
+        let rn = snap.r_eci_m.norm();
+        let rh = nadir_geometry::consts::R_EARTH_M + self.cfg.horizon.height_m;
+        match reference_roll_pitch(&self.cfg, &self.last_crossings, rn, rh) {
+            Some(rp) => {
+                let truth = snap.attitude_angles_rad();
+                [rp[0] - truth.x, rp[1] - truth.y]
+            }
+            None => [f64::NAN; 2],
+        }
     }
 
     /// Weather horizon-height offsets `[head][in, out]` of the last sample, m.
@@ -570,7 +822,16 @@ impl ConicalEarthSensor {
 
     /// Sample as the concrete message type. No allocation.
     pub fn sample_chords(&mut self, snap: &TruthSnapshot) -> EarthSensorChords {
-        let ell = self.cfg.horizon.ellipsoid(snap.sun_dir_eci.z);
+        let season = snap.sun_dir_eci.z;
+        if season.to_bits() != self.season.to_bits() {
+            self.season = season;
+            self.ell = self.cfg.horizon.ellipsoid(season);
+            self.unit = self.ell.unit_space();
+        }
+        let ell = self.ell;
+        let (sg, cg) = self.sin_cos_gamma;
+        // Warm starts only from the sample one period earlier.
+        let consecutive = snap.t_ns.checked_sub(self.last_t_ns) == Some(self.cfg.period_ns);
         let mut out = EarthSensorChords {
             t_ns: snap.t_ns,
             heads: [ScanChord::default(); 2],
@@ -580,6 +841,7 @@ impl ConicalEarthSensor {
         for i in 0..2 {
             if i >= nh {
                 self.last_crossings[i] = None;
+                self.warm[i] = None;
                 continue;
             }
             let g = scan_geometry(&self.cfg, i, &snap.q_body_from_eci);
@@ -597,6 +859,7 @@ impl ConicalEarthSensor {
                         phi * *x + (1.0 - phi * phi).sqrt() * sw * n
                     };
                 }
+                self.warm[i] = None;
                 let dh = self.weather_m[i];
                 let raise = |d: f64| HorizonEllipsoid {
                     a_m: ell.a_m + d,
@@ -604,14 +867,31 @@ impl ConicalEarthSensor {
                     z0_m: ell.z0_m,
                 };
                 match (
-                    solve_crossings(&raise(dh[0]), &snap.r_eci_m, &g),
-                    solve_crossings(&raise(dh[1]), &snap.r_eci_m, &g),
+                    solve_crossings_unit(&raise(dh[0]).unit_space(), &snap.r_eci_m, &g, sg, cg),
+                    solve_crossings_unit(&raise(dh[1]).unit_space(), &snap.r_eci_m, &g, sg, cg),
                 ) {
                     (Some((pin, _)), Some((_, pout))) if pout > pin => Some((pin, pout)),
                     _ => None,
                 }
             } else {
-                solve_crossings(&ell, &snap.r_eci_m, &g)
+                let sol =
+                    TangencyCoeffs::new(&self.unit, &snap.r_eci_m, &g, sg, cg).and_then(|co| {
+                        let warm = match self.warm[i] {
+                            Some(prev) if consecutive && self.warm_run[i] < WARM_MAX_RUN => {
+                                solve_warm(&co, &prev)
+                            }
+                            _ => None,
+                        };
+                        if warm.is_some() {
+                            self.warm_run[i] += 1;
+                            warm
+                        } else {
+                            self.warm_run[i] = 0;
+                            solve_cold(&co)
+                        }
+                    });
+                self.warm[i] = sol;
+                sol.map(|x| (x.phi[0], x.phi[1]))
             };
             self.last_crossings[i] = c;
             let n_in = self.noise[i][0].normal();
@@ -626,8 +906,8 @@ impl ConicalEarthSensor {
                 let mut rel_in_q = rel_in;
                 let q = self.cfg.phase_quantum_rad;
                 if q > 0.0 {
-                    rel_in_q = (rel_in / q).round() * q;
-                    rel_out = (rel_out / q).round() * q;
+                    rel_in_q = round_half_away(rel_in / q) * q;
+                    rel_out = round_half_away(rel_out / q) * q;
                 }
                 let width = rel_out - rel_in_q;
                 out.heads[i] = ScanChord {
@@ -637,14 +917,7 @@ impl ConicalEarthSensor {
                 };
             }
         }
-        let truth = snap.attitude_angles_rad();
-        let rn = snap.r_eci_m.norm();
-        let rh = nadir_geometry::consts::R_EARTH_M + self.cfg.horizon.height_m;
-        self.last_geometric_error =
-            match reference_roll_pitch(&self.cfg, &self.last_crossings, rn, rh) {
-                Some(rp) => [rp[0] - truth.x, rp[1] - truth.y],
-                None => [f64::NAN; 2],
-            };
+        self.last_snap = Some(*snap);
         self.last_t_ns = snap.t_ns;
         out
     }
@@ -678,7 +951,7 @@ impl EarthSensorModel for ConicalEarthSensor {
     /// The geometric error of the last sample (the model cannot evaluate
     /// other times without the truth snapshot); NaN before the first sample.
     fn systematic_error_rad(&self, _t_ns: i64) -> [f64; 2] {
-        self.last_geometric_error
+        self.geometric_error_rad()
     }
 }
 
@@ -845,6 +1118,29 @@ mod tests {
         assert!((q0.inverse() * Vec3::y() - Vec3::x()).norm() < 1e-15);
         assert!((q1.inverse() * Vec3::y() + Vec3::x()).norm() < 1e-15);
         assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn round_half_away_is_round() {
+        let mut x = -7.0f64;
+        while x <= 7.0 {
+            for y in [x, x + 1e-12, x - 1e-12, f64::from_bits(x.to_bits() + 1)] {
+                assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
+            }
+            x += 0.125;
+        }
+        for y in [
+            0.49999999999999994,
+            -0.49999999999999994,
+            2.5,
+            -2.5,
+            1e16,
+            -3e300,
+            0.0,
+            -0.0,
+        ] {
+            assert_eq!(round_half_away(y).to_bits(), y.round().to_bits(), "{y}");
+        }
     }
 
     #[test]

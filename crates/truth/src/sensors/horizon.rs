@@ -39,6 +39,9 @@
 //!
 //! ## Inputs / outputs
 //! * [`HorizonConfig::ellipsoid`]: `sin δ☉` → [`HorizonEllipsoid`] (A, B, z0 in m).
+//! * [`HorizonEllipsoid::unit_space`]: the map to the unit-sphere space
+//!   with 1/A, 1/B precomputed ([`UnitSpaceMap`], cached per season by the
+//!   conical sensor).
 //! * [`HorizonEllipsoid::implicit`]: position (m, pole-z frame) → the implicit
 //!   function (< 0 inside).
 //! * [`HorizonEllipsoid::height_above_wgs84_m`]: horizon height above the
@@ -215,6 +218,20 @@ impl HorizonEllipsoid {
         Vec3::new(d.x / self.a_m, d.y / self.a_m, d.z / self.b_m)
     }
 
+    /// The map to the unit-sphere space with the reciprocal semi-axes
+    /// precomputed (the crossing solver's per-season constants).
+    #[inline]
+    pub fn unit_space(&self) -> UnitSpaceMap {
+        let (a, b) = (self.a_m, self.b_m);
+        UnitSpaceMap {
+            inv_a: 1.0 / a,
+            inv_b: 1.0 / b,
+            z0_m: self.z0_m,
+            a_over_b: a / b,
+            eps: (a - b) * (a + b) / (b * b),
+        }
+    }
+
     /// Height of this surface above the WGS-84 ellipsoid, measured along the
     /// geocentric direction at geocentric latitude `lat_rad`, m.
     pub fn height_above_wgs84_m(&self, lat_rad: f64) -> f64 {
@@ -232,6 +249,41 @@ impl HorizonEllipsoid {
         let b_wgs = R_EARTH_M * (1.0 - WGS84_F);
         let r_wgs = 1.0 / ((u.x / R_EARTH_M).powi(2) + (u.z / b_wgs).powi(2)).sqrt();
         t - r_wgs
+    }
+}
+
+/// `x ↦ S (x − c)`, S = diag(1/A, 1/A, 1/B), with 1/A and 1/B precomputed
+/// ([`HorizonEllipsoid::unit_space`]; a multiplication by the reciprocal
+/// differs from the division by ≤ 1 ulp).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitSpaceMap {
+    /// 1/A, 1/m.
+    pub inv_a: f64,
+    /// 1/B, 1/m.
+    pub inv_b: f64,
+    /// Centre offset along the polar axis, m.
+    pub z0_m: f64,
+    /// A/B.
+    pub a_over_b: f64,
+    /// ε = A²/B² − 1: for a unit direction b, `|S b|² = (1 + ε b_z²)/A²`.
+    pub eps: f64,
+}
+
+impl UnitSpaceMap {
+    /// A point: `S (x − c)`.
+    #[inline(always)]
+    pub fn point(&self, x: &Vec3) -> Vec3 {
+        Vec3::new(
+            x.x * self.inv_a,
+            x.y * self.inv_a,
+            (x.z - self.z0_m) * self.inv_b,
+        )
+    }
+
+    /// A direction: `S d`.
+    #[inline(always)]
+    pub fn dir(&self, d: &Vec3) -> Vec3 {
+        Vec3::new(d.x * self.inv_a, d.y * self.inv_a, d.z * self.inv_b)
     }
 }
 
