@@ -223,17 +223,7 @@ impl ConicalProcessingParams {
 
     /// Check every parameter.
     pub fn validate(&self) -> Result<(), FswConfigError> {
-        let chk = |ok: bool, field: &'static str, value: f64, allowed: &'static str| {
-            if ok {
-                Ok(())
-            } else {
-                Err(FswConfigError {
-                    field,
-                    value,
-                    allowed,
-                })
-            }
-        };
+        let chk = FswConfigError::require;
         let g = self.cone_half_angle_rad;
         chk(
             (5.0 * RAD_PER_DEG..=85.0 * RAD_PER_DEG).contains(&g),

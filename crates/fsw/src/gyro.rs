@@ -122,33 +122,16 @@ pub const MAX_SCALE_FACTOR: f64 = 0.1;
 /// it, ‖M‖₂ ≤ 0.3 < 1, so `I + M` is always invertible.
 pub const MAX_MISALIGNMENT: f64 = 0.1;
 
-fn check(
-    field: &'static str,
-    value: f64,
-    ok: bool,
-    allowed: &'static str,
-) -> Result<(), FswConfigError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(FswConfigError {
-            field,
-            value,
-            allowed,
-        })
-    }
-}
-
 impl GyroProcessingParams {
     /// Check every field; the error names the field, its value and the range.
     pub fn validate(&self) -> Result<(), FswConfigError> {
-        check(
+        FswConfigError::check(
             "gyro.count_rad",
             self.count_rad,
             self.count_rad > 0.0 && self.count_rad <= 1.0e-2,
             "(0, 1e-2] rad",
         )?;
-        check(
+        FswConfigError::check(
             "gyro.interval_s",
             self.interval_s,
             self.interval_s > 0.0 && self.interval_s <= 10.0,
@@ -160,13 +143,13 @@ impl GyroProcessingParams {
             .zip(self.scale_factor.iter())
             .enumerate()
         {
-            check(
+            FswConfigError::check(
                 DRIFT_NAMES[i],
                 b,
                 libm::fabs(b) <= MAX_DRIFT_COMP_RAD_S,
                 "|b| <= 1e-2 rad/s",
             )?;
-            check(
+            FswConfigError::check(
                 SCALE_NAMES[i],
                 s,
                 libm::fabs(s) <= MAX_SCALE_FACTOR,
@@ -175,7 +158,7 @@ impl GyroProcessingParams {
         }
         for (row, names) in self.misalignment.iter().zip(MIS_NAMES.iter()) {
             for (&m, &name) in row.iter().zip(names.iter()) {
-                check(
+                FswConfigError::check(
                     name,
                     m,
                     libm::fabs(m) <= MAX_MISALIGNMENT,

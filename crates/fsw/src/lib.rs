@@ -103,6 +103,37 @@ pub struct FswConfigError {
     pub allowed: &'static str,
 }
 
+impl FswConfigError {
+    /// `Ok` when `ok` holds, else the error naming `field`, `value` and the `allowed` range.
+    pub fn require(
+        ok: bool,
+        field: &'static str,
+        value: f64,
+        allowed: &'static str,
+    ) -> Result<(), FswConfigError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(FswConfigError {
+                field,
+                value,
+                allowed,
+            })
+        }
+    }
+
+    /// [`FswConfigError::require`] that also rejects a non-finite `value`: the one parameter
+    /// check the modules use.
+    pub fn check(
+        field: &'static str,
+        value: f64,
+        ok: bool,
+        allowed: &'static str,
+    ) -> Result<(), FswConfigError> {
+        Self::require(ok && value.is_finite(), field, value, allowed)
+    }
+}
+
 impl core::fmt::Display for FswConfigError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(

@@ -149,77 +149,60 @@ impl Default for OrbitFrameParams {
     }
 }
 
-fn check(
-    field: &'static str,
-    value: f64,
-    ok: bool,
-    allowed: &'static str,
-) -> Result<(), FswConfigError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(FswConfigError {
-            field,
-            value,
-            allowed,
-        })
-    }
-}
-
 impl OrbitFrameParams {
     /// Check every field; the error names the field, its value and the range.
     pub fn validate(&self) -> Result<(), FswConfigError> {
         let p = self;
-        check(
+        FswConfigError::check(
             "orbit.sps_timeout_s",
             p.sps_timeout_s,
             p.sps_timeout_s > 0.0 && p.sps_timeout_s <= MAX_SPS_TIMEOUT_S,
             "(0, 600] s",
         )?;
-        check(
+        FswConfigError::check(
             "orbit.omega0_rad_s",
             p.omega0_rad_s,
             p.omega0_rad_s > 1.0e-5 && p.omega0_rad_s < 1.5e-3,
             "(1e-5, 1.5e-3) rad/s",
         )?;
-        check(
+        FswConfigError::check(
             "orbit.epoch_jd_utc.0",
             p.epoch_jd_utc.0,
             p.epoch_jd_utc.0 > 2.0e6 && p.epoch_jd_utc.0 < 3.0e6,
             "(2e6, 3e6) days",
         )?;
-        check(
+        FswConfigError::check(
             "orbit.epoch_jd_utc.1",
             p.epoch_jd_utc.1,
             libm::fabs(p.epoch_jd_utc.1) <= 1.0e6,
             "|frac| <= 1e6 days",
         )?;
-        check(
+        FswConfigError::check(
             "orbit.fix_blend_gain",
             p.fix_blend_gain,
             p.fix_blend_gain > 0.0 && p.fix_blend_gain <= 1.0,
             "(0, 1]",
         )?;
-        check(
+        FswConfigError::check(
             "orbit.fix_gate_m",
             p.fix_gate_m,
             p.fix_gate_m > 0.0,
             "> 0 m",
         )?;
-        check(
+        FswConfigError::check(
             "orbit.fix_gate_m_s",
             p.fix_gate_m_s,
             p.fix_gate_m_s > 0.0,
             "> 0 m/s",
         )?;
-        check("orbit.r_min_m", p.r_min_m, p.r_min_m > 0.0, "> 0 m")?;
-        check(
+        FswConfigError::check("orbit.r_min_m", p.r_min_m, p.r_min_m > 0.0, "> 0 m")?;
+        FswConfigError::check(
             "orbit.r_max_m",
             p.r_max_m,
             p.r_max_m > p.r_min_m,
             "> r_min_m",
         )?;
-        check("orbit.v_max_m_s", p.v_max_m_s, p.v_max_m_s > 0.0, "> 0 m/s")?;
+        FswConfigError::check("orbit.v_max_m_s", p.v_max_m_s, p.v_max_m_s > 0.0, "> 0 m/s")?;
         Ok(())
     }
 }
