@@ -135,15 +135,12 @@ impl FlightSoftware {
         &self.filter
     }
 
-    fn sps_denied(&self, src: OrbitSource) -> bool {
-        self.params.control.orbit_rate_compensation && src == OrbitSource::Denied
-    }
-
     /// One cycle.
     pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
         let t_ns = inputs.t_ns;
         let dt = self.params.gyro.interval_s;
-        let mut tel = self.tel;
+        // Telemetry is written in place (it is ~700 bytes; copying it per cycle showed in the profile).
+        let tel = &mut self.tel;
         tel.t_ns = t_ns;
         tel.es_updated = false;
         tel.es_gated = false;
@@ -185,7 +182,8 @@ impl FlightSoftware {
                 }
             }
         }
-        let denied = self.sps_denied(orb.source);
+        let denied =
+            self.params.control.orbit_rate_compensation && orb.source == OrbitSource::Denied;
         tel.orbit_source = orb.source;
         if orb.source == OrbitSource::Sps {
             tel.sps_orbit_rate_rad_s = [
@@ -290,10 +288,9 @@ impl FlightSoftware {
             }
             if !self.initialised {
                 tel.wheel_torque_cmd_nm = [0.0; 4];
-                self.tel = tel;
                 return FswOutputs {
                     wheel_command: WheelCommand::default(),
-                    telemetry: tel,
+                    telemetry: *tel,
                 };
             }
         }
@@ -328,7 +325,7 @@ impl FlightSoftware {
             }
         }
         if let Some(s) = dss_new {
-            if let Some(sun_o) = self.sun_in_orbit(t_ns, &orb) {
+            if let Some(sun_o) = sun_in_orbit(&self.params, t_ns, &orb) {
                 let q_bo = self.q_body_from_eci * q_oi.inverse();
                 let s_sens =
                     Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
@@ -452,28 +449,27 @@ impl FlightSoftware {
         }
         tel.n_covariance_reopened = self.filter.n_reopened();
         tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
-        self.tel = tel;
         FswOutputs {
             wheel_command: WheelCommand {
                 torque_nm: ctrl.wheel_torque_nm,
             },
-            telemetry: tel,
+            telemetry: *tel,
         }
     }
+}
 
-    /// Unit Sun vector from the spacecraft in the orbit frame (onboard ephemeris, parallax
-    /// corrected with a 1 AU distance).
-    fn sun_in_orbit(&self, t_ns: i64, orb: &OrbitFrameState) -> Option<Vec3> {
-        let jd0 = self.params.epoch_jd_utc;
-        let jd_tt = jd0.0 + (jd0.1 + (t_ns as f64 * 1e-9 + self.params.tt_minus_utc_s) / 86_400.0);
-        let s = sun_ephemeris::sun_dir_eci(jd_tt);
-        let v = s * consts::AU_M - orb.r_eci_m;
-        let n = v.norm();
-        if !(n > 0.0 && n.is_finite()) {
-            return None;
-        }
-        Some(orb.q_orbit_from_eci * (v / n))
+/// Unit Sun vector from the spacecraft in the orbit frame (onboard ephemeris, parallax
+/// corrected with a 1 AU distance).
+fn sun_in_orbit(params: &FswParams, t_ns: i64, orb: &OrbitFrameState) -> Option<Vec3> {
+    let jd0 = params.epoch_jd_utc;
+    let jd_tt = jd0.0 + (jd0.1 + (t_ns as f64 * 1e-9 + params.tt_minus_utc_s) / 86_400.0);
+    let s = sun_ephemeris::sun_dir_eci(jd_tt);
+    let v = s * consts::AU_M - orb.r_eci_m;
+    let n = v.norm();
+    if !(n > 0.0 && n.is_finite()) {
+        return None;
     }
+    Some(orb.q_orbit_from_eci * (v / n))
 }
 
 /// Predicted DSS angles and their Jacobian w.r.t. the attitude error δα (rad/rad).

@@ -121,8 +121,8 @@ pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &Process
 /// in value to the dense product up to summation order. Test: `sparse_propagation_matches_dense`.
 pub fn propagate_sparse(phi: &Mat12, p: &Mat12) -> Mat12 {
     const N: usize = idx::N;
-    // The fixed sparsity pattern of `transition` (row i: its non-zero columns). Entries of Φ
-    // outside it are zero by construction (checked in debug builds and by
+    // The fixed sparsity pattern of `transition`: row i of Φ combines these rows of its
+    // operand (entries outside it are zero by construction; checked in debug builds and by
     // `sparse_propagation_matches_dense`).
     const PAT: [(usize, [usize; 4]); N] = [
         (4, [0, 2, 3, 5]),
@@ -147,31 +147,46 @@ pub fn propagate_sparse(phi: &Mat12, p: &Mat12) -> Mat12 {
             );
         }
     }
-    let f = phi.as_slice(); // column-major: (i, j) at i + N·j
-    let ps = p.as_slice();
-    // M = Φ P; P symmetric, so row j of P is its (contiguous) column j.
-    let mut m = [[0.0f64; N]; N];
-    for (i, (n, cols)) in PAT.iter().enumerate() {
-        let row = &mut m[i];
-        for &j in &cols[..*n] {
-            let v = f[i + N * j];
-            for (r, c) in row.iter_mut().zip(&ps[N * j..N * j + N]) {
-                *r += v * c;
+    // out_i = Σ_j Φ_ij in_j over whole 12-wide rows (contiguous, vectorisable).
+    #[inline(always)]
+    fn rows_times(phi: &Mat12, rows: &[[f64; N]; N], out: &mut [[f64; N]; N]) {
+        for (i, (n, cols)) in PAT.iter().enumerate() {
+            let mut acc = [0.0f64; N];
+            for &j in &cols[..*n] {
+                let v = phi[(i, j)];
+                for (a, x) in acc.iter_mut().zip(&rows[j]) {
+                    *a += v * x;
+                }
             }
+            out[i] = acc;
         }
     }
-    // P' = M Φᵀ: P'_ri = Σ_j M_rj Φ_ij; upper triangle, mirrored.
+    // P is symmetric, so its rows are its (contiguous) columns.
+    let mut rows = [[0.0f64; N]; N];
+    for (j, r) in rows.iter_mut().enumerate() {
+        r.copy_from_slice(&p.as_slice()[N * j..N * j + N]);
+    }
+    // M = Φ P (row-major), then P' = M Φᵀ: column i of P' = Σ_j Φ_ij (column j of M), i.e. the
+    // same row operation on the rows of Mᵀ; the result rows are P' columns (column-major).
+    let mut m = [[0.0f64; N]; N];
+    rows_times(phi, &rows, &mut m);
+    for r in 0..N {
+        for c in 0..N {
+            rows[c][r] = m[r][c];
+        }
+    }
+    rows_times(phi, &rows, &mut m);
     let mut out = Mat12::zeros();
     let o = out.as_mut_slice();
-    for (i, (n, cols)) in PAT.iter().enumerate() {
-        for r in 0..=i {
-            let mr = &m[r];
-            let mut acc = 0.0;
-            for &j in &cols[..*n] {
-                acc += mr[j] * f[i + N * j];
-            }
-            o[r + N * i] = acc;
-            o[i + N * r] = acc;
+    for (i, col) in m.iter().enumerate() {
+        o[N * i..N * i + N].copy_from_slice(col);
+    }
+    // Exact symmetry (round-off in the two passes differs).
+    for j in 1..N {
+        for i in 0..j {
+            let v = 0.5 * (o[i + N * j] + o[j + N * i]);
+            o[i + N * j] = v;
+            o[j + N * i] = v;
         }
     }
     out
