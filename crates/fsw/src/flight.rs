@@ -75,6 +75,8 @@ pub struct FlightSoftware {
     /// Orbit-frame source and frame of the previous cycle.
     last_source: OrbitSource,
     last_q_oi: Quat,
+    /// (time, sin δ☉) of the last onboard Sun evaluation for the conical ES corrections.
+    sun_dec_cache: Option<(i64, f64)>,
 }
 
 impl FlightSoftware {
@@ -122,6 +124,7 @@ impl FlightSoftware {
             handover_offset: Vec3::zeros(),
             last_source: OrbitSource::None,
             last_q_oi: Quat::identity(),
+            sun_dec_cache: None,
         })
     }
 
@@ -250,10 +253,20 @@ impl FlightSoftware {
                 // Chord widths and phases → roll, pitch (altitude from SPS, 2-head difference,
                 // ground-predicted systematic corrections), then the filter as usual.
                 let nav = if orb.source != OrbitSource::None {
-                    let jd0 = self.params.epoch_jd_utc;
-                    let jd_tt = jd0.0
-                        + (jd0.1 + (t_ns as f64 * 1e-9 + self.params.tt_minus_utc_s) / 86_400.0);
-                    let sin_dec = sun_ephemeris::sun_dir_eci(jd_tt).z;
+                    // sin δ☉ for the seasonal correction terms, from the onboard ephemeris every
+                    // 60 s (δ☉ moves < 0.3 mdeg in that time; the ephemeris costs ~3.7k
+                    // instructions, too much for every 4 Hz sample).
+                    let stale = self
+                        .sun_dec_cache
+                        .is_none_or(|(t0, _)| (t_ns - t0).abs() >= 60_000_000_000);
+                    if stale {
+                        let jd0 = self.params.epoch_jd_utc;
+                        let jd_tt = jd0.0
+                            + (jd0.1
+                                + (t_ns as f64 * 1e-9 + self.params.tt_minus_utc_s) / 86_400.0);
+                        self.sun_dec_cache = Some((t_ns, sun_ephemeris::sun_dir_eci(jd_tt).z));
+                    }
+                    let sin_dec = self.sun_dec_cache.map_or(0.0, |(_, s)| s);
                     Some(EsNavContext {
                         r_eci_m: orb.r_eci_m,
                         v_eci_m_s: orb.v_eci_m_s,
