@@ -14,8 +14,9 @@
 //! the exact min when they hold the rank). Memory: 32 768 `u32` = 128 KiB
 //! per accumulator.
 //!
-//! [`Moments`] is the same without the histogram (count, mean, RMS, max),
-//! for quantities whose percentiles are not reported (the ω0E comparisons).
+//! [`Moments`] is the histogram-free part (count, mean, RMS, max), used alone
+//! for quantities whose percentiles are not reported (the ω0E comparisons);
+//! [`Accumulator`] adds the histogram to it.
 //!
 //! ## Consistency
 //! NEES ε = eᵀP⁻¹e with e the 6-vector of attitude and drift errors and P
@@ -45,15 +46,12 @@ pub const N_BINS: usize = N_OCT * SUB;
 /// The percentile quoted as "3σ" (SPEC §4).
 pub const P9973: f64 = 0.9973;
 
-/// Streaming statistics of one scalar: count, RMS, max |·| and a histogram of |·|.
+/// Streaming statistics of one scalar: [`Moments`] (count, mean, RMS, max |·|) plus min |·|
+/// and a histogram of |·| for the percentiles.
 #[derive(Clone)]
 pub struct Accumulator {
-    n: u64,
-    sum: f64,
-    sum_sq: f64,
-    max_abs: f64,
+    moments: Moments,
     min_abs: f64,
-    n_nonfinite: u64,
     bins: Box<[u32; N_BINS]>,
 }
 
@@ -66,9 +64,9 @@ impl Default for Accumulator {
 impl std::fmt::Debug for Accumulator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Accumulator")
-            .field("n", &self.n)
+            .field("n", &self.count())
             .field("rms", &self.rms())
-            .field("max", &self.max_abs)
+            .field("max", &self.max_abs())
             .finish()
     }
 }
@@ -98,12 +96,8 @@ impl Accumulator {
     /// Empty accumulator (allocates its histogram once).
     pub fn new() -> Self {
         Accumulator {
-            n: 0,
-            sum: 0.0,
-            sum_sq: 0.0,
-            max_abs: 0.0,
+            moments: Moments::new(),
             min_abs: f64::INFINITY,
-            n_nonfinite: 0,
             bins: vec![0u32; N_BINS]
                 .into_boxed_slice()
                 .try_into()
@@ -115,17 +109,11 @@ impl Accumulator {
     /// and excluded from the statistics.
     #[inline(always)]
     pub fn push(&mut self, x: f64) {
+        self.moments.push(x);
         if !x.is_finite() {
-            self.n_nonfinite += 1;
             return;
         }
         let a = x.abs();
-        self.n += 1;
-        self.sum += x;
-        self.sum_sq += x * x;
-        if a > self.max_abs {
-            self.max_abs = a;
-        }
         if a < self.min_abs {
             self.min_abs = a;
         }
@@ -135,47 +123,36 @@ impl Accumulator {
 
     /// Number of finite samples.
     pub fn count(&self) -> u64 {
-        self.n
+        self.moments.count()
     }
 
     /// Number of non-finite samples rejected.
     pub fn nonfinite(&self) -> u64 {
-        self.n_nonfinite
+        self.moments.nonfinite()
     }
 
     /// Root mean square (NaN when empty).
     pub fn rms(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            (self.sum_sq / self.n as f64).sqrt()
-        }
+        self.moments.rms()
     }
 
     /// Mean (NaN when empty).
     pub fn mean(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            self.sum / self.n as f64
-        }
+        self.moments.mean()
     }
 
     /// Largest |x| (NaN when empty).
     pub fn max_abs(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            self.max_abs
-        }
+        self.moments.max_abs()
     }
 
     /// Nearest-rank percentile `p` ∈ (0, 1] of |x| (NaN when empty).
     pub fn percentile_abs(&self, p: f64) -> f64 {
-        if self.n == 0 {
+        let n = self.count();
+        if n == 0 {
             return f64::NAN;
         }
-        let rank = ((p * self.n as f64).ceil() as u64).clamp(1, self.n);
+        let rank = ((p * n as f64).ceil() as u64).clamp(1, n);
         let mut cum = 0u64;
         for (i, &c) in self.bins.iter().enumerate() {
             cum += c as u64;
@@ -184,10 +161,10 @@ impl Accumulator {
                     return self.min_abs;
                 }
                 let (lo, hi) = bin_edges(i);
-                return (0.5 * (lo + hi)).clamp(self.min_abs, self.max_abs);
+                return (0.5 * (lo + hi)).clamp(self.min_abs, self.max_abs());
             }
         }
-        self.max_abs
+        self.max_abs()
     }
 
     /// The "3σ" value: percentile 99.73 of |x|.
@@ -198,7 +175,7 @@ impl Accumulator {
     /// Summary for output, with every value multiplied by `scale` (unit change).
     pub fn stats(&self, scale: f64) -> Stats {
         Stats {
-            n: self.n,
+            n: self.count(),
             rms: self.rms() * scale,
             max_abs: self.max_abs() * scale,
             p9973_abs: self.p9973() * scale,
@@ -209,7 +186,7 @@ impl Accumulator {
 
 /// Streaming count, mean, RMS and max |·| of one scalar, without the
 /// percentile histogram (for quantities whose percentiles are not reported);
-/// the same arithmetic as [`Accumulator`] for those statistics.
+/// [`Accumulator`] is built on it.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Moments {
     n: u64,
@@ -467,22 +444,28 @@ pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
 mod tests {
     use super::*;
 
-    /// `Moments` gives exactly the `Accumulator` count, mean, RMS and max.
+    /// `Moments` (and so `Accumulator`, built on it) against the statistics computed directly
+    /// over the stored samples; non-finite samples are counted apart.
     #[test]
-    fn moments_equal_accumulator_statistics() {
-        let (mut a, mut m) = (Accumulator::new(), Moments::new());
-        for k in 0..10_000 {
-            let x = ((k as f64) * 0.37).sin() * 1e-6 * (1.0 + k as f64);
-            a.push(x);
+    fn moments_match_direct_statistics() {
+        let xs: Vec<f64> = (0..10_000)
+            .map(|k| ((k as f64) * 0.37).sin() * 1e-6 * (1.0 + k as f64))
+            .collect();
+        let mut m = Moments::new();
+        for &x in &xs {
             m.push(x);
         }
-        a.push(f64::NAN);
+        m.push(f64::NAN);
         m.push(f64::INFINITY);
-        assert_eq!(a.count(), m.count());
-        assert_eq!(a.nonfinite(), m.nonfinite());
-        assert_eq!(a.rms().to_bits(), m.rms().to_bits());
-        assert_eq!(a.mean().to_bits(), m.mean().to_bits());
-        assert_eq!(a.max_abs().to_bits(), m.max_abs().to_bits());
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let rms = (xs.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+        let max = xs.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        assert_eq!(m.count(), xs.len() as u64);
+        assert_eq!(m.nonfinite(), 2);
+        assert!((m.mean() - mean).abs() <= 1e-12 * rms);
+        assert!((m.rms() - rms).abs() <= 1e-12 * rms);
+        assert_eq!(m.max_abs(), max);
         assert!(Moments::new().rms().is_nan());
     }
 
