@@ -44,7 +44,7 @@
 //! `val_es_lock_range_and_glitch`, `determinism_*`,
 //! `invalid_parameters_are_rejected_naming_the_field`; `tests/sensors_no_alloc.rs`.
 
-use super::gyro::{ensure, SensorConfigError};
+use super::gyro::{ensure, ensure_rate, SensorConfigError};
 use crate::rng::{names, RngStreams, Stream};
 use crate::TruthSnapshot;
 use nadir_geometry::consts::{DEG_PER_RAD, RAD_PER_DEG};
@@ -115,16 +115,7 @@ impl EarthSensorConfig {
 
     /// Check every parameter; the error names the scenario key.
     pub fn validate(&self) -> Result<(), SensorConfigError> {
-        ensure(
-            self.period_ns > 0 && self.period_ns <= 100_000_000_000,
-            "earth_sensor.rate_hz",
-            if self.period_ns > 0 {
-                1e9 / self.period_ns as f64
-            } else {
-                f64::INFINITY
-            },
-            "≥ 0.01 Hz and ≤ 1e9 Hz",
-        )?;
+        ensure_rate(self.period_ns, "earth_sensor.rate_hz")?;
         for s in self.noise_sigma_rad {
             ensure(
                 (0.0..0.1).contains(&s),

@@ -106,6 +106,21 @@ pub(crate) fn ensure(
     }
 }
 
+/// The sample-rate check every periodic sensor makes: `period_ns` must give a rate in
+/// [0.01 Hz, 1e9 Hz]; the error names the scenario key `field` and the rate in Hz.
+pub(crate) fn ensure_rate(period_ns: i64, field: &'static str) -> Result<(), SensorConfigError> {
+    ensure(
+        period_ns > 0 && period_ns <= 100_000_000_000,
+        field,
+        if period_ns > 0 {
+            1e9 / period_ns as f64
+        } else {
+            f64::INFINITY
+        },
+        "≥ 0.01 Hz and ≤ 1e9 Hz",
+    )
+}
+
 /// `x.round()` (nearest, ties away from zero) without the libm call that
 /// `f64::round` compiles to on the baseline x86-64 target (no SSE4.1):
 /// truncation through `i64` and the remainder `x − trunc(x)` are exact for

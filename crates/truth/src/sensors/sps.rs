@@ -36,7 +36,7 @@
 //! `val_sps_noise_mean_std`, `val_sps_outages_honoured`, `determinism_*`,
 //! `invalid_parameters_are_rejected_naming_the_field`; `tests/sensors_no_alloc.rs`.
 
-use super::gyro::{ensure, SensorConfigError};
+use super::gyro::{ensure, ensure_rate, SensorConfigError};
 use crate::rng::{names, RngStreams, Stream};
 use crate::TruthSnapshot;
 use nadir_interfaces::SpsFix;
@@ -70,16 +70,7 @@ impl SpsConfig {
 
     /// Check every parameter; the error names the scenario key.
     pub fn validate(&self) -> Result<(), SensorConfigError> {
-        ensure(
-            self.period_ns > 0 && self.period_ns <= 100_000_000_000,
-            "sps.rate_hz",
-            if self.period_ns > 0 {
-                1e9 / self.period_ns as f64
-            } else {
-                f64::INFINITY
-            },
-            "≥ 0.01 Hz and ≤ 1e9 Hz",
-        )?;
+        ensure_rate(self.period_ns, "sps.rate_hz")?;
         let p = self.position_noise_m;
         ensure(
             (0.0..=1.0e5).contains(&p),

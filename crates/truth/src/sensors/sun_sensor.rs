@@ -61,7 +61,7 @@
 //! orbit, centred within 1 s of each south-pole passage, 15 orbits);
 //! `tests/sensors_no_alloc.rs`.
 
-use super::gyro::{ensure, SensorConfigError};
+use super::gyro::{ensure, ensure_rate, SensorConfigError};
 use crate::rng::{names, RngStreams, Stream};
 use crate::{Mat3, Quat, TruthSnapshot, Vec3};
 use nadir_geometry::consts::{DEG_PER_RAD, RAD_PER_DEG};
@@ -139,16 +139,7 @@ impl DssConfig {
 
     /// Check every parameter; the error names the scenario key.
     pub fn validate(&self) -> Result<(), SensorConfigError> {
-        ensure(
-            self.period_ns > 0 && self.period_ns <= 100_000_000_000,
-            "sun_sensor.rate_hz",
-            if self.period_ns > 0 {
-                1e9 / self.period_ns as f64
-            } else {
-                f64::INFINITY
-            },
-            "≥ 0.01 Hz and ≤ 1e9 Hz",
-        )?;
+        ensure_rate(self.period_ns, "sun_sensor.rate_hz")?;
         let q = self.q_sensor_from_body.into_inner();
         let qn = q.norm();
         ensure(
