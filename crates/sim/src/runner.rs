@@ -6,7 +6,11 @@
 //! sensor, SPS, time-series logging. The k-th event of a group is at
 //! `k · period` exactly (no accumulated rounding). The next event time is
 //! the minimum over the groups; at each event time, in this order:
-//! 1. `world.advance_to(t, &latched_command)`, snapshot;
+//! 1. `world.advance_to(t, &latched_command)` (orbit, attitude, wheels); at
+//!    an earth-sensor, sun-sensor, SPS or log event also
+//!    `world.update_environment()` (Sun, eclipse, GMST — not needed by the
+//!    gyro or the per-cycle metrics, so not computed at pure gyro ticks) and
+//!    the eclipse entry/exit check; snapshot;
 //! 2. each due sensor samples the snapshot and enqueues its bus message with
 //!    `deliver_at = t + latency` (SPS latency from the scenario; others 0);
 //! 3. at a gyro tick: the gyro packet for the interval ending at t and every
@@ -19,6 +23,11 @@
 //!
 //! The first gyro tick (t = 0) only latches the gyro's reference attitude;
 //! the first flight-software cycle is at one gyro period.
+//!
+//! Eclipse entry/exit events are detected at the environment updates, i.e.
+//! with the resolution of the fastest of those groups (the 250 ms earth
+//! sensor by default), not at every 32.768 ms cycle; an event carries the
+//! time of the first update that sees the new state.
 //!
 //! The flight software sees bus messages only; truth is read for metrics,
 //! events and logs. The wheel tachometer is ideal (truth momenta), a
@@ -328,7 +337,27 @@ pub fn run_observed(
             break;
         }
         world.advance_to(t, &cmd);
+        // The environment (Sun, eclipse, GMST) only where something reads it.
+        let env_due = t == next_es || t == next_dss || t == next_sps || t == next_log;
+        if env_due {
+            world.update_environment();
+        }
         let snap = world.snapshot_ref();
+        if env_due && record {
+            let ecl = snap.in_eclipse();
+            if ecl != prev_eclipse {
+                events.push(Event {
+                    t_ns: t,
+                    kind: if ecl {
+                        EventKind::EclipseEntry
+                    } else {
+                        EventKind::EclipseExit
+                    },
+                    value: snap.sun_visible_fraction,
+                });
+                prev_eclipse = ecl;
+            }
+        }
 
         if t == next_es {
             let msg = es.sample(snap);
@@ -436,18 +465,6 @@ pub fn run_observed(
                     }
                     if tel.covariance_reset {
                         ev(EventKind::CovarianceReset, f64::NAN);
-                    }
-                    let ecl = snap.in_eclipse();
-                    if ecl != prev_eclipse {
-                        ev(
-                            if ecl {
-                                EventKind::EclipseEntry
-                            } else {
-                                EventKind::EclipseExit
-                            },
-                            snap.sun_visible_fraction,
-                        );
-                        prev_eclipse = ecl;
                     }
                     let outage = sps.in_outage(t);
                     if outage != prev_outage {

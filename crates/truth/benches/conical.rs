@@ -44,6 +44,7 @@ fn snaps() -> Vec<TruthSnapshot> {
                 omega_body_wrt_eci_rad_s: Vec3::zeros(),
                 wheel_h_nms: [0.0; 4],
                 n_wheels: 0,
+                env_t_ns: k as i64 * 250_000_000,
                 sun_dir_eci: Vec3::new((1.0 - s * s).sqrt(), 0.0, s),
                 sun_dist_m: AU_M,
                 sun_visible_fraction: 1.0,

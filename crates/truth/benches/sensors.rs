@@ -29,6 +29,7 @@ fn snap(t_ns: i64) -> TruthSnapshot {
         omega_body_wrt_eci_rad_s: Vec3::new(0.0, -w, 0.0),
         wheel_h_nms: [0.0; 4],
         n_wheels: 3,
+        env_t_ns: t_ns,
         sun_dir_eci: Vec3::new(0.3, -0.9, 0.3).normalize(),
         sun_dist_m: AU_M,
         sun_visible_fraction: 1.0,

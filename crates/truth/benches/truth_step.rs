@@ -1,12 +1,21 @@
-//! One simulated orbit of truth: `World::advance_to` in 32.768 ms steps plus a
-//! `snapshot()` per step (Table 1 world: J2, gravity gradient, conical shadow).
-//! Target: ≤ 10 ms per orbit on one core.
+//! The truth step over one simulated orbit (Table 1 world: J2, gravity
+//! gradient, conical shadow):
+//! * `truth/one_orbit_32ms_steps`: `World::advance_to` in 32.768 ms steps
+//!   (orbit + attitude) reading the core snapshot (attitude, rate) after each
+//!   step — what the runner does at a gyro tick. Target: ≤ 10 ms per orbit
+//!   on one core.
+//! * `truth/environment_4hz_one_orbit`: `World::update_environment` (Sun,
+//!   eclipse, GMST) at the 24 324 earth-sensor times of one orbit, the core
+//!   advanced to the same times outside the measurement (set-up of each
+//!   batch, with the environment last updated 250 ms earlier, as in the
+//!   runner), so this is the environment's cost alone.
 use criterion::{criterion_group, criterion_main, Criterion};
 use nadir_interfaces::WheelCommand;
 use nadir_truth::world::{World, WorldConfig};
 use std::hint::black_box;
 
 const GYRO_NS: i64 = 32_768_000;
+const ES_NS: i64 = 250_000_000;
 const ORBIT_S: f64 = 6080.929;
 
 fn one_orbit(c: &mut Criterion) {
@@ -24,8 +33,37 @@ fn one_orbit(c: &mut Criterion) {
                 let mut acc = 0.0;
                 for k in 1..=n_steps {
                     w.advance_to(k * GYRO_NS, &cmd);
-                    let s = w.snapshot();
-                    acc += s.sun_visible_fraction + s.omega_body_wrt_eci_rad_s.x;
+                    let s = w.snapshot_ref();
+                    acc += s.q_body_from_eci.w + s.omega_body_wrt_eci_rad_s.x;
+                }
+                black_box(acc)
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    // Environment alone: worlds at the ES times of one orbit, prepared outside
+    // the timed routine (each is a clone of the world at that time).
+    let n_es = (ORBIT_S * 1e9 / ES_NS as f64).ceil() as i64;
+    let mut w = World::new(&cfg).unwrap();
+    let worlds: Vec<World> = (1..=n_es)
+        .map(|k| {
+            w.advance_to(k * ES_NS, &cmd);
+            let c = w.clone();
+            // The clone's Sun track is where the runner's would be: updated
+            // at the previous ES time.
+            w.update_environment();
+            c
+        })
+        .collect();
+    g.bench_function("environment_4hz_one_orbit", |b| {
+        b.iter_batched(
+            || worlds.clone(),
+            |mut ws| {
+                let mut acc = 0.0;
+                for w in ws.iter_mut() {
+                    w.update_environment();
+                    let s = w.snapshot_ref();
+                    acc += s.sun_visible_fraction + s.gmst_rad + s.sun_dir_eci.x;
                 }
                 black_box(acc)
             },

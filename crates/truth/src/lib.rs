@@ -37,6 +37,14 @@ mod ziggurat_tables;
 pub use nadir_geometry::{Mat3, Quat, Vec3};
 
 /// The true state of the world at one instant: what sensor models read.
+///
+/// Two parts: the **core** state (`t_ns` … `n_wheels`), current after every
+/// [`world::World::advance_to`], and the **environment** (`sun_dir_eci`,
+/// `sun_dist_m`, `sun_visible_fraction`, `gmst_rad`), valid at `env_t_ns`
+/// and brought to the current time only by
+/// [`world::World::update_environment`] (the runner calls it at the events
+/// where a sensor or a log row reads it, not at pure gyro ticks). Every reader
+/// of the environment `debug_assert`s [`Self::env_is_current`].
 #[derive(Clone, Copy, Debug)]
 pub struct TruthSnapshot {
     /// Simulation time, ns since the scenario epoch.
@@ -55,6 +63,9 @@ pub struct TruthSnapshot {
     pub wheel_h_nms: [f64; 4],
     /// Number of wheels.
     pub n_wheels: usize,
+    /// Time the environment fields below are valid for, ns since the epoch
+    /// (equal to `t_ns` when they are current).
+    pub env_t_ns: i64,
     /// Unit vector to the Sun from the Earth's centre, ECI.
     pub sun_dir_eci: Vec3,
     /// Earth–Sun distance, m.
@@ -199,8 +210,15 @@ impl TruthSnapshot {
         let q_bo = self.q_body_from_orbit();
         self.omega_body_wrt_eci_rad_s - q_bo * self.omega_orbit_wrt_eci_in_orbit_rad_s()
     }
-    /// True when the spacecraft is in umbra or penumbra.
+    /// True when the environment fields (Sun, eclipse, GMST) are valid at `t_ns`.
+    #[inline]
+    pub fn env_is_current(&self) -> bool {
+        self.env_t_ns == self.t_ns
+    }
+    /// True when the spacecraft is in umbra or penumbra (environment field:
+    /// debug-asserts [`Self::env_is_current`]).
     pub fn in_eclipse(&self) -> bool {
+        debug_assert!(self.env_is_current(), "environment read while stale");
         self.sun_visible_fraction < 1.0
     }
 }
@@ -228,6 +246,7 @@ mod tests {
                 omega_body_wrt_eci_rad_s: Vec3::new(s.normal(), s.normal(), s.normal()) * 1e-2,
                 wheel_h_nms: [0.0; 4],
                 n_wheels: 3,
+                env_t_ns: 0,
                 sun_dir_eci: Vec3::x(),
                 sun_dist_m: 1.0,
                 sun_visible_fraction: 1.0,

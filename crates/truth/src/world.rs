@@ -17,14 +17,20 @@
 //!   - GMST: IAU-82 evaluated at `UT1 = UTC(epoch) + t` (continuous; a leap
 //!     second inside a run does not make the Earth jump — within the SPEC's
 //!     UT1 = UTC approximation).
-//! * `advance_to` does not allocate (`tests/world_no_alloc.rs`); the snapshot
-//!   is computed once at the end of `advance_to`; `snapshot()` is a copy and
-//!   `snapshot_ref()` a reference (the runner's per-event path).
+//! * Core and environment: `advance_to` computes the core of the snapshot
+//!   (r, v, gravitational acceleration, attitude, rate, wheel momenta — what
+//!   the gyro and the per-cycle metrics read); the environment (Sun
+//!   direction and distance, eclipse fraction, GMST) is computed only by
+//!   [`World::update_environment`], at the current time, and is stamped with
+//!   `env_t_ns` (sensors reading it debug-assert that it is current).
+//! * `advance_to` and `update_environment` do not allocate
+//!   (`tests/world_no_alloc.rs`); `snapshot()` is a copy and `snapshot_ref()`
+//!   a reference (the runner's per-event path).
 //! * Cost (callgrind, default scenario, one orbit = 209 888 events):
-//!   ≈ 1 040 instructions per event — the attitude step (RK4 + Magnus +
-//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 570, the
-//!   snapshot (J2 acceleration, Sun, eclipse, GMST) ≈ 230, the orbit Hermite
-//!   evaluation and step bookkeeping ≈ 210 (the 1 s orbit RK4 amortised).
+//!   ≈ 840 instructions per event — the attitude step (RK4 + Magnus +
+//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 570, the orbit
+//!   Hermite evaluation, gravity and step bookkeeping ≈ 270 (the 1 s orbit
+//!   RK4 amortised); `update_environment` (Sun, eclipse, GMST) ≈ 215 per call.
 //!   Wall time: benches/truth_step.rs.
 //! * Initial attitude: `q_body_from_eci = q_body_from_orbit(angles) ⊗ q_orbit_from_eci(r0, v0)`;
 //!   initial rate `ω_b/eci = ω_b/o + C_bo ω_o/eci` with the orbit-frame rate of SPEC §1.
@@ -183,6 +189,7 @@ impl World {
             omega_body_wrt_eci_rad_s: att.omega_body_wrt_eci_rad_s,
             wheel_h_nms: h,
             n_wheels: n,
+            env_t_ns: -1,
             sun_dir_eci: Vec3::x(),
             sun_dist_m: 1.0,
             sun_visible_fraction: 1.0,
@@ -201,7 +208,8 @@ impl World {
             inv_r: 1.0 / r0.norm(),
             snap,
         };
-        w.finish_snapshot();
+        w.finish_core();
+        w.update_environment();
         Ok(w)
     }
 
@@ -223,7 +231,9 @@ impl World {
 
     /// Integrate from the current time to `t_ns` (> current) with the wheel
     /// command held constant (zero-order hold). Times not after the current
-    /// time are ignored. No allocation.
+    /// time are ignored. Updates the core of the snapshot (orbit, gravity,
+    /// attitude, wheels) only; the environment stays at its previous time
+    /// until [`Self::update_environment`]. No allocation.
     pub fn advance_to(&mut self, t_ns: i64, cmd: &WheelCommand) {
         while self.snap.t_ns < t_ns {
             let t0 = self.snap.t_ns;
@@ -244,18 +254,33 @@ impl World {
             self.snap.v_eci_m_s = v1;
             self.inv_r = inv1;
         }
-        self.finish_snapshot();
+        self.finish_core();
     }
 
-    /// Fill the derived fields of the snapshot at the current time.
+    /// Fill the core derived fields of the snapshot at the current time:
+    /// the gravitational acceleration (the orbit-frame rate of the per-cycle
+    /// metrics needs it) and the attitude state.
     #[inline]
-    fn finish_snapshot(&mut self) {
-        let t = self.snap.t_ns;
+    fn finish_core(&mut self) {
         let s = &mut self.snap;
         s.a_grav_eci_m_s2 = self.orbit.model().accel_inv(&s.r_eci_m, self.inv_r);
         s.q_body_from_eci = self.att.q_body_from_eci;
         s.omega_body_wrt_eci_rad_s = self.att.omega_body_wrt_eci_rad_s;
         s.wheel_h_nms = self.att.wheel_h_nms;
+    }
+
+    /// Bring the environment fields of the snapshot (`sun_dir_eci`,
+    /// `sun_dist_m`, `sun_visible_fraction`, `gmst_rad`) to the current time
+    /// and set `env_t_ns` to it. Idempotent (a second call at the same time
+    /// does nothing). Call it before any sensor or log reads those fields —
+    /// they debug-assert [`TruthSnapshot::env_is_current`]. No allocation.
+    #[inline]
+    pub fn update_environment(&mut self) {
+        let t = self.snap.t_ns;
+        if self.snap.env_t_ns == t {
+            return;
+        }
+        let s = &mut self.snap;
         let (u, d) = self.sun.eval(t);
         s.sun_dir_eci = u;
         s.sun_dist_m = d;
@@ -264,6 +289,7 @@ impl World {
             self.jd_utc_whole,
             self.jd_utc_frac0 + t as f64 * (1.0 / 86_400e9),
         );
+        s.env_t_ns = t;
     }
 
     /// Everything at the current time (a copy; cheap).
@@ -284,8 +310,10 @@ impl World {
         &self.att
     }
 
-    /// Geodetic latitude and longitude (WGS-84) of the sub-satellite point, rad.
+    /// Geodetic latitude and longitude (WGS-84) of the sub-satellite point, rad
+    /// (reads GMST: call [`Self::update_environment`] first).
     pub fn geodetic_lat_lon_rad(&self) -> (f64, f64) {
+        debug_assert!(self.snap.env_is_current(), "GMST read while stale");
         let g = frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(
             &self.snap.r_eci_m,
             self.snap.gmst_rad,
@@ -293,11 +321,72 @@ impl World {
         (g.lat_rad, g.lon_rad)
     }
 
-    /// Geodetic coordinates (lat, lon, height) of the spacecraft.
+    /// Geodetic coordinates (lat, lon, height) of the spacecraft (reads
+    /// GMST: call [`Self::update_environment`] first).
     pub fn geodetic(&self) -> frames::Geodetic {
+        debug_assert!(self.snap.env_is_current(), "GMST read while stale");
         frames::ecef_to_geodetic(&frames::eci_to_ecef_pos(
             &self.snap.r_eci_m,
             self.snap.gmst_rad,
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The environment is computed on demand only: `advance_to` leaves it at
+    /// its previous time, `update_environment` brings it to the current time
+    /// (idempotently), and the result does not depend on how often it was
+    /// updated before (two worlds, one updated at every step, one only at
+    /// the end, agree bit for bit).
+    #[test]
+    fn environment_on_demand_is_idempotent_and_history_free() {
+        let cfg = WorldConfig::table1();
+        let mut a = World::new(&cfg).unwrap();
+        let mut b = World::new(&cfg).unwrap();
+        assert!(a.snapshot().env_is_current());
+        let cmd = WheelCommand::default();
+        for k in 1..=400i64 {
+            a.advance_to(k * 250_000_000, &cmd);
+            a.update_environment();
+            b.advance_to(k * 250_000_000, &cmd);
+            assert_eq!(
+                b.snapshot().env_t_ns,
+                0,
+                "advance_to touched the environment"
+            );
+            assert!(!b.snapshot().env_is_current());
+        }
+        b.update_environment();
+        let s1 = b.snapshot();
+        b.update_environment();
+        let s2 = b.snapshot();
+        let sa = a.snapshot();
+        for s in [&s1, &s2] {
+            assert_eq!(s.env_t_ns, 100_000_000_000);
+            assert_eq!(s.sun_dir_eci, sa.sun_dir_eci);
+            assert_eq!(s.sun_dist_m.to_bits(), sa.sun_dist_m.to_bits());
+            assert_eq!(
+                s.sun_visible_fraction.to_bits(),
+                sa.sun_visible_fraction.to_bits()
+            );
+            assert_eq!(s.gmst_rad.to_bits(), sa.gmst_rad.to_bits());
+            assert_eq!(s.r_eci_m, sa.r_eci_m);
+        }
+        // The Sun moved and the Earth turned over the 100 s.
+        let s0 = World::new(&cfg).unwrap().snapshot();
+        assert!(s1.gmst_rad != s0.gmst_rad && s1.sun_dir_eci != s0.sun_dir_eci);
+    }
+
+    /// A runner that forgets `update_environment` fails the debug build.
+    #[test]
+    #[cfg(debug_assertions)]
+    #[should_panic(expected = "stale")]
+    fn stale_environment_read_panics_in_debug() {
+        let mut w = World::new(&WorldConfig::table1()).unwrap();
+        w.advance_to(32_768_000, &WheelCommand::default());
+        let _ = w.snapshot().in_eclipse();
     }
 }

@@ -29,7 +29,7 @@ fn cpu_time_per_orbit() {
     let t0 = std::time::Instant::now();
     for k in 1..=(steps * n_orbits) {
         w.advance_to(k * 32_768_000, &cmd);
-        acc += w.snapshot().sun_visible_fraction;
+        acc += w.snapshot().omega_body_wrt_eci_rad_s.x;
     }
     let cpu = thread_cpu_s() - c0;
     let wall = t0.elapsed().as_secs_f64();

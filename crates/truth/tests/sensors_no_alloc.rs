@@ -71,6 +71,7 @@ fn sample_methods_do_not_allocate() {
         omega_body_wrt_eci_rad_s: Vec3::zeros(),
         wheel_h_nms: [0.0; 4],
         n_wheels: 0,
+        env_t_ns: 0,
         sun_dir_eci: Vec3::z(),
         sun_dist_m: AU_M,
         sun_visible_fraction: 1.0,
@@ -80,6 +81,7 @@ fn sample_methods_do_not_allocate() {
     let mut sink = 0.0;
     for k in 0..200i64 {
         snap.t_ns = k * 32_768_000;
+        snap.env_t_ns = snap.t_ns; // synthetic environment, set by hand
         snap.q_body_from_eci = quat_from_rotvec(&Vec3::new(0.0, -1e-3 * k as f64, 0.0));
         sink += g1.sample(&snap).delta_counts[1] as f64;
         sink += g2.sample(&snap).delta_counts[1] as f64;

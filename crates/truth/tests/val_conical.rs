@@ -40,6 +40,7 @@ fn snap(r: Vec3, v: Vec3, q_body_from_eci: Quat, sun: Vec3, t_ns: i64) -> TruthS
         omega_body_wrt_eci_rad_s: Vec3::zeros(),
         wheel_h_nms: [0.0; 4],
         n_wheels: 0,
+        env_t_ns: t_ns,
         sun_dir_eci: sun,
         sun_dist_m: AU_M,
         sun_visible_fraction: 1.0,

@@ -22,6 +22,7 @@ fn val_dss_paper_mount_with_world_first_orbit() {
     let mut eclipse_s = 0;
     for k in 0..=6081i64 {
         world.advance_to(k * 1_000_000_000, &cmd);
+        world.update_environment();
         let mut s = world.snapshot();
         s.q_body_from_eci = s.q_orbit_from_eci();
         if s.r_eci_m.z < z_min {
@@ -76,6 +77,7 @@ fn val_dss_paper_mount_once_per_orbit_for_15_orbits() {
     let n = 91_214i64;
     for k in 0..=n {
         world.advance_to(k * 1_000_000_000, &cmd);
+        world.update_environment();
         let mut s = world.snapshot();
         s.q_body_from_eci = s.q_orbit_from_eci();
         let z = s.r_eci_m.z;

@@ -226,6 +226,7 @@ fn val_closed_form_world_initial_frames_and_south_pole() {
     let (mut lat_min, mut t_min) = (0.0f64, 0.0);
     for k in 1..=3000i64 {
         w.advance_to(k * 1_000_000_000, &cmd);
+        w.update_environment();
         let (lat, _) = w.geodetic_lat_lon_rad();
         if lat < lat_min {
             lat_min = lat;

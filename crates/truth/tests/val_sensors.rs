@@ -32,6 +32,7 @@ fn base_snap() -> TruthSnapshot {
         omega_body_wrt_eci_rad_s: Vec3::zeros(),
         wheel_h_nms: [0.0; 4],
         n_wheels: 0,
+        env_t_ns: 0,
         sun_dir_eci: Vec3::x(),
         sun_dist_m: AU_M,
         sun_visible_fraction: 1.0,
@@ -44,6 +45,7 @@ fn base_snap() -> TruthSnapshot {
 fn snap_single_axis(t_ns: i64, n: &Vec3, phi: f64) -> TruthSnapshot {
     let mut s = base_snap();
     s.t_ns = t_ns;
+    s.env_t_ns = s.t_ns; // synthetic environment, set by hand
     s.q_body_from_eci = quat_from_rotvec(&(-phi * n));
     s
 }
@@ -151,6 +153,7 @@ fn val_white_rate_noise_std() {
     for k in 1..=n {
         let mut s = base_snap();
         s.t_ns = k as i64 * cfg.period_ns;
+        s.env_t_ns = s.t_ns; // synthetic environment, set by hand
         let p = g.sample(&s);
         for i in 0..3 {
             let rate =
@@ -219,6 +222,7 @@ fn val_fixed_drift_long_average() {
     for k in 1..=n {
         let mut s = base_snap();
         s.t_ns = k * cfg.period_ns;
+        s.env_t_ns = s.t_ns; // synthetic environment, set by hand
         let p = g.sample(&s);
         for i in 0..3 {
             acc[i] += p.delta_counts[i] as i64;
@@ -353,6 +357,7 @@ fn val_farrenkopf_bias_walk_variance() {
         for k in 1..=3600 {
             let mut s = base_snap();
             s.t_ns = k * cfg.period_ns;
+            s.env_t_ns = s.t_ns; // synthetic environment, set by hand
             g.sample(&s);
         }
         let b = g.true_drift_rate_body_rad_s() - Vec3::from(cfg.fixed_drift_rad_s);
@@ -375,6 +380,7 @@ fn es_snap(t_ns: i64, angles: &Vec3) -> TruthSnapshot {
     let r = 7.2e6;
     let mut s = base_snap();
     s.t_ns = t_ns;
+    s.env_t_ns = s.t_ns; // synthetic environment, set by hand
     s.r_eci_m = Vec3::new(r * (w * t).cos(), r * (w * t).sin(), 0.0);
     s.v_eci_m_s = Vec3::new(-r * w * (w * t).sin(), r * w * (w * t).cos(), 0.0);
     s.q_body_from_eci =
@@ -724,6 +730,7 @@ fn table1_snap(t: f64) -> TruthSnapshot {
     let dist = (1.00014 - 0.01671 * g.cos() - 0.00014 * (2.0 * g).cos()) * AU_M;
     let mut s = base_snap();
     s.t_ns = (t * 1e9) as i64;
+    s.env_t_ns = s.t_ns; // synthetic environment, set by hand
     s.r_eci_m = rh * r;
     s.v_eci_m_s = rh * vr + th * vt;
     s.sun_dir_eci = Vec3::new(lam.cos(), eps.cos() * lam.sin(), eps.sin() * lam.sin());
@@ -841,6 +848,7 @@ fn val_closed_form_ecef_conversion() {
     let (r_eci, v_eci, g) = state(t0);
     let mut s = base_snap();
     s.t_ns = 500_000_000_000;
+    s.env_t_ns = s.t_ns; // synthetic environment, set by hand
     s.r_eci_m = r_eci;
     s.v_eci_m_s = v_eci;
     s.gmst_rad = g;
@@ -863,6 +871,7 @@ fn val_sps_noise_mean_std() {
     let mut cross_xy = 0.0;
     for k in 0..n {
         s.t_ns = k * cfg.period_ns;
+        s.env_t_ns = s.t_ns; // synthetic environment, set by hand
         let f = sps.sample(&s);
         let e = [
             f.r_ecef_m[0] - r.x,
@@ -904,6 +913,7 @@ fn val_sps_outages_honoured() {
     let mut at = |t_ns: i64| {
         let mut s = base_snap();
         s.t_ns = t_ns;
+        s.env_t_ns = s.t_ns; // synthetic environment, set by hand
         sps.sample(&s)
     };
     assert!(at(9_999_999_999).valid);

@@ -152,6 +152,7 @@ fn val_erfa_gmst82() {
             if t_ns > world.t_ns() {
                 world.advance_to(t_ns, &cmd);
             }
+            world.update_environment();
             e_world = e_world.max(ang(world.snapshot().gmst_rad, g_ref));
         }
     }
@@ -295,6 +296,7 @@ fn val_skyfield_eclipse_events() {
             }
             k += 1;
             w.advance_to(k * 1_000_000_000, &cmd);
+            w.update_environment();
         }
     }
     // Match every reference event to the found event of the same kind.

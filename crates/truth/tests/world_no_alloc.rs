@@ -1,4 +1,4 @@
-//! `World::advance_to` and `World::snapshot` must not allocate: counted with a
+//! `World::advance_to`, `World::update_environment` and `World::snapshot` must not allocate: counted with a
 //! wrapping global allocator over three simulated hours (crossing orbit nodes,
 //! Sun nodes, eclipses and wheel saturation).
 use nadir_interfaces::WheelCommand;
@@ -36,6 +36,7 @@ fn advance_to_and_snapshot_do_not_allocate() {
         // Uneven event times: 250 ms with a 32.768 ms split inside.
         w.advance_to(k * 250_000_000 - 100_000_000, &cmd);
         w.advance_to(k * 250_000_000, &cmd);
+        w.update_environment();
         acc += w.snapshot().sun_visible_fraction;
     }
     let after = ALLOCS.load(Ordering::SeqCst);

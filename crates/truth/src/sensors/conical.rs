@@ -14,7 +14,8 @@
 //! ## Inputs / outputs
 //! * Input: [`crate::TruthSnapshot`]: `r_eci_m`, `q_body_from_eci`,
 //!   `sun_dir_eci` (its z component is sin δ☉, the season of the horizon
-//!   model), `v_eci_m_s` (for the truth-logged error), `t_ns`.
+//!   model; environment current: debug-asserted), `v_eci_m_s` (for the
+//!   truth-logged error), `t_ns`.
 //! * Output: [`EarthSensorOutput::Chords`] with per-head width and mid-phase
 //!   (rad) and validity, time-tagged `t_ns` (the crossings are solved on the
 //!   snapshot geometry, see Limitations).
@@ -822,6 +823,7 @@ impl ConicalEarthSensor {
 
     /// Sample as the concrete message type. No allocation.
     pub fn sample_chords(&mut self, snap: &TruthSnapshot) -> EarthSensorChords {
+        debug_assert!(snap.env_is_current(), "conical ES: environment stale");
         let season = snap.sun_dir_eci.z;
         if season.to_bits() != self.season.to_bits() {
             self.season = season;
@@ -1034,6 +1036,7 @@ where
                 omega_body_wrt_eci_rad_s: Vec3::zeros(),
                 wheel_h_nms: [0.0; 4],
                 n_wheels: 0,
+                env_t_ns: 0,
                 sun_dir_eci: sun,
                 sun_dist_m: nadir_geometry::consts::AU_M,
                 sun_visible_fraction: 1.0,

@@ -1,7 +1,7 @@
 //! # SPS (GNSS) receiver — ECEF position/velocity fixes
 //!
 //! ## Inputs / outputs
-//! * Input: [`crate::TruthSnapshot`] — `r_eci_m`, `v_eci_m_s`, `gmst_rad`,
+//! * Input: [`crate::TruthSnapshot`] (environment current: debug-asserted) — `r_eci_m`, `v_eci_m_s`, `gmst_rad`,
 //!   `t_ns` (the measurement epoch).
 //! * Output: [`nadir_interfaces::SpsFix`] — ECEF (WGS-84 axes) position (m)
 //!   and velocity w.r.t. the rotating Earth (m/s), time-tagged with the
@@ -157,6 +157,7 @@ impl Sps {
 
     /// One fix for the measurement epoch `snap.t_ns`. Does not allocate.
     pub fn sample(&mut self, snap: &TruthSnapshot) -> SpsFix {
+        debug_assert!(snap.env_is_current(), "SPS: environment (GMST) stale");
         let (r, v) = eci_to_ecef(&snap.r_eci_m, &snap.v_eci_m_s, snap.gmst_rad);
         let sr = self.cfg.position_noise_m;
         let sv = self.cfg.velocity_noise_m_s;

@@ -1,7 +1,7 @@
 //! # Digital sun sensor (DSS) — two-axis angles
 //!
 //! ## Inputs / outputs
-//! * Input: [`crate::TruthSnapshot`] — `r_eci_m`, `sun_dir_eci`, `sun_dist_m`,
+//! * Input: [`crate::TruthSnapshot`] (environment current: debug-asserted) — `r_eci_m`, `sun_dir_eci`, `sun_dist_m`,
 //!   `q_body_from_eci`, `sun_visible_fraction` (eclipse).
 //! * Output: [`nadir_interfaces::SunSensorAngles`] — `alpha`, `beta` (rad,
 //!   sensor axes, boresight +z), `valid`.
@@ -207,6 +207,7 @@ impl SunSensor {
 
     /// True Sun unit vector from the spacecraft, sensor axes.
     pub fn sun_in_sensor(&self, snap: &TruthSnapshot) -> Vec3 {
+        debug_assert!(snap.env_is_current(), "sun sensor: environment stale");
         let s_eci = (snap.sun_dir_eci * snap.sun_dist_m - snap.r_eci_m).normalize();
         self.q_sensor_from_body * (snap.q_body_from_eci * s_eci)
     }
