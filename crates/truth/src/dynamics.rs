@@ -407,6 +407,8 @@ pub struct Gyrostat {
     dist_on: bool,
     /// Wheel spin axes are the body axes (`A = I`): `A h = h` exactly.
     axes_identity: bool,
+    /// `(I_z − I_y, I_x − I_z, I_y − I_x)` (used with a diagonal inertia).
+    i_diff: Vec3,
 }
 
 impl Gyrostat {
@@ -443,6 +445,11 @@ impl Gyrostat {
             dist: cfg.disturbances,
             dist_on: cfg.disturbances.any(),
             axes_identity: cfg.wheels.layout == WheelLayout::ThreeOrthogonal,
+            i_diff: Vec3::new(
+                cfg.inertia.zz - cfg.inertia.yy,
+                cfg.inertia.xx - cfg.inertia.zz,
+                cfg.inertia.yy - cfg.inertia.xx,
+            ),
         })
     }
     /// Inertia matrix.
@@ -495,8 +502,12 @@ impl Gyrostat {
         let mut t = [0.0; MAX_WHEELS];
         for k in 0..self.n_wheels {
             let c = cmd[k];
-            t[k] = if c.is_finite() {
-                c.clamp(-self.tau_max, self.tau_max)
+            let a = c.abs();
+            // = c.clamp(−τ_max, τ_max) for finite c (one compare when within).
+            t[k] = if a <= self.tau_max {
+                c
+            } else if a.is_finite() {
+                self.tau_max.copysign(c)
             } else {
                 0.0
             };
@@ -504,13 +515,6 @@ impl Gyrostat {
         t
     }
 
-    #[inline]
-    fn mul_i(&self, v: &Vec3) -> Vec3 {
-        match &self.diag {
-            Some((d, _)) => v.component_mul(d),
-            None => self.i * v,
-        }
-    }
     /// External torque (gravity gradient + disturbances) at the mid-point of
     /// the sub-step `[f0, f1]` (fractions of the full step of length `dt`).
     #[inline(always)]
@@ -534,7 +538,14 @@ impl Gyrostat {
             let n0 = st.q_body_from_eci * n_eci;
             // First-order prediction of the body attitude at the sub-step mid-point.
             let n = n0 - w.cross(&n0) * half_sub_dt;
-            tau += n.cross(&self.mul_i(&n)) * ctx.gg_k_s2;
+            tau += match &self.diag {
+                // n × (I n) for I = diag(I_x, I_y, I_z): ((I_z − I_y) n_y n_z, cyclic).
+                Some(_) => {
+                    let k = self.i_diff * ctx.gg_k_s2;
+                    Vec3::new(k.x * (n.y * n.z), k.y * (n.z * n.x), k.z * (n.x * n.y))
+                }
+                None => n.cross(&(self.i * n)) * ctx.gg_k_s2,
+            };
         }
         if self.dist_on {
             tau += Vec3::from(self.dist.constant_body_torque_nm);
@@ -645,7 +656,9 @@ impl Gyrostat {
     }
 
     /// [`Self::rk4_with`] for a principal-axes inertia, written out in scalars
-    /// (same equations, ~2× faster than the generic vector code).
+    /// (same equations, ~2× fewer instructions than the generic vector code):
+    /// `f(ω, s) = J∘(T − ω × (I∘ω + B(s)))`, `J = I⁻¹`, `T = τ_ext − A τ_w`,
+    /// `B(s) = A h_w0 + A τ_w s` formed once for `s = 0, h/2, h`.
     #[inline(always)]
     fn rk4_diag(
         &self,
@@ -658,86 +671,41 @@ impl Gyrostat {
     ) {
         let hb0 = self.wheels_to_body(&st.wheel_h_nms);
         let hbd = self.wheels_to_body(tau_w);
-        let (ix, iy, iz) = (d.x, d.y, d.z);
-        let (jx, jy, jz) = (dinv.x, dinv.y, dinv.z);
-        let (tx, ty, tz) = (tau_ext.x - hbd.x, tau_ext.y - hbd.y, tau_ext.z - hbd.z);
-        let (bx, by, bz) = (hb0.x, hb0.y, hb0.z);
-        let (dx, dy, dz) = (hbd.x, hbd.y, hbd.z);
+        let i = [d.x, d.y, d.z];
+        let j = [dinv.x, dinv.y, dinv.z];
+        let t = [tau_ext.x - hbd.x, tau_ext.y - hbd.y, tau_ext.z - hbd.z];
         #[inline(always)]
-        #[allow(clippy::too_many_arguments)]
-        fn f(
-            w: [f64; 3],
-            s: f64,
-            i: [f64; 3],
-            j: [f64; 3],
-            b: [f64; 3],
-            db: [f64; 3],
-            t: [f64; 3],
-        ) -> [f64; 3] {
-            let hx = i[0] * w[0] + b[0] + db[0] * s;
-            let hy = i[1] * w[1] + b[1] + db[1] * s;
-            let hz = i[2] * w[2] + b[2] + db[2] * s;
+        fn f(w: &[f64; 3], i: &[f64; 3], j: &[f64; 3], b: &[f64; 3], t: &[f64; 3]) -> [f64; 3] {
+            let hx = i[0] * w[0] + b[0];
+            let hy = i[1] * w[1] + b[1];
+            let hz = i[2] * w[2] + b[2];
             [
                 j[0] * (t[0] - (w[1] * hz - w[2] * hy)),
                 j[1] * (t[1] - (w[2] * hx - w[0] * hz)),
                 j[2] * (t[2] - (w[0] * hy - w[1] * hx)),
             ]
         }
-        let (i3, j3, b3, d3, t3) = (
-            [ix, iy, iz],
-            [jx, jy, jz],
-            [bx, by, bz],
-            [dx, dy, dz],
-            [tx, ty, tz],
-        );
-        let w0 = st.omega_body_wrt_eci_rad_s;
-        let w0a = [w0.x, w0.y, w0.z];
         let hh = 0.5 * h;
-        let k1 = f(w0a, 0.0, i3, j3, b3, d3, t3);
-        let k2 = f(
-            [
-                w0a[0] + k1[0] * hh,
-                w0a[1] + k1[1] * hh,
-                w0a[2] + k1[2] * hh,
-            ],
-            hh,
-            i3,
-            j3,
-            b3,
-            d3,
-            t3,
-        );
-        let k3 = f(
-            [
-                w0a[0] + k2[0] * hh,
-                w0a[1] + k2[1] * hh,
-                w0a[2] + k2[2] * hh,
-            ],
-            hh,
-            i3,
-            j3,
-            b3,
-            d3,
-            t3,
-        );
-        let k4 = f(
-            [w0a[0] + k3[0] * h, w0a[1] + k3[1] * h, w0a[2] + k3[2] * h],
-            h,
-            i3,
-            j3,
-            b3,
-            d3,
-            t3,
-        );
+        let b0 = [hb0.x, hb0.y, hb0.z];
+        let b_h2 = [hb0.x + hbd.x * hh, hb0.y + hbd.y * hh, hb0.z + hbd.z * hh];
+        let b_h = [hb0.x + hbd.x * h, hb0.y + hbd.y * h, hb0.z + hbd.z * h];
+        let w0 = st.omega_body_wrt_eci_rad_s;
+        let w = [w0.x, w0.y, w0.z];
+        let ax = |k: &[f64; 3], c: f64| [w[0] + k[0] * c, w[1] + k[1] * c, w[2] + k[2] * c];
+        let k1 = f(&w, &i, &j, &b0, &t);
+        let k2 = f(&ax(&k1, hh), &i, &j, &b_h2, &t);
+        let k3 = f(&ax(&k2, hh), &i, &j, &b_h2, &t);
+        let k4 = f(&ax(&k3, h), &i, &j, &b_h, &t);
         let h6 = h * (1.0 / 6.0);
-        let w1 = Vec3::new(
-            w0a[0] + (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]) * h6,
-            w0a[1] + (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]) * h6,
-            w0a[2] + (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]) * h6,
+        // ω1 = S + (h/6) k4 with S = ω0 + (h/6)(k1 + 2 k2 + 2 k3).
+        let s_part = Vec3::new(
+            w[0] + (k1[0] + 2.0 * (k2[0] + k3[0])) * h6,
+            w[1] + (k1[1] + 2.0 * (k2[1] + k3[1])) * h6,
+            w[2] + (k1[2] + 2.0 * (k2[2] + k3[2])) * h6,
         );
         let k1v = Vec3::new(k1[0], k1[1], k1[2]);
         let k4v = Vec3::new(k4[0], k4[1], k4[2]);
-        self.finish_step(st, h, tau_w, &w0, &w1, &k1v, &k4v);
+        self.finish_step(st, h, tau_w, &w0, &s_part, &k1v, &k4v);
     }
 
     #[inline(always)]
@@ -764,11 +732,28 @@ impl Gyrostat {
         let k2 = f(&(w0 + k1 * hh), hh);
         let k3 = f(&(w0 + k2 * hh), hh);
         let k4 = f(&(w0 + k3 * h), h);
-        let w1 = w0 + (k1 + (k2 + k3) * 2.0 + k4) * (h * (1.0 / 6.0));
-        self.finish_step(st, h, tau_w, &w0, &w1, &k1, &k4);
+        let s_part = w0 + (k1 + (k2 + k3) * 2.0) * (h * (1.0 / 6.0));
+        self.finish_step(st, h, tau_w, &w0, &s_part, &k1, &k4);
     }
 
-    /// Quaternion (Magnus) and wheel update after ω has been advanced to `w1`.
+    /// Quaternion (Magnus) and wheel update once the RK4 stages are known:
+    /// `ω1 = s_part + (h/6) k4`.
+    ///
+    /// Kinematics `q̇ = −½ (0, ω) ⊗ q` by the 4th-order Magnus expansion
+    /// `q1 = exp(−½ Θ) ⊗ q0`, `Θ = ∫ω dt + (h²/12) ω0 × ω1`, with `∫ω` from
+    /// the cubic Hermite of ω (`ω̇0 = k1`, `ω̇1 ≈ k4`, an O(h³) estimate that
+    /// keeps the integral O(h⁵)): `Θ = (h/2)(ω0 + ω1) + (h²/12)(k1 − k4 +
+    /// ω0 × ω1)`. Substituting `ω1 = S + (h/6) k4` the `k4` terms of the
+    /// first two parts cancel (`(h/2)(h/6) = h²/12`), leaving the identical
+    /// `Θ = (h/2)(ω0 + S) + (h²/12)(k1 + ω0 × S) + (h³/72) ω0 × k4` — fewer
+    /// operations after `k4`.
+    ///
+    /// Normalisation: `q0` is scaled by the first-order correction
+    /// `(3 − |q0|²)/2` (|q0|² − 1 is O(1e-16): exact to O(1e-32) without a
+    /// sqrt) before the product; `|exp(−½Θ)| = 1` to < 2e-17 (the Taylor
+    /// truncation below), so `|q1| = 1` to rounding and the next step's
+    /// correction removes that (no accumulation). Off the dependency chain,
+    /// unlike a correction after the product.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn finish_step(
@@ -777,19 +762,25 @@ impl Gyrostat {
         h: f64,
         tau_w: &[f64; MAX_WHEELS],
         w0: &Vec3,
-        w1: &Vec3,
+        s_part: &Vec3,
         k1: &Vec3,
         k4: &Vec3,
     ) {
-        let (w0, w1, k1, k4) = (*w0, *w1, *k1, *k4);
+        let (w0, s_part, k1, k4) = (*w0, *s_part, *k1, *k4);
         let hh = 0.5 * h;
-        st.omega_body_wrt_eci_rad_s = w1;
-        // Kinematics q̇ = −½ (0, ω) ⊗ q by the 4th-order Magnus expansion:
-        // q1 = exp(−½ Θ) ⊗ q0, Θ = ∫ω dt + (h²/12) ω0 × ω1, with ∫ω from the
-        // cubic Hermite of ω (ω̇0 = k1, ω̇1 ≈ k4, an O(h³) estimate that keeps
-        // the integral O(h⁵)).
+        let h6 = h * (1.0 / 6.0);
         let h2_12 = h * h * (1.0 / 12.0);
-        let theta = (w0 + w1) * hh + (k1 - k4 + w0.cross(&w1)) * h2_12;
+        st.omega_body_wrt_eci_rad_s = s_part + k4 * h6;
+        let theta =
+            (w0 + s_part) * hh + (k1 + w0.cross(&s_part)) * h2_12 + w0.cross(&k4) * (h2_12 * h6);
+        let q0 = st.q_body_from_eci.into_inner();
+        let n2 = q0.norm_squared();
+        let cn = if (n2 - 1.0).abs() < 1e-6 {
+            0.5 * (3.0 - n2)
+        } else {
+            1.0 / n2.sqrt()
+        };
+        let (qw, qv) = (q0.w * cn, q0.imag() * cn);
         let phi2 = theta.norm_squared();
         let (c, s_over_phi) = if phi2 < 1e-4 {
             // Taylor of cos(φ/2), sin(φ/2)/φ; truncation < φ⁶/46080 ≈ 2e-17.
@@ -802,26 +793,13 @@ impl Gyrostat {
             let (sn, cs) = (0.5 * phi).sin_cos();
             (cs, sn / phi)
         };
-        let dv = theta * (-s_over_phi);
-        let q0 = st.q_body_from_eci.into_inner();
-        let (qw, qv) = (q0.w, q0.imag());
-        // (c, dv) ⊗ (qw, qv)
-        let qw1 = c * qw - dv.dot(&qv);
-        let qv1 = qv * c + dv * qw + dv.cross(&qv);
-        // Renormalise: |q|² − 1 is O(1e-16) per step, so the first-order
-        // correction (3 − |q|²)/2 is exact to O(1e-32) without a sqrt.
-        let n2 = qw1 * qw1 + qv1.norm_squared();
-        let cn = if (n2 - 1.0).abs() < 1e-6 {
-            0.5 * (3.0 - n2)
-        } else {
-            1.0 / n2.sqrt()
-        };
-        st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(
-            qw1 * cn,
-            qv1.x * cn,
-            qv1.y * cn,
-            qv1.z * cn,
-        ));
+        // (c, −s Θ) ⊗ (qw, qv) = (c qw + s Θ·qv, c qv − s (qw Θ + Θ × qv)):
+        // the Θ-only parts are formed while c and s are being evaluated.
+        let tq = theta.dot(&qv);
+        let m = theta * qw + theta.cross(&qv);
+        let qw1 = c * qw + s_over_phi * tq;
+        let qv1 = qv * c - m * s_over_phi;
+        st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(qw1, qv1.x, qv1.y, qv1.z));
         for (hw, t) in st
             .wheel_h_nms
             .iter_mut()
