@@ -6,8 +6,9 @@
 //! in behind the same [`EarthSensorModel`] interface (enum [`EarthSensor`]).
 //!
 //! ## Inputs / outputs
-//! * Input: [`crate::TruthSnapshot`] — `attitude_angles_rad()` (roll x,
-//!   pitch y; rotation vector of `q_orbit_from_body`), `t_ns`.
+//! * Input: [`crate::TruthSnapshot`] — the true roll x, pitch y (rotation
+//!   vector of `q_orbit_from_body`, from [`crate::TruthSnapshot::orbit_relative`]),
+//!   `t_ns`.
 //! * Output: [`nadir_interfaces::EarthSensorOutput::Angles`] — roll, pitch
 //!   (rad) and `valid`.
 //! * Truth logging: [`ParametricEarthSensor::systematic_error_rad`] (the
@@ -271,10 +272,16 @@ impl ParametricEarthSensor {
         let t = t_ns as f64 * 1e-9;
         let w = self.omega0_rad_s;
         let mut e = [0.0; 2];
+        // Roll and pitch share the 2ω0 phase by default (eq. 5): one sine.
+        let mut last_2w0 = (f64::NAN, 0.0);
         for (ea, s) in e.iter_mut().zip(self.cfg.systematic.iter()) {
             // A zero amplitude contributes ±0: skip its sine (same sum).
             let h2 = if s.amp_2w0_rad != 0.0 {
-                s.amp_2w0_rad * (2.0 * w * t + s.phase_2w0_rad).sin()
+                let arg = 2.0 * w * t + s.phase_2w0_rad;
+                if arg.to_bits() != last_2w0.0.to_bits() {
+                    last_2w0 = (arg, arg.sin());
+                }
+                s.amp_2w0_rad * last_2w0.1
             } else {
                 0.0
             };
@@ -298,7 +305,9 @@ impl ParametricEarthSensor {
 
     /// Sample as the concrete message type.
     pub fn sample_angles(&mut self, snap: &TruthSnapshot) -> EarthSensorAngles {
-        let truth = snap.attitude_angles_rad();
+        // The rotation-matrix path of `orbit_relative` (trig-free; the same
+        // angles as `attitude_angles_rad()` to rounding).
+        let truth = snap.orbit_relative().attitude_angles_rad;
         let (err, glitch_invalid) = self.error_at(snap.t_ns);
         let n_roll = self.noise[0].normal();
         let n_pitch = self.noise[1].normal();
