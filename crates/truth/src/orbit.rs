@@ -372,15 +372,23 @@ impl OrbitTrack {
     }
     /// Position and velocity at `t_ns`; `t_ns` must not precede the current
     /// segment start (times before it are extrapolated from the segment).
-    #[inline]
+    #[inline(always)]
     pub fn eval(&mut self, t_ns: i64) -> (Vec3, Vec3) {
+        if t_ns > self.seg.t1_ns() {
+            self.advance_segment(t_ns);
+        }
+        self.seg.eval(t_ns)
+    }
+    /// Step the propagator until the segment contains `t_ns` (once per
+    /// orbit step, 1 s: off the per-event path).
+    #[inline(never)]
+    fn advance_segment(&mut self, t_ns: i64) {
         while t_ns > self.seg.t1_ns() {
             self.prev = *self.prop.state();
             let t0 = self.prop.t_ns();
             self.prop.step();
             self.seg = Segment::new(t0, self.prop.step_ns(), &self.prev, self.prop.state());
         }
-        self.seg.eval(t_ns)
     }
 }
 
