@@ -656,7 +656,7 @@ impl Gyrostat {
     }
 
     /// [`Self::rk4_with`] for a principal-axes inertia, written out in scalars
-    /// (same equations, ~2× fewer instructions than the generic vector code):
+    /// (the equations of the generic vector code, without the matrix products):
     /// `f(ω, s) = J∘(T − ω × (I∘ω + B(s)))`, `J = I⁻¹`, `T = τ_ext − A τ_w`,
     /// `B(s) = A h_w0 + A τ_w s` formed once for `s = 0, h/2, h`.
     #[inline(always)]

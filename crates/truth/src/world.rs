@@ -26,11 +26,14 @@
 //! * `advance_to` and `update_environment` do not allocate
 //!   (`tests/world_no_alloc.rs`); `snapshot()` is a copy and `snapshot_ref()`
 //!   a reference (the runner's per-event path).
-//! * Cost (callgrind, default scenario, one orbit = 209 888 events):
-//!   ≈ 840 instructions per event — the attitude step (RK4 + Magnus +
-//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 570, the orbit
-//!   Hermite evaluation, gravity and step bookkeeping ≈ 270 (the 1 s orbit
-//!   RK4 amortised); `update_environment` (Sun, eclipse, GMST) ≈ 215 per call.
+//! * Cost (callgrind, default scenario, 15 orbits = 3 148 306 events):
+//!   ≈ 835 instructions per `advance_to` — the attitude step (RK4 + Magnus +
+//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 580, the orbit
+//!   Hermite evaluation, gravity and step bookkeeping ≈ 255 (the 1 s orbit
+//!   RK4 amortised); `update_environment` (Sun, eclipse, GMST) ≈ 215 per
+//!   call (`examples/truth_loop.rs`), which the runner makes at the 4 Hz
+//!   sensor and log events only (before the split, Sun, eclipse and GMST
+//!   cost ≈ 240 at every event).
 //!   Wall time: benches/truth_step.rs.
 //! * Initial attitude: `q_body_from_eci = q_body_from_orbit(angles) ⊗ q_orbit_from_eci(r0, v0)`;
 //!   initial rate `ω_b/eci = ω_b/o + C_bo ω_o/eci` with the orbit-frame rate of SPEC §1.
