@@ -121,26 +121,24 @@ pub(crate) fn ensure_rate(period_ns: i64, field: &'static str) -> Result<(), Sen
     )
 }
 
-/// `x.round()` (nearest, ties away from zero) without the libm call that
-/// `f64::round` compiles to on the baseline x86-64 target (no SSE4.1):
-/// truncation through `i64` and the remainder `x − trunc(x)` are exact for
-/// |x| < 2⁵², so the result is the same value (a zero may differ in sign,
-/// which no caller can observe: it is cast to an integer or multiplied and
-/// subtracted). Larger or non-finite inputs use `f64::round`.
+/// `x.round()` (nearest, ties away from zero) as an integer, without the
+/// libm call that `f64::round` compiles to on the baseline x86-64 target (no
+/// SSE4.1) and with one float→integer conversion: `t = trunc(x)` through
+/// `i64` (exact for |x| < 2⁶³), then `±1` when the remainder `x − t` (exact
+/// for |x| < 2⁵²; zero beyond, where x is an integer) reaches ½. So
+/// `round_ties_away(x) as f64 == x.round()` for every finite |x| < 2⁶³; NaN
+/// gives 0 and larger values saturate (the gyro's counts are < 1e9 per
+/// interval by validation, so neither occurs there).
 #[inline(always)]
-pub(crate) fn round_ties_away(x: f64) -> f64 {
-    if x.abs() < 4_503_599_627_370_496.0 {
-        let t = (x as i64) as f64;
-        let f = x - t;
-        if f >= 0.5 {
-            t + 1.0
-        } else if f <= -0.5 {
-            t - 1.0
-        } else {
-            t
-        }
+pub(crate) fn round_ties_away(x: f64) -> i64 {
+    let t = x as i64;
+    let f = x - t as f64;
+    if f >= 0.5 {
+        t.saturating_add(1)
+    } else if f <= -0.5 {
+        t.saturating_sub(1)
     } else {
-        x.round()
+        t
     }
 }
 
@@ -478,8 +476,9 @@ impl Gyro {
                 pkt.saturated[i] = true;
             }
             let r = self.residual_rad[i] + d;
+            // |n| < 1e9 + 1 (validated): exact in f64, fits the i32 field.
             let n = round_ties_away(r / q);
-            self.residual_rad[i] = r - n * q;
+            self.residual_rad[i] = r - n as f64 * q;
             pkt.delta_counts[i] = n as i32;
         }
         self.q_prev = Some(snap.q_body_from_eci);
@@ -492,8 +491,8 @@ impl Gyro {
 mod tests {
     use super::round_ties_away;
 
-    /// Oracle: `f64::round` (libm), on ties, their neighbours, large and
-    /// non-finite values, and a dense sweep.
+    /// Oracle: `f64::round` (libm), on ties, their neighbours, values up to
+    /// and beyond 2⁵² and near 2⁶³, and a dense sweep; NaN and overflow.
     #[test]
     fn round_ties_away_equals_f64_round() {
         let mut xs = vec![
@@ -504,10 +503,9 @@ mod tests {
             4_503_599_627_370_495.5,
             -4_503_599_627_370_495.5,
             4_503_599_627_370_496.0,
-            1e300,
-            -1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
+            -4_503_599_627_370_497.0,
+            9.2e18,
+            -9.2e18,
         ];
         for k in -2000..=2000 {
             let h = k as f64 * 0.5;
@@ -520,11 +518,13 @@ mod tests {
         for k in 0..100_000 {
             xs.push((k as f64 * 0.618_033_988_749_895).sin() * 1e9);
         }
-        for x in xs {
+        // (The sweep's `0.0 − 1 ulp` bit pattern is a NaN: checked below.)
+        for x in xs.into_iter().filter(|x| !x.is_nan()) {
             let (a, b) = (round_ties_away(x), x.round());
-            // (`==`: a zero may differ in sign, see the function docs.)
-            assert!(a == b || (a.is_nan() && b.is_nan()), "{x:e}: {a} vs {b}");
+            assert!(a as f64 == b, "{x:e}: {a} vs {b}");
         }
-        assert!(round_ties_away(f64::NAN).is_nan());
+        assert_eq!(round_ties_away(f64::NAN), 0);
+        assert_eq!(round_ties_away(f64::INFINITY), i64::MAX);
+        assert_eq!(round_ties_away(-1e300), i64::MIN);
     }
 }
