@@ -1,6 +1,6 @@
 //! The sensors' `sample` methods must not allocate (hot loop rule). Oracle: a
-//! counting global allocator. One test in this binary, so no other test
-//! thread allocates while we count.
+//! counting global allocator, counting the test's own thread only (one test
+//! in this binary; libtest's main thread is not counted).
 
 use nadir_geometry::consts::AU_M;
 use nadir_geometry::{quat_from_rotvec, Quat, Vec3};
@@ -13,13 +13,24 @@ use nadir_truth::sensors::sps::{Sps, SpsConfig};
 use nadir_truth::sensors::sun_sensor::{DssConfig, SunSensor};
 use nadir_truth::TruthSnapshot;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+thread_local! {
+    /// Count only the allocations of the thread under test: libtest's main
+    /// thread may allocate its own bookkeeping while the test runs (seen as
+    /// a rare failure on a loaded machine). Const-initialised, no destructor:
+    /// reading it does not allocate.
+    static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
+}
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNT_HERE.with(Cell::get) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -77,6 +88,7 @@ fn sample_methods_do_not_allocate() {
         sun_visible_fraction: 1.0,
         gmst_rad: 0.3,
     };
+    COUNT_HERE.with(|c| c.set(true));
     let before = ALLOCS.load(Ordering::SeqCst);
     let mut sink = 0.0;
     for k in 0..200i64 {
@@ -92,6 +104,7 @@ fn sample_methods_do_not_allocate() {
         sink += g1.true_drift_rate_body_rad_s().x;
     }
     let after = ALLOCS.load(Ordering::SeqCst);
+    COUNT_HERE.with(|c| c.set(false));
     assert!(sink.is_finite());
     assert_eq!(after - before, 0, "allocations in sample()");
 }
