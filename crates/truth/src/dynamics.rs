@@ -743,10 +743,8 @@ impl Gyrostat {
     /// `q1 = exp(−½ Θ) ⊗ q0`, `Θ = ∫ω dt + (h²/12) ω0 × ω1`, with `∫ω` from
     /// the cubic Hermite of ω (`ω̇0 = k1`, `ω̇1 ≈ k4`, an O(h³) estimate that
     /// keeps the integral O(h⁵)): `Θ = (h/2)(ω0 + ω1) + (h²/12)(k1 − k4 +
-    /// ω0 × ω1)`. Substituting `ω1 = S + (h/6) k4` the `k4` terms of the
-    /// first two parts cancel (`(h/2)(h/6) = h²/12`), leaving the identical
-    /// `Θ = (h/2)(ω0 + S) + (h²/12)(k1 + ω0 × S) + (h³/72) ω0 × k4` — fewer
-    /// operations after `k4`.
+    /// ω0 × ω1)`. (The algebraically equal form without the cancelling `k4`
+    /// terms was tried: 34 more instructions per step, no faster.)
     ///
     /// Normalisation: `q0` is scaled by the first-order correction
     /// `(3 − |q0|²)/2` (|q0|² − 1 is O(1e-16): exact to O(1e-32) without a
@@ -770,9 +768,9 @@ impl Gyrostat {
         let hh = 0.5 * h;
         let h6 = h * (1.0 / 6.0);
         let h2_12 = h * h * (1.0 / 12.0);
-        st.omega_body_wrt_eci_rad_s = s_part + k4 * h6;
-        let theta =
-            (w0 + s_part) * hh + (k1 + w0.cross(&s_part)) * h2_12 + w0.cross(&k4) * (h2_12 * h6);
+        let w1 = s_part + k4 * h6;
+        st.omega_body_wrt_eci_rad_s = w1;
+        let theta = (w0 + w1) * hh + (k1 - k4 + w0.cross(&w1)) * h2_12;
         let q0 = st.q_body_from_eci.into_inner();
         let n2 = q0.norm_squared();
         let cn = if (n2 - 1.0).abs() < 1e-6 {
