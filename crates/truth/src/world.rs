@@ -27,9 +27,9 @@
 //!   (`tests/world_no_alloc.rs`); `snapshot()` is a copy and `snapshot_ref()`
 //!   a reference (the runner's per-event path).
 //! * Cost (callgrind, default scenario, 15 orbits = 3 148 306 events):
-//!   ≈ 835 instructions per `advance_to` — the attitude step (RK4 + Magnus +
-//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 580, the orbit
-//!   Hermite evaluation, gravity and step bookkeeping ≈ 255 (the 1 s orbit
+//!   ≈ 800 instructions per `advance_to` — the attitude step (RK4 + Magnus +
+//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 550, the orbit
+//!   Hermite evaluation, gravity and step bookkeeping ≈ 250 (the 1 s orbit
 //!   RK4 amortised); `update_environment` (Sun, eclipse, GMST) ≈ 215 per
 //!   call (`examples/truth_loop.rs`), which the runner makes at the 4 Hz
 //!   sensor and log events only (before the split, Sun, eclipse and GMST
