@@ -244,18 +244,17 @@ impl World {
             let (r1, v1) = self.orbit.eval(t1);
             let inv1 = 1.0 / r1.norm();
             let dt = (t1 - t0) as f64 * 1e-9;
-            if self.need_ctx {
-                let ctx =
-                    OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1);
-                self.dyn_
-                    .step(&mut self.att, dt, &cmd.torque_nm, Some(&ctx));
-            } else {
-                self.dyn_.step(&mut self.att, dt, &cmd.torque_nm, None);
-            }
+            let ctx = self.need_ctx.then(|| {
+                OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1)
+            });
+            // The orbit state is stored before the attitude step, so nothing
+            // stays live in registers across the call.
             self.snap.t_ns = t1;
             self.snap.r_eci_m = r1;
             self.snap.v_eci_m_s = v1;
             self.inv_r = inv1;
+            self.dyn_
+                .step(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref());
         }
         self.finish_core();
     }
