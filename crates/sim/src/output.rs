@@ -117,14 +117,146 @@ fn is_int_col(i: usize) -> bool {
 }
 
 /// Write a float: shortest round-trip decimal, in scientific notation when
-/// |v| < 1e-4 or ≥ 1e15 (Rust's plain `{}` never uses an exponent).
+/// |v| < 1e-4 or ≥ 1e15 (Rust's plain `{}` never uses an exponent). The same
+/// text as `format!("{v}")` / `format!("{v:e}")` except in an exact tie
+/// between two shortest decimals (last digit even here, rounded up there;
+/// both round-trip; test `write_f64_matches_core_fmt`), from [`fmt_f64`].
 pub fn write_f64<W: Write>(w: &mut W, v: f64) -> std::io::Result<()> {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
-        write!(w, "{v}")
-    } else {
-        write!(w, "{v:e}")
+    let mut buf = [0u8; F64_BUF];
+    let n = fmt_f64(v, &mut buf);
+    w.write_all(&buf[..n])
+}
+
+/// Room for any [`fmt_f64`] output (the longest is a 17-digit mantissa with
+/// sign, point and a 4-character exponent, or `0.0000` plus 17 digits).
+pub const F64_BUF: usize = 32;
+
+/// [`write_f64`] into a stack buffer, returning the length. The digits are
+/// `ryu`'s (shortest round-trip, the closer decimal when several: core's
+/// Grisu/Dragon digits but for exact ties, at a fraction of the instructions
+/// of the whole `fmt::write` path); this function only re-lays them out as `{}` / `{:e}`
+/// would: `0.000123`, `12.5`, `7200000`, `1.5e-18`, `1e20`. Zero, NaN and
+/// infinities go through `core::fmt` (rare).
+pub fn fmt_f64(v: f64, out: &mut [u8; F64_BUF]) -> usize {
+    if v == 0.0 || !v.is_finite() {
+        let mut c = std::io::Cursor::new(&mut out[..]);
+        let _ = write!(c, "{v}");
+        return c.position() as usize;
     }
+    let mut rb = ryu::Buffer::new();
+    let s = rb.format_finite(v).as_bytes();
+    // ryu writes plain decimals for 1e-5 ≤ |v| < 1e16 ("123.0" for
+    // integers) and otherwise `d.ddde±x`, core's `{:e}` layout; only the
+    // decades [1e-5, 1e-4) and [1e15, 1e16) need re-laying out below. (A
+    // double below 1e-4 cannot print as ≥ 1e-4, the shortest decimal lying
+    // in its own rounding interval; likewise at 1e-5, 1e15, 1e16.)
+    let a = v.abs();
+    if (1e-4..1e15).contains(&a) {
+        let n = if s.ends_with(b".0") {
+            s.len() - 2
+        } else {
+            s.len()
+        };
+        out[..n].copy_from_slice(&s[..n]);
+        return n;
+    }
+    if !(1e-5..1e16).contains(&a) {
+        out[..s.len()].copy_from_slice(s);
+        return s.len();
+    }
+    // Decompose ryu's text ("-123.45", "0.00123", "1.5e-7", "1e30") into the
+    // significant digits d1…dn and kk with v = 0.d1…dn · 10^kk.
+    let (neg, s) = match s.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, s),
+    };
+    let (mant, e10) = match s.iter().position(|&c| c == b'e') {
+        Some(i) => {
+            let (m, e) = (&s[..i], &s[i + 1..]);
+            let (eneg, e) = match e.split_first() {
+                Some((b'-', rest)) => (true, rest),
+                _ => (false, e),
+            };
+            let mag = e.iter().fold(0i32, |a, &c| a * 10 + (c - b'0') as i32);
+            (m, if eneg { -mag } else { mag })
+        }
+        None => (s, 0),
+    };
+    // Digits before the point (all of them when there is none); leading
+    // zeros ("0.00123") are significant-digit shifts: each lowers kk by one.
+    let int_len = mant.iter().position(|&c| c == b'.').unwrap_or(mant.len()) as i32;
+    let mut digits = [0u8; 24];
+    let mut n = 0usize;
+    let mut leading_zeros = 0i32;
+    for &c in mant {
+        if c == b'.' {
+            continue;
+        }
+        if n == 0 && c == b'0' {
+            leading_zeros += 1;
+        } else {
+            digits[n] = c;
+            n += 1;
+        }
+    }
+    while n > 1 && digits[n - 1] == b'0' {
+        n -= 1;
+    }
+    let kk = int_len - leading_zeros + e10;
+    let mut k = 0usize;
+    let mut put = |c: u8| {
+        out[k] = c;
+        k += 1;
+    };
+    if neg {
+        put(b'-');
+    }
+    if (1e-4..1e15).contains(&a) {
+        if kk <= 0 {
+            put(b'0');
+            put(b'.');
+            for _ in 0..(-kk) {
+                put(b'0');
+            }
+            for &d in &digits[..n] {
+                put(d);
+            }
+        } else {
+            let kk = kk as usize;
+            for (i, &d) in digits[..n].iter().enumerate() {
+                if i == kk {
+                    put(b'.');
+                }
+                put(d);
+            }
+            for _ in n..kk {
+                put(b'0');
+            }
+        }
+    } else {
+        put(digits[0]);
+        if n > 1 {
+            put(b'.');
+            for &d in &digits[1..n] {
+                put(d);
+            }
+        }
+        put(b'e');
+        let mut e = kk - 1;
+        if e < 0 {
+            put(b'-');
+            e = -e;
+        }
+        let e = e as u32;
+        if e >= 100 {
+            put(b'0' + (e / 100) as u8);
+        }
+        if e >= 10 {
+            put(b'0' + (e / 10 % 10) as u8);
+        }
+        put(b'0' + (e % 10) as u8);
+    }
+    k
 }
 
 /// Write a time in seconds rounded to the nanosecond, without trailing zeros.
@@ -137,15 +269,53 @@ pub fn write_time_s<W: Write>(w: &mut W, t_s: f64) -> std::io::Result<()> {
 
 /// Write integer nanoseconds as seconds (exact decimal, no trailing zeros).
 pub fn write_time_ns<W: Write>(w: &mut W, t_ns: i64) -> std::io::Result<()> {
-    let sign = if t_ns < 0 { "-" } else { "" };
+    let mut buf = [0u8; 32];
+    let n = fmt_time_ns(t_ns, &mut buf);
+    w.write_all(&buf[..n])
+}
+
+/// [`write_time_ns`] into a stack buffer (no allocation), returning the length.
+fn fmt_time_ns(t_ns: i64, out: &mut [u8; 32]) -> usize {
     let a = t_ns.unsigned_abs();
-    let (s, ns) = (a / 1_000_000_000, a % 1_000_000_000);
-    if ns == 0 {
-        write!(w, "{sign}{s}")
-    } else {
-        let frac = format!("{ns:09}");
-        write!(w, "{sign}{s}.{}", frac.trim_end_matches('0'))
+    let (s, mut ns) = (a / 1_000_000_000, a % 1_000_000_000);
+    let mut k = 0;
+    if t_ns < 0 {
+        out[0] = b'-';
+        k = 1;
     }
+    k += fmt_u64(s, &mut out[k..]);
+    if ns != 0 {
+        out[k] = b'.';
+        k += 1;
+        let mut width = 9;
+        while ns % 10 == 0 {
+            ns /= 10;
+            width -= 1;
+        }
+        for i in (0..width).rev() {
+            out[k + i] = b'0' + (ns % 10) as u8;
+            ns /= 10;
+        }
+        k += width;
+    }
+    k
+}
+
+/// Decimal digits of `v` into `out` (≤ 20 bytes), returning the length.
+fn fmt_u64(mut v: u64, out: &mut [u8]) -> usize {
+    let mut tmp = [0u8; 20];
+    let mut i = tmp.len();
+    loop {
+        i -= 1;
+        tmp[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    let n = tmp.len() - i;
+    out[..n].copy_from_slice(&tmp[i..]);
+    n
 }
 
 /// Preallocated, decimated time series.
@@ -177,26 +347,40 @@ impl TimeSeries {
         self.rows.iter().map(|r| r[c as usize]).collect()
     }
 
-    /// Write the CSV (header + rows; shortest round-trip float formatting).
+    /// Write the CSV (header + rows; shortest round-trip float formatting,
+    /// [`write_f64`]). Each row is formatted into one reused line buffer and
+    /// handed to `w` in one `write_all` (no allocation per row or value).
     pub fn write_csv<W: Write>(&self, w: &mut W) -> std::io::Result<()> {
         let cols: Vec<usize> = (0..N_COLS).filter(|&i| self.written(i)).collect();
         let header: Vec<&str> = cols.iter().map(|&i| COLUMNS[i].name).collect();
         writeln!(w, "{}", header.join(","))?;
+        let mut line: Vec<u8> = Vec::with_capacity(cols.len() * F64_BUF + 1);
+        let mut num = [0u8; F64_BUF];
+        let mut tbuf = [0u8; 32];
         for r in &self.rows {
+            line.clear();
             for (k, &i) in cols.iter().enumerate() {
                 if k > 0 {
-                    w.write_all(b",")?;
+                    line.push(b',');
                 }
                 let v = r[i];
                 if is_int_col(i) && v.is_finite() {
-                    write!(w, "{}", v as i64)?;
-                } else if i == Col::T as usize {
-                    write_time_s(w, v)?;
+                    let x = v as i64;
+                    if x < 0 {
+                        line.push(b'-');
+                    }
+                    let n = fmt_u64(x.unsigned_abs(), &mut tbuf);
+                    line.extend_from_slice(&tbuf[..n]);
+                } else if i == Col::T as usize && v.is_finite() {
+                    let n = fmt_time_ns((v * 1e9).round() as i64, &mut tbuf);
+                    line.extend_from_slice(&tbuf[..n]);
                 } else {
-                    write_f64(w, v)?;
+                    let n = fmt_f64(v, &mut num);
+                    line.extend_from_slice(&num[..n]);
                 }
             }
-            w.write_all(b"\n")?;
+            line.push(b'\n');
+            w.write_all(&line)?;
         }
         Ok(())
     }

@@ -190,3 +190,146 @@ print("ok")
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The previous formatting through `core::fmt` (the oracle for `write_f64`).
+fn core_fmt(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// `write_f64` (ryu digits, own layout) gives core's text: random bit
+/// patterns over the whole double range, values near every power of ten
+/// (layout switch-overs at 1e-4 and 1e15, ryu's own at 1e-5 and 1e16),
+/// integers, short decimals and the typical CSV magnitudes. The one allowed
+/// difference: when the double lies exactly halfway between two shortest
+/// decimals (its exact expansion ends in 5 one digit further), ryu rounds the
+/// last digit to even and core rounds it up; both texts then have the same
+/// length, differ by one in the last digit and parse back to the same double.
+/// Such ties need a short exact expansion, so they are rare (counted below).
+#[test]
+fn write_f64_matches_core_fmt() {
+    let f = |v: f64| {
+        let mut b = Vec::new();
+        write_f64(&mut b, v).unwrap();
+        String::from_utf8(b).unwrap()
+    };
+    let mut vals = vec![
+        0.0,
+        -0.0,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::MIN_POSITIVE,
+        5e-324,
+        f64::MAX,
+        f64::MIN,
+        f64::EPSILON,
+        1.0,
+        -1.0,
+        0.1,
+        1e-4,
+        1e15,
+        9.999999999999999e-5,
+        999999999999999.9,
+        123456789012345680.0,
+        0.30000000000000004,
+    ];
+    let mut z = 0x1234_5678_9abc_def0u64;
+    let mut next = || {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut x = z;
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        x ^ (x >> 31)
+    };
+    for _ in 0..300_000 {
+        vals.push(f64::from_bits(next()));
+    }
+    for e in -30..=30 {
+        let p = 10f64.powi(e);
+        for m in [1.0, 1.5, 2.0, 9.99, 9.999999999999998, 3.7] {
+            let x = m * p;
+            vals.extend([
+                x,
+                -x,
+                f64::from_bits(x.to_bits() + 1),
+                f64::from_bits(x.to_bits() - 1),
+            ]);
+        }
+    }
+    for k in 0..20_000 {
+        let u = (next() >> 11) as f64 / (1u64 << 53) as f64;
+        vals.push((u - 0.5) * 10f64.powf(-20.0 + 40.0 * k as f64 / 20_000.0));
+        vals.push(k as f64);
+        vals.push(k as f64 * 0.001);
+        vals.push(7.0e6 + k as f64 * 0.125);
+    }
+    let (mut ties, n) = (0usize, vals.len());
+    for v in vals {
+        let (ours, core) = (f(v), core_fmt(v));
+        if ours == core {
+            continue;
+        }
+        // Same length, one differing byte, which is the mantissa's last digit
+        // (followed by nothing or the exponent): even in ours, one more in core's.
+        let (a, b) = (ours.as_bytes(), core.as_bytes());
+        let same_but_last = a.len() == b.len() && {
+            let i = a.iter().zip(b).position(|(x, y)| x != y).unwrap();
+            a[i + 1..] == b[i + 1..]
+                && (i + 1 == a.len() || a[i + 1] == b'e')
+                && a[i].is_ascii_digit()
+                && (a[i] - b'0') % 2 == 0
+                && b[i] == a[i] + 1
+        };
+        assert!(
+            same_but_last && ours.parse::<f64>().unwrap() == v && core.parse::<f64>().unwrap() == v,
+            "bits {:#x}: {ours} vs core {core}",
+            v.to_bits()
+        );
+        ties += 1;
+    }
+    eprintln!("{ties} ties in {n} values");
+    assert!(ties * 1000 < n, "{ties} ties in {n}");
+}
+
+/// `write_time_ns` against the decimal written out by `format!`.
+#[test]
+fn write_time_ns_matches_format() {
+    let t = |ns: i64| {
+        let mut b = Vec::new();
+        write_time_ns(&mut b, ns).unwrap();
+        String::from_utf8(b).unwrap()
+    };
+    let oracle = |ns: i64| {
+        let sign = if ns < 0 { "-" } else { "" };
+        let a = ns.unsigned_abs();
+        let (s, f) = (a / 1_000_000_000, a % 1_000_000_000);
+        if f == 0 {
+            format!("{sign}{s}")
+        } else {
+            format!("{sign}{s}.{}", format!("{f:09}").trim_end_matches('0'))
+        }
+    };
+    let mut vals = vec![
+        0,
+        1,
+        -1,
+        999_999_999,
+        1_000_000_000,
+        i64::MAX,
+        i64::MIN,
+        -32_768_000,
+    ];
+    for k in 0..100_000i64 {
+        vals.push(k * 32_768_000);
+        vals.push(k * 7_919 - 400_000);
+        vals.push(k.wrapping_mul(0x9E37_79B9_7F4A_7C15u64 as i64));
+    }
+    for v in vals {
+        assert_eq!(t(v), oracle(v), "{v}");
+    }
+}
