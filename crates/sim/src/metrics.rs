@@ -11,12 +11,16 @@
 //! `x_(⌈p n⌉)`; the histogram returns the midpoint of the bin holding that
 //! rank, clamped to the exact running min/max, so its relative error is at
 //! most 2⁻¹⁰ ≈ 0.1 % (values below 2⁻⁴⁰ share bin 0 and are reported as
-//! the exact min when they hold the rank). Memory: 32 768 `u32` = 128 KiB
-//! per accumulator.
+//! the exact min when they hold the rank). The bin index is a direct
+//! computation on the bits (shift, saturating subtract, min), no search.
+//! Memory: 32 768 `u32` = 128 KiB per accumulator (per axis).
 //!
-//! [`Moments`] is the histogram-free part (count, mean, RMS, max), used alone
-//! for quantities whose percentiles are not reported (the ω0E comparisons);
-//! [`Accumulator`] adds the histogram to it.
+//! [`LaneMoments`] is the histogram-free part (count, mean, RMS, max) of `K`
+//! quantities pushed together, the one copy of that arithmetic; [`Moments`]
+//! is one lane of it, used alone for quantities whose percentiles are not
+//! reported (the ω0E comparisons). [`Lanes`] adds min |·| and the histograms;
+//! [`Accumulator`] is one lane of it, [`Axes3`] three (one finiteness branch
+//! per 3-vector instead of one per component, a shared count).
 //!
 //! ## Consistency
 //! NEES ε = eᵀP⁻¹e with e the 6-vector of attitude and drift errors and P
@@ -47,18 +51,10 @@ pub const N_BINS: usize = N_OCT * SUB;
 pub const P9973: f64 = 0.9973;
 
 /// Streaming statistics of one scalar: [`Moments`] (count, mean, RMS, max |·|) plus min |·|
-/// and a histogram of |·| for the percentiles.
-#[derive(Clone)]
+/// and a histogram of |·| for the percentiles ([`Lanes`] with one lane).
+#[derive(Clone, Default)]
 pub struct Accumulator {
-    moments: Moments,
-    min_abs: f64,
-    bins: Box<[u32; N_BINS]>,
-}
-
-impl Default for Accumulator {
-    fn default() -> Self {
-        Self::new()
-    }
+    lanes: Lanes<1>,
 }
 
 impl std::fmt::Debug for Accumulator {
@@ -74,11 +70,12 @@ impl std::fmt::Debug for Accumulator {
 /// Bin of `a` (≥ 0, finite): `(exp − EXP_MIN)·SUB + top SUB_BITS mantissa
 /// bits`, clamped to the first / last bin. For a non-negative double the
 /// bits above the low `52 − SUB_BITS` are exactly `(biased exp)·SUB + sub`,
-/// so the index is one shift and one subtraction.
+/// so the index is one shift, one saturating subtraction and one `min`
+/// (which also lets the compiler drop the bounds check).
 #[inline(always)]
 fn bin_of(a: f64) -> usize {
-    let i = (a.to_bits() >> (52 - SUB_BITS)) as i64 - ((1023 + EXP_MIN) as i64) * SUB as i64;
-    i.clamp(0, N_BINS as i64 - 1) as usize
+    ((a.to_bits() >> (52 - SUB_BITS)).saturating_sub(((1023 + EXP_MIN) as u64) * SUB as u64))
+        .min(N_BINS as u64 - 1) as usize
 }
 
 /// Lower and upper edge of a bin.
@@ -96,12 +93,7 @@ impl Accumulator {
     /// Empty accumulator (allocates its histogram once).
     pub fn new() -> Self {
         Accumulator {
-            moments: Moments::new(),
-            min_abs: f64::INFINITY,
-            bins: vec![0u32; N_BINS]
-                .into_boxed_slice()
-                .try_into()
-                .expect("N_BINS elements"),
+            lanes: Lanes::new(),
         }
     }
 
@@ -109,62 +101,37 @@ impl Accumulator {
     /// and excluded from the statistics.
     #[inline(always)]
     pub fn push(&mut self, x: f64) {
-        self.moments.push(x);
-        if !x.is_finite() {
-            return;
-        }
-        let a = x.abs();
-        if a < self.min_abs {
-            self.min_abs = a;
-        }
-        let b = bin_of(a);
-        self.bins[b] = self.bins[b].saturating_add(1);
+        self.lanes.push([x]);
     }
 
     /// Number of finite samples.
     pub fn count(&self) -> u64 {
-        self.moments.count()
+        self.lanes.count(0)
     }
 
     /// Number of non-finite samples rejected.
     pub fn nonfinite(&self) -> u64 {
-        self.moments.nonfinite()
+        self.lanes.nonfinite(0)
     }
 
     /// Root mean square (NaN when empty).
     pub fn rms(&self) -> f64 {
-        self.moments.rms()
+        self.lanes.rms(0)
     }
 
     /// Mean (NaN when empty).
     pub fn mean(&self) -> f64 {
-        self.moments.mean()
+        self.lanes.mean(0)
     }
 
     /// Largest |x| (NaN when empty).
     pub fn max_abs(&self) -> f64 {
-        self.moments.max_abs()
+        self.lanes.max_abs(0)
     }
 
     /// Nearest-rank percentile `p` ∈ (0, 1] of |x| (NaN when empty).
     pub fn percentile_abs(&self, p: f64) -> f64 {
-        let n = self.count();
-        if n == 0 {
-            return f64::NAN;
-        }
-        let rank = ((p * n as f64).ceil() as u64).clamp(1, n);
-        let mut cum = 0u64;
-        for (i, &c) in self.bins.iter().enumerate() {
-            cum += c as u64;
-            if cum >= rank {
-                if i == 0 {
-                    return self.min_abs;
-                }
-                let (lo, hi) = bin_edges(i);
-                return (0.5 * (lo + hi)).clamp(self.min_abs, self.max_abs());
-            }
-        }
-        self.max_abs()
+        self.lanes.percentile_abs(0, p)
     }
 
     /// The "3σ" value: percentile 99.73 of |x|.
@@ -174,26 +141,259 @@ impl Accumulator {
 
     /// Summary for output, with every value multiplied by `scale` (unit change).
     pub fn stats(&self, scale: f64) -> Stats {
+        self.lanes.stats(0, scale)
+    }
+}
+
+/// `K` scalars pushed together (one lane each: the axes of a vector), each
+/// with the statistics of an [`Accumulator`]: moments ([`LaneMoments`]),
+/// min |·| and the histogram of |·|.
+///
+/// Cost: one branch per push decides that every lane is finite (the sum of
+/// the |x| is finite) and that no bin can overflow (fewer than `u32::MAX`
+/// pushes, so every bin count stays below it); then per lane one add, one
+/// multiply-add, a max, a min and the bin increment (shift, saturating
+/// subtract, min, add), about 17 instructions. Otherwise the per-lane path
+/// counts the non-finite lanes apart and saturates the bins.
+#[derive(Clone)]
+pub struct Lanes<const K: usize> {
+    moments: LaneMoments<K>,
+    min_abs: [f64; K],
+    bins: Box<[[u32; N_BINS]; K]>,
+}
+
+impl<const K: usize> Default for Lanes<K> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const K: usize> Lanes<K> {
+    /// Empty (allocates the `K` histograms once).
+    pub fn new() -> Self {
+        let bins: Box<[[u32; N_BINS]]> = (0..K).map(|_| [0u32; N_BINS]).collect();
+        Lanes {
+            moments: LaneMoments::new(),
+            min_abs: [f64::INFINITY; K],
+            bins: bins.try_into().ok().expect("K histograms"),
+        }
+    }
+
+    /// Add one sample per lane (no allocation). Non-finite samples are
+    /// counted apart (per lane) and excluded from that lane's statistics.
+    #[inline(always)]
+    pub fn push(&mut self, x: [f64; K]) {
+        let mut s = 0.0;
+        for v in x {
+            s += v.abs();
+        }
+        // NaN fails the comparison; an overflowing sum of finite values only
+        // takes the per-lane path, which gives the same result.
+        if !(s < f64::INFINITY) || self.moments.n_push >= u32::MAX as u64 {
+            self.push_lanewise(x);
+            return;
+        }
+        self.moments.push_finite(&x);
+        for (k, &v) in x.iter().enumerate() {
+            let a = v.abs();
+            self.min_abs[k] = if self.min_abs[k] < a {
+                self.min_abs[k]
+            } else {
+                a
+            };
+            let b = bin_of(a);
+            // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
+            self.bins[k][b] += 1;
+        }
+    }
+
+    /// [`Self::push`] lane by lane, for non-finite lanes and huge counts.
+    #[cold]
+    #[inline(never)]
+    fn push_lanewise(&mut self, x: [f64; K]) {
+        self.moments.push_lanewise(&x);
+        for (k, &v) in x.iter().enumerate() {
+            if !v.is_finite() {
+                continue;
+            }
+            let a = v.abs();
+            if a < self.min_abs[k] {
+                self.min_abs[k] = a;
+            }
+            let b = bin_of(a);
+            self.bins[k][b] = self.bins[k][b].saturating_add(1);
+        }
+    }
+
+    /// Number of finite samples of lane `k`.
+    pub fn count(&self, k: usize) -> u64 {
+        self.moments.count(k)
+    }
+
+    /// Non-finite samples of lane `k`.
+    pub fn nonfinite(&self, k: usize) -> u64 {
+        self.moments.nonfinite(k)
+    }
+
+    /// RMS of lane `k` (NaN when empty).
+    pub fn rms(&self, k: usize) -> f64 {
+        self.moments.rms(k)
+    }
+
+    /// Mean of lane `k` (NaN when empty).
+    pub fn mean(&self, k: usize) -> f64 {
+        self.moments.mean(k)
+    }
+
+    /// Largest |x| of lane `k` (NaN when empty).
+    pub fn max_abs(&self, k: usize) -> f64 {
+        self.moments.max_abs(k)
+    }
+
+    /// Nearest-rank percentile `p` ∈ (0, 1] of |x| of lane `k` (NaN when empty).
+    pub fn percentile_abs(&self, k: usize, p: f64) -> f64 {
+        let n = self.count(k);
+        if n == 0 {
+            return f64::NAN;
+        }
+        let rank = ((p * n as f64).ceil() as u64).clamp(1, n);
+        let mut cum = 0u64;
+        for (i, &c) in self.bins[k].iter().enumerate() {
+            cum += c as u64;
+            if cum >= rank {
+                if i == 0 {
+                    return self.min_abs[k];
+                }
+                let (lo, hi) = bin_edges(i);
+                return (0.5 * (lo + hi)).clamp(self.min_abs[k], self.max_abs(k));
+            }
+        }
+        self.max_abs(k)
+    }
+
+    /// Summary of lane `k` for output, every value multiplied by `scale`.
+    pub fn stats(&self, k: usize, scale: f64) -> Stats {
         Stats {
-            n: self.count(),
-            rms: self.rms() * scale,
-            max_abs: self.max_abs() * scale,
-            p9973_abs: self.p9973() * scale,
-            mean: self.mean() * scale,
+            n: self.count(k),
+            rms: self.rms(k) * scale,
+            max_abs: self.max_abs(k) * scale,
+            p9973_abs: self.percentile_abs(k, P9973) * scale,
+            mean: self.mean(k) * scale,
+        }
+    }
+}
+
+/// Count, sum, sum of squares and max |·| of `K` lanes pushed together: the
+/// one copy of the moment arithmetic ([`Moments`] is one lane, [`Lanes`]
+/// adds the histograms). The count is shared (pushes) minus the per-lane
+/// non-finite count.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneMoments<const K: usize> {
+    n_push: u64,
+    n_nonfinite: [u64; K],
+    sum: [f64; K],
+    sum_sq: [f64; K],
+    max_abs: [f64; K],
+}
+
+impl<const K: usize> Default for LaneMoments<K> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const K: usize> LaneMoments<K> {
+    /// Empty.
+    pub fn new() -> Self {
+        LaneMoments {
+            n_push: 0,
+            n_nonfinite: [0; K],
+            sum: [0.0; K],
+            sum_sq: [0.0; K],
+            max_abs: [0.0; K],
+        }
+    }
+    /// Add one sample per lane, every one finite (the caller checked).
+    #[inline(always)]
+    fn push_finite(&mut self, x: &[f64; K]) {
+        self.n_push += 1;
+        for (k, &v) in x.iter().enumerate() {
+            let a = v.abs();
+            self.sum[k] += v;
+            self.sum_sq[k] += v * v;
+            self.max_abs[k] = if self.max_abs[k] > a {
+                self.max_abs[k]
+            } else {
+                a
+            };
+        }
+    }
+    /// Add one sample per lane; non-finite lanes are counted apart.
+    fn push_lanewise(&mut self, x: &[f64; K]) {
+        self.n_push += 1;
+        for (k, &v) in x.iter().enumerate() {
+            if !v.is_finite() {
+                self.n_nonfinite[k] += 1;
+                continue;
+            }
+            let a = v.abs();
+            self.sum[k] += v;
+            self.sum_sq[k] += v * v;
+            if a > self.max_abs[k] {
+                self.max_abs[k] = a;
+            }
+        }
+    }
+    /// Add one sample per lane.
+    #[inline(always)]
+    pub fn push(&mut self, x: [f64; K]) {
+        let mut s = 0.0;
+        for v in x {
+            s += v.abs();
+        }
+        if s < f64::INFINITY {
+            self.push_finite(&x);
+        } else {
+            self.push_lanewise(&x);
+        }
+    }
+    /// Finite samples of lane `k`.
+    pub fn count(&self, k: usize) -> u64 {
+        self.n_push - self.n_nonfinite[k]
+    }
+    /// Non-finite samples of lane `k`.
+    pub fn nonfinite(&self, k: usize) -> u64 {
+        self.n_nonfinite[k]
+    }
+    /// RMS of lane `k` (NaN when empty).
+    pub fn rms(&self, k: usize) -> f64 {
+        match self.count(k) {
+            0 => f64::NAN,
+            n => (self.sum_sq[k] / n as f64).sqrt(),
+        }
+    }
+    /// Mean of lane `k` (NaN when empty).
+    pub fn mean(&self, k: usize) -> f64 {
+        match self.count(k) {
+            0 => f64::NAN,
+            n => self.sum[k] / n as f64,
+        }
+    }
+    /// Largest |x| of lane `k` (NaN when empty).
+    pub fn max_abs(&self, k: usize) -> f64 {
+        match self.count(k) {
+            0 => f64::NAN,
+            _ => self.max_abs[k],
         }
     }
 }
 
 /// Streaming count, mean, RMS and max |·| of one scalar, without the
-/// percentile histogram (for quantities whose percentiles are not reported);
-/// [`Accumulator`] is built on it.
+/// percentile histogram (for quantities whose percentiles are not reported):
+/// [`LaneMoments`] with one lane.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Moments {
-    n: u64,
-    sum: f64,
-    sum_sq: f64,
-    max_abs: f64,
-    n_nonfinite: u64,
+    m: LaneMoments<1>,
 }
 
 impl Moments {
@@ -204,49 +404,27 @@ impl Moments {
     /// Add one sample (non-finite samples are counted apart and excluded).
     #[inline(always)]
     pub fn push(&mut self, x: f64) {
-        if !x.is_finite() {
-            self.n_nonfinite += 1;
-            return;
-        }
-        let a = x.abs();
-        self.n += 1;
-        self.sum += x;
-        self.sum_sq += x * x;
-        if a > self.max_abs {
-            self.max_abs = a;
-        }
+        self.m.push([x]);
     }
     /// Number of finite samples.
     pub fn count(&self) -> u64 {
-        self.n
+        self.m.count(0)
     }
     /// Number of non-finite samples rejected.
     pub fn nonfinite(&self) -> u64 {
-        self.n_nonfinite
+        self.m.nonfinite(0)
     }
     /// Root mean square (NaN when empty).
     pub fn rms(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            (self.sum_sq / self.n as f64).sqrt()
-        }
+        self.m.rms(0)
     }
     /// Mean (NaN when empty).
     pub fn mean(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            self.sum / self.n as f64
-        }
+        self.m.mean(0)
     }
     /// Largest |x| (NaN when empty).
     pub fn max_abs(&self) -> f64 {
-        if self.n == 0 {
-            f64::NAN
-        } else {
-            self.max_abs
-        }
+        self.m.max_abs(0)
     }
 }
 
@@ -265,34 +443,44 @@ pub struct Stats {
     pub mean: f64,
 }
 
-/// Three accumulators, one per axis (x roll, y pitch, z yaw).
-#[derive(Clone, Debug, Default)]
+/// Three accumulators, one per axis (x roll, y pitch, z yaw), pushed together.
+#[derive(Clone, Default)]
 pub struct Axes3 {
-    /// Per axis.
-    pub axis: [Accumulator; 3],
+    lanes: Lanes<3>,
+}
+
+impl std::fmt::Debug for Axes3 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Axes3")
+            .field("n", &[0, 1, 2].map(|k| self.lanes.count(k)))
+            .field("rms", &[0, 1, 2].map(|k| self.lanes.rms(k)))
+            .finish()
+    }
 }
 
 impl Axes3 {
     /// Empty.
     pub fn new() -> Self {
         Axes3 {
-            axis: [Accumulator::new(), Accumulator::new(), Accumulator::new()],
+            lanes: Lanes::new(),
         }
     }
     /// Add one 3-vector.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, v: [f64; 3]) {
-        for (a, x) in self.axis.iter_mut().zip(v) {
-            a.push(x);
-        }
+        self.lanes.push(v);
+    }
+    /// The per-axis statistics (lane k = axis k).
+    pub fn lanes(&self) -> &Lanes<3> {
+        &self.lanes
     }
     /// Per-axis stats scaled to the output unit.
     pub fn stats(&self, scale: f64, unit: &'static str) -> AxesStats {
         AxesStats {
             unit,
-            roll_x: self.axis[0].stats(scale),
-            pitch_y: self.axis[1].stats(scale),
-            yaw_z: self.axis[2].stats(scale),
+            roll_x: self.lanes.stats(0, scale),
+            pitch_y: self.lanes.stats(1, scale),
+            yaw_z: self.lanes.stats(2, scale),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Streaming metric accumulators against a brute-force oracle: the full
 //! sample sorted (nearest-rank percentile) and a direct RMS over the vector.
 
-use nadir_sim::metrics::{chi2_95, nees6, Accumulator, ChiSquareStat, P9973};
+use nadir_sim::metrics::{chi2_95, nees6, Accumulator, Axes3, ChiSquareStat, P9973};
 
 /// Deterministic pseudo-random numbers (SplitMix64 → uniform → Box–Muller),
 /// independent of the crates under test.
@@ -141,4 +141,80 @@ fn chi2_bounds_match_tables_and_gaussian_nees_is_consistent() {
     let mut bad = p;
     bad[0][0] = -1.0;
     assert!(nees6(&[1.0; 6], &bad).is_none());
+}
+
+/// `Axes3` (three lanes pushed together, one finiteness branch, shared count)
+/// gives exactly the statistics of three separate `Accumulator`s, also when
+/// only some lanes of a push are non-finite, and its percentiles match the
+/// brute-force sort per axis.
+#[test]
+fn axes3_matches_three_accumulators_and_brute_force() {
+    let mut r = Rng(4);
+    let mut ax = Axes3::new();
+    let mut acc = [Accumulator::new(), Accumulator::new(), Accumulator::new()];
+    let mut kept: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    for i in 0..120_000 {
+        let mut v = [
+            3e-4 * r.n(),
+            0.02 * (1e-3 * i as f64).sin() + 1e-5 * r.n(),
+            1e-9 * r.n(),
+        ];
+        if i % 1009 == 0 {
+            v[i % 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][i % 3];
+        }
+        if i % 5003 == 0 {
+            v = [0.0, -0.0, 5.0];
+        }
+        ax.push(v);
+        for k in 0..3 {
+            acc[k].push(v[k]);
+            if v[k].is_finite() {
+                kept[k].push(v[k]);
+            }
+        }
+    }
+    let l = ax.lanes();
+    for k in 0..3 {
+        assert_eq!(l.count(k), acc[k].count(), "axis {k}");
+        assert_eq!(l.nonfinite(k), acc[k].nonfinite(), "axis {k}");
+        assert!(l.nonfinite(k) > 0, "axis {k} saw no non-finite sample");
+        assert_eq!(l.stats(k, 1.0), acc[k].stats(1.0), "axis {k}");
+        for q in [0.5, 0.99, P9973, 1.0] {
+            assert_eq!(l.percentile_abs(k, q), acc[k].percentile_abs(q));
+        }
+        assert_eq!(l.count(k), kept[k].len() as u64);
+        let (rms, max, p) = brute(&kept[k], P9973);
+        assert!((l.rms(k) / rms - 1.0).abs() < 1e-12, "axis {k}");
+        assert_eq!(l.max_abs(k), max, "axis {k}");
+        let rel = (l.percentile_abs(k, P9973) / p - 1.0).abs();
+        assert!(rel <= 1.0 / 1024.0 + 1e-12, "axis {k}: rel {rel}");
+    }
+}
+
+/// Finite lanes whose |x| sum overflows take the lane-by-lane path and are
+/// all counted.
+#[test]
+fn axes3_huge_finite_values_are_counted() {
+    let mut ax = Axes3::new();
+    let mut acc = [Accumulator::new(), Accumulator::new(), Accumulator::new()];
+    for v in [
+        [1.0, -2.0, 3.0],
+        [f64::MAX, -f64::MAX, 1.0],
+        [0.5, 0.25, 1e-3],
+    ] {
+        ax.push(v);
+        for k in 0..3 {
+            acc[k].push(v[k]);
+        }
+    }
+    for k in 0..3 {
+        assert_eq!(ax.lanes().count(k), 3);
+        assert_eq!(ax.lanes().nonfinite(k), 0);
+        assert_eq!(ax.lanes().max_abs(k), acc[k].max_abs());
+        assert_eq!(
+            ax.lanes().percentile_abs(k, 0.5),
+            acc[k].percentile_abs(0.5)
+        );
+    }
+    assert_eq!(ax.lanes().max_abs(0), f64::MAX);
 }
