@@ -153,8 +153,9 @@ impl Accumulator {
 /// the |x| is finite) and that no bin can overflow (fewer than `u32::MAX`
 /// pushes, so every bin count stays below it); then per lane one add, one
 /// multiply-add, a max, a min and the bin increment (shift, saturating
-/// subtract, min, add), about 17 instructions. Otherwise the per-lane path
-/// counts the non-finite lanes apart and saturates the bins.
+/// subtract, min, add): ~75 instructions per 3-lane push (callgrind, partly
+/// SSE2-paired by the compiler). Otherwise the per-lane path counts the
+/// non-finite lanes apart and saturates the bins.
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
     moments: LaneMoments<K>,
