@@ -121,10 +121,9 @@ impl TruthSnapshot {
         let h = r.cross(v);
         let hn2 = h.norm_squared();
         let q = &self.q_body_from_eci;
-        // Positive and finite (NaN fails every comparison).
-        if !(rn2 > 0.0 && hn2 > 0.0 && rn2 < f64::INFINITY && hn2 < f64::INFINITY) {
-            return self.orbit_relative_slow();
-        }
+        // No up-front validity test: r = 0, h = 0 or a non-finite input makes
+        // an axis NaN (0·∞, ∞·0, ∞ − ∞), every axis enters the trace below,
+        // and the trace test sends that case to the general path.
         let rn = rn2.sqrt();
         let hn = hn2.sqrt();
         let (irn, ihn) = (1.0 / rn, 1.0 / hn);
@@ -146,7 +145,8 @@ impl TruthSnapshot {
             [r2.dot(&x), r2.dot(&y), r2.dot(&z)],
         ];
         let tr = m[0][0] + m[1][1] + m[2][2];
-        if tr <= 0.0 || tr.is_nan() {
+        // Also false for NaN (degenerate orbit or non-finite input).
+        if !(tr > 0.0) {
             return self.orbit_relative_slow();
         }
         let s = (1.0 + tr).sqrt() * 2.0; // 4 w
@@ -264,6 +264,56 @@ mod tests {
                 g.omega_orbit_wrt_eci_in_orbit_rad_s
             );
             assert!((f.h_over_r2_rad_s - g.h_over_r2_rad_s).abs() <= 1e-15 * g.h_over_r2_rad_s);
+        }
+    }
+
+    /// A degenerate orbit (r = 0, r ∥ v) or a non-finite state takes the
+    /// general path (identity orbit frame): no up-front test, the NaN trace does it.
+    #[test]
+    fn orbit_relative_degenerate_takes_the_general_path() {
+        let base = TruthSnapshot {
+            t_ns: 0,
+            r_eci_m: Vec3::new(7e6, 0.0, 0.0),
+            v_eci_m_s: Vec3::new(0.0, 7.5e3, 0.0),
+            a_grav_eci_m_s2: Vec3::new(-8.0, 0.0, 0.0),
+            q_body_from_eci: Quat::from_scaled_axis(Vec3::new(0.1, -0.2, 0.3)),
+            omega_body_wrt_eci_rad_s: Vec3::new(1e-3, -1e-3, 2e-3),
+            wheel_h_nms: [0.0; 4],
+            n_wheels: 3,
+            sun_dir_eci: Vec3::x(),
+            sun_dist_m: 1.0,
+            sun_visible_fraction: 1.0,
+            gmst_rad: 0.0,
+        };
+        let bits = |o: &OrbitRelative| {
+            let q = o.q_body_from_orbit.into_inner().coords;
+            [
+                q[0],
+                q[1],
+                q[2],
+                q[3],
+                o.attitude_angles_rad.x,
+                o.omega_body_wrt_orbit_rad_s.y,
+                o.h_over_r2_rad_s,
+            ]
+            .map(f64::to_bits)
+        };
+        for (r, v) in [
+            (Vec3::zeros(), base.v_eci_m_s),
+            (base.r_eci_m, base.r_eci_m * 1e-3),
+            (Vec3::new(f64::INFINITY, 0.0, 0.0), base.v_eci_m_s),
+            (Vec3::new(f64::NAN, 0.0, 0.0), base.v_eci_m_s),
+        ] {
+            let snap = TruthSnapshot {
+                r_eci_m: r,
+                v_eci_m_s: v,
+                ..base
+            };
+            assert_eq!(
+                bits(&snap.orbit_relative()),
+                bits(&snap.orbit_relative_slow()),
+                "{r:?} {v:?}"
+            );
         }
     }
 }
