@@ -5,7 +5,7 @@
 
 use crate::figures::{self, FigureContext};
 use crate::output::{write_events_csv, OutputDir, OutputError};
-use crate::runner::{self, RunError, RunResult};
+use crate::runner::{self, MetricSet, RunError, RunResult};
 use crate::scenario::Scenario;
 use crate::summary::{summarize, Summary};
 use std::path::{Path, PathBuf};
@@ -54,7 +54,9 @@ pub struct RunReport {
     pub summary: Summary,
     /// Final output directory.
     pub out_dir: PathBuf,
-    /// Wall time of writing outputs (CSV, JSON, figures, report), s.
+    /// Wall time from the end of the main run's loop to the last output
+    /// written (CSV, JSON, figures, report; overlaps the end of the
+    /// comparison run, which `summary.json` waits for), s.
     pub write_time_s: f64,
 }
 
@@ -69,77 +71,104 @@ pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
 }
 
 /// Run the scenario and write all outputs.
+///
+/// Order (2 cores in mind): the comparison run (no time series) starts on a
+/// second thread; as soon as the main run is done, its outputs that do not
+/// need the comparison start — the PNG figures on a third thread, the time
+/// series, events and SVG figures on this one — overlapping the rest of the
+/// comparison run; `summary.json` and `report.html` follow when both runs
+/// are in. One PNG bitmap (~5 MB) is alive at a time, as before.
 pub fn run_and_write(
     scn: &Scenario,
     opts: &RunOptions,
     progress: &mut (dyn FnMut(i64) + Send),
 ) -> Result<RunReport, AppError> {
     check_options(opts)?;
-    let dir = OutputDir::create(&opts.out_dir)?;
+    let out = OutputDir::create(&opts.out_dir)?;
+    let fig_dir = out.path("figures");
+    let (dir, fig_dir) = (&out, &fig_dir);
 
-    let (a, b): (
-        Result<RunResult, RunError>,
-        Option<Result<RunResult, RunError>>,
-    ) = std::thread::scope(|s| {
+    let (summary, t_write) = std::thread::scope(|s| -> Result<_, AppError> {
         let twin = opts.compare_no_compensation.then(|| {
             let mut scn_b = scn.clone();
             scn_b.control.orbit_rate_compensation = false;
             scn_b.fsw.control.orbit_rate_compensation = false;
-            s.spawn(move || runner::run(&scn_b, false, &mut |_| {}))
+            s.spawn(move || runner::run_metrics(&scn_b, MetricSet::PointingOnly, &mut |_| {}))
         });
-        let a = runner::run(scn, true, progress);
-        let b = twin.map(|h| {
+        let join_twin = |h: std::thread::ScopedJoinHandle<'_, Result<RunResult, RunError>>| {
             h.join()
                 .unwrap_or_else(|_| Err(RunError::Config("comparison run panicked".into())))
-        });
-        (a, b)
-    });
-    let a = a?;
-    let b = b.transpose()?;
-
-    let t_write = Instant::now();
-    let summary = summarize(scn, &a, b.as_ref());
-    match opts.format {
-        Format::Csv => dir.write_with("timeseries.csv", |w| a.timeseries.write_csv(w))?,
-        Format::Parquet => dir.write_with("timeseries.parquet", |w| {
-            crate::parquet::write_parquet(&a.timeseries, w)
-        })?,
-    }
-    dir.write_with("events.csv", |w| write_events_csv(&a.events, w))?;
-    let json = serde_json::to_string_pretty(&summary)
-        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
-    dir.write("summary.json", json.as_bytes())?;
-
-    let mut figs_png = Vec::new();
-    if opts.figures {
-        let ctx = FigureContext {
-            steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
-            filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
-            omega0_rad_s: scn.orbit.omega0_rad_s(),
         };
-        let figs = figures::paper_figures(&a.timeseries, &ctx);
-        let fig_dir = dir.path("figures");
-        // Sequential: each bitmap plus its PNG encoder takes ~10 MB, and the
-        // peak-memory target (32 MB) matters more than ~0.1 s here.
-        let results: Vec<Result<(), String>> =
-            figs.iter().map(|f| figures::render(f, &fig_dir)).collect();
-        for r in results {
-            r.map_err(AppError::Figure)?;
+        let a = match runner::run(scn, true, progress) {
+            Ok(a) => a,
+            Err(e) => {
+                // The comparison run is joined by the scope; its result is moot.
+                return Err(e.into());
+            }
+        };
+        let t_write = Instant::now();
+
+        let figs = if opts.figures {
+            let ctx = FigureContext {
+                steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+                filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
+                omega0_rad_s: scn.orbit.omega0_rad_s(),
+            };
+            figures::paper_figures(&a.timeseries, &ctx)
+        } else {
+            Vec::new()
+        };
+        let figs = std::sync::Arc::new(figs);
+        let figs_png_thread = std::sync::Arc::clone(&figs);
+        // PNGs (and their bytes, for the report) on their own thread.
+        let png = s.spawn(move || -> Result<Vec<(String, Vec<u8>)>, AppError> {
+            let figs = figs_png_thread;
+            let mut out = Vec::with_capacity(figs.len());
+            for f in figs.iter() {
+                figures::render_png(f, fig_dir).map_err(AppError::Figure)?;
+                let p = fig_dir.join(format!("{}.png", f.stem));
+                let bytes = std::fs::read(&p).map_err(|e| OutputError::Io {
+                    path: p.display().to_string(),
+                    message: e.to_string(),
+                })?;
+                out.push((f.title.clone(), bytes));
+            }
+            Ok(out)
+        });
+        let here = (|| -> Result<(), AppError> {
+            match opts.format {
+                Format::Csv => dir.write_with("timeseries.csv", |w| a.timeseries.write_csv(w))?,
+                Format::Parquet => dir.write_with("timeseries.parquet", |w| {
+                    crate::parquet::write_parquet(&a.timeseries, w)
+                })?,
+            }
+            dir.write_with("events.csv", |w| write_events_csv(&a.events, w))?;
+            for f in figs.iter() {
+                figures::render_svg(f, fig_dir).map_err(AppError::Figure)?;
+            }
+            Ok(())
+        })();
+        let b = twin.map(join_twin);
+        let figs_png = png
+            .join()
+            .unwrap_or_else(|_| Err(AppError::Figure("figure thread panicked".into())));
+        here?;
+        let figs_png = figs_png?;
+        let b = b.transpose()?;
+
+        let summary = summarize(scn, &a, b.as_ref());
+        let json = serde_json::to_string_pretty(&summary)
+            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+        dir.write("summary.json", json.as_bytes())?;
+        if opts.figures {
+            dir.write(
+                "report.html",
+                crate::report::render(&summary, &figs_png).as_bytes(),
+            )?;
         }
-        for f in &figs {
-            let p = fig_dir.join(format!("{}.png", f.stem));
-            let bytes = std::fs::read(&p).map_err(|e| OutputError::Io {
-                path: p.display().to_string(),
-                message: e.to_string(),
-            })?;
-            figs_png.push((f.title.clone(), bytes));
-        }
-        dir.write(
-            "report.html",
-            crate::report::render(&summary, &figs_png).as_bytes(),
-        )?;
-    }
-    let out_dir = dir.commit()?;
+        Ok((summary, t_write))
+    })?;
+    let out_dir = out.commit()?;
     Ok(RunReport {
         summary,
         out_dir,

@@ -225,15 +225,25 @@ fn size(f: &Figure) -> (u32, u32) {
 
 /// Render `f` to `<dir>/<stem>.png` and `<dir>/<stem>.svg`.
 pub fn render(f: &Figure, dir: &Path) -> Result<(), String> {
+    render_png(f, dir)?;
+    render_svg(f, dir)
+}
+
+/// Render `f` to `<dir>/<stem>.png` (one RGB bitmap of the figure's size,
+/// ~5 MB, alive only during the call).
+pub fn render_png(f: &Figure, dir: &Path) -> Result<(), String> {
     register_font();
     let png = dir.join(format!("{}.png", f.stem));
+    draw(BitMapBackend::new(&png, size(f)).into_drawing_area(), f)
+        .map_err(|e| format!("{}: {e}", png.display()))
+}
+
+/// Render `f` to `<dir>/<stem>.svg`.
+pub fn render_svg(f: &Figure, dir: &Path) -> Result<(), String> {
+    register_font();
     let svg = dir.join(format!("{}.svg", f.stem));
-    let sz = size(f);
-    draw(BitMapBackend::new(&png, sz).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", png.display()))?;
-    draw(SVGBackend::new(&svg, sz).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", svg.display()))?;
-    Ok(())
+    draw(SVGBackend::new(&svg, size(f)).into_drawing_area(), f)
+        .map_err(|e| format!("{}: {e}", svg.display()))
 }
 
 /// Context numbers the figures need.

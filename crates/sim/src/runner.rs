@@ -44,6 +44,9 @@
 //! * ω0E vs the SPS-derived pitch-rate variation `−ω_y,SPS − ω0` and vs the
 //!   truth `h/r² − ω0` (count, mean, RMS, max: [`crate::metrics::Moments`]).
 //!
+//! [`MetricSet::PointingOnly`] (the no-orbit-rate-compensation comparison
+//! run, [`run_metrics`]) accumulates the pointing error and the counters only.
+//!
 //! No allocation per step: the time series is preallocated; the event list
 //! grows amortised (rare events). No large copies per step: the snapshot is
 //! read by reference, and the cycle's telemetry (~650 bytes) is copied out
@@ -123,10 +126,23 @@ pub struct RunMetrics {
     pub dss_gated: u32,
     /// Cycles with a covariance repair.
     pub covariance_resets: u64,
+    /// What is accumulated per steady-state cycle.
+    pub set: MetricSet,
+}
+
+/// Which metrics a run accumulates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MetricSet {
+    /// Every SPEC §4 metric.
+    Full,
+    /// The pointing error only (and the cycle counters): what the
+    /// no-orbit-rate-compensation comparison run's claim reads. The other
+    /// statistics stay empty (NaN).
+    PointingOnly,
 }
 
 impl RunMetrics {
-    fn new(dss_nis_dof: usize) -> Self {
+    fn new(dss_nis_dof: usize, set: MetricSet) -> Self {
         RunMetrics {
             estimation_error: Axes3::new(),
             residual_drift: Axes3::new(),
@@ -146,6 +162,52 @@ impl RunMetrics {
             dss_updates: 0,
             dss_gated: 0,
             covariance_resets: 0,
+            set,
+        }
+    }
+
+    /// Accumulate the metrics of one steady-state flight-software cycle
+    /// (module doc, SPEC §4) from the truth snapshot, the cycle's telemetry
+    /// and the true total gyro drift. Not inlined, so that a profile shows
+    /// its cost apart: ~950 instructions per cycle on the default run
+    /// (callgrind; `orbit_relative` with the pointing angles ~330, the
+    /// estimation error ~150, each 3-axis push ~75, NEES/8, NIS and ω0E the rest).
+    #[inline(never)]
+    fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
+        self.n_cycles_steady += 1;
+        // Everything w.r.t. the true orbit frame, once per cycle.
+        let rel = snap.orbit_relative();
+        self.pointing.push(arr(&rel.attitude_angles_rad));
+        if self.set == MetricSet::PointingOnly {
+            return;
+        }
+        let e = estimation_error_q(&rel.q_body_from_orbit, &tel.att_est_rad);
+        // Telemetry carries the total drift estimate (uplinked compensation +
+        // filter residual), so it is compared with the total true drift.
+        let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
+        self.estimation_error.push(arr(&e));
+        self.residual_drift.push(arr(&res));
+        self.drift_rate.push(arr(&rel.omega_body_wrt_orbit_rad_s));
+        if self.n_cycles_steady.is_multiple_of(NEES_DECIMATION) {
+            match nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
+                Some(v) => self.nees.push(v),
+                None => self.nees.push_invalid(),
+            }
+        }
+        if tel.es_updated {
+            self.es_nis.push(tel.es_nis);
+        }
+        if tel.dss_updated {
+            self.dss_nis.push(tel.dss_nis);
+        }
+        let var_true = rel.h_over_r2_rad_s - omega0;
+        self.omega0e_truth.push(var_true);
+        self.omega0e_minus_truth
+            .push(tel.omega0e_est_rad_s - var_true);
+        if tel.orbit_source == OrbitSource::Sps {
+            let var_sps = -tel.sps_orbit_rate_rad_s[1] - omega0;
+            self.omega0e_sps.push(var_sps);
+            self.omega0e_minus_sps.push(tel.omega0e_est_rad_s - var_sps);
         }
     }
 }
@@ -251,12 +313,32 @@ pub fn run(
     run_observed(scn, record, progress, &mut |_, _| {})
 }
 
+/// [`run`] accumulating only `set` (no time series or events): the
+/// no-orbit-rate-compensation comparison run uses [`MetricSet::PointingOnly`].
+pub fn run_metrics(
+    scn: &Scenario,
+    set: MetricSet,
+    progress: &mut dyn FnMut(i64),
+) -> Result<RunResult, RunError> {
+    run_inner(scn, false, set, progress, &mut |_, _| {})
+}
+
 /// [`run`], calling `bus_observer` with every flight-software cycle's inputs (exactly the bus
 /// messages the flight software was given) and outputs. Used by the replay test
 /// (`crates/sim/tests/replay.rs`) to prove the flight software needs nothing but the bus.
 pub fn run_observed(
     scn: &Scenario,
     record: bool,
+    progress: &mut dyn FnMut(i64),
+    bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
+) -> Result<RunResult, RunError> {
+    run_inner(scn, record, MetricSet::Full, progress, bus_observer)
+}
+
+fn run_inner(
+    scn: &Scenario,
+    record: bool,
+    set: MetricSet,
     progress: &mut dyn FnMut(i64),
     bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
 ) -> Result<RunResult, RunError> {
@@ -296,7 +378,7 @@ pub fn run_observed(
     let mut ts = TimeSeries::with_capacity(n_rows, scn.wheels.count);
     let mut events: Vec<Event> = Vec::with_capacity(if record { 16_384 } else { 0 });
     // The DSS is fused as a yaw measurement (1 dof) by default, or as two angles (2 dof).
-    let mut m = RunMetrics::new(if scn.fsw.filter.dss_yaw_only { 1 } else { 2 });
+    let mut m = RunMetrics::new(if scn.fsw.filter.dss_yaw_only { 1 } else { 2 }, set);
 
     let mut q_es: Pending<EsMsg, 4> = Pending::new();
     let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
@@ -379,38 +461,7 @@ pub fn run_observed(
                 }
 
                 if t >= ss_start {
-                    m.n_cycles_steady += 1;
-                    // Everything w.r.t. the true orbit frame, once per cycle.
-                    let rel = snap.orbit_relative();
-                    let e = estimation_error_q(&rel.q_body_from_orbit, &tel.att_est_rad);
-                    // Telemetry carries the total drift estimate (uplinked compensation +
-                    // filter residual), so it is compared with the total true drift.
-                    let true_drift = gyro.true_drift_rate_body_rad_s();
-                    let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
-                    m.estimation_error.push(arr(&e));
-                    m.residual_drift.push(arr(&res));
-                    m.pointing.push(arr(&rel.attitude_angles_rad));
-                    m.drift_rate.push(arr(&rel.omega_body_wrt_orbit_rad_s));
-                    if m.n_cycles_steady.is_multiple_of(NEES_DECIMATION) {
-                        match nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
-                            Some(v) => m.nees.push(v),
-                            None => m.nees.push_invalid(),
-                        }
-                    }
-                    if tel.es_updated {
-                        m.es_nis.push(tel.es_nis);
-                    }
-                    if tel.dss_updated {
-                        m.dss_nis.push(tel.dss_nis);
-                    }
-                    let var_true = rel.h_over_r2_rad_s - omega0;
-                    m.omega0e_truth.push(var_true);
-                    m.omega0e_minus_truth.push(tel.omega0e_est_rad_s - var_true);
-                    if tel.orbit_source == OrbitSource::Sps {
-                        let var_sps = -tel.sps_orbit_rate_rad_s[1] - omega0;
-                        m.omega0e_sps.push(var_sps);
-                        m.omega0e_minus_sps.push(tel.omega0e_est_rad_s - var_sps);
-                    }
+                    m.accumulate(snap, tel, gyro.true_drift_rate_body_rad_s(), omega0);
                 }
 
                 if record {

@@ -139,3 +139,24 @@ fn e2e_uplinked_drift_compensation_is_accounted_once() {
     let nees = &s.consistency.nees_att_drift;
     assert!(nees.mean < 30.0, "NEES {nees:?}");
 }
+
+/// The comparison run's reduced metric set gives the same pointing statistics
+/// and cycle counts as the full set, bit for bit, and leaves the others empty.
+#[test]
+fn pointing_only_metrics_match_the_full_run() {
+    let scn = short(&["duration.orbits=2", "output.steady_state_start_s=7000"]);
+    let full = runner::run(&scn, false, &mut |_| {}).unwrap();
+    let po = runner::run_metrics(&scn, runner::MetricSet::PointingOnly, &mut |_| {}).unwrap();
+    let (a, b) = (&full.metrics, &po.metrics);
+    assert!(a.n_cycles_steady > 50_000);
+    assert_eq!(a.n_cycles, b.n_cycles);
+    assert_eq!(a.n_cycles_steady, b.n_cycles_steady);
+    let (pa, pb) = (a.pointing.stats(1.0, "rad"), b.pointing.stats(1.0, "rad"));
+    for (x, y) in pa.axes().iter().zip(pb.axes()) {
+        assert_eq!(**x, *y);
+    }
+    assert_eq!(b.estimation_error.stats(1.0, "rad").roll_x.n, 0);
+    assert_eq!(b.omega0e_truth.count(), 0);
+    assert!(a.omega0e_truth.count() > 0);
+    assert!(po.timeseries.rows.is_empty() && po.events.is_empty());
+}
