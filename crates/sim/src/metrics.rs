@@ -176,7 +176,7 @@ impl<const K: usize> Lanes<K> {
         Lanes {
             moments: LaneMoments::new(),
             min_abs: [f64::INFINITY; K],
-            bins: bins.try_into().ok().expect("K histograms"),
+            bins: bins.try_into().expect("K histograms"),
         }
     }
 
@@ -190,7 +190,11 @@ impl<const K: usize> Lanes<K> {
         }
         // NaN fails the comparison; an overflowing sum of finite values only
         // takes the per-lane path, which gives the same result.
-        if !(s < f64::INFINITY) || self.moments.n_push >= u32::MAX as u64 {
+        let finite = matches!(
+            s.partial_cmp(&f64::INFINITY),
+            Some(std::cmp::Ordering::Less)
+        );
+        if !finite || self.moments.n_push >= u32::MAX as u64 {
             self.push_lanewise(x);
             return;
         }

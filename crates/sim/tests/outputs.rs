@@ -282,7 +282,7 @@ fn write_f64_matches_core_fmt() {
             a[i + 1..] == b[i + 1..]
                 && (i + 1 == a.len() || a[i + 1] == b'e')
                 && a[i].is_ascii_digit()
-                && (a[i] - b'0') % 2 == 0
+                && (a[i] - b'0').is_multiple_of(2)
                 && b[i] == a[i] + 1
         };
         assert!(

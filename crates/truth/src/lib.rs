@@ -146,7 +146,7 @@ impl TruthSnapshot {
         ];
         let tr = m[0][0] + m[1][1] + m[2][2];
         // Also false for NaN (degenerate orbit or non-finite input).
-        if !(tr > 0.0) {
+        if tr.is_nan() || tr <= 0.0 {
             return self.orbit_relative_slow();
         }
         let s = (1.0 + tr).sqrt() * 2.0; // 4 w
