@@ -23,7 +23,7 @@ use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
-use crate::telemetry::{Mode, OrbitSource, Telemetry};
+use crate::telemetry::{Mode, OrbitSource};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
 use nadir_geometry::{
     attitude_angles, consts, q_body_from_orbit_from_angles, quat_from_rotvec, skew, Mat3, Quat,
@@ -67,7 +67,9 @@ pub struct FlightSoftware {
     /// filter's ω̇0E, so SPS fixes add no covariance propagations of their own.
     pending_omega0e: Option<(f64, i64)>,
     mode: Mode,
-    tel: Telemetry,
+    /// This cycle's outputs, written in place and returned by reference (the telemetry is
+    /// ~700 bytes; returning it by value cost a memcpy per cycle).
+    out: FswOutputs,
     /// Without orbit-rate compensation: (t_ns, argument of latitude) at the first fix.
     uniform_anchor: Option<(i64, f64)>,
     /// Direct minus filter attitude at the mode switch, rad.
@@ -119,7 +121,7 @@ impl FlightSoftware {
             last_es: None,
             pending_omega0e: None,
             mode: Mode::DirectSensor,
-            tel: Telemetry::default(),
+            out: FswOutputs::default(),
             uniform_anchor: None,
             handover_offset: Vec3::zeros(),
             last_source: OrbitSource::None,
@@ -138,12 +140,12 @@ impl FlightSoftware {
         &self.filter
     }
 
-    /// One cycle.
-    pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
+    /// One cycle. The outputs are held by the flight software until the next cycle.
+    pub fn step(&mut self, inputs: &FswInputs) -> &FswOutputs {
         let t_ns = inputs.t_ns;
         let dt = self.params.gyro.interval_s;
-        // Telemetry is written in place (it is ~700 bytes; copying it per cycle showed in the profile).
-        let tel = &mut self.tel;
+        // Outputs are written in place and returned by reference (no per-cycle copy).
+        let tel = &mut self.out.telemetry;
         tel.t_ns = t_ns;
         tel.es_updated = false;
         tel.es_gated = false;
@@ -301,10 +303,8 @@ impl FlightSoftware {
             }
             if !self.initialised {
                 tel.wheel_torque_cmd_nm = [0.0; 4];
-                return FswOutputs {
-                    wheel_command: WheelCommand::default(),
-                    telemetry: *tel,
-                };
+                self.out.wheel_command = WheelCommand::default();
+                return &self.out;
             }
         }
 
@@ -462,12 +462,10 @@ impl FlightSoftware {
         }
         tel.n_covariance_reopened = self.filter.n_reopened();
         tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
-        FswOutputs {
-            wheel_command: WheelCommand {
-                torque_nm: ctrl.wheel_torque_nm,
-            },
-            telemetry: *tel,
-        }
+        self.out.wheel_command = WheelCommand {
+            torque_nm: ctrl.wheel_torque_nm,
+        };
+        &self.out
     }
 }
 

@@ -365,7 +365,7 @@ pub fn run_observed(
                     }),
                 };
                 let out = fsw.step(&inputs);
-                bus_observer(&inputs, &out);
+                bus_observer(&inputs, out);
                 cmd = out.wheel_command;
                 let tel = &out.telemetry;
                 let next_cycle = (k_gyro + 1) * p_gyro;

@@ -42,7 +42,7 @@ fn replay_case(sets: &[&str]) {
     for (k, (inp, d)) in bus.iter().zip(&digests).enumerate() {
         let out = fresh.step(inp);
         assert_eq!(
-            digest(&out),
+            digest(out),
             *d,
             "replayed cycle {k} (t = {} ns) differs",
             inp.t_ns
