@@ -3,7 +3,7 @@
 //! the math is in [`super::linear`] and [`super::model`].
 
 use super::linear::{nis2, update_scalar, update_scalar_sparse};
-use super::model::{oscillator_step, propagate_sparse, transition, NoiseCache, ProcessNoise};
+use super::model::{oscillator_step, propagate, NoiseCache, ProcessNoise};
 use super::{idx, Mat12, Vec12};
 use crate::FswConfigError;
 
@@ -249,28 +249,38 @@ impl AttitudeFilter {
             return false;
         }
         self.pending_cycles = 0;
-        let w = self.params.omega0_rad_s;
-        let phi = transition(w, dt, sps_denied);
-        let q = *self
-            .q_cache
-            .get(w, n_cycles, self.cycle_s, sps_denied, &self.params.noise);
-        self.p = propagate_sparse(&phi, &self.p) + q;
+        let (phi, q) = self.q_cache.get_model(
+            self.params.omega0_rad_s,
+            n_cycles,
+            self.cycle_s,
+            sps_denied,
+            &self.params.noise,
+        );
+        propagate(phi, sps_denied, &mut self.p, q);
         self.repair()
     }
 
     /// Reset the covariance to its initial value if it became non-finite or
-    /// lost a positive diagonal. Returns true if it did.
+    /// lost a positive diagonal (or the state became non-finite). Returns true if it did.
+    ///
+    /// The covariance is symmetric by construction (every update writes one triangle to both
+    /// halves), so the check is the diagonal: 12 comparisons `0 < P_ii ≤ f64::MAX` (false for
+    /// NaN) and 12 finiteness checks of x, without early exits (~60 instructions).
     fn repair(&mut self) -> bool {
-        let bad = (0..idx::N).any(|i| !(self.p[(i, i)] > 0.0) || !self.p[(i, i)].is_finite())
-            || self.x.iter().any(|v| !v.is_finite());
-        if bad {
+        let d = &self.p.data.0;
+        let x = &self.x.data.0[0];
+        let mut ok = true;
+        for i in 0..idx::N {
+            ok &= (d[i][i] > 0.0) & (d[i][i] <= f64::MAX) & (x[i].abs() <= f64::MAX);
+        }
+        if !ok {
             *self = {
                 let mut f = AttitudeFilter::new(self.params, self.cycle_s);
                 f.pending_cycles = 0;
                 f
             };
         }
-        bad
+        !ok
     }
 
     /// Fuse a 2-axis measurement `z = z_nom + H x + v` with independent noise

@@ -69,8 +69,13 @@ pub fn nis2(nu: [f64; 2], s: [[f64; 2]; 2]) -> Option<f64> {
 }
 
 /// [`update_scalar`] for a measurement row `h` with at most `M` non-zeros (`h_idx`, `h_val`),
-/// writing only the upper triangle of the Joseph form and mirroring it. Equal to the dense
-/// form up to round-off (test: `sparse_update_matches_dense`).
+/// for a symmetric `P`. The Joseph form `P − k uᵀ − u kᵀ + s k kᵀ` (`u = P h`, `s = hᵀu + r`,
+/// `k = u/s`) is evaluated as the symmetric rank-2 update `P − (k bᵀ + b kᵀ)` with
+/// `b = u − (s/2) k` (algebraically identical for any gain k, so still the Joseph form). Entry
+/// (i, j) is `P_ij − (k_i b_j + b_i k_j)`, the same bits as entry (j, i), so `P` stays exactly
+/// symmetric without a separate mirror pass, and every column is a fixed-length (vectorised)
+/// loop. Equal to the dense form up to round-off (test: `sparse_update_matches_dense`).
+#[inline(always)]
 pub fn update_scalar_sparse<const N: usize, const M: usize>(
     x: &mut SVector<f64, N>,
     p: &mut SMatrix<f64, N, N>,
@@ -80,44 +85,37 @@ pub fn update_scalar_sparse<const N: usize, const M: usize>(
     z_nom: f64,
     r: f64,
 ) -> Option<ScalarUpdate> {
-    let mut ph = [0.0f64; N];
+    let xs = &mut x.data.0[0];
+    let pd = &mut p.data.0;
+    let mut u = [0.0f64; N];
     let mut hx = 0.0;
-    {
-        let ps = p.as_slice();
-        for m in 0..M {
-            let (j, v) = (h_idx[m], h_val[m]);
-            hx += v * x[j];
-            // P symmetric: column j (contiguous, column-major) equals row j.
-            for (e, c) in ph.iter_mut().zip(&ps[N * j..N * j + N]) {
-                *e += v * c;
-            }
+    for m in 0..M {
+        let (j, v) = (h_idx[m], h_val[m]);
+        hx += v * xs[j];
+        // P symmetric: column j (contiguous, column-major) equals row j.
+        for (e, c) in u.iter_mut().zip(&pd[j]) {
+            *e += v * c;
         }
     }
     let mut s = r;
     for m in 0..M {
-        s += h_val[m] * ph[h_idx[m]];
+        s += h_val[m] * u[h_idx[m]];
     }
     if !(s > 0.0 && s.is_finite()) {
         return None;
     }
     let innovation = z - z_nom - hx;
+    let half_s = 0.5 * s;
     let mut k = [0.0f64; N];
+    let mut b = [0.0f64; N];
     for i in 0..N {
-        k[i] = ph[i] / s;
-        x[i] += k[i] * innovation;
+        k[i] = u[i] / s;
+        b[i] = u[i] - half_s * k[i];
+        xs[i] += k[i] * innovation;
     }
-    let pm = p.as_mut_slice();
-    // Upper triangle, column by column (contiguous), then mirrored.
-    for j in 0..N {
-        let (kj, phj) = (k[j], ph[j]);
-        let col = &mut pm[N * j..N * j + j + 1];
-        for ((e, ki), phi) in col.iter_mut().zip(&k[..=j]).zip(&ph[..=j]) {
-            *e = *e - ki * phj - phi * kj + s * ki * kj;
-        }
-    }
-    for j in 1..N {
-        for i in 0..j {
-            pm[j + N * i] = pm[i + N * j];
+    for (col, (kj, bj)) in pd.iter_mut().zip(k.iter().zip(&b)) {
+        for (e, (ki, bi)) in col.iter_mut().zip(k.iter().zip(&b)) {
+            *e -= ki * bj + bi * kj;
         }
     }
     Some(ScalarUpdate { innovation, s })
