@@ -2,7 +2,7 @@
 //! fusion steps. Control (validity, gating) sits with each update here;
 //! the math is in [`super::linear`] and [`super::model`].
 
-use super::linear::{nis2, update_scalar, update_scalar_sparse};
+use super::linear::{nis2, update_scalar, update_scalar_sparse, update_two_scalars_sparse};
 use super::model::{oscillator_step, propagate, NoiseCache, ProcessNoise};
 use super::{idx, Mat12, Vec12};
 use crate::FswConfigError;
@@ -338,7 +338,8 @@ impl AttitudeFilter {
         att_nominal_rad: [f64; 3],
     ) -> Update2 {
         // h_roll = e_φ + e_φE, h_pitch = e_θ + e_θE: two non-zeros each, so S, the gate and the
-        // Joseph updates use the sparse forms.
+        // two sequential Joseph updates use the sparse forms (covariance written once).
+
         let (a0, b0) = (idx::ATT.start, idx::ES_ROLL.start);
         let (a1, b1) = (idx::ATT.start + 1, idx::ES_PITCH.start);
         let r = self.params.es_noise_rad * self.params.es_noise_rad;
@@ -359,26 +360,16 @@ impl AttitudeFilter {
         ];
         let u = match nis2(nu, s) {
             Some(nis) if nis <= self.params.gate_es_nis && nu.iter().all(|v| v.is_finite()) => {
-                let ok0 = update_scalar_sparse(
+                let [ok0, ok1] = update_two_scalars_sparse(
                     &mut self.x,
                     &mut self.p,
-                    [a0, b0],
-                    [1.0, 1.0],
-                    roll_rad,
-                    att_nominal_rad[0],
-                    r,
+                    [[a0, b0], [a1, b1]],
+                    [[1.0, 1.0], [1.0, 1.0]],
+                    [roll_rad, pitch_rad],
+                    [att_nominal_rad[0], att_nominal_rad[1]],
+                    [r, r],
                 )
-                .is_some();
-                let ok1 = update_scalar_sparse(
-                    &mut self.x,
-                    &mut self.p,
-                    [a1, b1],
-                    [1.0, 1.0],
-                    pitch_rad,
-                    att_nominal_rad[1],
-                    r,
-                )
-                .is_some();
+                .map(|u| u.is_some());
                 self.repair();
                 Update2 {
                     innovation: nu,

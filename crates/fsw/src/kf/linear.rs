@@ -121,6 +121,80 @@ pub fn update_scalar_sparse<const N: usize, const M: usize>(
     Some(ScalarUpdate { innovation, s })
 }
 
+/// Two independent scalar measurements (rows `h_idx[m]`, `h_val[m]` with at most `M` non-zeros
+/// each, noises `r[m]`) applied one after the other, exactly as two calls of
+/// [`update_scalar_sparse`] (the second sees the state and covariance after the first; a
+/// measurement with a non-positive innovation variance is skipped and reported `None`), but with
+/// the covariance written once: `P₂ = P − (k₁b₁ᵀ + b₁k₁ᵀ) − (k₂b₂ᵀ + b₂k₂ᵀ)`, where the second
+/// update's `u₂ = P₁h₂ = P h₂ − k₁(b₁·h₂) − b₁(k₁·h₂)` is formed without building `P₁`. Each
+/// step is the Joseph form; entry (i, j) has the same bits as (j, i), so `P` stays exactly
+/// symmetric. Equal to the sequential dense updates up to round-off (test:
+/// `paired_update_matches_sequential_dense`).
+#[inline]
+pub fn update_two_scalars_sparse<const N: usize, const M: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    h_idx: [[usize; M]; 2],
+    h_val: [[f64; M]; 2],
+    z: [f64; 2],
+    z_nom: [f64; 2],
+    r: [f64; 2],
+) -> [Option<ScalarUpdate>; 2] {
+    let xs = &mut x.data.0[0];
+    let pd = &mut p.data.0;
+    let mut kb = [[[0.0f64; N]; 2]; 2];
+    let mut out = [None, None];
+    for n in 0..2 {
+        let (hi, hv) = (&h_idx[n], &h_val[n]);
+        let mut u = [0.0f64; N];
+        let mut hx = 0.0;
+        for m in 0..M {
+            let (j, v) = (hi[m], hv[m]);
+            hx += v * xs[j];
+            // P symmetric: column j (contiguous, column-major) equals row j.
+            for (e, c) in u.iter_mut().zip(&pd[j]) {
+                *e += v * c;
+            }
+        }
+        if n == 1 {
+            // u₂ = (P − k₁b₁ᵀ − b₁k₁ᵀ) h₂.
+            let [k1, b1] = &kb[0];
+            let (mut bh, mut kh) = (0.0, 0.0);
+            for m in 0..M {
+                bh += hv[m] * b1[hi[m]];
+                kh += hv[m] * k1[hi[m]];
+            }
+            for i in 0..N {
+                u[i] -= k1[i] * bh + b1[i] * kh;
+            }
+        }
+        let mut s = r[n];
+        for m in 0..M {
+            s += hv[m] * u[hi[m]];
+        }
+        if !(s > 0.0 && s.is_finite()) {
+            continue;
+        }
+        let innovation = z[n] - z_nom[n] - hx;
+        let half_s = 0.5 * s;
+        let [k, b] = &mut kb[n];
+        for i in 0..N {
+            k[i] = u[i] / s;
+            b[i] = u[i] - half_s * k[i];
+            xs[i] += k[i] * innovation;
+        }
+        out[n] = Some(ScalarUpdate { innovation, s });
+    }
+    let [[k1, b1], [k2, b2]] = &kb;
+    for (j, col) in pd.iter_mut().enumerate() {
+        let (k1j, b1j, k2j, b2j) = (k1[j], b1[j], k2[j], b2[j]);
+        for (i, e) in col.iter_mut().enumerate() {
+            *e -= (k1[i] * b1j + b1[i] * k1j) + (k2[i] * b2j + b2[i] * k2j);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,5 +223,68 @@ mod tests {
         assert!((ud.innovation - us.innovation).abs() < 1e-15 && (ud.s - us.s).abs() < 1e-15);
         assert!((xd - xs).abs().max() < 1e-15, "x");
         assert!((pd - ps).abs().max() < 1e-14, "P");
+        assert_eq!(ps, ps.transpose(), "exactly symmetric");
+    }
+
+    #[test]
+    fn paired_update_matches_sequential_dense() {
+        const N: usize = 12;
+        let mut p = SMatrix::<f64, N, N>::zeros();
+        for i in 0..N {
+            for j in 0..N {
+                p[(i, j)] = 1e-3 * (((i * 5 + j * 7) % 13) as f64 - 6.0)
+                    / (1.0 + (i as f64 - j as f64).abs());
+            }
+            p[(i, i)] += 1.0 + i as f64 * 0.1;
+        }
+        let p0 = (p + p.transpose()) * 0.5;
+        let x0 = SVector::<f64, N>::from_fn(|i, _| 0.01 * i as f64);
+        let (mut h0, mut h1) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
+        h0[0] = 1.0;
+        h0[8] = 1.0;
+        h1[1] = 1.0;
+        h1[10] = 0.7;
+        let (z, zn, r) = ([0.3, -0.2], [0.05, 0.01], [0.2, 0.1]);
+        let (mut xd, mut pd) = (x0, p0);
+        let ud = [
+            update_scalar(&mut xd, &mut pd, &h0, z[0], zn[0], r[0]).unwrap(),
+            update_scalar(&mut xd, &mut pd, &h1, z[1], zn[1], r[1]).unwrap(),
+        ];
+        let (mut xs, mut ps) = (x0, p0);
+        let us = update_two_scalars_sparse(
+            &mut xs,
+            &mut ps,
+            [[0, 8], [1, 10]],
+            [[1.0, 1.0], [1.0, 0.7]],
+            z,
+            zn,
+            r,
+        );
+        for m in 0..2 {
+            let u = us[m].unwrap();
+            assert!(
+                (ud[m].innovation - u.innovation).abs() < 1e-15,
+                "innovation {m}"
+            );
+            assert!((ud[m].s - u.s).abs() < 1e-15, "s {m}");
+        }
+        assert!((xd - xs).abs().max() < 1e-15, "x");
+        assert!((pd - ps).abs().max() < 1e-14, "P");
+        assert_eq!(ps, ps.transpose(), "exactly symmetric");
+        // A skipped first measurement (r making s ≤ 0) leaves the second as a single update.
+        let (mut x1, mut p1) = (x0, p0);
+        update_scalar(&mut x1, &mut p1, &h1, z[1], zn[1], r[1]).unwrap();
+        let (mut x2, mut p2) = (x0, p0);
+        let us = update_two_scalars_sparse(
+            &mut x2,
+            &mut p2,
+            [[0, 8], [1, 10]],
+            [[1.0, 1.0], [1.0, 0.7]],
+            z,
+            zn,
+            [-10.0, r[1]],
+        );
+        assert!(us[0].is_none() && us[1].is_some());
+        assert!((x1 - x2).abs().max() < 1e-15 && (p1 - p2).abs().max() < 1e-14);
     }
 }
