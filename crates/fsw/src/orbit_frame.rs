@@ -272,6 +272,8 @@ struct FixCache {
 /// Ages up to this use the per-fix Taylor/rotation fast path (see [`OrbitFrame::evaluate`]);
 /// longer ages use the RK4 extrapolation.
 pub const FAST_PATH_MAX_AGE_S: f64 = 1.5;
+const FAST_PATH_MAX_AGE_NS: i64 = 1_500_000_000;
+const _: () = assert!(FAST_PATH_MAX_AGE_NS as f64 == FAST_PATH_MAX_AGE_S * 1e9);
 
 /// Reference for the SPS-denied propagation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -543,7 +545,47 @@ impl OrbitFrame {
     /// Orbit frame at `t_ns` (see the module docs). `omega0e_est_rad_s` is
     /// the filter's ω0E, used only when SPS is denied or absent (a
     /// non-finite value is taken as 0).
+    ///
+    /// The per-cycle case (a fix at most [`FAST_PATH_MAX_AGE_S`] old) is inline and builds its
+    /// result directly (~130 instructions); everything else is in an out-of-line function.
+    #[inline(always)]
     pub fn evaluate(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
+        if let (Some(fix), Some(c)) = (&self.fix, &self.cache) {
+            let dt_ns = t_ns.saturating_sub(fix.t_ns);
+            if (0..=FAST_PATH_MAX_AGE_NS).contains(&dt_ns) {
+                // Fast path (every cycle between 1 Hz fixes): third-order Taylor for r, v and
+                // the frame rotated at the fix's orbit rate. Over 1.5 s: r error ≈ |r⁗| t⁴/24
+                // < 2e-6 m, frame error ≈ |ω̇| t²/2 < 6e-9 rad (ω̇ from eccentricity,
+                // 2eω0² ≈ 5e-9 rad/s²). `t` has the bits of `ns_to_s(dt_ns)` (0 ≤ dt < 2 s).
+                let t = if dt_ns >= NS_PER_S {
+                    1.0 + (dt_ns - NS_PER_S) as f64 * 1e-9
+                } else {
+                    dt_ns as f64 * 1e-9
+                };
+                let r = fix.r + fix.v * t + c.a0 * (0.5 * t * t) + c.j0 * (t * t * t / 6.0);
+                let v = fix.v + c.a0 * t + c.j0 * (0.5 * t * t);
+                let q = quat_from_rotvec(&(-c.w0 * t)) * c.q0;
+                return OrbitFrameState {
+                    q_orbit_from_eci: q,
+                    omega_orbit_wrt_eci_in_orbit_rad_s: c.w0,
+                    source: OrbitSource::Sps,
+                    r_eci_m: r,
+                    v_eci_m_s: v,
+                    sps_omega0e_rad_s: -c.w0.y - self.params.omega0_rad_s,
+                    fix_age_s: t,
+                    last_fix_rejected: self.last_fix_rejected,
+                    n_fixes_accepted: self.n_accepted,
+                    n_fixes_rejected: self.n_rejected,
+                };
+            }
+        }
+        self.evaluate_general(t_ns, omega0e_est_rad_s)
+    }
+
+    /// [`OrbitFrame::evaluate`] for every case (no fix, extrapolation beyond the fast path,
+    /// SPS denied).
+    #[inline(never)]
+    fn evaluate_general(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
         let p = self.params;
         let w0e = if omega0e_est_rad_s.is_finite() {
             omega0e_est_rad_s
