@@ -182,10 +182,15 @@ pub struct Controller {
     params: ControlParams,
     kp: Vec3,
     kd: Vec3,
-    axes: nalgebra::SMatrix<f64, 3, 4>,
-    pinv: nalgebra::SMatrix<f64, 4, 3>,
+    /// Spin axis of wheel w (zero for w ≥ n_wheels).
+    axes: [[f64; 3]; 4],
+    /// Row w of A⁺ (zero for w ≥ n_wheels).
+    pinv: [[f64; 3]; 4],
     rate_lp: Vec3,
     rate_lp_init: bool,
+    /// Low-pass gain `dt/(τ + dt)` for the last `dt` seen (recomputed when `dt` changes).
+    lp_dt: f64,
+    lp_gain: f64,
 }
 
 /// One controller output.
@@ -215,14 +220,24 @@ impl Controller {
             allowed: "spin axes must span 3-D",
         })?;
         let pinv = axes.transpose() * ginv;
+        let mut axes_w = [[0.0; 3]; 4];
+        let mut pinv_w = [[0.0; 3]; 4];
+        for w in 0..4 {
+            for i in 0..3 {
+                axes_w[w][i] = axes[(i, w)];
+                pinv_w[w][i] = pinv[(w, i)];
+            }
+        }
         Ok(Controller {
             params,
             kp,
             kd,
-            axes,
-            pinv,
+            axes: axes_w,
+            pinv: pinv_w,
             rate_lp: Vec3::zeros(),
             rate_lp_init: false,
+            lp_dt: f64::NAN,
+            lp_gain: 0.0,
         })
     }
 
@@ -242,50 +257,61 @@ impl Controller {
         wheel_h_nms: Option<[f64; 4]>,
         dt_s: f64,
     ) -> ControlOutput {
+        // Plain fixed-size arrays over all 4 wheel slots (unused slots have zero axes and A⁺
+        // rows): no data-dependent loop bounds (~130 instructions per call).
         let tau = self.params.rate_filter_tau_s;
         if !self.rate_lp_init || tau <= 0.0 {
             self.rate_lp = rate_bo_rad_s;
             self.rate_lp_init = true;
         } else {
-            let a = dt_s / (tau + dt_s);
-            self.rate_lp += (rate_bo_rad_s - self.rate_lp) * a;
+            if dt_s != self.lp_dt {
+                self.lp_dt = dt_s;
+                self.lp_gain = dt_s / (tau + dt_s);
+            }
+            self.rate_lp += (rate_bo_rad_s - self.rate_lp) * self.lp_gain;
         }
         let mut body = -self.kp.component_mul(&att_rad) - self.kd.component_mul(&self.rate_lp);
-        let mut hw = nalgebra::SVector::<f64, 4>::zeros();
+        let n = self.params.n_wheels;
+        let mut hw = [0.0f64; 4];
         if let Some(h) = wheel_h_nms {
-            for w in 0..self.params.n_wheels {
-                hw[w] = h[w];
+            for w in 0..4 {
+                hw[w] = if w < n { h[w] } else { 0.0 };
             }
-            let h_body: Vec3 = self.axes * hw;
+            let mut h_body = Vec3::zeros();
+            for (ax, hv) in self.axes.iter().zip(&hw) {
+                h_body += Vec3::from(*ax) * *hv;
+            }
             body -= omega_b_rad_s.cross(&h_body);
         }
         let mut out = ControlOutput {
             body_torque_nm: [body.x, body.y, body.z],
             ..Default::default()
         };
-        if !body.iter().all(|v| v.is_finite()) {
+        if !(body.x.is_finite() && body.y.is_finite() && body.z.is_finite()) {
             out.saturated = true;
             return out; // zero torque, flagged
         }
-        let tw: nalgebra::SVector<f64, 4> = -(self.pinv * body);
-        let mut tw = tw;
-        // Momentum limit: do not drive a saturated wheel further out.
-        for w in 0..self.params.n_wheels {
-            if (hw[w] >= self.params.wheel_h_max_nms && tw[w] > 0.0)
-                || (hw[w] <= -self.params.wheel_h_max_nms && tw[w] < 0.0)
-            {
-                tw[w] = 0.0;
-                out.saturated = true;
-            }
+        let mut tw = [0.0f64; 4];
+        let h_max = self.params.wheel_h_max_nms;
+        let mut saturated = false;
+        for w in 0..4 {
+            let r = &self.pinv[w];
+            let t = -(r[0] * body.x + r[1] * body.y + r[2] * body.z);
+            // Momentum limit: do not drive a saturated wheel further out.
+            let limited = (hw[w] >= h_max && t > 0.0) || (hw[w] <= -h_max && t < 0.0);
+            saturated |= limited;
+            tw[w] = if limited || w >= n { 0.0 } else { t };
         }
         let peak = tw.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if peak > self.params.wheel_torque_max_nm {
-            tw *= self.params.wheel_torque_max_nm / peak;
-            out.saturated = true;
+            let k = self.params.wheel_torque_max_nm / peak;
+            for t in tw.iter_mut() {
+                *t *= k;
+            }
+            saturated = true;
         }
-        for w in 0..4 {
-            out.wheel_torque_nm[w] = if w < self.params.n_wheels { tw[w] } else { 0.0 };
-        }
+        out.wheel_torque_nm = tw;
+        out.saturated = saturated;
         out
     }
 }
