@@ -191,6 +191,8 @@ pub struct Controller {
     /// Low-pass gain `dt/(τ + dt)` for the last `dt` seen (recomputed when `dt` changes).
     lp_dt: f64,
     lp_gain: f64,
+    /// Three wheels on the body axes (A = A⁺ = I exactly): the distribution is a sign flip.
+    body_axes_wheels: bool,
 }
 
 /// One controller output.
@@ -228,10 +230,20 @@ impl Controller {
                 pinv_w[w][i] = pinv[(w, i)];
             }
         }
+        let body_axes_wheels = params.n_wheels == 3
+            && axes_w[..3]
+                .iter()
+                .enumerate()
+                .all(|(w, ax)| (0..3).all(|i| ax[i] == if i == w { 1.0 } else { 0.0 }))
+            && pinv_w[..3]
+                .iter()
+                .enumerate()
+                .all(|(w, r)| (0..3).all(|i| r[i] == if i == w { 1.0 } else { 0.0 }));
         Ok(Controller {
             params,
             kp,
             kd,
+            body_axes_wheels,
             axes: axes_w,
             pinv: pinv_w,
             rate_lp: Vec3::zeros(),
@@ -258,7 +270,8 @@ impl Controller {
         dt_s: f64,
     ) -> ControlOutput {
         // Plain fixed-size arrays over all 4 wheel slots (unused slots have zero axes and A⁺
-        // rows): no data-dependent loop bounds (~130 instructions per call).
+        // rows): no data-dependent loop bounds; with three wheels on the body axes (Table 1)
+        // A = A⁺ = I and the products are skipped (same values up to the sign of zeros).
         let tau = self.params.rate_filter_tau_s;
         if !self.rate_lp_init || tau <= 0.0 {
             self.rate_lp = rate_bo_rad_s;
@@ -277,10 +290,15 @@ impl Controller {
             for w in 0..4 {
                 hw[w] = if w < n { h[w] } else { 0.0 };
             }
-            let mut h_body = Vec3::zeros();
-            for (ax, hv) in self.axes.iter().zip(&hw) {
-                h_body += Vec3::from(*ax) * *hv;
-            }
+            let h_body = if self.body_axes_wheels {
+                Vec3::new(hw[0], hw[1], hw[2])
+            } else {
+                let mut hb = Vec3::zeros();
+                for (ax, hv) in self.axes.iter().zip(&hw) {
+                    hb += Vec3::from(*ax) * *hv;
+                }
+                hb
+            };
             body -= omega_b_rad_s.cross(&h_body);
         }
         let mut out = ControlOutput {
@@ -294,9 +312,14 @@ impl Controller {
         let mut tw = [0.0f64; 4];
         let h_max = self.params.wheel_h_max_nms;
         let mut saturated = false;
+        let b = [body.x, body.y, body.z, 0.0];
         for w in 0..4 {
-            let r = &self.pinv[w];
-            let t = -(r[0] * body.x + r[1] * body.y + r[2] * body.z);
+            let t = if self.body_axes_wheels {
+                -b[w]
+            } else {
+                let r = &self.pinv[w];
+                -(r[0] * body.x + r[1] * body.y + r[2] * body.z)
+            };
             // Momentum limit: do not drive a saturated wheel further out.
             let limited = (hw[w] >= h_max && t > 0.0) || (hw[w] <= -h_max && t < 0.0);
             saturated |= limited;
