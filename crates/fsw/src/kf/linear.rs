@@ -127,7 +127,7 @@ pub fn update_scalar_sparse<const N: usize, const M: usize>(
 /// measurement with a non-positive innovation variance is skipped and reported `None`), but with
 /// the covariance written once: `P₂ = P − (k₁b₁ᵀ + b₁k₁ᵀ) − (k₂b₂ᵀ + b₂k₂ᵀ)`, where the second
 /// update's `u₂ = P₁h₂ = P h₂ − k₁(b₁·h₂) − b₁(k₁·h₂)` is formed without building `P₁`. Each
-/// step is the Joseph form; entry (i, j) has the same bits as (j, i), so `P` stays exactly
+/// step is the Joseph form, evaluated on the upper triangle and mirrored, so `P` stays exactly
 /// symmetric. Equal to the sequential dense updates up to round-off (test:
 /// `paired_update_matches_sequential_dense`).
 #[inline]
@@ -186,10 +186,25 @@ pub fn update_two_scalars_sparse<const N: usize, const M: usize>(
         out[n] = Some(ScalarUpdate { innovation, s });
     }
     let [[k1, b1], [k2, b2]] = &kb;
+    // Upper triangle of each column in row pairs (rows 0..=j, plus row j+1 for even j, which
+    // the mirror overwrites), a fixed pattern the compiler unrolls into 2-wide operations.
     for (j, col) in pd.iter_mut().enumerate() {
         let (k1j, b1j, k2j, b2j) = (k1[j], b1[j], k2[j], b2[j]);
-        for (i, e) in col.iter_mut().enumerate() {
-            *e -= (k1[i] * b1j + b1[i] * k1j) + (k2[i] * b2j + b2[i] * k2j);
+        for i0 in (0..N - 1).step_by(2) {
+            if i0 <= j {
+                for i in i0..i0 + 2 {
+                    col[i] -= (k1[i] * b1j + b1[i] * k1j) + (k2[i] * b2j + b2[i] * k2j);
+                }
+            }
+        }
+        if N % 2 == 1 && j == N - 1 {
+            let i = N - 1;
+            col[i] -= (k1[i] * b1j + b1[i] * k1j) + (k2[i] * b2j + b2[i] * k2j);
+        }
+    }
+    for j in 1..N {
+        for i in 0..j {
+            pd[i][j] = pd[j][i];
         }
     }
     out
@@ -286,5 +301,28 @@ mod tests {
         );
         assert!(us[0].is_none() && us[1].is_some());
         assert!((x1 - x2).abs().max() < 1e-15 && (p1 - p2).abs().max() < 1e-14);
+        // Odd state size (the triangle is done in row pairs).
+        let p5 = SMatrix::<f64, 5, 5>::from_fn(|i, j| p0[(i, j)]);
+        let x5 = SVector::<f64, 5>::from_fn(|i, _| x0[i]);
+        let (mut h5a, mut h5b) = (SVector::<f64, 5>::zeros(), SVector::<f64, 5>::zeros());
+        h5a[0] = 1.0;
+        h5a[4] = 1.0;
+        h5b[1] = 1.0;
+        h5b[3] = 0.7;
+        let (mut xd, mut pd) = (x5, p5);
+        update_scalar(&mut xd, &mut pd, &h5a, z[0], zn[0], r[0]).unwrap();
+        update_scalar(&mut xd, &mut pd, &h5b, z[1], zn[1], r[1]).unwrap();
+        let (mut xs, mut ps) = (x5, p5);
+        update_two_scalars_sparse(
+            &mut xs,
+            &mut ps,
+            [[0, 4], [1, 3]],
+            [[1.0, 1.0], [1.0, 0.7]],
+            z,
+            zn,
+            r,
+        );
+        assert!((xd - xs).abs().max() < 1e-15 && (pd - ps).abs().max() < 1e-14);
+        assert_eq!(ps, ps.transpose());
     }
 }
