@@ -264,15 +264,20 @@ impl AttitudeFilter {
     /// lost a positive diagonal (or the state became non-finite). Returns true if it did.
     ///
     /// The covariance is symmetric by construction (every update writes one triangle to both
-    /// halves), so the check is the diagonal: 12 comparisons `0 < P_ii ≤ f64::MAX` (false for
-    /// NaN) and 12 finiteness checks of x, without early exits (~60 instructions).
+    /// halves), so the check is the diagonal and the state, without branches:
+    /// `Σ (P_ii·0 + x_i·0)` is 0 when every term is finite and NaN otherwise, and
+    /// `min P_ii > 0` (~70 instructions).
     fn repair(&mut self) -> bool {
         let d = &self.p.data.0;
         let x = &self.x.data.0[0];
-        let mut ok = true;
+        let mut zero = 0.0;
+        let mut dmin = f64::INFINITY;
         for i in 0..idx::N {
-            ok &= (d[i][i] > 0.0) & (d[i][i] <= f64::MAX) & (x[i].abs() <= f64::MAX);
+            let v = d[i][i];
+            zero += v * 0.0 + x[i] * 0.0;
+            dmin = if v < dmin { v } else { dmin };
         }
+        let ok = zero == 0.0 && dmin > 0.0;
         if !ok {
             *self = {
                 let mut f = AttitudeFilter::new(self.params, self.cycle_s);
@@ -524,5 +529,42 @@ impl AttitudeFilter {
             }
         }
         c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repair_flags_and_resets_a_bad_covariance_or_state() {
+        let w0 = 2.0 * core::f64::consts::PI / 6080.929;
+        let dt = 0.032768;
+        let params = FilterParams::table1(w0, dt);
+        let fresh = AttitudeFilter::new(params, dt);
+        let mut f = fresh.clone();
+        for _ in 0..8 {
+            f.propagate_cycle();
+        }
+        assert!(!f.propagate_covariance(false), "healthy covariance");
+        assert!(!f.repair());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e-9, 0.0] {
+            for i in [0, 5, 11] {
+                let mut g = f.clone();
+                g.p[(i, i)] = bad;
+                assert!(g.repair(), "P[{i}][{i}] = {bad} must be flagged");
+                assert_eq!(g.p(), fresh.p(), "reset to the initial covariance");
+                let mut g = f.clone();
+                g.set_state(i, bad);
+                let flagged = g.repair();
+                assert_eq!(flagged, !bad.is_finite(), "x[{i}] = {bad}");
+            }
+        }
+        // Through the public path: a non-finite state is flagged by the next propagation.
+        let mut g = f.clone();
+        g.set_state(7, f64::NAN);
+        g.propagate_cycle();
+        assert!(g.propagate_covariance(false));
+        assert!(g.x().iter().all(|v| *v == 0.0));
     }
 }
