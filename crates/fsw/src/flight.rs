@@ -23,6 +23,7 @@ use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
+use crate::rotations::{attitude_angles, q_body_from_orbit_from_angles};
 use crate::telemetry::{Mode, OrbitSource};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
 use nadir_geometry::{consts, quat_from_rotvec, skew, Mat3, Quat, Vec3};
@@ -510,51 +511,6 @@ pub fn dss_prediction(
     Some((z, [[ha.x, ha.y, ha.z], [hb.x, hb.y, hb.z]]))
 }
 
-/// Largest angle (rad) for which the extended small-angle series of [`attitude_angles`] and
-/// [`q_body_from_orbit_from_angles`] are used; beyond it the geometry crate's closed forms.
-const SERIES_MAX_ANGLE_RAD: f64 = 0.02;
-
-/// [`nadir_geometry::attitude_angles`] (the rotation vector of `q_body_from_orbit⁻¹`, `w ≥ 0`
-/// representative) with its series `θ v̂ = 2 atan(x)/x · v/w`, `x = |v|/w = tan(θ/2)`, carried
-/// to x⁸, so that it holds to round-off up to 0.02 rad (truncation ≈ x¹⁰/11 < 1e-21 relative):
-/// the attitude w.r.t. the orbit frame is 1e-3..1e-2 rad in direct-sensor mode, where the
-/// geometry version calls atan2 (~130 instructions). Test: `extended_series_match_geometry`.
-#[inline]
-fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
-    let q = q_body_from_orbit;
-    // Inverse of a unit quaternion = conjugate; canonical sign w ≥ 0.
-    let sgn = if q.w < 0.0 { -1.0 } else { 1.0 };
-    let w = sgn * q.w;
-    let v = Vec3::new(-sgn * q.i, -sgn * q.j, -sgn * q.k);
-    let n2 = v.norm_squared();
-    let x_max = 0.5 * SERIES_MAX_ANGLE_RAD;
-    if w > 0.0 && n2 < x_max * x_max * (w * w) {
-        let x2 = n2 / (w * w);
-        let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 / 9.0)));
-        v * (2.0 / w * f)
-    } else {
-        nadir_geometry::attitude_angles(q_body_from_orbit)
-    }
-}
-
-/// [`nadir_geometry::q_body_from_orbit_from_angles`] (`quat_from_rotvec(α)⁻¹`) with the
-/// half-angle series `cos(θ/2)`, `sin(θ/2)/θ` carried to θ⁸ (round-off accurate up to 0.02 rad)
-/// instead of sin/cos beyond 1e-3 rad. Test: `extended_series_match_geometry`.
-#[inline]
-fn q_body_from_orbit_from_angles(angles_rad: &Vec3) -> Quat {
-    let a = angles_rad;
-    let t2 = a.norm_squared();
-    if t2 < SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
-        let u2 = 0.25 * t2; // (θ/2)²
-        let c = 1.0 - 0.5 * u2 * (1.0 - u2 / 12.0 * (1.0 - u2 / 30.0 * (1.0 - u2 / 56.0)));
-        let s = 0.5 * (1.0 - u2 / 6.0 * (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0))));
-        // quat_from_rotvec(α) = (c, s α); its inverse is the conjugate.
-        Quat::new_unchecked(nalgebra::Quaternion::new(c, -s * a.x, -s * a.y, -s * a.z))
-    } else {
-        nadir_geometry::q_body_from_orbit_from_angles(angles_rad)
-    }
-}
-
 /// Argument of latitude u of the position r (angle from the ascending node in the orbit
 /// plane, ECI z = pole). `None` for degenerate or equatorial orbits.
 fn argument_of_latitude(r: &Vec3, v: &Vec3) -> Option<f64> {
@@ -583,37 +539,6 @@ fn wrap_pi(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn extended_series_match_geometry() {
-        let dirs = [
-            Vec3::new(0.3, -0.5, 0.8),
-            Vec3::new(-1.0, 0.2, 0.1),
-            Vec3::new(0.0, 0.0, -1.0),
-        ];
-        for d in dirs {
-            let d = d.normalize();
-            for theta in [
-                0.0, 1e-9, 1e-5, 9e-4, 1.1e-3, 4e-3, 1.2e-2, 0.0199, 0.0201, 0.1, 3.0,
-            ] {
-                let a = d * theta;
-                let q = q_body_from_orbit_from_angles(&a);
-                let qg = nadir_geometry::q_body_from_orbit_from_angles(&a);
-                let dq = (q.into_inner().coords - qg.into_inner().coords).abs().max();
-                assert!(dq < 4e-16, "θ={theta}: quaternion differs by {dq:e}");
-                let e = attitude_angles(&qg);
-                let eg = nadir_geometry::attitude_angles(&qg);
-                assert!(
-                    (e - eg).abs().max() <= 4e-16 * theta.max(1e-300) + 1e-300,
-                    "θ={theta}: angles {e:?} vs {eg:?}"
-                );
-                // And of a quaternion with w < 0 (same rotation).
-                let qn = Quat::new_unchecked(-qg.into_inner());
-                let en = attitude_angles(&qn);
-                assert!((en - eg).abs().max() <= 4e-16 * theta.max(1e-300) + 1e-300);
-            }
-        }
-    }
 
     #[test]
     fn dss_jacobian_finite_difference() {

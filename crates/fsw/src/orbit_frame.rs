@@ -564,7 +564,7 @@ impl OrbitFrame {
                 };
                 let r = fix.r + fix.v * t + c.a0 * (0.5 * t * t) + c.j0 * (t * t * t / 6.0);
                 let v = fix.v + c.a0 * t + c.j0 * (0.5 * t * t);
-                let q = quat_from_rotvec(&(-c.w0 * t)) * c.q0;
+                let q = crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0;
                 return OrbitFrameState {
                     q_orbit_from_eci: q,
                     omega_orbit_wrt_eci_in_orbit_rad_s: c.w0,

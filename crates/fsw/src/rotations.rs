@@ -1,0 +1,98 @@
+//! Small rotations with the geometry crate's series carried further: the flight software's
+//! per-cycle rotations (gyro increments, the orbit frame over ≤ 1.5 s, the attitude w.r.t. the
+//! orbit frame) are 1e-5..1e-2 rad, where the geometry crate switches to atan2 / sin / cos
+//! above 1e-3 rad. Equal to the geometry functions to round-off (test:
+//! `extended_series_match_geometry`).
+
+use nadir_geometry::{Quat, Vec3};
+
+/// Largest angle (rad) for which the extended small-angle series of [`attitude_angles`] and
+/// [`q_body_from_orbit_from_angles`] are used; beyond it the geometry crate's closed forms.
+const SERIES_MAX_ANGLE_RAD: f64 = 0.02;
+
+/// [`nadir_geometry::attitude_angles`] (the rotation vector of `q_body_from_orbit⁻¹`, `w ≥ 0`
+/// representative) with its series `θ v̂ = 2 atan(x)/x · v/w`, `x = |v|/w = tan(θ/2)`, carried
+/// to x⁸, so that it holds to round-off up to 0.02 rad (truncation ≈ x¹⁰/11 < 1e-21 relative):
+/// the attitude w.r.t. the orbit frame is 1e-3..1e-2 rad in direct-sensor mode, where the
+/// geometry version calls atan2 (~130 instructions). Test: `extended_series_match_geometry`.
+#[inline(always)]
+pub(crate) fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
+    let q = q_body_from_orbit;
+    // Inverse of a unit quaternion = conjugate; canonical sign w ≥ 0.
+    let sgn = if q.w < 0.0 { -1.0 } else { 1.0 };
+    let w = sgn * q.w;
+    let v = Vec3::new(-sgn * q.i, -sgn * q.j, -sgn * q.k);
+    let n2 = v.norm_squared();
+    let x_max = 0.5 * SERIES_MAX_ANGLE_RAD;
+    if w > 0.0 && n2 < x_max * x_max * (w * w) {
+        let x2 = n2 / (w * w);
+        let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 / 9.0)));
+        v * (2.0 / w * f)
+    } else {
+        nadir_geometry::attitude_angles(q_body_from_orbit)
+    }
+}
+
+/// [`nadir_geometry::q_body_from_orbit_from_angles`] (`quat_from_rotvec(α)⁻¹`) with the
+/// half-angle series `cos(θ/2)`, `sin(θ/2)/θ` carried to θ⁸ (round-off accurate up to 0.02 rad)
+/// instead of sin/cos beyond 1e-3 rad. Test: `extended_series_match_geometry`.
+#[inline]
+pub(crate) fn q_body_from_orbit_from_angles(angles_rad: &Vec3) -> Quat {
+    quat_from_rotvec(angles_rad).inverse()
+}
+
+/// [`nadir_geometry::quat_from_rotvec`] with the half-angle series `cos(θ/2)`, `sin(θ/2)/θ`
+/// carried to θ⁸ (round-off accurate up to 0.02 rad; the next terms are < θ¹⁰/(2¹⁰·10!) ≈ 3e-27)
+/// instead of sin/cos beyond 1e-3 rad. Test: `extended_series_match_geometry`.
+#[inline(always)]
+pub(crate) fn quat_from_rotvec(v: &Vec3) -> Quat {
+    let t2 = v.norm_squared();
+    if t2 < SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
+        let u2 = 0.25 * t2; // (θ/2)²
+        let c = 1.0 - 0.5 * u2 * (1.0 - u2 / 12.0 * (1.0 - u2 / 30.0 * (1.0 - u2 / 56.0)));
+        let s = 0.5 * (1.0 - u2 / 6.0 * (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0))));
+        Quat::new_unchecked(nalgebra::Quaternion::new(c, s * v.x, s * v.y, s * v.z))
+    } else {
+        nadir_geometry::quat_from_rotvec(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extended_series_match_geometry() {
+        let dirs = [
+            Vec3::new(0.3, -0.5, 0.8),
+            Vec3::new(-1.0, 0.2, 0.1),
+            Vec3::new(0.0, 0.0, -1.0),
+        ];
+        for d in dirs {
+            let d = d.normalize();
+            for theta in [
+                0.0, 1e-9, 1e-5, 9e-4, 1.1e-3, 4e-3, 1.2e-2, 0.0199, 0.0201, 0.1, 3.0,
+            ] {
+                let a = d * theta;
+                let q = q_body_from_orbit_from_angles(&a);
+                let qg = nadir_geometry::q_body_from_orbit_from_angles(&a);
+                let dq = (q.into_inner().coords - qg.into_inner().coords).abs().max();
+                assert!(dq < 4e-16, "θ={theta}: quaternion differs by {dq:e}");
+                let q = quat_from_rotvec(&a);
+                let qg = nadir_geometry::quat_from_rotvec(&a);
+                let dq = (q.into_inner().coords - qg.into_inner().coords).abs().max();
+                assert!(dq < 4e-16, "θ={theta}: quaternion differs by {dq:e}");
+                let e = attitude_angles(&qg);
+                let eg = nadir_geometry::attitude_angles(&qg);
+                assert!(
+                    (e - eg).abs().max() <= 4e-16 * theta.max(1e-300) + 1e-300,
+                    "θ={theta}: angles {e:?} vs {eg:?}"
+                );
+                // And of a quaternion with w < 0 (same rotation).
+                let qn = Quat::new_unchecked(-qg.into_inner());
+                let en = attitude_angles(&qn);
+                assert!((en - eg).abs().max() <= 4e-16 * theta.max(1e-300) + 1e-300);
+            }
+        }
+    }
+}
