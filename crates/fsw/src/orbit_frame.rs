@@ -265,8 +265,10 @@ struct Rv {
 struct FixCache {
     q0: Quat,
     w0: Vec3,
-    a0: Vec3,
-    j0: Vec3,
+    /// a0/2 and j0/6 (point-mass + J2 acceleration and point-mass jerk at the fix), the
+    /// Taylor coefficients of the fast path.
+    a0_2: Vec3,
+    j0_6: Vec3,
 }
 
 /// Ages up to this use the per-fix Taylor/rotation fast path (see [`OrbitFrame::evaluate`]);
@@ -533,8 +535,8 @@ impl OrbitFrame {
                 Some(FixCache {
                     q0,
                     w0,
-                    a0: accel_j2_eci(&r),
-                    j0,
+                    a0_2: accel_j2_eci(&r) * 0.5,
+                    j0_6: j0 / 6.0,
                 })
             }
             _ => None,
@@ -547,7 +549,7 @@ impl OrbitFrame {
     /// non-finite value is taken as 0).
     ///
     /// The per-cycle case (a fix at most [`FAST_PATH_MAX_AGE_S`] old) is inline and builds its
-    /// result directly (~130 instructions); everything else is in an out-of-line function.
+    /// result directly; everything else is in an out-of-line function.
     #[inline(always)]
     pub fn evaluate(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
         if let (Some(fix), Some(c)) = (&self.fix, &self.cache) {
@@ -562,8 +564,9 @@ impl OrbitFrame {
                 } else {
                     dt_ns as f64 * 1e-9
                 };
-                let r = fix.r + fix.v * t + c.a0 * (0.5 * t * t) + c.j0 * (t * t * t / 6.0);
-                let v = fix.v + c.a0 * t + c.j0 * (0.5 * t * t);
+                // Horner: r = r0 + t (v0 + t (a0/2 + t j0/6)), v = v0 + t (a0 + t j0/2).
+                let r = fix.r + (fix.v + (c.a0_2 + c.j0_6 * t) * t) * t;
+                let v = fix.v + (c.a0_2 * 2.0 + c.j0_6 * (3.0 * t)) * t;
                 let q = crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0;
                 return OrbitFrameState {
                     q_orbit_from_eci: q,
@@ -608,26 +611,8 @@ impl OrbitFrame {
         let Some(fix) = self.fix else {
             return base;
         };
+        // (The fast path, 0 ≤ age ≤ FAST_PATH_MAX_AGE_S with a fix cache, is in `evaluate`.)
         let age = ns_to_s(t_ns.saturating_sub(fix.t_ns));
-        if let (true, Some(c)) = ((0.0..=FAST_PATH_MAX_AGE_S).contains(&age), self.cache) {
-            // Fast path (every cycle between 1 Hz fixes): third-order Taylor for r, v and the
-            // frame rotated at the fix's orbit rate. Over 1.5 s: r error ≈ |r⁗| t⁴/24 < 2e-6 m,
-            // frame error ≈ |ω̇| t²/2 < 6e-9 rad (ω̇ from eccentricity, 2eω0² ≈ 5e-9 rad/s²).
-            let t = age;
-            let r = fix.r + fix.v * t + c.a0 * (0.5 * t * t) + c.j0 * (t * t * t / 6.0);
-            let v = fix.v + c.a0 * t + c.j0 * (0.5 * t * t);
-            let q = quat_from_rotvec(&(-c.w0 * t)) * c.q0;
-            return OrbitFrameState {
-                q_orbit_from_eci: q,
-                omega_orbit_wrt_eci_in_orbit_rad_s: c.w0,
-                source: OrbitSource::Sps,
-                r_eci_m: r,
-                v_eci_m_s: v,
-                sps_omega0e_rad_s: -c.w0.y - p.omega0_rad_s,
-                fix_age_s: age,
-                ..base
-            };
-        }
         if libm::fabs(age) <= p.sps_timeout_s {
             let (r, v) = propagate_rv(&fix.r, &fix.v, age);
             if let (Some(q), Some(w)) = (
