@@ -264,6 +264,10 @@ struct Rv {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct FixCache {
     q0: Quat,
+    /// `(0, −ω) ⊗ q0` and `|ω|²`: the frame at age t is
+    /// `quat_from_rotvec(−ω t) ⊗ q0 = cos(θ/2) q0 + (sin(θ/2)/θ) t q1` with θ = |ω| t.
+    q1: nalgebra::Quaternion<f64>,
+    w0_sq: f64,
     w0: Vec3,
     /// a0/2 and j0/6 (point-mass + J2 acceleration and point-mass jerk at the fix), the
     /// Taylor coefficients of the fast path.
@@ -534,6 +538,8 @@ impl OrbitFrame {
                 let j0 = -(v - rh * (3.0 * rh.dot(&v))) * mu_r3;
                 Some(FixCache {
                     q0,
+                    q1: nalgebra::Quaternion::from_parts(0.0, -w0) * q0.into_inner(),
+                    w0_sq: w0.norm_squared(),
                     w0,
                     a0_2: accel_j2_eci(&r) * 0.5,
                     j0_6: j0 / 6.0,
@@ -567,7 +573,14 @@ impl OrbitFrame {
                 // Horner: r = r0 + t (v0 + t (a0/2 + t j0/6)), v = v0 + t (a0 + t j0/2).
                 let r = fix.r + (fix.v + (c.a0_2 + c.j0_6 * t) * t) * t;
                 let v = fix.v + (c.a0_2 * 2.0 + c.j0_6 * (3.0 * t)) * t;
-                let q = crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0;
+                let th2 = c.w0_sq * (t * t);
+                let th_max = crate::rotations::SERIES_MAX_ANGLE_RAD;
+                let q = if th2 < th_max * th_max {
+                    let (ch, sh) = crate::rotations::half_angle_series(th2);
+                    Quat::new_unchecked(c.q0.into_inner() * ch + c.q1 * (sh * t))
+                } else {
+                    crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0
+                };
                 return OrbitFrameState {
                     q_orbit_from_eci: q,
                     omega_orbit_wrt_eci_in_orbit_rad_s: c.w0,

@@ -8,7 +8,7 @@ use nadir_geometry::{Quat, Vec3};
 
 /// Largest angle (rad) for which the extended small-angle series of [`attitude_angles`] and
 /// [`q_body_from_orbit_from_angles`] are used; beyond it the geometry crate's closed forms.
-const SERIES_MAX_ANGLE_RAD: f64 = 0.02;
+pub(crate) const SERIES_MAX_ANGLE_RAD: f64 = 0.02;
 
 /// [`nadir_geometry::attitude_angles`] (the rotation vector of `q_body_from_orbit⁻¹`, `w ≥ 0`
 /// representative) with its series `θ v̂ = 2 atan(x)/x · v/w`, `x = |v|/w = tan(θ/2)`, carried
@@ -41,6 +41,16 @@ pub(crate) fn q_body_from_orbit_from_angles(angles_rad: &Vec3) -> Quat {
     quat_from_rotvec(angles_rad).inverse()
 }
 
+/// `(cos(θ/2), sin(θ/2)/θ)` from `θ²`, by their series to θ⁸ (round-off accurate for
+/// θ ≤ [`SERIES_MAX_ANGLE_RAD`]).
+#[inline(always)]
+pub(crate) fn half_angle_series(theta_sq: f64) -> (f64, f64) {
+    let u2 = 0.25 * theta_sq; // (θ/2)²
+    let c = 1.0 - 0.5 * u2 * (1.0 - u2 / 12.0 * (1.0 - u2 / 30.0 * (1.0 - u2 / 56.0)));
+    let s = 0.5 * (1.0 - u2 / 6.0 * (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0))));
+    (c, s)
+}
+
 /// [`nadir_geometry::quat_from_rotvec`] with the half-angle series `cos(θ/2)`, `sin(θ/2)/θ`
 /// carried to θ⁸ (round-off accurate up to 0.02 rad; the next terms are < θ¹⁰/(2¹⁰·10!) ≈ 3e-27)
 /// instead of sin/cos beyond 1e-3 rad. Test: `extended_series_match_geometry`.
@@ -48,9 +58,7 @@ pub(crate) fn q_body_from_orbit_from_angles(angles_rad: &Vec3) -> Quat {
 pub(crate) fn quat_from_rotvec(v: &Vec3) -> Quat {
     let t2 = v.norm_squared();
     if t2 < SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
-        let u2 = 0.25 * t2; // (θ/2)²
-        let c = 1.0 - 0.5 * u2 * (1.0 - u2 / 12.0 * (1.0 - u2 / 30.0 * (1.0 - u2 / 56.0)));
-        let s = 0.5 * (1.0 - u2 / 6.0 * (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0))));
+        let (c, s) = half_angle_series(t2);
         Quat::new_unchecked(nalgebra::Quaternion::new(c, s * v.x, s * v.y, s * v.z))
     } else {
         nadir_geometry::quat_from_rotvec(v)
