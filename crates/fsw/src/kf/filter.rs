@@ -264,28 +264,39 @@ impl AttitudeFilter {
     /// lost a positive diagonal (or the state became non-finite). Returns true if it did.
     ///
     /// The covariance is symmetric by construction (every update writes one triangle to both
-    /// halves), so the check is the diagonal and the state, without branches:
-    /// `Σ (P_ii·0 + x_i·0)` is 0 when every term is finite and NaN otherwise, and
-    /// `min P_ii > 0` (~70 instructions).
+    /// halves), so the check is the diagonal and the state, without branches, in pairs (2-wide):
+    /// `Σ (v − v)` over the diagonal and the state is 0 when every term is finite and NaN
+    /// otherwise, and `min P_ii > 0`.
     fn repair(&mut self) -> bool {
         let d = &self.p.data.0;
         let x = &self.x.data.0[0];
-        let mut zero = 0.0;
-        let mut dmin = f64::INFINITY;
-        for i in 0..idx::N {
-            let v = d[i][i];
-            zero += v * 0.0 + x[i] * 0.0;
-            dmin = if v < dmin { v } else { dmin };
+        let mut zero = [0.0f64; 2];
+        let mut dmin = [f64::INFINITY; 2];
+        for i in (0..idx::N).step_by(2) {
+            for l in 0..2 {
+                let v = d[i + l][i + l];
+                zero[l] += (v - v) + (x[i + l] - x[i + l]);
+                dmin[l] = if v < dmin[l] { v } else { dmin[l] };
+            }
         }
-        let ok = zero == 0.0 && dmin > 0.0;
+        let ok = zero[0] + zero[1] == 0.0 && dmin[0] > 0.0 && dmin[1] > 0.0;
         if !ok {
-            *self = {
-                let mut f = AttitudeFilter::new(self.params, self.cycle_s);
-                f.pending_cycles = 0;
-                f
-            };
+            self.reset();
         }
         !ok
+    }
+
+    /// Back to the initial state and covariance. Out of line and cold: the new filter is a
+    /// ~56 kB temporary (the noise table), whose stack probe would otherwise run on every
+    /// health check.
+    #[cold]
+    #[inline(never)]
+    fn reset(&mut self) {
+        *self = {
+            let mut f = AttitudeFilter::new(self.params, self.cycle_s);
+            f.pending_cycles = 0;
+            f
+        };
     }
 
     /// Fuse a 2-axis measurement `z = z_nom + H x + v` with independent noise
