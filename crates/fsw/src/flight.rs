@@ -166,7 +166,12 @@ impl FlightSoftware {
         } else {
             0.0
         };
-        let mut orb: OrbitFrameState = self.orbit.evaluate(t_ns, omega0e_for_frame);
+        // r, v (ECI) are used only without orbit-rate compensation, for the DSS and for the
+        // conical earth sensor; the fast path skips them otherwise.
+        let want_rv = !comp
+            || inputs.sun_sensor.is_some()
+            || matches!(inputs.earth_sensor, Some(EarthSensorOutput::Chords(_)));
+        let mut orb: OrbitFrameState = self.orbit.evaluate_with(t_ns, omega0e_for_frame, want_rv);
         if !comp && orb.source != OrbitSource::None {
             // The earlier scheme: the orbit plane from SPS, but the in-plane (pitch) angle
             // advanced at the mean rate ω0 from the first fix on.
@@ -455,8 +460,8 @@ impl FlightSoftware {
         tel.es_sys_est_rad = [x[idx::ES_ROLL.start], x[idx::ES_PITCH.start]];
         if cov_changed {
             // Only when the covariance changed (4 Hz); telemetry keeps the last values otherwise.
-            tel.sigma = self.filter.sigma();
-            tel.cov_att_drift = self.filter.cov_att_drift();
+            self.filter
+                .write_covariance_telemetry(&mut tel.sigma, &mut tel.cov_att_drift);
         }
         tel.n_covariance_reopened = self.filter.n_reopened();
         tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;

@@ -558,6 +558,19 @@ impl OrbitFrame {
     /// result directly; everything else is in an out-of-line function.
     #[inline(always)]
     pub fn evaluate(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
+        self.evaluate_with(t_ns, omega0e_est_rad_s, true)
+    }
+
+    /// [`OrbitFrame::evaluate`]; with `want_rv == false` the fast path does not extrapolate r
+    /// and v and returns them as zeros (the flight software needs them only on cycles with a
+    /// Sun-sensor or conical earth-sensor sample; the frame and its rate do not depend on them).
+    #[inline(always)]
+    pub fn evaluate_with(
+        &mut self,
+        t_ns: i64,
+        omega0e_est_rad_s: f64,
+        want_rv: bool,
+    ) -> OrbitFrameState {
         if let (Some(fix), Some(c)) = (&self.fix, &self.cache) {
             let dt_ns = t_ns.saturating_sub(fix.t_ns);
             if (0..=FAST_PATH_MAX_AGE_NS).contains(&dt_ns) {
@@ -571,8 +584,14 @@ impl OrbitFrame {
                     dt_ns as f64 * 1e-9
                 };
                 // Horner: r = r0 + t (v0 + t (a0/2 + t j0/6)), v = v0 + t (a0 + t j0/2).
-                let r = fix.r + (fix.v + (c.a0_2 + c.j0_6 * t) * t) * t;
-                let v = fix.v + (c.a0_2 * 2.0 + c.j0_6 * (3.0 * t)) * t;
+                let (r, v) = if want_rv {
+                    (
+                        fix.r + (fix.v + (c.a0_2 + c.j0_6 * t) * t) * t,
+                        fix.v + (c.a0_2 * 2.0 + c.j0_6 * (3.0 * t)) * t,
+                    )
+                } else {
+                    (Vec3::zeros(), Vec3::zeros())
+                };
                 let th2 = c.w0_sq * (t * t);
                 let th_max = crate::rotations::SERIES_MAX_ANGLE_RAD;
                 let q = if th2 < th_max * th_max {

@@ -531,6 +531,19 @@ impl AttitudeFilter {
         s
     }
 
+    /// [`AttitudeFilter::sigma`] and [`AttitudeFilter::cov_att_drift`] written in place (the
+    /// telemetry fields), without the by-value copies.
+    pub fn write_covariance_telemetry(&self, sigma: &mut [f64; idx::N], cov: &mut [[f64; 6]; 6]) {
+        let pd = &self.p.data.0;
+        for (i, v) in sigma.iter_mut().enumerate() {
+            *v = libm::sqrt(pd[i][i].max(0.0));
+        }
+        // P symmetric: row i = column i.
+        for (row, col) in cov.iter_mut().zip(pd.iter()) {
+            row.copy_from_slice(&col[..6]);
+        }
+    }
+
     /// Covariance of attitude and drift (6×6).
     pub fn cov_att_drift(&self) -> [[f64; 6]; 6] {
         let mut c = [[0.0; 6]; 6];
@@ -548,7 +561,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn repair_flags_and_resets_a_bad_covariance_or_state() {
+    fn repair_flags_and_resets_a_bad_covariance_or_state_and_telemetry_copy() {
         let w0 = 2.0 * core::f64::consts::PI / 6080.929;
         let dt = 0.032768;
         let params = FilterParams::table1(w0, dt);
@@ -571,6 +584,15 @@ mod tests {
                 assert_eq!(flagged, !bad.is_finite(), "x[{i}] = {bad}");
             }
         }
+        // The in-place telemetry copy equals the by-value accessors (after an update, so P has
+        // off-diagonal terms).
+        let mut h = f.clone();
+        h.update_earth_sensor(1e-3, -2e-3, [0.0; 3]);
+        let (mut sig, mut cov) = ([0.0; idx::N], [[0.0; 6]; 6]);
+        h.write_covariance_telemetry(&mut sig, &mut cov);
+        assert_eq!(sig, h.sigma());
+        assert_eq!(cov, h.cov_att_drift());
+        assert!(cov[0][3] != 0.0);
         // Through the public path: a non-finite state is flagged by the next propagation.
         let mut g = f.clone();
         g.set_state(7, f64::NAN);
