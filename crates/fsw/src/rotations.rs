@@ -18,16 +18,16 @@ pub(crate) const SERIES_MAX_ANGLE_RAD: f64 = 0.02;
 #[inline(always)]
 pub(crate) fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
     let q = q_body_from_orbit;
-    // Inverse of a unit quaternion = conjugate; canonical sign w ≥ 0.
-    let sgn = if q.w < 0.0 { -1.0 } else { 1.0 };
-    let w = sgn * q.w;
-    let v = Vec3::new(-sgn * q.i, -sgn * q.j, -sgn * q.k);
+    // rotvec(q⁻¹) of the w ≥ 0 representative: with q⁻¹ = (w, −v) and the sign folded in,
+    // θ v̂ = −v · 2 atan(x)/x / w for either sign of w (x = |v|/|w|).
+    let v = Vec3::new(q.i, q.j, q.k);
     let n2 = v.norm_squared();
+    let w2 = q.w * q.w;
     let x_max = 0.5 * SERIES_MAX_ANGLE_RAD;
-    if w > 0.0 && n2 < x_max * x_max * (w * w) {
-        let x2 = n2 / (w * w);
-        let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 / 9.0)));
-        v * (2.0 / w * f)
+    if n2 < x_max * x_max * w2 {
+        let x2 = n2 / w2;
+        let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0))));
+        v * (-2.0 * f / q.w)
     } else {
         nadir_geometry::attitude_angles(q_body_from_orbit)
     }
