@@ -283,14 +283,30 @@ impl Controller {
             }
             self.rate_lp += (rate_bo_rad_s - self.rate_lp) * self.lp_gain;
         }
-        let mut body = -self.kp.component_mul(&att_rad) - self.kd.component_mul(&self.rate_lp);
-        let n = self.params.n_wheels;
+        let body = -self.kp.component_mul(&att_rad) - self.kd.component_mul(&self.rate_lp);
+        if self.body_axes_wheels {
+            self.distribute::<true>(body, omega_b_rad_s, wheel_h_nms)
+        } else {
+            self.distribute::<false>(body, omega_b_rad_s, wheel_h_nms)
+        }
+    }
+
+    /// Gyroscopic compensation, A⁺ distribution, momentum and torque limits; `BODY_AXES`: three
+    /// wheels on the body axes (A = A⁺ = I), compiled as its own straight-line path.
+    #[inline(always)]
+    fn distribute<const BODY_AXES: bool>(
+        &self,
+        mut body: Vec3,
+        omega_b_rad_s: Vec3,
+        wheel_h_nms: Option<[f64; 4]>,
+    ) -> ControlOutput {
+        let n = if BODY_AXES { 3 } else { self.params.n_wheels };
         let mut hw = [0.0f64; 4];
         if let Some(h) = wheel_h_nms {
             for w in 0..4 {
                 hw[w] = if w < n { h[w] } else { 0.0 };
             }
-            let h_body = if self.body_axes_wheels {
+            let h_body = if BODY_AXES {
                 Vec3::new(hw[0], hw[1], hw[2])
             } else {
                 let mut hb = Vec3::zeros();
@@ -314,7 +330,7 @@ impl Controller {
         let mut saturated = false;
         let b = [body.x, body.y, body.z, 0.0];
         for w in 0..4 {
-            let t = if self.body_axes_wheels {
+            let t = if BODY_AXES {
                 -b[w]
             } else {
                 let r = &self.pinv[w];
@@ -380,6 +396,50 @@ mod tests {
         let r_cmd = out.body_torque_nm[0] / out.body_torque_nm[1];
         let r_out = out.wheel_torque_nm[0] / out.wheel_torque_nm[1];
         assert!((r_cmd - r_out).abs() < 1e-12);
+    }
+
+    #[test]
+    fn general_distribution_matches_body_axes_path() {
+        // The same three body-axis wheels listed in another order (and one reversed) take the
+        // general A⁺ path; the torques must be the permuted (negated) body-axes ones.
+        let mut p = ControlParams::table1();
+        p.wheel_axes_body = [
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0],
+        ];
+        let mut g = Controller::new(p).unwrap();
+        let mut c = Controller::new(ControlParams::table1()).unwrap();
+        assert!(c.body_axes_wheels && !g.body_axes_wheels);
+        let (att, rate, wb) = (
+            Vec3::new(2e-4, -1e-4, 3e-4),
+            Vec3::new(1e-5, 2e-5, -1e-5),
+            Vec3::new(1e-4, -1.1e-3, 2e-5),
+        );
+        for (h, big) in [
+            ([0.3, -0.2, 0.1, 0.0], false),
+            ([5.0, -5.0, 1.0, 0.0], true),
+        ] {
+            let h_g = [h[1], -h[2], h[0], 0.0];
+            let scale = if big { 300.0 } else { 1.0 };
+            let oc = c.step(att * scale, rate, wb, Some(h), 0.032768);
+            let og = g.step(att * scale, rate, wb, Some(h_g), 0.032768);
+            let expect = [
+                oc.wheel_torque_nm[1],
+                -oc.wheel_torque_nm[2],
+                oc.wheel_torque_nm[0],
+                0.0,
+            ];
+            for w in 0..4 {
+                assert!(
+                    (og.wheel_torque_nm[w] - expect[w]).abs() < 1e-15,
+                    "wheel {w}"
+                );
+            }
+            assert_eq!(og.saturated, oc.saturated);
+            assert_eq!(oc.saturated, big);
+        }
     }
 
     #[test]
