@@ -236,10 +236,15 @@ impl FlightSoftware {
                 inc.delta_theta_body_rad
             };
             if self.initialised {
-                self.q_body_from_eci = quat_from_rotvec(&-dtheta) * self.q_body_from_eci;
+                let dq = quat_from_rotvec(&-dtheta);
+                self.q_body_from_eci = dq * self.q_body_from_eci;
                 if self.mode == Mode::DirectSensor {
-                    self.q_body_from_eci_direct =
-                        quat_from_rotvec(&-dtheta_direct) * self.q_body_from_eci_direct;
+                    let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
+                        dq // dtheta_direct == dtheta
+                    } else {
+                        quat_from_rotvec(&-dtheta_direct)
+                    };
+                    self.q_body_from_eci_direct = dq_direct * self.q_body_from_eci_direct;
                 }
                 self.filter.propagate_cycle();
             }
