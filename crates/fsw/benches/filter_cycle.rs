@@ -1,6 +1,11 @@
 //! One filter cycle (8 gyro-cycle propagations + covariance propagation over the ES interval +
 //! the 2-axis ES update) and the covariance propagation alone, on a converged filter.
 //! Run: `cargo bench -p nadir-fsw --bench filter_cycle`.
+//!
+//! Measured 2026-12-13 on the project's 2-core machine while it was shared (noisy): filter cycle
+//! 381 ns, covariance propagation alone 154 ns (the previous implementation, same conditions:
+//! 900 ns and 537 ns). Instructions per filter cycle (`examples/filter_cycles.rs` under
+//! callgrind): 3,132 (previously 6,839).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

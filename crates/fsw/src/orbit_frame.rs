@@ -48,7 +48,8 @@
 //! over 1 s, 1e-12 rad (7e-6 m) over 10 s (the default timeout, one step),
 //! 7e-10 rad (7 mm) over 600 s (the largest timeout) — far below SPS noise.
 //! Unmodelled forces (J3+, drag: ≲ 1e-5 m/s²) add ≲ ½·1e-5·Δt² m, i.e.
-//! < 1e-10 rad at 10 s. Cost ≈ 0.3–0.4 µs per `evaluate` (test `cost_per_cycle`).
+//! < 1e-10 rad at 10 s. Between 1 Hz fixes (age ≤ 1.5 s) `evaluate` takes the per-fix
+//! Taylor/rotation fast path instead: ≈ 9 ns per call (test `cost_per_cycle`, loaded machine).
 //!
 //! Smoothing and gating: a new fix whose previous fix has not expired
 //! (`age ≤ sps_timeout_s`) is compared with the state propagated from that

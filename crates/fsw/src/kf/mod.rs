@@ -42,8 +42,9 @@
 //!
 //! ## Update
 //!
-//! Sequential scalar updates in Joseph form `P⁺ = (I − k h)P(I − k h)ᵀ + k r kᵀ`, followed by
-//! explicit symmetrisation, so P stays symmetric positive-definite under round-off
+//! Sequential scalar updates in Joseph form `P⁺ = (I − k h)P(I − k h)ᵀ + k r kᵀ`, evaluated on
+//! one triangle and mirrored (the propagation likewise), so P stays exactly symmetric and
+//! positive-definite under round-off
 //! (measurement noises are independent per axis, so sequential scalar updates equal the batch
 //! update). Each sensor's sample is gated on its NIS (χ², 2 dof) before fusion, and the NIS is
 //! published. Test: `val_filterpy_linear_kf` (the generic update against filterpy to 1e-9).

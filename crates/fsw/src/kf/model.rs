@@ -166,8 +166,9 @@ pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &Process
 /// are its contiguous columns; the drift rows of `M` are those of `P`, and the oscillator rows
 /// are formed only from their own block on, the part pass 2 reads). Pass 2: row `i` of
 /// `P' = M Φᵀ` is `Φ (row i of M)`; only its entries `j ≥ i` are formed (one triangle, written to
-/// both halves, so `P'` is exactly symmetric). About 1,100 instructions (x86-64, SSE2) against
-/// 2,650 for the generic sparse product it replaced.
+/// both halves, so `P'` is exactly symmetric). 885 instructions per call (x86-64, SSE2,
+/// callgrind on `examples/filter_cycles.rs`) against 2,655 for the generic sparse product it
+/// replaced.
 pub fn propagate(phi: &TransitionCoeffs, sps_denied: bool, p: &mut Mat12, q: &Mat12) {
     const N: usize = idx::N;
     type Row = [f64; N];
