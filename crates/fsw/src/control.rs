@@ -182,10 +182,17 @@ pub struct Controller {
     params: ControlParams,
     kp: Vec3,
     kd: Vec3,
-    axes: nalgebra::SMatrix<f64, 3, 4>,
-    pinv: nalgebra::SMatrix<f64, 4, 3>,
+    /// Spin axis of wheel w (zero for w ≥ n_wheels).
+    axes: [[f64; 3]; 4],
+    /// Row w of A⁺ (zero for w ≥ n_wheels).
+    pinv: [[f64; 3]; 4],
     rate_lp: Vec3,
     rate_lp_init: bool,
+    /// Low-pass gain `dt/(τ + dt)` for the last `dt` seen (recomputed when `dt` changes).
+    lp_dt: f64,
+    lp_gain: f64,
+    /// Three wheels on the body axes (A = A⁺ = I exactly): the distribution is a sign flip.
+    body_axes_wheels: bool,
 }
 
 /// One controller output.
@@ -215,14 +222,34 @@ impl Controller {
             allowed: "spin axes must span 3-D",
         })?;
         let pinv = axes.transpose() * ginv;
+        let mut axes_w = [[0.0; 3]; 4];
+        let mut pinv_w = [[0.0; 3]; 4];
+        for w in 0..4 {
+            for i in 0..3 {
+                axes_w[w][i] = axes[(i, w)];
+                pinv_w[w][i] = pinv[(w, i)];
+            }
+        }
+        let body_axes_wheels = params.n_wheels == 3
+            && axes_w[..3]
+                .iter()
+                .enumerate()
+                .all(|(w, ax)| (0..3).all(|i| ax[i] == if i == w { 1.0 } else { 0.0 }))
+            && pinv_w[..3]
+                .iter()
+                .enumerate()
+                .all(|(w, r)| (0..3).all(|i| r[i] == if i == w { 1.0 } else { 0.0 }));
         Ok(Controller {
             params,
             kp,
             kd,
-            axes,
-            pinv,
+            body_axes_wheels,
+            axes: axes_w,
+            pinv: pinv_w,
             rate_lp: Vec3::zeros(),
             rate_lp_init: false,
+            lp_dt: f64::NAN,
+            lp_gain: 0.0,
         })
     }
 
@@ -242,50 +269,88 @@ impl Controller {
         wheel_h_nms: Option<[f64; 4]>,
         dt_s: f64,
     ) -> ControlOutput {
+        // Plain fixed-size arrays over all 4 wheel slots (unused slots have zero axes and A⁺
+        // rows): no data-dependent loop bounds; with three wheels on the body axes (Table 1)
+        // A = A⁺ = I and the products are skipped (same values up to the sign of zeros).
         let tau = self.params.rate_filter_tau_s;
         if !self.rate_lp_init || tau <= 0.0 {
             self.rate_lp = rate_bo_rad_s;
             self.rate_lp_init = true;
         } else {
-            let a = dt_s / (tau + dt_s);
-            self.rate_lp += (rate_bo_rad_s - self.rate_lp) * a;
-        }
-        let mut body = -self.kp.component_mul(&att_rad) - self.kd.component_mul(&self.rate_lp);
-        let mut hw = nalgebra::SVector::<f64, 4>::zeros();
-        if let Some(h) = wheel_h_nms {
-            for w in 0..self.params.n_wheels {
-                hw[w] = h[w];
+            if dt_s != self.lp_dt {
+                self.lp_dt = dt_s;
+                self.lp_gain = dt_s / (tau + dt_s);
             }
-            let h_body: Vec3 = self.axes * hw;
+            self.rate_lp += (rate_bo_rad_s - self.rate_lp) * self.lp_gain;
+        }
+        let body = -self.kp.component_mul(&att_rad) - self.kd.component_mul(&self.rate_lp);
+        if self.body_axes_wheels {
+            self.distribute::<true>(body, omega_b_rad_s, wheel_h_nms)
+        } else {
+            self.distribute::<false>(body, omega_b_rad_s, wheel_h_nms)
+        }
+    }
+
+    /// Gyroscopic compensation, A⁺ distribution, momentum and torque limits; `BODY_AXES`: three
+    /// wheels on the body axes (A = A⁺ = I), compiled as its own straight-line path.
+    #[inline(always)]
+    fn distribute<const BODY_AXES: bool>(
+        &self,
+        mut body: Vec3,
+        omega_b_rad_s: Vec3,
+        wheel_h_nms: Option<[f64; 4]>,
+    ) -> ControlOutput {
+        let n = if BODY_AXES { 3 } else { self.params.n_wheels };
+        let mut hw = [0.0f64; 4];
+        if let Some(h) = wheel_h_nms {
+            for w in 0..4 {
+                hw[w] = if w < n { h[w] } else { 0.0 };
+            }
+            let h_body = if BODY_AXES {
+                Vec3::new(hw[0], hw[1], hw[2])
+            } else {
+                let mut hb = Vec3::zeros();
+                for (ax, hv) in self.axes.iter().zip(&hw) {
+                    hb += Vec3::from(*ax) * *hv;
+                }
+                hb
+            };
             body -= omega_b_rad_s.cross(&h_body);
         }
         let mut out = ControlOutput {
             body_torque_nm: [body.x, body.y, body.z],
             ..Default::default()
         };
-        if !body.iter().all(|v| v.is_finite()) {
+        if !(body.x.is_finite() && body.y.is_finite() && body.z.is_finite()) {
             out.saturated = true;
             return out; // zero torque, flagged
         }
-        let tw: nalgebra::SVector<f64, 4> = -(self.pinv * body);
-        let mut tw = tw;
-        // Momentum limit: do not drive a saturated wheel further out.
-        for w in 0..self.params.n_wheels {
-            if (hw[w] >= self.params.wheel_h_max_nms && tw[w] > 0.0)
-                || (hw[w] <= -self.params.wheel_h_max_nms && tw[w] < 0.0)
-            {
-                tw[w] = 0.0;
-                out.saturated = true;
-            }
+        let mut tw = [0.0f64; 4];
+        let h_max = self.params.wheel_h_max_nms;
+        let mut saturated = false;
+        let b = [body.x, body.y, body.z, 0.0];
+        for w in 0..4 {
+            let t = if BODY_AXES {
+                -b[w]
+            } else {
+                let r = &self.pinv[w];
+                -(r[0] * body.x + r[1] * body.y + r[2] * body.z)
+            };
+            // Momentum limit: do not drive a saturated wheel further out.
+            let limited = (hw[w] >= h_max && t > 0.0) || (hw[w] <= -h_max && t < 0.0);
+            saturated |= limited;
+            tw[w] = if limited || w >= n { 0.0 } else { t };
         }
         let peak = tw.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if peak > self.params.wheel_torque_max_nm {
-            tw *= self.params.wheel_torque_max_nm / peak;
-            out.saturated = true;
+            let k = self.params.wheel_torque_max_nm / peak;
+            for t in tw.iter_mut() {
+                *t *= k;
+            }
+            saturated = true;
         }
-        for w in 0..4 {
-            out.wheel_torque_nm[w] = if w < self.params.n_wheels { tw[w] } else { 0.0 };
-        }
+        out.wheel_torque_nm = tw;
+        out.saturated = saturated;
         out
     }
 }
@@ -331,6 +396,50 @@ mod tests {
         let r_cmd = out.body_torque_nm[0] / out.body_torque_nm[1];
         let r_out = out.wheel_torque_nm[0] / out.wheel_torque_nm[1];
         assert!((r_cmd - r_out).abs() < 1e-12);
+    }
+
+    #[test]
+    fn general_distribution_matches_body_axes_path() {
+        // The same three body-axis wheels listed in another order (and one reversed) take the
+        // general A⁺ path; the torques must be the permuted (negated) body-axes ones.
+        let mut p = ControlParams::table1();
+        p.wheel_axes_body = [
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0],
+        ];
+        let mut g = Controller::new(p).unwrap();
+        let mut c = Controller::new(ControlParams::table1()).unwrap();
+        assert!(c.body_axes_wheels && !g.body_axes_wheels);
+        let (att, rate, wb) = (
+            Vec3::new(2e-4, -1e-4, 3e-4),
+            Vec3::new(1e-5, 2e-5, -1e-5),
+            Vec3::new(1e-4, -1.1e-3, 2e-5),
+        );
+        for (h, big) in [
+            ([0.3, -0.2, 0.1, 0.0], false),
+            ([5.0, -5.0, 1.0, 0.0], true),
+        ] {
+            let h_g = [h[1], -h[2], h[0], 0.0];
+            let scale = if big { 300.0 } else { 1.0 };
+            let oc = c.step(att * scale, rate, wb, Some(h), 0.032768);
+            let og = g.step(att * scale, rate, wb, Some(h_g), 0.032768);
+            let expect = [
+                oc.wheel_torque_nm[1],
+                -oc.wheel_torque_nm[2],
+                oc.wheel_torque_nm[0],
+                0.0,
+            ];
+            for w in 0..4 {
+                assert!(
+                    (og.wheel_torque_nm[w] - expect[w]).abs() < 1e-15,
+                    "wheel {w}"
+                );
+            }
+            assert_eq!(og.saturated, oc.saturated);
+            assert_eq!(oc.saturated, big);
+        }
     }
 
     #[test]

@@ -23,12 +23,10 @@ use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
-use crate::telemetry::{Mode, OrbitSource, Telemetry};
+use crate::rotations::{attitude_angles, q_body_from_orbit_from_angles};
+use crate::telemetry::{Mode, OrbitSource};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
-use nadir_geometry::{
-    attitude_angles, consts, q_body_from_orbit_from_angles, quat_from_rotvec, skew, Mat3, Quat,
-    Vec3,
-};
+use nadir_geometry::{consts, quat_from_rotvec, skew, Mat3, Quat, Vec3};
 use nadir_interfaces::{EarthSensorOutput, FswInputs, WheelCommand};
 
 /// Sun-sensor mounting known to the flight software.
@@ -67,7 +65,9 @@ pub struct FlightSoftware {
     /// filter's ω̇0E, so SPS fixes add no covariance propagations of their own.
     pending_omega0e: Option<(f64, i64)>,
     mode: Mode,
-    tel: Telemetry,
+    /// This cycle's outputs, written in place and returned by reference (the telemetry is
+    /// ~700 bytes; returning it by value cost a memcpy per cycle).
+    out: FswOutputs,
     /// Without orbit-rate compensation: (t_ns, argument of latitude) at the first fix.
     uniform_anchor: Option<(i64, f64)>,
     /// Direct minus filter attitude at the mode switch, rad.
@@ -119,7 +119,7 @@ impl FlightSoftware {
             last_es: None,
             pending_omega0e: None,
             mode: Mode::DirectSensor,
-            tel: Telemetry::default(),
+            out: FswOutputs::default(),
             uniform_anchor: None,
             handover_offset: Vec3::zeros(),
             last_source: OrbitSource::None,
@@ -138,12 +138,12 @@ impl FlightSoftware {
         &self.filter
     }
 
-    /// One cycle.
-    pub fn step(&mut self, inputs: &FswInputs) -> FswOutputs {
+    /// One cycle. The outputs are held by the flight software until the next cycle.
+    pub fn step(&mut self, inputs: &FswInputs) -> &FswOutputs {
         let t_ns = inputs.t_ns;
         let dt = self.params.gyro.interval_s;
-        // Telemetry is written in place (it is ~700 bytes; copying it per cycle showed in the profile).
-        let tel = &mut self.tel;
+        // Outputs are written in place and returned by reference (no per-cycle copy).
+        let tel = &mut self.out.telemetry;
         tel.t_ns = t_ns;
         tel.es_updated = false;
         tel.es_gated = false;
@@ -166,7 +166,12 @@ impl FlightSoftware {
         } else {
             0.0
         };
-        let mut orb: OrbitFrameState = self.orbit.evaluate(t_ns, omega0e_for_frame);
+        // r, v (ECI) are used only without orbit-rate compensation, for the DSS and for the
+        // conical earth sensor; the fast path skips them otherwise.
+        let want_rv = !comp
+            || inputs.sun_sensor.is_some()
+            || matches!(inputs.earth_sensor, Some(EarthSensorOutput::Chords(_)));
+        let mut orb: OrbitFrameState = self.orbit.evaluate_with(t_ns, omega0e_for_frame, want_rv);
         if !comp && orb.source != OrbitSource::None {
             // The earlier scheme: the orbit plane from SPS, but the in-plane (pitch) angle
             // advanced at the mean rate ω0 from the first fix on.
@@ -231,10 +236,15 @@ impl FlightSoftware {
                 inc.delta_theta_body_rad
             };
             if self.initialised {
-                self.q_body_from_eci = quat_from_rotvec(&-dtheta) * self.q_body_from_eci;
+                let dq = quat_from_rotvec(&-dtheta);
+                self.q_body_from_eci = dq * self.q_body_from_eci;
                 if self.mode == Mode::DirectSensor {
-                    self.q_body_from_eci_direct =
-                        quat_from_rotvec(&-dtheta_direct) * self.q_body_from_eci_direct;
+                    let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
+                        dq // dtheta_direct == dtheta
+                    } else {
+                        quat_from_rotvec(&-dtheta_direct)
+                    };
+                    self.q_body_from_eci_direct = dq_direct * self.q_body_from_eci_direct;
                 }
                 self.filter.propagate_cycle();
             }
@@ -301,10 +311,8 @@ impl FlightSoftware {
             }
             if !self.initialised {
                 tel.wheel_torque_cmd_nm = [0.0; 4];
-                return FswOutputs {
-                    wheel_command: WheelCommand::default(),
-                    telemetry: *tel,
-                };
+                self.out.wheel_command = WheelCommand::default();
+                return &self.out;
             }
         }
 
@@ -457,17 +465,15 @@ impl FlightSoftware {
         tel.es_sys_est_rad = [x[idx::ES_ROLL.start], x[idx::ES_PITCH.start]];
         if cov_changed {
             // Only when the covariance changed (4 Hz); telemetry keeps the last values otherwise.
-            tel.sigma = self.filter.sigma();
-            tel.cov_att_drift = self.filter.cov_att_drift();
+            self.filter
+                .write_covariance_telemetry(&mut tel.sigma, &mut tel.cov_att_drift);
         }
         tel.n_covariance_reopened = self.filter.n_reopened();
         tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
-        FswOutputs {
-            wheel_command: WheelCommand {
-                torque_nm: ctrl.wheel_torque_nm,
-            },
-            telemetry: *tel,
-        }
+        self.out.wheel_command = WheelCommand {
+            torque_nm: ctrl.wheel_torque_nm,
+        };
+        &self.out
     }
 }
 

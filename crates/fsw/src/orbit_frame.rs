@@ -48,7 +48,8 @@
 //! over 1 s, 1e-12 rad (7e-6 m) over 10 s (the default timeout, one step),
 //! 7e-10 rad (7 mm) over 600 s (the largest timeout) — far below SPS noise.
 //! Unmodelled forces (J3+, drag: ≲ 1e-5 m/s²) add ≲ ½·1e-5·Δt² m, i.e.
-//! < 1e-10 rad at 10 s. Cost ≈ 0.3–0.4 µs per `evaluate` (test `cost_per_cycle`).
+//! < 1e-10 rad at 10 s. Between 1 Hz fixes (age ≤ 1.5 s) `evaluate` takes the per-fix
+//! Taylor/rotation fast path instead: ≈ 9 ns per call (test `cost_per_cycle`, loaded machine).
 //!
 //! Smoothing and gating: a new fix whose previous fix has not expired
 //! (`age ≤ sps_timeout_s`) is compared with the state propagated from that
@@ -264,14 +265,22 @@ struct Rv {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct FixCache {
     q0: Quat,
+    /// `(0, −ω) ⊗ q0` and `|ω|²`: the frame at age t is
+    /// `quat_from_rotvec(−ω t) ⊗ q0 = cos(θ/2) q0 + (sin(θ/2)/θ) t q1` with θ = |ω| t.
+    q1: nalgebra::Quaternion<f64>,
+    w0_sq: f64,
     w0: Vec3,
-    a0: Vec3,
-    j0: Vec3,
+    /// a0/2 and j0/6 (point-mass + J2 acceleration and point-mass jerk at the fix), the
+    /// Taylor coefficients of the fast path.
+    a0_2: Vec3,
+    j0_6: Vec3,
 }
 
 /// Ages up to this use the per-fix Taylor/rotation fast path (see [`OrbitFrame::evaluate`]);
 /// longer ages use the RK4 extrapolation.
 pub const FAST_PATH_MAX_AGE_S: f64 = 1.5;
+const FAST_PATH_MAX_AGE_NS: i64 = 1_500_000_000;
+const _: () = assert!(FAST_PATH_MAX_AGE_NS as f64 == FAST_PATH_MAX_AGE_S * 1e9);
 
 /// Reference for the SPS-denied propagation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -530,9 +539,11 @@ impl OrbitFrame {
                 let j0 = -(v - rh * (3.0 * rh.dot(&v))) * mu_r3;
                 Some(FixCache {
                     q0,
+                    q1: nalgebra::Quaternion::from_parts(0.0, -w0) * q0.into_inner(),
+                    w0_sq: w0.norm_squared(),
                     w0,
-                    a0: accel_j2_eci(&r),
-                    j0,
+                    a0_2: accel_j2_eci(&r) * 0.5,
+                    j0_6: j0 / 6.0,
                 })
             }
             _ => None,
@@ -543,7 +554,74 @@ impl OrbitFrame {
     /// Orbit frame at `t_ns` (see the module docs). `omega0e_est_rad_s` is
     /// the filter's ω0E, used only when SPS is denied or absent (a
     /// non-finite value is taken as 0).
+    ///
+    /// The per-cycle case (a fix at most [`FAST_PATH_MAX_AGE_S`] old) is inline and builds its
+    /// result directly; everything else is in an out-of-line function.
+    #[inline(always)]
     pub fn evaluate(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
+        self.evaluate_with(t_ns, omega0e_est_rad_s, true)
+    }
+
+    /// [`OrbitFrame::evaluate`]; with `want_rv == false` the fast path does not extrapolate r
+    /// and v and returns them as zeros (the flight software needs them only on cycles with a
+    /// Sun-sensor or conical earth-sensor sample; the frame and its rate do not depend on them).
+    #[inline(always)]
+    pub fn evaluate_with(
+        &mut self,
+        t_ns: i64,
+        omega0e_est_rad_s: f64,
+        want_rv: bool,
+    ) -> OrbitFrameState {
+        if let (Some(fix), Some(c)) = (&self.fix, &self.cache) {
+            let dt_ns = t_ns.saturating_sub(fix.t_ns);
+            if (0..=FAST_PATH_MAX_AGE_NS).contains(&dt_ns) {
+                // Fast path (every cycle between 1 Hz fixes): third-order Taylor for r, v and
+                // the frame rotated at the fix's orbit rate. Over 1.5 s: r error ≈ |r⁗| t⁴/24
+                // < 2e-6 m, frame error ≈ |ω̇| t²/2 < 6e-9 rad (ω̇ from eccentricity,
+                // 2eω0² ≈ 5e-9 rad/s²). `t` has the bits of `ns_to_s(dt_ns)` (0 ≤ dt < 2 s).
+                let t = if dt_ns >= NS_PER_S {
+                    1.0 + (dt_ns - NS_PER_S) as f64 * 1e-9
+                } else {
+                    dt_ns as f64 * 1e-9
+                };
+                // Horner: r = r0 + t (v0 + t (a0/2 + t j0/6)), v = v0 + t (a0 + t j0/2).
+                let (r, v) = if want_rv {
+                    (
+                        fix.r + (fix.v + (c.a0_2 + c.j0_6 * t) * t) * t,
+                        fix.v + (c.a0_2 * 2.0 + c.j0_6 * (3.0 * t)) * t,
+                    )
+                } else {
+                    (Vec3::zeros(), Vec3::zeros())
+                };
+                let th2 = c.w0_sq * (t * t);
+                let th_max = crate::rotations::SERIES_MAX_ANGLE_RAD;
+                let q = if th2 < th_max * th_max {
+                    let (ch, sh) = crate::rotations::half_angle_series(th2);
+                    Quat::new_unchecked(c.q0.into_inner() * ch + c.q1 * (sh * t))
+                } else {
+                    crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0
+                };
+                return OrbitFrameState {
+                    q_orbit_from_eci: q,
+                    omega_orbit_wrt_eci_in_orbit_rad_s: c.w0,
+                    source: OrbitSource::Sps,
+                    r_eci_m: r,
+                    v_eci_m_s: v,
+                    sps_omega0e_rad_s: -c.w0.y - self.params.omega0_rad_s,
+                    fix_age_s: t,
+                    last_fix_rejected: self.last_fix_rejected,
+                    n_fixes_accepted: self.n_accepted,
+                    n_fixes_rejected: self.n_rejected,
+                };
+            }
+        }
+        self.evaluate_general(t_ns, omega0e_est_rad_s)
+    }
+
+    /// [`OrbitFrame::evaluate`] for every case (no fix, extrapolation beyond the fast path,
+    /// SPS denied).
+    #[inline(never)]
+    fn evaluate_general(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
         let p = self.params;
         let w0e = if omega0e_est_rad_s.is_finite() {
             omega0e_est_rad_s
@@ -566,26 +644,8 @@ impl OrbitFrame {
         let Some(fix) = self.fix else {
             return base;
         };
+        // (The fast path, 0 ≤ age ≤ FAST_PATH_MAX_AGE_S with a fix cache, is in `evaluate`.)
         let age = ns_to_s(t_ns.saturating_sub(fix.t_ns));
-        if let (true, Some(c)) = ((0.0..=FAST_PATH_MAX_AGE_S).contains(&age), self.cache) {
-            // Fast path (every cycle between 1 Hz fixes): third-order Taylor for r, v and the
-            // frame rotated at the fix's orbit rate. Over 1.5 s: r error ≈ |r⁗| t⁴/24 < 2e-6 m,
-            // frame error ≈ |ω̇| t²/2 < 6e-9 rad (ω̇ from eccentricity, 2eω0² ≈ 5e-9 rad/s²).
-            let t = age;
-            let r = fix.r + fix.v * t + c.a0 * (0.5 * t * t) + c.j0 * (t * t * t / 6.0);
-            let v = fix.v + c.a0 * t + c.j0 * (0.5 * t * t);
-            let q = quat_from_rotvec(&(-c.w0 * t)) * c.q0;
-            return OrbitFrameState {
-                q_orbit_from_eci: q,
-                omega_orbit_wrt_eci_in_orbit_rad_s: c.w0,
-                source: OrbitSource::Sps,
-                r_eci_m: r,
-                v_eci_m_s: v,
-                sps_omega0e_rad_s: -c.w0.y - p.omega0_rad_s,
-                fix_age_s: age,
-                ..base
-            };
-        }
         if libm::fabs(age) <= p.sps_timeout_s {
             let (r, v) = propagate_rv(&fix.r, &fix.v, age);
             if let (Some(q), Some(w)) = (

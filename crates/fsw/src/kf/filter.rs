@@ -2,8 +2,8 @@
 //! fusion steps. Control (validity, gating) sits with each update here;
 //! the math is in [`super::linear`] and [`super::model`].
 
-use super::linear::{nis2, update_scalar, update_scalar_sparse};
-use super::model::{oscillator_step, propagate_sparse, transition, NoiseCache, ProcessNoise};
+use super::linear::{nis2, update_scalar, update_scalar_sparse, update_two_scalars_sparse};
+use super::model::{oscillator_step, propagate, NoiseCache, ProcessNoise};
 use super::{idx, Mat12, Vec12};
 use crate::FswConfigError;
 
@@ -249,28 +249,54 @@ impl AttitudeFilter {
             return false;
         }
         self.pending_cycles = 0;
-        let w = self.params.omega0_rad_s;
-        let phi = transition(w, dt, sps_denied);
-        let q = *self
-            .q_cache
-            .get(w, n_cycles, self.cycle_s, sps_denied, &self.params.noise);
-        self.p = propagate_sparse(&phi, &self.p) + q;
+        let (phi, q) = self.q_cache.get_model(
+            self.params.omega0_rad_s,
+            n_cycles,
+            self.cycle_s,
+            sps_denied,
+            &self.params.noise,
+        );
+        propagate(phi, sps_denied, &mut self.p, q);
         self.repair()
     }
 
     /// Reset the covariance to its initial value if it became non-finite or
-    /// lost a positive diagonal. Returns true if it did.
+    /// lost a positive diagonal (or the state became non-finite). Returns true if it did.
+    ///
+    /// The covariance is symmetric by construction (every update writes one triangle to both
+    /// halves), so the check is the diagonal and the state, without branches, in pairs (2-wide):
+    /// `Σ (v − v)` over the diagonal and the state is 0 when every term is finite and NaN
+    /// otherwise, and `min P_ii > 0`.
     fn repair(&mut self) -> bool {
-        let bad = (0..idx::N).any(|i| !(self.p[(i, i)] > 0.0) || !self.p[(i, i)].is_finite())
-            || self.x.iter().any(|v| !v.is_finite());
-        if bad {
-            *self = {
-                let mut f = AttitudeFilter::new(self.params, self.cycle_s);
-                f.pending_cycles = 0;
-                f
-            };
+        let d = &self.p.data.0;
+        let x = &self.x.data.0[0];
+        let mut zero = [0.0f64; 2];
+        let mut dmin = [f64::INFINITY; 2];
+        for i in (0..idx::N).step_by(2) {
+            for l in 0..2 {
+                let v = d[i + l][i + l];
+                zero[l] += (v - v) + (x[i + l] - x[i + l]);
+                dmin[l] = if v < dmin[l] { v } else { dmin[l] };
+            }
         }
-        bad
+        let ok = zero[0] + zero[1] == 0.0 && dmin[0] > 0.0 && dmin[1] > 0.0;
+        if !ok {
+            self.reset();
+        }
+        !ok
+    }
+
+    /// Back to the initial state and covariance. Out of line and cold: the new filter is a
+    /// ~56 kB temporary (the noise table), whose stack probe would otherwise run on every
+    /// health check.
+    #[cold]
+    #[inline(never)]
+    fn reset(&mut self) {
+        *self = {
+            let mut f = AttitudeFilter::new(self.params, self.cycle_s);
+            f.pending_cycles = 0;
+            f
+        };
     }
 
     /// Fuse a 2-axis measurement `z = z_nom + H x + v` with independent noise
@@ -328,7 +354,8 @@ impl AttitudeFilter {
         att_nominal_rad: [f64; 3],
     ) -> Update2 {
         // h_roll = e_φ + e_φE, h_pitch = e_θ + e_θE: two non-zeros each, so S, the gate and the
-        // Joseph updates use the sparse forms.
+        // two sequential Joseph updates use the sparse forms (covariance written once).
+
         let (a0, b0) = (idx::ATT.start, idx::ES_ROLL.start);
         let (a1, b1) = (idx::ATT.start + 1, idx::ES_PITCH.start);
         let r = self.params.es_noise_rad * self.params.es_noise_rad;
@@ -349,26 +376,16 @@ impl AttitudeFilter {
         ];
         let u = match nis2(nu, s) {
             Some(nis) if nis <= self.params.gate_es_nis && nu.iter().all(|v| v.is_finite()) => {
-                let ok0 = update_scalar_sparse(
+                let [ok0, ok1] = update_two_scalars_sparse(
                     &mut self.x,
                     &mut self.p,
-                    [a0, b0],
-                    [1.0, 1.0],
-                    roll_rad,
-                    att_nominal_rad[0],
-                    r,
+                    [[a0, b0], [a1, b1]],
+                    [[1.0, 1.0], [1.0, 1.0]],
+                    [roll_rad, pitch_rad],
+                    [att_nominal_rad[0], att_nominal_rad[1]],
+                    [r, r],
                 )
-                .is_some();
-                let ok1 = update_scalar_sparse(
-                    &mut self.x,
-                    &mut self.p,
-                    [a1, b1],
-                    [1.0, 1.0],
-                    pitch_rad,
-                    att_nominal_rad[1],
-                    r,
-                )
-                .is_some();
+                .map(|u| u.is_some());
                 self.repair();
                 Update2 {
                     innovation: nu,
@@ -514,6 +531,19 @@ impl AttitudeFilter {
         s
     }
 
+    /// [`AttitudeFilter::sigma`] and [`AttitudeFilter::cov_att_drift`] written in place (the
+    /// telemetry fields), without the by-value copies.
+    pub fn write_covariance_telemetry(&self, sigma: &mut [f64; idx::N], cov: &mut [[f64; 6]; 6]) {
+        let pd = &self.p.data.0;
+        for (i, v) in sigma.iter_mut().enumerate() {
+            *v = libm::sqrt(pd[i][i].max(0.0));
+        }
+        // P symmetric: row i = column i.
+        for (row, col) in cov.iter_mut().zip(pd.iter()) {
+            row.copy_from_slice(&col[..6]);
+        }
+    }
+
     /// Covariance of attitude and drift (6×6).
     pub fn cov_att_drift(&self) -> [[f64; 6]; 6] {
         let mut c = [[0.0; 6]; 6];
@@ -523,5 +553,51 @@ impl AttitudeFilter {
             }
         }
         c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repair_flags_and_resets_a_bad_covariance_or_state_and_telemetry_copy() {
+        let w0 = 2.0 * core::f64::consts::PI / 6080.929;
+        let dt = 0.032768;
+        let params = FilterParams::table1(w0, dt);
+        let fresh = AttitudeFilter::new(params, dt);
+        let mut f = fresh.clone();
+        for _ in 0..8 {
+            f.propagate_cycle();
+        }
+        assert!(!f.propagate_covariance(false), "healthy covariance");
+        assert!(!f.repair());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e-9, 0.0] {
+            for i in [0, 5, 11] {
+                let mut g = f.clone();
+                g.p[(i, i)] = bad;
+                assert!(g.repair(), "P[{i}][{i}] = {bad} must be flagged");
+                assert_eq!(g.p(), fresh.p(), "reset to the initial covariance");
+                let mut g = f.clone();
+                g.set_state(i, bad);
+                let flagged = g.repair();
+                assert_eq!(flagged, !bad.is_finite(), "x[{i}] = {bad}");
+            }
+        }
+        // The in-place telemetry copy equals the by-value accessors (after an update, so P has
+        // off-diagonal terms).
+        let mut h = f.clone();
+        h.update_earth_sensor(1e-3, -2e-3, [0.0; 3]);
+        let (mut sig, mut cov) = ([0.0; idx::N], [[0.0; 6]; 6]);
+        h.write_covariance_telemetry(&mut sig, &mut cov);
+        assert_eq!(sig, h.sigma());
+        assert_eq!(cov, h.cov_att_drift());
+        assert!(cov[0][3] != 0.0);
+        // Through the public path: a non-finite state is flagged by the next propagation.
+        let mut g = f.clone();
+        g.set_state(7, f64::NAN);
+        g.propagate_cycle();
+        assert!(g.propagate_covariance(false));
+        assert!(g.x().iter().all(|v| *v == 0.0));
     }
 }
