@@ -303,6 +303,7 @@ mod tests {
             sun_dist_m: 1.0,
             sun_visible_fraction: 1.0,
             gmst_rad: 0.0,
+            env_t_ns: 0,
         };
         let bits = |o: &OrbitRelative| {
             let q = o.q_body_from_orbit.into_inner().coords;
