@@ -13,7 +13,9 @@
 //!    the eclipse entry/exit check; snapshot;
 //! 2. each due sensor samples the snapshot and enqueues its bus message with
 //!    `deliver_at = t + latency` (SPS latency from the scenario; others 0);
-//! 3. at a gyro tick: the gyro packet for the interval ending at t and every
+//! 3. at a gyro tick: the gyro packet for the interval ending at t (from
+//!    the world's `∫ω dt` since the previous tick,
+//!    `World::take_rate_integral`) and every
 //!    message delivered by t (the latest of each kind; `None` when none
 //!    arrived since the previous cycle) plus the wheel tachometers go to
 //!    `FlightSoftware::step`; the wheel command is latched (zero-order hold)
@@ -424,6 +426,12 @@ fn run_inner(
         if env_due {
             world.update_environment();
         }
+        // The gyro's true increment: ∫ω dt since the previous gyro tick.
+        let dtheta_true = if t == next_gyro {
+            world.take_rate_integral()
+        } else {
+            Vec3::zeros()
+        };
         let snap = world.snapshot_ref();
         if env_due && record {
             let ecl = snap.in_eclipse();
@@ -459,7 +467,7 @@ fn run_inner(
             if k_gyro == 0 {
                 gyro.reset(snap);
             } else {
-                let pkt = gyro.sample(snap);
+                let pkt = gyro.sample_rate_integral(snap, &dtheta_true);
                 let es_msg = q_es.take_delivered(t).map(|e| e.0);
                 if es_msg.is_some() {
                     last_es = es_msg;

@@ -409,6 +409,22 @@ pub struct Gyrostat {
     axes_identity: bool,
     /// `(I_z − I_y, I_x − I_z, I_y − I_x)` (used with a diagonal inertia).
     i_diff: Vec3,
+    /// The scalar fast path applies ([`Self::step_principal`]): principal
+    /// axes inertia, wheels on the body axes, no disturbances.
+    principal: Option<Principal>,
+}
+
+/// The constants of [`Gyrostat::step_principal`], in the order used.
+#[derive(Clone, Copy, Debug)]
+struct Principal {
+    /// `I_x, I_y, I_z`.
+    i: [f64; 3],
+    /// `1/I_x, 1/I_y, 1/I_z`.
+    j: [f64; 3],
+    /// `I_z − I_y, I_x − I_z, I_y − I_x`.
+    d: [f64; 3],
+    /// Gravity-gradient torque on.
+    gg: bool,
 }
 
 impl Gyrostat {
@@ -450,6 +466,24 @@ impl Gyrostat {
                 cfg.inertia.xx - cfg.inertia.zz,
                 cfg.inertia.yy - cfg.inertia.xx,
             ),
+            principal: match diag {
+                Some((d, dinv))
+                    if cfg.wheels.layout == WheelLayout::ThreeOrthogonal
+                        && !cfg.disturbances.any() =>
+                {
+                    Some(Principal {
+                        i: [d.x, d.y, d.z],
+                        j: [dinv.x, dinv.y, dinv.z],
+                        d: [
+                            cfg.inertia.zz - cfg.inertia.yy,
+                            cfg.inertia.xx - cfg.inertia.zz,
+                            cfg.inertia.yy - cfg.inertia.xx,
+                        ],
+                        gg: cfg.gravity_gradient,
+                    })
+                }
+                _ => None,
+            },
         })
     }
     /// Inertia matrix.
@@ -560,15 +594,44 @@ impl Gyrostat {
 
     /// Advance `st` by `dt_s` with the wheel command held constant. `ctx` is the
     /// orbit over the step (None: no orbit-dependent torques).
+    ///
+    /// Returns `∫ω dt` over the step (body axes, rad): the cubic-Hermite
+    /// integral of the body rate that the Magnus update uses,
+    /// `(h/2)(ω0 + ω1) + (h²/12)(k1 − k4)` (summed over the sub-steps of a
+    /// split step), locally O(h⁵) — what a rate-integrating gyro aligned with
+    /// the body axes accumulates (see [`crate::world::World::take_rate_integral`]).
+    /// Zero when `dt_s` is not positive.
     pub fn step(
         &self,
         st: &mut AttitudeState,
         dt_s: f64,
         cmd_nm: &[f64; MAX_WHEELS],
         ctx: Option<&OrbitContext>,
-    ) {
+    ) -> Vec3 {
         if dt_s.is_nan() || dt_s <= 0.0 {
-            return;
+            return Vec3::zeros();
+        }
+        if let Some(p) = &self.principal {
+            // Three wheels: the torque limit and the no-split test unrolled.
+            let lim = |c: f64| {
+                let a = c.abs();
+                if a <= self.tau_max {
+                    c
+                } else if a.is_finite() {
+                    self.tau_max.copysign(c)
+                } else {
+                    0.0
+                }
+            };
+            let tau = [lim(cmd_nm[0]), lim(cmd_nm[1]), lim(cmd_nm[2]), 0.0];
+            let hw = &st.wheel_h_nms;
+            if hw[0].abs() + tau[0].abs() * dt_s < self.h_max
+                && hw[1].abs() + tau[1].abs() * dt_s < self.h_max
+                && hw[2].abs() + tau[2].abs() * dt_s < self.h_max
+            {
+                return step_principal(p, st, dt_s, &tau, ctx);
+            }
+            return self.step_split(st, dt_s, tau, ctx);
         }
         let tau = self.limit_torque(cmd_nm);
         // Common case: no wheel is at its limit or can reach it within the
@@ -577,10 +640,9 @@ impl Gyrostat {
         // exactly that without its bookkeeping.
         if (0..MAX_WHEELS).all(|k| st.wheel_h_nms[k].abs() + tau[k].abs() * dt_s < self.h_max) {
             let tau_ext = self.external_torque(st, ctx, 0.5, 0.5 * dt_s);
-            self.rk4(st, dt_s, &tau, &tau_ext);
-            return;
+            return self.rk4(st, dt_s, &tau, &tau_ext);
         }
-        self.step_split(st, dt_s, tau, ctx);
+        self.step_split(st, dt_s, tau, ctx)
     }
 
     /// [`Self::step`] when a wheel is at, or may reach, its momentum limit
@@ -593,8 +655,9 @@ impl Gyrostat {
         dt_s: f64,
         mut tau: [f64; MAX_WHEELS],
         ctx: Option<&OrbitContext>,
-    ) {
+    ) -> Vec3 {
         let mut done = 0.0;
+        let mut int_w = Vec3::zeros();
         // At most one split per wheel reaching its limit.
         for _ in 0..=MAX_WHEELS {
             let remaining = dt_s - done;
@@ -628,7 +691,7 @@ impl Gyrostat {
                 (done + 0.5 * sub) / dt_s
             };
             let tau_ext = self.external_torque(st, ctx, f_mid, 0.5 * sub);
-            self.rk4(st, sub, &tau, &tau_ext);
+            int_w += self.rk4(st, sub, &tau, &tau_ext);
             if let Some((k, lim)) = hit {
                 st.wheel_h_nms[k] = lim;
                 tau[k] = 0.0;
@@ -637,11 +700,18 @@ impl Gyrostat {
             }
             done += sub;
         }
+        int_w
     }
 
     /// One RK4 step of (q, ω); h_w advanced exactly (linear).
     #[inline]
-    fn rk4(&self, st: &mut AttitudeState, h: f64, tau_w: &[f64; MAX_WHEELS], tau_ext: &Vec3) {
+    fn rk4(
+        &self,
+        st: &mut AttitudeState,
+        h: f64,
+        tau_w: &[f64; MAX_WHEELS],
+        tau_ext: &Vec3,
+    ) -> Vec3 {
         match &self.diag {
             Some((d, dinv)) => self.rk4_diag(st, h, tau_w, tau_ext, d, dinv),
             None => self.rk4_with(
@@ -668,7 +738,7 @@ impl Gyrostat {
         tau_ext: &Vec3,
         d: &Vec3,
         dinv: &Vec3,
-    ) {
+    ) -> Vec3 {
         let hb0 = self.wheels_to_body(&st.wheel_h_nms);
         let hbd = self.wheels_to_body(tau_w);
         let i = [d.x, d.y, d.z];
@@ -705,7 +775,7 @@ impl Gyrostat {
         );
         let k1v = Vec3::new(k1[0], k1[1], k1[2]);
         let k4v = Vec3::new(k4[0], k4[1], k4[2]);
-        self.finish_step(st, h, tau_w, &w0, &s_part, &k1v, &k4v);
+        self.finish_step(st, h, tau_w, &w0, &s_part, &k1v, &k4v)
     }
 
     #[inline(always)]
@@ -717,7 +787,7 @@ impl Gyrostat {
         tau_ext: &Vec3,
         mul_i: FI,
         mul_i_inv: FJ,
-    ) {
+    ) -> Vec3 {
         let hb0 = self.wheels_to_body(&st.wheel_h_nms);
         let hbd = self.wheels_to_body(tau_w);
         let tau_net = tau_ext - hbd;
@@ -733,7 +803,7 @@ impl Gyrostat {
         let k3 = f(&(w0 + k2 * hh), hh);
         let k4 = f(&(w0 + k3 * h), h);
         let s_part = w0 + (k1 + (k2 + k3) * 2.0) * (h * (1.0 / 6.0));
-        self.finish_step(st, h, tau_w, &w0, &s_part, &k1, &k4);
+        self.finish_step(st, h, tau_w, &w0, &s_part, &k1, &k4)
     }
 
     /// Quaternion (Magnus) and wheel update once the RK4 stages are known:
@@ -763,14 +833,15 @@ impl Gyrostat {
         s_part: &Vec3,
         k1: &Vec3,
         k4: &Vec3,
-    ) {
+    ) -> Vec3 {
         let (w0, s_part, k1, k4) = (*w0, *s_part, *k1, *k4);
         let hh = 0.5 * h;
         let h6 = h * (1.0 / 6.0);
         let h2_12 = h * h * (1.0 / 12.0);
         let w1 = s_part + k4 * h6;
         st.omega_body_wrt_eci_rad_s = w1;
-        let theta = (w0 + w1) * hh + (k1 - k4 + w0.cross(&w1)) * h2_12;
+        let int_w = (w0 + w1) * hh + (k1 - k4) * h2_12;
+        let theta = int_w + w0.cross(&w1) * h2_12;
         let q0 = st.q_body_from_eci.into_inner();
         let n2 = q0.norm_squared();
         let cn = if (n2 - 1.0).abs() < 1e-6 {
@@ -806,7 +877,152 @@ impl Gyrostat {
         {
             *hw += t * h;
         }
+        int_w
     }
+}
+
+/// [`Gyrostat::step`] without a wheel reaching its limit, for a principal-axes
+/// inertia, the three wheels on the body axes (`A = I`) and no disturbances
+/// (the default spacecraft): the same equations as the generic path
+/// (midpoint gravity gradient, RK4 on ω, Magnus on q — see
+/// [`Gyrostat::rk4_diag`] and [`Gyrostat::finish_step`]), written on plain
+/// `f64` scalars so that the compiler keeps the short dependency chains in
+/// registers (no nalgebra temporaries). Equal to the generic path to
+/// rounding (`tests::principal_fast_path_matches_generic`).
+/// Returns `∫ω dt` over the step.
+#[inline(always)]
+fn step_principal(
+    p: &Principal,
+    st: &mut AttitudeState,
+    h: f64,
+    tau_w: &[f64; MAX_WHEELS],
+    ctx: Option<&OrbitContext>,
+) -> Vec3 {
+    let hh = 0.5 * h;
+    let q = st.q_body_from_eci.into_inner();
+    let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
+    let w0 = st.omega_body_wrt_eci_rad_s;
+    let (wx, wy, wz) = (w0.x, w0.y, w0.z);
+    // Net torque T = τ_ext − A τ_w (A = I).
+    let (mut tx, mut ty, mut tz) = (-tau_w[0], -tau_w[1], -tau_w[2]);
+    if let (true, Some(c)) = (p.gg, ctx) {
+        // Mid-step nadir (ECI), rotated to body axes: n0 = v + qw t + qv × t,
+        // t = 2 qv × v.
+        let vx = c.nadir0_eci.x + (c.nadir1_eci.x - c.nadir0_eci.x) * 0.5;
+        let vy = c.nadir0_eci.y + (c.nadir1_eci.y - c.nadir0_eci.y) * 0.5;
+        let vz = c.nadir0_eci.z + (c.nadir1_eci.z - c.nadir0_eci.z) * 0.5;
+        let ux = 2.0 * (qy * vz - qz * vy);
+        let uy = 2.0 * (qz * vx - qx * vz);
+        let uz = 2.0 * (qx * vy - qy * vx);
+        let n0x = vx + qw * ux + (qy * uz - qz * uy);
+        let n0y = vy + qw * uy + (qz * ux - qx * uz);
+        let n0z = vz + qw * uz + (qx * uy - qy * ux);
+        // First-order prediction to the mid-step attitude: n = n0 − (h/2) ω × n0.
+        let nx = n0x - (wy * n0z - wz * n0y) * hh;
+        let ny = n0y - (wz * n0x - wx * n0z) * hh;
+        let nz = n0z - (wx * n0y - wy * n0x) * hh;
+        let k = c.gg_k_s2;
+        tx += p.d[0] * k * (ny * nz);
+        ty += p.d[1] * k * (nz * nx);
+        tz += p.d[2] * k * (nx * ny);
+    }
+    let (i, j) = (&p.i, &p.j);
+    // f(ω, B) = J∘(T − ω × (I∘ω + B)), B(s) = h_w0 + τ_w s.
+    #[inline(always)]
+    fn f(
+        w: (f64, f64, f64),
+        i: &[f64; 3],
+        j: &[f64; 3],
+        b: (f64, f64, f64),
+        t: (f64, f64, f64),
+    ) -> (f64, f64, f64) {
+        let hx = i[0] * w.0 + b.0;
+        let hy = i[1] * w.1 + b.1;
+        let hz = i[2] * w.2 + b.2;
+        (
+            j[0] * (t.0 - (w.1 * hz - w.2 * hy)),
+            j[1] * (t.1 - (w.2 * hx - w.0 * hz)),
+            j[2] * (t.2 - (w.0 * hy - w.1 * hx)),
+        )
+    }
+    let hw = &st.wheel_h_nms;
+    let t = (tx, ty, tz);
+    let b0 = (hw[0], hw[1], hw[2]);
+    let b_h2 = (
+        hw[0] + tau_w[0] * hh,
+        hw[1] + tau_w[1] * hh,
+        hw[2] + tau_w[2] * hh,
+    );
+    let b_h = (
+        hw[0] + tau_w[0] * h,
+        hw[1] + tau_w[1] * h,
+        hw[2] + tau_w[2] * h,
+    );
+    let w = (wx, wy, wz);
+    let k1 = f(w, i, j, b0, t);
+    let k2 = f(
+        (wx + k1.0 * hh, wy + k1.1 * hh, wz + k1.2 * hh),
+        i,
+        j,
+        b_h2,
+        t,
+    );
+    let k3 = f(
+        (wx + k2.0 * hh, wy + k2.1 * hh, wz + k2.2 * hh),
+        i,
+        j,
+        b_h2,
+        t,
+    );
+    let k4 = f((wx + k3.0 * h, wy + k3.1 * h, wz + k3.2 * h), i, j, b_h, t);
+    let h6 = h * (1.0 / 6.0);
+    let h2_12 = h * h * (1.0 / 12.0);
+    let w1x = wx + (k1.0 + 2.0 * (k2.0 + k3.0) + k4.0) * h6;
+    let w1y = wy + (k1.1 + 2.0 * (k2.1 + k3.1) + k4.1) * h6;
+    let w1z = wz + (k1.2 + 2.0 * (k2.2 + k3.2) + k4.2) * h6;
+    st.omega_body_wrt_eci_rad_s = Vec3::new(w1x, w1y, w1z);
+    // ∫ω dt (cubic Hermite) and the Magnus vector Θ = ∫ω dt + (h²/12) ω0 × ω1.
+    let ix = (wx + w1x) * hh + (k1.0 - k4.0) * h2_12;
+    let iy = (wy + w1y) * hh + (k1.1 - k4.1) * h2_12;
+    let iz = (wz + w1z) * hh + (k1.2 - k4.2) * h2_12;
+    let thx = ix + (wy * w1z - wz * w1y) * h2_12;
+    let thy = iy + (wz * w1x - wx * w1z) * h2_12;
+    let thz = iz + (wx * w1y - wy * w1x) * h2_12;
+    // q0 normalised to first order (see `finish_step`).
+    let n2 = (qw * qw + qx * qx) + (qy * qy + qz * qz);
+    let cn = if (n2 - 1.0).abs() < 1e-6 {
+        0.5 * (3.0 - n2)
+    } else {
+        1.0 / n2.sqrt()
+    };
+    let (qw, qx, qy, qz) = (qw * cn, qx * cn, qy * cn, qz * cn);
+    let phi2 = thx * thx + thy * thy + thz * thz;
+    let (c, so) = if phi2 < 1e-4 {
+        (
+            1.0 - phi2 * 0.125 + phi2 * phi2 * (1.0 / 384.0),
+            0.5 - phi2 * (1.0 / 48.0) + phi2 * phi2 * (1.0 / 3840.0),
+        )
+    } else {
+        let phi = phi2.sqrt();
+        let (sn, cs) = (0.5 * phi).sin_cos();
+        (cs, sn / phi)
+    };
+    // (c, −s Θ) ⊗ (qw, qv) = (c qw + s Θ·qv, c qv − s (qw Θ + Θ × qv)).
+    let tq = thx * qx + thy * qy + thz * qz;
+    let mx = thx * qw + (thy * qz - thz * qy);
+    let my = thy * qw + (thz * qx - thx * qz);
+    let mz = thz * qw + (thx * qy - thy * qx);
+    st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(
+        c * qw + so * tq,
+        qx * c - mx * so,
+        qy * c - my * so,
+        qz * c - mz * so,
+    ));
+    let hw = &mut st.wheel_h_nms;
+    hw[0] += tau_w[0] * h;
+    hw[1] += tau_w[1] * h;
+    hw[2] += tau_w[2] * h;
+    Vec3::new(ix, iy, iz)
 }
 
 #[cfg(test)]
@@ -923,6 +1139,45 @@ mod tests {
             "{:?} vs {expect:?}",
             st.omega_body_wrt_eci_rad_s
         );
+    }
+
+    /// The scalar fast path ([`step_principal`]) against the generic path
+    /// (the same gyrostat with the fast path switched off) on a tumbling
+    /// body with gravity gradient, stored wheel momentum and torques, over
+    /// 1 000 steps: equal to rounding (the summation order differs).
+    #[test]
+    fn principal_fast_path_matches_generic() {
+        let fast = Gyrostat::new(&SpacecraftConfig::table1()).unwrap();
+        assert!(fast.principal.is_some());
+        let mut generic = fast.clone();
+        generic.principal = None;
+        let st0 = AttitudeState {
+            q_body_from_eci: Quat::from_scaled_axis(Vec3::new(0.3, -0.2, 0.1)),
+            omega_body_wrt_eci_rad_s: Vec3::new(0.01, -0.02, 0.015),
+            wheel_h_nms: [1.0, -2.0, 0.5, 0.0],
+        };
+        let (mut a, mut b) = (st0, st0);
+        let (mut ia, mut ib) = (Vec3::zeros(), Vec3::zeros());
+        let cmd = [0.01, -0.02, 0.03, 0.0];
+        for k in 0..1000 {
+            let ang = k as f64 * 1e-3;
+            let r0 = Vec3::new(ang.cos(), ang.sin(), 0.1) * 7.0e6;
+            let r1 = Vec3::new((ang + 1e-3).cos(), (ang + 1e-3).sin(), 0.1) * 7.0e6;
+            let ctx = OrbitContext::from_positions(&r0, &r1);
+            ia += fast.step(&mut a, 0.032768, &cmd, Some(&ctx));
+            ib += generic.step(&mut b, 0.032768, &cmd, Some(&ctx));
+        }
+        let dw = (a.omega_body_wrt_eci_rad_s - b.omega_body_wrt_eci_rad_s).norm();
+        let dq = (a.q_body_from_eci.into_inner() - b.q_body_from_eci.into_inner()).norm();
+        let di = (ia - ib).norm();
+        assert!(
+            dw < 1e-15 && dq < 1e-13 && di < 1e-13,
+            "{dw:e} {dq:e} {di:e}"
+        );
+        for k in 0..3 {
+            assert!((a.wheel_h_nms[k] - b.wheel_h_nms[k]).abs() < 1e-13);
+        }
+        assert!(a.omega_body_wrt_eci_rad_s != st0.omega_body_wrt_eci_rad_s);
     }
 
     #[test]

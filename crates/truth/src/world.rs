@@ -27,10 +27,10 @@
 //!   (`tests/world_no_alloc.rs`); `snapshot()` is a copy and `snapshot_ref()`
 //!   a reference (the runner's per-event path).
 //! * Cost (callgrind, default scenario, 15 orbits = 3 148 306 events):
-//!   ≈ 800 instructions per `advance_to` — the attitude step (RK4 + Magnus +
-//!   gravity gradient, [`crate::dynamics::Gyrostat::step`]) ≈ 550, the orbit
-//!   Hermite evaluation, gravity and step bookkeeping ≈ 250 (the 1 s orbit
-//!   RK4 amortised); `update_environment` (Sun, eclipse, GMST) ≈ 215 per
+//!   ≈ 770 instructions per `advance_to` — the attitude step (RK4 + Magnus +
+//!   gravity gradient, [`crate::dynamics::Gyrostat::step`], scalar fast path)
+//!   ≈ 515, the orbit Hermite evaluation, gravity, the `∫ω dt` sum and step
+//!   bookkeeping ≈ 255 (the 1 s orbit RK4 amortised); `update_environment` (Sun, eclipse, GMST) ≈ 215 per
 //!   call (`examples/truth_loop.rs`), which the runner makes at the 4 Hz
 //!   sensor and log events only (before the split, Sun, eclipse and GMST
 //!   cost ≈ 240 at every event).
@@ -128,6 +128,8 @@ pub struct World {
     sun: SunTrack,
     /// 1/|r| at the current time.
     inv_r: f64,
+    /// `∫ω dt` (body axes) since the last [`World::take_rate_integral`].
+    rate_integral: Vec3,
     snap: TruthSnapshot,
 }
 
@@ -209,6 +211,7 @@ impl World {
             shadow: cfg.eclipse_model,
             sun,
             inv_r: 1.0 / r0.norm(),
+            rate_integral: Vec3::zeros(),
             snap,
         };
         w.finish_core();
@@ -253,10 +256,28 @@ impl World {
             self.snap.r_eci_m = r1;
             self.snap.v_eci_m_s = v1;
             self.inv_r = inv1;
-            self.dyn_
+            self.rate_integral += self
+                .dyn_
                 .step(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref());
         }
         self.finish_core();
+    }
+
+    /// The integral of the body rate `∫ω dt` (body axes, rad) since the
+    /// previous call (or since the start), and restart it from zero.
+    ///
+    /// This is what an ideal rate-integrating gyro with its input axes on the
+    /// body axes accumulates over the interval: the sum of the attitude
+    /// integrator's per-step cubic-Hermite integrals of ω
+    /// ([`crate::dynamics::Gyrostat::step`]), locally O(h⁵), so O(h⁴) over an
+    /// interval. The quaternion reconstruction
+    /// `rotvec(q(t0) q(t1)⁻¹)` equals it up to the coning terms
+    /// (`(h²/12) ω0 × ω1` per step and the non-commutativity of the steps,
+    /// ~|Δθ|² ≈ 1e-9 rad in the default scenario;
+    /// `tests/val_dynamics.rs::val_world_rate_integral_gyro_matches_quaternion_gyro`).
+    #[inline]
+    pub fn take_rate_integral(&mut self) -> Vec3 {
+        core::mem::replace(&mut self.rate_integral, Vec3::zeros())
     }
 
     /// Fill the core derived fields of the snapshot at the current time:

@@ -355,3 +355,99 @@ fn val_second_formulation_gg_step_vs_fine_steps() {
     assert!(dq < 1e-9 && dw < 1e-11);
     let _ = OrbitContext::from_positions(&a.r_eci_m, &b.r_eci_m);
 }
+
+/// `Gyrostat::step` returns `∫ω dt` over the step (the cubic-Hermite
+/// integral of the RK4 rates). On a fast torque-free tumble (|ω| ≈ 0.54
+/// rad/s, wheels holding momentum) it converges to a fine-step reference
+/// (256 sub-steps) with a local error O(h⁵): over a fixed interval, two
+/// half steps leave 2·(1/2)⁵ = 1/16 of the one-step error; and the quaternion reconstruction
+/// the gyro model used before, `rotvec(q0 q1⁻¹)`, equals it plus the Magnus
+/// coning term `(h²/12) ω0 × ω1` of the step (to rounding).
+#[test]
+fn val_rate_integral_order_and_quaternion_equivalence() {
+    let g = Gyrostat::new(&sc(false)).unwrap();
+    let st0 = AttitudeState {
+        q_body_from_eci: Quat::from_scaled_axis(Vec3::new(0.3, -0.2, 0.1)),
+        omega_body_wrt_eci_rad_s: Vec3::new(0.3, 0.2, -0.4),
+        wheel_h_nms: [1.0, -2.0, 0.5, 0.0],
+    };
+    let h = 4.0 * GYRO_S;
+    let integral = |n: usize| {
+        let mut st = st0;
+        let mut s = Vec3::zeros();
+        for _ in 0..n {
+            s += g.step(&mut st, h / n as f64, &[0.0; 4], None);
+        }
+        (s, st)
+    };
+    let (reference, _) = integral(256);
+    let (i1, st1) = integral(1);
+    let (i2, _) = integral(2);
+    let (e1, e2) = ((i1 - reference).norm(), (i2 - reference).norm());
+    let ratio = e1 / e2;
+    println!("∫ω error: one step {e1:.3e}, two {e2:.3e} rad, ratio {ratio:.1} (local h⁵: 16)");
+    assert!(e1 < 1e-9 && e1 > 0.0, "{e1:e}");
+    assert!((13.0..20.0).contains(&ratio), "{ratio}");
+    // Quaternion reconstruction = ∫ω + (h²/12) ω0 × ω1 (Magnus, one step).
+    let rv = nadir_geometry::rotvec(&(st0.q_body_from_eci * st1.q_body_from_eci.inverse()));
+    let coning = st0
+        .omega_body_wrt_eci_rad_s
+        .cross(&st1.omega_body_wrt_eci_rad_s)
+        * (h * h / 12.0);
+    let d = (rv - i1 - coning).norm();
+    println!(
+        "rotvec − ∫ω − coning: {d:.3e} rad (|coning| {:.3e}, |∫ω| {:.3e})",
+        coning.norm(),
+        i1.norm()
+    );
+    assert!(coning.norm() > 1e-6);
+    assert!(d < 1e-15, "{d:e}");
+}
+
+/// The runner's gyro path (`World::take_rate_integral` →
+/// `Gyro::sample_rate_integral`) against the quaternion path
+/// (`Gyro::sample`) on the Table 1 world with a tumbling start (0.05 rad/s
+/// per axis w.r.t. the orbit frame), two gyros on the same seed over 4 000
+/// cycles (131 s): per interval the true increments differ by the coning
+/// terms only (< 1e-9 rad, a thousandth of a count), so the summed counts
+/// agree to one count per axis (the quantiser's bound).
+#[test]
+fn val_world_rate_integral_gyro_matches_quaternion_gyro() {
+    use nadir_truth::rng::RngStreams;
+    use nadir_truth::sensors::gyro::{Gyro, GyroConfig};
+    let cfg = WorldConfig {
+        initial_rate_body_wrt_orbit_rad_s: Vec3::new(0.05, -0.05, 0.05),
+        ..WorldConfig::table1()
+    };
+    let mut w = World::new(&cfg).unwrap();
+    let streams = RngStreams::new(7);
+    let mut ga = Gyro::new(GyroConfig::paper_default(), &streams).unwrap();
+    let mut gb = Gyro::new(GyroConfig::paper_default(), &streams).unwrap();
+    ga.reset(w.snapshot_ref());
+    gb.reset(w.snapshot_ref());
+    let _ = w.take_rate_integral();
+    let cmd = WheelCommand::default();
+    let (mut sa, mut sb) = ([0i64; 3], [0i64; 3]);
+    let mut max_d = 0.0f64;
+    let mut q_prev = w.snapshot_ref().q_body_from_eci;
+    for k in 1..=4000i64 {
+        w.advance_to(k * 32_768_000, &cmd);
+        let di = w.take_rate_integral();
+        let s = w.snapshot_ref();
+        let rv = nadir_geometry::rotvec(&(q_prev * s.q_body_from_eci.inverse()));
+        max_d = max_d.max((rv - di).norm());
+        q_prev = s.q_body_from_eci;
+        let pa = ga.sample_rate_integral(s, &di);
+        let pb = gb.sample(s);
+        for i in 0..3 {
+            sa[i] += pa.delta_counts[i] as i64;
+            sb[i] += pb.delta_counts[i] as i64;
+        }
+    }
+    println!("max |rotvec − ∫ω| per interval {max_d:.3e} rad; counts {sa:?} vs {sb:?}");
+    assert!(max_d < 1e-9 && max_d > 0.0, "{max_d:e}");
+    for i in 0..3 {
+        assert!(sa[i].abs() > 10_000, "the body turns: {sa:?}");
+        assert!((sa[i] - sb[i]).abs() <= 1, "{sa:?} vs {sb:?}");
+    }
+}

@@ -7,7 +7,8 @@
 //!
 //! ## Inputs / outputs
 //! * Input: [`crate::TruthSnapshot`] at the end of each sync interval
-//!   (`q_body_from_eci`, `t_ns`). The model keeps the previous quaternion.
+//!   (`q_body_from_eci`, `t_ns`; the model keeps the previous quaternion),
+//!   and for [`Gyro::sample_rate_integral`] the true `∫ω dt` over the interval.
 //! * Output: [`nadir_interfaces::GyroPacket`] — per channel the change of the
 //!   quantised accumulated angle over the interval ending at `t_ns`, in counts
 //!   of `quantization_rad`, and a rate-saturation flag.
@@ -23,6 +24,15 @@
 //!    with the opposite sign in `q_{b(k)←b(k−1)}`). For a time-varying axis
 //!    the rotation vector differs from ∫ω dt by coning terms ~|Δθ|²
 //!    (≈1e-9 rad here, three orders below one count).
+//!
+//!    1′. What a rate-integrating gyro senses is `Δθ_true = ∫ω dt` over the
+//!    interval (body axes). [`Gyro::sample_rate_integral`] takes it from the
+//!    world's attitude integrator ([`crate::world::World::take_rate_integral`]:
+//!    the per-step cubic-Hermite integral of ω, O(h⁴) over an interval);
+//!    the runner uses this path (no quaternion product, no `rotvec`). The two
+//!    paths agree to the coning terms above (`tests/val_dynamics.rs::
+//!    val_world_rate_integral_gyro_matches_quaternion_gyro`,
+//!    `val_rate_integral_order_and_quaternion_equivalence`).
 //! 2. Sensing: `Δθ_s = (I + S) Δθ_true`, with Markley & Crassidis' matrix
 //!    `S = [[s1, kU1, kU2], [kL1, s2, kU3], [kL2, kL3, s3]]` (scale factors
 //!    s, misalignments k, dimensionless/rad).
@@ -400,23 +410,55 @@ impl Gyro {
         self.fixed_drift + Vec3::from(self.beta_rad_s) + Vec3::from(self.gm_rad_s)
     }
 
-    /// Gyro packet for the interval ending at `snap.t_ns`. Does not allocate.
+    /// Gyro packet for the interval ending at `snap.t_ns`, the true
+    /// incremental angle reconstructed from the attitude quaternions
+    /// (equation 1 of the module docs). Does not allocate.
     pub fn sample(&mut self, snap: &TruthSnapshot) -> GyroPacket {
+        let Some(q_prev) = self.q_prev.filter(|_| snap.t_ns > self.t_prev_ns) else {
+            return self.latch(snap);
+        };
+        let dtheta_true = nadir_geometry::rotvec(&(q_prev * snap.q_body_from_eci.inverse()));
+        self.measure(snap, &dtheta_true)
+    }
+
+    /// Gyro packet for the interval ending at `snap.t_ns` from the true
+    /// integral of the body rate over the interval, `∫ω dt` in body axes
+    /// (rad) — e.g. [`crate::world::World::take_rate_integral`] taken at the
+    /// previous and at this sample. This is what a rate-integrating gyro
+    /// senses (equation 1′ of the module docs); the rest of the model is the
+    /// same as [`Self::sample`] (the same arithmetic on `dtheta_true`).
+    /// The first call (or a call not after the previous one) latches and
+    /// returns zero counts, as `sample` does. Does not allocate.
+    pub fn sample_rate_integral(&mut self, snap: &TruthSnapshot, dtheta_true: &Vec3) -> GyroPacket {
+        if self.q_prev.is_none() || snap.t_ns <= self.t_prev_ns {
+            return self.latch(snap);
+        }
+        self.measure(snap, dtheta_true)
+    }
+
+    /// Latch `snap` and return the zero packet (first sample).
+    #[cold]
+    fn latch(&mut self, snap: &TruthSnapshot) -> GyroPacket {
+        self.reset(snap);
+        GyroPacket {
+            t_ns: snap.t_ns,
+            delta_counts: [0; 3],
+            saturated: [false; 3],
+        }
+    }
+
+    /// Equations 2–5 for the true increment `dtheta_true` over
+    /// `(t_prev, snap.t_ns]` (`snap.t_ns > t_prev`); latches `snap`.
+    #[inline(always)]
+    fn measure(&mut self, snap: &TruthSnapshot, dtheta_true: &Vec3) -> GyroPacket {
         let mut pkt = GyroPacket {
             t_ns: snap.t_ns,
             delta_counts: [0; 3],
             saturated: [false; 3],
         };
-        let q_prev = match self.q_prev {
-            Some(q) if snap.t_ns > self.t_prev_ns => q,
-            _ => {
-                self.reset(snap);
-                return pkt;
-            }
-        };
+        let dtheta_true = *dtheta_true;
         let dt_ns = snap.t_ns - self.t_prev_ns;
         let dt = dt_ns as f64 * 1e-9;
-        let dtheta_true = nadir_geometry::rotvec(&(q_prev * snap.q_body_from_eci.inverse()));
         let sensed = if self.sense_identity {
             dtheta_true
         } else {
