@@ -612,26 +612,7 @@ impl Gyrostat {
             return Vec3::zeros();
         }
         if let Some(p) = &self.principal {
-            // Three wheels: the torque limit and the no-split test unrolled.
-            let lim = |c: f64| {
-                let a = c.abs();
-                if a <= self.tau_max {
-                    c
-                } else if a.is_finite() {
-                    self.tau_max.copysign(c)
-                } else {
-                    0.0
-                }
-            };
-            let tau = [lim(cmd_nm[0]), lim(cmd_nm[1]), lim(cmd_nm[2]), 0.0];
-            let hw = &st.wheel_h_nms;
-            if hw[0].abs() + tau[0].abs() * dt_s < self.h_max
-                && hw[1].abs() + tau[1].abs() * dt_s < self.h_max
-                && hw[2].abs() + tau[2].abs() * dt_s < self.h_max
-            {
-                return step_principal(p, st, dt_s, &tau, ctx);
-            }
-            return self.step_split(st, dt_s, tau, ctx);
+            return self.step_principal(p, st, dt_s, cmd_nm, ctx);
         }
         let tau = self.limit_torque(cmd_nm);
         // Common case: no wheel is at its limit or can reach it within the
@@ -643,6 +624,19 @@ impl Gyrostat {
             return self.rk4(st, dt_s, &tau, &tau_ext);
         }
         self.step_split(st, dt_s, tau, ctx)
+    }
+
+    /// [`Self::step`] on the scalar fast path ([`step_principal_impl`]).
+    #[inline(always)]
+    fn step_principal(
+        &self,
+        p: &Principal,
+        st: &mut AttitudeState,
+        h: f64,
+        cmd_nm: &[f64; MAX_WHEELS],
+        ctx: Option<&OrbitContext>,
+    ) -> Vec3 {
+        step_principal_impl(self, p, st, h, cmd_nm, ctx)
     }
 
     /// [`Self::step`] when a wheel is at, or may reach, its momentum limit
@@ -881,7 +875,7 @@ impl Gyrostat {
     }
 }
 
-/// [`Gyrostat::step`] without a wheel reaching its limit, for a principal-axes
+/// [`Gyrostat::step`] for a principal-axes
 /// inertia, the three wheels on the body axes (`A = I`) and no disturbances
 /// (the default spacecraft): the same equations as the generic path
 /// (midpoint gravity gradient, RK4 on ω, Magnus on q — see
@@ -890,12 +884,17 @@ impl Gyrostat {
 /// registers (no nalgebra temporaries). Equal to the generic path to
 /// rounding (`tests::principal_fast_path_matches_generic`).
 /// Returns `∫ω dt` over the step.
+///
+/// The gravity-gradient torque is formed first (few live values), then the
+/// wheel torque limits and the no-split test (|h| + |τ| Δt < h_max for the
+/// three wheels; otherwise [`Gyrostat::step_split`], which recomputes it).
 #[inline(always)]
-fn step_principal(
+fn step_principal_impl(
+    g: &Gyrostat,
     p: &Principal,
     st: &mut AttitudeState,
     h: f64,
-    tau_w: &[f64; MAX_WHEELS],
+    cmd_nm: &[f64; MAX_WHEELS],
     ctx: Option<&OrbitContext>,
 ) -> Vec3 {
     let hh = 0.5 * h;
@@ -903,8 +902,7 @@ fn step_principal(
     let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
     let w0 = st.omega_body_wrt_eci_rad_s;
     let (wx, wy, wz) = (w0.x, w0.y, w0.z);
-    // Net torque T = τ_ext − A τ_w (A = I).
-    let (mut tx, mut ty, mut tz) = (-tau_w[0], -tau_w[1], -tau_w[2]);
+    let (mut tx, mut ty, mut tz) = (0.0, 0.0, 0.0);
     if let (true, Some(c)) = (p.gg, ctx) {
         // Mid-step nadir (ECI), rotated to body axes: n0 = v + qw t + qv × t,
         // t = 2 qv × v.
@@ -922,10 +920,31 @@ fn step_principal(
         let ny = n0y - (wz * n0x - wx * n0z) * hh;
         let nz = n0z - (wx * n0y - wy * n0x) * hh;
         let k = c.gg_k_s2;
-        tx += p.d[0] * k * (ny * nz);
-        ty += p.d[1] * k * (nz * nx);
-        tz += p.d[2] * k * (nx * ny);
+        tx = p.d[0] * k * (ny * nz);
+        ty = p.d[1] * k * (nz * nx);
+        tz = p.d[2] * k * (nx * ny);
     }
+    // Wheel torques (limit), then the no-split test.
+    let lim = |c: f64| {
+        let a = c.abs();
+        if a <= g.tau_max {
+            c
+        } else if a.is_finite() {
+            g.tau_max.copysign(c)
+        } else {
+            0.0
+        }
+    };
+    let tau_w = [lim(cmd_nm[0]), lim(cmd_nm[1]), lim(cmd_nm[2]), 0.0];
+    let hw = &st.wheel_h_nms;
+    if !(hw[0].abs() + tau_w[0].abs() * h < g.h_max
+        && hw[1].abs() + tau_w[1].abs() * h < g.h_max
+        && hw[2].abs() + tau_w[2].abs() * h < g.h_max)
+    {
+        return g.step_split(st, h, tau_w, ctx);
+    }
+    // Net torque T = τ_ext − A τ_w (A = I).
+    let (tx, ty, tz) = (tx - tau_w[0], ty - tau_w[1], tz - tau_w[2]);
     let (i, j) = (&p.i, &p.j);
     // f(ω, B) = J∘(T − ω × (I∘ω + B)), B(s) = h_w0 + τ_w s.
     #[inline(always)]
@@ -945,7 +964,6 @@ fn step_principal(
             j[2] * (t.2 - (w.0 * hy - w.1 * hx)),
         )
     }
-    let hw = &st.wheel_h_nms;
     let t = (tx, ty, tz);
     let b0 = (hw[0], hw[1], hw[2]);
     let b_h2 = (
@@ -1141,7 +1159,7 @@ mod tests {
         );
     }
 
-    /// The scalar fast path ([`step_principal`]) against the generic path
+    /// The scalar fast path ([`step_principal_impl`]) against the generic path
     /// (the same gyrostat with the fast path switched off) on a tumbling
     /// body with gravity gradient, stored wheel momentum and torques, over
     /// 1 000 steps: equal to rounding (the summation order differs).

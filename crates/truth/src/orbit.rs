@@ -301,9 +301,12 @@ impl Propagator {
 pub struct Segment {
     t0_ns: i64,
     h_ns: i64,
-    inv_h_s: f64,
     inv_h_ns: f64,
+    /// Position coefficients (power basis in s = (t − t0)/h).
     c: [Vec3; 6],
+    /// Velocity coefficients `k c[k+1] / h` (m/s), so that the velocity is a
+    /// plain Horner polynomial too.
+    cv: [Vec3; 5],
 }
 
 impl Segment {
@@ -317,12 +320,20 @@ impl Segment {
         let c3 = dp * 10.0 - v0 * 6.0 - a0 * 1.5 - v1 * 4.0 + a1 * 0.5;
         let c4 = dp * -15.0 + v0 * 8.0 + a0 * 1.5 + v1 * 7.0 - a1;
         let c5 = dp * 6.0 - v0 * 3.0 - a0 * 0.5 - v1 * 3.0 + a1 * 0.5;
+        let c2 = a0 * 0.5;
+        let ih = 1.0 / h;
         Segment {
             t0_ns,
             h_ns,
-            inv_h_s: 1.0 / h,
             inv_h_ns: 1.0 / h_ns as f64,
-            c: [p0, v0, a0 * 0.5, c3, c4, c5],
+            c: [p0, v0, c2, c3, c4, c5],
+            cv: [
+                v0 * ih,
+                c2 * (2.0 * ih),
+                c3 * (3.0 * ih),
+                c4 * (4.0 * ih),
+                c5 * (5.0 * ih),
+            ],
         }
     }
     /// Start time, ns.
@@ -339,8 +350,9 @@ impl Segment {
         let s = (t_ns - self.t0_ns) as f64 * self.inv_h_ns;
         let c = &self.c;
         let dpos = ((((c[5] * s + c[4]) * s + c[3]) * s + c[2]) * s + c[1]) * s;
-        let vel = (((c[5] * (5.0 * s) + c[4] * 4.0) * s + c[3] * 3.0) * s + c[2] * 2.0) * s + c[1];
-        (c[0] + dpos, vel * self.inv_h_s)
+        let d = &self.cv;
+        let vel = (((d[4] * s + d[3]) * s + d[2]) * s + d[1]) * s + d[0];
+        (c[0] + dpos, vel)
     }
 }
 
