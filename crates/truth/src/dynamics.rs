@@ -34,6 +34,12 @@
 //!   (`n̂_b(mid) = n̂_b(0) − ½Δt ω × n̂_b(0)`): a midpoint rule, second order in
 //!   Δt for that (slowly varying, ~1e-5 N m) term; the error per 32.768 ms step
 //!   is ~Δt³ τ̈/I ≈ 1e-17 rad/s. The gyrostat terms are fully fourth order.
+//!   The step also returns `∫ω dt` (the same cubic Hermite, locally O(h⁵)),
+//!   what the world hands to the gyro model.
+//! * Fast path: a principal-axes inertia with the three wheels on the body
+//!   axes and no disturbances (the default spacecraft) takes a scalar copy
+//!   of the same equations (`step_principal`; ≈ 495 instructions per step in
+//!   the default run, against ≈ 550 for the generic nalgebra path).
 //! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
 //!   torque, and a residual magnetic dipole `τ = m × B_b` in a non-tilted
 //!   dipole field (`B = B0 (R_E/r)³ [3 (m̂_E·r̂) r̂ − m̂_E]`, m̂_E = −ẑ_ECI,
@@ -409,12 +415,12 @@ pub struct Gyrostat {
     axes_identity: bool,
     /// `(I_z − I_y, I_x − I_z, I_y − I_x)` (used with a diagonal inertia).
     i_diff: Vec3,
-    /// The scalar fast path applies ([`Self::step_principal`]): principal
+    /// The scalar fast path applies ([`step_principal`]): principal
     /// axes inertia, wheels on the body axes, no disturbances.
     principal: Option<Principal>,
 }
 
-/// The constants of [`Gyrostat::step_principal`], in the order used.
+/// The constants of [`step_principal`], in the order used.
 #[derive(Clone, Copy, Debug)]
 struct Principal {
     /// `I_x, I_y, I_z`.
@@ -612,7 +618,7 @@ impl Gyrostat {
             return Vec3::zeros();
         }
         if let Some(p) = &self.principal {
-            return self.step_principal(p, st, dt_s, cmd_nm, ctx);
+            return step_principal(self, p, st, dt_s, cmd_nm, ctx);
         }
         let tau = self.limit_torque(cmd_nm);
         // Common case: no wheel is at its limit or can reach it within the
@@ -624,19 +630,6 @@ impl Gyrostat {
             return self.rk4(st, dt_s, &tau, &tau_ext);
         }
         self.step_split(st, dt_s, tau, ctx)
-    }
-
-    /// [`Self::step`] on the scalar fast path ([`step_principal_impl`]).
-    #[inline(always)]
-    fn step_principal(
-        &self,
-        p: &Principal,
-        st: &mut AttitudeState,
-        h: f64,
-        cmd_nm: &[f64; MAX_WHEELS],
-        ctx: Option<&OrbitContext>,
-    ) -> Vec3 {
-        step_principal_impl(self, p, st, h, cmd_nm, ctx)
     }
 
     /// [`Self::step`] when a wheel is at, or may reach, its momentum limit
@@ -889,7 +882,7 @@ impl Gyrostat {
 /// wheel torque limits and the no-split test (|h| + |τ| Δt < h_max for the
 /// three wheels; otherwise [`Gyrostat::step_split`], which recomputes it).
 #[inline(always)]
-fn step_principal_impl(
+fn step_principal(
     g: &Gyrostat,
     p: &Principal,
     st: &mut AttitudeState,
@@ -1159,7 +1152,7 @@ mod tests {
         );
     }
 
-    /// The scalar fast path ([`step_principal_impl`]) against the generic path
+    /// The scalar fast path ([`step_principal`]) against the generic path
     /// (the same gyrostat with the fast path switched off) on a tumbling
     /// body with gravity gradient, stored wheel momentum and torques, over
     /// 1 000 steps: equal to rounding (the summation order differs).
