@@ -10,7 +10,8 @@
 //!
 //! Each run is [`runner::run`] without a time series and [`summarize`]; the
 //! run without orbit-rate compensation is made only with `--compare` (its
-//! claim is otherwise "skipped", `Claim::evaluated == false`).
+//! claim is otherwise "skipped", `Claim::evaluated == false`), accumulating
+//! only the pointing error its claim reads ([`runner::MetricSet::PointingOnly`]).
 //!
 //! Across runs, per metric and axis: mean, max and 95th percentile (linear
 //! interpolation between order statistics, numpy's default) of the per-run
@@ -699,7 +700,12 @@ fn run_one_texts(
         let mut scn_b = scn.clone();
         scn_b.control.orbit_rate_compensation = false;
         scn_b.fsw.control.orbit_rate_compensation = false;
-        Some(runner::run(&scn_b, false, &mut |_| {})?)
+        // Only its pointing error is read (the degradation claim).
+        Some(runner::run_metrics(
+            &scn_b,
+            runner::MetricSet::PointingOnly,
+            &mut |_| {},
+        )?)
     } else {
         None
     };

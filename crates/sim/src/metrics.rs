@@ -78,6 +78,20 @@ fn bin_of(a: f64) -> usize {
         .min(N_BINS as u64 - 1) as usize
 }
 
+/// Smallest value of the histogram range (the lower edge of bin 0), 2^EXP_MIN.
+const BIN_LO: f64 = f64::from_bits(((1023 + EXP_MIN) as u64) << 52);
+
+/// [`bin_of`] for a finite `a ≥ 0`, the lower clamp done on the value (a
+/// float max, which the compiler pairs over two lanes: below 2^EXP_MIN is
+/// bin 0), so that the index needs no saturating subtraction, only the
+/// upper `min` (from 2^EXP_MAX on, the last bin), which also spares the
+/// bounds check.
+#[inline(always)]
+fn bin_of_finite(a: f64) -> usize {
+    let c = if a > BIN_LO { a } else { BIN_LO };
+    ((c.to_bits() >> (52 - SUB_BITS)) as usize - ((1023 + EXP_MIN) as usize) * SUB).min(N_BINS - 1)
+}
+
 /// Lower and upper edge of a bin.
 fn bin_edges(i: usize) -> (f64, f64) {
     let oct = (i / SUB) as i32 + EXP_MIN;
@@ -184,14 +198,10 @@ impl<const K: usize> Lanes<K> {
     /// counted apart (per lane) and excluded from that lane's statistics.
     #[inline(always)]
     pub fn push(&mut self, x: [f64; K]) {
-        let mut s = 0.0;
-        for v in x {
-            s += v.abs();
-        }
         // NaN fails the comparison; an overflowing sum of finite values only
         // takes the per-lane path, which gives the same result.
         let finite = matches!(
-            s.partial_cmp(&f64::INFINITY),
+            sum_abs(&x).partial_cmp(&f64::INFINITY),
             Some(std::cmp::Ordering::Less)
         );
         if !finite || self.moments.n_push >= u32::MAX as u64 {
@@ -199,16 +209,20 @@ impl<const K: usize> Lanes<K> {
             return;
         }
         self.moments.push_finite(&x);
-        for (k, &v) in x.iter().enumerate() {
-            let a = v.abs();
-            self.min_abs[k] = if self.min_abs[k] < a {
+        // Three separate passes (min, bin indices, increments): the first two
+        // pair lanes in SSE2 registers, the last is one add per lane.
+        let a = x.map(f64::abs);
+        for k in 0..K {
+            self.min_abs[k] = if self.min_abs[k] < a[k] {
                 self.min_abs[k]
             } else {
-                a
+                a[k]
             };
-            let b = bin_of(a);
+        }
+        let bins = &mut *self.bins;
+        for k in 0..K {
             // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
-            self.bins[k][b] += 1;
+            bins[k][bin_of_finite(a[k])] += 1;
         }
     }
 
@@ -288,6 +302,17 @@ impl<const K: usize> Lanes<K> {
     }
 }
 
+/// Σ|x_k| (finite iff every lane is finite, or overflowing), summed in two
+/// interleaved halves so that the compiler can pair the lanes.
+#[inline(always)]
+fn sum_abs<const K: usize>(x: &[f64; K]) -> f64 {
+    let mut s = [0.0f64; 2];
+    for (k, v) in x.iter().enumerate() {
+        s[k & 1] += v.abs();
+    }
+    s[0] + s[1]
+}
+
 /// Count, sum, sum of squares and max |·| of `K` lanes pushed together: the
 /// one copy of the moment arithmetic ([`Moments`] is one lane, [`Lanes`]
 /// adds the histograms). The count is shared (pushes) minus the per-lane
@@ -352,11 +377,7 @@ impl<const K: usize> LaneMoments<K> {
     /// Add one sample per lane.
     #[inline(always)]
     pub fn push(&mut self, x: [f64; K]) {
-        let mut s = 0.0;
-        for v in x {
-            s += v.abs();
-        }
-        if s < f64::INFINITY {
+        if sum_abs(&x) < f64::INFINITY {
             self.push_finite(&x);
         } else {
             self.push_lanewise(&x);
@@ -486,6 +507,51 @@ impl Axes3 {
             roll_x: self.lanes.stats(0, scale),
             pitch_y: self.lanes.stats(1, scale),
             yaw_z: self.lanes.stats(2, scale),
+        }
+    }
+}
+
+/// Per-lane statistics of a lane group ([`Lanes`] of any width), for [`AxesView`].
+pub trait LaneStats {
+    /// Summary of lane `k`, every value multiplied by `scale`.
+    fn lane_stats(&self, k: usize, scale: f64) -> Stats;
+}
+
+impl<const K: usize> LaneStats for Lanes<K> {
+    fn lane_stats(&self, k: usize, scale: f64) -> Stats {
+        self.stats(k, scale)
+    }
+}
+
+impl<const K: usize> std::fmt::Debug for Lanes<K> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Lanes")
+            .field("n", &(0..K).map(|k| self.count(k)).collect::<Vec<_>>())
+            .field("rms", &(0..K).map(|k| self.rms(k)).collect::<Vec<_>>())
+            .finish()
+    }
+}
+
+/// Three consecutive lanes (x, y, z) of a lane group: one 3-vector metric
+/// of several pushed together.
+#[derive(Clone, Copy)]
+pub struct AxesView<'a> {
+    lanes: &'a dyn LaneStats,
+    first: usize,
+}
+
+impl<'a> AxesView<'a> {
+    /// Lanes `first`, `first + 1`, `first + 2` of `lanes`.
+    pub fn new(lanes: &'a dyn LaneStats, first: usize) -> Self {
+        AxesView { lanes, first }
+    }
+    /// Per-axis stats scaled to the output unit.
+    pub fn stats(&self, scale: f64, unit: &'static str) -> AxesStats {
+        AxesStats {
+            unit,
+            roll_x: self.lanes.lane_stats(self.first, scale),
+            pitch_y: self.lanes.lane_stats(self.first + 1, scale),
+            yaw_z: self.lanes.lane_stats(self.first + 2, scale),
         }
     }
 }
@@ -622,15 +688,40 @@ pub struct ChiSquareSummary {
     pub n_invalid: u64,
 }
 
-/// NEES ε = eᵀP⁻¹e for a 6-vector and a 6×6 covariance (Cholesky, no
-/// allocation). `None` when P is not positive definite.
+/// NEES ε = eᵀP⁻¹e for a 6-vector and a 6×6 covariance (no allocation):
+/// Cholesky `L Lᵀ = ½(P + Pᵀ)` column by column (lower triangle, reading
+/// `½(P_ij + P_ji)`), the forward substitution `L y = e` folded into it,
+/// `ε = |y|²`. `None` when P is not positive definite (a pivot ≤ 0 or NaN),
+/// as `nalgebra::Cholesky` would report. ~250 instructions (it runs every
+/// [`crate::runner::NEES_DECIMATION`]-th cycle); the same value as the
+/// nalgebra factorisation to rounding (unit test `nees6_matches_nalgebra`).
 pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
-    let m = nalgebra::Matrix6::from_fn(|i, j| p[i][j]);
-    let m = 0.5 * (m + m.transpose());
-    let chol = nalgebra::Cholesky::new(m)?;
-    let v = nalgebra::Vector6::from_column_slice(e);
-    let y = chol.l().solve_lower_triangular(&v)?;
-    Some(y.norm_squared())
+    let mut l = [[0.0f64; 6]; 6];
+    let mut y = [0.0f64; 6];
+    let mut eps = 0.0;
+    for j in 0..6 {
+        let mut d = p[j][j];
+        let mut yj = e[j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+            yj -= l[j][k] * y[k];
+        }
+        if !(d > 0.0) {
+            return None;
+        }
+        let ljj = d.sqrt();
+        let inv = 1.0 / ljj;
+        y[j] = yj * inv;
+        eps += y[j] * y[j];
+        for i in (j + 1)..6 {
+            let mut s = 0.5 * (p[i][j] + p[j][i]);
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv;
+        }
+    }
+    Some(eps)
 }
 
 #[cfg(test)]
@@ -660,6 +751,50 @@ mod tests {
         assert!((m.rms() - rms).abs() <= 1e-12 * rms);
         assert_eq!(m.max_abs(), max);
         assert!(Moments::new().rms().is_nan());
+    }
+
+    /// The hand-written Cholesky NEES against nalgebra's factorisation and
+    /// triangular solve (the previous implementation), on random SPD
+    /// matrices of widely spread scales (rad² and (rad/s)² blocks) and
+    /// asymmetric input; non-positive-definite input gives `None` for both.
+    #[test]
+    fn nees6_matches_nalgebra() {
+        fn oracle(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
+            let m = nalgebra::Matrix6::from_fn(|i, j| p[i][j]);
+            let m = 0.5 * (m + m.transpose());
+            let chol = nalgebra::Cholesky::new(m)?;
+            let v = nalgebra::Vector6::from_column_slice(e);
+            let y = chol.l().solve_lower_triangular(&v)?;
+            Some(y.norm_squared())
+        }
+        let mut x = 0x1234_5678_9abc_def0u64;
+        let mut u = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..2000 {
+            let sc = [1e-5, 1e-5, 1e-5, 1e-8, 1e-8, 1e-8];
+            let a: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|_| u() * sc[i]));
+            let mut p = [[0.0; 6]; 6];
+            for i in 0..6 {
+                for j in 0..6 {
+                    p[i][j] = (0..6).map(|k| a[i][k] * a[j][k]).sum::<f64>();
+                }
+                p[i][i] += 1e-3 * sc[i] * sc[i];
+            }
+            // Slight asymmetry, as a propagated covariance has.
+            p[1][4] *= 1.0 + 1e-12;
+            let e: [f64; 6] = std::array::from_fn(|i| u() * sc[i]);
+            let (a, b) = (nees6(&e, &p).unwrap(), oracle(&e, &p).unwrap());
+            assert!((a - b).abs() <= 1e-9 * b, "{trial}: {a} vs {b}");
+            let mut bad = p;
+            bad[3][3] = -bad[3][3];
+            assert!(nees6(&e, &bad).is_none() && oracle(&e, &bad).is_none());
+            bad[3][3] = f64::NAN;
+            assert!(nees6(&e, &bad).is_none());
+        }
     }
 
     /// The bit-shift bin index against the exponent/mantissa decomposition
@@ -703,6 +838,7 @@ mod tests {
         }
         for x in xs {
             assert_eq!(bin_of(x), reference(x), "{x:e}");
+            assert_eq!(bin_of_finite(x), reference(x), "{x:e}");
         }
     }
 }

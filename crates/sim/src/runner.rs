@@ -64,7 +64,7 @@
 //! Verified by `crates/sim/tests/end_to_end.rs` (short scenario metric
 //! bounds, determinism).
 
-use crate::metrics::{nees6, Axes3, ChiSquareStat, Moments};
+use crate::metrics::{nees6, Axes3, AxesView, ChiSquareStat, Lanes, Moments};
 use crate::output::{Col, Event, EventKind, Row, TimeSeries, N_COLS};
 use crate::scenario::Scenario;
 use crate::DEG;
@@ -82,7 +82,7 @@ use nadir_truth::sensors::sps::Sps;
 use nadir_truth::sensors::sun_sensor::SunSensor;
 use nadir_truth::small_angle;
 use nadir_truth::world::World;
-use nadir_truth::TruthSnapshot;
+use nadir_truth::{OrbitRelative, TruthSnapshot};
 use std::time::Instant;
 
 /// NEES is evaluated every this many flight-software cycles.
@@ -99,14 +99,14 @@ pub enum RunError {
 /// Streaming metrics of one run.
 #[derive(Clone, Debug)]
 pub struct RunMetrics {
-    /// Estimation error, rad.
-    pub estimation_error: Axes3,
-    /// Residual drift, rad/s.
-    pub residual_drift: Axes3,
-    /// Pointing error, rad.
-    pub pointing: Axes3,
-    /// Drift rate (body w.r.t. orbit), rad/s.
-    pub drift_rate: Axes3,
+    /// The 3-vector metrics of [`MetricSet::Full`], pushed together (one
+    /// finiteness test, one pass): lanes [`LANE_EST`] estimation error (rad),
+    /// [`LANE_RES`] residual drift (rad/s), [`LANE_PNT`] pointing error (rad),
+    /// [`LANE_DRIFT`] drift rate (body w.r.t. orbit, rad/s). Read through
+    /// [`Self::estimation_error`] etc.
+    vectors: Lanes<12>,
+    /// The pointing error of [`MetricSet::PointingOnly`], rad.
+    pointing_only: Axes3,
     /// NEES (6 dof).
     pub nees: ChiSquareStat,
     /// ES NIS (2 dof).
@@ -153,10 +153,8 @@ pub enum MetricSet {
 impl RunMetrics {
     fn new(dss_nis_dof: usize, set: MetricSet) -> Self {
         RunMetrics {
-            estimation_error: Axes3::new(),
-            residual_drift: Axes3::new(),
-            pointing: Axes3::new(),
-            drift_rate: Axes3::new(),
+            vectors: Lanes::new(),
+            pointing_only: Axes3::new(),
             nees: ChiSquareStat::new(6),
             es_nis: ChiSquareStat::new(2),
             dss_nis: ChiSquareStat::new(dss_nis_dof),
@@ -175,28 +173,49 @@ impl RunMetrics {
         }
     }
 
+    /// Estimation error, rad (empty for [`MetricSet::PointingOnly`]).
+    pub fn estimation_error(&self) -> AxesView<'_> {
+        AxesView::new(&self.vectors, LANE_EST)
+    }
+    /// Residual drift, rad/s (empty for [`MetricSet::PointingOnly`]).
+    pub fn residual_drift(&self) -> AxesView<'_> {
+        AxesView::new(&self.vectors, LANE_RES)
+    }
+    /// Pointing error, rad.
+    pub fn pointing(&self) -> AxesView<'_> {
+        match self.set {
+            MetricSet::Full => AxesView::new(&self.vectors, LANE_PNT),
+            MetricSet::PointingOnly => AxesView::new(self.pointing_only.lanes(), 0),
+        }
+    }
+    /// Drift rate (body w.r.t. orbit), rad/s (empty for [`MetricSet::PointingOnly`]).
+    pub fn drift_rate(&self) -> AxesView<'_> {
+        AxesView::new(&self.vectors, LANE_DRIFT)
+    }
+
     /// Accumulate the metrics of one steady-state flight-software cycle
     /// (module doc, SPEC §4) from the truth snapshot, the cycle's telemetry
     /// and the true total gyro drift. Not inlined, so that a profile shows
-    /// its cost apart: ~950 instructions per cycle on the default run
-    /// (callgrind; `orbit_relative` with the pointing angles ~330, the
-    /// estimation error ~150, each 3-axis push ~75, NEES/8, NIS and ω0E the rest).
+    /// its cost apart: ~COST instructions per cycle on the default run
+    /// (callgrind).
     #[inline(never)]
     fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
         self.n_cycles_steady += 1;
         // Everything w.r.t. the true orbit frame, once per cycle.
         let rel = snap.orbit_relative();
-        self.pointing.push(arr(&rel.attitude_angles_rad));
+        let p = rel.attitude_angles_rad;
         if self.set == MetricSet::PointingOnly {
+            self.pointing_only.push([p.x, p.y, p.z]);
             return;
         }
-        let e = estimation_error_q(&rel.q_body_from_orbit, &tel.att_est_rad);
+        let e = estimation_error_rel(&rel, &tel.att_est_rad);
         // Telemetry carries the total drift estimate (uplinked compensation +
         // filter residual), so it is compared with the total true drift.
         let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
-        self.estimation_error.push(arr(&e));
-        self.residual_drift.push(arr(&res));
-        self.drift_rate.push(arr(&rel.omega_body_wrt_orbit_rad_s));
+        let d = rel.omega_body_wrt_orbit_rad_s;
+        self.vectors.push([
+            e.x, e.y, e.z, res.x, res.y, res.z, p.x, p.y, p.z, d.x, d.y, d.z,
+        ]);
         if self.n_cycles_steady.is_multiple_of(NEES_DECIMATION) {
             match nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
                 Some(v) => self.nees.push(v),
@@ -220,6 +239,15 @@ impl RunMetrics {
         }
     }
 }
+
+/// First lane of the estimation error in [`RunMetrics`]' vector lanes.
+pub const LANE_EST: usize = 0;
+/// First lane of the residual drift.
+pub const LANE_RES: usize = 3;
+/// First lane of the pointing error.
+pub const LANE_PNT: usize = 6;
+/// First lane of the drift rate.
+pub const LANE_DRIFT: usize = 9;
 
 /// What a run produces.
 #[derive(Clone, Debug)]
@@ -284,10 +312,6 @@ impl Default for EsMsg {
     }
 }
 
-fn arr(v: &Vec3) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
-
 /// Truth pitch orbit-rate variation h/r² − ω0, rad/s (log rows; the per-cycle
 /// metrics take `h/r²` from [`TruthSnapshot::orbit_relative`]).
 fn orbit_rate_var_true(s: &TruthSnapshot, omega0: f64) -> f64 {
@@ -310,6 +334,24 @@ pub fn estimation_error(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> Vec3 {
 pub fn estimation_error_q(q_true_bo: &Quat, att_est_rad: &[f64; 3]) -> Vec3 {
     let q_est_ob = small_angle::quat_from_rotvec(&Vec3::from(*att_est_rad));
     small_angle::rotvec(&(q_true_bo * q_est_ob))
+}
+
+/// [`estimation_error`] from [`TruthSnapshot::orbit_relative`], by Gibbs
+/// vectors (`g = v/w`): `g_est_ob` from the estimated angles
+/// ([`small_angle::gibbs_from_rotvec`]), composed with the true
+/// `g_body_from_orbit` ([`small_angle::gibbs_compose`]: the Gibbs vector
+/// of `q_true_bo ⊗ q_est_ob`), and `e = 2 atan(|g|)/|g| · g` by the series
+/// ([`small_angle::rotvec_from_gibbs_small`]); the same value as
+/// [`estimation_error_q`] to rounding, which it falls back to beyond 0.1 rad
+/// (unit test `estimation_error_rel_matches_quaternions`).
+#[inline(always)]
+pub fn estimation_error_rel(rel: &OrbitRelative, att_est_rad: &[f64; 3]) -> Vec3 {
+    let g_est_ob = small_angle::gibbs_from_rotvec(&Vec3::from(*att_est_rad));
+    let g = small_angle::gibbs_compose(&rel.gibbs_body_from_orbit, &g_est_ob);
+    match small_angle::rotvec_from_gibbs_small(&g) {
+        Some(e) => e,
+        None => estimation_error_q(&rel.q_body_from_orbit, att_est_rad),
+    }
 }
 
 /// Run a scenario. `record` keeps the time series and events; `progress` is
@@ -689,4 +731,74 @@ fn fill_row(
         }
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Gibbs-vector estimation error (per-cycle metric) against the
+    /// quaternion-product definition [`estimation_error`] (step by step from
+    /// the snapshot), on random orbits, true attitudes 1e-9 … 0.3 rad from the
+    /// orbit frame and estimation errors 1e-10 … 1 rad (the series range
+    /// and beyond it, where the quaternion path is taken).
+    #[test]
+    fn estimation_error_rel_matches_quaternions() {
+        let mut s = RngStreams::new(5).stream("test/estimation_error");
+        let mut n_fallback = 0;
+        let mut max_rel = 0.0f64;
+        for k in 0..50_000 {
+            fn vec3(s: &mut nadir_truth::rng::Stream, sc: f64) -> Vec3 {
+                Vec3::new(s.normal(), s.normal(), s.normal()) * sc
+            }
+            let r = vec3(&mut s, 7.0e6);
+            let v = vec3(&mut s, 7.5e3);
+            let a = -r * (3.986e14 / r.norm().powi(3));
+            let w = vec3(&mut s, 1e-3);
+            let mut snap = TruthSnapshot {
+                t_ns: 0,
+                r_eci_m: r,
+                v_eci_m_s: v,
+                a_grav_eci_m_s2: a,
+                q_body_from_eci: Quat::identity(),
+                omega_body_wrt_eci_rad_s: w,
+                wheel_h_nms: [0.0; 4],
+                n_wheels: 3,
+                env_t_ns: 0,
+                sun_dir_eci: Vec3::x(),
+                sun_dist_m: 1.0,
+                sun_visible_fraction: 1.0,
+                gmst_rad: 0.0,
+            };
+            let mag_t = 1e-9 * 10f64.powf(8.5 * s.uniform());
+            let mag_e = 1e-10 * 10f64.powf(10.0 * s.uniform());
+            let off_t = vec3(&mut s, 1.0).normalize() * mag_t;
+            let off_e = vec3(&mut s, 1.0).normalize() * mag_e;
+            snap.q_body_from_eci = Quat::from_scaled_axis(off_t) * snap.q_orbit_from_eci();
+            // Estimated angles: the true ones plus an error.
+            let att = snap.attitude_angles_rad() + off_e;
+            let att = [att.x, att.y, att.z];
+            let rel = snap.orbit_relative();
+            let f = estimation_error_rel(&rel, &att);
+            let g = estimation_error(&snap, &att);
+            if small_angle::rotvec_from_gibbs_small(&small_angle::gibbs_compose(
+                &rel.gibbs_body_from_orbit,
+                &small_angle::gibbs_from_rotvec(&Vec3::from(att)),
+            ))
+            .is_none()
+            {
+                n_fallback += 1;
+            }
+            // Both read the attitude off unit quaternions / a rotation
+            // matrix of O(1) entries, so both carry absolute rounding of a
+            // few ε (rad, ~1e-15 seen) whatever the size of e, plus relative
+            // 1e-15 of |e|.
+            let d = (f - g).norm();
+            let tol = 1e-15 * g.norm() + 4e-15;
+            max_rel = max_rel.max(d / tol);
+            assert!(d <= tol, "{k}: {f:?} vs {g:?} ({mag_t:e}, {mag_e:e})");
+        }
+        assert!(n_fallback > 1000, "fallback exercised: {n_fallback}");
+        eprintln!("max |Δe|/tol {max_rel}, fallbacks {n_fallback}");
+    }
 }

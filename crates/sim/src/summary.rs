@@ -166,10 +166,10 @@ pub struct Summary {
 fn metrics_out(r: &RunResult) -> MetricsOut {
     let m = &r.metrics;
     MetricsOut {
-        estimation_error_deg: m.estimation_error.stats(DEG, "deg"),
-        residual_drift_deg_h: m.residual_drift.stats(DEG * S_PER_H, "deg/h"),
-        pointing_error_deg: m.pointing.stats(DEG, "deg"),
-        drift_rate_deg_s: m.drift_rate.stats(DEG, "deg/s"),
+        estimation_error_deg: m.estimation_error().stats(DEG, "deg"),
+        residual_drift_deg_h: m.residual_drift().stats(DEG * S_PER_H, "deg/h"),
+        pointing_error_deg: m.pointing().stats(DEG, "deg"),
+        drift_rate_deg_s: m.drift_rate().stats(DEG, "deg/s"),
     }
 }
 
@@ -223,7 +223,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
     );
 
     let no_comp = b.map(|b| {
-        let pe = b.metrics.pointing.stats(DEG, "deg");
+        let pe = b.metrics.pointing().stats(DEG, "deg");
         let inc = [
             pe.roll_x.p9973_abs - metrics.pointing_error_deg.roll_x.p9973_abs,
             pe.pitch_y.p9973_abs - metrics.pointing_error_deg.pitch_y.p9973_abs,

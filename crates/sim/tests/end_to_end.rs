@@ -151,11 +151,14 @@ fn pointing_only_metrics_match_the_full_run() {
     assert!(a.n_cycles_steady > 50_000);
     assert_eq!(a.n_cycles, b.n_cycles);
     assert_eq!(a.n_cycles_steady, b.n_cycles_steady);
-    let (pa, pb) = (a.pointing.stats(1.0, "rad"), b.pointing.stats(1.0, "rad"));
+    let (pa, pb) = (
+        a.pointing().stats(1.0, "rad"),
+        b.pointing().stats(1.0, "rad"),
+    );
     for (x, y) in pa.axes().iter().zip(pb.axes()) {
         assert_eq!(**x, *y);
     }
-    assert_eq!(b.estimation_error.stats(1.0, "rad").roll_x.n, 0);
+    assert_eq!(b.estimation_error().stats(1.0, "rad").roll_x.n, 0);
     assert_eq!(b.omega0e_truth.count(), 0);
     assert!(a.omega0e_truth.count() > 0);
     assert!(po.timeseries.rows.is_empty() && po.events.is_empty());

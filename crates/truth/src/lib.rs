@@ -78,11 +78,13 @@ pub struct TruthSnapshot {
 
 /// Everything about the body w.r.t. the true orbit frame at one instant,
 /// computed together by [`TruthSnapshot::orbit_relative`] (one cross product,
-/// two square roots shared by all the fields).
+/// two square roots and two divisions shared by all the fields).
 #[derive(Clone, Copy, Debug)]
 pub struct OrbitRelative {
     /// True attitude of the body w.r.t. the true orbit frame.
     pub q_body_from_orbit: Quat,
+    /// Its Gibbs vector `v/w = tan(θ/2) n̂` (infinite at a half turn).
+    pub gibbs_body_from_orbit: Vec3,
     /// True roll, pitch, yaw w.r.t. the true orbit frame (the pointing error), rad.
     pub attitude_angles_rad: Vec3,
     /// Angular velocity of the orbit frame w.r.t. ECI, orbit axes, rad/s.
@@ -111,16 +113,22 @@ impl TruthSnapshot {
     }
     /// [`OrbitRelative`] at this instant.
     ///
-    /// Method: the orbit axes `x, y, z` (SPEC §1: `z = −r̂`, `y = −(r×v)/|r×v|`,
-    /// `x = y × z`) are the columns of `C_eci_from_orbit`, so
-    /// `C_body_from_orbit = C(q_body_from_eci) · [x y z]`; `q_body_from_orbit`
-    /// follows from its trace (`w = ½√(1 + tr C)`, taken when `tr C > 0`,
-    /// i.e. the body within 120° of the orbit frame; otherwise the quaternion
-    /// product `q_body_from_eci ⊗ q_orbit_from_eci⁻¹`). The angles are
-    /// `rotvec(q_orbit_from_body)` ([`small_angle::rotvec`]) and
-    /// `ω_b/o = ω_b/eci − C_bo ω_o/eci` with `ω_o/eci = (0, −h/r², −r a_h/h)`
-    /// (SPEC §1, [`frames::omega_orbit_wrt_eci_in_orbit`]). Same quantities as
-    /// the step-by-step helpers to rounding (unit test
+    /// Method: the orbit axes `x, y, z` (SPEC §1: `z = −r̂`, `y = −ĥ` with
+    /// `h = r × v`, `x = y × z`) are the columns of `C_eci_from_orbit`, so
+    /// the columns of `M = C_body_from_orbit` are `C(q_body_from_eci)` times
+    /// them: `M e_z = −(C r)/|r|`, `M e_y = −(C h)/|h|` and, a rotation
+    /// preserving cross products, `M e_x = M e_y × M e_z` (two matrix-vector
+    /// products, one cross product, one division for both inverse norms).
+    /// With `4w² = 1 + tr M` and `M − Mᵀ = 4w [v]×`, the Gibbs vector of
+    /// `q_body_from_orbit` is `g = v/w = vee(M − Mᵀ)/(1 + tr M)` (no square
+    /// root), taken when `tr M > 0`, i.e. the body within 120° of the orbit
+    /// frame; otherwise the quaternion product `q_body_from_eci ⊗
+    /// q_orbit_from_eci⁻¹`. The angles are `rotvec(q_orbit_from_body) =
+    /// −2 atan(|g|)/|g| · g` ([`small_angle::rotvec_from_gibbs`], the series
+    /// of [`small_angle::rotvec`]) and `ω_b/o = ω_b/eci − M ω_o/eci` with
+    /// `ω_o/eci = (0, −h/r², −r a_h/h)`, `a_h = a·ĥ` (SPEC §1,
+    /// [`frames::omega_orbit_wrt_eci_in_orbit`]). Same quantities as the
+    /// step-by-step helpers to rounding (unit test
     /// `orbit_relative_matches_quaternion_products`).
     /// A degenerate orbit (r = 0 or r ∥ v) uses the identity orbit frame, as
     /// [`Self::q_orbit_from_eci`] does.
@@ -133,14 +141,12 @@ impl TruthSnapshot {
         let hn2 = h.norm_squared();
         let q = &self.q_body_from_eci;
         // No up-front validity test: r = 0, h = 0 or a non-finite input makes
-        // an axis NaN (0·∞, ∞·0, ∞ − ∞), every axis enters the trace below,
-        // and the trace test sends that case to the general path.
+        // an entry of M NaN (0·∞, ∞·0, ∞ − ∞), every entry enters the trace
+        // below, and the trace test sends that case to the general path.
         let rn = rn2.sqrt();
         let hn = hn2.sqrt();
-        let (irn, ihn) = (1.0 / rn, 1.0 / hn);
-        let z = r * (-irn);
-        let y = h * (-ihn);
-        let x = y.cross(&z);
+        let k = 1.0 / (rn * hn);
+        let (irn, ihn) = (hn * k, rn * k);
         // C(q) for q = (w, a, b, c), Hamilton: q ⊗ v ⊗ q* = C v.
         let (w, a, b, c) = (q.w, q.i, q.j, q.k);
         let (aa, bb, cc) = (a * a, b * b, c * c);
@@ -149,37 +155,37 @@ impl TruthSnapshot {
         let r0 = Vec3::new(1.0 - 2.0 * (bb + cc), 2.0 * (ab - wc), 2.0 * (ac + wb));
         let r1 = Vec3::new(2.0 * (ab + wc), 1.0 - 2.0 * (aa + cc), 2.0 * (bc - wa));
         let r2 = Vec3::new(2.0 * (ac - wb), 2.0 * (bc + wa), 1.0 - 2.0 * (aa + bb));
-        // C_bo[i][j] = row_i(C_be) · axis_j.
-        let m = [
-            [r0.dot(&x), r0.dot(&y), r0.dot(&z)],
-            [r1.dot(&x), r1.dot(&y), r1.dot(&z)],
-            [r2.dot(&x), r2.dot(&y), r2.dot(&z)],
-        ];
-        let tr = m[0][0] + m[1][1] + m[2][2];
+        // Columns of M = C_body_from_orbit (m_j[i] = M[i][j]).
+        let m2 = Vec3::new(r0.dot(r), r1.dot(r), r2.dot(r)) * (-irn);
+        let m1 = Vec3::new(r0.dot(&h), r1.dot(&h), r2.dot(&h)) * (-ihn);
+        let m0 = m1.cross(&m2);
+        let tr = m0.x + m1.y + m2.z;
         // Also false for NaN (degenerate orbit or non-finite input).
         if tr.is_nan() || tr <= 0.0 {
             return self.orbit_relative_slow();
         }
-        let s = (1.0 + tr).sqrt() * 2.0; // 4 w
-        let is = 1.0 / s;
-        let q_bo = Quat::new_unchecked(nadir_geometry::Quaternion::new(
-            0.25 * s,
-            (m[2][1] - m[1][2]) * is,
-            (m[0][2] - m[2][0]) * is,
-            (m[1][0] - m[0][1]) * is,
-        ));
-        let a_h = self.a_grav_eci_m_s2.dot(&h) * ihn;
-        let wy = -hn * (irn * irn);
-        let wz = -rn * a_h * ihn;
-        let w_oe = Vec3::new(0.0, wy, wz);
-        let w_oe_b = Vec3::new(
-            m[0][1] * wy + m[0][2] * wz,
-            m[1][1] * wy + m[1][2] * wz,
-            m[2][1] * wy + m[2][2] * wz,
+        let iw4 = 1.0 / (1.0 + tr); // 1/(4 w²)
+        let g = Vec3::new(
+            (m1.z - m2.y) * iw4,
+            (m2.x - m0.z) * iw4,
+            (m0.y - m1.x) * iw4,
         );
+        // w = ½√(1 + tr M), v = g w (dead code unless a caller reads it).
+        let qw = 0.5 * (1.0 + tr).sqrt();
+        let q_bo = Quat::new_unchecked(nadir_geometry::Quaternion::new(
+            qw,
+            g.x * qw,
+            g.y * qw,
+            g.z * qw,
+        ));
+        let wy = -hn * (irn * irn);
+        let wz = -rn * self.a_grav_eci_m_s2.dot(&h) * (ihn * ihn);
+        let w_oe = Vec3::new(0.0, wy, wz);
+        let w_oe_b = m1 * wy + m2 * wz;
         OrbitRelative {
             q_body_from_orbit: q_bo,
-            attitude_angles_rad: small_angle::rotvec(&q_bo.inverse()),
+            gibbs_body_from_orbit: g,
+            attitude_angles_rad: -small_angle::rotvec_from_gibbs(&g),
             omega_orbit_wrt_eci_in_orbit_rad_s: w_oe,
             omega_body_wrt_orbit_rad_s: self.omega_body_wrt_eci_rad_s - w_oe_b,
             h_over_r2_rad_s: -wy,
@@ -193,6 +199,7 @@ impl TruthSnapshot {
         let rn2 = self.r_eci_m.norm_squared();
         OrbitRelative {
             q_body_from_orbit: q_bo,
+            gibbs_body_from_orbit: Vec3::new(q_bo.i, q_bo.j, q_bo.k) / q_bo.w,
             attitude_angles_rad: nadir_geometry::attitude_angles(&q_bo),
             omega_orbit_wrt_eci_in_orbit_rad_s: w_oe,
             omega_body_wrt_orbit_rad_s: self.omega_body_wrt_eci_rad_s - q_bo * w_oe,
@@ -232,6 +239,7 @@ mod tests {
     #[test]
     fn orbit_relative_matches_quaternion_products() {
         let mut s = rng::RngStreams::new(3).stream("test/orbit_relative");
+        let (mut max_dq, mut max_dg) = (0.0f64, 0.0f64);
         for k in 0..20_000 {
             let r = Vec3::new(s.normal(), s.normal(), s.normal()) * 7.0e6;
             let v = Vec3::new(s.normal(), s.normal(), s.normal()) * 7.5e3;
@@ -263,7 +271,15 @@ mod tests {
             let f = snap.orbit_relative();
             let g = snap.orbit_relative_slow();
             let dq = (f.q_body_from_orbit.inverse() * g.q_body_from_orbit).angle();
-            assert!(dq < 2e-15, "{k}: dq {dq}");
+            max_dq = max_dq.max(dq);
+            // (w from the trace, v = g w: a few ulps of the unit quaternion.)
+            assert!(dq < 4e-15, "{k}: dq {dq}");
+            let gq = g.q_body_from_orbit;
+            let g_ref = Vec3::new(gq.i, gq.j, gq.k) / gq.w;
+            let dg = (f.gibbs_body_from_orbit - g_ref).norm();
+            max_dg = max_dg.max(dg / (1.0 + g_ref.norm_squared()));
+            // Relative to 1 + |g|² = 1/w² (the error of v/w with w's).
+            assert!(dg <= 4e-15 * (1.0 + g_ref.norm_squared()), "{k}: dg {dg}");
             let da = (f.attitude_angles_rad - g.attitude_angles_rad).norm();
             assert!(da < 4e-15 * (1.0 + mag), "{k}: da {da} at {mag}");
             let dw = (f.omega_body_wrt_orbit_rad_s - g.omega_body_wrt_orbit_rad_s).norm();
@@ -284,6 +300,7 @@ mod tests {
             );
             assert!((f.h_over_r2_rad_s - g.h_over_r2_rad_s).abs() <= 1e-15 * g.h_over_r2_rad_s);
         }
+        eprintln!("max dq {max_dq:e}, max dg/(1+|g|²) {max_dg:e}");
     }
 
     /// A degenerate orbit (r = 0, r ∥ v) or a non-finite state takes the

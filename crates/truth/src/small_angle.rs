@@ -68,6 +68,85 @@ pub fn quat_from_rotvec(v: &Vec3) -> Quat {
     }
 }
 
+/// Gibbs vector `g = tan(θ/2) n̂` (the quaternion's `v/w`, the same for
+/// `q` and `−q`) of the rotation vector `φ = θ n̂`: `g = ½ tan(u)/u · φ`
+/// with `u = θ/2` and `tan(u)/u = Σ_{k=0..5} c_k u^{2k}` (c = 1, 1/3, 2/15,
+/// 17/315, 62/2835, 1382/155925) for `θ ≤ 0.1 rad`; first neglected term
+/// `21844/6081075 · u¹² ≤ 9e-19` relative. Beyond, `v/w` of
+/// [`nadir_geometry::quat_from_rotvec`] (infinite at θ = π).
+#[inline(always)]
+pub fn gibbs_from_rotvec(phi: &Vec3) -> Vec3 {
+    let t2 = phi.x * phi.x + phi.y * phi.y + phi.z * phi.z;
+    if t2 <= SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
+        let y = 0.25 * t2;
+        let f = 0.5
+            + y * (0.5 / 3.0
+                + y * (1.0 / 15.0
+                    + y * (8.5 / 315.0 + y * (31.0 / 2835.0 + y * (691.0 / 155_925.0)))));
+        Vec3::new(phi.x * f, phi.y * f, phi.z * f)
+    } else {
+        gibbs_from_rotvec_slow(phi)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn gibbs_from_rotvec_slow(phi: &Vec3) -> Vec3 {
+    let q = nadir_geometry::quat_from_rotvec(phi);
+    Vec3::new(q.i, q.j, q.k) / q.w
+}
+
+/// Rotation vector of the rotation with Gibbs vector `g` (angle in [0, π)):
+/// `2 atan(|g|)/|g| · g`, by the series of [`rotvec`] (the same formula:
+/// `rotvec(q) = 2 atan(x)/x · v/w`) for `|g|² < 2.5e-3` (θ < 0.1 rad), else
+/// `atan`. Non-finite `g` gives NaN.
+#[inline(always)]
+pub fn rotvec_from_gibbs(g: &Vec3) -> Vec3 {
+    match rotvec_from_gibbs_small(g) {
+        Some(r) => r,
+        None => rotvec_from_gibbs_slow(g),
+    }
+}
+
+/// [`rotvec_from_gibbs`] by the series only: `None` unless
+/// `|g|² < 2.5e-3` (θ < 0.1 rad; also for NaN).
+#[inline(always)]
+pub fn rotvec_from_gibbs_small(g: &Vec3) -> Option<Vec3> {
+    let t = g.x * g.x + g.y * g.y + g.z * g.z;
+    if t < 2.5e-3 {
+        let f = 2.0 * atan_over_x_series(t);
+        Some(Vec3::new(g.x * f, g.y * f, g.z * f))
+    } else {
+        None
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn rotvec_from_gibbs_slow(g: &Vec3) -> Vec3 {
+    let n = g.norm();
+    g * (2.0 * n.atan() / n)
+}
+
+/// `atan(x)/x = Σ_{k=0..6} (−x²)^k/(2k+1)` for `t = x² ≤ 2.5e-3` (first
+/// neglected term `x¹⁴/15 ≤ 4e-20`).
+#[inline(always)]
+fn atan_over_x_series(t: f64) -> f64 {
+    1.0 - t
+        * (1.0 / 3.0
+            - t * (1.0 / 5.0
+                - t * (1.0 / 7.0 - t * (1.0 / 9.0 - t * (1.0 / 11.0 - t * (1.0 / 13.0))))))
+}
+
+/// Gibbs vector of `q1 ⊗ q2` (Hamilton) from those of `q1`, `q2`:
+/// `(g1 + g2 + g1 × g2) / (1 − g1·g2)` (from `q_i = w_i (1, g_i)`); exact
+/// algebra, infinite when the product is a half turn.
+#[inline(always)]
+pub fn gibbs_compose(g1: &Vec3, g2: &Vec3) -> Vec3 {
+    let d = 1.0 / (1.0 - g1.dot(g2));
+    (g1 + g2 + g1.cross(g2)) * d
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -118,5 +197,48 @@ mod tests {
                 assert!((a.into_inner().norm() - 1.0).abs() < 3e-16);
             }
         }
+    }
+    /// Gibbs-vector helpers against nalgebra's quaternions (`v/w` of
+    /// `from_scaled_axis`, `scaled_axis`, the Hamilton product), over
+    /// 1e-9 … 3 rad (series range and beyond, i.e. the fallbacks).
+    #[test]
+    fn gibbs_helpers_match_quaternions() {
+        let g_of = |q: &Quat| Vec3::new(q.i, q.j, q.k) / q.w;
+        let mut n_series = [0usize; 2];
+        for d in dirs() {
+            for k in 0..=400 {
+                let ang = 1e-9 * 10f64.powf(k as f64 * 0.025);
+                if ang > 3.0 {
+                    continue;
+                }
+                let v = d * ang;
+                let q = Quat::from_scaled_axis(v);
+                let g = gibbs_from_rotvec(&v);
+                let gq = g_of(&q);
+                // Relative to |g| (the slow path divides by w: 1 ulp of w).
+                assert!(
+                    (g - gq).norm() <= 4e-16 * gq.norm(),
+                    "ang {ang}: {g:?} vs {gq:?}"
+                );
+                let r = rotvec_from_gibbs(&gq);
+                assert!((r - v).norm() <= 1e-15 * ang, "ang {ang}: {r:?} vs {v:?}");
+                n_series[rotvec_from_gibbs_small(&gq).is_some() as usize] += 1;
+                // Composition with a second rotation about another axis.
+                let v2 = Vec3::new(0.2, 0.9, -0.4).normalize() * (0.7 * ang);
+                let q2 = Quat::from_scaled_axis(v2);
+                let g2 = g_of(&q2);
+                let c = gibbs_compose(&gq, &g2);
+                let cq = g_of(&(q * q2));
+                // Condition of the composition: ~ (1 + |g1||g2|) (its
+                // denominator 1 − g1·g2 cancels for large angles).
+                let cond = 1.0 + gq.norm() * g2.norm();
+                assert!(
+                    (c - cq).norm() <= 5e-16 * cond * (gq.norm() + g2.norm() + cq.norm()),
+                    "ang {ang}: {c:?} vs {cq:?}"
+                );
+            }
+        }
+        // Both branches of rotvec_from_gibbs exercised.
+        assert!(n_series[0] > 50 && n_series[1] > 50, "{n_series:?}");
     }
 }
