@@ -80,17 +80,31 @@ fn bin_of(a: f64) -> usize {
 
 /// Smallest value of the histogram range (the lower edge of bin 0), 2^EXP_MIN.
 const BIN_LO: f64 = f64::from_bits(((1023 + EXP_MIN) as u64) << 52);
+/// 2^EXP_MAX: the top of the histogram range.
+const BIN_TOP: f64 = f64::from_bits(((1023 + EXP_MAX) as u64) << 52);
 
-/// [`bin_of`] for a finite `a ≥ 0`, the lower clamp done on the value (a
-/// float max, which the compiler pairs over two lanes: below 2^EXP_MIN is
-/// bin 0), so that the index needs no saturating subtraction, only the
-/// upper `min` (from 2^EXP_MAX on, the last bin), which also spares the
-/// bounds check.
+/// Storage slot of bin `b`: the bins are stored rotated by
+/// [`SLOT_ROT`], so that a value's slot is its top bits modulo `N_BINS`
+/// ([`slot_in_range`], no subtraction).
 #[inline(always)]
-fn bin_of_finite(a: f64) -> usize {
-    let c = if a > BIN_LO { a } else { BIN_LO };
-    ((c.to_bits() >> (52 - SUB_BITS)) as usize - ((1023 + EXP_MIN) as usize) * SUB).min(N_BINS - 1)
+fn slot(b: usize) -> usize {
+    (b + SLOT_ROT) & (N_BINS - 1)
 }
+/// `(1023 + EXP_MIN)·SUB mod N_BINS`: the offset between a bin and its slot.
+const SLOT_ROT: usize = ((1023 + EXP_MIN) as usize * SUB) % N_BINS;
+
+/// `slot(bin_of(a))` for `0 ≤ a < 2^EXP_MAX` (the caller checked): the lower
+/// clamp is done on the value (a float max, which the compiler pairs over
+/// two lanes: below 2^EXP_MIN is bin 0); the bin is then
+/// `(bits >> (52 − SUB_BITS)) − (1023 + EXP_MIN)·SUB`, in range, and its
+/// slot those bits modulo `N_BINS` (a mask, which also spares the bounds
+/// check): a shift and an and per lane.
+#[inline(always)]
+fn slot_in_range(a: f64) -> usize {
+    let c = if a > BIN_LO { a } else { BIN_LO };
+    (c.to_bits() >> (52 - SUB_BITS)) as usize & (N_BINS - 1)
+}
+const _: () = assert!(N_BINS.is_power_of_two());
 
 /// Lower and upper edge of a bin.
 fn bin_edges(i: usize) -> (f64, f64) {
@@ -198,13 +212,15 @@ impl<const K: usize> Lanes<K> {
     /// counted apart (per lane) and excluded from that lane's statistics.
     #[inline(always)]
     pub fn push(&mut self, x: [f64; K]) {
-        // NaN fails the comparison; an overflowing sum of finite values only
-        // takes the per-lane path, which gives the same result.
-        let finite = matches!(
-            sum_abs(&x).partial_cmp(&f64::INFINITY),
+        // Every lane finite and below 2^EXP_MAX (so inside the histogram
+        // range, see `bin_of_in_range`). NaN fails the comparison; a large
+        // but finite sample only takes the per-lane path, which gives the
+        // same result.
+        let in_range = matches!(
+            sum_abs(&x).partial_cmp(&BIN_TOP),
             Some(std::cmp::Ordering::Less)
         );
-        if !finite || self.moments.n_push >= u32::MAX as u64 {
+        if !in_range || self.moments.n_push >= u32::MAX as u64 {
             self.push_lanewise(x);
             return;
         }
@@ -222,7 +238,7 @@ impl<const K: usize> Lanes<K> {
         let bins = &mut *self.bins;
         for k in 0..K {
             // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
-            bins[k][bin_of_finite(a[k])] += 1;
+            bins[k][slot_in_range(a[k])] += 1;
         }
     }
 
@@ -239,7 +255,7 @@ impl<const K: usize> Lanes<K> {
             if a < self.min_abs[k] {
                 self.min_abs[k] = a;
             }
-            let b = bin_of(a);
+            let b = slot(bin_of(a));
             self.bins[k][b] = self.bins[k][b].saturating_add(1);
         }
     }
@@ -277,8 +293,8 @@ impl<const K: usize> Lanes<K> {
         }
         let rank = ((p * n as f64).ceil() as u64).clamp(1, n);
         let mut cum = 0u64;
-        for (i, &c) in self.bins[k].iter().enumerate() {
-            cum += c as u64;
+        for i in 0..N_BINS {
+            cum += self.bins[k][slot(i)] as u64;
             if cum >= rank {
                 if i == 0 {
                     return self.min_abs[k];
@@ -381,6 +397,18 @@ impl<const K: usize> LaneMoments<K> {
             self.push_finite(&x);
         } else {
             self.push_lanewise(&x);
+        }
+    }
+    /// Lane `k` alone (a copy).
+    pub fn lane(&self, k: usize) -> Moments {
+        Moments {
+            m: LaneMoments {
+                n_push: self.n_push,
+                n_nonfinite: [self.n_nonfinite[k]],
+                sum: [self.sum[k]],
+                sum_sq: [self.sum_sq[k]],
+                max_abs: [self.max_abs[k]],
+            },
         }
     }
     /// Finite samples of lane `k`.
@@ -699,26 +727,33 @@ pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
     let mut l = [[0.0f64; 6]; 6];
     let mut y = [0.0f64; 6];
     let mut eps = 0.0;
+    // Fixed trip counts with the triangle as conditions: the compiler
+    // unrolls every loop and folds the conditions (no loop left).
     for j in 0..6 {
         let mut d = p[j][j];
         let mut yj = e[j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-            yj -= l[j][k] * y[k];
+        for k in 0..6 {
+            if k < j {
+                d -= l[j][k] * l[j][k];
+                yj -= l[j][k] * y[k];
+            }
         }
         if !(d > 0.0) {
             return None;
         }
-        let ljj = d.sqrt();
-        let inv = 1.0 / ljj;
+        let inv = 1.0 / d.sqrt();
         y[j] = yj * inv;
         eps += y[j] * y[j];
-        for i in (j + 1)..6 {
-            let mut s = 0.5 * (p[i][j] + p[j][i]);
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
+        for i in 0..6 {
+            if i > j {
+                let mut s = 0.5 * (p[i][j] + p[j][i]);
+                for k in 0..6 {
+                    if k < j {
+                        s -= l[i][k] * l[j][k];
+                    }
+                }
+                l[i][j] = s * inv;
             }
-            l[i][j] = s * inv;
         }
     }
     Some(eps)
@@ -836,9 +871,18 @@ mod tests {
         for k in 0..200_000 {
             xs.push(10f64.powf(-16.0 + 24.0 * k as f64 / 200_000.0));
         }
-        for x in xs {
+        for &x in &xs {
             assert_eq!(bin_of(x), reference(x), "{x:e}");
-            assert_eq!(bin_of_finite(x), reference(x), "{x:e}");
+        }
+        for x in xs {
+            if x < BIN_TOP {
+                assert_eq!(slot_in_range(x), slot(reference(x)), "{x:e}");
+            }
+        }
+        // The slots are a permutation of the bins.
+        let mut seen = vec![false; N_BINS];
+        for b in 0..N_BINS {
+            assert!(!std::mem::replace(&mut seen[slot(b)], true));
         }
     }
 }

@@ -64,7 +64,7 @@
 //! Verified by `crates/sim/tests/end_to_end.rs` (short scenario metric
 //! bounds, determinism).
 
-use crate::metrics::{nees6, Axes3, AxesView, ChiSquareStat, Lanes, Moments};
+use crate::metrics::{nees6, Axes3, AxesView, ChiSquareStat, LaneMoments, Lanes, Moments};
 use crate::output::{Col, Event, EventKind, Row, TimeSeries, N_COLS};
 use crate::scenario::Scenario;
 use crate::DEG;
@@ -113,14 +113,10 @@ pub struct RunMetrics {
     pub es_nis: ChiSquareStat,
     /// DSS NIS (2 dof).
     pub dss_nis: ChiSquareStat,
-    /// ω0E estimate − SPS-derived variation, rad/s.
-    pub omega0e_minus_sps: Moments,
-    /// ω0E estimate − truth variation, rad/s.
-    pub omega0e_minus_truth: Moments,
-    /// SPS-derived variation itself, rad/s.
-    pub omega0e_sps: Moments,
-    /// Truth variation itself, rad/s.
-    pub omega0e_truth: Moments,
+    /// [SPS-derived ω0E variation, ω0E estimate − it], rad/s (pushed together).
+    omega0e_sps_pair: LaneMoments<2>,
+    /// [truth ω0E variation `h/r² − ω0`, ω0E estimate − it], rad/s.
+    omega0e_truth_pair: LaneMoments<2>,
     /// Flight-software cycles run.
     pub n_cycles: u64,
     /// Cycles in the steady-state window.
@@ -158,10 +154,8 @@ impl RunMetrics {
             nees: ChiSquareStat::new(6),
             es_nis: ChiSquareStat::new(2),
             dss_nis: ChiSquareStat::new(dss_nis_dof),
-            omega0e_minus_sps: Moments::new(),
-            omega0e_minus_truth: Moments::new(),
-            omega0e_sps: Moments::new(),
-            omega0e_truth: Moments::new(),
+            omega0e_sps_pair: LaneMoments::new(),
+            omega0e_truth_pair: LaneMoments::new(),
             n_cycles: 0,
             n_cycles_steady: 0,
             es_updates: 0,
@@ -187,6 +181,22 @@ impl RunMetrics {
             MetricSet::Full => AxesView::new(&self.vectors, LANE_PNT),
             MetricSet::PointingOnly => AxesView::new(self.pointing_only.lanes(), 0),
         }
+    }
+    /// ω0E estimate − SPS-derived variation, rad/s.
+    pub fn omega0e_minus_sps(&self) -> Moments {
+        self.omega0e_sps_pair.lane(1)
+    }
+    /// ω0E estimate − truth variation, rad/s.
+    pub fn omega0e_minus_truth(&self) -> Moments {
+        self.omega0e_truth_pair.lane(1)
+    }
+    /// SPS-derived variation itself, rad/s.
+    pub fn omega0e_sps(&self) -> Moments {
+        self.omega0e_sps_pair.lane(0)
+    }
+    /// Truth variation itself, rad/s.
+    pub fn omega0e_truth(&self) -> Moments {
+        self.omega0e_truth_pair.lane(0)
     }
     /// Drift rate (body w.r.t. orbit), rad/s (empty for [`MetricSet::PointingOnly`]).
     pub fn drift_rate(&self) -> AxesView<'_> {
@@ -229,13 +239,12 @@ impl RunMetrics {
             self.dss_nis.push(tel.dss_nis);
         }
         let var_true = rel.h_over_r2_rad_s - omega0;
-        self.omega0e_truth.push(var_true);
-        self.omega0e_minus_truth
-            .push(tel.omega0e_est_rad_s - var_true);
+        self.omega0e_truth_pair
+            .push([var_true, tel.omega0e_est_rad_s - var_true]);
         if tel.orbit_source == OrbitSource::Sps {
             let var_sps = -tel.sps_orbit_rate_rad_s[1] - omega0;
-            self.omega0e_sps.push(var_sps);
-            self.omega0e_minus_sps.push(tel.omega0e_est_rad_s - var_sps);
+            self.omega0e_sps_pair
+                .push([var_sps, tel.omega0e_est_rad_s - var_sps]);
         }
     }
 }

@@ -253,11 +253,11 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
 
     let m = &a.metrics;
     let omega0e = Omega0eOut {
-        rms_sps_variation_rad_s: m.omega0e_sps.rms(),
-        max_sps_variation_rad_s: m.omega0e_sps.max_abs(),
-        rms_est_minus_sps_rad_s: m.omega0e_minus_sps.rms(),
-        rms_truth_variation_rad_s: m.omega0e_truth.rms(),
-        rms_est_minus_truth_rad_s: m.omega0e_minus_truth.rms(),
+        rms_sps_variation_rad_s: m.omega0e_sps().rms(),
+        max_sps_variation_rad_s: m.omega0e_sps().max_abs(),
+        rms_est_minus_sps_rad_s: m.omega0e_minus_sps().rms(),
+        rms_truth_variation_rad_s: m.omega0e_truth().rms(),
+        rms_est_minus_truth_rad_s: m.omega0e_minus_truth().rms(),
     };
     let ratio = omega0e.rms_est_minus_sps_rad_s / omega0e.rms_sps_variation_rad_s;
     claims.push(Claim {

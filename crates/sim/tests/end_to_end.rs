@@ -159,7 +159,7 @@ fn pointing_only_metrics_match_the_full_run() {
         assert_eq!(**x, *y);
     }
     assert_eq!(b.estimation_error().stats(1.0, "rad").roll_x.n, 0);
-    assert_eq!(b.omega0e_truth.count(), 0);
-    assert!(a.omega0e_truth.count() > 0);
+    assert_eq!(b.omega0e_truth().count(), 0);
+    assert!(a.omega0e_truth().count() > 0);
     assert!(po.timeseries.rows.is_empty() && po.events.is_empty());
 }

@@ -72,17 +72,23 @@ pub fn quat_from_rotvec(v: &Vec3) -> Quat {
 /// `q` and `−q`) of the rotation vector `φ = θ n̂`: `g = ½ tan(u)/u · φ`
 /// with `u = θ/2` and `tan(u)/u = Σ_{k=0..5} c_k u^{2k}` (c = 1, 1/3, 2/15,
 /// 17/315, 62/2835, 1382/155925) for `θ ≤ 0.1 rad`; first neglected term
-/// `21844/6081075 · u¹² ≤ 9e-19` relative. Beyond, `v/w` of
+/// `21844/6081075 · u¹² ≤ 9e-19` relative (three terms up to 2 mrad). Beyond, `v/w` of
 /// [`nadir_geometry::quat_from_rotvec`] (infinite at θ = π).
 #[inline(always)]
 pub fn gibbs_from_rotvec(phi: &Vec3) -> Vec3 {
     let t2 = phi.x * phi.x + phi.y * phi.y + phi.z * phi.z;
     if t2 <= SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
         let y = 0.25 * t2;
-        let f = 0.5
-            + y * (0.5 / 3.0
-                + y * (1.0 / 15.0
-                    + y * (8.5 / 315.0 + y * (31.0 / 2835.0 + y * (691.0 / 155_925.0)))));
+        // Up to 2 mrad (u² ≤ 1e-6) three terms suffice: first neglected
+        // 17/315 · u⁶ ≤ 6e-20.
+        let f = if y <= 1e-6 {
+            0.5 + y * (0.5 / 3.0 + y * (1.0 / 15.0))
+        } else {
+            0.5 + y
+                * (0.5 / 3.0
+                    + y * (1.0 / 15.0
+                        + y * (8.5 / 315.0 + y * (31.0 / 2835.0 + y * (691.0 / 155_925.0)))))
+        };
         Vec3::new(phi.x * f, phi.y * f, phi.z * f)
     } else {
         gibbs_from_rotvec_slow(phi)
@@ -129,9 +135,13 @@ fn rotvec_from_gibbs_slow(g: &Vec3) -> Vec3 {
 }
 
 /// `atan(x)/x = Σ_{k=0..6} (−x²)^k/(2k+1)` for `t = x² ≤ 2.5e-3` (first
-/// neglected term `x¹⁴/15 ≤ 4e-20`).
+/// neglected term `x¹⁴/15 ≤ 4e-20`); three terms for `t ≤ 1e-6` (θ ≤ 2 mrad,
+/// the attitude errors of a normal run: first neglected `x⁶/7 ≤ 1.5e-19`).
 #[inline(always)]
 fn atan_over_x_series(t: f64) -> f64 {
+    if t <= 1e-6 {
+        return 1.0 - t * (1.0 / 3.0 - t * (1.0 / 5.0));
+    }
     1.0 - t
         * (1.0 / 3.0
             - t * (1.0 / 5.0
