@@ -12,7 +12,9 @@
 //! rank, clamped to the exact running min/max, so its relative error is at
 //! most 2⁻¹⁰ ≈ 0.1 % (values below 2⁻⁴⁰ share bin 0 and are reported as
 //! the exact min when they hold the rank). The bin index is a direct
-//! computation on the bits (shift, saturating subtract, min), no search.
+//! computation on the bits (shift, saturating subtract, min), no search; the
+//! bins are stored rotated so that, for a value inside the range, the
+//! storage slot is just the shifted bits masked (see [`Lanes::push`]).
 //! Memory: 32 768 `u32` = 128 KiB per accumulator (per axis).
 //!
 //! [`LaneMoments`] is the histogram-free part (count, mean, RMS, max) of `K`
@@ -177,13 +179,14 @@ impl Accumulator {
 /// with the statistics of an [`Accumulator`]: moments ([`LaneMoments`]),
 /// min |·| and the histogram of |·|.
 ///
-/// Cost: one branch per push decides that every lane is finite (the sum of
-/// the |x| is finite) and that no bin can overflow (fewer than `u32::MAX`
-/// pushes, so every bin count stays below it); then per lane one add, one
-/// multiply-add, a max, a min and the bin increment (shift, saturating
-/// subtract, min, add): ~75 instructions per 3-lane push (callgrind, partly
-/// SSE2-paired by the compiler). Otherwise the per-lane path counts the
-/// non-finite lanes apart and saturates the bins.
+/// Cost: one branch per push decides that every lane is finite and inside
+/// the histogram range (the sum of the |x| is below 2^EXP_MAX) and that no
+/// bin can overflow (fewer than `u32::MAX` pushes, so every bin count stays
+/// below it); then per lane one add, one multiply-add, a max, a min (SSE2-
+/// paired by the compiler) and the bin increment (float max for the lower
+/// clamp, shift, mask, add): ~200 instructions for the runner's 12-lane
+/// push (callgrind). Otherwise the per-lane path counts the non-finite lanes
+/// apart and saturates the bins.
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
     moments: LaneMoments<K>,
@@ -212,22 +215,24 @@ impl<const K: usize> Lanes<K> {
     /// counted apart (per lane) and excluded from that lane's statistics.
     #[inline(always)]
     pub fn push(&mut self, x: [f64; K]) {
+        // |x| once for the test, the moments, the min and the bins.
+        let mut a = [0.0f64; K];
+        for k in 0..K {
+            a[k] = x[k].abs();
+        }
         // Every lane finite and below 2^EXP_MAX (so inside the histogram
-        // range, see `bin_of_in_range`). NaN fails the comparison; a large
+        // range, see `slot_in_range`). NaN fails the comparison; a large
         // but finite sample only takes the per-lane path, which gives the
         // same result.
         let in_range = matches!(
-            sum_abs(&x).partial_cmp(&BIN_TOP),
+            sum_pairs(&a).partial_cmp(&BIN_TOP),
             Some(std::cmp::Ordering::Less)
         );
         if !in_range || self.moments.n_push >= u32::MAX as u64 {
             self.push_lanewise(x);
             return;
         }
-        self.moments.push_finite(&x);
-        // Three separate passes (min, bin indices, increments): the first two
-        // pair lanes in SSE2 registers, the last is one add per lane.
-        let a = x.map(f64::abs);
+        self.moments.push_finite(&x, &a);
         for k in 0..K {
             self.min_abs[k] = if self.min_abs[k] < a[k] {
                 self.min_abs[k]
@@ -318,13 +323,14 @@ impl<const K: usize> Lanes<K> {
     }
 }
 
-/// Σ|x_k| (finite iff every lane is finite, or overflowing), summed in two
-/// interleaved halves so that the compiler can pair the lanes.
+/// Σ a_k (for a_k = |x_k|: finite iff every lane is finite, or
+/// overflowing), summed in two interleaved halves so that the compiler can
+/// pair the lanes.
 #[inline(always)]
-fn sum_abs<const K: usize>(x: &[f64; K]) -> f64 {
+fn sum_pairs<const K: usize>(a: &[f64; K]) -> f64 {
     let mut s = [0.0f64; 2];
-    for (k, v) in x.iter().enumerate() {
-        s[k & 1] += v.abs();
+    for (k, v) in a.iter().enumerate() {
+        s[k & 1] += v;
     }
     s[0] + s[1]
 }
@@ -361,10 +367,10 @@ impl<const K: usize> LaneMoments<K> {
     }
     /// Add one sample per lane, every one finite (the caller checked).
     #[inline(always)]
-    fn push_finite(&mut self, x: &[f64; K]) {
+    fn push_finite(&mut self, x: &[f64; K], abs: &[f64; K]) {
         self.n_push += 1;
         for (k, &v) in x.iter().enumerate() {
-            let a = v.abs();
+            let a = abs[k];
             self.sum[k] += v;
             self.sum_sq[k] += v * v;
             self.max_abs[k] = if self.max_abs[k] > a {
@@ -393,8 +399,9 @@ impl<const K: usize> LaneMoments<K> {
     /// Add one sample per lane.
     #[inline(always)]
     pub fn push(&mut self, x: [f64; K]) {
-        if sum_abs(&x) < f64::INFINITY {
-            self.push_finite(&x);
+        let a = x.map(f64::abs);
+        if sum_pairs(&a) < f64::INFINITY {
+            self.push_finite(&x, &a);
         } else {
             self.push_lanewise(&x);
         }

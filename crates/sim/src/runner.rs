@@ -34,15 +34,17 @@
 //! documented simplification.
 //!
 //! ## Metrics (SPEC §4), every flight-software cycle with t ≥ steady-state start
-//! The truth w.r.t. the true orbit frame (`q_body_from_orbit`, roll/pitch/yaw,
-//! body rate w.r.t. the orbit frame, `h/r²`) comes from one
-//! [`TruthSnapshot::orbit_relative`] per cycle (shared norms and cross
-//! product; the same values as the snapshot's step-by-step helpers to
-//! rounding).
+//! The truth w.r.t. the true orbit frame (the Gibbs vector of
+//! `q_body_from_orbit`, roll/pitch/yaw, body rate w.r.t. the orbit frame,
+//! `h/r²`) comes from one [`TruthSnapshot::orbit_relative`] per cycle (the
+//! body-from-orbit rotation matrix from shared norms and cross product; the
+//! same values as the snapshot's step-by-step helpers to rounding).
 //! * estimation error `e = rotvec(q_true_body_from_orbit · q_est_body_from_orbit⁻¹)`
 //!   (the rotation from the estimated to the true body, body axes; ≈ est − true),
-//!   with `q_est_body_from_orbit` from the telemetry's roll/pitch/yaw estimate
-//!   (both conversions by the trig-free series of `nadir_truth::small_angle`);
+//!   with `q_est_body_from_orbit` from the telemetry's roll/pitch/yaw estimate,
+//!   evaluated on Gibbs vectors by the trig-free series of
+//!   `nadir_truth::small_angle` ([`estimation_error_rel`]; the quaternion
+//!   form [`estimation_error_q`] beyond 0.1 rad);
 //! * residual drift = telemetry drift estimate (uplinked compensation + filter residual) − true drift;
 //! * pointing error = true roll/pitch/yaw w.r.t. the true orbit frame;
 //! * drift rate = true body rate w.r.t. the true orbit frame;
@@ -51,7 +53,11 @@
 //!   perfectly correlated; this keeps the loop cheap);
 //! * NIS of each applied ES / DSS update (telemetry);
 //! * ω0E vs the SPS-derived pitch-rate variation `−ω_y,SPS − ω0` and vs the
-//!   truth `h/r² − ω0` (count, mean, RMS, max: [`crate::metrics::Moments`]).
+//!   truth `h/r² − ω0` (count, mean, RMS, max: [`crate::metrics::Moments`],
+//!   each pair pushed together).
+//!
+//! The four 3-vector metrics are pushed together as the 12 lanes of one
+//! [`crate::metrics::Lanes`] (one finiteness test and one pass per cycle).
 //!
 //! [`MetricSet::PointingOnly`] (the no-orbit-rate-compensation comparison
 //! run, [`run_metrics`]) accumulates the pointing error and the counters only.
@@ -206,8 +212,10 @@ impl RunMetrics {
     /// Accumulate the metrics of one steady-state flight-software cycle
     /// (module doc, SPEC §4) from the truth snapshot, the cycle's telemetry
     /// and the true total gyro drift. Not inlined, so that a profile shows
-    /// its cost apart: ~COST instructions per cycle on the default run
-    /// (callgrind).
+    /// its cost apart: ~680 instructions per steady cycle on the default run
+    /// (callgrind, NEES included: `orbit_relative` with the pointing angles
+    /// and the Gibbs estimation error ~400, the 12-lane push ~200, NEES/8
+    /// ~35, the ω0E pairs, NIS and counters the rest).
     #[inline(never)]
     fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
         self.n_cycles_steady += 1;

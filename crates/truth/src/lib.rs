@@ -160,8 +160,8 @@ impl TruthSnapshot {
         let m1 = Vec3::new(r0.dot(&h), r1.dot(&h), r2.dot(&h)) * (-ihn);
         let m0 = m1.cross(&m2);
         let tr = m0.x + m1.y + m2.z;
-        // Also false for NaN (degenerate orbit or non-finite input).
-        if tr.is_nan() || tr <= 0.0 {
+        // Also taken for NaN (degenerate orbit or non-finite input).
+        if !(tr > 0.0) {
             return self.orbit_relative_slow();
         }
         let iw4 = 1.0 / (1.0 + tr); // 1/(4 w²)

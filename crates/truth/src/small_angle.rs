@@ -15,7 +15,14 @@
 //!   `sin(θ/2)/θ = ½ Σ_{k=0..4} (−y)^k/(2k+1)!`, `y = θ²/4 ≤ 2.5e-3`; first
 //!   neglected terms `y⁵/10! ≤ 3e-20`, `y⁵/11! ≤ 3e-21`.
 //!
-//! Both are therefore exact in double precision (the truncation is far below
+//! * Gibbs vectors `g = v/w = tan(θ/2) n̂` (for the per-cycle metrics,
+//!   which compose two rotations without a square root):
+//!   [`gibbs_from_rotvec`] (series of `tan(u)/u`), [`rotvec_from_gibbs`]
+//!   (the series of [`rotvec`] in `|g|²`), [`gibbs_compose`] (exact algebra).
+//!   Below 2 mrad the series are cut to three terms (first neglected term
+//!   ≤ 1.5e-19 relative).
+//!
+//! All are therefore exact in double precision (the truncation is far below
 //! half an ulp); they differ from the library routines by rounding only.
 //! Verified by the unit tests below against `UnitQuaternion::scaled_axis` /
 //! `from_scaled_axis` over the whole range and across the switch-over.
