@@ -117,8 +117,9 @@ impl TruthSnapshot {
     /// `h = r × v`, `x = y × z`) are the columns of `C_eci_from_orbit`, so
     /// the columns of `M = C_body_from_orbit` are `C(q_body_from_eci)` times
     /// them: `M e_z = −(C r)/|r|`, `M e_y = −(C h)/|h|` and, a rotation
-    /// preserving cross products, `M e_x = M e_y × M e_z` (two matrix-vector
-    /// products, one cross product, one division for both inverse norms).
+    /// preserving cross products, `M e_x = M e_y × M e_z` (two quaternion
+    /// rotations `C u = u + w t + v × t`, `t = 2 v × u`, one cross product,
+    /// one division for both inverse norms).
     /// With `4w² = 1 + tr M` and `M − Mᵀ = 4w [v]×`, the Gibbs vector of
     /// `q_body_from_orbit` is `g = v/w = vee(M − Mᵀ)/(1 + tr M)` (no square
     /// root), taken when `tr M > 0`, i.e. the body within 120° of the orbit
@@ -147,17 +148,16 @@ impl TruthSnapshot {
         let hn = hn2.sqrt();
         let k = 1.0 / (rn * hn);
         let (irn, ihn) = (hn * k, rn * k);
-        // C(q) for q = (w, a, b, c), Hamilton: q ⊗ v ⊗ q* = C v.
-        let (w, a, b, c) = (q.w, q.i, q.j, q.k);
-        let (aa, bb, cc) = (a * a, b * b, c * c);
-        let (ab, ac, bc) = (a * b, a * c, b * c);
-        let (wa, wb, wc) = (w * a, w * b, w * c);
-        let r0 = Vec3::new(1.0 - 2.0 * (bb + cc), 2.0 * (ab - wc), 2.0 * (ac + wb));
-        let r1 = Vec3::new(2.0 * (ab + wc), 1.0 - 2.0 * (aa + cc), 2.0 * (bc - wa));
-        let r2 = Vec3::new(2.0 * (ac - wb), 2.0 * (bc + wa), 1.0 - 2.0 * (aa + bb));
+        // C(q) u for q = (w, v), Hamilton (q ⊗ u ⊗ q* = C u):
+        // t = 2 v × u, C u = u + w t + v × t.
+        let qv = Vec3::new(q.i, q.j, q.k);
+        let rot = |u: &Vec3| {
+            let t = qv.cross(u) * 2.0;
+            u + t * q.w + qv.cross(&t)
+        };
         // Columns of M = C_body_from_orbit (m_j[i] = M[i][j]).
-        let m2 = Vec3::new(r0.dot(r), r1.dot(r), r2.dot(r)) * (-irn);
-        let m1 = Vec3::new(r0.dot(&h), r1.dot(&h), r2.dot(&h)) * (-ihn);
+        let m2 = rot(r) * (-irn);
+        let m1 = rot(&h) * (-ihn);
         let m0 = m1.cross(&m2);
         let tr = m0.x + m1.y + m2.z;
         // Also taken for NaN (degenerate orbit or non-finite input).
