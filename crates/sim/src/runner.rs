@@ -212,9 +212,9 @@ impl RunMetrics {
     /// Accumulate the metrics of one steady-state flight-software cycle
     /// (module doc, SPEC §4) from the truth snapshot, the cycle's telemetry
     /// and the true total gyro drift. Not inlined, so that a profile shows
-    /// its cost apart: ~680 instructions per steady cycle on the default run
+    /// its cost apart: ~655 instructions per steady cycle on the default run
     /// (callgrind, NEES included: `orbit_relative` with the pointing angles
-    /// and the Gibbs estimation error ~400, the 12-lane push ~200, NEES/8
+    /// and the Gibbs estimation error ~370, the 12-lane push ~195, NEES/8
     /// ~35, the ω0E pairs, NIS and counters the rest).
     #[inline(never)]
     fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
@@ -226,7 +226,7 @@ impl RunMetrics {
             self.pointing_only.push([p.x, p.y, p.z]);
             return;
         }
-        let e = estimation_error_rel(&rel, &tel.att_est_rad);
+        let e = estimation_error_rel(snap, &rel, &tel.att_est_rad);
         // Telemetry carries the total drift estimate (uplinked compensation +
         // filter residual), so it is compared with the total true drift.
         let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
@@ -359,16 +359,28 @@ pub fn estimation_error_q(q_true_bo: &Quat, att_est_rad: &[f64; 3]) -> Vec3 {
 /// `g_body_from_orbit` ([`small_angle::gibbs_compose`]: the Gibbs vector
 /// of `q_true_bo ⊗ q_est_ob`), and `e = 2 atan(|g|)/|g| · g` by the series
 /// ([`small_angle::rotvec_from_gibbs_small`]); the same value as
-/// [`estimation_error_q`] to rounding, which it falls back to beyond 0.1 rad
+/// [`estimation_error`] to rounding, which it falls back to beyond 0.1 rad
 /// (unit test `estimation_error_rel_matches_quaternions`).
 #[inline(always)]
-pub fn estimation_error_rel(rel: &OrbitRelative, att_est_rad: &[f64; 3]) -> Vec3 {
+pub fn estimation_error_rel(
+    snap: &TruthSnapshot,
+    rel: &OrbitRelative,
+    att_est_rad: &[f64; 3],
+) -> Vec3 {
     let g_est_ob = small_angle::gibbs_from_rotvec(&Vec3::from(*att_est_rad));
     let g = small_angle::gibbs_compose(&rel.gibbs_body_from_orbit, &g_est_ob);
     match small_angle::rotvec_from_gibbs_small(&g) {
         Some(e) => e,
-        None => estimation_error_q(&rel.q_body_from_orbit, att_est_rad),
+        // From the snapshot (not `rel.q_body_from_orbit`, which then need
+        // not be formed in the common case).
+        None => estimation_error_cold(snap, att_est_rad),
     }
+}
+
+#[cold]
+#[inline(never)]
+fn estimation_error_cold(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> Vec3 {
+    estimation_error(snap, att_est_rad)
 }
 
 /// Run a scenario. `record` keeps the time series and events; `progress` is
@@ -796,7 +808,7 @@ mod tests {
             let att = snap.attitude_angles_rad() + off_e;
             let att = [att.x, att.y, att.z];
             let rel = snap.orbit_relative();
-            let f = estimation_error_rel(&rel, &att);
+            let f = estimation_error_rel(&snap, &rel, &att);
             let g = estimation_error(&snap, &att);
             if small_angle::rotvec_from_gibbs_small(&small_angle::gibbs_compose(
                 &rel.gibbs_body_from_orbit,
