@@ -12,7 +12,9 @@
 //! rank, clamped to the exact running min/max, so its relative error is at
 //! most 2⁻¹⁰ ≈ 0.1 % (values below 2⁻⁴⁰ share bin 0 and are reported as
 //! the exact min when they hold the rank). The bin index is a direct
-//! computation on the bits (shift, saturating subtract, min), no search.
+//! computation on the bits (shift, saturating subtract, min), no search; the
+//! bins are stored rotated so that, for a value inside the range, the
+//! storage slot is just the shifted bits masked (see [`Lanes::push`]).
 //! Memory: 32 768 `u32` = 128 KiB per accumulator (per axis).
 //!
 //! [`LaneMoments`] is the histogram-free part (count, mean, RMS, max) of `K`
@@ -77,6 +79,34 @@ fn bin_of(a: f64) -> usize {
     ((a.to_bits() >> (52 - SUB_BITS)).saturating_sub(((1023 + EXP_MIN) as u64) * SUB as u64))
         .min(N_BINS as u64 - 1) as usize
 }
+
+/// Smallest value of the histogram range (the lower edge of bin 0), 2^EXP_MIN.
+const BIN_LO: f64 = f64::from_bits(((1023 + EXP_MIN) as u64) << 52);
+/// 2^EXP_MAX: the top of the histogram range.
+const BIN_TOP: f64 = f64::from_bits(((1023 + EXP_MAX) as u64) << 52);
+
+/// Storage slot of bin `b`: the bins are stored rotated by
+/// [`SLOT_ROT`], so that a value's slot is its top bits modulo `N_BINS`
+/// ([`slot_in_range`], no subtraction).
+#[inline(always)]
+fn slot(b: usize) -> usize {
+    (b + SLOT_ROT) & (N_BINS - 1)
+}
+/// `(1023 + EXP_MIN)·SUB mod N_BINS`: the offset between a bin and its slot.
+const SLOT_ROT: usize = ((1023 + EXP_MIN) as usize * SUB) % N_BINS;
+
+/// `slot(bin_of(a))` for `0 ≤ a < 2^EXP_MAX` (the caller checked): the lower
+/// clamp is done on the value (a float max, which the compiler pairs over
+/// two lanes: below 2^EXP_MIN is bin 0); the bin is then
+/// `(bits >> (52 − SUB_BITS)) − (1023 + EXP_MIN)·SUB`, in range, and its
+/// slot those bits modulo `N_BINS` (a mask, which also spares the bounds
+/// check): a shift and an and per lane.
+#[inline(always)]
+fn slot_in_range(a: f64) -> usize {
+    let c = if a > BIN_LO { a } else { BIN_LO };
+    (c.to_bits() >> (52 - SUB_BITS)) as usize & (N_BINS - 1)
+}
+const _: () = assert!(N_BINS.is_power_of_two());
 
 /// Lower and upper edge of a bin.
 fn bin_edges(i: usize) -> (f64, f64) {
@@ -149,13 +179,14 @@ impl Accumulator {
 /// with the statistics of an [`Accumulator`]: moments ([`LaneMoments`]),
 /// min |·| and the histogram of |·|.
 ///
-/// Cost: one branch per push decides that every lane is finite (the sum of
-/// the |x| is finite) and that no bin can overflow (fewer than `u32::MAX`
-/// pushes, so every bin count stays below it); then per lane one add, one
-/// multiply-add, a max, a min and the bin increment (shift, saturating
-/// subtract, min, add): ~75 instructions per 3-lane push (callgrind, partly
-/// SSE2-paired by the compiler). Otherwise the per-lane path counts the
-/// non-finite lanes apart and saturates the bins.
+/// Cost: one branch per push decides that every lane is finite and inside
+/// the histogram range (the sum of the |x| is below 2^EXP_MAX) and that no
+/// bin can overflow (fewer than `u32::MAX` pushes, so every bin count stays
+/// below it); then per lane one add, one multiply-add, a max, a min (SSE2-
+/// paired by the compiler) and the bin increment (float max for the lower
+/// clamp, shift, mask, add): ~200 instructions for the runner's 12-lane
+/// push (callgrind). Otherwise the per-lane path counts the non-finite lanes
+/// apart and saturates the bins.
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
     moments: LaneMoments<K>,
@@ -184,31 +215,35 @@ impl<const K: usize> Lanes<K> {
     /// counted apart (per lane) and excluded from that lane's statistics.
     #[inline(always)]
     pub fn push(&mut self, x: [f64; K]) {
-        let mut s = 0.0;
-        for v in x {
-            s += v.abs();
+        // |x| once for the test, the moments, the min and the bins.
+        let mut a = [0.0f64; K];
+        for k in 0..K {
+            a[k] = x[k].abs();
         }
-        // NaN fails the comparison; an overflowing sum of finite values only
-        // takes the per-lane path, which gives the same result.
-        let finite = matches!(
-            s.partial_cmp(&f64::INFINITY),
+        // Every lane finite and below 2^EXP_MAX (so inside the histogram
+        // range, see `slot_in_range`). NaN fails the comparison; a large
+        // but finite sample only takes the per-lane path, which gives the
+        // same result.
+        let in_range = matches!(
+            sum_pairs(&a).partial_cmp(&BIN_TOP),
             Some(std::cmp::Ordering::Less)
         );
-        if !finite || self.moments.n_push >= u32::MAX as u64 {
+        if !in_range || self.moments.n_push >= u32::MAX as u64 {
             self.push_lanewise(x);
             return;
         }
-        self.moments.push_finite(&x);
-        for (k, &v) in x.iter().enumerate() {
-            let a = v.abs();
-            self.min_abs[k] = if self.min_abs[k] < a {
+        self.moments.push_finite(&x, &a);
+        for k in 0..K {
+            self.min_abs[k] = if self.min_abs[k] < a[k] {
                 self.min_abs[k]
             } else {
-                a
+                a[k]
             };
-            let b = bin_of(a);
+        }
+        let bins = &mut *self.bins;
+        for k in 0..K {
             // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
-            self.bins[k][b] += 1;
+            bins[k][slot_in_range(a[k])] += 1;
         }
     }
 
@@ -225,7 +260,7 @@ impl<const K: usize> Lanes<K> {
             if a < self.min_abs[k] {
                 self.min_abs[k] = a;
             }
-            let b = bin_of(a);
+            let b = slot(bin_of(a));
             self.bins[k][b] = self.bins[k][b].saturating_add(1);
         }
     }
@@ -263,8 +298,8 @@ impl<const K: usize> Lanes<K> {
         }
         let rank = ((p * n as f64).ceil() as u64).clamp(1, n);
         let mut cum = 0u64;
-        for (i, &c) in self.bins[k].iter().enumerate() {
-            cum += c as u64;
+        for i in 0..N_BINS {
+            cum += self.bins[k][slot(i)] as u64;
             if cum >= rank {
                 if i == 0 {
                     return self.min_abs[k];
@@ -286,6 +321,18 @@ impl<const K: usize> Lanes<K> {
             mean: self.mean(k) * scale,
         }
     }
+}
+
+/// Σ a_k (for a_k = |x_k|: finite iff every lane is finite, or
+/// overflowing), summed in two interleaved halves so that the compiler can
+/// pair the lanes.
+#[inline(always)]
+fn sum_pairs<const K: usize>(a: &[f64; K]) -> f64 {
+    let mut s = [0.0f64; 2];
+    for (k, v) in a.iter().enumerate() {
+        s[k & 1] += v;
+    }
+    s[0] + s[1]
 }
 
 /// Count, sum, sum of squares and max |·| of `K` lanes pushed together: the
@@ -320,10 +367,10 @@ impl<const K: usize> LaneMoments<K> {
     }
     /// Add one sample per lane, every one finite (the caller checked).
     #[inline(always)]
-    fn push_finite(&mut self, x: &[f64; K]) {
+    fn push_finite(&mut self, x: &[f64; K], abs: &[f64; K]) {
         self.n_push += 1;
         for (k, &v) in x.iter().enumerate() {
-            let a = v.abs();
+            let a = abs[k];
             self.sum[k] += v;
             self.sum_sq[k] += v * v;
             self.max_abs[k] = if self.max_abs[k] > a {
@@ -352,14 +399,23 @@ impl<const K: usize> LaneMoments<K> {
     /// Add one sample per lane.
     #[inline(always)]
     pub fn push(&mut self, x: [f64; K]) {
-        let mut s = 0.0;
-        for v in x {
-            s += v.abs();
-        }
-        if s < f64::INFINITY {
-            self.push_finite(&x);
+        let a = x.map(f64::abs);
+        if sum_pairs(&a) < f64::INFINITY {
+            self.push_finite(&x, &a);
         } else {
             self.push_lanewise(&x);
+        }
+    }
+    /// Lane `k` alone (a copy).
+    pub fn lane(&self, k: usize) -> Moments {
+        Moments {
+            m: LaneMoments {
+                n_push: self.n_push,
+                n_nonfinite: [self.n_nonfinite[k]],
+                sum: [self.sum[k]],
+                sum_sq: [self.sum_sq[k]],
+                max_abs: [self.max_abs[k]],
+            },
         }
     }
     /// Finite samples of lane `k`.
@@ -486,6 +542,51 @@ impl Axes3 {
             roll_x: self.lanes.stats(0, scale),
             pitch_y: self.lanes.stats(1, scale),
             yaw_z: self.lanes.stats(2, scale),
+        }
+    }
+}
+
+/// Per-lane statistics of a lane group ([`Lanes`] of any width), for [`AxesView`].
+pub trait LaneStats {
+    /// Summary of lane `k`, every value multiplied by `scale`.
+    fn lane_stats(&self, k: usize, scale: f64) -> Stats;
+}
+
+impl<const K: usize> LaneStats for Lanes<K> {
+    fn lane_stats(&self, k: usize, scale: f64) -> Stats {
+        self.stats(k, scale)
+    }
+}
+
+impl<const K: usize> std::fmt::Debug for Lanes<K> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Lanes")
+            .field("n", &(0..K).map(|k| self.count(k)).collect::<Vec<_>>())
+            .field("rms", &(0..K).map(|k| self.rms(k)).collect::<Vec<_>>())
+            .finish()
+    }
+}
+
+/// Three consecutive lanes (x, y, z) of a lane group: one 3-vector metric
+/// of several pushed together.
+#[derive(Clone, Copy)]
+pub struct AxesView<'a> {
+    lanes: &'a dyn LaneStats,
+    first: usize,
+}
+
+impl<'a> AxesView<'a> {
+    /// Lanes `first`, `first + 1`, `first + 2` of `lanes`.
+    pub fn new(lanes: &'a dyn LaneStats, first: usize) -> Self {
+        AxesView { lanes, first }
+    }
+    /// Per-axis stats scaled to the output unit.
+    pub fn stats(&self, scale: f64, unit: &'static str) -> AxesStats {
+        AxesStats {
+            unit,
+            roll_x: self.lanes.lane_stats(self.first, scale),
+            pitch_y: self.lanes.lane_stats(self.first + 1, scale),
+            yaw_z: self.lanes.lane_stats(self.first + 2, scale),
         }
     }
 }
@@ -622,15 +723,47 @@ pub struct ChiSquareSummary {
     pub n_invalid: u64,
 }
 
-/// NEES ε = eᵀP⁻¹e for a 6-vector and a 6×6 covariance (Cholesky, no
-/// allocation). `None` when P is not positive definite.
+/// NEES ε = eᵀP⁻¹e for a 6-vector and a 6×6 covariance (no allocation):
+/// Cholesky `L Lᵀ = ½(P + Pᵀ)` column by column (lower triangle, reading
+/// `½(P_ij + P_ji)`), the forward substitution `L y = e` folded into it,
+/// `ε = |y|²`. `None` when P is not positive definite (a pivot ≤ 0 or NaN),
+/// as `nalgebra::Cholesky` would report. ~250 instructions (it runs every
+/// [`crate::runner::NEES_DECIMATION`]-th cycle); the same value as the
+/// nalgebra factorisation to rounding (unit test `nees6_matches_nalgebra`).
 pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
-    let m = nalgebra::Matrix6::from_fn(|i, j| p[i][j]);
-    let m = 0.5 * (m + m.transpose());
-    let chol = nalgebra::Cholesky::new(m)?;
-    let v = nalgebra::Vector6::from_column_slice(e);
-    let y = chol.l().solve_lower_triangular(&v)?;
-    Some(y.norm_squared())
+    let mut l = [[0.0f64; 6]; 6];
+    let mut y = [0.0f64; 6];
+    let mut eps = 0.0;
+    // Fixed trip counts with the triangle as conditions: the compiler
+    // unrolls every loop and folds the conditions (no loop left).
+    for j in 0..6 {
+        let mut d = p[j][j];
+        let mut yj = e[j];
+        for k in 0..6 {
+            if k < j {
+                d -= l[j][k] * l[j][k];
+                yj -= l[j][k] * y[k];
+            }
+        }
+        if !(d > 0.0) {
+            return None;
+        }
+        let inv = 1.0 / d.sqrt();
+        y[j] = yj * inv;
+        eps += y[j] * y[j];
+        for i in 0..6 {
+            if i > j {
+                let mut s = 0.5 * (p[i][j] + p[j][i]);
+                for k in 0..6 {
+                    if k < j {
+                        s -= l[i][k] * l[j][k];
+                    }
+                }
+                l[i][j] = s * inv;
+            }
+        }
+    }
+    Some(eps)
 }
 
 #[cfg(test)]
@@ -660,6 +793,50 @@ mod tests {
         assert!((m.rms() - rms).abs() <= 1e-12 * rms);
         assert_eq!(m.max_abs(), max);
         assert!(Moments::new().rms().is_nan());
+    }
+
+    /// The hand-written Cholesky NEES against nalgebra's factorisation and
+    /// triangular solve (the previous implementation), on random SPD
+    /// matrices of widely spread scales (rad² and (rad/s)² blocks) and
+    /// asymmetric input; non-positive-definite input gives `None` for both.
+    #[test]
+    fn nees6_matches_nalgebra() {
+        fn oracle(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
+            let m = nalgebra::Matrix6::from_fn(|i, j| p[i][j]);
+            let m = 0.5 * (m + m.transpose());
+            let chol = nalgebra::Cholesky::new(m)?;
+            let v = nalgebra::Vector6::from_column_slice(e);
+            let y = chol.l().solve_lower_triangular(&v)?;
+            Some(y.norm_squared())
+        }
+        let mut x = 0x1234_5678_9abc_def0u64;
+        let mut u = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..2000 {
+            let sc = [1e-5, 1e-5, 1e-5, 1e-8, 1e-8, 1e-8];
+            let a: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|_| u() * sc[i]));
+            let mut p = [[0.0; 6]; 6];
+            for i in 0..6 {
+                for j in 0..6 {
+                    p[i][j] = (0..6).map(|k| a[i][k] * a[j][k]).sum::<f64>();
+                }
+                p[i][i] += 1e-3 * sc[i] * sc[i];
+            }
+            // Slight asymmetry, as a propagated covariance has.
+            p[1][4] *= 1.0 + 1e-12;
+            let e: [f64; 6] = std::array::from_fn(|i| u() * sc[i]);
+            let (a, b) = (nees6(&e, &p).unwrap(), oracle(&e, &p).unwrap());
+            assert!((a - b).abs() <= 1e-9 * b, "{trial}: {a} vs {b}");
+            let mut bad = p;
+            bad[3][3] = -bad[3][3];
+            assert!(nees6(&e, &bad).is_none() && oracle(&e, &bad).is_none());
+            bad[3][3] = f64::NAN;
+            assert!(nees6(&e, &bad).is_none());
+        }
     }
 
     /// The bit-shift bin index against the exponent/mantissa decomposition
@@ -701,8 +878,18 @@ mod tests {
         for k in 0..200_000 {
             xs.push(10f64.powf(-16.0 + 24.0 * k as f64 / 200_000.0));
         }
-        for x in xs {
+        for &x in &xs {
             assert_eq!(bin_of(x), reference(x), "{x:e}");
+        }
+        for x in xs {
+            if x < BIN_TOP {
+                assert_eq!(slot_in_range(x), slot(reference(x)), "{x:e}");
+            }
+        }
+        // The slots are a permutation of the bins.
+        let mut seen = vec![false; N_BINS];
+        for b in 0..N_BINS {
+            assert!(!std::mem::replace(&mut seen[slot(b)], true));
         }
     }
 }
