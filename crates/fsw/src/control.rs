@@ -261,6 +261,9 @@ impl Controller {
     /// One control cycle. `att_rad`: attitude w.r.t. the orbit frame; `rate_bo_rad_s`: body rate
     /// w.r.t. the orbit frame (unfiltered); `omega_b_rad_s`: body rate w.r.t. inertial;
     /// `wheel_h_nms`: tachometer momenta (None → no gyroscopic compensation); `dt_s`: cycle.
+    /// Inline: the flight software's cycle uses only the wheel torques, so the rest of the
+    /// output and the call's argument and result copies drop out.
+    #[inline]
     pub fn step(
         &mut self,
         att_rad: Vec3,

@@ -404,11 +404,15 @@ impl FlightSoftware {
                     .update_omega0e(w + self.filter.x()[idx::OMEGA0E.start + 1] * age_s);
             }
         }
-        let corr = self.filter.take_attitude_correction();
-        if corr.iter().any(|v| *v != 0.0) {
-            let q_bo = self.q_body_from_eci * q_oi.inverse();
-            let att = attitude_angles(&q_bo) + Vec3::from(corr);
-            self.q_body_from_eci = q_body_from_orbit_from_angles(&att) * q_oi;
+        // The attitude error state is non-zero only after an update, i.e. on a cycle whose
+        // covariance changed (the filter is not writable from outside).
+        if cov_changed {
+            let corr = self.filter.take_attitude_correction();
+            if corr.iter().any(|v| *v != 0.0) {
+                let q_bo = self.q_body_from_eci * q_oi.inverse();
+                let att = attitude_angles(&q_bo) + Vec3::from(corr);
+                self.q_body_from_eci = q_body_from_orbit_from_angles(&att) * q_oi;
+            }
         }
 
         // 5. Modes and control.

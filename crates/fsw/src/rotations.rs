@@ -26,7 +26,12 @@ pub(crate) fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
     let x_max = 0.5 * SERIES_MAX_ANGLE_RAD;
     if n2 < x_max * x_max * w2 {
         let x2 = n2 / w2;
-        let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0))));
+        // Below x² = 1e-6 (θ < 2 mrad, the filter-in-loop attitude) the x⁶ term is < 1.5e-19.
+        let f = if x2 < 1e-6 {
+            1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0))
+        } else {
+            1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0))))
+        };
         v * (-2.0 * f / q.w)
     } else {
         nadir_geometry::attitude_angles(q_body_from_orbit)
@@ -41,11 +46,23 @@ pub(crate) fn q_body_from_orbit_from_angles(angles_rad: &Vec3) -> Quat {
     quat_from_rotvec(angles_rad).inverse()
 }
 
+/// Below this `(θ/2)²` (θ < 2 mrad: every gyro increment and the orbit-frame rotation over the
+/// fast-path interval of 1.5 s) [`half_angle_series`] stops at the `(θ/2)⁴` terms: the next ones
+/// are `(θ/2)⁶/720 < 1.4e-21` (cosine) and `(θ/2)⁶/10080 < 1e-22` (sine), far below round-off.
+const SHORT_SERIES_MAX_U2: f64 = 1e-6;
+
 /// `(cos(θ/2), sin(θ/2)/θ)` from `θ²`, by their series to θ⁸ (round-off accurate for
-/// θ ≤ [`SERIES_MAX_ANGLE_RAD`]).
+/// θ ≤ [`SERIES_MAX_ANGLE_RAD`]); to θ⁴ below 2 mrad (see [`SHORT_SERIES_MAX_U2`]), with the
+/// divisions by constants as products with their reciprocals (a rounding-level difference in
+/// terms ≤ 1e-7 of the result).
 #[inline(always)]
 pub(crate) fn half_angle_series(theta_sq: f64) -> (f64, f64) {
     let u2 = 0.25 * theta_sq; // (θ/2)²
+    if u2 < SHORT_SERIES_MAX_U2 {
+        let c = 1.0 - 0.5 * u2 * (1.0 - u2 * (1.0 / 12.0));
+        let s = 0.5 * (1.0 - u2 * (1.0 / 6.0) * (1.0 - u2 * (1.0 / 20.0)));
+        return (c, s);
+    }
     let c = 1.0 - 0.5 * u2 * (1.0 - u2 / 12.0 * (1.0 - u2 / 30.0 * (1.0 - u2 / 56.0)));
     let s = 0.5 * (1.0 - u2 / 6.0 * (1.0 - u2 / 20.0 * (1.0 - u2 / 42.0 * (1.0 - u2 / 72.0))));
     (c, s)
@@ -79,7 +96,8 @@ mod tests {
         for d in dirs {
             let d = d.normalize();
             for theta in [
-                0.0, 1e-9, 1e-5, 9e-4, 1.1e-3, 4e-3, 1.2e-2, 0.0199, 0.0201, 0.1, 3.0,
+                0.0, 1e-9, 1e-5, 9e-4, 1.1e-3, 1.99e-3, 2.01e-3, 4e-3, 1.2e-2, 0.0199, 0.0201, 0.1,
+                3.0,
             ] {
                 let a = d * theta;
                 let q = q_body_from_orbit_from_angles(&a);
