@@ -506,7 +506,11 @@ impl OrbitFrame {
         }
         let theta = gmst82_at_rad(p.epoch_jd_utc, fix.t_ns);
         let (mut r, mut v) = ecef_to_eci(theta, &r_e, &v_e);
-        if q_orbit_from_eci(&r, &v).is_none() || !theta.is_finite() {
+        // The conditions under which `q_orbit_from_eci` is defined (the frame itself is built
+        // once, below, from the blended state).
+        let (rn_i, hn_i) = (r.norm(), r.cross(&v).norm());
+        if !(rn_i > 0.0 && hn_i > 0.0 && rn_i.is_finite() && hn_i.is_finite()) || !theta.is_finite()
+        {
             return FixStatus::OutOfRange;
         }
         let k = p.fix_blend_gain;

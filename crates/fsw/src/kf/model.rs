@@ -166,10 +166,24 @@ pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &Process
 /// are its contiguous columns; the drift rows of `M` are those of `P`, and the oscillator rows
 /// are formed only from their own block on, the part pass 2 reads). Pass 2: row `i` of
 /// `P' = M Φᵀ` is `Φ (row i of M)`; only its entries `j ≥ i` are formed (one triangle, written to
-/// both halves, so `P'` is exactly symmetric). 885 instructions per call (x86-64, SSE2,
-/// callgrind on `examples/filter_cycles.rs`) against 2,655 for the generic sparse product it
+/// both halves, so `P'` is exactly symmetric). With SPS, `Q` is added on its non-zero blocks
+/// only ({attitude, drift} and the three oscillators; the rest of the Van Loan sum is exactly
+/// zero, test: `structured_propagation_matches_dense`); when SPS is denied, on the whole
+/// triangle. 700 instructions per call with SPS (x86-64, SSE2,
+/// callgrind on the default run; 885 when Q was added on the whole triangle) against 2,655 for the generic sparse product it
 /// replaced.
 pub fn propagate(phi: &TransitionCoeffs, sps_denied: bool, p: &mut Mat12, q: &Mat12) {
+    if sps_denied {
+        propagate_impl::<true>(phi, p, q)
+    } else {
+        propagate_impl::<false>(phi, p, q)
+    }
+}
+
+/// [`propagate`] with `sps_denied` a constant, so the row loops unroll with fixed bounds.
+#[inline(always)]
+fn propagate_impl<const DENIED: bool>(phi: &TransitionCoeffs, p: &mut Mat12, q: &Mat12) {
+    let sps_denied = DENIED;
     const N: usize = idx::N;
     type Row = [f64; N];
     let TransitionCoeffs {
@@ -217,14 +231,24 @@ pub fn propagate(phi: &TransitionCoeffs, sps_denied: bool, p: &mut Mat12, q: &Ma
             }
         }
     }
+    /// Row `i`, entries `j ≥ i`: `Q_ij` is added for `j < q_end` only; beyond it `Q` is zero.
     #[inline(always)]
-    fn store(pd: &mut [Row; N], qd: &[Row; N], i: usize, w: &Row) {
-        for j in i..N {
+    fn store(pd: &mut [Row; N], qd: &[Row; N], i: usize, q_end: usize, w: &Row) {
+        for j in i..q_end {
             let e = w[j] + qd[j][i];
             pd[j][i] = e;
             pd[i][j] = e;
         }
+        for j in q_end..N {
+            pd[j][i] = w[j];
+            pd[i][j] = w[j];
+        }
     }
+    // With SPS, Q is block diagonal over {attitude, drift} and each oscillator (Qc is diagonal
+    // and A couples only inside these blocks, so the other entries of the Van Loan sum are
+    // exact zeros and adding them would change nothing): skip them. When SPS is denied the
+    // attitude couples to ω0E; add the whole row then.
+    let q_end_ad = if sps_denied { N } else { 6 };
     let mut w: Row = [0.0; N];
     for (i, v) in ma.iter().enumerate() {
         w[0] = (c * v[0] + s * v[2]) + (-si * v[3] + -ci * v[5]);
@@ -238,7 +262,7 @@ pub fn propagate(phi: &TransitionCoeffs, sps_denied: bool, p: &mut Mat12, q: &Ma
         w[4] = v[4];
         w[5] = v[5];
         osc_part(v, 0, &ow, &o2, &mut w);
-        store(pd, qd, i, &w);
+        store(pd, qd, i, q_end_ad, &w);
     }
     for i in 3..6 {
         // Drift rows of M are P's; pass 1 read them already, so copy before overwriting.
@@ -247,12 +271,14 @@ pub fn propagate(phi: &TransitionCoeffs, sps_denied: bool, p: &mut Mat12, q: &Ma
         w[4] = v[4];
         w[5] = v[5];
         osc_part(&v, 0, &ow, &o2, &mut w);
-        store(pd, qd, i, &w);
+        store(pd, qd, i, q_end_ad, &w);
     }
     for (b, v) in mo.iter().enumerate() {
         let i = 6 + b;
         osc_part(v, i, &ow, &o2, &mut w);
-        store(pd, qd, i, &w);
+        // Oscillator block of row i ends at 8, 10 or 12.
+        let q_end = if sps_denied { N } else { 8 + 2 * (b / 2) };
+        store(pd, qd, i, q_end, &w);
     }
 }
 
@@ -350,7 +376,35 @@ mod tests {
             }
             q[(i, i)] += 1e-3;
         }
+        // Outside the blocks {attitude, drift}, (ω0E, ω̇0E), (φ_E, φ̇_E), (θ_E, θ̇_E) the
+        // process noise with SPS is exactly zero, which `propagate` relies on.
+        let block = |i: usize| if i < 6 { 0 } else { i / 2 };
+        let noise = ProcessNoise {
+            att_rad2_s: 1e-13,
+            drift_rad2_s3: 1e-24,
+            omega0e: 4e-24,
+            es_sys: 4e-22,
+        };
+        for dt in [0.032768, 0.262144, 30.0] {
+            let qd = process_noise(w, dt, false, &noise);
+            for i in 0..idx::N {
+                for j in 0..idx::N {
+                    if block(i) != block(j) {
+                        assert_eq!(qd[(i, j)], 0.0, "Q[{i}][{j}] with SPS");
+                    }
+                }
+            }
+        }
+        let q_dense = q;
         for denied in [false, true] {
+            // The dense Q with SPS denied (every entry used); its block part otherwise.
+            let q = Mat12::from_fn(|i, j| {
+                if denied || block(i) == block(j) {
+                    q_dense[(i, j)]
+                } else {
+                    0.0
+                }
+            });
             for dt in [0.032768, 0.262144, 30.0] {
                 let coef = TransitionCoeffs::new(w, dt);
                 let phi = coef.matrix(denied);
