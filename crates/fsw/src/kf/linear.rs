@@ -71,10 +71,10 @@ pub fn nis2(nu: [f64; 2], s: [[f64; 2]; 2]) -> Option<f64> {
 /// [`update_scalar`] for a measurement row `h` with at most `M` non-zeros (`h_idx`, `h_val`),
 /// for a symmetric `P`. The Joseph form `P − k uᵀ − u kᵀ + s k kᵀ` (`u = P h`, `s = hᵀu + r`,
 /// `k = u/s`, formed as `u · (1/s)`) is evaluated as the symmetric rank-2 update
-/// `P − (k bᵀ + b kᵀ)` with `b = u − (s/2) k` (algebraically identical for any gain k, so still the Joseph form). Entry
-/// (i, j) is `P_ij − (k_i b_j + b_i k_j)`, the same bits as entry (j, i), so `P` stays exactly
-/// symmetric without a separate mirror pass, and every column is a fixed-length (vectorised)
-/// loop. Equal to the dense form up to round-off (test: `sparse_update_matches_dense`).
+/// `P − (k bᵀ + b kᵀ)` with `b = u − (s/2) k` (algebraically identical for any gain k, so still
+/// the Joseph form). Entry (i, j) is `P_ij − (k_i b_j + b_i k_j)`, formed on the upper triangle
+/// (in row pairs, a fixed pattern the compiler unrolls into 2-wide operations) and mirrored, so
+/// `P` stays exactly symmetric. Equal to the dense form up to round-off (test: `sparse_update_matches_dense`).
 #[inline(always)]
 pub fn update_scalar_sparse<const N: usize, const M: usize>(
     x: &mut SVector<f64, N>,
@@ -114,9 +114,23 @@ pub fn update_scalar_sparse<const N: usize, const M: usize>(
         b[i] = u[i] - half_s * k[i];
         xs[i] += k[i] * innovation;
     }
-    for (col, (kj, bj)) in pd.iter_mut().zip(k.iter().zip(&b)) {
-        for (e, (ki, bi)) in col.iter_mut().zip(k.iter().zip(&b)) {
-            *e -= ki * bj + bi * kj;
+    // Upper triangle in row pairs, then mirrored (as in `update_two_scalars_sparse`).
+    for (j, col) in pd.iter_mut().enumerate() {
+        let (kj, bj) = (k[j], b[j]);
+        for i0 in (0..N - 1).step_by(2) {
+            if i0 <= j {
+                for i in i0..i0 + 2 {
+                    col[i] -= k[i] * bj + b[i] * kj;
+                }
+            }
+        }
+        if N % 2 == 1 && j == N - 1 {
+            col[N - 1] -= k[N - 1] * bj + b[N - 1] * kj;
+        }
+    }
+    for j in 1..N {
+        for i in 0..j {
+            pd[i][j] = pd[j][i];
         }
     }
     Some(ScalarUpdate { innovation, s })

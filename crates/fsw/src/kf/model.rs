@@ -169,9 +169,9 @@ pub fn process_noise(omega0_rad_s: f64, dt_s: f64, sps_denied: bool, q: &Process
 /// both halves, so `P'` is exactly symmetric). With SPS, `Q` is added on its non-zero blocks
 /// only ({attitude, drift} and the three oscillators; the rest of the Van Loan sum is exactly
 /// zero, test: `structured_propagation_matches_dense`); when SPS is denied, on the whole
-/// triangle. 700 instructions per call with SPS (x86-64, SSE2,
-/// callgrind on the default run; 885 when Q was added on the whole triangle) against 2,655 for the generic sparse product it
-/// replaced.
+/// triangle. 700 instructions per call with SPS (x86-64, SSE2, callgrind on the default run;
+/// 885 when `Q` was added on the whole triangle) against 2,655 for the generic sparse product
+/// it replaced.
 pub fn propagate(phi: &TransitionCoeffs, sps_denied: bool, p: &mut Mat12, q: &Mat12) {
     if sps_denied {
         propagate_impl::<true>(phi, p, q)
