@@ -77,8 +77,6 @@ pub struct FlightSoftware {
     last_q_oi: Quat,
     /// (time, sin δ☉) of the last onboard Sun evaluation for the conical ES corrections.
     sun_dec_cache: Option<(i64, f64)>,
-    /// 1 / gyro interval, 1/s (the body rate is the increment times this).
-    inv_dt: f64,
 }
 
 impl FlightSoftware {
@@ -127,7 +125,6 @@ impl FlightSoftware {
             last_source: OrbitSource::None,
             last_q_oi: Quat::identity(),
             sun_dec_cache: None,
-            inv_dt: 1.0 / params.gyro.interval_s,
         })
     }
 
@@ -232,7 +229,7 @@ impl FlightSoftware {
             let inc = self.gyro.process(pkt);
             let b = Vec3::from(self.filter.drift_rad_s());
             let dtheta = inc.delta_theta_body_rad - b * dt;
-            omega_b = dtheta * self.inv_dt;
+            omega_b = dtheta / dt;
             dtheta_direct = if self.params.control.direct_mode_uses_filter_drift {
                 dtheta
             } else {

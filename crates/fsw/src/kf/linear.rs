@@ -70,7 +70,7 @@ pub fn nis2(nu: [f64; 2], s: [[f64; 2]; 2]) -> Option<f64> {
 
 /// [`update_scalar`] for a measurement row `h` with at most `M` non-zeros (`h_idx`, `h_val`),
 /// for a symmetric `P`. The Joseph form `P − k uᵀ − u kᵀ + s k kᵀ` (`u = P h`, `s = hᵀu + r`,
-/// `k = u/s`, formed as `u · (1/s)`) is evaluated as the symmetric rank-2 update
+/// `k = u/s`) is evaluated as the symmetric rank-2 update
 /// `P − (k bᵀ + b kᵀ)` with `b = u − (s/2) k` (algebraically identical for any gain k, so still
 /// the Joseph form). Entry (i, j) is `P_ij − (k_i b_j + b_i k_j)`, formed on the upper triangle
 /// (in row pairs, a fixed pattern the compiler unrolls into 2-wide operations) and mirrored, so
@@ -106,11 +106,10 @@ pub fn update_scalar_sparse<const N: usize, const M: usize>(
     }
     let innovation = z - z_nom - hx;
     let half_s = 0.5 * s;
-    let inv_s = 1.0 / s;
     let mut k = [0.0f64; N];
     let mut b = [0.0f64; N];
     for i in 0..N {
-        k[i] = u[i] * inv_s;
+        k[i] = u[i] / s;
         b[i] = u[i] - half_s * k[i];
         xs[i] += k[i] * innovation;
     }
@@ -192,10 +191,9 @@ pub fn update_two_scalars_sparse<const N: usize, const M: usize>(
         }
         let innovation = z[n] - z_nom[n] - hx;
         let half_s = 0.5 * s;
-        let inv_s = 1.0 / s;
         let [k, b] = &mut kb[n];
         for i in 0..N {
-            k[i] = u[i] * inv_s;
+            k[i] = u[i] / s;
             b[i] = u[i] - half_s * k[i];
             xs[i] += k[i] * innovation;
         }
