@@ -5,7 +5,8 @@
 //! Measured 2026-12-13 on the project's 2-core machine while it was shared (noisy): filter cycle
 //! 381 ns, covariance propagation alone 154 ns (the previous implementation, same conditions:
 //! 900 ns and 537 ns). Instructions per filter cycle (`examples/filter_cycles.rs` under
-//! callgrind): 3,132 (previously 6,839).
+//! callgrind): 2,947 since the propagation adds `Q` on its non-zero blocks only (3,132 before,
+//! 6,839 originally; the times above predate that change).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
