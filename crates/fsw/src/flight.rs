@@ -325,8 +325,13 @@ impl FlightSoftware {
         if cov_changed {
             tel.covariance_reset |= self.filter.propagate_covariance(denied);
         }
+        // The filter attitude w.r.t. the orbit frame before this cycle's updates, once computed
+        // (the updates change the filter state only, not `q_body_from_eci`, until the attitude
+        // reset below).
+        let mut att_before_update: Option<Vec3> = None;
         if let Some((r, p)) = es_new {
             let att = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
+            att_before_update = Some(att);
             let u = self.filter.update_earth_sensor(r, p, [att.x, att.y, att.z]);
             tel.es_innovation_rad = u.innovation;
             tel.es_nis = u.nis;
@@ -409,8 +414,9 @@ impl FlightSoftware {
         if cov_changed {
             let corr = self.filter.take_attitude_correction();
             if corr.iter().any(|v| *v != 0.0) {
-                let q_bo = self.q_body_from_eci * q_oi.inverse();
-                let att = attitude_angles(&q_bo) + Vec3::from(corr);
+                let att0 = att_before_update
+                    .unwrap_or_else(|| attitude_angles(&(self.q_body_from_eci * q_oi.inverse())));
+                let att = att0 + Vec3::from(corr);
                 self.q_body_from_eci = q_body_from_orbit_from_angles(&att) * q_oi;
             }
         }
