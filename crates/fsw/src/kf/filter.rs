@@ -136,6 +136,25 @@ impl FilterParams {
     }
 }
 
+/// Smallest `n` with `f64::from(n) * cycle_s >= max_s` (monotone in `n` for `cycle_s > 0`), or
+/// `u32::MAX` if there is none; so `pending >= n` is exactly the time comparison.
+fn due_cycles(cycle_s: f64, max_s: f64) -> u32 {
+    let holds = |n: u32| f64::from(n) * cycle_s >= max_s;
+    let guess = max_s / cycle_s;
+    if !(guess.is_finite() && guess >= 0.0 && guess < 4.0e9) {
+        // Degenerate inputs: the bounds below still give the exact answer.
+        return if holds(0) { 0 } else { u32::MAX };
+    }
+    let mut n = (libm::ceil(guess) as u32).saturating_add(1);
+    while n > 0 && holds(n - 1) {
+        n -= 1;
+    }
+    while n < u32::MAX && !holds(n) {
+        n += 1;
+    }
+    n
+}
+
 /// Result of fusing one 2-axis sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Update2 {
@@ -161,6 +180,9 @@ pub struct AttitudeFilter {
     osc_w0: [[f64; 2]; 2],
     osc_2w0: [[f64; 2]; 2],
     cycle_s: f64,
+    /// Smallest cycle count `n` with `n · cycle_s ≥ max_propagation_s` (the same predicate as
+    /// the time comparison, evaluated once).
+    due_cycles: u32,
     q_cache: NoiseCache,
     es_rejects: u32,
     dss_rejects: u32,
@@ -182,6 +204,7 @@ impl AttitudeFilter {
             osc_w0: oscillator_step(params.omega0_rad_s, cycle_s),
             osc_2w0: oscillator_step(2.0 * params.omega0_rad_s, cycle_s),
             cycle_s,
+            due_cycles: due_cycles(cycle_s, params.max_propagation_s),
             q_cache: NoiseCache::default(),
             es_rejects: 0,
             dss_rejects: 0,
@@ -235,9 +258,10 @@ impl AttitudeFilter {
         self.pending_cycles = self.pending_cycles.saturating_add(1);
     }
 
-    /// True when the covariance has not been propagated for too long.
+    /// True when the covariance has not been propagated for too long
+    /// (`pending · cycle_s ≥ max_propagation_s`, as a cycle count).
     pub fn covariance_due(&self) -> bool {
-        f64::from(self.pending_cycles) * self.cycle_s >= self.params.max_propagation_s
+        self.pending_cycles >= self.due_cycles
     }
 
     /// Propagate the covariance over the time booked since the last call.
@@ -559,6 +583,22 @@ impl AttitudeFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn due_cycles_equals_the_time_comparison() {
+        for (c, m) in [
+            (0.032768, 1.0),
+            (0.032768, 0.032768 * 30.0),
+            (0.25, 1.0),
+            (0.1, 0.3),
+        ] {
+            let n = due_cycles(c, m);
+            assert!(f64::from(n) * c >= m, "c={c} m={m} n={n}");
+            assert!(n == 0 || f64::from(n - 1) * c < m, "c={c} m={m} n={n}");
+        }
+        // 1 s at 32.768 ms: 31 cycles (30.5 exact).
+        assert_eq!(due_cycles(0.032768, 1.0), 31);
+    }
 
     #[test]
     fn repair_flags_and_resets_a_bad_covariance_or_state_and_telemetry_copy() {
