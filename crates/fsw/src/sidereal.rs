@@ -59,7 +59,10 @@ pub fn gmst82_rad(jd_ut1_whole: f64, jd_ut1_frac: f64) -> f64 {
         (jd_ut1_frac, jd_ut1_whole)
     };
     let t = (d1 + (d2 - DJ00)) / DJC;
-    let f = DAYSEC * (libm::fmod(d1, 1.0) + libm::fmod(d2, 1.0));
+    // fmod(x, 1) = x − trunc(x) exactly (the fractional part of a double is representable and
+    // the subtraction is exact), without libm's general fmod loop.
+    let frac = |x: f64| x - libm::trunc(x);
+    let f = DAYSEC * (frac(d1) + frac(d2));
     wrap_two_pi(DS2R * ((A + (B + (C + D * t) * t) * t) + f))
 }
 
@@ -95,6 +98,22 @@ mod tests {
 
     /// ERFA's own regression value (`t_erfa_c.c`, `t_gmst82`):
     /// eraGmst82(2400000.5, 53736.0) = 1.754174981860675096 rad, tol 1e-12.
+    #[test]
+    fn fractional_part_equals_fmod() {
+        for x in [
+            2_452_275.5,
+            0.159_722_222_222_222_2,
+            -0.75,
+            53_736.0,
+            1e-300,
+            -2_400_000.499_999_999,
+            4.5e15,
+        ] {
+            let fr = x - libm::trunc(x);
+            assert_eq!(fr, libm::fmod(x, 1.0), "{x}");
+        }
+    }
+
     #[test]
     fn val_erfa_testvalue_gmst82() {
         let g = gmst82_rad(2_400_000.5, 53_736.0);
