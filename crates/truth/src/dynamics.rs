@@ -838,17 +838,7 @@ impl Gyrostat {
         };
         let (qw, qv) = (q0.w * cn, q0.imag() * cn);
         let phi2 = theta.norm_squared();
-        let (c, s_over_phi) = if phi2 < 1e-4 {
-            // Taylor of cos(φ/2), sin(φ/2)/φ; truncation < φ⁶/46080 ≈ 2e-17.
-            (
-                1.0 - phi2 * 0.125 + phi2 * phi2 * (1.0 / 384.0),
-                0.5 - phi2 * (1.0 / 48.0) + phi2 * phi2 * (1.0 / 3840.0),
-            )
-        } else {
-            let phi = phi2.sqrt();
-            let (sn, cs) = (0.5 * phi).sin_cos();
-            (cs, sn / phi)
-        };
+        let (c, s_over_phi) = half_angle_cos_sinc(phi2);
         // (c, −s Θ) ⊗ (qw, qv) = (c qw + s Θ·qv, c qv − s (qw Θ + Θ × qv)):
         // the Θ-only parts are formed while c and s are being evaluated.
         let tq = theta.dot(&qv);
@@ -1008,16 +998,7 @@ fn step_principal(
     };
     let (qw, qx, qy, qz) = (qw * cn, qx * cn, qy * cn, qz * cn);
     let phi2 = thx * thx + thy * thy + thz * thz;
-    let (c, so) = if phi2 < 1e-4 {
-        (
-            1.0 - phi2 * 0.125 + phi2 * phi2 * (1.0 / 384.0),
-            0.5 - phi2 * (1.0 / 48.0) + phi2 * phi2 * (1.0 / 3840.0),
-        )
-    } else {
-        let phi = phi2.sqrt();
-        let (sn, cs) = (0.5 * phi).sin_cos();
-        (cs, sn / phi)
-    };
+    let (c, so) = half_angle_cos_sinc(phi2);
     // (c, −s Θ) ⊗ (qw, qv) = (c qw + s Θ·qv, c qv − s (qw Θ + Θ × qv)).
     let tq = thx * qx + thy * qy + thz * qz;
     let mx = thx * qw + (thy * qz - thz * qy);
@@ -1034,6 +1015,23 @@ fn step_principal(
     hw[1] += tau_w[1] * h;
     hw[2] += tau_w[2] * h;
     Vec3::new(ix, iy, iz)
+}
+
+/// `(cos(φ/2), sin(φ/2)/φ)` from `φ²` (the Magnus rotation's half-angle
+/// terms): Taylor series below `φ² = 1e-4` (truncation < φ⁶/46080 ≈ 2e-17),
+/// `sin_cos` above.
+#[inline(always)]
+fn half_angle_cos_sinc(phi2: f64) -> (f64, f64) {
+    if phi2 < 1e-4 {
+        (
+            1.0 - phi2 * 0.125 + phi2 * phi2 * (1.0 / 384.0),
+            0.5 - phi2 * (1.0 / 48.0) + phi2 * phi2 * (1.0 / 3840.0),
+        )
+    } else {
+        let phi = phi2.sqrt();
+        let (sn, cs) = (0.5 * phi).sin_cos();
+        (cs, sn / phi)
+    }
 }
 
 #[cfg(test)]

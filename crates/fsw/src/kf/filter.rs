@@ -291,6 +291,7 @@ impl AttitudeFilter {
     /// halves), so the check is the diagonal and the state, without branches, in pairs (2-wide):
     /// `Σ (v − v)` over the diagonal and the state is 0 when every term is finite and NaN
     /// otherwise, and `min P_ii > 0`.
+    #[allow(clippy::eq_op)] // `v - v` is the finiteness test (0 or NaN), on purpose.
     fn repair(&mut self) -> bool {
         let d = &self.p.data.0;
         let x = &self.x.data.0[0];

@@ -228,9 +228,8 @@ pub fn update_two_scalars_sparse<const N: usize, const M: usize>(
 mod tests {
     use super::*;
 
-    #[test]
-    fn sparse_update_matches_dense() {
-        const N: usize = 12;
+    /// A fixed, well-conditioned, symmetric test covariance and state.
+    fn test_state<const N: usize>() -> (SVector<f64, N>, SMatrix<f64, N, N>) {
         let mut p = SMatrix::<f64, N, N>::zeros();
         for i in 0..N {
             for j in 0..N {
@@ -239,8 +238,14 @@ mod tests {
             }
             p[(i, i)] += 1.0 + i as f64 * 0.1;
         }
-        let p0 = (p + p.transpose()) * 0.5;
         let x0 = SVector::<f64, N>::from_fn(|i, _| 0.01 * i as f64);
+        (x0, (p + p.transpose()) * 0.5)
+    }
+
+    #[test]
+    fn sparse_update_matches_dense() {
+        const N: usize = 12;
+        let (x0, p0) = test_state::<N>();
         let mut h = SVector::<f64, N>::zeros();
         h[1] = 1.0;
         h[10] = 0.7;
@@ -258,16 +263,7 @@ mod tests {
     #[test]
     fn paired_update_matches_sequential_dense() {
         const N: usize = 12;
-        let mut p = SMatrix::<f64, N, N>::zeros();
-        for i in 0..N {
-            for j in 0..N {
-                p[(i, j)] = 1e-3 * (((i * 5 + j * 7) % 13) as f64 - 6.0)
-                    / (1.0 + (i as f64 - j as f64).abs());
-            }
-            p[(i, i)] += 1.0 + i as f64 * 0.1;
-        }
-        let p0 = (p + p.transpose()) * 0.5;
-        let x0 = SVector::<f64, N>::from_fn(|i, _| 0.01 * i as f64);
+        let (x0, p0) = test_state::<N>();
         let (mut h0, mut h1) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
         h0[0] = 1.0;
         h0[8] = 1.0;
