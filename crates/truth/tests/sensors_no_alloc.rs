@@ -12,33 +12,8 @@ use nadir_truth::sensors::gyro::{GaussMarkovBias, Gyro, GyroConfig, GyroRandomDr
 use nadir_truth::sensors::sps::{Sps, SpsConfig};
 use nadir_truth::sensors::sun_sensor::{DssConfig, SunSensor};
 use nadir_truth::TruthSnapshot;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-thread_local! {
-    /// Count only the allocations of the thread under test: libtest's main
-    /// thread may allocate its own bookkeeping while the test runs (seen as
-    /// a rare failure on a loaded machine). Const-initialised, no destructor:
-    /// reading it does not allocate.
-    static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
-}
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if COUNT_HERE.with(Cell::get) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-}
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod support;
+use support::counting_alloc;
 
 #[test]
 fn sample_methods_do_not_allocate() {
@@ -88,8 +63,7 @@ fn sample_methods_do_not_allocate() {
         sun_visible_fraction: 1.0,
         gmst_rad: 0.3,
     };
-    COUNT_HERE.with(|c| c.set(true));
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = counting_alloc::start();
     let mut sink = 0.0;
     for k in 0..200i64 {
         snap.t_ns = k * 32_768_000;
@@ -103,8 +77,7 @@ fn sample_methods_do_not_allocate() {
         sink += sps.sample(&snap).r_ecef_m[0];
         sink += g1.true_drift_rate_body_rad_s().x;
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
-    COUNT_HERE.with(|c| c.set(false));
+    let n_allocs = counting_alloc::stop(before);
     assert!(sink.is_finite());
-    assert_eq!(after - before, 0, "allocations in sample()");
+    assert_eq!(n_allocs, 0, "allocations in sample()");
 }
