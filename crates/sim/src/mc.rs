@@ -904,14 +904,7 @@ fn aggregate(
     let sum_run = runs.iter().map(|r| r.wall_time_s).sum();
     McSummary {
         nadir_version: env!("CARGO_PKG_VERSION"),
-        scenario: ScenarioInfo {
-            source: scn.source_name.clone(),
-            fnv1a64: format!(
-                "{:016x}",
-                nadir_truth::rng::fnv1a64(scn.effective_toml.as_bytes())
-            ),
-            toml: scn.effective_toml.clone(),
-        },
+        scenario: ScenarioInfo::of(scn),
         runs: runs.len(),
         seed_base: opts.seed_base,
         seeds,

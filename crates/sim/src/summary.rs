@@ -31,6 +31,20 @@ pub struct ScenarioInfo {
     pub toml: String,
 }
 
+impl ScenarioInfo {
+    /// Source, hash and effective text of `scn`.
+    pub fn of(scn: &Scenario) -> ScenarioInfo {
+        ScenarioInfo {
+            source: scn.source_name.clone(),
+            fnv1a64: format!(
+                "{:016x}",
+                nadir_truth::rng::fnv1a64(scn.effective_toml.as_bytes())
+            ),
+            toml: scn.effective_toml.clone(),
+        }
+    }
+}
+
 /// Metrics of one run in output units.
 #[derive(Clone, Debug, Serialize)]
 pub struct MetricsOut {
@@ -272,14 +286,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
 
     Summary {
         nadir_version: env!("CARGO_PKG_VERSION"),
-        scenario: ScenarioInfo {
-            source: scn.source_name.clone(),
-            fnv1a64: format!(
-                "{:016x}",
-                nadir_truth::rng::fnv1a64(scn.effective_toml.as_bytes())
-            ),
-            toml: scn.effective_toml.clone(),
-        },
+        scenario: ScenarioInfo::of(scn),
         seed: scn.seed,
         duration_s: scn.duration_s(),
         steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
