@@ -324,7 +324,11 @@ impl Controller {
             body_torque_nm: [body.x, body.y, body.z],
             ..Default::default()
         };
-        if !(body.x.is_finite() && body.y.is_finite() && body.z.is_finite()) {
+        // All finite ⇔ Σ (v − v) = 0 (each term is 0, or NaN for ±∞ and NaN): three
+        // subtractions instead of three exponent tests.
+        #[allow(clippy::eq_op)]
+        let finite = (body.x - body.x) + (body.y - body.y) + (body.z - body.z) == 0.0;
+        if !finite {
             out.saturated = true;
             return out; // zero torque, flagged
         }

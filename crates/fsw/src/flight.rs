@@ -77,6 +77,8 @@ pub struct FlightSoftware {
     last_q_oi: Quat,
     /// (time, sin δ☉) of the last onboard Sun evaluation for the conical ES corrections.
     sun_dec_cache: Option<(i64, f64)>,
+    /// `filter_in_loop_after_s + handover_blend_s + 1 s`: from then on the handover fade is 0.
+    blend_done_s: f64,
 }
 
 impl FlightSoftware {
@@ -125,6 +127,9 @@ impl FlightSoftware {
             last_source: OrbitSource::None,
             last_q_oi: Quat::identity(),
             sun_dec_cache: None,
+            blend_done_s: params.control.filter_in_loop_after_s
+                + params.control.handover_blend_s
+                + 1.0,
         })
     }
 
@@ -441,6 +446,10 @@ impl FlightSoftware {
         let att_f = attitude_angles(&q_bo_f);
         let att_ctrl = if new_mode == Mode::DirectSensor {
             attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()))
+        } else if t_s >= self.blend_done_s {
+            // Blend over (with a 1 s margin, so x below clamps to exactly 1 and the fade is
+            // exactly 0): `att_f + offset · 0` is `att_f`, without the division and the fade.
+            att_f
         } else {
             let tb = self.params.control.handover_blend_s;
             let x = if tb > 0.0 {

@@ -26,12 +26,9 @@ pub(crate) fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
     let x_max = 0.5 * SERIES_MAX_ANGLE_RAD;
     if n2 < x_max * x_max * w2 {
         let x2 = n2 / w2;
-        // Below x² = 1e-6 (θ < 2 mrad, the filter-in-loop attitude) the x⁶ term is < 1.5e-19.
-        let f = if x2 < 1e-6 {
-            1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0))
-        } else {
-            1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0))))
-        };
+        // One series for every x (no short form below 2 mrad: the compiler evaluated both and
+        // selected, so the short form cost ~8 instructions per call instead of saving 4).
+        let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0))));
         v * (-2.0 * f / q.w)
     } else {
         nadir_geometry::attitude_angles(q_body_from_orbit)

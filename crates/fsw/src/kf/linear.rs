@@ -156,9 +156,10 @@ pub fn update_two_scalars_sparse<const N: usize, const M: usize>(
 ) -> [Option<ScalarUpdate>; 2] {
     let xs = &mut x.data.0[0];
     let pd = &mut p.data.0;
-    let mut kb = [[[0.0f64; N]; 2]; 2];
     let mut out = [None, None];
-    for n in 0..2 {
+    // Step n: its gain k and Joseph vector b (zero for a skipped step), built by value, so they
+    // need no zero fill (a 384-byte memset per call when they were one zeroed array).
+    let mut step = |n: usize, prev: &[[f64; N]; 2]| -> [[f64; N]; 2] {
         let (hi, hv) = (&h_idx[n], &h_val[n]);
         let mut u = [0.0f64; N];
         let mut hx = 0.0;
@@ -172,7 +173,7 @@ pub fn update_two_scalars_sparse<const N: usize, const M: usize>(
         }
         if n == 1 {
             // u₂ = (P − k₁b₁ᵀ − b₁k₁ᵀ) h₂.
-            let [k1, b1] = &kb[0];
+            let [k1, b1] = prev;
             let (mut bh, mut kh) = (0.0, 0.0);
             for m in 0..M {
                 bh += hv[m] * b1[hi[m]];
@@ -187,18 +188,21 @@ pub fn update_two_scalars_sparse<const N: usize, const M: usize>(
             s += hv[m] * u[hi[m]];
         }
         if !(s > 0.0 && s.is_finite()) {
-            continue;
+            return [[0.0; N]; 2];
         }
         let innovation = z[n] - z_nom[n] - hx;
         let half_s = 0.5 * s;
-        let [k, b] = &mut kb[n];
+        let k: [f64; N] = core::array::from_fn(|i| u[i] / s);
+        let b: [f64; N] = core::array::from_fn(|i| u[i] - half_s * k[i]);
         for i in 0..N {
-            k[i] = u[i] / s;
-            b[i] = u[i] - half_s * k[i];
             xs[i] += k[i] * innovation;
         }
         out[n] = Some(ScalarUpdate { innovation, s });
-    }
+        [k, b]
+    };
+    let kb0 = step(0, &[[0.0; N]; 2]);
+    let kb1 = step(1, &kb0);
+    let kb = [kb0, kb1];
     let [[k1, b1], [k2, b2]] = &kb;
     // Upper triangle of each column in row pairs (rows 0..=j, plus row j+1 for even j, which
     // the mirror overwrites), a fixed pattern the compiler unrolls into 2-wide operations.
