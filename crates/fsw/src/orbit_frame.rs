@@ -559,8 +559,11 @@ impl OrbitFrame {
     /// the filter's ω0E, used only when SPS is denied or absent (a
     /// non-finite value is taken as 0).
     ///
-    /// The per-cycle case (a fix at most [`FAST_PATH_MAX_AGE_S`] old) is inline and builds its
-    /// result directly; everything else is in an out-of-line function.
+    /// The per-cycle case (a fix at most [`FAST_PATH_MAX_AGE_S`] old) builds its result
+    /// directly; the general case is inlined too (its calls, RK4 and the frame construction,
+    /// stay out of line): returned from an out-of-line function, the state went through memory
+    /// on every cycle (−10 instructions per flight-software cycle inlined, callgrind, default
+    /// run).
     #[inline(always)]
     pub fn evaluate(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
         self.evaluate_with(t_ns, omega0e_est_rad_s, true)
@@ -623,8 +626,8 @@ impl OrbitFrame {
     }
 
     /// [`OrbitFrame::evaluate`] for every case (no fix, extrapolation beyond the fast path,
-    /// SPS denied).
-    #[inline(never)]
+    /// SPS denied). Inline (see [`OrbitFrame::evaluate`]).
+    #[inline(always)]
     fn evaluate_general(&mut self, t_ns: i64, omega0e_est_rad_s: f64) -> OrbitFrameState {
         let p = self.params;
         let w0e = if omega0e_est_rad_s.is_finite() {
