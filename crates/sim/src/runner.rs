@@ -305,6 +305,17 @@ impl<T: Copy + Default, const N: usize> Pending<T, N> {
         self.buf[self.len] = (deliver_at, m);
         self.len += 1;
     }
+    /// [`Self::take_delivered`] into `out`, converted by `f` (`None` when
+    /// nothing was delivered); an empty queue costs one test and a
+    /// discriminant store.
+    #[inline(always)]
+    fn take_delivered_into<U>(&mut self, t: i64, out: &mut Option<U>, f: impl FnOnce(T) -> U) {
+        if self.len == 0 {
+            *out = None;
+            return;
+        }
+        *out = self.take_delivered(t).map(f);
+    }
     /// The latest message delivered by `t` (older delivered ones are discarded).
     fn take_delivered(&mut self, t: i64) -> Option<T> {
         let mut latest = None;
@@ -450,7 +461,11 @@ fn run_inner(
     let p_sps = scn.sps.period_ns;
     let p_log = scn.output_interval_ns;
     let sps_latency = scn.sps.latency_ns;
-    let (mut k_gyro, mut k_es, mut k_dss, mut k_sps, mut k_log) = (0i64, 0i64, 0i64, 0i64, 0i64);
+    // The next event time of each group (k · period, advanced by one period
+    // per event: exact in integers) and the gyro tick count.
+    let mut k_gyro = 0i64;
+    let (mut next_gyro, mut next_es, mut next_dss, mut next_sps, mut next_log) =
+        (0i64, 0i64, 0i64, 0i64, 0i64);
 
     let n_rows = if record {
         (end / p_log + 2) as usize
@@ -466,6 +481,16 @@ fn run_inner(
     let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
     let mut q_sps: Pending<SpsFix, 64> = Pending::new();
     let mut cmd = WheelCommand::default();
+    // The cycle's bus inputs, updated field by field in place (no
+    // per-cycle construction and copy of the whole struct).
+    let mut inputs = FswInputs {
+        t_ns: 0,
+        gyro: None,
+        earth_sensor: None,
+        sun_sensor: None,
+        sps: None,
+        wheels: None,
+    };
     // Telemetry of the latest cycle, copied out of the cycle's outputs only
     // when a log row or the end of the run will read it (a ~650-byte copy
     // per cycle otherwise).
@@ -478,11 +503,6 @@ fn run_inner(
 
     let t_wall = Instant::now();
     loop {
-        let next_gyro = k_gyro * p_gyro;
-        let next_es = k_es * p_es;
-        let next_dss = k_dss * p_dss;
-        let next_sps = k_sps * p_sps;
-        let next_log = k_log * p_log;
         let t = next_gyro
             .min(next_es)
             .min(next_dss)
@@ -523,43 +543,39 @@ fn run_inner(
         if t == next_es {
             let msg = es.sample(snap);
             q_es.push(t, EsMsg(msg));
-            k_es += 1;
+            next_es += p_es;
         }
         if t == next_dss {
             q_dss.push(t, dss.sample(snap));
-            k_dss += 1;
+            next_dss += p_dss;
         }
         if t == next_sps {
             q_sps.push(t + sps_latency, sps.sample(snap));
-            k_sps += 1;
+            next_sps += p_sps;
         }
 
         if t == next_gyro {
             if k_gyro == 0 {
                 gyro.reset(snap);
             } else {
-                let pkt = gyro.sample_rate_integral(snap, &dtheta_true);
-                let es_msg = q_es.take_delivered(t).map(|e| e.0);
-                if es_msg.is_some() {
-                    last_es = es_msg;
+                inputs.t_ns = t;
+                inputs.gyro = Some(gyro.sample_rate_integral(snap, &dtheta_true));
+                q_es.take_delivered_into(t, &mut inputs.earth_sensor, |e| e.0);
+                if inputs.earth_sensor.is_some() {
+                    last_es = inputs.earth_sensor;
                 }
-                let inputs = FswInputs {
+                q_dss.take_delivered_into(t, &mut inputs.sun_sensor, |m| m);
+                q_sps.take_delivered_into(t, &mut inputs.sps, |m| m);
+                inputs.wheels = Some(WheelTach {
                     t_ns: t,
-                    gyro: Some(pkt),
-                    earth_sensor: es_msg,
-                    sun_sensor: q_dss.take_delivered(t),
-                    sps: q_sps.take_delivered(t),
-                    wheels: Some(WheelTach {
-                        t_ns: t,
-                        h_nms: snap.wheel_h_nms,
-                    }),
-                };
+                    h_nms: snap.wheel_h_nms,
+                });
                 let out = fsw.step(&inputs);
                 bus_observer(&inputs, out);
                 cmd = out.wheel_command;
                 let tel = &out.telemetry;
-                let next_cycle = (k_gyro + 1) * p_gyro;
-                if next_cycle > k_log * p_log || next_cycle > end {
+                let next_cycle = next_gyro + p_gyro;
+                if next_cycle > next_log || next_cycle > end {
                     last_tel = *tel;
                 }
                 have_tel = true;
@@ -614,6 +630,7 @@ fn run_inner(
                 }
             }
             k_gyro += 1;
+            next_gyro += p_gyro;
         }
 
         if t == next_log {
@@ -633,7 +650,7 @@ fn run_inner(
                     ts.rows.push(row);
                 }
             }
-            k_log += 1;
+            next_log += p_log;
         }
     }
     let wall_time_s = t_wall.elapsed().as_secs_f64();

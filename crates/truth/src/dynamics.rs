@@ -38,8 +38,10 @@
 //!   what the world hands to the gyro model.
 //! * Fast path: a principal-axes inertia with the three wheels on the body
 //!   axes and no disturbances (the default spacecraft) takes a scalar copy
-//!   of the same equations (`step_principal`; ≈ 495 instructions per step in
-//!   the default run, against ≈ 550 for the generic nalgebra path).
+//!   of the same equations (`step_principal`; ≈ 490 instructions per step in
+//!   the default run, against ≈ 550 for the generic nalgebra path); its
+//!   gravity gradient takes the mid-step nadir direction from the chord
+//!   `r0 + r1` (no normalised nadirs; the same value to ~1e-10 relative).
 //! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
 //!   torque, and a residual magnetic dipole `τ = m × B_b` in a non-tilted
 //!   dipole field (`B = B0 (R_E/r)³ [3 (m̂_E·r̂) r̂ − m̂_E]`, m̂_E = −ẑ_ECI,
@@ -358,18 +360,22 @@ pub struct AttitudeState {
     pub wheel_h_nms: [f64; MAX_WHEELS],
 }
 
-/// Orbit information for the external torques over one step: the nadir unit
-/// vector (ECI) at the start and end of the step and the position at mid-step.
+/// Orbit information for the external torques over one step: the position
+/// (ECI, m) and its reciprocal norm at the start and end of the step, from
+/// which the torques form what they need ([`Self::nadir0_eci`],
+/// [`Self::nadir1_eci`], [`Self::gg_k_s2`], [`Self::r_mid_eci_m`]; the
+/// principal fast path uses `r0 + r1` directly, see [`step_principal`]).
+/// Built without arithmetic, so the per-event cost is a few stores.
 #[derive(Clone, Copy, Debug)]
 pub struct OrbitContext {
-    /// −r̂ at the step start, ECI.
-    pub nadir0_eci: Vec3,
-    /// −r̂ at the step end, ECI.
-    pub nadir1_eci: Vec3,
-    /// 3 μ / r³ at mid-step, 1/s².
-    pub gg_k_s2: f64,
-    /// Position at mid-step, ECI, m (for the magnetic field).
-    pub r_mid_eci_m: Vec3,
+    /// Position at the step start, ECI, m.
+    pub r0_eci_m: Vec3,
+    /// Position at the step end, ECI, m.
+    pub r1_eci_m: Vec3,
+    /// `1/|r0|`, 1/m.
+    pub inv_r0: f64,
+    /// `1/|r1|`, 1/m.
+    pub inv_r1: f64,
 }
 
 impl OrbitContext {
@@ -379,16 +385,40 @@ impl OrbitContext {
         Self::from_positions_inv(r0, 1.0 / r0.norm(), r1, 1.0 / r1.norm())
     }
     /// Same with the reciprocal norms `1/|r0|`, `1/|r1|` given (no division).
-    /// `1/r_mid ≈ ½(1/r0 + 1/r1)`, exact to O((Δr/r)²) ≈ 1e-14 per event.
     #[inline]
     pub fn from_positions_inv(r0: &Vec3, inv0: f64, r1: &Vec3, inv1: f64) -> OrbitContext {
-        let im = 0.5 * (inv0 + inv1);
         OrbitContext {
-            nadir0_eci: -r0 * inv0,
-            nadir1_eci: -r1 * inv1,
-            gg_k_s2: 3.0 * MU_EARTH_M3_S2 * im * im * im,
-            r_mid_eci_m: (r0 + r1) * 0.5,
+            r0_eci_m: *r0,
+            r1_eci_m: *r1,
+            inv_r0: inv0,
+            inv_r1: inv1,
         }
+    }
+    /// −r̂ at the step start, ECI.
+    #[inline]
+    pub fn nadir0_eci(&self) -> Vec3 {
+        -self.r0_eci_m * self.inv_r0
+    }
+    /// −r̂ at the step end, ECI.
+    #[inline]
+    pub fn nadir1_eci(&self) -> Vec3 {
+        -self.r1_eci_m * self.inv_r1
+    }
+    /// `1/r_mid ≈ ½(1/r0 + 1/r1)`, exact to O((Δr/r)²) ≈ 1e-14 per event, 1/m.
+    #[inline]
+    pub fn inv_r_mid(&self) -> f64 {
+        0.5 * (self.inv_r0 + self.inv_r1)
+    }
+    /// 3 μ / r³ at mid-step, 1/s².
+    #[inline]
+    pub fn gg_k_s2(&self) -> f64 {
+        let im = self.inv_r_mid();
+        3.0 * MU_EARTH_M3_S2 * im * im * im
+    }
+    /// Position at mid-step (chord midpoint), ECI, m (for the magnetic field).
+    #[inline]
+    pub fn r_mid_eci_m(&self) -> Vec3 {
+        (self.r0_eci_m + self.r1_eci_m) * 0.5
     }
 }
 
@@ -574,24 +604,25 @@ impl Gyrostat {
         };
         let w = &st.omega_body_wrt_eci_rad_s;
         if self.gravity_gradient {
-            let n_eci = ctx.nadir0_eci + (ctx.nadir1_eci - ctx.nadir0_eci) * f_mid;
+            let (nadir0, nadir1) = (ctx.nadir0_eci(), ctx.nadir1_eci());
+            let n_eci = nadir0 + (nadir1 - nadir0) * f_mid;
             let n0 = st.q_body_from_eci * n_eci;
             // First-order prediction of the body attitude at the sub-step mid-point.
             let n = n0 - w.cross(&n0) * half_sub_dt;
             tau += match &self.diag {
                 // n × (I n) for I = diag(I_x, I_y, I_z): ((I_z − I_y) n_y n_z, cyclic).
                 Some(_) => {
-                    let k = self.i_diff * ctx.gg_k_s2;
+                    let k = self.i_diff * ctx.gg_k_s2();
                     Vec3::new(k.x * (n.y * n.z), k.y * (n.z * n.x), k.z * (n.x * n.y))
                 }
-                None => n.cross(&(self.i * n)) * ctx.gg_k_s2,
+                None => n.cross(&(self.i * n)) * ctx.gg_k_s2(),
             };
         }
         if self.dist_on {
             tau += Vec3::from(self.dist.constant_body_torque_nm);
             let m = Vec3::from(self.dist.residual_dipole_body_am2);
             if m != Vec3::zeros() {
-                let b_body = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m);
+                let b_body = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m());
                 tau += m.cross(&b_body);
             }
         }
@@ -887,11 +918,15 @@ fn step_principal(
     let (wx, wy, wz) = (w0.x, w0.y, w0.z);
     let (mut tx, mut ty, mut tz) = (0.0, 0.0, 0.0);
     if let (true, Some(c)) = (p.gg, ctx) {
-        // Mid-step nadir (ECI), rotated to body axes: n0 = v + qw t + qv × t,
+        // Mid-step nadir direction (ECI) from the chord `v = r0 + r1`
+        // (= −2 n̂_mid / im to O(Δθ²) ≈ 1e-10 relative, like the normalised
+        // interpolation of the two nadirs it replaces; the torque is quadratic
+        // in n, so the sign drops out and the scale goes into
+        // k = 3μ im³ · im²/4), rotated to body axes: n0 = v + qw t + qv × t,
         // t = 2 qv × v.
-        let vx = c.nadir0_eci.x + (c.nadir1_eci.x - c.nadir0_eci.x) * 0.5;
-        let vy = c.nadir0_eci.y + (c.nadir1_eci.y - c.nadir0_eci.y) * 0.5;
-        let vz = c.nadir0_eci.z + (c.nadir1_eci.z - c.nadir0_eci.z) * 0.5;
+        let vx = c.r0_eci_m.x + c.r1_eci_m.x;
+        let vy = c.r0_eci_m.y + c.r1_eci_m.y;
+        let vz = c.r0_eci_m.z + c.r1_eci_m.z;
         let ux = 2.0 * (qy * vz - qz * vy);
         let uy = 2.0 * (qz * vx - qx * vz);
         let uz = 2.0 * (qx * vy - qy * vx);
@@ -902,7 +937,9 @@ fn step_principal(
         let nx = n0x - (wy * n0z - wz * n0y) * hh;
         let ny = n0y - (wz * n0x - wx * n0z) * hh;
         let nz = n0z - (wx * n0y - wy * n0x) * hh;
-        let k = c.gg_k_s2;
+        let im = c.inv_r_mid();
+        let im2 = im * im;
+        let k = (0.75 * MU_EARTH_M3_S2) * (im2 * im2 * im);
         tx = p.d[0] * k * (ny * nz);
         ty = p.d[1] * k * (nz * nx);
         tz = p.d[2] * k * (nx * ny);

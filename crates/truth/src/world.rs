@@ -27,10 +27,12 @@
 //!   (`tests/world_no_alloc.rs`); `snapshot()` is a copy and `snapshot_ref()`
 //!   a reference (the runner's per-event path).
 //! * Cost (callgrind, default scenario, 15 orbits = 3 148 306 events):
-//!   ≈ 730 instructions per `advance_to` — the attitude step (RK4 + Magnus +
+//!   ≈ 670 instructions per `advance_to` — the attitude step (RK4 + Magnus +
 //!   gravity gradient, [`crate::dynamics::Gyrostat::step`], scalar fast path)
-//!   ≈ 495, the orbit Hermite evaluation, gravity, the `∫ω dt` sum and step
-//!   bookkeeping ≈ 235 (the 1 s orbit RK4 amortised); `update_environment` (Sun, eclipse, GMST) ≈ 215 per
+//!   ≈ 490, the orbit Hermite evaluation, gravity, the `∫ω dt` sum and step
+//!   bookkeeping ≈ 180 (the 1 s orbit RK4 amortised; the step's
+//!   [`crate::dynamics::OrbitContext`] is the two positions and their
+//!   reciprocal norms, stored without arithmetic); `update_environment` (Sun, eclipse, GMST) ≈ 215 per
 //!   call (`examples/truth_loop.rs`), which the runner makes at the 4 Hz
 //!   sensor and log events only (before the split, Sun, eclipse and GMST
 //!   cost ≈ 240 at every event).
