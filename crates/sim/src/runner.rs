@@ -501,19 +501,19 @@ fn run_inner(
     let mut prev_mode = Mode::DirectSensor;
     let mut have_tel = false;
 
+    // The earliest of the groups other than the gyro (the events that read
+    // the environment), recomputed only after such an event.
+    let mut next_env = 0i64;
+
     let t_wall = Instant::now();
     loop {
-        let t = next_gyro
-            .min(next_es)
-            .min(next_dss)
-            .min(next_sps)
-            .min(next_log);
+        let t = next_gyro.min(next_env);
         if t > end {
             break;
         }
         world.advance_to(t, &cmd);
         // The environment (Sun, eclipse, GMST) only where something reads it.
-        let env_due = t == next_es || t == next_dss || t == next_sps || t == next_log;
+        let env_due = t == next_env;
         if env_due {
             world.update_environment();
         }
@@ -540,18 +540,20 @@ fn run_inner(
             }
         }
 
-        if t == next_es {
-            let msg = es.sample(snap);
-            q_es.push(t, EsMsg(msg));
-            next_es += p_es;
-        }
-        if t == next_dss {
-            q_dss.push(t, dss.sample(snap));
-            next_dss += p_dss;
-        }
-        if t == next_sps {
-            q_sps.push(t + sps_latency, sps.sample(snap));
-            next_sps += p_sps;
+        if env_due {
+            if t == next_es {
+                let msg = es.sample(snap);
+                q_es.push(t, EsMsg(msg));
+                next_es += p_es;
+            }
+            if t == next_dss {
+                q_dss.push(t, dss.sample(snap));
+                next_dss += p_dss;
+            }
+            if t == next_sps {
+                q_sps.push(t + sps_latency, sps.sample(snap));
+                next_sps += p_sps;
+            }
         }
 
         if t == next_gyro {
@@ -651,6 +653,9 @@ fn run_inner(
                 }
             }
             next_log += p_log;
+        }
+        if env_due {
+            next_env = next_es.min(next_dss).min(next_sps).min(next_log);
         }
     }
     let wall_time_s = t_wall.elapsed().as_secs_f64();
