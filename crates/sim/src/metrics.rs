@@ -247,6 +247,74 @@ impl<const K: usize> Lanes<K> {
         }
     }
 
+    /// Push `n ≤ N` samples given lane by lane (`cols[k][j]` is lane `k`
+    /// of sample `j`): the same statistics as `push` of samples `0 … n−1`
+    /// in that order (every sum in the same order, bit for bit), cheaper:
+    /// the moments of two lanes at a time run over the samples in
+    /// registers (SSE2 pairs), then the bins. The fast path is taken when
+    /// every lane's Σ_j |x_jk| is below 2^EXP_MAX (so every sample is finite
+    /// and inside the histogram range) and the counts cannot overflow;
+    /// otherwise the samples go through `push` one by one. `K` even.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
+    pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        const { assert!(K.is_multiple_of(2)) };
+        let n = n.min(N);
+        let mut sum = self.moments.sum;
+        let mut sum_sq = self.moments.sum_sq;
+        let mut max = self.moments.max_abs;
+        let mut min = self.min_abs;
+        let mut chk = [0.0f64; K];
+        for k in (0..K).step_by(2) {
+            let (c0, c1) = (cols[k], cols[k + 1]);
+            let (mut s, mut q, mut mx, mut mn, mut ck) = (
+                [sum[k], sum[k + 1]],
+                [sum_sq[k], sum_sq[k + 1]],
+                [max[k], max[k + 1]],
+                [min[k], min[k + 1]],
+                [0.0f64; 2],
+            );
+            for j in 0..n {
+                let x = [c0[j], c1[j]];
+                for l in 0..2 {
+                    let a = x[l].abs();
+                    ck[l] += a;
+                    s[l] += x[l];
+                    q[l] += x[l] * x[l];
+                    mx[l] = if mx[l] > a { mx[l] } else { a };
+                    mn[l] = if mn[l] < a { mn[l] } else { a };
+                }
+            }
+            (sum[k], sum[k + 1]) = (s[0], s[1]);
+            (sum_sq[k], sum_sq[k + 1]) = (q[0], q[1]);
+            (max[k], max[k + 1]) = (mx[0], mx[1]);
+            (min[k], min[k + 1]) = (mn[0], mn[1]);
+            (chk[k], chk[k + 1]) = (ck[0], ck[1]);
+        }
+        // NaN fails the comparison.
+        let in_range = chk.iter().all(|&c| c < BIN_TOP);
+        if !in_range || self.moments.n_push + n as u64 >= u32::MAX as u64 {
+            for j in 0..n {
+                self.push(std::array::from_fn(|k| cols[k][j]));
+            }
+            return;
+        }
+        self.moments.n_push += n as u64;
+        self.moments.sum = sum;
+        self.moments.sum_sq = sum_sq;
+        self.moments.max_abs = max;
+        self.min_abs = min;
+        let bins = &mut *self.bins;
+        for k in (0..K).step_by(2) {
+            let (c0, c1) = (cols[k], cols[k + 1]);
+            for j in 0..n {
+                // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
+                bins[k][slot_in_range(c0[j].abs())] += 1;
+                bins[k + 1][slot_in_range(c1[j].abs())] += 1;
+            }
+        }
+    }
+
     /// [`Self::push`] lane by lane, for non-finite lanes and huge counts.
     #[cold]
     #[inline(never)]
@@ -837,6 +905,58 @@ mod tests {
             bad[3][3] = f64::NAN;
             assert!(nees6(&e, &bad).is_none());
         }
+    }
+
+    /// `push_columns` against `push` sample by sample (the previous
+    /// implementation): every statistic bit for bit, with partial batches,
+    /// values spread over 1e-15 … 1e3 (bin 0 and the clamp included), and
+    /// batches with a NaN, an infinity or a value beyond the histogram range
+    /// (the per-sample fallback).
+    #[test]
+    fn push_columns_matches_push() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut u = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut a, mut b) = (Lanes::<4>::new(), Lanes::<4>::new());
+        for batch in 0..300 {
+            let n = if batch % 7 == 0 { 13 } else { 32 };
+            let mut cols = [[0.0f64; 32]; 4];
+            for c in cols.iter_mut() {
+                for v in c.iter_mut() {
+                    *v = (u() - 0.5) * 10f64.powf(-15.0 + 18.0 * u());
+                }
+            }
+            match batch % 50 {
+                11 => cols[2][5] = f64::NAN,
+                23 => cols[1][0] = f64::NEG_INFINITY,
+                37 => cols[3][9] = 3.0e7,
+                _ => {}
+            }
+            a.push_columns([&cols[0], &cols[1], &cols[2], &cols[3]], n);
+            for j in 0..n {
+                b.push([cols[0][j], cols[1][j], cols[2][j], cols[3][j]]);
+            }
+        }
+        for k in 0..4 {
+            assert_eq!(a.count(k), b.count(k));
+            assert_eq!(a.nonfinite(k), b.nonfinite(k));
+            for (p, q) in [
+                (a.rms(k), b.rms(k)),
+                (a.mean(k), b.mean(k)),
+                (a.max_abs(k), b.max_abs(k)),
+                (a.min_abs[k], b.min_abs[k]),
+                (a.percentile_abs(k, P9973), b.percentile_abs(k, P9973)),
+                (a.percentile_abs(k, 0.5), b.percentile_abs(k, 0.5)),
+            ] {
+                assert_eq!(p.to_bits(), q.to_bits(), "lane {k}");
+            }
+            assert!(a.bins[k] == b.bins[k], "lane {k} bins");
+        }
+        assert_eq!(a.nonfinite(2), 6);
     }
 
     /// The bit-shift bin index against the exponent/mantissa decomposition

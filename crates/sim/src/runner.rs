@@ -38,9 +38,14 @@
 //! ## Metrics (SPEC §4), every flight-software cycle with t ≥ steady-state start
 //! The truth w.r.t. the true orbit frame (the Gibbs vector of
 //! `q_body_from_orbit`, roll/pitch/yaw, body rate w.r.t. the orbit frame,
-//! `h/r²`) comes from one [`TruthSnapshot::orbit_relative`] per cycle (the
-//! body-from-orbit rotation matrix from shared norms and cross product; the
-//! same values as the snapshot's step-by-step helpers to rounding).
+//! `h/r²`) comes from the rotation-matrix method of
+//! [`TruthSnapshot::orbit_relative`] (the body-from-orbit rotation matrix
+//! from shared norms and cross product; the same values as the snapshot's
+//! step-by-step helpers to rounding). Every cycle is accumulated, but in
+//! batches of [`TRUTH_BATCH`] cycles: each cycle stores its inputs, and a
+//! full batch (or the end of the run) computes the truth side of all of
+//! them in one vectorised loop (`truth_batch`) and pushes the cycles in
+//! order (the same samples, the same sums in the same order).
 //! * estimation error `e = rotvec(q_true_body_from_orbit · q_est_body_from_orbit⁻¹)`
 //!   (the rotation from the estimated to the true body, body axes; ≈ est − true),
 //!   with `q_est_body_from_orbit` from the telemetry's roll/pitch/yaw estimate,
@@ -59,7 +64,8 @@
 //!   each pair pushed together).
 //!
 //! The four 3-vector metrics are pushed together as the 12 lanes of one
-//! [`crate::metrics::Lanes`] (one finiteness test and one pass per cycle).
+//! [`crate::metrics::Lanes`], a batch at a time
+//! ([`crate::metrics::Lanes::push_columns`]).
 //!
 //! [`MetricSet::PointingOnly`] (the no-orbit-rate-compensation comparison
 //! run, [`run_metrics`]) accumulates the pointing error and the counters only.
@@ -141,6 +147,9 @@ pub struct RunMetrics {
     pub covariance_resets: u64,
     /// What is accumulated per steady-state cycle.
     pub set: MetricSet,
+    /// The cycles not yet pushed ([`MetricSet::Full`]): their truth-side
+    /// metrics are computed [`TRUTH_BATCH`] at a time.
+    batch: Box<CycleBatch>,
 }
 
 /// Which metrics a run accumulates.
@@ -172,6 +181,7 @@ impl RunMetrics {
             dss_gated: 0,
             covariance_resets: 0,
             set,
+            batch: Box::new(CycleBatch::new()),
         }
     }
 
@@ -213,48 +223,106 @@ impl RunMetrics {
 
     /// Accumulate the metrics of one steady-state flight-software cycle
     /// (module doc, SPEC §4) from the truth snapshot, the cycle's telemetry
-    /// and the true total gyro drift. Not inlined, so that a profile shows
-    /// its cost apart: ~655 instructions per steady cycle on the default run
-    /// (callgrind, NEES included: `orbit_relative` with the pointing angles
-    /// and the Gibbs estimation error ~370, the 12-lane push ~195, NEES/8
-    /// ~35, the ω0E pairs, NIS and counters the rest).
+    /// and the true total gyro drift: stores the cycle's inputs of the
+    /// truth-side metrics and pushes the rest (NIS, SPS ω0E pair); every
+    /// [`TRUTH_BATCH`]-th cycle, [`Self::flush_batch`]. Not inlined, so that
+    /// a profile shows its cost apart. Default run, callgrind, per steady
+    /// cycle (NEES included): ~590 instructions (was ~655 cycle by cycle):
+    /// storing the inputs and the per-cycle pushes ~100, `truth_batch`
+    /// ~194, the 12-lane batch push ~180, NEES/8 ~40, the truth ω0E pair
+    /// and the batch loop the rest.
     #[inline(never)]
     fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
         self.n_cycles_steady += 1;
-        // Everything w.r.t. the true orbit frame, once per cycle.
-        let rel = snap.orbit_relative();
-        let p = rel.attitude_angles_rad;
         if self.set == MetricSet::PointingOnly {
+            let p = snap.orbit_relative().attitude_angles_rad;
             self.pointing_only.push([p.x, p.y, p.z]);
             return;
         }
-        let e = estimation_error_rel(snap, &rel, &tel.att_est_rad);
+        // The truth-side metrics of this cycle are computed with those of
+        // the next ones (`flush_batch`); the rest now.
+        let b = &mut *self.batch;
+        let i = b.len;
+        b.input.set(i, snap, &tel.att_est_rad);
         // Telemetry carries the total drift estimate (uplinked compensation +
         // filter residual), so it is compared with the total true drift.
         let res = Vec3::from(tel.drift_est_rad_s) - true_drift;
-        let d = rel.omega_body_wrt_orbit_rad_s;
-        self.vectors.push([
-            e.x, e.y, e.z, res.x, res.y, res.z, p.x, p.y, p.z, d.x, d.y, d.z,
-        ]);
-        if self.n_cycles_steady.is_multiple_of(NEES_DECIMATION) {
-            match nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
-                Some(v) => self.nees.push(v),
-                None => self.nees.push_invalid(),
-            }
+        for k in 0..3 {
+            b.res[k][i] = res[k];
         }
+        b.omega0e_est[i] = tel.omega0e_est_rad_s;
+        b.omega0 = omega0;
+        if self.n_cycles_steady.is_multiple_of(NEES_DECIMATION) {
+            // The batch starts after a multiple of TRUTH_BATCH cycles, so
+            // this is lane i ≡ NEES_DECIMATION − 1.
+            b.nees_cov[i / NEES_DECIMATION as usize] = tel.cov_att_drift;
+        }
+        b.len += 1;
         if tel.es_updated {
             self.es_nis.push(tel.es_nis);
         }
         if tel.dss_updated {
             self.dss_nis.push(tel.dss_nis);
         }
-        let var_true = rel.h_over_r2_rad_s - omega0;
-        self.omega0e_truth_pair
-            .push([var_true, tel.omega0e_est_rad_s - var_true]);
         if tel.orbit_source == OrbitSource::Sps {
             let var_sps = -tel.sps_orbit_rate_rad_s[1] - omega0;
             self.omega0e_sps_pair
                 .push([var_sps, tel.omega0e_est_rad_s - var_sps]);
+        }
+        if self.batch.len == TRUTH_BATCH {
+            self.flush_batch();
+        }
+    }
+
+    /// Push the pending cycles (the end of the run calls it for the last,
+    /// partial batch): their truth-side metrics for every lane at once
+    /// ([`truth_batch`], vectorised), the cold path ([`cycle_truth_cold`])
+    /// for a lane outside the series' range; then, cycle by cycle in order,
+    /// the 12 vector lanes, the NEES of every [`NEES_DECIMATION`]-th cycle
+    /// and the truth ω0E pair, as [`Self::accumulate`] did before batching
+    /// (the same samples in the same order).
+    #[inline(never)]
+    #[allow(clippy::needless_range_loop)] // lanes indexed by cycle
+    fn flush_batch(&mut self) {
+        let b = &mut *self.batch;
+        let n = b.len;
+        truth_batch(&b.input, &mut b.out);
+        for i in 0..n {
+            if !b.out.ok[i] {
+                let c = cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i));
+                b.out.set_lane(i, &c);
+            }
+        }
+        let (o, r) = (&b.out, &b.res);
+        self.vectors.push_columns(
+            [
+                &o.e[0], &o.e[1], &o.e[2], &r[0], &r[1], &r[2], &o.p[0], &o.p[1], &o.p[2], &o.d[0],
+                &o.d[1], &o.d[2],
+            ],
+            n,
+        );
+        let first = self.n_cycles_steady - n as u64 + 1;
+        for i in 0..n {
+            if (first + i as u64).is_multiple_of(NEES_DECIMATION) {
+                let cov = &b.nees_cov[i / NEES_DECIMATION as usize];
+                let ev = [o.e[0][i], o.e[1][i], o.e[2][i], r[0][i], r[1][i], r[2][i]];
+                match nees6(&ev, cov) {
+                    Some(v) => self.nees.push(v),
+                    None => self.nees.push_invalid(),
+                }
+            }
+            let var_true = o.h_over_r2[i] - b.omega0;
+            self.omega0e_truth_pair
+                .push([var_true, b.omega0e_est[i] - var_true]);
+        }
+        b.len = 0;
+    }
+
+    /// Push the cycles still pending (end of the run; the statistics read
+    /// by the accessors are complete only after it).
+    fn finish(&mut self) {
+        if self.batch.len > 0 {
+            self.flush_batch();
         }
     }
 }
@@ -376,6 +444,223 @@ pub fn estimation_error_rel(
         // From the snapshot (not `rel.q_body_from_orbit`, which then need
         // not be formed in the common case).
         None => estimation_error_cold(snap, att_est_rad),
+    }
+}
+
+/// The truth side of one cycle's metrics: estimation error, pointing error,
+/// drift rate (body w.r.t. the true orbit frame) and `h/r²`.
+#[derive(Clone, Copy, Debug)]
+struct CycleTruth {
+    estimation_error: Vec3,
+    pointing: Vec3,
+    drift_rate: Vec3,
+    h_over_r2_rad_s: f64,
+}
+
+/// Cycles per batch of `truth_batch` (a multiple of [`NEES_DECIMATION`]).
+pub const TRUTH_BATCH: usize = 32;
+const _: () = assert!(TRUTH_BATCH.is_multiple_of(NEES_DECIMATION as usize));
+
+/// The inputs of [`CycleTruth`] for [`TRUTH_BATCH`] cycles, one array
+/// element per cycle (component-major, so that [`truth_batch`] loads two
+/// cycles per SSE2 register).
+#[derive(Clone, Debug)]
+struct TruthBatchIn {
+    r: [[f64; TRUTH_BATCH]; 3],
+    v: [[f64; TRUTH_BATCH]; 3],
+    a: [[f64; TRUTH_BATCH]; 3],
+    /// `q_body_from_eci` (w, i, j, k).
+    q: [[f64; TRUTH_BATCH]; 4],
+    omega: [[f64; TRUTH_BATCH]; 3],
+    att: [[f64; TRUTH_BATCH]; 3],
+}
+
+impl TruthBatchIn {
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // lanes indexed by cycle
+    fn set(&mut self, i: usize, s: &TruthSnapshot, att: &[f64; 3]) {
+        let q = &s.q_body_from_eci;
+        for k in 0..3 {
+            self.r[k][i] = s.r_eci_m[k];
+            self.v[k][i] = s.v_eci_m_s[k];
+            self.a[k][i] = s.a_grav_eci_m_s2[k];
+            self.omega[k][i] = s.omega_body_wrt_eci_rad_s[k];
+            self.att[k][i] = att[k];
+        }
+        self.q[0][i] = q.w;
+        self.q[1][i] = q.i;
+        self.q[2][i] = q.j;
+        self.q[3][i] = q.k;
+    }
+    #[inline(always)]
+    fn vec(x: &[[f64; TRUTH_BATCH]; 3], i: usize) -> Vec3 {
+        Vec3::new(x[0][i], x[1][i], x[2][i])
+    }
+    #[inline(always)]
+    fn quat(&self, i: usize) -> Quat {
+        Quat::new_unchecked(nadir_geometry::Quaternion::new(
+            self.q[0][i],
+            self.q[1][i],
+            self.q[2][i],
+            self.q[3][i],
+        ))
+    }
+    fn att_lane(&self, i: usize) -> [f64; 3] {
+        [self.att[0][i], self.att[1][i], self.att[2][i]]
+    }
+    /// A snapshot with the fields [`TruthSnapshot::orbit_relative`] reads
+    /// (the environment and wheels are not stored).
+    fn snapshot(&self, i: usize) -> TruthSnapshot {
+        TruthSnapshot {
+            t_ns: 0,
+            r_eci_m: Self::vec(&self.r, i),
+            v_eci_m_s: Self::vec(&self.v, i),
+            a_grav_eci_m_s2: Self::vec(&self.a, i),
+            q_body_from_eci: self.quat(i),
+            omega_body_wrt_eci_rad_s: Self::vec(&self.omega, i),
+            wheel_h_nms: [0.0; 4],
+            n_wheels: 0,
+            env_t_ns: 0,
+            sun_dir_eci: Vec3::zeros(),
+            sun_dist_m: f64::NAN,
+            sun_visible_fraction: f64::NAN,
+            gmst_rad: f64::NAN,
+        }
+    }
+}
+
+/// The [`CycleTruth`] of [`TRUTH_BATCH`] cycles; `ok[i]` false where the
+/// lane must take [`cycle_truth_cold`].
+#[derive(Clone, Debug)]
+struct TruthBatchOut {
+    e: [[f64; TRUTH_BATCH]; 3],
+    p: [[f64; TRUTH_BATCH]; 3],
+    d: [[f64; TRUTH_BATCH]; 3],
+    h_over_r2: [f64; TRUTH_BATCH],
+    ok: [bool; TRUTH_BATCH],
+}
+
+impl TruthBatchOut {
+    fn set_lane(&mut self, i: usize, c: &CycleTruth) {
+        for k in 0..3 {
+            self.e[k][i] = c.estimation_error[k];
+            self.p[k][i] = c.pointing[k];
+            self.d[k][i] = c.drift_rate[k];
+        }
+        self.h_over_r2[i] = c.h_over_r2_rad_s;
+    }
+    #[cfg(test)]
+    #[inline(always)]
+    fn lane(&self, i: usize) -> CycleTruth {
+        CycleTruth {
+            estimation_error: TruthBatchIn::vec(&self.e, i),
+            pointing: TruthBatchIn::vec(&self.p, i),
+            drift_rate: TruthBatchIn::vec(&self.d, i),
+            h_over_r2_rad_s: self.h_over_r2[i],
+        }
+    }
+}
+
+/// The cycles of [`RunMetrics`] not yet pushed.
+#[derive(Clone, Debug)]
+struct CycleBatch {
+    len: usize,
+    input: TruthBatchIn,
+    out: TruthBatchOut,
+    /// Residual drift of each cycle (component-major).
+    res: [[f64; TRUTH_BATCH]; 3],
+    /// ω0E estimate of each cycle.
+    omega0e_est: [f64; TRUTH_BATCH],
+    /// `cov_att_drift` of lane `NEES_DECIMATION·k + NEES_DECIMATION − 1`.
+    nees_cov: [[[f64; 6]; 6]; TRUTH_BATCH / NEES_DECIMATION as usize],
+    omega0: f64,
+}
+
+impl CycleBatch {
+    fn new() -> Self {
+        let z = [[0.0; TRUTH_BATCH]; 3];
+        CycleBatch {
+            len: 0,
+            input: TruthBatchIn {
+                r: z,
+                v: z,
+                a: z,
+                q: [[0.0; TRUTH_BATCH]; 4],
+                omega: z,
+                att: z,
+            },
+            out: TruthBatchOut {
+                e: z,
+                p: z,
+                d: z,
+                h_over_r2: [0.0; TRUTH_BATCH],
+                ok: [false; TRUTH_BATCH],
+            },
+            res: z,
+            omega0e_est: [0.0; TRUTH_BATCH],
+            nees_cov: [[[0.0; 6]; 6]; TRUTH_BATCH / NEES_DECIMATION as usize],
+            omega0: 0.0,
+        }
+    }
+}
+
+/// [`CycleTruth`] of every lane of a batch, with no branch (the loop
+/// vectorises, two cycles per SSE2 register): per lane
+/// [`nadir_truth::OrbitRelativeCore::new`], the Gibbs vector `g` of
+/// `q_body_from_orbit` as [`TruthSnapshot::orbit_relative`] forms it, the
+/// estimation error's Gibbs vector as in [`estimation_error_rel`]
+/// (`g ∘ g_est_ob`, [`small_angle::gibbs_compose`]), and the two angle
+/// series (pointing `−2 atan(|g|)/|g| · g`, estimation error) in their long
+/// forms ([`small_angle::gibbs_from_rotvec_series`],
+/// [`small_angle::rotvec_from_gibbs_series`]). `ok` is the range test of
+/// the branchy path (tr M > 0, the series' ranges); where it holds, the
+/// same values as `orbit_relative` + [`estimation_error_rel`], or 1 ulp of
+/// a series factor from them where those cut a series short (unit test
+/// `truth_batch_matches_orbit_relative`). Lanes past the batch's length
+/// hold stale inputs: computed and ignored.
+#[inline(never)]
+fn truth_batch(inp: &TruthBatchIn, out: &mut TruthBatchOut) {
+    for i in 0..TRUTH_BATCH {
+        let v = TruthBatchIn::vec;
+        let c = nadir_truth::OrbitRelativeCore::new(
+            &v(&inp.r, i),
+            &v(&inp.v, i),
+            &v(&inp.a, i),
+            &inp.quat(i),
+            &v(&inp.omega, i),
+        );
+        let iw4 = 1.0 / c.gibbs_den;
+        let g = c.gibbs_num * iw4;
+        let att = v(&inp.att, i);
+        let g_est_ob = small_angle::gibbs_from_rotvec_series(&att);
+        let ge = small_angle::gibbs_compose(&g, &g_est_ob);
+        let p = small_angle::rotvec_from_gibbs_series(&g);
+        let e = small_angle::rotvec_from_gibbs_series(&ge);
+        let n2 = |u: &Vec3| u.x * u.x + u.y * u.y + u.z * u.z;
+        let lim = small_angle::SERIES_MAX_ANGLE_RAD * small_angle::SERIES_MAX_ANGLE_RAD;
+        out.ok[i] = (c.trace > 0.0) & (n2(&att) <= lim) & (n2(&g) < 2.5e-3) & (n2(&ge) < 2.5e-3);
+        let d = c.omega_body_wrt_orbit_rad_s;
+        for k in 0..3 {
+            out.e[k][i] = e[k];
+            out.p[k][i] = -p[k];
+            out.d[k][i] = d[k];
+        }
+        out.h_over_r2[i] = c.h_over_r2_rad_s;
+    }
+}
+
+/// [`CycleTruth`] by [`TruthSnapshot::orbit_relative`] and
+/// [`estimation_error_rel`] (every case: body 120° or more from the orbit
+/// frame, angles beyond the series).
+#[cold]
+#[inline(never)]
+fn cycle_truth_cold(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> CycleTruth {
+    let rel = snap.orbit_relative();
+    CycleTruth {
+        estimation_error: estimation_error_rel(snap, &rel, att_est_rad),
+        pointing: rel.attitude_angles_rad,
+        drift_rate: rel.omega_body_wrt_orbit_rad_s,
+        h_over_r2_rad_s: rel.h_over_r2_rad_s,
     }
 }
 
@@ -638,6 +923,7 @@ fn run_inner(
     }
     let wall_time_s = t_wall.elapsed().as_secs_f64();
     progress(end);
+    m.finish();
     let tel = last_tel;
     m.es_updates = tel.n_es_updates;
     m.es_gated = tel.n_es_gated;
@@ -773,6 +1059,105 @@ fn fill_row(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The batched per-cycle truth ([`truth_batch`], or the cold path where
+    /// its `ok` fails) against [`TruthSnapshot::orbit_relative`] +
+    /// [`estimation_error_rel`] (the previous implementation, cycle by
+    /// cycle): bit for bit, except 1 ulp of a series factor where the batch
+    /// takes a long series the single-cycle path cuts short (bound: 2 ε
+    /// relative per component); random orbits, true attitudes 1e-9 … 3 rad
+    /// from the orbit frame, estimation errors 1e-10 … 1 rad (both series
+    /// lengths, the cold path for tr M ≤ 0 and beyond the series).
+    #[test]
+    fn truth_batch_matches_orbit_relative() {
+        let mut s = RngStreams::new(7).stream("test/truth_batch");
+        let (mut n_fast, mut n_cold, mut n_exact) = (0, 0, 0);
+        let mut max_ratio = 0.0f64;
+        let mut b = CycleBatch::new();
+        let n_batches = 2_000;
+        for _ in 0..n_batches {
+            let mut want = Vec::new();
+            for i in 0..TRUTH_BATCH {
+                fn vec3(s: &mut nadir_truth::rng::Stream, sc: f64) -> Vec3 {
+                    Vec3::new(s.normal(), s.normal(), s.normal()) * sc
+                }
+                let r = vec3(&mut s, 7.0e6);
+                let v = vec3(&mut s, 7.5e3);
+                let a = -r * (3.986e14 / r.norm().powi(3)) + vec3(&mut s, 1e-2);
+                let mut snap = TruthSnapshot {
+                    t_ns: 0,
+                    r_eci_m: r,
+                    v_eci_m_s: v,
+                    a_grav_eci_m_s2: a,
+                    q_body_from_eci: Quat::identity(),
+                    omega_body_wrt_eci_rad_s: vec3(&mut s, 1e-3),
+                    wheel_h_nms: [0.0; 4],
+                    n_wheels: 3,
+                    env_t_ns: 0,
+                    sun_dir_eci: Vec3::x(),
+                    sun_dist_m: 1.0,
+                    sun_visible_fraction: 1.0,
+                    gmst_rad: 0.0,
+                };
+                let mag_t = 1e-9 * 10f64.powf(9.5 * s.uniform());
+                let mag_e = 1e-10 * 10f64.powf(10.0 * s.uniform());
+                let off_t = vec3(&mut s, 1.0).normalize() * mag_t;
+                let off_e = vec3(&mut s, 1.0).normalize() * mag_e;
+                snap.q_body_from_eci = Quat::from_scaled_axis(off_t) * snap.q_orbit_from_eci();
+                let att = snap.attitude_angles_rad() + off_e;
+                let att = [att.x, att.y, att.z];
+                b.input.set(i, &snap, &att);
+                let rel = snap.orbit_relative();
+                want.push((
+                    [
+                        estimation_error_rel(&snap, &rel, &att),
+                        rel.attitude_angles_rad,
+                        rel.omega_body_wrt_orbit_rad_s,
+                    ],
+                    rel.h_over_r2_rad_s,
+                ));
+            }
+            truth_batch(&b.input, &mut b.out);
+            for (i, (want, want_h)) in want.iter().enumerate() {
+                let got = if b.out.ok[i] {
+                    n_fast += 1;
+                    b.out.lane(i)
+                } else {
+                    n_cold += 1;
+                    cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i))
+                };
+                assert_eq!(got.h_over_r2_rad_s.to_bits(), want_h.to_bits());
+                assert_eq!(got.drift_rate, want[2]);
+                let mut exact = true;
+                // 1 ulp of the estimate's Gibbs vector (|g_est| ≈ |att|/2)
+                // passes through the composition with `g` as an absolute
+                // error of ~ε |att| whatever the size of e.
+                let att = Vec3::from(b.input.att_lane(i)).norm();
+                let abs = [4.0 * f64::EPSILON * att, 0.0];
+                for ((g, w), abs) in [got.estimation_error, got.pointing]
+                    .iter()
+                    .zip(want)
+                    .zip(abs)
+                {
+                    for k in 0..3 {
+                        let d = (g[k] - w[k]).abs();
+                        let tol = 2.0 * f64::EPSILON * w[k].abs() + abs;
+                        max_ratio = max_ratio.max(d / tol);
+                        assert!(d <= tol, "{i}: {g:?} vs {w:?}");
+                        exact &= d == 0.0;
+                    }
+                }
+                n_exact += exact as usize;
+            }
+        }
+        // Every path taken, and almost always the same bits.
+        let n = n_batches * TRUTH_BATCH;
+        assert!(n_fast > n / 4 && n_cold > n / 50, "{n_fast} {n_cold}");
+        assert!(n_exact > n * 9 / 10, "{n_exact} of {n}");
+        eprintln!(
+            "fast {n_fast}, cold {n_cold}, bit-identical {n_exact} of {n}, max |Δ|/tol {max_ratio}"
+        );
+    }
 
     /// The Gibbs-vector estimation error (per-cycle metric) against the
     /// quaternion-product definition [`estimation_error`] (step by step from

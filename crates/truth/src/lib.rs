@@ -95,6 +95,70 @@ pub struct OrbitRelative {
     pub h_over_r2_rad_s: f64,
 }
 
+/// [`OrbitRelative`] before the Gibbs division
+/// ([`TruthSnapshot::orbit_relative_core`]).
+#[derive(Clone, Copy, Debug)]
+pub struct OrbitRelativeCore {
+    /// `vee(M − Mᵀ)` (M = `C_body_from_orbit`): the Gibbs vector of
+    /// `q_body_from_orbit` times [`Self::gibbs_den`].
+    pub gibbs_num: Vec3,
+    /// `1 + tr M` (> 0, i.e. `4 w²`).
+    pub gibbs_den: f64,
+    /// As [`OrbitRelative::omega_orbit_wrt_eci_in_orbit_rad_s`].
+    pub omega_orbit_wrt_eci_in_orbit_rad_s: Vec3,
+    /// As [`OrbitRelative::omega_body_wrt_orbit_rad_s`].
+    pub omega_body_wrt_orbit_rad_s: Vec3,
+    /// As [`OrbitRelative::h_over_r2_rad_s`].
+    pub h_over_r2_rad_s: f64,
+    /// `tr M`: the other fields are those of [`TruthSnapshot::orbit_relative`]
+    /// only when it is > 0.
+    pub trace: f64,
+}
+
+impl OrbitRelativeCore {
+    /// From the snapshot's position, velocity, gravitational acceleration
+    /// (ECI), `q_body_from_eci` and body rate, with no test and no branch
+    /// (so that a loop over many instants vectorises; the caller tests
+    /// [`Self::trace`] > 0).
+    ///
+    /// No up-front validity test: r = 0, h = 0 or a non-finite input makes
+    /// an entry of M NaN (0·∞, ∞·0, ∞ − ∞), every entry enters the trace,
+    /// and the trace test fails.
+    #[inline(always)]
+    pub fn new(r: &Vec3, v: &Vec3, a: &Vec3, q: &Quat, omega_body_wrt_eci: &Vec3) -> Self {
+        let rn2 = r.norm_squared();
+        let h = r.cross(v);
+        let hn2 = h.norm_squared();
+        let rn = rn2.sqrt();
+        let hn = hn2.sqrt();
+        let k = 1.0 / (rn * hn);
+        let (irn, ihn) = (hn * k, rn * k);
+        // C(q) u for q = (w, v), Hamilton (q ⊗ u ⊗ q* = C u):
+        // t = 2 v × u, C u = u + w t + v × t.
+        let qv = Vec3::new(q.i, q.j, q.k);
+        let rot = |u: &Vec3| {
+            let t = qv.cross(u) * 2.0;
+            u + t * q.w + qv.cross(&t)
+        };
+        // Columns of M = C_body_from_orbit (m_j[i] = M[i][j]).
+        let m2 = rot(r) * (-irn);
+        let m1 = rot(&h) * (-ihn);
+        let m0 = m1.cross(&m2);
+        let tr = m0.x + m1.y + m2.z;
+        let wy = -hn * (irn * irn);
+        let wz = -rn * a.dot(&h) * (ihn * ihn);
+        let w_oe_b = m1 * wy + m2 * wz;
+        OrbitRelativeCore {
+            gibbs_num: Vec3::new(m1.z - m2.y, m2.x - m0.z, m0.y - m1.x),
+            gibbs_den: 1.0 + tr,
+            omega_orbit_wrt_eci_in_orbit_rad_s: Vec3::new(0.0, wy, wz),
+            omega_body_wrt_orbit_rad_s: omega_body_wrt_eci - w_oe_b,
+            h_over_r2_rad_s: -wy,
+            trace: tr,
+        }
+    }
+}
+
 impl TruthSnapshot {
     /// The true orbit frame (CCSDS LVLH).
     pub fn q_orbit_from_eci(&self) -> Quat {
@@ -135,60 +199,47 @@ impl TruthSnapshot {
     /// [`Self::q_orbit_from_eci`] does.
     #[inline]
     pub fn orbit_relative(&self) -> OrbitRelative {
-        let r = &self.r_eci_m;
-        let v = &self.v_eci_m_s;
-        let rn2 = r.norm_squared();
-        let h = r.cross(v);
-        let hn2 = h.norm_squared();
-        let q = &self.q_body_from_eci;
-        // No up-front validity test: r = 0, h = 0 or a non-finite input makes
-        // an entry of M NaN (0·∞, ∞·0, ∞ − ∞), every entry enters the trace
-        // below, and the trace test sends that case to the general path.
-        let rn = rn2.sqrt();
-        let hn = hn2.sqrt();
-        let k = 1.0 / (rn * hn);
-        let (irn, ihn) = (hn * k, rn * k);
-        // C(q) u for q = (w, v), Hamilton (q ⊗ u ⊗ q* = C u):
-        // t = 2 v × u, C u = u + w t + v × t.
-        let qv = Vec3::new(q.i, q.j, q.k);
-        let rot = |u: &Vec3| {
-            let t = qv.cross(u) * 2.0;
-            u + t * q.w + qv.cross(&t)
-        };
-        // Columns of M = C_body_from_orbit (m_j[i] = M[i][j]).
-        let m2 = rot(r) * (-irn);
-        let m1 = rot(&h) * (-ihn);
-        let m0 = m1.cross(&m2);
-        let tr = m0.x + m1.y + m2.z;
-        // Also taken for NaN (degenerate orbit or non-finite input).
-        if !(tr > 0.0) {
+        let Some(c) = self.orbit_relative_core() else {
             return self.orbit_relative_slow();
-        }
-        let iw4 = 1.0 / (1.0 + tr); // 1/(4 w²)
-        let g = Vec3::new(
-            (m1.z - m2.y) * iw4,
-            (m2.x - m0.z) * iw4,
-            (m0.y - m1.x) * iw4,
-        );
+        };
+        let iw4 = 1.0 / c.gibbs_den; // 1/(4 w²)
+        let g = c.gibbs_num * iw4;
         // w = ½√(1 + tr M), v = g w (dead code unless a caller reads it).
-        let qw = 0.5 * (1.0 + tr).sqrt();
+        let qw = 0.5 * c.gibbs_den.sqrt();
         let q_bo = Quat::new_unchecked(nadir_geometry::Quaternion::new(
             qw,
             g.x * qw,
             g.y * qw,
             g.z * qw,
         ));
-        let wy = -hn * (irn * irn);
-        let wz = -rn * self.a_grav_eci_m_s2.dot(&h) * (ihn * ihn);
-        let w_oe = Vec3::new(0.0, wy, wz);
-        let w_oe_b = m1 * wy + m2 * wz;
         OrbitRelative {
             q_body_from_orbit: q_bo,
             gibbs_body_from_orbit: g,
             attitude_angles_rad: -small_angle::rotvec_from_gibbs(&g),
-            omega_orbit_wrt_eci_in_orbit_rad_s: w_oe,
-            omega_body_wrt_orbit_rad_s: self.omega_body_wrt_eci_rad_s - w_oe_b,
-            h_over_r2_rad_s: -wy,
+            omega_orbit_wrt_eci_in_orbit_rad_s: c.omega_orbit_wrt_eci_in_orbit_rad_s,
+            omega_body_wrt_orbit_rad_s: c.omega_body_wrt_orbit_rad_s,
+            h_over_r2_rad_s: c.h_over_r2_rad_s,
+        }
+    }
+    /// The division-free part of [`Self::orbit_relative`]'s rotation-matrix
+    /// path (its method, up to `g = vee(M − Mᵀ)/(1 + tr M)`;
+    /// [`OrbitRelativeCore::new`]): `None` when `tr M > 0` fails (body 120°
+    /// or more from the orbit frame, degenerate orbit, non-finite input),
+    /// where [`Self::orbit_relative`] takes the quaternion products.
+    #[inline(always)]
+    pub fn orbit_relative_core(&self) -> Option<OrbitRelativeCore> {
+        let c = OrbitRelativeCore::new(
+            &self.r_eci_m,
+            &self.v_eci_m_s,
+            &self.a_grav_eci_m_s2,
+            &self.q_body_from_eci,
+            &self.omega_body_wrt_eci_rad_s,
+        );
+        // Also fails for NaN (degenerate orbit or non-finite input).
+        if c.trace > 0.0 {
+            Some(c)
+        } else {
+            None
         }
     }
     /// [`Self::orbit_relative`] by quaternion products (the general path).

@@ -91,10 +91,7 @@ pub fn gibbs_from_rotvec(phi: &Vec3) -> Vec3 {
         let f = if y <= 1e-6 {
             0.5 + y * (0.5 / 3.0 + y * (1.0 / 15.0))
         } else {
-            0.5 + y
-                * (0.5 / 3.0
-                    + y * (1.0 / 15.0
-                        + y * (8.5 / 315.0 + y * (31.0 / 2835.0 + y * (691.0 / 155_925.0)))))
+            gibbs_factor_long(y)
         };
         Vec3::new(phi.x * f, phi.y * f, phi.z * f)
     } else {
@@ -134,6 +131,40 @@ pub fn rotvec_from_gibbs_small(g: &Vec3) -> Option<Vec3> {
     }
 }
 
+/// [`rotvec_from_gibbs_small`] without the range test and always with the
+/// seven-term series (no branch, so that a loop over many vectors
+/// vectorises): valid for `|g|² < 2.5e-3`, which the caller tests. Below
+/// `|g|² ≤ 1e-6`, where [`rotvec_from_gibbs_small`] cuts the series to three
+/// terms, the extra terms are ≤ `x⁶/7 ≤ 1.5e-19` relative: the same result
+/// or 1 ulp of the factor from it.
+#[inline(always)]
+pub fn rotvec_from_gibbs_series(g: &Vec3) -> Vec3 {
+    let t = g.x * g.x + g.y * g.y + g.z * g.z;
+    let f = 2.0 * atan_over_x_series_long(t);
+    Vec3::new(g.x * f, g.y * f, g.z * f)
+}
+
+/// [`gibbs_from_rotvec`] without the range test and always with the
+/// six-term series (no branch): valid for `|φ|² ≤ 0.01` (θ ≤ 0.1 rad),
+/// which the caller tests; the same result as [`gibbs_from_rotvec`] or
+/// 1 ulp of the factor from it (its three-term cut below 2 mrad neglects
+/// ≤ 6e-20 relative).
+#[inline(always)]
+pub fn gibbs_from_rotvec_series(phi: &Vec3) -> Vec3 {
+    let t2 = phi.x * phi.x + phi.y * phi.y + phi.z * phi.z;
+    let y = 0.25 * t2;
+    let f = gibbs_factor_long(y);
+    Vec3::new(phi.x * f, phi.y * f, phi.z * f)
+}
+
+/// `½ tan(u)/u` for `y = u²`, six terms (see [`gibbs_from_rotvec`]).
+#[inline(always)]
+fn gibbs_factor_long(y: f64) -> f64 {
+    0.5 + y
+        * (0.5 / 3.0
+            + y * (1.0 / 15.0 + y * (8.5 / 315.0 + y * (31.0 / 2835.0 + y * (691.0 / 155_925.0)))))
+}
+
 #[cold]
 #[inline(never)]
 fn rotvec_from_gibbs_slow(g: &Vec3) -> Vec3 {
@@ -149,6 +180,12 @@ fn atan_over_x_series(t: f64) -> f64 {
     if t <= 1e-6 {
         return 1.0 - t * (1.0 / 3.0 - t * (1.0 / 5.0));
     }
+    atan_over_x_series_long(t)
+}
+
+/// The seven terms of [`atan_over_x_series`].
+#[inline(always)]
+fn atan_over_x_series_long(t: f64) -> f64 {
     1.0 - t
         * (1.0 / 3.0
             - t * (1.0 / 5.0
