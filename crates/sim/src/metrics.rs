@@ -448,6 +448,52 @@ impl<const K: usize> LaneMoments<K> {
             };
         }
     }
+    /// Push `n ≤ N` samples given lane by lane (`cols[k][j]` is lane `k` of
+    /// sample `j`): the same result as `push` of samples `0 … n−1` in that
+    /// order (bit for bit), with the moments of two lanes at a time in
+    /// registers over the samples. Fast path when every lane's Σ_j |x_jk|
+    /// is finite (so is every sample); otherwise `push` sample by sample.
+    /// `K` even.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
+    pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        const { assert!(K.is_multiple_of(2)) };
+        let n = n.min(N);
+        let (mut sum, mut sum_sq, mut max) = (self.sum, self.sum_sq, self.max_abs);
+        let mut chk = [0.0f64; K];
+        for k in (0..K).step_by(2) {
+            let (c0, c1) = (cols[k], cols[k + 1]);
+            let (mut s, mut q, mut mx, mut ck) = (
+                [sum[k], sum[k + 1]],
+                [sum_sq[k], sum_sq[k + 1]],
+                [max[k], max[k + 1]],
+                [0.0f64; 2],
+            );
+            for j in 0..n {
+                let x = [c0[j], c1[j]];
+                for l in 0..2 {
+                    let a = x[l].abs();
+                    ck[l] += a;
+                    s[l] += x[l];
+                    q[l] += x[l] * x[l];
+                    mx[l] = if mx[l] > a { mx[l] } else { a };
+                }
+            }
+            (sum[k], sum[k + 1]) = (s[0], s[1]);
+            (sum_sq[k], sum_sq[k + 1]) = (q[0], q[1]);
+            (max[k], max[k + 1]) = (mx[0], mx[1]);
+            (chk[k], chk[k + 1]) = (ck[0], ck[1]);
+        }
+        // NaN fails the comparison.
+        if chk.iter().all(|&c| c < f64::INFINITY) {
+            self.n_push += n as u64;
+            (self.sum, self.sum_sq, self.max_abs) = (sum, sum_sq, max);
+        } else {
+            for j in 0..n {
+                self.push(std::array::from_fn(|k| cols[k][j]));
+            }
+        }
+    }
     /// Add one sample per lane; non-finite lanes are counted apart.
     fn push_lanewise(&mut self, x: &[f64; K]) {
         self.n_push += 1;
@@ -957,6 +1003,50 @@ mod tests {
             assert!(a.bins[k] == b.bins[k], "lane {k} bins");
         }
         assert_eq!(a.nonfinite(2), 6);
+    }
+
+    /// `LaneMoments::push_columns` against `push` sample by sample: bit for
+    /// bit, with partial batches and batches holding a NaN or an infinity.
+    #[test]
+    fn lane_moments_push_columns_matches_push() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut u = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut a, mut b) = (LaneMoments::<2>::new(), LaneMoments::<2>::new());
+        for batch in 0..200 {
+            let n = if batch % 5 == 0 { 7 } else { 32 };
+            let mut cols = [[0.0f64; 32]; 2];
+            for c in cols.iter_mut() {
+                for v in c.iter_mut() {
+                    *v = u() * 1e-5;
+                }
+            }
+            match batch % 40 {
+                3 => cols[0][4] = f64::NAN,
+                17 => cols[1][6] = f64::INFINITY,
+                _ => {}
+            }
+            a.push_columns([&cols[0], &cols[1]], n);
+            for j in 0..n {
+                b.push([cols[0][j], cols[1][j]]);
+            }
+        }
+        for k in 0..2 {
+            assert_eq!(a.count(k), b.count(k));
+            assert_eq!(a.nonfinite(k), b.nonfinite(k));
+            for (p, q) in [
+                (a.rms(k), b.rms(k)),
+                (a.mean(k), b.mean(k)),
+                (a.max_abs(k), b.max_abs(k)),
+            ] {
+                assert_eq!(p.to_bits(), q.to_bits(), "lane {k}");
+            }
+        }
+        assert_eq!(a.nonfinite(0), 5);
     }
 
     /// The bit-shift bin index against the exponent/mantissa decomposition

@@ -264,11 +264,14 @@ impl RunMetrics {
         if tel.dss_updated {
             self.dss_nis.push(tel.dss_nis);
         }
-        if tel.orbit_source == OrbitSource::Sps {
-            let var_sps = -tel.sps_orbit_rate_rad_s[1] - omega0;
-            self.omega0e_sps_pair
-                .push([var_sps, tel.omega0e_est_rad_s - var_sps]);
-        }
+        // The SPS pair of the SPS cycles, packed (written every cycle,
+        // kept when the source is the SPS): pushed with the batch.
+        let var_sps = -tel.sps_orbit_rate_rad_s[1] - omega0;
+        let b = &mut *self.batch;
+        let m = b.n_sps;
+        b.sps[0][m] = var_sps;
+        b.sps[1][m] = tel.omega0e_est_rad_s - var_sps;
+        b.n_sps += (tel.orbit_source == OrbitSource::Sps) as usize;
         if self.batch.len == TRUTH_BATCH {
             self.flush_batch();
         }
@@ -286,13 +289,26 @@ impl RunMetrics {
     fn flush_batch(&mut self) {
         let b = &mut *self.batch;
         let n = b.len;
-        truth_batch(&b.input, &mut b.out);
+        // The three-term series when the previous batch was all within
+        // their range (a steady run), else the long ones (its lanes then
+        // tell whether the next batch may take the short ones).
+        let was_short = b.short;
+        if was_short {
+            truth_batch::<true>(&b.input, &mut b.out);
+        } else {
+            truth_batch::<false>(&b.input, &mut b.out);
+        }
+        let mut all_ok = true;
+        let mut all_short = true;
         for i in 0..n {
+            all_short &= b.out.short[i];
             if !b.out.ok[i] {
+                all_ok = false;
                 let c = cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i));
                 b.out.set_lane(i, &c);
             }
         }
+        b.short = if was_short { all_ok } else { all_short };
         let (o, r) = (&b.out, &b.res);
         self.vectors.push_columns(
             [
@@ -301,20 +317,28 @@ impl RunMetrics {
             ],
             n,
         );
-        let first = self.n_cycles_steady - n as u64 + 1;
-        for i in 0..n {
-            if (first + i as u64).is_multiple_of(NEES_DECIMATION) {
-                let cov = &b.nees_cov[i / NEES_DECIMATION as usize];
-                let ev = [o.e[0][i], o.e[1][i], o.e[2][i], r[0][i], r[1][i], r[2][i]];
-                match nees6(&ev, cov) {
-                    Some(v) => self.nees.push(v),
-                    None => self.nees.push_invalid(),
-                }
+        // A batch starts after a multiple of TRUTH_BATCH (so of
+        // NEES_DECIMATION) cycles: the NEES cycles are lanes ≡ D − 1 mod D.
+        let dec = NEES_DECIMATION as usize;
+        debug_assert!((self.n_cycles_steady - n as u64).is_multiple_of(TRUTH_BATCH as u64));
+        for i in (dec - 1..n).step_by(dec) {
+            let cov = &b.nees_cov[i / dec];
+            let ev = [o.e[0][i], o.e[1][i], o.e[2][i], r[0][i], r[1][i], r[2][i]];
+            match nees6(&ev, cov) {
+                Some(v) => self.nees.push(v),
+                None => self.nees.push_invalid(),
             }
-            let var_true = o.h_over_r2[i] - b.omega0;
-            self.omega0e_truth_pair
-                .push([var_true, b.omega0e_est[i] - var_true]);
         }
+        let mut w = [[0.0f64; TRUTH_BATCH]; 2];
+        for i in 0..TRUTH_BATCH {
+            let var_true = o.h_over_r2[i] - b.omega0;
+            w[0][i] = var_true;
+            w[1][i] = b.omega0e_est[i] - var_true;
+        }
+        self.omega0e_truth_pair.push_columns([&w[0], &w[1]], n);
+        self.omega0e_sps_pair
+            .push_columns([&b.sps[0], &b.sps[1]], b.n_sps);
+        b.n_sps = 0;
         b.len = 0;
     }
 
@@ -538,6 +562,8 @@ struct TruthBatchOut {
     d: [[f64; TRUTH_BATCH]; 3],
     h_over_r2: [f64; TRUTH_BATCH],
     ok: [bool; TRUTH_BATCH],
+    /// Long-series batches only: the three-term series would have done.
+    short: [bool; TRUTH_BATCH],
 }
 
 impl TruthBatchOut {
@@ -571,9 +597,16 @@ struct CycleBatch {
     res: [[f64; TRUTH_BATCH]; 3],
     /// ω0E estimate of each cycle.
     omega0e_est: [f64; TRUTH_BATCH],
+    /// The SPS ω0E pair of the first `n_sps` cycles whose orbit source is
+    /// the SPS (lane-major).
+    sps: [[f64; TRUTH_BATCH]; 2],
+    n_sps: usize,
     /// `cov_att_drift` of lane `NEES_DECIMATION·k + NEES_DECIMATION − 1`.
     nees_cov: [[[f64; 6]; 6]; TRUTH_BATCH / NEES_DECIMATION as usize],
     omega0: f64,
+    /// The next batch takes the three-term series (`truth_batch::<true>`):
+    /// every lane of the previous batch was within their range.
+    short: bool,
 }
 
 impl CycleBatch {
@@ -595,11 +628,15 @@ impl CycleBatch {
                 d: z,
                 h_over_r2: [0.0; TRUTH_BATCH],
                 ok: [false; TRUTH_BATCH],
+                short: [false; TRUTH_BATCH],
             },
             res: z,
             omega0e_est: [0.0; TRUTH_BATCH],
+            sps: [[0.0; TRUTH_BATCH]; 2],
+            n_sps: 0,
             nees_cov: [[[0.0; 6]; 6]; TRUTH_BATCH / NEES_DECIMATION as usize],
             omega0: 0.0,
+            short: false,
         }
     }
 }
@@ -619,7 +656,7 @@ impl CycleBatch {
 /// `truth_batch_matches_orbit_relative`). Lanes past the batch's length
 /// hold stale inputs: computed and ignored.
 #[inline(never)]
-fn truth_batch(inp: &TruthBatchIn, out: &mut TruthBatchOut) {
+fn truth_batch<const SHORT: bool>(inp: &TruthBatchIn, out: &mut TruthBatchOut) {
     for i in 0..TRUTH_BATCH {
         let v = TruthBatchIn::vec;
         let c = nadir_truth::OrbitRelativeCore::new(
@@ -632,13 +669,25 @@ fn truth_batch(inp: &TruthBatchIn, out: &mut TruthBatchOut) {
         let iw4 = 1.0 / c.gibbs_den;
         let g = c.gibbs_num * iw4;
         let att = v(&inp.att, i);
-        let g_est_ob = small_angle::gibbs_from_rotvec_series(&att);
-        let ge = small_angle::gibbs_compose(&g, &g_est_ob);
-        let p = small_angle::rotvec_from_gibbs_series(&g);
-        let e = small_angle::rotvec_from_gibbs_series(&ge);
         let n2 = |u: &Vec3| u.x * u.x + u.y * u.y + u.z * u.z;
-        let lim = small_angle::SERIES_MAX_ANGLE_RAD * small_angle::SERIES_MAX_ANGLE_RAD;
-        out.ok[i] = (c.trace > 0.0) & (n2(&att) <= lim) & (n2(&g) < 2.5e-3) & (n2(&ge) < 2.5e-3);
+        let (p, e, ok);
+        if SHORT {
+            let g_est_ob = small_angle::gibbs_from_rotvec_series3(&att);
+            let ge = small_angle::gibbs_compose(&g, &g_est_ob);
+            p = small_angle::rotvec_from_gibbs_series3(&g);
+            e = small_angle::rotvec_from_gibbs_series3(&ge);
+            ok = (0.25 * n2(&att) <= 1e-6) & (n2(&g) <= 1e-6) & (n2(&ge) <= 1e-6);
+        } else {
+            let g_est_ob = small_angle::gibbs_from_rotvec_series(&att);
+            let ge = small_angle::gibbs_compose(&g, &g_est_ob);
+            p = small_angle::rotvec_from_gibbs_series(&g);
+            e = small_angle::rotvec_from_gibbs_series(&ge);
+            let lim = small_angle::SERIES_MAX_ANGLE_RAD * small_angle::SERIES_MAX_ANGLE_RAD;
+            ok = (n2(&att) <= lim) & (n2(&g) < 2.5e-3) & (n2(&ge) < 2.5e-3);
+            // Whether the three-term variant would have served this lane.
+            out.short[i] = (0.25 * n2(&att) <= 1e-6) & (n2(&g) <= 1e-6) & (n2(&ge) <= 1e-6);
+        }
+        out.ok[i] = (c.trace > 0.0) & ok;
         let d = c.omega_body_wrt_orbit_rad_s;
         for k in 0..3 {
             out.e[k][i] = e[k];
@@ -1071,7 +1120,8 @@ mod tests {
     #[test]
     fn truth_batch_matches_orbit_relative() {
         let mut s = RngStreams::new(7).stream("test/truth_batch");
-        let (mut n_fast, mut n_cold, mut n_exact) = (0, 0, 0);
+        let (mut n_fast, mut n_cold, mut n_exact) = ([0; 2], [0; 2], 0);
+        let mut n_short_ok = 0;
         let mut max_ratio = 0.0f64;
         let mut b = CycleBatch::new();
         let n_batches = 2_000;
@@ -1117,45 +1167,64 @@ mod tests {
                     rel.h_over_r2_rad_s,
                 ));
             }
-            truth_batch(&b.input, &mut b.out);
-            for (i, (want, want_h)) in want.iter().enumerate() {
-                let got = if b.out.ok[i] {
-                    n_fast += 1;
-                    b.out.lane(i)
+            for short in [false, true] {
+                if short {
+                    truth_batch::<true>(&b.input, &mut b.out);
                 } else {
-                    n_cold += 1;
-                    cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i))
-                };
-                assert_eq!(got.h_over_r2_rad_s.to_bits(), want_h.to_bits());
-                assert_eq!(got.drift_rate, want[2]);
-                let mut exact = true;
-                // 1 ulp of the estimate's Gibbs vector (|g_est| ≈ |att|/2)
-                // passes through the composition with `g` as an absolute
-                // error of ~ε |att| whatever the size of e.
-                let att = Vec3::from(b.input.att_lane(i)).norm();
-                let abs = [4.0 * f64::EPSILON * att, 0.0];
-                for ((g, w), abs) in [got.estimation_error, got.pointing]
-                    .iter()
-                    .zip(want)
-                    .zip(abs)
-                {
-                    for k in 0..3 {
-                        let d = (g[k] - w[k]).abs();
-                        let tol = 2.0 * f64::EPSILON * w[k].abs() + abs;
-                        max_ratio = max_ratio.max(d / tol);
-                        assert!(d <= tol, "{i}: {g:?} vs {w:?}");
-                        exact &= d == 0.0;
+                    truth_batch::<false>(&b.input, &mut b.out);
+                }
+                for (i, (want, want_h)) in want.iter().enumerate() {
+                    let got = if b.out.ok[i] {
+                        n_fast[short as usize] += 1;
+                        b.out.lane(i)
+                    } else {
+                        n_cold[short as usize] += 1;
+                        cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i))
+                    };
+                    assert_eq!(got.h_over_r2_rad_s.to_bits(), want_h.to_bits());
+                    assert_eq!(got.drift_rate, want[2]);
+                    let mut exact = true;
+                    // 1 ulp of the estimate's Gibbs vector (|g_est| ≈ |att|/2)
+                    // passes through the composition with `g` as an absolute
+                    // error of ~ε |att| whatever the size of e.
+                    let att = Vec3::from(b.input.att_lane(i)).norm();
+                    let abs = [4.0 * f64::EPSILON * att, 0.0];
+                    for ((g, w), abs) in [got.estimation_error, got.pointing]
+                        .iter()
+                        .zip(want)
+                        .zip(abs)
+                    {
+                        for k in 0..3 {
+                            let d = (g[k] - w[k]).abs();
+                            let tol = 2.0 * f64::EPSILON * w[k].abs() + abs;
+                            max_ratio = max_ratio.max(d / tol);
+                            assert!(d <= tol, "{i}: {g:?} vs {w:?}");
+                            exact &= d == 0.0;
+                        }
+                    }
+                    // The three-term variant is the single-cycle series exactly.
+                    assert!(exact || !short, "{i}: short batch not bit-identical");
+                    n_exact += exact as usize;
+                    if !short && b.out.short[i] {
+                        n_short_ok += 1;
                     }
                 }
-                n_exact += exact as usize;
             }
         }
         // Every path taken, and almost always the same bits.
         let n = n_batches * TRUTH_BATCH;
-        assert!(n_fast > n / 4 && n_cold > n / 50, "{n_fast} {n_cold}");
-        assert!(n_exact > n * 9 / 10, "{n_exact} of {n}");
+        assert!(
+            n_fast[0] > n / 4 && n_cold[0] > n / 50,
+            "{n_fast:?} {n_cold:?}"
+        );
+        assert!(
+            n_fast[1] > n / 20 && n_fast[1] == n_short_ok,
+            "{n_fast:?} {n_short_ok}"
+        );
+        assert!(n_exact > 2 * n * 9 / 10, "{n_exact} of {}", 2 * n);
         eprintln!(
-            "fast {n_fast}, cold {n_cold}, bit-identical {n_exact} of {n}, max |Δ|/tol {max_ratio}"
+            "fast {n_fast:?}, cold {n_cold:?}, bit-identical {n_exact} of {}, max |Δ|/tol {max_ratio}",
+            2 * n
         );
     }
 

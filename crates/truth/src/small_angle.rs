@@ -157,6 +157,27 @@ pub fn gibbs_from_rotvec_series(phi: &Vec3) -> Vec3 {
     Vec3::new(phi.x * f, phi.y * f, phi.z * f)
 }
 
+/// [`gibbs_from_rotvec_series`] with the three-term series that
+/// [`gibbs_from_rotvec`] uses up to 2 mrad: valid for `|φ|²/4 ≤ 1e-6`,
+/// which the caller tests; there the same result as [`gibbs_from_rotvec`].
+#[inline(always)]
+pub fn gibbs_from_rotvec_series3(phi: &Vec3) -> Vec3 {
+    let t2 = phi.x * phi.x + phi.y * phi.y + phi.z * phi.z;
+    let y = 0.25 * t2;
+    let f = 0.5 + y * (0.5 / 3.0 + y * (1.0 / 15.0));
+    Vec3::new(phi.x * f, phi.y * f, phi.z * f)
+}
+
+/// [`rotvec_from_gibbs_series`] with the three-term series that
+/// [`rotvec_from_gibbs_small`] uses for `|g|² ≤ 1e-6`, which the caller
+/// tests; there the same result as [`rotvec_from_gibbs_small`].
+#[inline(always)]
+pub fn rotvec_from_gibbs_series3(g: &Vec3) -> Vec3 {
+    let t = g.x * g.x + g.y * g.y + g.z * g.z;
+    let f = 2.0 * (1.0 - t * (1.0 / 3.0 - t * (1.0 / 5.0)));
+    Vec3::new(g.x * f, g.y * f, g.z * f)
+}
+
 /// `½ tan(u)/u` for `y = u²`, six terms (see [`gibbs_from_rotvec`]).
 #[inline(always)]
 fn gibbs_factor_long(y: f64) -> f64 {
