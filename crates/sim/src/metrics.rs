@@ -254,11 +254,11 @@ impl<const K: usize> Lanes<K> {
     /// registers (SSE2 pairs), then the bins. The fast path is taken when
     /// every lane's Σ_j |x_jk| is below 2^EXP_MAX (so every sample is finite
     /// and inside the histogram range) and the counts cannot overflow;
-    /// otherwise the samples go through `push` one by one. `K` even.
+    /// otherwise the samples go through `push` one by one. An odd last
+    /// lane is paired with itself (the copy's results discarded).
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // columns indexed by sample
     pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
-        const { assert!(K.is_multiple_of(2)) };
         let n = n.min(N);
         let mut sum = self.moments.sum;
         let mut sum_sq = self.moments.sum_sq;
@@ -266,12 +266,14 @@ impl<const K: usize> Lanes<K> {
         let mut min = self.min_abs;
         let mut chk = [0.0f64; K];
         for k in (0..K).step_by(2) {
-            let (c0, c1) = (cols[k], cols[k + 1]);
+            // The second lane of the pair (lane k itself for an odd last lane).
+            let k1 = if k + 1 < K { k + 1 } else { k };
+            let (c0, c1) = (cols[k], cols[k1]);
             let (mut s, mut q, mut mx, mut mn, mut ck) = (
-                [sum[k], sum[k + 1]],
-                [sum_sq[k], sum_sq[k + 1]],
-                [max[k], max[k + 1]],
-                [min[k], min[k + 1]],
+                [sum[k], sum[k1]],
+                [sum_sq[k], sum_sq[k1]],
+                [max[k], max[k1]],
+                [min[k], min[k1]],
                 [0.0f64; 2],
             );
             for j in 0..n {
@@ -285,11 +287,8 @@ impl<const K: usize> Lanes<K> {
                     mn[l] = if mn[l] < a { mn[l] } else { a };
                 }
             }
-            (sum[k], sum[k + 1]) = (s[0], s[1]);
-            (sum_sq[k], sum_sq[k + 1]) = (q[0], q[1]);
-            (max[k], max[k + 1]) = (mx[0], mx[1]);
-            (min[k], min[k + 1]) = (mn[0], mn[1]);
-            (chk[k], chk[k + 1]) = (ck[0], ck[1]);
+            (sum[k1], sum_sq[k1], max[k1], min[k1], chk[k1]) = (s[1], q[1], mx[1], mn[1], ck[1]);
+            (sum[k], sum_sq[k], max[k], min[k], chk[k]) = (s[0], q[0], mx[0], mn[0], ck[0]);
         }
         // NaN fails the comparison.
         let in_range = chk.iter().all(|&c| c < BIN_TOP);
@@ -306,11 +305,17 @@ impl<const K: usize> Lanes<K> {
         self.min_abs = min;
         let bins = &mut *self.bins;
         for k in (0..K).step_by(2) {
-            let (c0, c1) = (cols[k], cols[k + 1]);
-            for j in 0..n {
-                // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
-                bins[k][slot_in_range(c0[j].abs())] += 1;
-                bins[k + 1][slot_in_range(c1[j].abs())] += 1;
+            // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
+            if k + 1 < K {
+                let (c0, c1) = (cols[k], cols[k + 1]);
+                for j in 0..n {
+                    bins[k][slot_in_range(c0[j].abs())] += 1;
+                    bins[k + 1][slot_in_range(c1[j].abs())] += 1;
+                }
+            } else {
+                for &x in &cols[k][..n] {
+                    bins[k][slot_in_range(x.abs())] += 1;
+                }
             }
         }
     }
@@ -645,6 +650,11 @@ impl Axes3 {
     pub fn push(&mut self, v: [f64; 3]) {
         self.lanes.push(v);
     }
+    /// Add `n` 3-vectors given axis by axis ([`Lanes::push_columns`]).
+    #[inline(always)]
+    pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; 3], n: usize) {
+        self.lanes.push_columns(cols, n);
+    }
     /// The per-axis statistics (lane k = axis k).
     pub fn lanes(&self) -> &Lanes<3> {
         &self.lanes
@@ -959,6 +969,7 @@ mod tests {
     /// batches with a NaN, an infinity or a value beyond the histogram range
     /// (the per-sample fallback).
     #[test]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
     fn push_columns_matches_push() {
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         let mut u = || {
@@ -968,6 +979,7 @@ mod tests {
             (x >> 11) as f64 / (1u64 << 53) as f64
         };
         let (mut a, mut b) = (Lanes::<4>::new(), Lanes::<4>::new());
+        let (mut a3, mut b3) = (Lanes::<3>::new(), Lanes::<3>::new());
         for batch in 0..300 {
             let n = if batch % 7 == 0 { 13 } else { 32 };
             let mut cols = [[0.0f64; 32]; 4];
@@ -983,9 +995,24 @@ mod tests {
                 _ => {}
             }
             a.push_columns([&cols[0], &cols[1], &cols[2], &cols[3]], n);
+            a3.push_columns([&cols[1], &cols[2], &cols[3]], n);
             for j in 0..n {
                 b.push([cols[0][j], cols[1][j], cols[2][j], cols[3][j]]);
+                b3.push([cols[1][j], cols[2][j], cols[3][j]]);
             }
+        }
+        // Odd width: the last lane paired with itself.
+        for k in 0..3 {
+            assert_eq!(a3.count(k), b3.count(k));
+            for (p, q) in [
+                (a3.rms(k), b3.rms(k)),
+                (a3.mean(k), b3.mean(k)),
+                (a3.min_abs[k], b3.min_abs[k]),
+                (a3.percentile_abs(k, P9973), b3.percentile_abs(k, P9973)),
+            ] {
+                assert_eq!(p.to_bits(), q.to_bits(), "lane {k} of 3");
+            }
+            assert!(a3.bins[k] == b3.bins[k], "lane {k} of 3 bins");
         }
         for k in 0..4 {
             assert_eq!(a.count(k), b.count(k));
@@ -1008,6 +1035,7 @@ mod tests {
     /// `LaneMoments::push_columns` against `push` sample by sample: bit for
     /// bit, with partial batches and batches holding a NaN or an infinity.
     #[test]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
     fn lane_moments_push_columns_matches_push() {
         let mut x = 0x2545_f491_4f6c_dd1du64;
         let mut u = || {

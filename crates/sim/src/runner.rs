@@ -235,8 +235,13 @@ impl RunMetrics {
     fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
         self.n_cycles_steady += 1;
         if self.set == MetricSet::PointingOnly {
-            let p = snap.orbit_relative().attitude_angles_rad;
-            self.pointing_only.push([p.x, p.y, p.z]);
+            // Batched as well: the inputs now, the pointing at the flush.
+            let b = &mut *self.batch;
+            b.input.set(b.len, snap, &tel.att_est_rad);
+            b.len += 1;
+            if b.len == TRUTH_BATCH {
+                self.flush_batch();
+            }
             return;
         }
         // The truth-side metrics of this cycle are computed with those of
@@ -279,37 +284,26 @@ impl RunMetrics {
 
     /// Push the pending cycles (the end of the run calls it for the last,
     /// partial batch): their truth-side metrics for every lane at once
-    /// ([`truth_batch`], vectorised), the cold path ([`cycle_truth_cold`])
-    /// for a lane outside the series' range; then, cycle by cycle in order,
-    /// the 12 vector lanes, the NEES of every [`NEES_DECIMATION`]-th cycle
-    /// and the truth ω0E pair, as [`Self::accumulate`] did before batching
-    /// (the same samples in the same order).
+    /// ([`CycleBatch::truth`]: `truth_batch`, vectorised, and the cold path
+    /// [`cycle_truth_cold`] for a lane outside the series' range); then the
+    /// 12 vector lanes by columns, the NEES of every [`NEES_DECIMATION`]-th
+    /// cycle and the two ω0E pairs by columns: the same samples in the same
+    /// order as cycle by cycle. [`MetricSet::PointingOnly`] pushes the
+    /// pointing lanes only.
     #[inline(never)]
     #[allow(clippy::needless_range_loop)] // lanes indexed by cycle
     fn flush_batch(&mut self) {
         let b = &mut *self.batch;
         let n = b.len;
-        // The three-term series when the previous batch was all within
-        // their range (a steady run), else the long ones (its lanes then
-        // tell whether the next batch may take the short ones).
-        let was_short = b.short;
-        if was_short {
-            truth_batch::<true>(&b.input, &mut b.out);
-        } else {
-            truth_batch::<false>(&b.input, &mut b.out);
+        b.truth();
+        let o = &b.out;
+        if self.set == MetricSet::PointingOnly {
+            self.pointing_only
+                .push_columns([&o.p[0], &o.p[1], &o.p[2]], n);
+            b.len = 0;
+            return;
         }
-        let mut all_ok = true;
-        let mut all_short = true;
-        for i in 0..n {
-            all_short &= b.out.short[i];
-            if !b.out.ok[i] {
-                all_ok = false;
-                let c = cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i));
-                b.out.set_lane(i, &c);
-            }
-        }
-        b.short = if was_short { all_ok } else { all_short };
-        let (o, r) = (&b.out, &b.res);
+        let r = &b.res;
         self.vectors.push_columns(
             [
                 &o.e[0], &o.e[1], &o.e[2], &r[0], &r[1], &r[2], &o.p[0], &o.p[1], &o.p[2], &o.d[0],
@@ -610,6 +604,33 @@ struct CycleBatch {
 }
 
 impl CycleBatch {
+    /// The [`CycleTruth`] of the first `len` lanes into `out`
+    /// (`truth_batch`, then the cold path where its range test failed).
+    fn truth(&mut self) {
+        let b = self;
+        let n = b.len;
+        // The three-term series when the previous batch was all within
+        // their range (a steady run), else the long ones (its lanes then
+        // tell whether the next batch may take the short ones).
+        let was_short = b.short;
+        if was_short {
+            truth_batch::<true>(&b.input, &mut b.out);
+        } else {
+            truth_batch::<false>(&b.input, &mut b.out);
+        }
+        let mut all_ok = true;
+        let mut all_short = true;
+        for i in 0..n {
+            all_short &= b.out.short[i];
+            if !b.out.ok[i] {
+                all_ok = false;
+                let c = cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i));
+                b.out.set_lane(i, &c);
+            }
+        }
+        b.short = if was_short { all_ok } else { all_short };
+    }
+
     fn new() -> Self {
         let z = [[0.0; TRUTH_BATCH]; 3];
         CycleBatch {
