@@ -186,7 +186,8 @@ impl Accumulator {
 /// paired by the compiler) and the bin increment (float max for the lower
 /// clamp, shift, mask, add): ~200 instructions for the runner's 12-lane
 /// push (callgrind). Otherwise the per-lane path counts the non-finite lanes
-/// apart and saturates the bins.
+/// apart and saturates the bins. [`Self::push_columns`] pushes a batch with
+/// the moments in registers: ~180 per 12-lane sample (~78 moments, ~100 bins).
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
     moments: LaneMoments<K>,
