@@ -187,7 +187,7 @@ impl Accumulator {
 /// clamp, shift, mask, add): ~200 instructions for the runner's 12-lane
 /// push (callgrind). Otherwise the per-lane path counts the non-finite lanes
 /// apart and saturates the bins. [`Self::push_columns`] pushes a batch with
-/// the moments in registers: ~180 per 12-lane sample (~78 moments, ~100 bins).
+/// the moments in registers: ~170 per 12-lane sample (~78 moments, ~90 bins).
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
     moments: LaneMoments<K>,
@@ -305,18 +305,17 @@ impl<const K: usize> Lanes<K> {
         self.moments.max_abs = max;
         self.min_abs = min;
         let bins = &mut *self.bins;
-        for k in (0..K).step_by(2) {
+        // The slots of a whole column first (all N entries: a loop that
+        // vectorises, two per SSE2 register; the entries past n are not
+        // counted), then the increments.
+        let mut sl = [0u32; N];
+        for k in 0..K {
+            for (s, &x) in sl.iter_mut().zip(cols[k]) {
+                *s = slot_in_range(x.abs()) as u32;
+            }
             // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
-            if k + 1 < K {
-                let (c0, c1) = (cols[k], cols[k + 1]);
-                for j in 0..n {
-                    bins[k][slot_in_range(c0[j].abs())] += 1;
-                    bins[k + 1][slot_in_range(c1[j].abs())] += 1;
-                }
-            } else {
-                for &x in &cols[k][..n] {
-                    bins[k][slot_in_range(x.abs())] += 1;
-                }
+            for &s in &sl[..n] {
+                bins[k][s as usize & (N_BINS - 1)] += 1;
             }
         }
     }

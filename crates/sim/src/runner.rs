@@ -227,11 +227,11 @@ impl RunMetrics {
     /// truth-side metrics and pushes the rest (NIS, SPS ω0E pair); every
     /// [`TRUTH_BATCH`]-th cycle, [`Self::flush_batch`]. Not inlined, so that
     /// a profile shows its cost apart. Default run, callgrind, per steady
-    /// cycle, flush and NEES included: ~553 instructions (was ~653 cycle by
-    /// cycle): storing the inputs, NIS and the SPS pair ~109, `truth_batch`
+    /// cycle, flush and NEES included: ~541 instructions (was ~653 cycle by
+    /// cycle): storing the inputs, NIS and the SPS pair ~106, `truth_batch`
     /// ~174 (three-term series; ~194 with the long ones), the 12-lane push
-    /// by columns ~180, NEES/8 ~40, the ω0E pairs and the batch loops the
-    /// rest. 1-orbit run (metrics from t = 0, long series): ~575 (was ~674).
+    /// by columns ~170, NEES/8 ~40, the ω0E pairs and the batch loops the
+    /// rest. 1-orbit run (metrics from t = 0, long series): ~565 (was ~674).
     #[inline(never)]
     fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
         self.n_cycles_steady += 1;
