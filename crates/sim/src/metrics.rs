@@ -186,7 +186,8 @@ impl Accumulator {
 /// paired by the compiler) and the bin increment (float max for the lower
 /// clamp, shift, mask, add): ~200 instructions for the runner's 12-lane
 /// push (callgrind). Otherwise the per-lane path counts the non-finite lanes
-/// apart and saturates the bins.
+/// apart and saturates the bins. [`Self::push_columns`] pushes a batch with
+/// the moments in registers: ~170 per 12-lane sample (~78 moments, ~90 bins).
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
     moments: LaneMoments<K>,
@@ -244,6 +245,78 @@ impl<const K: usize> Lanes<K> {
         for k in 0..K {
             // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
             bins[k][slot_in_range(a[k])] += 1;
+        }
+    }
+
+    /// Push `n ≤ N` samples given lane by lane (`cols[k][j]` is lane `k`
+    /// of sample `j`): the same statistics as `push` of samples `0 … n−1`
+    /// in that order (every sum in the same order, bit for bit), cheaper:
+    /// the moments of two lanes at a time run over the samples in
+    /// registers (SSE2 pairs), then the bins. The fast path is taken when
+    /// every lane's Σ_j |x_jk| is below 2^EXP_MAX (so every sample is finite
+    /// and inside the histogram range) and the counts cannot overflow;
+    /// otherwise the samples go through `push` one by one. An odd last
+    /// lane is paired with itself (the copy's results discarded).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
+    pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        let n = n.min(N);
+        let mut sum = self.moments.sum;
+        let mut sum_sq = self.moments.sum_sq;
+        let mut max = self.moments.max_abs;
+        let mut min = self.min_abs;
+        let mut chk = [0.0f64; K];
+        for k in (0..K).step_by(2) {
+            // The second lane of the pair (lane k itself for an odd last lane).
+            let k1 = if k + 1 < K { k + 1 } else { k };
+            let (c0, c1) = (cols[k], cols[k1]);
+            let (mut s, mut q, mut mx, mut mn, mut ck) = (
+                [sum[k], sum[k1]],
+                [sum_sq[k], sum_sq[k1]],
+                [max[k], max[k1]],
+                [min[k], min[k1]],
+                [0.0f64; 2],
+            );
+            for j in 0..n {
+                let x = [c0[j], c1[j]];
+                for l in 0..2 {
+                    let a = x[l].abs();
+                    ck[l] += a;
+                    s[l] += x[l];
+                    q[l] += x[l] * x[l];
+                    mx[l] = if mx[l] > a { mx[l] } else { a };
+                    mn[l] = if mn[l] < a { mn[l] } else { a };
+                }
+            }
+            (sum[k1], sum_sq[k1], max[k1], min[k1], chk[k1]) = (s[1], q[1], mx[1], mn[1], ck[1]);
+            (sum[k], sum_sq[k], max[k], min[k], chk[k]) = (s[0], q[0], mx[0], mn[0], ck[0]);
+        }
+        // NaN fails the comparison.
+        let in_range = chk.iter().all(|&c| c < BIN_TOP);
+        if !in_range || self.moments.n_push + n as u64 >= u32::MAX as u64 {
+            for j in 0..n {
+                self.push(std::array::from_fn(|k| cols[k][j]));
+            }
+            return;
+        }
+        self.moments.n_push += n as u64;
+        self.moments.sum = sum;
+        self.moments.sum_sq = sum_sq;
+        self.moments.max_abs = max;
+        self.min_abs = min;
+        let bins = &mut *self.bins;
+        // The slots of a whole column first (all N entries: a loop that
+        // vectorises, two per SSE2 register; the entries past n are not
+        // counted), then the increments.
+        let mut sl = [0u32; N];
+        for k in 0..K {
+            for (s, &x) in sl.iter_mut().zip(cols[k]) {
+                *s = slot_in_range(x.abs()) as u32;
+            }
+            // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
+            for &s in &sl[..n] {
+                bins[k][s as usize & (N_BINS - 1)] += 1;
+            }
         }
     }
 
@@ -378,6 +451,52 @@ impl<const K: usize> LaneMoments<K> {
             } else {
                 a
             };
+        }
+    }
+    /// Push `n ≤ N` samples given lane by lane (`cols[k][j]` is lane `k` of
+    /// sample `j`): the same result as `push` of samples `0 … n−1` in that
+    /// order (bit for bit), with the moments of two lanes at a time in
+    /// registers over the samples. Fast path when every lane's Σ_j |x_jk|
+    /// is finite (so is every sample); otherwise `push` sample by sample.
+    /// `K` even.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
+    pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        const { assert!(K.is_multiple_of(2)) };
+        let n = n.min(N);
+        let (mut sum, mut sum_sq, mut max) = (self.sum, self.sum_sq, self.max_abs);
+        let mut chk = [0.0f64; K];
+        for k in (0..K).step_by(2) {
+            let (c0, c1) = (cols[k], cols[k + 1]);
+            let (mut s, mut q, mut mx, mut ck) = (
+                [sum[k], sum[k + 1]],
+                [sum_sq[k], sum_sq[k + 1]],
+                [max[k], max[k + 1]],
+                [0.0f64; 2],
+            );
+            for j in 0..n {
+                let x = [c0[j], c1[j]];
+                for l in 0..2 {
+                    let a = x[l].abs();
+                    ck[l] += a;
+                    s[l] += x[l];
+                    q[l] += x[l] * x[l];
+                    mx[l] = if mx[l] > a { mx[l] } else { a };
+                }
+            }
+            (sum[k], sum[k + 1]) = (s[0], s[1]);
+            (sum_sq[k], sum_sq[k + 1]) = (q[0], q[1]);
+            (max[k], max[k + 1]) = (mx[0], mx[1]);
+            (chk[k], chk[k + 1]) = (ck[0], ck[1]);
+        }
+        // NaN fails the comparison.
+        if chk.iter().all(|&c| c < f64::INFINITY) {
+            self.n_push += n as u64;
+            (self.sum, self.sum_sq, self.max_abs) = (sum, sum_sq, max);
+        } else {
+            for j in 0..n {
+                self.push(std::array::from_fn(|k| cols[k][j]));
+            }
         }
     }
     /// Add one sample per lane; non-finite lanes are counted apart.
@@ -530,6 +649,11 @@ impl Axes3 {
     #[inline(always)]
     pub fn push(&mut self, v: [f64; 3]) {
         self.lanes.push(v);
+    }
+    /// Add `n` 3-vectors given axis by axis ([`Lanes::push_columns`]).
+    #[inline(always)]
+    pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; 3], n: usize) {
+        self.lanes.push_columns(cols, n);
     }
     /// The per-axis statistics (lane k = axis k).
     pub fn lanes(&self) -> &Lanes<3> {
@@ -837,6 +961,120 @@ mod tests {
             bad[3][3] = f64::NAN;
             assert!(nees6(&e, &bad).is_none());
         }
+    }
+
+    /// `push_columns` against `push` sample by sample (the previous
+    /// implementation): every statistic bit for bit, with partial batches,
+    /// values spread over 1e-15 … 1e3 (bin 0 and the clamp included), and
+    /// batches with a NaN, an infinity or a value beyond the histogram range
+    /// (the per-sample fallback).
+    #[test]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
+    fn push_columns_matches_push() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut u = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut a, mut b) = (Lanes::<4>::new(), Lanes::<4>::new());
+        let (mut a3, mut b3) = (Lanes::<3>::new(), Lanes::<3>::new());
+        for batch in 0..300 {
+            let n = if batch % 7 == 0 { 13 } else { 32 };
+            let mut cols = [[0.0f64; 32]; 4];
+            for c in cols.iter_mut() {
+                for v in c.iter_mut() {
+                    *v = (u() - 0.5) * 10f64.powf(-15.0 + 18.0 * u());
+                }
+            }
+            match batch % 50 {
+                11 => cols[2][5] = f64::NAN,
+                23 => cols[1][0] = f64::NEG_INFINITY,
+                37 => cols[3][9] = 3.0e7,
+                _ => {}
+            }
+            a.push_columns([&cols[0], &cols[1], &cols[2], &cols[3]], n);
+            a3.push_columns([&cols[1], &cols[2], &cols[3]], n);
+            for j in 0..n {
+                b.push([cols[0][j], cols[1][j], cols[2][j], cols[3][j]]);
+                b3.push([cols[1][j], cols[2][j], cols[3][j]]);
+            }
+        }
+        // Odd width: the last lane paired with itself.
+        for k in 0..3 {
+            assert_eq!(a3.count(k), b3.count(k));
+            for (p, q) in [
+                (a3.rms(k), b3.rms(k)),
+                (a3.mean(k), b3.mean(k)),
+                (a3.min_abs[k], b3.min_abs[k]),
+                (a3.percentile_abs(k, P9973), b3.percentile_abs(k, P9973)),
+            ] {
+                assert_eq!(p.to_bits(), q.to_bits(), "lane {k} of 3");
+            }
+            assert!(a3.bins[k] == b3.bins[k], "lane {k} of 3 bins");
+        }
+        for k in 0..4 {
+            assert_eq!(a.count(k), b.count(k));
+            assert_eq!(a.nonfinite(k), b.nonfinite(k));
+            for (p, q) in [
+                (a.rms(k), b.rms(k)),
+                (a.mean(k), b.mean(k)),
+                (a.max_abs(k), b.max_abs(k)),
+                (a.min_abs[k], b.min_abs[k]),
+                (a.percentile_abs(k, P9973), b.percentile_abs(k, P9973)),
+                (a.percentile_abs(k, 0.5), b.percentile_abs(k, 0.5)),
+            ] {
+                assert_eq!(p.to_bits(), q.to_bits(), "lane {k}");
+            }
+            assert!(a.bins[k] == b.bins[k], "lane {k} bins");
+        }
+        assert_eq!(a.nonfinite(2), 6);
+    }
+
+    /// `LaneMoments::push_columns` against `push` sample by sample: bit for
+    /// bit, with partial batches and batches holding a NaN or an infinity.
+    #[test]
+    #[allow(clippy::needless_range_loop)] // columns indexed by sample
+    fn lane_moments_push_columns_matches_push() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut u = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut a, mut b) = (LaneMoments::<2>::new(), LaneMoments::<2>::new());
+        for batch in 0..200 {
+            let n = if batch % 5 == 0 { 7 } else { 32 };
+            let mut cols = [[0.0f64; 32]; 2];
+            for c in cols.iter_mut() {
+                for v in c.iter_mut() {
+                    *v = u() * 1e-5;
+                }
+            }
+            match batch % 40 {
+                3 => cols[0][4] = f64::NAN,
+                17 => cols[1][6] = f64::INFINITY,
+                _ => {}
+            }
+            a.push_columns([&cols[0], &cols[1]], n);
+            for j in 0..n {
+                b.push([cols[0][j], cols[1][j]]);
+            }
+        }
+        for k in 0..2 {
+            assert_eq!(a.count(k), b.count(k));
+            assert_eq!(a.nonfinite(k), b.nonfinite(k));
+            for (p, q) in [
+                (a.rms(k), b.rms(k)),
+                (a.mean(k), b.mean(k)),
+                (a.max_abs(k), b.max_abs(k)),
+            ] {
+                assert_eq!(p.to_bits(), q.to_bits(), "lane {k}");
+            }
+        }
+        assert_eq!(a.nonfinite(0), 5);
     }
 
     /// The bit-shift bin index against the exponent/mantissa decomposition
