@@ -259,10 +259,10 @@ impl FlightSoftware {
         // Latest ES sample.
         let mut es_new: Option<(f64, f64)> = None;
         match inputs.earth_sensor.as_ref() {
-            Some(EarthSensorOutput::Angles(a)) => {
-                if a.valid && a.roll_rad.is_finite() && a.pitch_rad.is_finite() {
-                    es_new = Some((a.roll_rad, a.pitch_rad));
-                }
+            Some(EarthSensorOutput::Angles(a))
+                if a.valid && a.roll_rad.is_finite() && a.pitch_rad.is_finite() =>
+            {
+                es_new = Some((a.roll_rad, a.pitch_rad));
             }
             Some(EarthSensorOutput::Chords(c)) => {
                 // Chord widths and phases → roll, pitch (altitude from SPS, 2-head difference,
@@ -298,7 +298,8 @@ impl FlightSoftware {
                     }
                 }
             }
-            None => {}
+            // No sample, or an invalid or non-finite one.
+            _ => {}
         }
         if es_new.is_some() {
             self.last_es = es_new;

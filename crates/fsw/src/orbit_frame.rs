@@ -509,7 +509,7 @@ impl OrbitFrame {
         // The conditions under which `q_orbit_from_eci` is defined (the frame itself is built
         // once, below, from the blended state).
         let (rn_i, hn_i) = (r.norm(), r.cross(&v).norm());
-        if !(rn_i > 0.0 && hn_i > 0.0 && rn_i.is_finite() && hn_i.is_finite()) || !theta.is_finite()
+        if !(rn_i > 0.0 && hn_i > 0.0 && rn_i.is_finite() && hn_i.is_finite() && theta.is_finite())
         {
             return FixStatus::OutOfRange;
         }

@@ -230,7 +230,6 @@ fn val_closed_form_gyro_pure_drift_and_scale() {
         (0.0 - -2e-5 * dt) / (1.0 - 2e-4),
         (-3.0 * q - 3e-5 * dt) / (1.0 + 3e-4),
     ];
-    #[allow(clippy::needless_range_loop)]
     for i in 0..3 {
         assert!(
             (out.delta_theta_body_rad[i] - expect[i]).abs() <= 4e-16 * expect[i].abs(),

@@ -258,7 +258,6 @@ impl<const K: usize> Lanes<K> {
     /// otherwise the samples go through `push` one by one. An odd last
     /// lane is paired with itself (the copy's results discarded).
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // columns indexed by sample
     pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
         let n = n.min(N);
         let mut sum = self.moments.sum;
@@ -460,7 +459,6 @@ impl<const K: usize> LaneMoments<K> {
     /// is finite (so is every sample); otherwise `push` sample by sample.
     /// `K` even.
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // columns indexed by sample
     pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
         const { assert!(K.is_multiple_of(2)) };
         let n = n.min(N);
@@ -869,7 +867,7 @@ pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
                 yj -= l[j][k] * y[k];
             }
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return None;
         }
         let inv = 1.0 / d.sqrt();
@@ -969,7 +967,6 @@ mod tests {
     /// batches with a NaN, an infinity or a value beyond the histogram range
     /// (the per-sample fallback).
     #[test]
-    #[allow(clippy::needless_range_loop)] // columns indexed by sample
     fn push_columns_matches_push() {
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         let mut u = || {
@@ -1035,7 +1032,6 @@ mod tests {
     /// `LaneMoments::push_columns` against `push` sample by sample: bit for
     /// bit, with partial batches and batches holding a NaN or an infinity.
     #[test]
-    #[allow(clippy::needless_range_loop)] // columns indexed by sample
     fn lane_moments_push_columns_matches_push() {
         let mut x = 0x2545_f491_4f6c_dd1du64;
         let mut u = || {

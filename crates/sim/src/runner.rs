@@ -292,7 +292,6 @@ impl RunMetrics {
     /// order as cycle by cycle. [`MetricSet::PointingOnly`] pushes the
     /// pointing lanes only.
     #[inline(never)]
-    #[allow(clippy::needless_range_loop)] // lanes indexed by cycle
     fn flush_batch(&mut self) {
         let b = &mut *self.batch;
         let n = b.len;
@@ -507,7 +506,6 @@ struct TruthBatchIn {
 
 impl TruthBatchIn {
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // lanes indexed by cycle
     fn set(&mut self, i: usize, s: &TruthSnapshot, att: &[f64; 3]) {
         let q = &s.q_body_from_eci;
         for k in 0..3 {

@@ -148,7 +148,6 @@ fn chi2_bounds_match_tables_and_gaussian_nees_is_consistent() {
 /// only some lanes of a push are non-finite, and its percentiles match the
 /// brute-force sort per axis.
 #[test]
-#[allow(clippy::needless_range_loop)]
 fn axes3_matches_three_accumulators_and_brute_force() {
     let mut r = Rng(4);
     let mut ax = Axes3::new();
@@ -195,7 +194,6 @@ fn axes3_matches_three_accumulators_and_brute_force() {
 /// Finite lanes whose |x| sum overflows take the lane-by-lane path and are
 /// all counted.
 #[test]
-#[allow(clippy::needless_range_loop)]
 fn axes3_huge_finite_values_are_counted() {
     let mut ax = Axes3::new();
     let mut acc = [Accumulator::new(), Accumulator::new(), Accumulator::new()];

@@ -1,7 +1,7 @@
 //! Per-sample cost of each sensor model (criterion, quick: sample_size 10).
 //! Not a validation: see tests/val_sensors.rs.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use nadir_geometry::consts::AU_M;
 use nadir_geometry::{q_orbit_from_eci, quat_from_rotvec, Quat, Vec3};
 use nadir_truth::rng::RngStreams;
@@ -12,6 +12,7 @@ use nadir_truth::sensors::gyro::{GaussMarkovBias, Gyro, GyroConfig, GyroRandomDr
 use nadir_truth::sensors::sps::{Sps, SpsConfig};
 use nadir_truth::sensors::sun_sensor::{DssConfig, SunSensor};
 use nadir_truth::TruthSnapshot;
+use std::hint::black_box;
 use std::time::Duration;
 
 fn snap(t_ns: i64) -> TruthSnapshot {

@@ -684,7 +684,6 @@ impl Gyrostat {
             }
             let mut sub = remaining;
             let mut hit: Option<(usize, f64)> = None;
-            #[allow(clippy::needless_range_loop)]
             for k in 0..self.n_wheels {
                 let h = st.wheel_h_nms[k];
                 if (h >= self.h_max && tau[k] > 0.0) || (h <= -self.h_max && tau[k] < 0.0) {

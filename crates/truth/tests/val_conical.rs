@@ -338,7 +338,7 @@ fn harmonic_fit(t: &[f64], y: &[f64]) -> (f64, [f64; 4], f64) {
         if j == 0 {
             1.0
         } else {
-            let k = ((j + 1) / 2) as f64;
+            let k = j.div_ceil(2) as f64;
             let ph = k * OMEGA0 * t[i];
             if j % 2 == 1 {
                 ph.cos()

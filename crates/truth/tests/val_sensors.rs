@@ -692,7 +692,7 @@ fn table1_snap(t: f64) -> TruthSnapshot {
     let d = RAD_PER_DEG;
     let mu: f64 = 3.986_004_418e14;
     let (a, e, inc, argp, raan, m0): (f64, f64, f64, f64, f64, f64) = (
-        7_204_086.1827,
+        7_204_086.182_7,
         0.0022043,
         98.6839699 * d,
         113.1045383 * d,

@@ -141,7 +141,7 @@ impl FilterParams {
 fn due_cycles(cycle_s: f64, max_s: f64) -> u32 {
     let holds = |n: u32| f64::from(n) * cycle_s >= max_s;
     let guess = max_s / cycle_s;
-    if !(guess.is_finite() && guess >= 0.0 && guess < 4.0e9) {
+    if !(guess.is_finite() && (0.0..4.0e9).contains(&guess)) {
         // Degenerate inputs: the bounds below still give the exact answer.
         return if holds(0) { 0 } else { u32::MAX };
     }
@@ -354,7 +354,8 @@ impl AttitudeFilter {
                 }
             }
         };
-        if !(nis <= gate) || nu.iter().any(|v| !v.is_finite()) {
+        // Accepted only when `nis <= gate` holds: a NaN NIS (or gate) is rejected.
+        if nis.is_nan() || gate.is_nan() || nis > gate || nu.iter().any(|v| !v.is_finite()) {
             return Update2 {
                 innovation: nu,
                 nis,

@@ -334,8 +334,10 @@ impl EarthSensorModel for ParametricEarthSensor {
     }
 }
 
-/// Earth-sensor model selection (enum dispatch, no allocation). The
-/// conical-scan model will be added as a second variant.
+/// Earth-sensor model selection (enum dispatch, no allocation).
+// One instance per run, held by value so that sampling never touches the heap;
+// the size difference between the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum EarthSensor {
     /// The paper's parametric model.
