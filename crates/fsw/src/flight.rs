@@ -70,6 +70,9 @@ pub struct FlightSoftware {
     out: FswOutputs,
     /// Without orbit-rate compensation: (t_ns, argument of latitude) at the first fix.
     uniform_anchor: Option<(i64, f64)>,
+    /// Without orbit-rate compensation: the uniform angle and its cos, sin at a recent time
+    /// (see [`uniform_pitch_correction`]).
+    uniform_ref: Option<UniformRef>,
     /// Direct minus filter attitude at the mode switch, rad.
     handover_offset: Vec3,
     /// Orbit-frame source and frame of the previous cycle.
@@ -123,6 +126,7 @@ impl FlightSoftware {
             mode: Mode::DirectSensor,
             out: FswOutputs::default(),
             uniform_anchor: None,
+            uniform_ref: None,
             handover_offset: Vec3::zeros(),
             last_source: OrbitSource::None,
             last_q_oi: Quat::identity(),
@@ -180,12 +184,15 @@ impl FlightSoftware {
         if !comp && orb.source != OrbitSource::None {
             // The earlier scheme: the orbit plane from SPS, but the in-plane (pitch) angle
             // advanced at the mean rate ω0 from the first fix on.
-            if let Some(u) = argument_of_latitude(&orb.r_eci_m, &orb.v_eci_m_s) {
-                let (t0, u0) = *self.uniform_anchor.get_or_insert((t_ns, u));
-                let u_unif = u0 + self.params.filter.omega0_rad_s * (t_ns - t0) as f64 * 1e-9;
-                let du = wrap_pi(u_unif - u);
-                orb.q_orbit_from_eci =
-                    quat_from_rotvec(&Vec3::new(0.0, du, 0.0)) * orb.q_orbit_from_eci;
+            if let Some(du) = uniform_pitch_correction(
+                &mut self.uniform_anchor,
+                &mut self.uniform_ref,
+                self.params.filter.omega0_rad_s,
+                t_ns,
+                &orb.r_eci_m,
+                &orb.v_eci_m_s,
+            ) {
+                orb.q_orbit_from_eci = rotate_about_y(du, &orb.q_orbit_from_eci);
             }
         }
         if comp && orb.source == OrbitSource::Sps {
@@ -497,6 +504,119 @@ impl FlightSoftware {
     }
 }
 
+/// The uniform in-plane angle `a = u0 + ω0 (t − t0)` at `t_ns`, with `cos a`, `sin a`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct UniformRef {
+    t_ns: i64,
+    a: f64,
+    cos_a: f64,
+    sin_a: f64,
+}
+
+/// [`UniformRef`] is re-evaluated (libm cos, sin) when it is older than this (or in the
+/// future): over 2 s the increment `ω0 Δt` is ≤ 2.3e-3 rad.
+const UNIFORM_REF_MAX_AGE_NS: i64 = 2_000_000_000;
+
+/// Largest `|tan e|` for which [`uniform_du_fast`] uses the atan series (to z⁸; the next term
+/// z¹¹/11 is < 1e-18 of z at 0.02, below round-off); beyond it, `None` (the caller uses atan2).
+const UNIFORM_ATAN_SERIES_MAX: f64 = 0.02;
+
+/// Without orbit-rate compensation: the in-plane correction `du = wrap(u_unif − u)` that
+/// turns the SPS orbit frame into the frame advanced at the mean rate ω0 from the first fix
+/// (`u` = argument of latitude of r, `u_unif = u0 + ω0 (t − t0)`). `None` for a degenerate
+/// or equatorial orbit (then no correction, as before).
+///
+/// Per cycle this is [`uniform_du_fast`] (no atan2, no fmod): `u_unif = a + δ` with `a` the
+/// uniform angle at a reference time ≤ 2 s old (its cos, sin cached), `δ = ω0 (t − t_ref)`,
+/// and `du = atan(ρ sin(a − u) / ρ cos(a − u)) + δ` by its series. Equal to the old form
+/// [`uniform_du_reference`] to round-off (the old form loses ~ulp(u_unif) ≈ 1e-14 rad at
+/// 15 orbits in the subtraction; test `uniform_du_fast_matches_reference`).
+fn uniform_pitch_correction(
+    anchor: &mut Option<(i64, f64)>,
+    uniform_ref: &mut Option<UniformRef>,
+    w0: f64,
+    t_ns: i64,
+    r: &Vec3,
+    v: &Vec3,
+) -> Option<f64> {
+    if let Some((t0, u0)) = *anchor {
+        let rf = match *uniform_ref {
+            Some(rf) if (0..=UNIFORM_REF_MAX_AGE_NS).contains(&(t_ns - rf.t_ns)) => rf,
+            _ => {
+                let a = u0 + w0 * (t_ns - t0) as f64 * 1e-9;
+                let rf = UniformRef {
+                    t_ns,
+                    a,
+                    cos_a: libm::cos(a),
+                    sin_a: libm::sin(a),
+                };
+                *uniform_ref = Some(rf);
+                rf
+            }
+        };
+        let delta = w0 * (t_ns - rf.t_ns) as f64 * 1e-9;
+        if let Some(e) = uniform_du_fast(r, v, rf.cos_a, rf.sin_a) {
+            return Some(e + delta);
+        }
+        let u_unif = u0 + w0 * (t_ns - t0) as f64 * 1e-9;
+        return uniform_du_reference(r, v, u_unif);
+    }
+    let u = argument_of_latitude(r, v)?;
+    let (t0, u0) = *anchor.insert((t_ns, u));
+    uniform_du_reference(r, v, u0 + w0 * (t_ns - t0) as f64 * 1e-9)
+}
+
+/// The old form of the in-plane correction: `wrap(u_unif − u)` with `u` by atan2.
+fn uniform_du_reference(r: &Vec3, v: &Vec3, u_unif: f64) -> Option<f64> {
+    let u = argument_of_latitude(r, v)?;
+    Some(wrap_pi(u_unif - u))
+}
+
+/// `wrap(a − u)` for a small difference, without atan2: with `h = r × v`, the node direction
+/// `n = ẑ × h / |ẑ × h|` and `m = ĥ × n`, `(r·n, r·m) |ẑ × h| = (r_y h_x − r_x h_y, |h| r_z)`
+/// (using `r·h = 0`), so `ρ cos u`, `ρ sin u` need no normalisation, and
+/// `ρ sin(a − u) = sin a · X − cos a · Y`, `ρ cos(a − u) = cos a · X + sin a · Y`;
+/// `a − u = atan(z)`, `z` their ratio, by the series to z⁸ for `|z| ≤` [`UNIFORM_ATAN_SERIES_MAX`].
+/// `None` beyond that, or for a near-equatorial orbit (`|ẑ × h| ≤ 1e-6 |h|`; the caller then uses
+/// the atan2 form, which has its own degeneracy test).
+#[inline(always)]
+fn uniform_du_fast(r: &Vec3, v: &Vec3, cos_a: f64, sin_a: f64) -> Option<f64> {
+    let h = r.cross(v);
+    let nn2 = h.x * h.x + h.y * h.y;
+    let hn2 = nn2 + h.z * h.z;
+    // NaN-rejecting (a NaN fails every comparison).
+    if nn2.is_nan() || hn2.is_nan() || nn2 <= 1e-12 * hn2 {
+        return None;
+    }
+    let x = r.y * h.x - r.x * h.y;
+    let y = libm::sqrt(hn2) * r.z;
+    let sn = sin_a * x - cos_a * y;
+    let cs = cos_a * x + sin_a * y;
+    if !(cs > 0.0 && libm::fabs(sn) <= UNIFORM_ATAN_SERIES_MAX * cs) {
+        return None;
+    }
+    let z = sn / cs;
+    let z2 = z * z;
+    Some(z * (1.0 - z2 * (1.0 / 3.0 - z2 * (1.0 / 5.0 - z2 * (1.0 / 7.0 - z2 * (1.0 / 9.0))))))
+}
+
+/// `quat_from_rotvec((0, du, 0)) ⊗ q` with the zero products left out (each component has two
+/// non-zero terms, and adding an exact zero is exact). The rotation is the flight software's
+/// series form ([`crate::rotations::quat_from_rotvec`], equal to the geometry crate's to
+/// round-off; it has no sin/cos up to 0.02 rad). Test: `rotate_about_y_matches_product`.
+#[inline(always)]
+fn rotate_about_y(du: f64, q: &Quat) -> Quat {
+    let qy = crate::rotations::quat_from_rotvec(&Vec3::new(0.0, du, 0.0));
+    let (c, b) = (qy.w, qy.j);
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    Quat::new_unchecked(nalgebra::Quaternion::new(
+        c * w - b * y,
+        c * x + b * z,
+        c * y + b * w,
+        c * z - b * x,
+    ))
+}
+
 /// Unit Sun vector from the spacecraft in the orbit frame (onboard ephemeris, parallax
 /// corrected with a 1 AU distance).
 fn sun_in_orbit(params: &FswParams, t_ns: i64, orb: &OrbitFrameState) -> Option<Vec3> {
@@ -569,6 +689,94 @@ fn wrap_pi(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Keplerian-ish r, v of an inclined orbit at argument of latitude `u` (radius and
+    /// flight-path angle perturbed so that r·v ≠ 0).
+    fn orbit_rv(incl: f64, raan: f64, u: f64, gamma: f64) -> (Vec3, Vec3) {
+        let rot = Quat::from_axis_angle(&Vec3::z_axis(), raan)
+            * Quat::from_axis_angle(&Vec3::x_axis(), incl)
+            * Quat::from_axis_angle(&Vec3::z_axis(), u);
+        let r = rot * Vec3::new(7.0e6, 0.0, 0.0);
+        let v = rot * Vec3::new(7.5e3 * gamma.sin(), 7.5e3 * gamma.cos(), 0.0);
+        (r, v)
+    }
+
+    #[test]
+    fn uniform_du_fast_matches_reference() {
+        let mut n_fast = 0;
+        for &incl in &[0.3, 1.2, 1.71, 2.9, 1e-3] {
+            for &raan in &[0.0, 2.0, -2.5] {
+                for k in 0..40 {
+                    let u = -3.1 + 0.157 * k as f64;
+                    let (r, v) = orbit_rv(incl, raan, u, 1e-3 * (k as f64 - 20.0));
+                    // Uniform angle = u + du_true + many turns (as after 15 orbits).
+                    for &du_true in &[0.0, 1e-9, -3e-6, 4e-4, -8e-3, 0.018, -0.03, 1.0] {
+                        for &turns in &[0.0, 1.0, 15.0, -2.0] {
+                            let u_unif = u + du_true + 2.0 * core::f64::consts::PI * turns;
+                            let old = uniform_du_reference(&r, &v, u_unif).unwrap();
+                            // Reference angle a, δ = u_unif − a as in the flight software.
+                            for &delta in &[0.0, 1e-3, -2.2e-3] {
+                                let a = u_unif - delta;
+                                match uniform_du_fast(&r, &v, a.cos(), a.sin()) {
+                                    Some(e) => {
+                                        n_fast += 1;
+                                        let du = e + delta;
+                                        // The old form rounds u_unif − u at ulp(u_unif)
+                                        // (≤ 1.4e-14 at 100 rad); the new one at ulp(a − u).
+                                        assert!(
+                                            (du - old).abs() < 6e-14,
+                                            "i {incl} u {u} du {du_true}: {du:e} vs {old:e}"
+                                        );
+                                    }
+                                    None => assert!(
+                                        (old - delta).abs() > 0.019,
+                                        "fast form refused a small angle: {old:e}"
+                                    ),
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(n_fast > 10_000, "{n_fast}");
+        // Equatorial: no correction from either form.
+        let (r, v) = orbit_rv(0.0, 0.3, 0.4, 0.0);
+        assert!(uniform_du_reference(&r, &v, 0.5).is_none());
+        assert!(uniform_du_fast(&r, &v, 0.5f64.cos(), 0.5f64.sin()).is_none());
+    }
+
+    #[test]
+    fn uniform_pitch_correction_cycles_match_reference() {
+        // The stateful form over cycles (reference refresh every 2 s, anchor at the first
+        // call) against the old per-cycle formula.
+        let w0 = 1.08e-3;
+        let (mut anchor, mut rf) = (None, None);
+        let mut u0 = None;
+        for k in 0..20_000i64 {
+            let t_ns = 1_000_000_000 + k * 32_768_000;
+            let t = t_ns as f64 * 1e-9;
+            // True argument of latitude: mean rate slightly off ω0 plus an eccentricity term.
+            let u = -2.0 + 1.0011 * w0 * t + 2e-3 * (w0 * t).sin();
+            let (r, v) = orbit_rv(1.71, 0.7, u, 1e-3 * (w0 * t).cos());
+            let du = uniform_pitch_correction(&mut anchor, &mut rf, w0, t_ns, &r, &v).unwrap();
+            let (t0, ua) = *u0.get_or_insert((t_ns, argument_of_latitude(&r, &v).unwrap()));
+            let old = uniform_du_reference(&r, &v, ua + w0 * (t_ns - t0) as f64 * 1e-9).unwrap();
+            assert!((du - old).abs() < 6e-14, "cycle {k}: {du:e} vs {old:e}");
+        }
+    }
+
+    #[test]
+    fn rotate_about_y_matches_product() {
+        let q = quat_from_rotvec(&Vec3::new(0.3, -1.1, 2.0));
+        for du in [0.0, 1e-7, -4e-4, 2e-3, -0.019, 0.05, 1.5] {
+            let a = rotate_about_y(du, &q);
+            let b = crate::rotations::quat_from_rotvec(&Vec3::new(0.0, du, 0.0)) * q;
+            assert_eq!(a.into_inner().coords, b.into_inner().coords, "du {du}");
+            let g = nadir_geometry::quat_from_rotvec(&Vec3::new(0.0, du, 0.0)) * q;
+            assert!((a.into_inner().coords - g.into_inner().coords).abs().max() < 1e-15);
+        }
+    }
 
     #[test]
     fn dss_jacobian_finite_difference() {
