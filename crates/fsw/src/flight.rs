@@ -68,11 +68,9 @@ pub struct FlightSoftware {
     /// This cycle's outputs, written in place and returned by reference (the telemetry is
     /// ~700 bytes; returning it by value cost a memcpy per cycle).
     out: FswOutputs,
-    /// Without orbit-rate compensation: (t_ns, argument of latitude) at the first fix.
-    uniform_anchor: Option<(i64, f64)>,
-    /// Without orbit-rate compensation: the uniform angle and its cos, sin at a recent time
-    /// (see [`uniform_pitch_correction`]).
-    uniform_ref: Option<UniformRef>,
+    /// Without orbit-rate compensation: the anchor at the first fix and the cached uniform
+    /// angle (see [`uniform_pitch_correction`]).
+    uniform: UniformState,
     /// Direct minus filter attitude at the mode switch, rad.
     handover_offset: Vec3,
     /// Orbit-frame source and frame of the previous cycle.
@@ -125,8 +123,7 @@ impl FlightSoftware {
             pending_omega0e: None,
             mode: Mode::DirectSensor,
             out: FswOutputs::default(),
-            uniform_anchor: None,
-            uniform_ref: None,
+            uniform: UniformState::default(),
             handover_offset: Vec3::zeros(),
             last_source: OrbitSource::None,
             last_q_oi: Quat::identity(),
@@ -184,13 +181,12 @@ impl FlightSoftware {
         if !comp && orb.source != OrbitSource::None {
             // The earlier scheme: the orbit plane from SPS, but the in-plane (pitch) angle
             // advanced at the mean rate ω0 from the first fix on.
+            let (r, v) = (&orb.r_eci_m, &orb.v_eci_m_s);
             if let Some(du) = uniform_pitch_correction(
-                &mut self.uniform_anchor,
-                &mut self.uniform_ref,
+                &mut self.uniform,
                 self.params.filter.omega0_rad_s,
                 t_ns,
-                &orb.r_eci_m,
-                &orb.v_eci_m_s,
+                [r.x, r.y, r.z, v.x, v.y, v.z],
             ) {
                 orb.q_orbit_from_eci = rotate_about_y(du, &orb.q_orbit_from_eci);
             }
@@ -504,6 +500,15 @@ impl FlightSoftware {
     }
 }
 
+/// State of the uniform in-plane angle (no orbit-rate compensation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct UniformState {
+    /// (t_ns, argument of latitude) at the first fix.
+    anchor: Option<(i64, f64)>,
+    /// The uniform angle and its cos, sin at a recent time.
+    reference: Option<UniformRef>,
+}
+
 /// The uniform in-plane angle `a = u0 + ω0 (t − t0)` at `t_ns`, with `cos a`, `sin a`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct UniformRef {
@@ -531,14 +536,20 @@ const UNIFORM_ATAN_SERIES_MAX: f64 = 0.02;
 /// and `du = atan(ρ sin(a − u) / ρ cos(a − u)) + δ` by its series. Equal to the old form
 /// [`uniform_du_reference`] to round-off (the old form loses ~ulp(u_unif) ≈ 1e-14 rad at
 /// 15 orbits in the subtraction; test `uniform_du_fast_matches_reference`).
+///
+/// Out of line with r, v as six scalars: inlined, or with references into the orbit-frame
+/// state, it made the compensated run's cycle dearer too (the state went through memory;
+/// +9 to +29 instructions per cycle, callgrind, 1-orbit run).
+#[inline(never)]
 fn uniform_pitch_correction(
-    anchor: &mut Option<(i64, f64)>,
-    uniform_ref: &mut Option<UniformRef>,
+    st: &mut UniformState,
     w0: f64,
     t_ns: i64,
-    r: &Vec3,
-    v: &Vec3,
+    rv: [f64; 6],
 ) -> Option<f64> {
+    let r = &Vec3::new(rv[0], rv[1], rv[2]);
+    let v = &Vec3::new(rv[3], rv[4], rv[5]);
+    let (anchor, uniform_ref) = (&mut st.anchor, &mut st.reference);
     if let Some((t0, u0)) = *anchor {
         let rf = match *uniform_ref {
             Some(rf) if (0..=UNIFORM_REF_MAX_AGE_NS).contains(&(t_ns - rf.t_ns)) => rf,
@@ -675,9 +686,16 @@ fn argument_of_latitude(r: &Vec3, v: &Vec3) -> Option<f64> {
     Some(libm::atan2(r.dot(&m), r.dot(&n)))
 }
 
+/// `a` wrapped to [−π, π]. For |a| < 2π, `a % 2π` is `a` itself, so the fmod call (~95
+/// instructions in libm) is made only beyond that: bit-identical to the plain form (test
+/// `wrap_pi_matches_fmod_form`).
 fn wrap_pi(a: f64) -> f64 {
     let two_pi = 2.0 * core::f64::consts::PI;
-    let mut x = a % two_pi;
+    let mut x = if libm::fabs(a) < two_pi {
+        a
+    } else {
+        a % two_pi
+    };
     if x > core::f64::consts::PI {
         x -= two_pi;
     } else if x < -core::f64::consts::PI {
@@ -751,7 +769,7 @@ mod tests {
         // The stateful form over cycles (reference refresh every 2 s, anchor at the first
         // call) against the old per-cycle formula.
         let w0 = 1.08e-3;
-        let (mut anchor, mut rf) = (None, None);
+        let mut st = UniformState::default();
         let mut u0 = None;
         for k in 0..20_000i64 {
             let t_ns = 1_000_000_000 + k * 32_768_000;
@@ -759,11 +777,40 @@ mod tests {
             // True argument of latitude: mean rate slightly off ω0 plus an eccentricity term.
             let u = -2.0 + 1.0011 * w0 * t + 2e-3 * (w0 * t).sin();
             let (r, v) = orbit_rv(1.71, 0.7, u, 1e-3 * (w0 * t).cos());
-            let du = uniform_pitch_correction(&mut anchor, &mut rf, w0, t_ns, &r, &v).unwrap();
+            let rv = [r.x, r.y, r.z, v.x, v.y, v.z];
+            let du = uniform_pitch_correction(&mut st, w0, t_ns, rv).unwrap();
             let (t0, ua) = *u0.get_or_insert((t_ns, argument_of_latitude(&r, &v).unwrap()));
             let old = uniform_du_reference(&r, &v, ua + w0 * (t_ns - t0) as f64 * 1e-9).unwrap();
             assert!((du - old).abs() < 6e-14, "cycle {k}: {du:e} vs {old:e}");
         }
+    }
+
+    #[test]
+    fn wrap_pi_matches_fmod_form() {
+        fn old(a: f64) -> f64 {
+            let two_pi = 2.0 * core::f64::consts::PI;
+            let mut x = a % two_pi;
+            if x > core::f64::consts::PI {
+                x -= two_pi;
+            } else if x < -core::f64::consts::PI {
+                x += two_pi;
+            }
+            x
+        }
+        let pi = core::f64::consts::PI;
+        let mut cases = vec![0.0, -0.0, pi, -pi, 2.0 * pi, -2.0 * pi, 1e-300, 94.2, -1e6];
+        for k in -4000..4000 {
+            let a = k as f64 * 0.00317 + 1e-9 * k as f64;
+            cases.push(a);
+            cases.push(f64::from_bits(
+                (2.0 * pi).to_bits().wrapping_add_signed(k % 7 - 3),
+            ));
+            cases.push(-f64::from_bits(pi.to_bits().wrapping_add_signed(k % 5 - 2)));
+        }
+        for a in cases {
+            assert_eq!(wrap_pi(a).to_bits(), old(a).to_bits(), "a = {a:e}");
+        }
+        assert!(wrap_pi(f64::NAN).is_nan() && wrap_pi(f64::INFINITY).is_nan());
     }
 
     #[test]
