@@ -53,9 +53,13 @@
 //! (the nearest-root rule becomes `η = ψ + d` iff η_nom ≥ ψ); the scan axis'
 //! body z from the mounting quaternion; `cos u`, `sin u` straight from r in
 //! the node frame and `cos ku`, `sin ku` by the angle-sum recurrence, both
-//! tables in one pass. Trig left per call: sincos γ, per head cos(Ω/2) and
-//! sincos μ', and the final atan2 (was ~53 calls; ≈ 1.1 k instructions per
-//! call with corrections, was 4.5 k). Matches the trig forms to ~1e-16 rad.
+//! tables in one pass. Trig left per call: sincos γ and per head
+//! sin(Ω/4) (`cos(Ω/2) = 1 − 2 sin²(Ω/4)`, no argument reduction); sincos μ'
+//! and the final atan2 by their series when the argument is small (|μ'|,
+//! |n_xy|/n_z < 0.05: the usual case near nadir pointing), else libm (was ~53
+//! calls; ≈ 0.94 k instructions per call with corrections, callgrind on the
+//! conical scenario; 1.1 k with the libm calls, 4.5 k with ~53 trig calls).
+//! Matches the trig forms to ~1e-16 rad.
 //!
 //! ## Assumptions / limitations
 //! Spherical horizon in steps 1–5 (the oblate/seasonal part is what the
@@ -336,7 +340,10 @@ fn nadir_angle_cos_sin(
     axis_z: f64,
 ) -> Option<(f64, f64)> {
     let a = cos_gamma;
-    let b = sin_gamma * cos(0.5 * width_rad);
+    // cos(Ω/2) = 1 − 2 sin²(Ω/4): Ω/4 < π/4 for chords below 180°, where
+    // `sin` needs no argument reduction (≈ 1 ulp from `cos(Ω/2)`).
+    let sq = sin(0.25 * width_rad);
+    let b = sin_gamma * (1.0 - 2.0 * sq * sq);
     let rr = sqrt(a * a + b * b);
     let x = cos_rho / rr;
     if !(x.abs() <= 1.0) {
@@ -347,6 +354,39 @@ fn nadir_angle_cos_sin(
     let plus = sp <= 0.0 || axis_z <= cp;
     let sd = if plus { sd } else { -sd };
     Some((sp * x + cp * sd, cp * x - sp * sd))
+}
+
+/// `(sin x, cos x)`: Taylor series for |x| < 0.05 (truncation < 1e-17;
+/// the mid-chord phases are of the order of the pitch), else `sincos`.
+#[inline(always)]
+fn sin_cos_small(x: f64) -> (f64, f64) {
+    if x.abs() < 0.05 {
+        let x2 = x * x;
+        let s =
+            x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
+        let c = 1.0
+            - x2 * 0.5
+                * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
+        (s, c)
+    } else {
+        sincos(x)
+    }
+}
+
+/// `atan2(y, x)` for y ≥ 0: the series `atan(y/x) = t − t³/3 + … − t¹¹/11`
+/// for x > 0 and t = y/x < 0.05 (truncation t¹³/13 < 1e-18, relative 2e-17),
+/// else `atan2`.
+#[inline(always)]
+fn atan2_small(y: f64, x: f64) -> f64 {
+    if x > 0.0 && y < 0.05 * x {
+        let t = y / x;
+        let t2 = t * t;
+        t * (1.0
+            - t2 * (1.0 / 3.0
+                - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0))))))
+    } else {
+        atan2(y, x)
+    }
 }
 
 /// Argument of latitude u (rad, (−π, π]) from ECI r, v; `None` if degenerate.
@@ -448,7 +488,7 @@ pub fn chords_to_roll_pitch(
         let Some((se, ce)) = nadir_angle_cos_sin(c.width_rad, cos_rho, sg, cg, axis_z) else {
             continue;
         };
-        let (sm, cm) = sincos(c.mid_phase_rad + h.reference_phase_rad);
+        let (sm, cm) = sin_cos_small(c.mid_phase_rad + h.reference_phase_rad);
         let n_h = Vec3::new(se * cm, se * sm, ce);
         sum += q_body_from_head * n_h;
         k += 1;
@@ -463,7 +503,7 @@ pub fn chords_to_roll_pitch(
     let n = sum / nn;
     let nxy = sqrt(n.x * n.x + n.y * n.y);
     let (mut roll, mut pitch) = if nxy > 0.0 {
-        let ang = atan2(nxy, n.z);
+        let ang = atan2_small(nxy, n.z);
         (ang * n.y / nxy, -ang * n.x / nxy)
     } else {
         (0.0, 0.0)

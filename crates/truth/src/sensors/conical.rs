@@ -50,22 +50,25 @@
 //! component), so N, b_z and their derivatives are scalar first-order
 //! trigonometric polynomials; (cos φ, sin φ) are rotated by each step (series
 //! for small steps), so the only trig per head is the atan2 and acos of the
-//! start. Steps stop after one < 1e-8 rad (error left ~1e-24 rad by cubic
-//! convergence; typically 2 steps per crossing, ≤ 6). Agrees with the former
+//! start. Steps stop after one < 2e-7 rad (error left ~K·step³, far below the
+//! rounding of φ by cubic convergence; 2 steps per crossing from the cold
+//! start, ≤ 6). Agrees with the former
 //! Newton-with-trig solver to ≤ 1e-13 rad over random geometries (rounding).
 //! In the sensor, a head whose previous sample (exactly one period earlier)
-//! had a chord starts instead from those crossings and their cos/sin (they
-//! move ~1e-4 rad per revolution): no trig at all; the result is accepted only
+//! had a chord starts instead from those crossings and their cos/sin,
+//! extrapolated by their change over the sample before (they move ~1e-4 rad
+//! per revolution; the extrapolated start is within ~2e-8 rad, so one Halley
+//! step): no trig at all; the result is accepted only
 //! if both iterations converge from a first step < 0.02 rad onto the right
 //! nappe (N > 0) with the right crossing sense (G' > 0 in, < 0 out), else the
 //! cold start is used; a cold solve re-anchors at least every 64 samples.
-//! Same roots as the cold start (≤ 3e-15 rad along an orbit, tested).
+//! Same roots as the cold start (≤ 8e-15 rad along an orbit, tested).
 //! |κ| ≥ 1 (cone entirely off or entirely on the Earth) or a degenerate
 //! geometry gives `valid = false` for that head.
 //!
 //! Cost (criterion `benches/conical.rs`; callgrind instruction counts on the
-//! conical scenario): `sample` ≈ 2.0 k instructions (≈ 0.27 µs) per sample
-//! for two heads (was 7.0 k, 0.90 µs); the horizon ellipsoid and its unit-space map are cached per
+//! conical scenario): `sample` ≈ 1.6 k instructions per sample for two heads
+//! (was 7.0 k, 0.90 µs; 2.0 k before the extrapolated one-step warm start); the horizon ellipsoid and its unit-space map are cached per
 //! season (recomputed only when sin δ☉ changes); sin γ, cos γ cached; the
 //! truth-logged geometric error is evaluated only when asked for.
 //!
@@ -404,16 +407,24 @@ pub fn solve_crossings(ell: &HorizonEllipsoid, r_m: &Vec3, g: &ScanGeometry) -> 
 }
 
 /// Stop the Halley iteration after a step below this (rad): the error left
-/// is then ~K·step³ ≈ 1e-24 rad (cubic convergence, K ≈ 0.7 measured).
-const HALLEY_STOP_RAD: f64 = 1e-8;
+/// is then ~K·step³ ≤ 6e-18 rad (cubic convergence, K ≈ 0.7 measured), below
+/// the rounding of φ (ulp(1) = 2.2e-16). A warm start extrapolated from the
+/// two previous samples is usually closer than this: one step.
+const HALLEY_STOP_RAD: f64 = 2e-7;
 /// At most this many Halley steps per crossing (2–3 are used from the
 /// spherical starting guess on the validated parameter range).
 const HALLEY_MAX_STEPS: usize = 6;
 
 /// `(sin x, cos x)`; Taylor series for |x| < 0.05 (truncation < 1e-17), else `sin_cos`.
+/// For |x| < 1e-4 (the last Halley step) the two-term series: truncation
+/// x⁵/120 < 1e-22 (sin), x⁴/24 < 5e-18 (cos, below half an ulp of 1).
 #[inline(always)]
 fn small_sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() < 0.05 {
+    let ax = x.abs();
+    if ax < 1e-4 {
+        let x2 = x * x;
+        (x - x * x2 * (1.0 / 6.0), 1.0 - 0.5 * x2)
+    } else if ax < 0.05 {
         let x2 = x * x;
         let s =
             x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
@@ -584,16 +595,71 @@ fn solve_cold(co: &TangencyCoeffs) -> Option<CrossingPair> {
     })
 }
 
-/// Warm start from the previous sample's crossings (a quarter second earlier
-/// the crossings moved by ~1e-4 rad). Accepted only if both iterations
+/// A head's warm-start state: the last crossings and their change over the
+/// sample before (`d_phi` and its cosine/sine; 0 after a cold start without
+/// a consecutive predecessor).
+#[derive(Clone, Copy, Debug)]
+struct WarmState {
+    pair: CrossingPair,
+    d_phi: [f64; 2],
+    d_cos: [f64; 2],
+    d_sin: [f64; 2],
+}
+
+impl WarmState {
+    /// The state after solving `new`, `prev` being the state one period
+    /// earlier (if any): the change from the previous crossings, with its
+    /// cosine and sine by the series of `small_sin_cos` (a unit rotation
+    /// consistent with `d_phi`: the difference of the stored cosines/sines
+    /// would carry their norm errors into the start, which then grow by
+    /// 1 + √2 per sample); changes above [`WARM_MAX_DELTA_RAD`] are not
+    /// extrapolated.
+    #[inline(always)]
+    fn after(new: CrossingPair, prev: Option<&WarmState>) -> Self {
+        let mut w = WarmState {
+            pair: new,
+            d_phi: [0.0; 2],
+            d_cos: [1.0; 2],
+            d_sin: [0.0; 2],
+        };
+        if let Some(p) = prev {
+            for j in 0..2 {
+                let d = new.phi[j] - p.pair.phi[j];
+                if d.abs() < WARM_MAX_DELTA_RAD {
+                    let (sd, cd) = small_sin_cos(d);
+                    w.d_phi[j] = d;
+                    w.d_cos[j] = cd;
+                    w.d_sin[j] = sd;
+                }
+            }
+        }
+        w
+    }
+}
+
+/// Warm start from the previous sample's crossings, extrapolated linearly by
+/// their last change (a quarter second earlier the crossings moved by
+/// ~1e-4 rad; the extrapolated start is typically within 1e-7 rad: one
+/// Halley step). Accepted only if both iterations
 /// converged, started with a step < [`WARM_MAX_FIRST_STEP_RAD`], end on the
 /// right nappe (N > 0) with the right crossing sense (G' > 0 in, < 0 out)
 /// and in < out < in + 2π: then they are the same roots the cold start finds.
 /// `None`: use the cold start.
 #[inline(always)]
-fn solve_warm(co: &TangencyCoeffs, prev: &CrossingPair) -> Option<CrossingPair> {
-    let i = halley(prev.phi[0], prev.cos[0], prev.sin[0], co);
-    let o = halley(prev.phi[1], prev.cos[1], prev.sin[1], co);
+fn solve_warm(co: &TangencyCoeffs, prev: &WarmState) -> Option<CrossingPair> {
+    let start = |j: usize| {
+        let (c, s) = (prev.pair.cos[j], prev.pair.sin[j]);
+        let (dc, ds) = (prev.d_cos[j], prev.d_sin[j]);
+        (
+            prev.pair.phi[j] + prev.d_phi[j],
+            c * dc - s * ds,
+            s * dc + c * ds,
+        )
+    };
+    let (p0, c0, s0) = start(0);
+    let (p1, c1, s1) = start(1);
+    let i = halley(p0, c0, s0, co);
+    let o = halley(p1, c1, s1, co);
     let ok = i.converged
         && o.converged
         && i.first_step.abs() < WARM_MAX_FIRST_STEP_RAD
@@ -613,6 +679,8 @@ fn solve_warm(co: &TangencyCoeffs, prev: &CrossingPair) -> Option<CrossingPair> 
 
 /// Largest first Halley step accepted from a warm start, rad.
 const WARM_MAX_FIRST_STEP_RAD: f64 = 0.02;
+/// Largest change of a crossing between samples that is extrapolated, rad.
+const WARM_MAX_DELTA_RAD: f64 = 0.01;
 /// A cold solve at least every this many samples per head (re-anchors the
 /// phase and its cosine/sine against accumulated rounding).
 const WARM_MAX_RUN: u32 = 64;
@@ -741,7 +809,7 @@ pub struct ConicalEarthSensor {
     /// Per head: the last crossings with their cos/sin (warm start of the
     /// next sample) and the number of warm-started samples since the last
     /// cold solve.
-    warm: [Option<CrossingPair>; 2],
+    warm: [Option<WarmState>; 2],
     warm_run: [u32; 2],
     /// The snapshot of the last sample (the truth-logged geometric error is
     /// evaluated from it and the crossings only when asked for).
@@ -876,12 +944,15 @@ impl ConicalEarthSensor {
                     _ => None,
                 }
             } else {
+                let prev = if consecutive {
+                    self.warm[i].as_ref()
+                } else {
+                    None
+                };
                 let sol =
                     TangencyCoeffs::new(&self.unit, &snap.r_eci_m, &g, sg, cg).and_then(|co| {
-                        let warm = match self.warm[i] {
-                            Some(prev) if consecutive && self.warm_run[i] < WARM_MAX_RUN => {
-                                solve_warm(&co, &prev)
-                            }
+                        let warm = match prev {
+                            Some(prev) if self.warm_run[i] < WARM_MAX_RUN => solve_warm(&co, prev),
                             _ => None,
                         };
                         if warm.is_some() {
@@ -892,7 +963,7 @@ impl ConicalEarthSensor {
                             solve_cold(&co)
                         }
                     });
-                self.warm[i] = sol;
+                self.warm[i] = sol.map(|x| WarmState::after(x, prev));
                 sol.map(|x| (x.phi[0], x.phi[1]))
             };
             self.last_crossings[i] = c;
