@@ -408,24 +408,28 @@ pub fn argument_of_latitude_cos_sin(r: &Vec3, v: &Vec3) -> Option<(f64, f64)> {
     Some((x / n, y / n))
 }
 
-/// `|r| (cos u, sin u)`: r along the ascending node and along ĥ × node.
+/// A positive multiple of `(cos u, sin u)`: r along the ascending node
+/// `N = ẑ × H` and along `H × N` (H = r × v), scaled by |H| |N| |r|, so no
+/// normalisation of H or N is needed (`(|H| r·N, r·(H × N))`; node = x̂ when
+/// |N| ≤ 1e-12 |H|, an equatorial orbit).
 #[inline]
 fn argument_of_latitude_xy(r: &Vec3, v: &Vec3) -> Option<(f64, f64)> {
     let h = r.cross(v);
-    let hn = h.norm();
-    if !(hn > 0.0) {
+    let h2 = h.norm_squared();
+    if !(h2 > 0.0) {
         return None;
     }
-    let h = h / hn;
-    let node = Vec3::new(-h.y, h.x, 0.0); // ẑ × ĥ
-    let nn = node.norm();
-    let node = if nn > 1e-12 {
-        node / nn
+    let hn = sqrt(h2);
+    let n2 = h.x * h.x + h.y * h.y; // |ẑ × H|²
+    if n2 > 1e-24 * h2 {
+        // N = (−H_y, H_x, 0), H × N = (−H_z H_x, −H_z H_y, H_x² + H_y²).
+        let rn = h.x * r.y - h.y * r.x;
+        let rhn = n2 * r.z - h.z * (h.x * r.x + h.y * r.y);
+        Some((hn * rn, rhn))
     } else {
-        Vec3::new(1.0, 0.0, 0.0)
-    };
-    let y = h.cross(&node);
-    Some((r.dot(&node), r.dot(&y)))
+        // node = x̂: H × x̂ = (0, H_z, −H_y).
+        Some((hn * r.x, h.z * r.y - h.y * r.z))
+    }
 }
 
 /// Ground-predicted correction [roll, pitch] at the orbit position `nav`, rad.

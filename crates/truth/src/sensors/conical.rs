@@ -62,7 +62,7 @@
 //! if both iterations converge from a first step < 0.02 rad onto the right
 //! nappe (N > 0) with the right crossing sense (G' > 0 in, < 0 out), else the
 //! cold start is used; a cold solve re-anchors at least every 64 samples.
-//! Same roots as the cold start (≤ 8e-15 rad along an orbit, tested).
+//! Same roots as the cold start (≤ 1e-14 rad along an orbit, tested: 7.1e-15).
 //! |κ| ≥ 1 (cone entirely off or entirely on the Earth) or a degenerate
 //! geometry gives `valid = false` for that head.
 //!
