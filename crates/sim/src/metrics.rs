@@ -892,6 +892,17 @@ pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
 mod tests {
     use super::*;
 
+    /// Xorshift64 uniform numbers in [0, 1) from `seed` (test data only).
+    fn xorshift_unit(seed: u64) -> impl FnMut() -> f64 {
+        let mut x = seed;
+        move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// `Moments` (and so `Accumulator`, built on it) against the statistics computed directly
     /// over the stored samples; non-finite samples are counted apart.
     #[test]
@@ -931,13 +942,8 @@ mod tests {
             let y = chol.l().solve_lower_triangular(&v)?;
             Some(y.norm_squared())
         }
-        let mut x = 0x1234_5678_9abc_def0u64;
-        let mut u = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = xorshift_unit(0x1234_5678_9abc_def0);
+        let mut u = || next() - 0.5;
         for trial in 0..2000 {
             let sc = [1e-5, 1e-5, 1e-5, 1e-8, 1e-8, 1e-8];
             let a: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|_| u() * sc[i]));
@@ -968,13 +974,7 @@ mod tests {
     /// (the per-sample fallback).
     #[test]
     fn push_columns_matches_push() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut u = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut u = xorshift_unit(0x9e37_79b9_7f4a_7c15);
         let (mut a, mut b) = (Lanes::<4>::new(), Lanes::<4>::new());
         let (mut a3, mut b3) = (Lanes::<3>::new(), Lanes::<3>::new());
         for batch in 0..300 {
@@ -1033,13 +1033,8 @@ mod tests {
     /// bit, with partial batches and batches holding a NaN or an infinity.
     #[test]
     fn lane_moments_push_columns_matches_push() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut u = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = xorshift_unit(0x2545_f491_4f6c_dd1d);
+        let mut u = || next() - 0.5;
         let (mut a, mut b) = (LaneMoments::<2>::new(), LaneMoments::<2>::new());
         for batch in 0..200 {
             let n = if batch % 5 == 0 { 7 } else { 32 };

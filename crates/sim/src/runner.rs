@@ -1151,6 +1151,51 @@ fn fill_row(
 mod tests {
     use super::*;
 
+    fn vec3(s: &mut nadir_truth::rng::Stream, sc: f64) -> Vec3 {
+        Vec3::new(s.normal(), s.normal(), s.normal()) * sc
+    }
+
+    /// One random metric cycle: a random orbit state (gravity plus a random
+    /// perturbation of scale `a_noise` when given), body rate ~1e-3 rad/s, the
+    /// true attitude the orbit frame composed with a rotation of
+    /// 1e-9 … 1e-9·10^`decades_t` rad, and the estimated angles: the true ones
+    /// plus an error of 1e-10 … 1 rad. Also returns the two rotation sizes.
+    fn random_cycle(
+        s: &mut nadir_truth::rng::Stream,
+        a_noise: Option<f64>,
+        decades_t: f64,
+    ) -> (TruthSnapshot, [f64; 3], [f64; 2]) {
+        let r = vec3(s, 7.0e6);
+        let v = vec3(s, 7.5e3);
+        let mut a = -r * (3.986e14 / r.norm().powi(3));
+        if let Some(sc) = a_noise {
+            a += vec3(s, sc);
+        }
+        let w = vec3(s, 1e-3);
+        let mut snap = TruthSnapshot {
+            t_ns: 0,
+            r_eci_m: r,
+            v_eci_m_s: v,
+            a_grav_eci_m_s2: a,
+            q_body_from_eci: Quat::identity(),
+            omega_body_wrt_eci_rad_s: w,
+            wheel_h_nms: [0.0; 4],
+            n_wheels: 3,
+            env_t_ns: 0,
+            sun_dir_eci: Vec3::x(),
+            sun_dist_m: 1.0,
+            sun_visible_fraction: 1.0,
+            gmst_rad: 0.0,
+        };
+        let mag_t = 1e-9 * 10f64.powf(decades_t * s.uniform());
+        let mag_e = 1e-10 * 10f64.powf(10.0 * s.uniform());
+        let off_t = vec3(s, 1.0).normalize() * mag_t;
+        let off_e = vec3(s, 1.0).normalize() * mag_e;
+        snap.q_body_from_eci = Quat::from_scaled_axis(off_t) * snap.q_orbit_from_eci();
+        let att = snap.attitude_angles_rad() + off_e;
+        (snap, [att.x, att.y, att.z], [mag_t, mag_e])
+    }
+
     /// The batched per-cycle truth ([`truth_batch`], or the cold path where
     /// its `ok` fails) against [`TruthSnapshot::orbit_relative`] +
     /// [`estimation_error_rel`] (the previous implementation, cycle by
@@ -1170,34 +1215,7 @@ mod tests {
         for _ in 0..n_batches {
             let mut want = Vec::new();
             for i in 0..TRUTH_BATCH {
-                fn vec3(s: &mut nadir_truth::rng::Stream, sc: f64) -> Vec3 {
-                    Vec3::new(s.normal(), s.normal(), s.normal()) * sc
-                }
-                let r = vec3(&mut s, 7.0e6);
-                let v = vec3(&mut s, 7.5e3);
-                let a = -r * (3.986e14 / r.norm().powi(3)) + vec3(&mut s, 1e-2);
-                let mut snap = TruthSnapshot {
-                    t_ns: 0,
-                    r_eci_m: r,
-                    v_eci_m_s: v,
-                    a_grav_eci_m_s2: a,
-                    q_body_from_eci: Quat::identity(),
-                    omega_body_wrt_eci_rad_s: vec3(&mut s, 1e-3),
-                    wheel_h_nms: [0.0; 4],
-                    n_wheels: 3,
-                    env_t_ns: 0,
-                    sun_dir_eci: Vec3::x(),
-                    sun_dist_m: 1.0,
-                    sun_visible_fraction: 1.0,
-                    gmst_rad: 0.0,
-                };
-                let mag_t = 1e-9 * 10f64.powf(9.5 * s.uniform());
-                let mag_e = 1e-10 * 10f64.powf(10.0 * s.uniform());
-                let off_t = vec3(&mut s, 1.0).normalize() * mag_t;
-                let off_e = vec3(&mut s, 1.0).normalize() * mag_e;
-                snap.q_body_from_eci = Quat::from_scaled_axis(off_t) * snap.q_orbit_from_eci();
-                let att = snap.attitude_angles_rad() + off_e;
-                let att = [att.x, att.y, att.z];
+                let (snap, att, _) = random_cycle(&mut s, Some(1e-2), 9.5);
                 b.input.set(i, &snap, &att);
                 let rel = snap.orbit_relative();
                 want.push((
@@ -1281,36 +1299,7 @@ mod tests {
         let mut n_fallback = 0;
         let mut max_rel = 0.0f64;
         for k in 0..50_000 {
-            fn vec3(s: &mut nadir_truth::rng::Stream, sc: f64) -> Vec3 {
-                Vec3::new(s.normal(), s.normal(), s.normal()) * sc
-            }
-            let r = vec3(&mut s, 7.0e6);
-            let v = vec3(&mut s, 7.5e3);
-            let a = -r * (3.986e14 / r.norm().powi(3));
-            let w = vec3(&mut s, 1e-3);
-            let mut snap = TruthSnapshot {
-                t_ns: 0,
-                r_eci_m: r,
-                v_eci_m_s: v,
-                a_grav_eci_m_s2: a,
-                q_body_from_eci: Quat::identity(),
-                omega_body_wrt_eci_rad_s: w,
-                wheel_h_nms: [0.0; 4],
-                n_wheels: 3,
-                env_t_ns: 0,
-                sun_dir_eci: Vec3::x(),
-                sun_dist_m: 1.0,
-                sun_visible_fraction: 1.0,
-                gmst_rad: 0.0,
-            };
-            let mag_t = 1e-9 * 10f64.powf(8.5 * s.uniform());
-            let mag_e = 1e-10 * 10f64.powf(10.0 * s.uniform());
-            let off_t = vec3(&mut s, 1.0).normalize() * mag_t;
-            let off_e = vec3(&mut s, 1.0).normalize() * mag_e;
-            snap.q_body_from_eci = Quat::from_scaled_axis(off_t) * snap.q_orbit_from_eci();
-            // Estimated angles: the true ones plus an error.
-            let att = snap.attitude_angles_rad() + off_e;
-            let att = [att.x, att.y, att.z];
+            let (snap, att, [mag_t, mag_e]) = random_cycle(&mut s, None, 8.5);
             let rel = snap.orbit_relative();
             let f = estimation_error_rel(&snap, &rel, &att);
             let g = estimation_error(&snap, &att);
