@@ -312,19 +312,6 @@ impl Default for NoiseCache {
 }
 
 impl NoiseCache {
-    /// `process_noise(ω0, n·cycle, denied, q)`.
-    pub fn get(
-        &mut self,
-        omega0_rad_s: f64,
-        n_cycles: u32,
-        cycle_s: f64,
-        sps_denied: bool,
-        q: &ProcessNoise,
-    ) -> &Mat12 {
-        self.get_model(omega0_rad_s, n_cycles, cycle_s, sps_denied, q)
-            .1
-    }
-
     /// `(TransitionCoeffs::new(ω0, n·cycle), process_noise(ω0, n·cycle, denied, q))`.
     pub fn get_model(
         &mut self,
