@@ -361,13 +361,7 @@ fn nadir_angle_cos_sin(
 #[inline(always)]
 fn sin_cos_small(x: f64) -> (f64, f64) {
     if x.abs() < 0.05 {
-        let x2 = x * x;
-        let s =
-            x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
-        let c = 1.0
-            - x2 * 0.5
-                * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
-        (s, c)
+        nadir_geometry::sin_cos_taylor(x)
     } else {
         sincos(x)
     }

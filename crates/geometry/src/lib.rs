@@ -139,6 +139,20 @@ pub fn q_body_from_orbit_from_angles(angles_rad: &Vec3) -> Quat {
     quat_from_rotvec(angles_rad).inverse()
 }
 
+/// `(sin x, cos x)` by their Taylor series to x⁷ and x⁸, for |x| < 0.05
+/// (truncation x⁹/9! < 6e-18 and x¹⁰/10! < 3e-20 there); the callers choose
+/// the range and their fallback (the conical earth sensor's truth model and
+/// its flight processing).
+#[inline(always)]
+pub fn sin_cos_taylor(x: f64) -> (f64, f64) {
+    let x2 = x * x;
+    let s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
+    let c = 1.0
+        - x2 * 0.5
+            * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
+    (s, c)
+}
+
 /// Skew-symmetric cross-product matrix: `skew(a) * b = a × b`.
 #[inline]
 pub fn skew(a: &Vec3) -> Mat3 {

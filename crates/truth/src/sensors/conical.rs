@@ -407,9 +407,13 @@ pub fn solve_crossings(ell: &HorizonEllipsoid, r_m: &Vec3, g: &ScanGeometry) -> 
 }
 
 /// Stop the Halley iteration after a step below this (rad): the error left
-/// is then ~K·step³ ≤ 6e-18 rad (cubic convergence, K ≈ 0.7 measured), below
-/// the rounding of φ (ulp(1) = 2.2e-16). A warm start extrapolated from the
-/// two previous samples is usually closer than this: one step.
+/// is then ~K·step³ ≈ 6e-21 rad for K ≈ 0.7 (cubic convergence, measured on
+/// typical chords), below the rounding of φ (ulp(1) = 2.2e-16). K is larger
+/// on near-grazing chords: against the reference Newton solver
+/// (`val_solver_matches_reference_newton_wide_geometry`) the roots agree to
+/// 7.1e-14 rad with this stop, 3.2e-14 rad with a 1e-8 stop. A warm start
+/// extrapolated from the two previous samples is usually closer than this:
+/// one step.
 const HALLEY_STOP_RAD: f64 = 2e-7;
 /// At most this many Halley steps per crossing (2–3 are used from the
 /// spherical starting guess on the validated parameter range).
@@ -425,13 +429,7 @@ fn small_sin_cos(x: f64) -> (f64, f64) {
         let x2 = x * x;
         (x - x * x2 * (1.0 / 6.0), 1.0 - 0.5 * x2)
     } else if ax < 0.05 {
-        let x2 = x * x;
-        let s =
-            x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
-        let c = 1.0
-            - x2 * 0.5
-                * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
-        (s, c)
+        nadir_geometry::sin_cos_taylor(x)
     } else {
         x.sin_cos()
     }
