@@ -186,8 +186,10 @@ impl Accumulator {
 /// paired by the compiler) and the bin increment (float max for the lower
 /// clamp, shift, mask, add): ~200 instructions for the runner's 12-lane
 /// push (callgrind). Otherwise the per-lane path counts the non-finite lanes
-/// apart and saturates the bins. [`Self::push_columns`] pushes a batch with
-/// the moments in registers: ~170 per 12-lane sample (~78 moments, ~90 bins).
+/// apart and saturates the bins. [`Self::push_columns`] pushes a batch in
+/// one pass, the moments in registers and the bins incremented in the same
+/// pass: ~125 per 12-lane sample (callgrind, default run; was ~170 with a
+/// moments pass and a bins pass).
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
     moments: LaneMoments<K>,
@@ -251,51 +253,106 @@ impl<const K: usize> Lanes<K> {
     /// Push `n ≤ N` samples given lane by lane (`cols[k][j]` is lane `k`
     /// of sample `j`): the same statistics as `push` of samples `0 … n−1`
     /// in that order (every sum in the same order, bit for bit), cheaper:
-    /// the moments of two lanes at a time run over the samples in
-    /// registers (SSE2 pairs), then the bins. The fast path is taken when
-    /// every lane's Σ_j |x_jk| is below 2^EXP_MAX (so every sample is finite
-    /// and inside the histogram range) and the counts cannot overflow;
-    /// otherwise the samples go through `push` one by one. An odd last
-    /// lane is paired with itself (the copy's results discarded).
+    /// one pass over the samples, two lanes at a time, with the moments in
+    /// registers (SSE2 pairs) and each sample's bin incremented in the same
+    /// pass (float max for the lower clamp, shift, mask, increment).
+    ///
+    /// The bins are incremented before the batch is known to be in range:
+    /// the fast path holds when, after the batch, every lane's Σ x² is
+    /// finite (so is every sample: ±∞ and NaN make it ∞ or NaN) and its
+    /// max |x| is below 2^EXP_MAX (so every sample is inside the histogram
+    /// range, see `slot_in_range`). Otherwise the increments are undone
+    /// (the same slots: `slot_in_range` of any value is a valid slot) and
+    /// the samples go through `push` one by one. Both tests read the
+    /// running statistics, so after a non-finite Σ x² or a max beyond the
+    /// range (a sample of 2^24 units or more) every later batch of that
+    /// lane group takes the per-sample path: the same statistics, slower.
+    /// The counts cannot overflow on the fast path (tested before: fewer
+    /// than `u32::MAX` pushes in all). An odd last lane is paired with
+    /// itself (the copy's moments discarded, its bin not incremented).
+    ///
+    /// A full batch (`n ≥ N`) runs the loop with the constant trip count
+    /// `N`; a partial one (the end of a run) takes the same code with `n`
+    /// out of line.
     #[inline(always)]
     pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        if n >= N {
+            self.push_columns_n(cols, N);
+        } else {
+            self.push_columns_partial(cols, n);
+        }
+    }
+
+    /// [`Self::push_columns`] of a partial batch.
+    #[cold]
+    #[inline(never)]
+    fn push_columns_partial<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        self.push_columns_n(cols, n);
+    }
+
+    /// [`Self::push_columns`] of `n ≤ N` samples.
+    #[inline(always)]
+    fn push_columns_n<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
         let n = n.min(N);
+        if self.moments.n_push + n as u64 >= u32::MAX as u64 {
+            self.push_samples(cols, n);
+            return;
+        }
         let mut sum = self.moments.sum;
         let mut sum_sq = self.moments.sum_sq;
         let mut max = self.moments.max_abs;
         let mut min = self.min_abs;
-        let mut chk = [0.0f64; K];
+        let bins = &mut *self.bins;
         for k in (0..K).step_by(2) {
             // The second lane of the pair (lane k itself for an odd last lane).
             let k1 = if k + 1 < K { k + 1 } else { k };
             let (c0, c1) = (cols[k], cols[k1]);
-            let (mut s, mut q, mut mx, mut mn, mut ck) = (
+            let (lo, hi) = bins.split_at_mut(k + 1);
+            let b0 = &mut lo[k];
+            // `None` for an odd last lane (its bin is b0).
+            let mut b1 = hi.first_mut();
+            let (mut s, mut q, mut mx, mut mn) = (
                 [sum[k], sum[k1]],
                 [sum_sq[k], sum_sq[k1]],
                 [max[k], max[k1]],
                 [min[k], min[k1]],
-                [0.0f64; 2],
             );
-            for j in 0..n {
+            let mut sample = |j: usize| {
                 let x = [c0[j], c1[j]];
+                let mut sl = [0usize; 2];
                 for l in 0..2 {
                     let a = x[l].abs();
-                    ck[l] += a;
                     s[l] += x[l];
                     q[l] += x[l] * x[l];
                     mx[l] = if mx[l] > a { mx[l] } else { a };
                     mn[l] = if mn[l] < a { mn[l] } else { a };
+                    sl[l] = slot_in_range(a);
                 }
+                // No overflow: a bin count is at most the number of pushes,
+                // < u32::MAX (tested above).
+                b0[sl[0]] += 1;
+                if let Some(b1) = b1.as_deref_mut() {
+                    b1[sl[1]] += 1;
+                }
+            };
+            // Two samples per trip (in order): half the loop overhead.
+            let mut j = 0;
+            while j + 2 <= n {
+                sample(j);
+                sample(j + 1);
+                j += 2;
             }
-            (sum[k1], sum_sq[k1], max[k1], min[k1], chk[k1]) = (s[1], q[1], mx[1], mn[1], ck[1]);
-            (sum[k], sum_sq[k], max[k], min[k], chk[k]) = (s[0], q[0], mx[0], mn[0], ck[0]);
+            if j < n {
+                sample(j);
+            }
+            (sum[k1], sum_sq[k1], max[k1], min[k1]) = (s[1], q[1], mx[1], mn[1]);
+            (sum[k], sum_sq[k], max[k], min[k]) = (s[0], q[0], mx[0], mn[0]);
         }
-        // NaN fails the comparison.
-        let in_range = chk.iter().all(|&c| c < BIN_TOP);
-        if !in_range || self.moments.n_push + n as u64 >= u32::MAX as u64 {
-            for j in 0..n {
-                self.push(std::array::from_fn(|k| cols[k][j]));
-            }
+        // NaN fails the comparisons.
+        let in_range = (0..K).all(|k| (sum_sq[k] < f64::INFINITY) & (max[k] < BIN_TOP));
+        if !in_range {
+            self.undo_bins(cols, n);
+            self.push_samples(cols, n);
             return;
         }
         self.moments.n_push += n as u64;
@@ -303,19 +360,26 @@ impl<const K: usize> Lanes<K> {
         self.moments.sum_sq = sum_sq;
         self.moments.max_abs = max;
         self.min_abs = min;
-        let bins = &mut *self.bins;
-        // The slots of a whole column first (all N entries: a loop that
-        // vectorises, two per SSE2 register; the entries past n are not
-        // counted), then the increments.
-        let mut sl = [0u32; N];
+    }
+
+    /// Undo the bin increments of [`Self::push_columns_n`]'s pass.
+    #[cold]
+    #[inline(never)]
+    fn undo_bins<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
         for k in 0..K {
-            for (s, &x) in sl.iter_mut().zip(cols[k]) {
-                *s = slot_in_range(x.abs()) as u32;
+            for &x in &cols[k][..n] {
+                let b = &mut self.bins[k][slot_in_range(x.abs())];
+                *b = b.wrapping_sub(1);
             }
-            // No overflow: a bin count is at most the number of pushes, < u32::MAX here.
-            for &s in &sl[..n] {
-                bins[k][s as usize & (N_BINS - 1)] += 1;
-            }
+        }
+    }
+
+    /// `push` of samples `0 … n−1`.
+    #[cold]
+    #[inline(never)]
+    fn push_samples<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        for j in 0..n {
+            self.push(std::array::from_fn(|k| cols[k][j]));
         }
     }
 
@@ -455,28 +519,45 @@ impl<const K: usize> LaneMoments<K> {
     /// Push `n ≤ N` samples given lane by lane (`cols[k][j]` is lane `k` of
     /// sample `j`): the same result as `push` of samples `0 … n−1` in that
     /// order (bit for bit), with the moments of two lanes at a time in
-    /// registers over the samples. Fast path when every lane's Σ_j |x_jk|
-    /// is finite (so is every sample); otherwise `push` sample by sample.
+    /// registers over the samples. Fast path when every lane's Σ x² is
+    /// finite after the batch (so is every sample); otherwise `push`
+    /// sample by sample.
     /// `K` even.
+    /// A full batch runs with the constant trip count `N` (as
+    /// [`Lanes::push_columns`]).
     #[inline(always)]
     pub fn push_columns<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        if n >= N {
+            self.push_columns_n(cols, N);
+        } else {
+            self.push_columns_partial(cols, n);
+        }
+    }
+
+    /// [`Self::push_columns`] of a partial batch.
+    #[cold]
+    #[inline(never)]
+    fn push_columns_partial<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        self.push_columns_n(cols, n);
+    }
+
+    /// [`Self::push_columns`] of `n ≤ N` samples.
+    #[inline(always)]
+    fn push_columns_n<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
         const { assert!(K.is_multiple_of(2)) };
         let n = n.min(N);
         let (mut sum, mut sum_sq, mut max) = (self.sum, self.sum_sq, self.max_abs);
-        let mut chk = [0.0f64; K];
         for k in (0..K).step_by(2) {
             let (c0, c1) = (cols[k], cols[k + 1]);
-            let (mut s, mut q, mut mx, mut ck) = (
+            let (mut s, mut q, mut mx) = (
                 [sum[k], sum[k + 1]],
                 [sum_sq[k], sum_sq[k + 1]],
                 [max[k], max[k + 1]],
-                [0.0f64; 2],
             );
             for j in 0..n {
                 let x = [c0[j], c1[j]];
                 for l in 0..2 {
                     let a = x[l].abs();
-                    ck[l] += a;
                     s[l] += x[l];
                     q[l] += x[l] * x[l];
                     mx[l] = if mx[l] > a { mx[l] } else { a };
@@ -485,10 +566,12 @@ impl<const K: usize> LaneMoments<K> {
             (sum[k], sum[k + 1]) = (s[0], s[1]);
             (sum_sq[k], sum_sq[k + 1]) = (q[0], q[1]);
             (max[k], max[k + 1]) = (mx[0], mx[1]);
-            (chk[k], chk[k + 1]) = (ck[0], ck[1]);
         }
-        // NaN fails the comparison.
-        if chk.iter().all(|&c| c < f64::INFINITY) {
+        // Every sample finite iff every Σ x² is (±∞ and NaN make it ∞ or
+        // NaN; NaN fails the comparison). The running Σ x²: once a lane's
+        // overflows, every later batch takes the per-sample path (the same
+        // statistics, slower).
+        if sum_sq.iter().all(|&c| c < f64::INFINITY) {
             self.n_push += n as u64;
             (self.sum, self.sum_sq, self.max_abs) = (sum, sum_sq, max);
         } else {
@@ -985,11 +1068,18 @@ mod tests {
                     *v = (u() - 0.5) * 10f64.powf(-15.0 + 18.0 * u());
                 }
             }
+            // A non-finite sample (the bins' increments undone, then the
+            // per-sample path) leaves the later batches on the fast path;
+            // a finite one beyond the histogram range sends every later
+            // batch to the per-sample path (the running max), so it comes
+            // last.
             match batch % 50 {
                 11 => cols[2][5] = f64::NAN,
                 23 => cols[1][0] = f64::NEG_INFINITY,
-                37 => cols[3][9] = 3.0e7,
                 _ => {}
+            }
+            if batch == 290 {
+                cols[3][9] = 3.0e7;
             }
             a.push_columns([&cols[0], &cols[1], &cols[2], &cols[3]], n);
             a3.push_columns([&cols[1], &cols[2], &cols[3]], n);

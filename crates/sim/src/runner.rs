@@ -628,17 +628,20 @@ impl CycleBatch {
         } else {
             truth_batch::<false>(&b.input, &mut b.out);
         }
-        let mut all_ok = true;
-        let mut all_short = true;
-        for i in 0..n {
-            all_short &= b.out.short[i];
-            if !b.out.ok[i] {
-                all_ok = false;
-                let c = cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i));
-                b.out.set_lane(i, &c);
+        let all_ok = all_set(&b.out.ok, n);
+        if !all_ok {
+            for i in 0..n {
+                if !b.out.ok[i] {
+                    let c = cycle_truth_cold(&b.input.snapshot(i), &b.input.att_lane(i));
+                    b.out.set_lane(i, &c);
+                }
             }
         }
-        b.short = if was_short { all_ok } else { all_short };
+        b.short = if was_short {
+            all_ok
+        } else {
+            all_set(&b.out.short, n)
+        };
     }
 
     fn new() -> Self {
@@ -669,6 +672,17 @@ impl CycleBatch {
             omega0: 0.0,
             short: false,
         }
+    }
+}
+
+/// Whether the first `n` flags are all set (for a full batch, over the
+/// whole array: a fold the compiler vectorises, no branch per lane).
+#[inline(always)]
+fn all_set(x: &[bool; TRUTH_BATCH], n: usize) -> bool {
+    if n >= TRUTH_BATCH {
+        x.iter().fold(true, |a, &f| a & f)
+    } else {
+        x[..n].iter().fold(true, |a, &f| a & f)
     }
 }
 
