@@ -402,6 +402,12 @@ impl<T: Copy + Default, const N: usize> Pending<T, N> {
         }
         *out = self.take_delivered(t).map(f);
     }
+    /// The earliest delivery time queued (`i64::MAX` when empty).
+    fn earliest(&self) -> i64 {
+        self.buf[..self.len]
+            .iter()
+            .fold(i64::MAX, |m, &(d, _)| m.min(d))
+    }
     /// The latest message delivered by `t` (older delivered ones are discarded).
     fn take_delivered(&mut self, t: i64) -> Option<T> {
         let mut latest = None;
@@ -771,7 +777,7 @@ pub fn run(
     record: bool,
     progress: &mut dyn FnMut(i64),
 ) -> Result<RunResult, RunError> {
-    run_observed(scn, record, progress, &mut |_, _| {})
+    run_inner(scn, record, MetricSet::Full, progress, None)
 }
 
 /// [`run`] accumulating only `set` (no time series or events): the
@@ -781,7 +787,7 @@ pub fn run_metrics(
     set: MetricSet,
     progress: &mut dyn FnMut(i64),
 ) -> Result<RunResult, RunError> {
-    run_inner(scn, false, set, progress, &mut |_, _| {})
+    run_inner(scn, false, set, progress, None)
 }
 
 /// [`run`], calling `bus_observer` with every flight-software cycle's inputs (exactly the bus
@@ -793,15 +799,20 @@ pub fn run_observed(
     progress: &mut dyn FnMut(i64),
     bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
 ) -> Result<RunResult, RunError> {
-    run_inner(scn, record, MetricSet::Full, progress, bus_observer)
+    run_inner(scn, record, MetricSet::Full, progress, Some(bus_observer))
 }
 
+/// What [`run_observed`] calls with every cycle's inputs and outputs.
+type BusObserver<'a> = dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs) + 'a;
+
+/// The run loop; `bus_observer` `None` for the runs nothing observes (no
+/// call per cycle).
 fn run_inner(
     scn: &Scenario,
     record: bool,
     set: MetricSet,
     progress: &mut dyn FnMut(i64),
-    bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
+    mut bus_observer: Option<&mut BusObserver<'_>>,
 ) -> Result<RunResult, RunError> {
     let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
     let mut world = World::new(&scn.world).map_err(|e| cfg_err(&e))?;
@@ -848,6 +859,11 @@ fn run_inner(
     let mut q_es: Pending<EsMsg, 4> = Pending::new();
     let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
     let mut q_sps: Pending<SpsFix, 64> = Pending::new();
+    // The earliest delivery time over the three queues (`i64::MAX` when
+    // all are empty), and whether `inputs` may hold a message (to be reset
+    // to `None` at the next cycle).
+    let mut next_delivery = i64::MAX;
+    let mut inputs_have_msgs = false;
     let mut cmd = WheelCommand::default();
     // The cycle's bus inputs, updated field by field in place (no
     // per-cycle construction and copy of the whole struct).
@@ -866,6 +882,18 @@ fn run_inner(
     let mut last_es: Option<EarthSensorOutput> = None;
     let mut prev_eclipse = world.snapshot_ref().in_eclipse();
     let mut prev_outage = false;
+    // The SPS outage edges in ns (converted as `Sps` converts them), sorted,
+    // with an `i64::MAX` sentinel; `next_edge` indexes the first one not
+    // yet passed.
+    let mut outage_edges: Vec<i64> = scn
+        .sps
+        .outages_s
+        .iter()
+        .flat_map(|o| o.map(|x| (x * 1e9).round() as i64))
+        .chain([i64::MAX])
+        .collect();
+    outage_edges.sort_unstable();
+    let mut next_edge = 0usize;
     let mut prev_mode = Mode::DirectSensor;
     let mut have_tel = false;
 
@@ -912,14 +940,17 @@ fn run_inner(
             if t == next_es {
                 let msg = es.sample(snap);
                 q_es.push(t, EsMsg(msg));
+                next_delivery = next_delivery.min(t);
                 next_es += p_es;
             }
             if t == next_dss {
                 q_dss.push(t, dss.sample(snap));
+                next_delivery = next_delivery.min(t);
                 next_dss += p_dss;
             }
             if t == next_sps {
                 q_sps.push(t + sps_latency, sps.sample(snap));
+                next_delivery = next_delivery.min(t + sps_latency);
                 next_sps += p_sps;
             }
         }
@@ -930,18 +961,29 @@ fn run_inner(
             } else {
                 inputs.t_ns = t;
                 inputs.gyro = Some(gyro.sample_rate_integral(snap, &dtheta_true));
-                q_es.take_delivered_into(t, &mut inputs.earth_sensor, |e| e.0);
-                if inputs.earth_sensor.is_some() {
-                    last_es = inputs.earth_sensor;
+                // The queues only when a message is due (the same inputs:
+                // before `next_delivery` every queue delivers nothing).
+                if t >= next_delivery {
+                    q_es.take_delivered_into(t, &mut inputs.earth_sensor, |e| e.0);
+                    if inputs.earth_sensor.is_some() {
+                        last_es = inputs.earth_sensor;
+                    }
+                    q_dss.take_delivered_into(t, &mut inputs.sun_sensor, |m| m);
+                    q_sps.take_delivered_into(t, &mut inputs.sps, |m| m);
+                    next_delivery = q_es.earliest().min(q_dss.earliest()).min(q_sps.earliest());
+                    inputs_have_msgs = true;
+                } else if inputs_have_msgs {
+                    (inputs.earth_sensor, inputs.sun_sensor, inputs.sps) = (None, None, None);
+                    inputs_have_msgs = false;
                 }
-                q_dss.take_delivered_into(t, &mut inputs.sun_sensor, |m| m);
-                q_sps.take_delivered_into(t, &mut inputs.sps, |m| m);
                 inputs.wheels = Some(WheelTach {
                     t_ns: t,
                     h_nms: snap.wheel_h_nms,
                 });
                 let out = fsw.step(&inputs);
-                bus_observer(&inputs, out);
+                if let Some(obs) = bus_observer.as_deref_mut() {
+                    obs(&inputs, out);
+                }
                 cmd = out.wheel_command;
                 let tel = &out.telemetry;
                 let next_cycle = next_gyro + p_gyro;
@@ -982,18 +1024,26 @@ fn run_inner(
                     if tel.covariance_reset {
                         ev(EventKind::CovarianceReset, f64::NAN);
                     }
-                    let outage = sps.in_outage(t);
-                    if outage != prev_outage {
-                        ev(
-                            if outage {
-                                EventKind::SpsOutageStart
-                            } else {
-                                EventKind::SpsOutageEnd
-                            },
-                            f64::NAN,
-                        );
-                        prev_outage = outage;
+                    // The outage state changes only at an edge: tested at
+                    // the first cycle at or after each.
+                    if t >= outage_edges[next_edge] {
+                        let outage = sps.in_outage(t);
+                        if outage != prev_outage {
+                            ev(
+                                if outage {
+                                    EventKind::SpsOutageStart
+                                } else {
+                                    EventKind::SpsOutageEnd
+                                },
+                                f64::NAN,
+                            );
+                            prev_outage = outage;
+                        }
+                        while outage_edges[next_edge] <= t {
+                            next_edge += 1;
+                        }
                     }
+                    debug_assert_eq!(sps.in_outage(t), prev_outage, "outage edge missed");
                 }
                 if k_gyro & 0x3fff == 0 {
                     progress(t);

@@ -163,3 +163,60 @@ fn pointing_only_metrics_match_the_full_run() {
     assert!(a.omega0e_truth().count() > 0);
     assert!(po.timeseries.rows.is_empty() && po.events.is_empty());
 }
+
+/// SPS outage events (the runner tests the outage state only at the edges)
+/// against the state evaluated at every flight-software cycle: a start at
+/// the first cycle inside an outage, an end at the first cycle after it,
+/// for overlapping windows, an edge on a cycle instant and back-to-back
+/// windows.
+#[test]
+fn sps_outage_events_match_the_per_cycle_state() {
+    let p: f64 = 0.032768;
+    let windows: [[f64; 2]; 4] = [
+        [100.0, 200.5],
+        [150.0, 300.0],
+        [40.0 * p, 45.0 * p],
+        [45.0 * p, 50.0],
+    ];
+    let spec = windows
+        .iter()
+        .map(|w| format!("[{:?}, {:?}]", w[0], w[1]))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let scn = scenario::build(
+        None,
+        &[
+            "duration.orbits=0.1".to_string(),
+            "output.steady_state_start_s=0".to_string(),
+            format!("sps.outages_s = [{spec}]"),
+        ],
+    )
+    .expect("valid");
+    let r = runner::run(&scn, true, &mut |_| {}).unwrap();
+    let got: Vec<(i64, bool)> = r
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            nadir_sim::output::EventKind::SpsOutageStart => Some((e.t_ns, true)),
+            nadir_sim::output::EventKind::SpsOutageEnd => Some((e.t_ns, false)),
+            _ => None,
+        })
+        .collect();
+    let edges: Vec<(i64, i64)> = windows
+        .iter()
+        .map(|w| ((w[0] * 1e9).round() as i64, (w[1] * 1e9).round() as i64))
+        .collect();
+    let mut want = Vec::new();
+    let mut prev = false;
+    let pg = scn.gyro.period_ns;
+    for k in 1..=scn.duration_ns / pg {
+        let t = k * pg;
+        let s = edges.iter().any(|&(a, b)| t >= a && t < b);
+        if s != prev {
+            want.push((t, s));
+            prev = s;
+        }
+    }
+    assert_eq!(want.len(), 4, "{want:?}");
+    assert_eq!(got, want);
+}
