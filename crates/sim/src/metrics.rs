@@ -108,6 +108,14 @@ fn slot_in_range(a: f64) -> usize {
 }
 const _: () = assert!(N_BINS.is_power_of_two());
 
+/// [`slot_in_range`] without the lower clamp: the same slot for
+/// `2^EXP_MIN ≤ a < 2^EXP_MAX` (the caller checks), some valid slot for any
+/// other `a` (masked).
+#[inline(always)]
+fn slot_unclamped(a: f64) -> usize {
+    (a.to_bits() >> (52 - SUB_BITS)) as usize & (N_BINS - 1)
+}
+
 /// Lower and upper edge of a bin.
 fn bin_edges(i: usize) -> (f64, f64) {
     let oct = (i / SUB) as i32 + EXP_MIN;
@@ -188,7 +196,7 @@ impl Accumulator {
 /// push (callgrind). Otherwise the per-lane path counts the non-finite lanes
 /// apart and saturates the bins. [`Self::push_columns`] pushes a batch in
 /// one pass, the moments in registers and the bins incremented in the same
-/// pass: ~125 per 12-lane sample (callgrind, default run; was ~170 with a
+/// pass: ~112 per 12-lane sample (callgrind, default run; was ~170 with a
 /// moments pass and a bins pass).
 #[derive(Clone)]
 pub struct Lanes<const K: usize> {
@@ -255,7 +263,9 @@ impl<const K: usize> Lanes<K> {
     /// in that order (every sum in the same order, bit for bit), cheaper:
     /// one pass over the samples, two lanes at a time, with the moments in
     /// registers (SSE2 pairs) and each sample's bin incremented in the same
-    /// pass (float max for the lower clamp, shift, mask, increment).
+    /// pass (shift, mask, increment: no lower clamp; the samples below
+    /// 2^EXP_MIN, which the batch's min |x| reveals, are moved to bin 0
+    /// after the pass).
     ///
     /// The bins are incremented before the batch is known to be in range:
     /// the fast path holds when, after the batch, every lane's Σ x² is
@@ -302,6 +312,7 @@ impl<const K: usize> Lanes<K> {
         let mut sum_sq = self.moments.sum_sq;
         let mut max = self.moments.max_abs;
         let mut min = self.min_abs;
+        let mut batch_min = [f64::INFINITY; K];
         let bins = &mut *self.bins;
         for k in (0..K).step_by(2) {
             // The second lane of the pair (lane k itself for an odd last lane).
@@ -311,11 +322,12 @@ impl<const K: usize> Lanes<K> {
             let b0 = &mut lo[k];
             // `None` for an odd last lane (its bin is b0).
             let mut b1 = hi.first_mut();
+            // `mn`: the batch's min |x| (merged with the running min after).
             let (mut s, mut q, mut mx, mut mn) = (
                 [sum[k], sum[k1]],
                 [sum_sq[k], sum_sq[k1]],
                 [max[k], max[k1]],
-                [min[k], min[k1]],
+                [f64::INFINITY; 2],
             );
             let mut sample = |j: usize| {
                 let x = [c0[j], c1[j]];
@@ -326,7 +338,7 @@ impl<const K: usize> Lanes<K> {
                     q[l] += x[l] * x[l];
                     mx[l] = if mx[l] > a { mx[l] } else { a };
                     mn[l] = if mn[l] < a { mn[l] } else { a };
-                    sl[l] = slot_in_range(a);
+                    sl[l] = slot_unclamped(a);
                 }
                 // No overflow: a bin count is at most the number of pushes,
                 // < u32::MAX (tested above).
@@ -345,8 +357,8 @@ impl<const K: usize> Lanes<K> {
             if j < n {
                 sample(j);
             }
-            (sum[k1], sum_sq[k1], max[k1], min[k1]) = (s[1], q[1], mx[1], mn[1]);
-            (sum[k], sum_sq[k], max[k], min[k]) = (s[0], q[0], mx[0], mn[0]);
+            (sum[k1], sum_sq[k1], max[k1], batch_min[k1]) = (s[1], q[1], mx[1], mn[1]);
+            (sum[k], sum_sq[k], max[k], batch_min[k]) = (s[0], q[0], mx[0], mn[0]);
         }
         // NaN fails the comparisons.
         let in_range = (0..K).all(|k| (sum_sq[k] < f64::INFINITY) & (max[k] < BIN_TOP));
@@ -354,6 +366,20 @@ impl<const K: usize> Lanes<K> {
             self.undo_bins(cols, n);
             self.push_samples(cols, n);
             return;
+        }
+        // Every sample finite: the min of the running and the batch min
+        // is the min over both (the same value as sample by sample).
+        let mut tiny = false;
+        for k in 0..K {
+            min[k] = if min[k] < batch_min[k] {
+                min[k]
+            } else {
+                batch_min[k]
+            };
+            tiny |= batch_min[k] < BIN_LO;
+        }
+        if tiny {
+            self.clamp_bins(cols, n);
         }
         self.moments.n_push += n as u64;
         self.moments.sum = sum;
@@ -368,8 +394,25 @@ impl<const K: usize> Lanes<K> {
     fn undo_bins<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
         for k in 0..K {
             for &x in &cols[k][..n] {
-                let b = &mut self.bins[k][slot_in_range(x.abs())];
+                let b = &mut self.bins[k][slot_unclamped(x.abs())];
                 *b = b.wrapping_sub(1);
+            }
+        }
+    }
+
+    /// Move the samples below 2^EXP_MIN of [`Self::push_columns_n`]'s pass
+    /// (counted at their unclamped slot) to bin 0.
+    #[cold]
+    #[inline(never)]
+    fn clamp_bins<const N: usize>(&mut self, cols: [&[f64; N]; K], n: usize) {
+        for k in 0..K {
+            for &x in &cols[k][..n] {
+                let a = x.abs();
+                if a < BIN_LO {
+                    let b = &mut self.bins[k][slot_unclamped(a)];
+                    *b = b.wrapping_sub(1);
+                    self.bins[k][slot_in_range(a)] += 1;
+                }
             }
         }
     }
