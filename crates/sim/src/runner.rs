@@ -913,12 +913,6 @@ fn run_inner(
         if env_due {
             world.update_environment();
         }
-        // The gyro's true increment: ∫ω dt since the previous gyro tick.
-        let dtheta_true = if t == next_gyro {
-            world.take_rate_integral()
-        } else {
-            Vec3::zeros()
-        };
         let snap = world.snapshot_ref();
         if env_due && record {
             let ecl = snap.in_eclipse();
@@ -956,6 +950,10 @@ fn run_inner(
         }
 
         if t == next_gyro {
+            // The gyro's true increment: ∫ω dt since the previous gyro tick
+            // (taken at t = 0 too, to start the integral there).
+            let dtheta_true = world.take_rate_integral();
+            let snap = world.snapshot_ref();
             if k_gyro == 0 {
                 gyro.reset(snap);
             } else {
@@ -1055,6 +1053,7 @@ fn run_inner(
 
         if t == next_log {
             if record {
+                let snap = world.snapshot_ref();
                 let (lat, lon) = world.geodetic_lat_lon_rad();
                 let row = fill_row(
                     snap,
