@@ -225,14 +225,16 @@ impl RunMetrics {
     /// (module doc, SPEC §4) from the truth snapshot, the cycle's telemetry
     /// and the true total gyro drift: stores the cycle's inputs of the
     /// truth-side metrics and pushes the rest (NIS, SPS ω0E pair); every
-    /// [`TRUTH_BATCH`]-th cycle, [`Self::flush_batch`]. Not inlined, so that
-    /// a profile shows its cost apart. Default run, callgrind, per steady
-    /// cycle, flush and NEES included: ~541 instructions (was ~653 cycle by
-    /// cycle): storing the inputs, NIS and the SPS pair ~106, `truth_batch`
-    /// ~174 (three-term series; ~194 with the long ones), the 12-lane push
-    /// by columns ~170, NEES/8 ~40, the ω0E pairs and the batch loops the
-    /// rest. 1-orbit run (metrics from t = 0, long series): ~565 (was ~674).
-    #[inline(never)]
+    /// [`TRUTH_BATCH`]-th cycle, [`Self::flush_batch`]. Inlined into the
+    /// loop (a call cost ~20 per cycle; `flush_batch` stays apart in a
+    /// profile). Default run, callgrind, per steady cycle, flush and NEES
+    /// included: ~459 instructions (was ~541 as a call with a two-pass
+    /// push, ~653 cycle by cycle): storing the inputs, NIS and the SPS pair
+    /// ~91, `truth_batch` ~174 (three-term series; ~198 with the long ones),
+    /// the 12-lane push by columns ~112, NEES/8 ~35, the ω0E pairs ~16 and
+    /// the batch loops the rest. 1-orbit run (metrics from t = 0, long
+    /// series): ~485 (was ~565).
+    #[inline(always)]
     fn accumulate(&mut self, snap: &TruthSnapshot, tel: &Telemetry, true_drift: Vec3, omega0: f64) {
         self.n_cycles_steady += 1;
         if self.set == MetricSet::PointingOnly {
