@@ -262,8 +262,10 @@ impl Controller {
     /// w.r.t. the orbit frame (unfiltered); `omega_b_rad_s`: body rate w.r.t. inertial;
     /// `wheel_h_nms`: tachometer momenta (None → no gyroscopic compensation); `dt_s`: cycle.
     /// Inline: the flight software's cycle uses only the wheel torques, so the rest of the
-    /// output and the call's argument and result copies drop out.
-    #[inline]
+    /// output and the call's argument and result copies drop out (always: with the flight
+    /// software's two cycle paths it has two call sites, and as a call it cost ~35 instructions
+    /// per cycle).
+    #[inline(always)]
     pub fn step(
         &mut self,
         att_rad: Vec3,

@@ -23,11 +23,14 @@ use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
-use crate::rotations::{attitude_angles, q_body_from_orbit_from_angles};
+use crate::rotations::{
+    attitude_angles, attitude_angles_series, q_body_from_orbit_from_angles, qmul, qmul_conj,
+    qrotate, quat_from_rotvec_geometry, quat_from_rotvec_geometry_series,
+};
 use crate::telemetry::{Mode, OrbitSource};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
-use nadir_geometry::{consts, quat_from_rotvec, skew, Mat3, Quat, Vec3};
-use nadir_interfaces::{EarthSensorOutput, FswInputs, WheelCommand};
+use nadir_geometry::{consts, skew, Mat3, Quat, Vec3};
+use nadir_interfaces::{EarthSensorOutput, FswInputs, GyroPacket, WheelCommand, WheelTach};
 
 /// Sun-sensor mounting known to the flight software.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -145,9 +148,261 @@ impl FlightSoftware {
     }
 
     /// One cycle. The outputs are held by the flight software until the next cycle.
+    ///
+    /// A cycle with a gyro packet and nothing else (no SPS fix, ES or DSS sample: 6.6 of every
+    /// 7.6 cycles) goes through [`FlightSoftware::step_quiet`] when its conditions hold; every
+    /// other cycle through the general path. Both run the same code for what they share (the
+    /// gyro, the attitude, control and telemetry), so the outputs are bit-identical to the
+    /// general path's (test `quiet_cycles_match_general_path`).
     pub fn step(&mut self, inputs: &FswInputs) -> &FswOutputs {
-        let t_ns = inputs.t_ns;
+        if inputs.sps.is_none() && inputs.earth_sensor.is_none() && inputs.sun_sensor.is_none() {
+            if let Some(pkt) = inputs.gyro.as_ref() {
+                if self.step_quiet(inputs.t_ns, pkt, inputs.wheels.as_ref()) {
+                    return &self.out;
+                }
+            }
+        }
+        self.step_general(inputs)
+    }
+
+    /// [`FlightSoftware::step`] without the quiet-cycle path (every cycle through the general
+    /// path): the reference the quiet path is tested against.
+    pub fn step_general_path_only(&mut self, inputs: &FswInputs) -> &FswOutputs {
+        self.step_general(inputs)
+    }
+
+    /// The cycle without measurements, or `false` (nothing changed) if it does not apply:
+    /// initialised, orbit-rate compensation on, the orbit frame from the per-cycle fast path
+    /// (the SPS frame, not after an SPS outage), no covariance propagation due, no mode switch,
+    /// and every rotation within its series (gyro increment < 1 mrad, attitudes w.r.t. the
+    /// orbit frame and the frame's rotation since the fix < 0.02 rad), so that the cycle makes
+    /// no call (a call on a cold branch made the compiler spill every live register on the hot
+    /// one). Then the cycle is: the orbit frame from the fix cache, the gyro increment and the
+    /// attitude propagation, the attitude and rate w.r.t. the orbit frame, control, telemetry
+    /// (fields unchanged since the last cycle are not rewritten: mode, drift estimate, number
+    /// of covariance resets). Everything is computed before anything is stored.
+    #[inline(always)]
+    fn step_quiet(&mut self, t_ns: i64, pkt: &GyroPacket, wheels: Option<&WheelTach>) -> bool {
+        if !(self.initialised
+            && self.params.control.orbit_rate_compensation
+            && self.last_source != OrbitSource::Denied)
+            || self.filter.covariance_due_after_cycle()
+        {
+            return false;
+        }
+        let t_s = t_ns as f64 * 1e-9;
+        let mode = self.mode_at(t_s);
+        if mode != self.mode {
+            return false;
+        }
+        let Some((q_oi, omega_o)) = self.orbit.fast_frame(t_ns) else {
+            return false;
+        };
+        let (inc, dtheta, omega_b) = self.gyro_increment(pkt);
+        let Some(dq) = quat_from_rotvec_geometry_series(&-dtheta) else {
+            return false;
+        };
+        let q_bi = qmul(&dq, &self.q_body_from_eci);
+        let q_bo_f = qmul_conj(&q_bi, &q_oi);
+        let Some(att_f) = attitude_angles_series(&q_bo_f) else {
+            return false;
+        };
+        let (q_di, att_ctrl) = if mode == Mode::DirectSensor {
+            let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
+                dq
+            } else {
+                let Some(d) = quat_from_rotvec_geometry_series(&-inc) else {
+                    return false;
+                };
+                d
+            };
+            let q_di = qmul(&dq_direct, &self.q_body_from_eci_direct);
+            let Some(att_d) = attitude_angles_series(&qmul_conj(&q_di, &q_oi)) else {
+                return false;
+            };
+            (q_di, att_d)
+        } else {
+            (
+                self.q_body_from_eci_direct,
+                self.filter_att_ctrl(t_s, att_f),
+            )
+        };
+        self.q_body_from_eci = q_bi;
+        self.q_body_from_eci_direct = q_di;
+        self.filter.propagate_cycle();
+        let tel = &mut self.out.telemetry;
+        tel.t_ns = t_ns;
+        tel.es_updated = false;
+        tel.es_gated = false;
+        tel.dss_updated = false;
+        tel.dss_gated = false;
+        tel.covariance_reset = false;
+        tel.orbit_source = OrbitSource::Sps;
+        tel.sps_orbit_rate_rad_s = [omega_o.x, omega_o.y, omega_o.z];
+        self.last_source = OrbitSource::Sps;
+        self.last_q_oi = q_oi;
+        self.finish_cycle::<true>(
+            mode, &q_bo_f, att_f, att_ctrl, &omega_o, &omega_b, wheels, false,
+        );
+        true
+    }
+
+    /// The mode at `t_s`.
+    #[inline(always)]
+    fn mode_at(&self, t_s: f64) -> Mode {
+        if t_s >= self.params.control.filter_in_loop_after_s {
+            Mode::FilterInLoop
+        } else {
+            Mode::DirectSensor
+        }
+    }
+
+    /// Gyro: counts → corrected body increment (uplinked calibration), minus the filter drift
+    /// × Δt. Returns (corrected increment, increment minus drift, body rate ω_b).
+    #[inline(always)]
+    fn gyro_increment(&self, pkt: &GyroPacket) -> (Vec3, Vec3, Vec3) {
         let dt = self.params.gyro.interval_s;
+        let inc = self.gyro.process(pkt).delta_theta_body_rad;
+        let b = Vec3::from(self.filter.drift_rad_s());
+        let dtheta = inc - b * dt;
+        (inc, dtheta, dtheta / dt)
+    }
+
+    /// [`FlightSoftware::gyro_increment`]; once initialised, propagate the filter attitude (and
+    /// the direct one in direct-sensor mode) and advance the filter's oscillator states.
+    /// Returns the body rate ω_b.
+    #[inline(always)]
+    fn gyro_cycle(&mut self, pkt: &GyroPacket) -> Vec3 {
+        let (inc, dtheta, omega_b) = self.gyro_increment(pkt);
+        if self.initialised {
+            let dq = quat_from_rotvec_geometry(&-dtheta);
+            self.q_body_from_eci = qmul(&dq, &self.q_body_from_eci);
+            if self.mode == Mode::DirectSensor {
+                let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
+                    dq
+                } else {
+                    quat_from_rotvec_geometry(&-inc)
+                };
+                self.q_body_from_eci_direct = qmul(&dq_direct, &self.q_body_from_eci_direct);
+            }
+            self.filter.propagate_cycle();
+        }
+        omega_b
+    }
+
+    /// The attitude the controller uses in filter-in-loop mode: the filter's, plus the
+    /// handover offset faded out over the blend.
+    #[inline(always)]
+    fn filter_att_ctrl(&self, t_s: f64, att_f: Vec3) -> Vec3 {
+        if t_s >= self.blend_done_s {
+            // Blend over (with a 1 s margin, so x below clamps to exactly 1 and the fade is
+            // exactly 0): `att_f + offset · 0` is `att_f`, without the division and the fade.
+            att_f
+        } else {
+            let t_switch = self.params.control.filter_in_loop_after_s;
+            let tb = self.params.control.handover_blend_s;
+            let x = if tb > 0.0 {
+                ((t_s - t_switch) / tb).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            // Smoothstep: zero slope at both ends (no rate step at the switch).
+            let fade = 1.0 - x * x * (3.0 - 2.0 * x);
+            att_f + self.handover_offset * fade
+        }
+    }
+
+    /// Step 5 after the mode switch: the attitudes w.r.t. the orbit frame, then
+    /// [`FlightSoftware::finish_cycle`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn control_and_telemetry(
+        &mut self,
+        t_s: f64,
+        new_mode: Mode,
+        q_oi: &Quat,
+        omega_o: &Vec3,
+        omega_b: &Vec3,
+        wheels: Option<&WheelTach>,
+        cov_changed: bool,
+    ) {
+        let q_bo_f = qmul_conj(&self.q_body_from_eci, q_oi);
+        let att_f = attitude_angles(&q_bo_f);
+        let att_ctrl = if new_mode == Mode::DirectSensor {
+            attitude_angles(&qmul_conj(&self.q_body_from_eci_direct, q_oi))
+        } else {
+            self.filter_att_ctrl(t_s, att_f)
+        };
+        self.finish_cycle::<false>(
+            new_mode,
+            &q_bo_f,
+            att_f,
+            att_ctrl,
+            omega_o,
+            omega_b,
+            wheels,
+            cov_changed,
+        );
+    }
+
+    /// The rate w.r.t. the orbit frame, the controller, step 6 (telemetry). `QUIET`: a cycle
+    /// without filter changes other than the oscillator states, after an initialised cycle,
+    /// so the mode, the drift estimate and the number of covariance resets in the telemetry
+    /// are already current.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn finish_cycle<const QUIET: bool>(
+        &mut self,
+        new_mode: Mode,
+        q_bo_f: &Quat,
+        att_f: Vec3,
+        att_ctrl: Vec3,
+        omega_o: &Vec3,
+        omega_b: &Vec3,
+        wheels: Option<&WheelTach>,
+        cov_changed: bool,
+    ) {
+        let dt = self.params.gyro.interval_s;
+        let rate_bo = omega_b - qrotate(q_bo_f, omega_o);
+        let wheels = wheels.map(|w| w.h_nms);
+        let ctrl: ControlOutput = self.control.step(att_ctrl, rate_bo, *omega_b, wheels, dt);
+
+        // 6. Telemetry.
+        let tel = &mut self.out.telemetry;
+        let x = self.filter.x();
+        tel.att_est_rad = [att_f.x, att_f.y, att_f.z];
+        tel.att_control_rad = [att_ctrl.x, att_ctrl.y, att_ctrl.z];
+        tel.rate_est_rad_s = [rate_bo.x, rate_bo.y, rate_bo.z];
+        if !QUIET {
+            let drift = self.filter.drift_rad_s();
+            let comp_d = self.params.gyro.drift_comp_rad_s;
+            tel.mode = new_mode;
+            // Total drift estimate = uplinked compensation (gyro axes ≈ body) + filter residual.
+            tel.drift_est_rad_s = [
+                drift[0] + comp_d[0],
+                drift[1] + comp_d[1],
+                drift[2] + comp_d[2],
+            ];
+            tel.n_covariance_reopened = self.filter.n_reopened();
+        }
+        tel.omega0e_est_rad_s = x[idx::OMEGA0E.start];
+        tel.omega0e_dot_est_rad_s2 = x[idx::OMEGA0E.start + 1];
+        tel.es_sys_est_rad = [x[idx::ES_ROLL.start], x[idx::ES_PITCH.start]];
+        if cov_changed {
+            // Only when the covariance changed (4 Hz); telemetry keeps the last values otherwise.
+            self.filter
+                .write_covariance_telemetry(&mut tel.sigma, &mut tel.cov_att_drift);
+        }
+        tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
+        self.out.wheel_command = WheelCommand {
+            torque_nm: ctrl.wheel_torque_nm,
+        };
+    }
+
+    /// Every cycle that is not [`FlightSoftware::step_quiet`]'s.
+    #[inline(never)]
+    fn step_general(&mut self, inputs: &FswInputs) -> &FswOutputs {
+        let t_ns = inputs.t_ns;
         // Outputs are written in place and returned by reference (no per-cycle copy).
         let tel = &mut self.out.telemetry;
         tel.t_ns = t_ns;
@@ -232,32 +487,10 @@ impl FlightSoftware {
 
         // 3. Gyro.
         let mut omega_b = Vec3::zeros();
-        let mut dtheta_direct = Vec3::zeros();
         if let Some(pkt) = inputs.gyro.as_ref() {
-            let inc = self.gyro.process(pkt);
-            let b = Vec3::from(self.filter.drift_rad_s());
-            let dtheta = inc.delta_theta_body_rad - b * dt;
-            omega_b = dtheta / dt;
-            dtheta_direct = if self.params.control.direct_mode_uses_filter_drift {
-                dtheta
-            } else {
-                inc.delta_theta_body_rad
-            };
-            if self.initialised {
-                let dq = quat_from_rotvec(&-dtheta);
-                self.q_body_from_eci = dq * self.q_body_from_eci;
-                if self.mode == Mode::DirectSensor {
-                    let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
-                        dq // dtheta_direct == dtheta
-                    } else {
-                        quat_from_rotvec(&-dtheta_direct)
-                    };
-                    self.q_body_from_eci_direct = dq_direct * self.q_body_from_eci_direct;
-                }
-                self.filter.propagate_cycle();
-            }
+            omega_b = self.gyro_cycle(pkt);
         }
-        let _ = dtheta_direct;
+        let tel = &mut self.out.telemetry;
 
         // Latest ES sample.
         let mut es_new: Option<(f64, f64)> = None;
@@ -432,12 +665,7 @@ impl FlightSoftware {
 
         // 5. Modes and control.
         let t_s = t_ns as f64 * 1e-9;
-        let t_switch = self.params.control.filter_in_loop_after_s;
-        let new_mode = if t_s >= t_switch {
-            Mode::FilterInLoop
-        } else {
-            Mode::DirectSensor
-        };
+        let new_mode = self.mode_at(t_s);
         if new_mode == Mode::FilterInLoop && self.mode == Mode::DirectSensor {
             // Freeze the difference between the two attitudes at the switch; it is faded out
             // so the pointing error decays monotonically from its pre-switch value.
@@ -446,56 +674,15 @@ impl FlightSoftware {
             self.handover_offset = att_d0 - att_f0;
         }
         self.mode = new_mode;
-        let q_bo_f = self.q_body_from_eci * q_oi.inverse();
-        let att_f = attitude_angles(&q_bo_f);
-        let att_ctrl = if new_mode == Mode::DirectSensor {
-            attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()))
-        } else if t_s >= self.blend_done_s {
-            // Blend over (with a 1 s margin, so x below clamps to exactly 1 and the fade is
-            // exactly 0): `att_f + offset · 0` is `att_f`, without the division and the fade.
-            att_f
-        } else {
-            let tb = self.params.control.handover_blend_s;
-            let x = if tb > 0.0 {
-                ((t_s - t_switch) / tb).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            // Smoothstep: zero slope at both ends (no rate step at the switch).
-            let fade = 1.0 - x * x * (3.0 - 2.0 * x);
-            att_f + self.handover_offset * fade
-        };
-        let rate_bo = omega_b - q_bo_f * omega_o;
-        let wheels = inputs.wheels.map(|w| w.h_nms);
-        let ctrl: ControlOutput = self.control.step(att_ctrl, rate_bo, omega_b, wheels, dt);
-
-        // 6. Telemetry.
-        let x = self.filter.x();
-        let drift = self.filter.drift_rad_s();
-        let comp_d = self.params.gyro.drift_comp_rad_s;
-        tel.mode = new_mode;
-        tel.att_est_rad = [att_f.x, att_f.y, att_f.z];
-        tel.att_control_rad = [att_ctrl.x, att_ctrl.y, att_ctrl.z];
-        tel.rate_est_rad_s = [rate_bo.x, rate_bo.y, rate_bo.z];
-        // Total drift estimate = uplinked compensation (gyro axes ≈ body) + filter residual.
-        tel.drift_est_rad_s = [
-            drift[0] + comp_d[0],
-            drift[1] + comp_d[1],
-            drift[2] + comp_d[2],
-        ];
-        tel.omega0e_est_rad_s = x[idx::OMEGA0E.start];
-        tel.omega0e_dot_est_rad_s2 = x[idx::OMEGA0E.start + 1];
-        tel.es_sys_est_rad = [x[idx::ES_ROLL.start], x[idx::ES_PITCH.start]];
-        if cov_changed {
-            // Only when the covariance changed (4 Hz); telemetry keeps the last values otherwise.
-            self.filter
-                .write_covariance_telemetry(&mut tel.sigma, &mut tel.cov_att_drift);
-        }
-        tel.n_covariance_reopened = self.filter.n_reopened();
-        tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
-        self.out.wheel_command = WheelCommand {
-            torque_nm: ctrl.wheel_torque_nm,
-        };
+        self.control_and_telemetry(
+            t_s,
+            new_mode,
+            &q_oi,
+            &omega_o,
+            &omega_b,
+            inputs.wheels.as_ref(),
+            cov_changed,
+        );
         &self.out
     }
 }
@@ -707,6 +894,7 @@ fn wrap_pi(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nadir_geometry::quat_from_rotvec;
 
     /// Keplerian-ish r, v of an inclined orbit at argument of latitude `u` (radius and
     /// flight-path angle perturbed so that r·v ≠ 0).

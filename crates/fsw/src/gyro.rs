@@ -236,7 +236,7 @@ impl GyroProcessor {
     }
 
     /// Process one packet over the nominal interval `interval_s`.
-    #[inline]
+    #[inline(always)]
     pub fn process(&self, pkt: &GyroPacket) -> GyroIncrement {
         let raw = self.raw_angle_rad(pkt);
         self.finish(
@@ -267,7 +267,7 @@ impl GyroProcessor {
         self.a_body_from_gyro * (raw_gyro_rad - b * dt_s)
     }
 
-    #[inline]
+    #[inline(always)]
     fn raw_angle_rad(&self, pkt: &GyroPacket) -> Vec3 {
         let c = self.params.count_rad;
         Vec3::new(
@@ -277,7 +277,7 @@ impl GyroProcessor {
         )
     }
 
-    #[inline]
+    #[inline(always)]
     fn finish(&self, pkt: &GyroPacket, d: Vec3) -> GyroIncrement {
         GyroIncrement {
             t_ns: pkt.t_ns,

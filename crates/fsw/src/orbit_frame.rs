@@ -282,6 +282,51 @@ pub const FAST_PATH_MAX_AGE_S: f64 = 1.5;
 const FAST_PATH_MAX_AGE_NS: i64 = 1_500_000_000;
 const _: () = assert!(FAST_PATH_MAX_AGE_NS as f64 == FAST_PATH_MAX_AGE_S * 1e9);
 
+/// The fast path's age `t` (s) and frame at `t_ns`, or `None` beyond it (age outside
+/// 0..=[`FAST_PATH_MAX_AGE_S`]). Over 1.5 s: frame error ≈ |ω̇| t²/2 < 6e-9 rad (ω̇ from
+/// eccentricity, 2eω0² ≈ 5e-9 rad/s²). `t` has the bits of `ns_to_s(dt_ns)` (0 ≤ dt < 2 s).
+#[inline(always)]
+fn fast_path_frame(fix: &Rv, c: &FixCache, t_ns: i64) -> Option<(f64, Quat)> {
+    let t = fast_path_age(fix, t_ns)?;
+    let q = match fast_path_frame_series(c, t) {
+        Some(q) => q,
+        None => crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0,
+    };
+    Some((t, q))
+}
+
+/// The fast path's age `t` (s) of the fix at `t_ns`, `None` outside 0..=[`FAST_PATH_MAX_AGE_S`].
+#[inline(always)]
+fn fast_path_age(fix: &Rv, t_ns: i64) -> Option<f64> {
+    let dt_ns = t_ns.saturating_sub(fix.t_ns);
+    if !(0..=FAST_PATH_MAX_AGE_NS).contains(&dt_ns) {
+        return None;
+    }
+    // Third-order Taylor for r, v (in the caller) and the frame rotated at the fix's orbit
+    // rate; over 1.5 s the r error ≈ |r⁗| t⁴/24 < 2e-6 m.
+    Some(if dt_ns >= NS_PER_S {
+        1.0 + (dt_ns - NS_PER_S) as f64 * 1e-9
+    } else {
+        dt_ns as f64 * 1e-9
+    })
+}
+
+/// The fast path's frame at age `t` by the half-angle series (rotation ≤ 0.02 rad), `None`
+/// beyond.
+#[inline(always)]
+fn fast_path_frame_series(c: &FixCache, t: f64) -> Option<Quat> {
+    let th2 = c.w0_sq * (t * t);
+    let th_max = crate::rotations::SERIES_MAX_ANGLE_RAD;
+    if th2 < th_max * th_max {
+        let (ch, sh) = crate::rotations::half_angle_series(th2);
+        Some(Quat::new_unchecked(
+            c.q0.into_inner() * ch + c.q1 * (sh * t),
+        ))
+    } else {
+        None
+    }
+}
+
 /// Reference for the SPS-denied propagation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct DeniedRef {
@@ -580,17 +625,7 @@ impl OrbitFrame {
         want_rv: bool,
     ) -> OrbitFrameState {
         if let (Some(fix), Some(c)) = (&self.fix, &self.cache) {
-            let dt_ns = t_ns.saturating_sub(fix.t_ns);
-            if (0..=FAST_PATH_MAX_AGE_NS).contains(&dt_ns) {
-                // Fast path (every cycle between 1 Hz fixes): third-order Taylor for r, v and
-                // the frame rotated at the fix's orbit rate. Over 1.5 s: r error ≈ |r⁗| t⁴/24
-                // < 2e-6 m, frame error ≈ |ω̇| t²/2 < 6e-9 rad (ω̇ from eccentricity,
-                // 2eω0² ≈ 5e-9 rad/s²). `t` has the bits of `ns_to_s(dt_ns)` (0 ≤ dt < 2 s).
-                let t = if dt_ns >= NS_PER_S {
-                    1.0 + (dt_ns - NS_PER_S) as f64 * 1e-9
-                } else {
-                    dt_ns as f64 * 1e-9
-                };
+            if let Some((t, q)) = fast_path_frame(fix, c, t_ns) {
                 // Horner: r = r0 + t (v0 + t (a0/2 + t j0/6)), v = v0 + t (a0 + t j0/2).
                 let (r, v) = if want_rv {
                     (
@@ -599,14 +634,6 @@ impl OrbitFrame {
                     )
                 } else {
                     (Vec3::zeros(), Vec3::zeros())
-                };
-                let th2 = c.w0_sq * (t * t);
-                let th_max = crate::rotations::SERIES_MAX_ANGLE_RAD;
-                let q = if th2 < th_max * th_max {
-                    let (ch, sh) = crate::rotations::half_angle_series(th2);
-                    Quat::new_unchecked(c.q0.into_inner() * ch + c.q1 * (sh * t))
-                } else {
-                    crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0
                 };
                 return OrbitFrameState {
                     q_orbit_from_eci: q,
@@ -623,6 +650,20 @@ impl OrbitFrame {
             }
         }
         self.evaluate_general(t_ns, omega0e_est_rad_s)
+    }
+
+    /// The fast path's frame and rate only, `(q_orbit_from_eci, ω_orbit_wrt_eci_in_orbit)`, when
+    /// it applies at `t_ns` (a fix at most [`FAST_PATH_MAX_AGE_S`] old with its cache; the
+    /// source is then [`OrbitSource::Sps`]); the same values as [`OrbitFrame::evaluate_with`]
+    /// (same code). For the flight software's quiet cycle, which needs nothing else.
+    #[inline(always)]
+    /// `None` also where the frame's rotation since the fix is beyond its series (> 0.02 rad,
+    /// never within [`FAST_PATH_MAX_AGE_S`] for an orbit period above 470 s): no call.
+    pub fn fast_frame(&self, t_ns: i64) -> Option<(Quat, Vec3)> {
+        let (fix, c) = (self.fix.as_ref()?, self.cache.as_ref()?);
+        let t = fast_path_age(fix, t_ns)?;
+        let q = fast_path_frame_series(c, t)?;
+        Some((q, c.w0))
     }
 
     /// [`OrbitFrame::evaluate`] for every case (no fix, extrapolation beyond the fast path,

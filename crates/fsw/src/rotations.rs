@@ -17,6 +17,16 @@ pub(crate) const SERIES_MAX_ANGLE_RAD: f64 = 0.02;
 /// geometry version calls atan2 (~130 instructions). Test: `extended_series_match_geometry`.
 #[inline(always)]
 pub(crate) fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
+    match attitude_angles_series(q_body_from_orbit) {
+        Some(a) => a,
+        None => nadir_geometry::attitude_angles(q_body_from_orbit),
+    }
+}
+
+/// [`attitude_angles`] where its series holds (angle up to [`SERIES_MAX_ANGLE_RAD`]), `None`
+/// beyond (no call: the flight software's quiet cycle then takes the general path).
+#[inline(always)]
+pub(crate) fn attitude_angles_series(q_body_from_orbit: &Quat) -> Option<Vec3> {
     let q = q_body_from_orbit;
     // rotvec(q⁻¹) of the w ≥ 0 representative: with q⁻¹ = (w, −v) and the sign folded in,
     // θ v̂ = −v · 2 atan(x)/x / w for either sign of w (x = |v|/|w|).
@@ -29,9 +39,9 @@ pub(crate) fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
         // One series for every x (no short form below 2 mrad: the compiler evaluated both and
         // selected, so the short form cost ~8 instructions per call instead of saving 4).
         let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0))));
-        v * (-2.0 * f / q.w)
+        Some(v * (-2.0 * f / q.w))
     } else {
-        nadir_geometry::attitude_angles(q_body_from_orbit)
+        None
     }
 }
 
@@ -79,6 +89,83 @@ pub(crate) fn quat_from_rotvec(v: &Vec3) -> Quat {
     }
 }
 
+/// `a ⊗ b`: nalgebra's `UnitQuaternion` product term by term in its order (bit-identical, test
+/// `quaternion_ops_match_nalgebra`), written out so that it is always inlined (the flight
+/// software's per-cycle path has several; as calls they cost the argument copies).
+#[inline(always)]
+pub(crate) fn qmul(a: &Quat, b: &Quat) -> Quat {
+    let (a0, a1, a2, a3) = (a.i, a.j, a.k, a.w);
+    let (b0, b1, b2, b3) = (b.i, b.j, b.k, b.w);
+    Quat::new_unchecked(nalgebra::Quaternion::new(
+        a3 * b3 - a0 * b0 - a1 * b1 - a2 * b2,
+        a3 * b0 + a0 * b3 + a1 * b2 - a2 * b1,
+        a3 * b1 - a0 * b2 + a1 * b3 + a2 * b0,
+        a3 * b2 + a0 * b1 - a1 * b0 + a2 * b3,
+    ))
+}
+
+/// `a ⊗ b⁻¹` (`b` unit: `b⁻¹` is the conjugate) as [`qmul`] with the conjugate folded in
+/// (`x · (−y) = −(x · y)`, `p − (−q) = p + q` and `−p + q = q − p` exactly, the sums kept in
+/// nalgebra's order: bit-identical to
+/// `a * b.inverse()`, test `quaternion_ops_match_nalgebra`).
+#[inline(always)]
+pub(crate) fn qmul_conj(a: &Quat, b: &Quat) -> Quat {
+    let (a0, a1, a2, a3) = (a.i, a.j, a.k, a.w);
+    let (b0, b1, b2, b3) = (b.i, b.j, b.k, b.w);
+    Quat::new_unchecked(nalgebra::Quaternion::new(
+        a3 * b3 + a0 * b0 + a1 * b1 + a2 * b2,
+        a0 * b3 - a3 * b0 - a1 * b2 + a2 * b1,
+        a0 * b2 - a3 * b1 + a1 * b3 - a2 * b0,
+        -(a3 * b2) - a0 * b1 + a1 * b0 + a2 * b3,
+    ))
+}
+
+/// `q v` (rotation of a vector): nalgebra's `t = 2 (q_v × v)`, `v' = w t + q_v × t + v`, in its
+/// order (bit-identical, test `quaternion_ops_match_nalgebra`), always inlined.
+#[inline(always)]
+pub(crate) fn qrotate(q: &Quat, v: &Vec3) -> Vec3 {
+    let (qx, qy, qz, w) = (q.i, q.j, q.k, q.w);
+    let t = Vec3::new(
+        (qy * v.z - qz * v.y) * 2.0,
+        (qz * v.x - qx * v.z) * 2.0,
+        (qx * v.y - qy * v.x) * 2.0,
+    );
+    Vec3::new(
+        t.x * w + (qy * t.z - qz * t.y) + v.x,
+        t.y * w + (qz * t.x - qx * t.z) + v.y,
+        t.z * w + (qx * t.y - qy * t.x) + v.z,
+    )
+}
+
+/// [`nadir_geometry::quat_from_rotvec`] (the gyro increment's rotation; its series below 1 mrad,
+/// the geometry function beyond), with the series written out so that it is always inlined:
+/// bit-identical (test `quaternion_ops_match_nalgebra`).
+#[inline(always)]
+pub(crate) fn quat_from_rotvec_geometry(v: &Vec3) -> Quat {
+    match quat_from_rotvec_geometry_series(v) {
+        Some(q) => q,
+        None => nadir_geometry::quat_from_rotvec(v),
+    }
+}
+
+/// [`quat_from_rotvec_geometry`] below 1 mrad (its series), `None` beyond (no call).
+#[inline(always)]
+pub(crate) fn quat_from_rotvec_geometry_series(v: &Vec3) -> Option<Quat> {
+    let t2 = v.norm_squared();
+    if t2 < nadir_geometry::SMALL_ANGLE_RAD * nadir_geometry::SMALL_ANGLE_RAD {
+        let w = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
+        let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
+        Some(Quat::new_unchecked(nalgebra::Quaternion::new(
+            w,
+            s * v.x,
+            s * v.y,
+            s * v.z,
+        )))
+    } else {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,6 +202,38 @@ mod tests {
                 let qn = Quat::new_unchecked(-qg.into_inner());
                 let en = attitude_angles(&qn);
                 assert!((en - eg).abs().max() <= 4e-16 * theta.max(1e-300) + 1e-300);
+            }
+        }
+    }
+
+    #[test]
+    fn quaternion_ops_match_nalgebra() {
+        // xorshift draws: quaternions near identity and far from it, vectors of all sizes.
+        let mut st = 0x9e37_79b9_7f4a_7c15u64;
+        let mut r = move || {
+            st ^= st << 13;
+            st ^= st >> 7;
+            st ^= st << 17;
+            (st >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let bits = |q: &Quat| q.into_inner().coords.map(f64::to_bits);
+        for k in 0..20_000 {
+            let scale = [1e-6, 1e-3, 0.3, 3.0][k % 4];
+            let a = nadir_geometry::quat_from_rotvec(&Vec3::new(r(), r(), r()));
+            let b = nadir_geometry::quat_from_rotvec(&(Vec3::new(r(), r(), r()) * scale));
+            let v = Vec3::new(r(), r(), r()) * [1e-9, 1e-3, 1.0, 7e6][k % 4];
+            assert_eq!(bits(&qmul(&a, &b)), bits(&(a * b)));
+            assert_eq!(bits(&qmul(&b, &a)), bits(&(b * a)));
+            assert_eq!(bits(&qmul_conj(&a, &b)), bits(&(a * b.inverse())));
+            assert_eq!(bits(&qmul_conj(&b, &a)), bits(&(b * a.inverse())));
+            assert_eq!(qrotate(&a, &v).map(f64::to_bits), (a * v).map(f64::to_bits));
+            assert_eq!(qrotate(&b, &v).map(f64::to_bits), (b * v).map(f64::to_bits));
+            let w = v * (1e-3 / 7e6) * scale;
+            for u in [v, w, -w, Vec3::zeros()] {
+                assert_eq!(
+                    bits(&quat_from_rotvec_geometry(&u)),
+                    bits(&nadir_geometry::quat_from_rotvec(&u))
+                );
             }
         }
     }

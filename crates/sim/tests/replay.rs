@@ -70,3 +70,46 @@ fn replay_conical_earth_sensor() {
         "earth_sensor.model=conical",
     ]);
 }
+
+/// The flight software's quiet-cycle path (cycles with a gyro packet only) against the general
+/// path on every cycle: bit-identical outputs, in direct-sensor mode, across the handover and
+/// its blend, in filter-in-loop mode, and through an SPS outage (denied frame, then the SPS
+/// frame back), for the parametric and the conical earth sensor.
+#[test]
+fn quiet_cycles_match_general_path() {
+    for model in ["parametric", "conical"] {
+        let sets: Vec<String> = [
+            "duration.orbits=0.4",
+            "control.filter_in_loop_after_s=900",
+            "control.handover_blend_s=300",
+            "output.steady_state_start_s=0",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([format!("earth_sensor.model={model}")])
+        .collect();
+        let toml = "[sps]\noutages_s = [[1500.0, 1700.0]]\n";
+        let scn = scenario::build(Some((toml, "test.toml")), &sets).expect("valid scenario");
+        let mut bus: Vec<FswInputs> = Vec::new();
+        runner::run_observed(&scn, false, &mut |_| {}, &mut |inp, _| bus.push(*inp)).expect("run");
+        let quiet = bus
+            .iter()
+            .filter(|b| b.sps.is_none() && b.earth_sensor.is_none() && b.sun_sensor.is_none())
+            .count();
+        assert!(quiet > bus.len() / 2, "{quiet} quiet of {}", bus.len());
+        let mut a = FlightSoftware::new(scn.fsw).expect("same parameters");
+        let mut b = FlightSoftware::new(scn.fsw).expect("same parameters");
+        let mut denied = 0;
+        for (k, inp) in bus.iter().enumerate() {
+            let (oa, ob) = (a.step(inp), b.step_general_path_only(inp));
+            denied += (ob.telemetry.orbit_source == nadir_fsw::OrbitSource::Denied) as usize;
+            assert_eq!(
+                format!("{oa:?}"),
+                format!("{ob:?}"),
+                "{model}: cycle {k} (t = {} ns) differs",
+                inp.t_ns
+            );
+        }
+        assert!(denied > 1000, "{model}: SPS-denied cycles {denied}");
+    }
+}

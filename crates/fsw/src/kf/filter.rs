@@ -246,6 +246,7 @@ impl AttitudeFilter {
     /// Advance the deterministic states over one gyro cycle (the attitude is
     /// carried by the quaternion outside; drifts are constant) and book the
     /// time for the next covariance propagation.
+    #[inline(always)]
     pub fn propagate_cycle(&mut self) {
         let step = |x: &mut Vec12, s: usize, o: &[[f64; 2]; 2]| {
             let (a, b) = (x[s], x[s + 1]);
@@ -262,6 +263,13 @@ impl AttitudeFilter {
     /// (`pending · cycle_s ≥ max_propagation_s`, as a cycle count).
     pub fn covariance_due(&self) -> bool {
         self.pending_cycles >= self.due_cycles
+    }
+
+    /// [`AttitudeFilter::covariance_due`] as it will be after the next
+    /// [`AttitudeFilter::propagate_cycle`] (the flight software's quiet-cycle test, made
+    /// before anything is changed).
+    pub fn covariance_due_after_cycle(&self) -> bool {
+        self.pending_cycles.saturating_add(1) >= self.due_cycles
     }
 
     /// Propagate the covariance over the time booked since the last call.
