@@ -171,7 +171,8 @@ impl FlightSoftware {
         self.step_general(inputs)
     }
 
-    /// The cycle without measurements, or `false` (nothing changed) if it does not apply:
+    /// The cycle without measurements, or `false` if it does not apply (then nothing has been
+    /// changed that the general path does not rewrite in the same cycle):
     /// initialised, orbit-rate compensation on, the orbit frame from the per-cycle fast path
     /// (the SPS frame, not after an SPS outage), no covariance propagation due, no mode switch,
     /// and every rotation within its series (gyro increment < 1 mrad, attitudes w.r.t. the
@@ -180,7 +181,7 @@ impl FlightSoftware {
     /// one). Then the cycle is: the orbit frame from the fix cache, the gyro increment and the
     /// attitude propagation, the attitude and rate w.r.t. the orbit frame, control, telemetry
     /// (fields unchanged since the last cycle are not rewritten: mode, drift estimate, number
-    /// of covariance resets). Everything is computed before anything is stored.
+    /// of covariance resets). The state (attitudes, filter) is changed only after the last test.
     #[inline(always)]
     fn step_quiet(&mut self, t_ns: i64, pkt: &GyroPacket, wheels: Option<&WheelTach>) -> bool {
         if !(self.initialised
@@ -207,7 +208,23 @@ impl FlightSoftware {
         let Some(att_f) = attitude_angles_series(&q_bo_f) else {
             return false;
         };
-        let (q_di, att_ctrl) = if mode == Mode::DirectSensor {
+        let rate_bo = omega_b - qrotate(&q_bo_f, &omega_o);
+        // Outputs the general path writes on every initialised cycle are stored as soon as
+        // they are known (fewer values held in registers): if the cycle still goes to the
+        // general path below, it rewrites them. So is `last_q_oi` (read only after an outage).
+        let tel = &mut self.out.telemetry;
+        tel.t_ns = t_ns;
+        tel.es_updated = false;
+        tel.es_gated = false;
+        tel.dss_updated = false;
+        tel.dss_gated = false;
+        tel.covariance_reset = false;
+        tel.orbit_source = OrbitSource::Sps;
+        tel.sps_orbit_rate_rad_s = [omega_o.x, omega_o.y, omega_o.z];
+        tel.att_est_rad = [att_f.x, att_f.y, att_f.z];
+        tel.rate_est_rad_s = [rate_bo.x, rate_bo.y, rate_bo.z];
+        self.last_q_oi = q_oi;
+        let att_ctrl = if mode == Mode::DirectSensor {
             let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
                 dq
             } else {
@@ -220,30 +237,16 @@ impl FlightSoftware {
             let Some(att_d) = attitude_angles_series(&qmul_conj(&q_di, &q_oi)) else {
                 return false;
             };
-            (q_di, att_d)
+            self.q_body_from_eci_direct = q_di;
+            att_d
         } else {
-            (
-                self.q_body_from_eci_direct,
-                self.filter_att_ctrl(t_s, att_f),
-            )
+            self.filter_att_ctrl(t_s, att_f)
         };
+        // Committed: from here on the cycle is this one.
         self.q_body_from_eci = q_bi;
-        self.q_body_from_eci_direct = q_di;
         self.filter.propagate_cycle();
-        let tel = &mut self.out.telemetry;
-        tel.t_ns = t_ns;
-        tel.es_updated = false;
-        tel.es_gated = false;
-        tel.dss_updated = false;
-        tel.dss_gated = false;
-        tel.covariance_reset = false;
-        tel.orbit_source = OrbitSource::Sps;
-        tel.sps_orbit_rate_rad_s = [omega_o.x, omega_o.y, omega_o.z];
         self.last_source = OrbitSource::Sps;
-        self.last_q_oi = q_oi;
-        self.finish_cycle::<true>(
-            mode, &q_bo_f, att_f, att_ctrl, &omega_o, &omega_b, wheels, false,
-        );
+        self.finish_cycle::<true>(mode, att_f, att_ctrl, rate_bo, &omega_b, wheels, false);
         true
     }
 
@@ -333,47 +336,45 @@ impl FlightSoftware {
         } else {
             self.filter_att_ctrl(t_s, att_f)
         };
+        let rate_bo = omega_b - qrotate(&q_bo_f, omega_o);
         self.finish_cycle::<false>(
             new_mode,
-            &q_bo_f,
             att_f,
             att_ctrl,
-            omega_o,
+            rate_bo,
             omega_b,
             wheels,
             cov_changed,
         );
     }
 
-    /// The rate w.r.t. the orbit frame, the controller, step 6 (telemetry). `QUIET`: a cycle
-    /// without filter changes other than the oscillator states, after an initialised cycle,
-    /// so the mode, the drift estimate and the number of covariance resets in the telemetry
-    /// are already current.
+    /// The controller and step 6 (telemetry). `QUIET`: a cycle without filter changes other
+    /// than the oscillator states, after an initialised cycle, so the mode, the drift estimate
+    /// and the number of covariance resets in the telemetry are already current, and the
+    /// attitude and rate estimates already written.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn finish_cycle<const QUIET: bool>(
         &mut self,
         new_mode: Mode,
-        q_bo_f: &Quat,
         att_f: Vec3,
         att_ctrl: Vec3,
-        omega_o: &Vec3,
+        rate_bo: Vec3,
         omega_b: &Vec3,
         wheels: Option<&WheelTach>,
         cov_changed: bool,
     ) {
         let dt = self.params.gyro.interval_s;
-        let rate_bo = omega_b - qrotate(q_bo_f, omega_o);
         let wheels = wheels.map(|w| w.h_nms);
         let ctrl: ControlOutput = self.control.step(att_ctrl, rate_bo, *omega_b, wheels, dt);
 
         // 6. Telemetry.
         let tel = &mut self.out.telemetry;
         let x = self.filter.x();
-        tel.att_est_rad = [att_f.x, att_f.y, att_f.z];
         tel.att_control_rad = [att_ctrl.x, att_ctrl.y, att_ctrl.z];
-        tel.rate_est_rad_s = [rate_bo.x, rate_bo.y, rate_bo.z];
         if !QUIET {
+            tel.att_est_rad = [att_f.x, att_f.y, att_f.z];
+            tel.rate_est_rad_s = [rate_bo.x, rate_bo.y, rate_bo.z];
             let drift = self.filter.drift_rad_s();
             let comp_d = self.params.gyro.drift_comp_rad_s;
             tel.mode = new_mode;
