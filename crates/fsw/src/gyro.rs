@@ -192,6 +192,12 @@ pub struct GyroProcessor {
     a_body_from_gyro: Mat3,
     /// Drift compensation per nominal interval, gyro axes, rad.
     drift_per_interval_rad: Vec3,
+    /// `A = I` and no drift compensation (no calibration uplinked, as in the paper's run):
+    /// [`GyroProcessor::process`] is then `counts · count_rad`, bit for bit the same as the
+    /// product (finite angles that are never −0: each component is `1·x_i` plus signed zeros;
+    /// test `identity_calibration_matches_product`), without the 3×3 product (~20 instructions
+    /// per cycle).
+    identity: bool,
 }
 
 impl GyroProcessor {
@@ -217,10 +223,14 @@ impl GyroProcessor {
             1.0 / (1.0 + s[2]),
         ));
         let b = Vec3::from(params.drift_comp_rad_s);
+        let a_body_from_gyro = i_plus_m * inv_scale;
+        let drift_per_interval_rad = b * params.interval_s;
         Ok(Self {
             params,
-            a_body_from_gyro: i_plus_m * inv_scale,
-            drift_per_interval_rad: b * params.interval_s,
+            a_body_from_gyro,
+            drift_per_interval_rad,
+            identity: a_body_from_gyro == Mat3::identity()
+                && drift_per_interval_rad == Vec3::zeros(),
         })
     }
 
@@ -239,6 +249,9 @@ impl GyroProcessor {
     #[inline(always)]
     pub fn process(&self, pkt: &GyroPacket) -> GyroIncrement {
         let raw = self.raw_angle_rad(pkt);
+        if self.identity {
+            return self.finish(pkt, raw);
+        }
         self.finish(
             pkt,
             self.a_body_from_gyro * (raw - self.drift_per_interval_rad),
@@ -285,5 +298,46 @@ impl GyroProcessor {
             saturated_axes: pkt.saturated,
             saturated: pkt.saturated[0] || pkt.saturated[1] || pkt.saturated[2],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identity_calibration_matches_product() {
+        // Counts of every sign and size, with the identity calibration (also written with
+        // signed zeros) against the general product A (raw − b Δt).
+        for mis in [0.0, -0.0] {
+            let p = GyroProcessingParams {
+                drift_comp_rad_s: [mis; 3],
+                scale_factor: [mis; 3],
+                misalignment: [[mis; 3]; 3],
+                ..GyroProcessingParams::default()
+            };
+            let g = GyroProcessor::new(p).unwrap();
+            assert!(g.identity);
+            let mut st = 0x2545_f491_4f6c_dd1du64;
+            for k in 0..30_000 {
+                st ^= st << 13;
+                st ^= st >> 7;
+                st ^= st << 17;
+                let big = [0i64, 3, 200, 70_000, 1 << 30][k % 5];
+                let c = |s: u64| ((s % (2 * big as u64 + 1)) as i64 - big) as i32;
+                let pkt = GyroPacket {
+                    delta_counts: [c(st), c(st >> 20), c(st >> 40)],
+                    ..GyroPacket::default()
+                };
+                let fast = g.process(&pkt).delta_theta_body_rad;
+                let slow = g.a_body_from_gyro * (g.raw_angle_rad(&pkt) - g.drift_per_interval_rad);
+                assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits), "{:?}", pkt);
+            }
+        }
+        let p = GyroProcessingParams {
+            scale_factor: [1e-4, 0.0, 0.0],
+            ..GyroProcessingParams::default()
+        };
+        assert!(!GyroProcessor::new(p).unwrap().identity);
     }
 }
