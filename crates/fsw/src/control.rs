@@ -263,8 +263,8 @@ impl Controller {
     /// `wheel_h_nms`: tachometer momenta (None → no gyroscopic compensation); `dt_s`: cycle.
     /// Inline: the flight software's cycle uses only the wheel torques, so the rest of the
     /// output and the call's argument and result copies drop out (always: with the flight
-    /// software's two cycle paths it has two call sites, and as a call it cost ~35 instructions
-    /// per cycle).
+    /// software's two cycle paths it has two call sites, and out of line it took 133
+    /// instructions per call against ~71 inlined; callgrind, default run).
     #[inline(always)]
     pub fn step(
         &mut self,
