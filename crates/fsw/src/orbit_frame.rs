@@ -298,7 +298,9 @@ fn fast_path_frame(fix: &Rv, c: &FixCache, t_ns: i64) -> Option<(f64, Quat)> {
 /// The fast path's age `t` (s) of the fix at `t_ns`, `None` outside 0..=[`FAST_PATH_MAX_AGE_S`].
 #[inline(always)]
 fn fast_path_age(fix: &Rv, t_ns: i64) -> Option<f64> {
-    let dt_ns = t_ns.saturating_sub(fix.t_ns);
+    // `checked_sub`: an overflowing difference (saturated before, then out of range) is
+    // outside the fast path either way; two instructions instead of the saturation's nine.
+    let dt_ns = t_ns.checked_sub(fix.t_ns)?;
     if !(0..=FAST_PATH_MAX_AGE_NS).contains(&dt_ns) {
         return None;
     }
