@@ -166,7 +166,8 @@ impl FlightSoftware {
     }
 
     /// [`FlightSoftware::step`] without the quiet-cycle path (every cycle through the general
-    /// path): the reference the quiet path is tested against.
+    /// path): the reference the quiet path is tested against. Not for flight use.
+    #[doc(hidden)]
     pub fn step_general_path_only(&mut self, inputs: &FswInputs) -> &FswOutputs {
         self.step_general(inputs)
     }
