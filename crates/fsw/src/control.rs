@@ -427,13 +427,7 @@ mod tests {
         let mut p4 = ControlParams::table1();
         p4.n_wheels = 4;
         p4.wheel_axes_body[3] = [0.577, 0.577, 0.577];
-        let mut st = 0x853c_49e6_748f_ea9bu64;
-        let mut r = move || {
-            st ^= st << 13;
-            st ^= st >> 7;
-            st ^= st << 17;
-            (st >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut r = crate::test_rng::uniform(0x853c_49e6_748f_ea9bu64);
         let mut n_limited = 0;
         for p in [ControlParams::table1(), p4] {
             for k in 0..20_000 {

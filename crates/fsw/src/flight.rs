@@ -27,7 +27,7 @@ use crate::rotations::{
     attitude_angles, attitude_angles_series, q_body_from_orbit_from_angles, qmul, qmul_conj,
     qrotate, quat_from_rotvec_geometry, quat_from_rotvec_geometry_series,
 };
-use crate::telemetry::{Mode, OrbitSource};
+use crate::telemetry::{Mode, OrbitSource, Telemetry};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
 use nadir_geometry::{consts, skew, Mat3, Quat, Vec3};
 use nadir_interfaces::{EarthSensorOutput, FswInputs, GyroPacket, WheelCommand, WheelTach};
@@ -214,12 +214,7 @@ impl FlightSoftware {
         // they are known (fewer values held in registers): if the cycle still goes to the
         // general path below, it rewrites them. So is `last_q_oi` (read only after an outage).
         let tel = &mut self.out.telemetry;
-        tel.t_ns = t_ns;
-        tel.es_updated = false;
-        tel.es_gated = false;
-        tel.dss_updated = false;
-        tel.dss_gated = false;
-        tel.covariance_reset = false;
+        begin_cycle(tel, t_ns);
         tel.orbit_source = OrbitSource::Sps;
         tel.sps_orbit_rate_rad_s = [omega_o.x, omega_o.y, omega_o.z];
         tel.att_est_rad = [att_f.x, att_f.y, att_f.z];
@@ -407,12 +402,7 @@ impl FlightSoftware {
         let t_ns = inputs.t_ns;
         // Outputs are written in place and returned by reference (no per-cycle copy).
         let tel = &mut self.out.telemetry;
-        tel.t_ns = t_ns;
-        tel.es_updated = false;
-        tel.es_gated = false;
-        tel.dss_updated = false;
-        tel.dss_gated = false;
-        tel.covariance_reset = false;
+        begin_cycle(tel, t_ns);
         let comp = self.params.control.orbit_rate_compensation;
 
         // 1. SPS.
@@ -687,6 +677,17 @@ impl FlightSoftware {
         );
         &self.out
     }
+}
+
+/// The start of a cycle's telemetry: its time, and this cycle's update flags cleared.
+#[inline(always)]
+fn begin_cycle(tel: &mut Telemetry, t_ns: i64) {
+    tel.t_ns = t_ns;
+    tel.es_updated = false;
+    tel.es_gated = false;
+    tel.dss_updated = false;
+    tel.dss_gated = false;
+    tel.covariance_reset = false;
 }
 
 /// State of the uniform in-plane angle (no orbit-rate compensation).

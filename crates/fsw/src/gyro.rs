@@ -320,9 +320,7 @@ mod tests {
             assert!(g.identity);
             let mut st = 0x2545_f491_4f6c_dd1du64;
             for k in 0..30_000 {
-                st ^= st << 13;
-                st ^= st >> 7;
-                st ^= st << 17;
+                crate::test_rng::next(&mut st);
                 let big = [0i64, 3, 200, 70_000, 1 << 30][k % 5];
                 let c = |s: u64| ((s % (2 * big as u64 + 1)) as i64 - big) as i32;
                 let pkt = GyroPacket {

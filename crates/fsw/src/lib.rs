@@ -35,6 +35,23 @@ pub use telemetry::{Mode, OrbitSource, Telemetry};
 mod flight;
 pub use flight::{FlightSoftware, SunSensorParams};
 
+/// Test data for the unit tests: a xorshift64 stream (seeded) and its uniform draws in [−1, 1).
+#[cfg(test)]
+pub(crate) mod test_rng {
+    /// The next xorshift64 state.
+    pub(crate) fn next(st: &mut u64) -> u64 {
+        *st ^= *st << 13;
+        *st ^= *st >> 7;
+        *st ^= *st << 17;
+        *st
+    }
+
+    /// Uniform draws in [−1, 1) from the xorshift64 stream seeded with `seed`.
+    pub(crate) fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || (next(&mut seed) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
 use nadir_interfaces::WheelCommand;
 
 /// Everything the flight software is configured with (SI units). Built once

@@ -209,13 +209,7 @@ mod tests {
     #[test]
     fn quaternion_ops_match_nalgebra() {
         // xorshift draws: quaternions near identity and far from it, vectors of all sizes.
-        let mut st = 0x9e37_79b9_7f4a_7c15u64;
-        let mut r = move || {
-            st ^= st << 13;
-            st ^= st >> 7;
-            st ^= st << 17;
-            (st >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut r = crate::test_rng::uniform(0x9e37_79b9_7f4a_7c15u64);
         let bits = |q: &Quat| q.into_inner().coords.map(f64::to_bits);
         for k in 0..20_000 {
             let scale = [1e-6, 1e-3, 0.3, 3.0][k % 4];
