@@ -94,7 +94,7 @@ impl FlightSoftware {
         let orbit = OrbitFrame::new(params.orbit)?;
         let control = Controller::new(params.control)?;
         let q = params.sun_sensor.q_sensor_from_body_wxyz;
-        let qn = libm::sqrt(q.iter().map(|v| v * v).sum::<f64>());
+        let qn = crate::sqrt(q.iter().map(|v| v * v).sum::<f64>());
         if !(qn > 0.5 && qn < 2.0) || q.iter().any(|v| !v.is_finite()) {
             return Err(FswConfigError {
                 field: "sun_sensor.q_sensor_from_body_wxyz",
@@ -595,8 +595,8 @@ impl FlightSoftware {
                     // Yaw measurement (paper: Z1 = ψ): the Sun azimuth in the body roll–pitch
                     // plane, predicted from the estimated attitude vs measured.
                     let s_bp = q_bo * sun_o;
-                    let hp = libm::sqrt(s_bp.x * s_bp.x + s_bp.y * s_bp.y);
-                    let hm = libm::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
+                    let hp = crate::sqrt(s_bp.x * s_bp.x + s_bp.y * s_bp.y);
+                    let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
                     let cmin = self.params.filter.dss_min_cos_elevation;
                     if hp > cmin && hm > cmin {
                         let dpsi =
@@ -627,8 +627,8 @@ impl FlightSoftware {
                 let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
                 let q_bo0 = q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, 0.0));
                 let s_b0 = q_bo0 * sun_o;
-                let h0 = libm::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
-                let hm = libm::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
+                let h0 = crate::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
+                let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
                 if h0 > 0.3 && hm > 0.3 {
                     let yaw = wrap_pi(libm::atan2(s_b0.y, s_b0.x) - libm::atan2(s_bm.y, s_bm.x));
                     self.q_body_from_eci_direct =
@@ -790,7 +790,7 @@ fn uniform_du_fast(r: &Vec3, v: &Vec3, cos_a: f64, sin_a: f64) -> Option<f64> {
         return None;
     }
     let x = r.y * h.x - r.x * h.y;
-    let y = libm::sqrt(hn2) * r.z;
+    let y = crate::sqrt(hn2) * r.z;
     let sn = sin_a * x - cos_a * y;
     let cs = cos_a * x + sin_a * y;
     if !(cs > 0.0 && libm::fabs(sn) <= UNIFORM_ATAN_SERIES_MAX * cs) {

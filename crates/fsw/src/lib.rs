@@ -35,6 +35,23 @@ pub use telemetry::{Mode, OrbitSource, Telemetry};
 mod flight;
 pub use flight::{FlightSoftware, SunSensorParams};
 
+/// `√x`, correctly rounded (IEEE 754) either way, so the result is the same bits with and
+/// without `std`: with `std` the compiler's square-root instruction, without it `libm`'s. (The
+/// `libm` crate's x86 `sqrt` is inline-asm legacy-SSE `sqrtsd`; built with AVX enabled, e.g.
+/// `-C target-cpu=x86-64-v3`, it stalls on the SSE/AVX transition: the default loop took 1.44 s
+/// instead of 0.90 s. With this, such a build is 9 % faster than the default one, bit-identical.)
+#[inline(always)]
+pub(crate) fn sqrt(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sqrt(x)
+    }
+}
+
 /// Test data for the unit tests: a xorshift64 stream (seeded) and its uniform draws in [−1, 1).
 #[cfg(test)]
 pub(crate) mod test_rng {

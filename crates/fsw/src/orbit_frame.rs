@@ -381,7 +381,7 @@ pub fn eci_to_ecef(gmst_rad: f64, r_eci_m: &Vec3, v_eci_m_s: &Vec3) -> (Vec3, Ve
 #[inline]
 pub fn accel_j2_eci(r_eci_m: &Vec3) -> Vec3 {
     let r2 = r_eci_m.norm_squared();
-    let r = libm::sqrt(r2);
+    let r = crate::sqrt(r2);
     let r3 = r2 * r;
     let z2_r2 = r_eci_m.z * r_eci_m.z / r2;
     let k = -1.5 * J2_EARTH * MU_EARTH_M3_S2 * R_EARTH_M * R_EARTH_M / (r3 * r2);
@@ -402,7 +402,7 @@ pub fn orbit_rate_in_orbit(r_eci_m: &Vec3, v_eci_m_s: &Vec3, yaw_term: bool) -> 
     }
     let wz = if yaw_term {
         let a_h = accel_j2_eci(r_eci_m).dot(&h_vec) / h;
-        -libm::sqrt(r2) * a_h / h
+        -crate::sqrt(r2) * a_h / h
     } else {
         0.0
     };
@@ -413,7 +413,7 @@ pub fn orbit_rate_in_orbit(r_eci_m: &Vec3, v_eci_m_s: &Vec3, yaw_term: bool) -> 
 #[inline]
 pub fn accel_two_body_eci(r_eci_m: &Vec3) -> Vec3 {
     let r2 = r_eci_m.norm_squared();
-    -MU_EARTH_M3_S2 / (r2 * libm::sqrt(r2)) * r_eci_m
+    -MU_EARTH_M3_S2 / (r2 * crate::sqrt(r2)) * r_eci_m
 }
 
 /// One RK4 step of ṙ = v, v̇ = a(r).

@@ -560,7 +560,7 @@ impl AttitudeFilter {
     pub fn sigma(&self) -> [f64; idx::N] {
         let mut s = [0.0; idx::N];
         for (i, v) in s.iter_mut().enumerate() {
-            *v = libm::sqrt(self.p[(i, i)].max(0.0));
+            *v = crate::sqrt(self.p[(i, i)].max(0.0));
         }
         s
     }
@@ -570,7 +570,7 @@ impl AttitudeFilter {
     pub fn write_covariance_telemetry(&self, sigma: &mut [f64; idx::N], cov: &mut [[f64; 6]; 6]) {
         let pd = &self.p.data.0;
         for (i, v) in sigma.iter_mut().enumerate() {
-            *v = libm::sqrt(pd[i][i].max(0.0));
+            *v = crate::sqrt(pd[i][i].max(0.0));
         }
         // P symmetric: row i = column i.
         for (row, col) in cov.iter_mut().zip(pd.iter()) {

@@ -63,7 +63,7 @@ pub fn observability(omega0_rad_s: f64, with_yaw: bool, sps_denied: bool) -> Obs
     let mut d = Vec12::zeros();
     for i in 0..idx::N {
         let c = oto[(i, i)];
-        d[i] = if c > 0.0 { 1.0 / libm::sqrt(c) } else { 1.0 };
+        d[i] = if c > 0.0 { 1.0 / crate::sqrt(c) } else { 1.0 };
     }
     let mut scaled = oto;
     for i in 0..idx::N {
