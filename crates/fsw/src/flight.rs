@@ -25,7 +25,7 @@ use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
 use crate::rotations::{
     attitude_angles, attitude_angles_series, q_body_from_orbit_from_angles, qmul, qmul_conj,
-    qrotate, quat_from_rotvec_geometry, quat_from_rotvec_geometry_series,
+    qrotate, quat_from_rotvec_geometry,
 };
 use crate::telemetry::{Mode, OrbitSource, Telemetry};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
@@ -201,7 +201,7 @@ impl FlightSoftware {
             return false;
         };
         let (inc, dtheta, omega_b) = self.gyro_increment(pkt);
-        let Some(dq) = quat_from_rotvec_geometry_series(&-dtheta) else {
+        let Some(dq) = nadir_geometry::quat_from_rotvec_series(&-dtheta) else {
             return false;
         };
         let q_bi = qmul(&dq, &self.q_body_from_eci);
@@ -224,7 +224,7 @@ impl FlightSoftware {
             let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
                 dq
             } else {
-                let Some(d) = quat_from_rotvec_geometry_series(&-inc) else {
+                let Some(d) = nadir_geometry::quat_from_rotvec_series(&-inc) else {
                     return false;
                 };
                 d

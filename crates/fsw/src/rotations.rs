@@ -138,31 +138,13 @@ pub(crate) fn qrotate(q: &Quat, v: &Vec3) -> Vec3 {
 }
 
 /// [`nadir_geometry::quat_from_rotvec`] (the gyro increment's rotation; its series below 1 mrad,
-/// the geometry function beyond), with the series written out so that it is always inlined:
-/// bit-identical (test `quaternion_ops_match_nalgebra`).
+/// the geometry function beyond), with the series ([`nadir_geometry::quat_from_rotvec_series`])
+/// always inlined: bit-identical (test `quaternion_ops_match_nalgebra`).
 #[inline(always)]
 pub(crate) fn quat_from_rotvec_geometry(v: &Vec3) -> Quat {
-    match quat_from_rotvec_geometry_series(v) {
+    match nadir_geometry::quat_from_rotvec_series(v) {
         Some(q) => q,
         None => nadir_geometry::quat_from_rotvec(v),
-    }
-}
-
-/// [`quat_from_rotvec_geometry`] below 1 mrad (its series), `None` beyond (no call).
-#[inline(always)]
-pub(crate) fn quat_from_rotvec_geometry_series(v: &Vec3) -> Option<Quat> {
-    let t2 = v.norm_squared();
-    if t2 < nadir_geometry::SMALL_ANGLE_RAD * nadir_geometry::SMALL_ANGLE_RAD {
-        let w = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
-        let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
-        Some(Quat::new_unchecked(nalgebra::Quaternion::new(
-            w,
-            s * v.x,
-            s * v.y,
-            s * v.z,
-        )))
-    } else {
-        None
     }
 }
 

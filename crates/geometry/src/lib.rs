@@ -80,14 +80,29 @@ pub const SMALL_ANGLE_RAD: f64 = 1e-3;
 /// `|v|` about `v̂` (`UnitQuaternion::from_scaled_axis`).
 #[inline]
 pub fn quat_from_rotvec(v: &Vec3) -> Quat {
+    match quat_from_rotvec_series(v) {
+        Some(q) => q,
+        None => Quat::from_scaled_axis(*v),
+    }
+}
+
+/// [`quat_from_rotvec`] below [`SMALL_ANGLE_RAD`] (its series), `None` beyond: for callers
+/// that take their own path there (no call on the hot one).
+#[inline(always)]
+pub fn quat_from_rotvec_series(v: &Vec3) -> Option<Quat> {
     let t2 = v.norm_squared();
     if t2 < SMALL_ANGLE_RAD * SMALL_ANGLE_RAD {
         // cos(θ/2) = 1 − θ²/8 + θ⁴/384, sin(θ/2)/θ = 1/2 − θ²/48 + θ⁴/3840.
         let w = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
         let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
-        Quat::new_unchecked(Quaternion::new(w, s * v.x, s * v.y, s * v.z))
+        Some(Quat::new_unchecked(Quaternion::new(
+            w,
+            s * v.x,
+            s * v.y,
+            s * v.z,
+        )))
     } else {
-        Quat::from_scaled_axis(*v)
+        None
     }
 }
 
