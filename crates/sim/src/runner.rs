@@ -884,16 +884,9 @@ fn run_inner(
     let mut last_es: Option<EarthSensorOutput> = None;
     let mut prev_eclipse = world.snapshot_ref().in_eclipse();
     let mut prev_outage = false;
-    // The SPS outage edges in ns (converted as `Sps` converts them), sorted,
-    // with an `i64::MAX` sentinel; `next_edge` indexes the first one not
-    // yet passed.
-    let mut outage_edges: Vec<i64> = scn
-        .sps
-        .outages_s
-        .iter()
-        .flat_map(|o| o.map(|x| (x * 1e9).round() as i64))
-        .chain([i64::MAX])
-        .collect();
+    // The SPS outage edges in ns, sorted, with an `i64::MAX` sentinel;
+    // `next_edge` indexes the first one not yet passed.
+    let mut outage_edges: Vec<i64> = sps.outage_edges_ns().chain([i64::MAX]).collect();
     outage_edges.sort_unstable();
     let mut next_edge = 0usize;
     let mut prev_mode = Mode::DirectSensor;

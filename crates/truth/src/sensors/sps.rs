@@ -150,6 +150,12 @@ impl Sps {
         self.cfg.latency_ns
     }
 
+    /// The start and end times of the scheduled outages, ns (the times at
+    /// which [`Sps::in_outage`] can change), in configuration order.
+    pub fn outage_edges_ns(&self) -> impl Iterator<Item = i64> + '_ {
+        self.outages_ns.iter().flat_map(|&(a, b)| [a, b])
+    }
+
     /// True if `t_ns` is inside a scheduled outage.
     pub fn in_outage(&self, t_ns: i64) -> bool {
         self.outages_ns.iter().any(|&(a, b)| t_ns >= a && t_ns < b)
