@@ -143,7 +143,7 @@ def output_times(step, t_end):
 def versions():
     import importlib.metadata as md
     out = {"python": sys.version.split()[0]}
-    for p in ("numpy", "scipy", "skyfield", "skyfield-data", "pyerfa", "filterpy", "jplephem", "mpmath"):
+    for p in ("numpy", "scipy", "skyfield", "skyfield-data", "pyerfa", "filterpy", "jplephem", "mpmath", "pyatmos"):
         try:
             out[p] = md.version(p)
         except Exception:

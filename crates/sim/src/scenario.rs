@@ -117,6 +117,8 @@ pub struct ScenarioFile {
     pub spacecraft: SpacecraftFile,
     /// `[wheels]`.
     pub wheels: WheelsFile,
+    /// `[disturbances]`.
+    pub disturbances: DisturbancesFile,
     /// `[gyro]`.
     pub gyro: GyroFile,
     /// `[earth_sensor]`.
@@ -217,6 +219,40 @@ pub struct SpacecraftFile {
     pub initial_rate_deg_s: [f64; 3],
     /// Gravity-gradient torque on.
     pub gravity_gradient: bool,
+}
+
+/// `[disturbances]`: optional disturbance torques (all off in the paper's scenario).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbancesFile {
+    /// Constant torque in body axes, N m.
+    pub constant_body_torque_nm: [f64; 3],
+    /// Residual magnetic dipole in body axes, A m².
+    pub residual_dipole_body_am2: [f64; 3],
+    /// Aerodynamic drag torque on the plates.
+    pub aerodynamic: bool,
+    /// Drag coefficient of every plate.
+    pub drag_coefficient: f64,
+    /// Solar-radiation-pressure torque on the plates.
+    pub solar_pressure: bool,
+    /// The surface model (`[[disturbances.plates]]`), at most 16 plates.
+    pub plates: Vec<PlateFile>,
+}
+
+/// `[[disturbances.plates]]`: one flat plate.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateFile {
+    /// Area, m².
+    pub area_m2: f64,
+    /// Outward unit normal, body axes.
+    pub normal_body: [f64; 3],
+    /// Centre of pressure w.r.t. the centre of mass, body axes, m.
+    pub centre_body_m: [f64; 3],
+    /// Specularly reflected fraction of sunlight.
+    pub specular: f64,
+    /// Diffusely reflected fraction of sunlight.
+    pub diffuse: f64,
 }
 
 /// `[wheels]`.
@@ -626,6 +662,83 @@ fn check_arr<const N: usize>(
     Ok(*v)
 }
 
+/// `[disturbances]` → the truth model's [`Disturbances`], every field checked
+/// with its key path.
+fn disturbances_from_file(d: &DisturbancesFile) -> Result<Disturbances, ScenarioError> {
+    use nadir_truth::disturbances::{Plate, MAX_PLATES};
+    let k = "disturbances";
+    let mut out = Disturbances {
+        constant_body_torque_nm: check_arr(
+            &format!("{k}.constant_body_torque_nm"),
+            &d.constant_body_torque_nm,
+            -1.0,
+            1.0,
+        )?,
+        residual_dipole_body_am2: check_arr(
+            &format!("{k}.residual_dipole_body_am2"),
+            &d.residual_dipole_body_am2,
+            -1e3,
+            1e3,
+        )?,
+        aerodynamic: d.aerodynamic,
+        drag_coefficient: check_pos(
+            &format!("{k}.drag_coefficient"),
+            d.drag_coefficient,
+            0.0,
+            10.0,
+        )?,
+        solar_pressure: d.solar_pressure,
+        ..Disturbances::default()
+    };
+    if d.plates.len() > MAX_PLATES {
+        return Err(range_err(
+            &format!("{k}.plates"),
+            format!("{} plates", d.plates.len()),
+            &format!("at most {MAX_PLATES} plates"),
+        ));
+    }
+    for (i, p) in d.plates.iter().enumerate() {
+        let key = |f: &str| format!("{k}.plates[{i}].{f}");
+        let normal = check_arr(&key("normal_body"), &p.normal_body, -1.0, 1.0)?;
+        let norm = normal.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > 1e-6 {
+            return Err(range_err(
+                &key("normal_body"),
+                format!("{normal:?} (norm {norm})"),
+                "a unit vector (norm 1 ± 1e-6)",
+            ));
+        }
+        let specular = check(&key("specular"), p.specular, 0.0, 1.0)?;
+        let diffuse = check(&key("diffuse"), p.diffuse, 0.0, 1.0)?;
+        if specular + diffuse > 1.0 {
+            return Err(range_err(
+                &key("diffuse"),
+                diffuse,
+                &format!(
+                    "0 ..= {} (specular + diffuse <= 1; the rest is absorbed)",
+                    1.0 - specular
+                ),
+            ));
+        }
+        out.plates[i] = Plate {
+            area_m2: check(&key("area_m2"), p.area_m2, 0.0, 1000.0)?,
+            normal_body: normal,
+            centre_body_m: check_arr(&key("centre_body_m"), &p.centre_body_m, -100.0, 100.0)?,
+            specular,
+            diffuse,
+        };
+    }
+    out.n_plates = d.plates.len();
+    if (d.aerodynamic || d.solar_pressure) && d.plates.is_empty() {
+        return Err(range_err(
+            &format!("{k}.plates"),
+            "0 plates",
+            "at least one plate when disturbances.aerodynamic or disturbances.solar_pressure is on",
+        ));
+    }
+    Ok(out)
+}
+
 /// The ground segment's prediction of the conical sensor's systematic error
 /// (truth `ground_predict_corrections` over one nodal period of the
 /// scenario's orbit, sampled every 30 s, Sun declination at the epoch),
@@ -826,6 +939,8 @@ impl Scenario {
             )?),
             gravity_gradient: sc.gravity_gradient,
         };
+
+        let disturbances = disturbances_from_file(&f.disturbances)?;
 
         let w = &f.wheels;
         if !(3..=4).contains(&w.count) {
@@ -1198,7 +1313,7 @@ impl Scenario {
                 },
                 wheels: wheel_cfg,
                 gravity_gradient: spacecraft.gravity_gradient,
-                disturbances: Disturbances::default(),
+                disturbances,
             },
             initial_attitude_rad: Vec3::from(spacecraft.initial_attitude_rad),
             initial_rate_body_wrt_orbit_rad_s: Vec3::from(

@@ -219,3 +219,83 @@ fn conical_model_builds_matching_flight_processing() {
     let e = build("[earth_sensor]\nmodel = \"scanning\"\n", &[]).unwrap_err();
     assert_eq!(e.key(), Some("earth_sensor.model"), "{e}");
 }
+
+#[test]
+fn disturbance_plates_are_checked_by_key_path() {
+    let plate = |extra: &str| {
+        format!(
+            "[disturbances]\naerodynamic = true\n[[disturbances.plates]]\narea_m2 = 1.0\n\
+             normal_body = [1.0, 0.0, 0.0]\ncentre_body_m = [0.1, 0.0, 0.0]\nspecular = 0.1\n\
+             diffuse = 0.2\n{extra}\n"
+        )
+    };
+    // A valid plate reaches the truth world.
+    let s = build(&plate(""), &[]).unwrap();
+    let d = &s.world.spacecraft.disturbances;
+    assert!(d.aerodynamic && !d.solar_pressure && d.n_plates == 1);
+    assert_eq!(d.plates[0].centre_body_m, [0.1, 0.0, 0.0]);
+    // The second plate's bad normal names its index.
+    let two = |n: &str| {
+        format!(
+            "{}[[disturbances.plates]]\narea_m2 = 1.0\nnormal_body = {n}\n\
+             centre_body_m = [0.0, 0.0, 0.0]\nspecular = 0.0\ndiffuse = 0.0\n",
+            plate("")
+        )
+    };
+    let e = build(&two("[0.0, 0.5, 0.0]"), &[]).unwrap_err();
+    assert_eq!(e.key(), Some("disturbances.plates[1].normal_body"), "{e}");
+    let e = build(&two("[0.0, 2.0, 0.0]"), &[]).unwrap_err();
+    assert_eq!(
+        e.key(),
+        Some("disturbances.plates[1].normal_body[1]"),
+        "{e}"
+    );
+    let bad_reflect = plate("").replace("diffuse = 0.2", "diffuse = 0.95");
+    let e = build(&bad_reflect, &[]).unwrap_err();
+    assert_eq!(e.key(), Some("disturbances.plates[0].diffuse"), "{e}");
+    let e = build(&plate("").replace("area_m2 = 1.0", "area_m2 = -1.0"), &[]).unwrap_err();
+    assert_eq!(e.key(), Some("disturbances.plates[0].area_m2"), "{e}");
+    // Unknown plate keys name their path too.
+    let e = build(&plate("colour = 1.0"), &[]).unwrap_err();
+    assert!(e.to_string().contains("disturbances.plates"), "{e}");
+    // A surface torque with no plates, too many plates, a bad drag coefficient.
+    let e = build("", &["disturbances.solar_pressure=true"]).unwrap_err();
+    assert_eq!(e.key(), Some("disturbances.plates"), "{e}");
+    let mut many = String::from("[disturbances]\n");
+    for _ in 0..17 {
+        many.push_str(
+            "[[disturbances.plates]]\narea_m2 = 1.0\nnormal_body = [0.0, 0.0, 1.0]\n\
+             centre_body_m = [0.0, 0.0, 0.0]\nspecular = 0.0\ndiffuse = 0.0\n",
+        );
+    }
+    let e = build(&many, &[]).unwrap_err();
+    assert_eq!(e.key(), Some("disturbances.plates"), "{e}");
+    let e = build("", &["disturbances.drag_coefficient=0"]).unwrap_err();
+    assert_eq!(e.key(), Some("disturbances.drag_coefficient"), "{e}");
+    let e = build(
+        "",
+        &["disturbances.residual_dipole_body_am2=[0.0, 1e9, 0.0]"],
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.key(),
+        Some("disturbances.residual_dipole_body_am2[1]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn disturbance_scenario_carries_its_surface_model() {
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/disturbances.toml"
+    );
+    let s = scenario::load(Some(std::path::Path::new(p)), &[]).unwrap();
+    let d = &s.world.spacecraft.disturbances;
+    assert!(d.aerodynamic && d.solar_pressure && d.needs_env());
+    assert_eq!(d.n_plates, 10);
+    assert_eq!(d.residual_dipole_body_am2, [0.0, 0.0, 1.0]);
+    // The paper's scenario has none.
+    let paper = scenario::load(None, &[]).unwrap();
+    assert!(!paper.world.spacecraft.disturbances.any());
+}

@@ -43,10 +43,14 @@
 //!   gravity gradient takes the mid-step nadir direction from the chord
 //!   `r0 + r1` (no normalised nadirs; the same value to ~1e-10 relative).
 //! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
-//!   torque, and a residual magnetic dipole `τ = m × B_b` in a non-tilted
+//!   torque; a residual magnetic dipole `τ = m × B_b` in a non-tilted
 //!   dipole field (`B = B0 (R_E/r)³ [3 (m̂_E·r̂) r̂ − m̂_E]`, m̂_E = −ẑ_ECI,
 //!   B0 = 3.12e-5 T): simple and honest, good to the ~10° tilt of the real
-//!   dipole. Aerodynamic and solar-pressure torques are **not modelled**.
+//!   dipole; aerodynamic drag and solar radiation pressure on a flat-plate
+//!   surface model (exponential atmosphere co-rotating with the Earth; Sun
+//!   with parallax and eclipse), equations in [`crate::disturbances`]. Like
+//!   the gravity gradient they are evaluated once per step at mid-step
+//!   ([`Gyrostat::step_env`]; the world passes the mid-step velocity and Sun).
 //! * Validation: [`Inertia::validate`] (finite, symmetric by construction,
 //!   positive definite, triangle inequalities of the principal moments) and
 //!   [`WheelConfig::validate`] give [`DynamicsError`] naming the field.
@@ -54,6 +58,7 @@
 //!   energy conservation, wheel momentum exchange, gravity-gradient closed
 //!   form, saturation limits, pitch libration frequency).
 
+pub use crate::disturbances::{DisturbanceEnv, Plate, MAX_PLATES};
 use crate::{Mat3, Quat, Vec3};
 use nadir_geometry::consts::{MU_EARTH_M3_S2, R_EARTH_M};
 use nadir_geometry::Quaternion;
@@ -260,15 +265,38 @@ impl WheelConfig {
 }
 
 /// Optional named disturbance torques (all off by default).
-#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct Disturbances {
     /// Constant torque in body axes, N m (a generic bias disturbance).
-    #[serde(default)]
     pub constant_body_torque_nm: [f64; 3],
     /// Residual magnetic dipole in body axes, A m² (torque `m × B` in the
     /// non-tilted dipole field, see the module docs).
-    #[serde(default)]
     pub residual_dipole_body_am2: [f64; 3],
+    /// Aerodynamic drag torque on the plates ([`crate::disturbances`]).
+    pub aerodynamic: bool,
+    /// Drag coefficient `C_D` of every plate (2.2: the usual free-molecular value).
+    pub drag_coefficient: f64,
+    /// Solar-radiation-pressure torque on the plates ([`crate::disturbances`]).
+    pub solar_pressure: bool,
+    /// The surface model: the first `n_plates` entries are used.
+    pub plates: [Plate; MAX_PLATES],
+    /// Number of plates in use (0..=[`MAX_PLATES`]).
+    pub n_plates: usize,
+}
+
+impl Default for Disturbances {
+    fn default() -> Self {
+        Disturbances {
+            constant_body_torque_nm: [0.0; 3],
+            residual_dipole_body_am2: [0.0; 3],
+            aerodynamic: false,
+            drag_coefficient: 2.2,
+            solar_pressure: false,
+            plates: [Plate::default(); MAX_PLATES],
+            n_plates: 0,
+        }
+    }
 }
 
 impl Disturbances {
@@ -278,8 +306,25 @@ impl Disturbances {
             .iter()
             .chain(self.residual_dipole_body_am2.iter())
             .any(|v| *v != 0.0)
+            || self.needs_env()
+    }
+    /// True if a surface torque (aerodynamic or solar pressure) is on, i.e.
+    /// the step needs the [`DisturbanceEnv`].
+    pub fn needs_env(&self) -> bool {
+        (self.aerodynamic || self.solar_pressure) && self.n_plates > 0
+    }
+    /// The plates in use.
+    pub fn plates(&self) -> &[Plate] {
+        &self.plates[..self.n_plates.min(MAX_PLATES)]
     }
     fn validate(&self) -> Result<(), DynamicsError> {
+        let err = |field: &'static str, value: f64, range: &'static str| {
+            Err(DynamicsError::OutOfRange {
+                field,
+                value,
+                range,
+            })
+        };
         for (field, v) in [
             (
                 "disturbances.constant_body_torque_nm",
@@ -292,12 +337,53 @@ impl Disturbances {
         ] {
             for x in v {
                 if !x.is_finite() {
-                    return Err(DynamicsError::OutOfRange {
-                        field,
-                        value: *x,
-                        range: "finite",
-                    });
+                    return err(field, *x, "finite");
                 }
+            }
+        }
+        if !(self.drag_coefficient > 0.0 && self.drag_coefficient <= 10.0) {
+            return err(
+                "disturbances.drag_coefficient",
+                self.drag_coefficient,
+                "(0, 10]",
+            );
+        }
+        if self.n_plates > MAX_PLATES {
+            return err(
+                "disturbances.n_plates",
+                self.n_plates as f64,
+                "0 ..= 16 (MAX_PLATES)",
+            );
+        }
+        for p in self.plates() {
+            if !(p.area_m2 >= 0.0 && p.area_m2 <= 1e3) {
+                return err("disturbances.plates.area_m2", p.area_m2, "[0, 1000] m²");
+            }
+            let n2: f64 = p.normal_body.iter().map(|x| x * x).sum();
+            if (n2.sqrt() - 1.0).abs().is_nan() || (n2.sqrt() - 1.0).abs() > 1e-6 {
+                return err(
+                    "disturbances.plates.normal_body",
+                    n2.sqrt(),
+                    "a unit vector (norm 1 ± 1e-6)",
+                );
+            }
+            for c in p.centre_body_m {
+                if !(c.is_finite() && c.abs() <= 100.0) {
+                    return err("disturbances.plates.centre_body_m", c, "[-100, 100] m");
+                }
+            }
+            if !(0.0..=1.0).contains(&p.specular) {
+                return err("disturbances.plates.specular", p.specular, "[0, 1]");
+            }
+            if !(0.0..=1.0).contains(&p.diffuse) {
+                return err("disturbances.plates.diffuse", p.diffuse, "[0, 1]");
+            }
+            if p.specular + p.diffuse > 1.0 {
+                return err(
+                    "disturbances.plates.specular + diffuse",
+                    p.specular + p.diffuse,
+                    "<= 1 (the rest is absorbed)",
+                );
             }
         }
         Ok(())
@@ -592,6 +678,7 @@ impl Gyrostat {
         &self,
         st: &AttitudeState,
         ctx: Option<&OrbitContext>,
+        env: Option<&DisturbanceEnv>,
         f_mid: f64,
         half_sub_dt: f64,
     ) -> Vec3 {
@@ -622,11 +709,67 @@ impl Gyrostat {
             tau += Vec3::from(self.dist.constant_body_torque_nm);
             let m = Vec3::from(self.dist.residual_dipole_body_am2);
             if m != Vec3::zeros() {
-                let b_body = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m());
+                // The field at the mid-step position, in the mid-step body axes
+                // predicted to first order (as the gravity gradient's nadir).
+                let b0 = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m());
+                let b_body = b0 - w.cross(&b0) * half_sub_dt;
                 tau += m.cross(&b_body);
+            }
+            if let (true, Some(env)) = (self.dist.needs_env(), env) {
+                tau += self.surface_torque(st, ctx, env, f_mid, half_sub_dt);
             }
         }
         tau
+    }
+
+    /// Aerodynamic and solar-pressure torque ([`crate::disturbances`]) at the
+    /// fraction `f_mid` of the step, body axes, N m: position from the chord,
+    /// velocity and Sun from `env` (mid-step), the directions rotated to the
+    /// body by the attitude predicted to first order (`x_b = x_b0 − ½Δt ω × x_b0`).
+    #[cold]
+    #[inline(never)]
+    fn surface_torque(
+        &self,
+        st: &AttitudeState,
+        ctx: &OrbitContext,
+        env: &DisturbanceEnv,
+        f_mid: f64,
+        half_sub_dt: f64,
+    ) -> Vec3 {
+        use crate::disturbances as d;
+        let w = &st.omega_body_wrt_eci_rad_s;
+        let to_body = |x: &Vec3| {
+            let b0 = st.q_body_from_eci * x;
+            b0 - w.cross(&b0) * half_sub_dt
+        };
+        let r = ctx.r0_eci_m + (ctx.r1_eci_m - ctx.r0_eci_m) * f_mid;
+        let plates = self.dist.plates();
+        let mut tau = Vec3::zeros();
+        if self.dist.aerodynamic {
+            let h = crate::frames::geodetic_height_m(&r);
+            let rho = d::exponential_density_kg_m3(h);
+            let v_rel = to_body(&d::velocity_wrt_atmosphere_eci(&r, &env.v_eci_m_s));
+            tau += d::aero_force_torque_body(plates, rho, self.dist.drag_coefficient, &v_rel).1;
+        }
+        if self.dist.solar_pressure && env.sun_visible_fraction > 0.0 {
+            let (s, dist) = d::sun_from_spacecraft_eci(&env.sun_dir_eci, env.sun_dist_m, &r);
+            let p = d::solar_pressure_pa(dist, env.sun_visible_fraction);
+            tau += d::srp_force_torque_body(plates, p, &to_body(&s)).1;
+        }
+        tau
+    }
+
+    /// The external torque (gravity gradient and every disturbance that is
+    /// on) at the attitude `st` and the step's mid-point, body axes, N m:
+    /// what [`Self::step_env`] holds over a step of zero length (no attitude
+    /// prediction). For tests, logs and torque budgets.
+    pub fn external_torque_body(
+        &self,
+        st: &AttitudeState,
+        ctx: Option<&OrbitContext>,
+        env: Option<&DisturbanceEnv>,
+    ) -> Vec3 {
+        self.external_torque(st, ctx, env, 0.5, 0.0)
     }
 
     /// Advance `st` by `dt_s` with the wheel command held constant. `ctx` is the
@@ -651,16 +794,33 @@ impl Gyrostat {
         if let Some(p) = &self.principal {
             return step_principal(self, p, st, dt_s, cmd_nm, ctx);
         }
+        self.step_env(st, dt_s, cmd_nm, ctx, None)
+    }
+
+    /// [`Self::step`] with the mid-step environment of the aerodynamic and
+    /// solar-pressure torques (`env`; `None`: those torques are not applied).
+    /// Never takes the scalar fast path (which has no disturbances).
+    pub fn step_env(
+        &self,
+        st: &mut AttitudeState,
+        dt_s: f64,
+        cmd_nm: &[f64; MAX_WHEELS],
+        ctx: Option<&OrbitContext>,
+        env: Option<&DisturbanceEnv>,
+    ) -> Vec3 {
+        if dt_s.is_nan() || dt_s <= 0.0 {
+            return Vec3::zeros();
+        }
         let tau = self.limit_torque(cmd_nm);
         // Common case: no wheel is at its limit or can reach it within the
         // step (|h| + |τ| Δt < h_max for every wheel; unused entries are 0).
         // Then the loop below would take one full step with f_mid = ½: do
         // exactly that without its bookkeeping.
         if (0..MAX_WHEELS).all(|k| st.wheel_h_nms[k].abs() + tau[k].abs() * dt_s < self.h_max) {
-            let tau_ext = self.external_torque(st, ctx, 0.5, 0.5 * dt_s);
+            let tau_ext = self.external_torque(st, ctx, env, 0.5, 0.5 * dt_s);
             return self.rk4(st, dt_s, &tau, &tau_ext);
         }
-        self.step_split(st, dt_s, tau, ctx)
+        self.step_split(st, dt_s, tau, ctx, env)
     }
 
     /// [`Self::step`] when a wheel is at, or may reach, its momentum limit
@@ -673,6 +833,7 @@ impl Gyrostat {
         dt_s: f64,
         mut tau: [f64; MAX_WHEELS],
         ctx: Option<&OrbitContext>,
+        env: Option<&DisturbanceEnv>,
     ) -> Vec3 {
         let mut done = 0.0;
         let mut int_w = Vec3::zeros();
@@ -707,7 +868,7 @@ impl Gyrostat {
             } else {
                 (done + 0.5 * sub) / dt_s
             };
-            let tau_ext = self.external_torque(st, ctx, f_mid, 0.5 * sub);
+            let tau_ext = self.external_torque(st, ctx, env, f_mid, 0.5 * sub);
             int_w += self.rk4(st, sub, &tau, &tau_ext);
             if let Some((k, lim)) = hit {
                 st.wheel_h_nms[k] = lim;
@@ -960,7 +1121,7 @@ fn step_principal(
         && hw[1].abs() + tau_w[1].abs() * h < g.h_max
         && hw[2].abs() + tau_w[2].abs() * h < g.h_max)
     {
-        return g.step_split(st, h, tau_w, ctx);
+        return g.step_split(st, h, tau_w, ctx, None);
     }
     // Net torque T = τ_ext − A τ_w (A = I).
     let (tx, ty, tz) = (tx - tau_w[0], ty - tau_w[1], tz - tau_w[2]);
@@ -1166,6 +1327,7 @@ mod tests {
         cfg.disturbances = Disturbances {
             constant_body_torque_nm: [0.0, 1e-3, 0.0],
             residual_dipole_body_am2: [1.0, 0.0, 0.0],
+            ..Default::default()
         };
         let g = Gyrostat::new(&cfg).unwrap();
         let mut st = AttitudeState {

@@ -173,6 +173,30 @@ pub fn ecef_to_geodetic(r_ecef_m: &Vec3) -> Geodetic {
     }
 }
 
+/// Height above the WGS-84 ellipsoid, m, without trigonometric functions:
+/// the fixed-point iteration of [`ecef_to_geodetic`] on `(sin φ, cos φ)`
+/// directly, `(sin φ, cos φ) ∝ (z + e² N sin φ, p)`, `N = a/√(1 − e² sin²φ)`,
+/// from the start `∝ (z, p (1 − e²))`, three times, then
+/// `h = p cos φ + z sin φ − a √(1 − e² sin²φ)`. The error in φ shrinks by about
+/// e² ≈ 0.0067 per iteration and `h` is stationary in φ, so the height error
+/// is second order in it: below 1e-6 m from the surface to GEO
+/// (`tests::geodetic_height_matches_iterated_geodetic`). Independent of the
+/// rotation about z, so an ECI position gives the same height.
+pub fn geodetic_height_m(r_m: &Vec3) -> f64 {
+    let (z, p) = (r_m.z, (r_m.x * r_m.x + r_m.y * r_m.y).sqrt());
+    let e2 = WGS84_E2;
+    let norm = |a: f64, b: f64| {
+        let n = (a * a + b * b).sqrt();
+        (a / n, b / n)
+    };
+    let (mut s, mut c) = norm(z, p * (1.0 - e2));
+    for _ in 0..3 {
+        let n = R_EARTH_M / (1.0 - e2 * s * s).sqrt();
+        (s, c) = norm(z + e2 * n * s, p);
+    }
+    p * c + z * s - R_EARTH_M * (1.0 - e2 * s * s).sqrt()
+}
+
 /// Geodetic → ECEF (closed form, WGS-84).
 pub fn geodetic_to_ecef(g: &Geodetic) -> Vec3 {
     let (s, c) = g.lat_rad.sin_cos();
@@ -187,6 +211,26 @@ pub fn geodetic_to_ecef(g: &Geodetic) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn geodetic_height_matches_iterated_geodetic() {
+        // Latitudes from pole to pole (incl. ±90°), heights from 0 to GEO.
+        for lat_deg in [
+            -90.0, -89.999, -75.0, -45.0, -10.0, 0.0, 0.001, 30.0, 60.0, 81.3, 89.99, 90.0,
+        ] {
+            for h in [0.0, 1.0e3, 400e3, 826e3, 2.0e4 * 1e3, 35_786e3] {
+                let g = Geodetic {
+                    lat_rad: f64::to_radians(lat_deg),
+                    lon_rad: 0.7,
+                    height_m: h,
+                };
+                let r = geodetic_to_ecef(&g);
+                let got = geodetic_height_m(&r);
+                assert!((got - h).abs() < 1e-6, "lat {lat_deg} h {h}: {got}");
+                assert!((got - ecef_to_geodetic(&r).height_m).abs() < 1e-6);
+            }
+        }
+    }
 
     #[test]
     fn closed_form_gmst_at_j2000() {

@@ -9,6 +9,8 @@
 //! * [`orbit`] — classical elements, two-body and J2 numerical propagation.
 //! * [`sun`] — analytic Sun ephemeris and distance.
 //! * [`eclipse`] — cylindrical and conical Earth shadow.
+//! * [`disturbances`] — aerodynamic and solar-pressure torques on flat plates
+//!   (exponential atmosphere), off by default.
 //! * [`dynamics`] — rigid body + reaction wheels (gyrostat), gravity-gradient
 //!   and optional disturbance torques, quaternion kinematics.
 //! * [`world`] — [`world::World`]: orbit + attitude + environment advanced on
@@ -22,6 +24,7 @@
 //! **Architecture invariant:** this crate may know everything about the world,
 //! and must never be a dependency of `nadir-fsw`.
 
+pub mod disturbances;
 pub mod dynamics;
 pub mod eclipse;
 pub mod frames;

@@ -42,7 +42,9 @@
 //! * Tests: `tests/val_world.rs` (world end to end vs the orbit propagator,
 //!   rates and frames), `tests/val_dynamics.rs`, benchmark `benches/truth_step.rs`.
 
-use crate::dynamics::{AttitudeState, DynamicsError, Gyrostat, OrbitContext, SpacecraftConfig};
+use crate::dynamics::{
+    AttitudeState, DisturbanceEnv, DynamicsError, Gyrostat, OrbitContext, SpacecraftConfig,
+};
 use crate::eclipse::{self, ShadowModel};
 use crate::frames;
 use crate::orbit::{self, ForceModel, OrbitError, OrbitTrack, Propagator};
@@ -126,6 +128,9 @@ pub struct World {
     dyn_: Gyrostat,
     att: AttitudeState,
     need_ctx: bool,
+    /// The aerodynamic or solar-pressure torque is on: each step gets its
+    /// mid-step [`DisturbanceEnv`].
+    need_env: bool,
     shadow: ShadowModel,
     sun: SunTrack,
     /// 1/|r| at the current time.
@@ -210,6 +215,7 @@ impl World {
             dyn_,
             att,
             need_ctx,
+            need_env: cfg.spacecraft.disturbances.needs_env(),
             shadow: cfg.eclipse_model,
             sun,
             inv_r: 1.0 / r0.norm(),
@@ -252,6 +258,17 @@ impl World {
             let ctx = self.need_ctx.then(|| {
                 OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1)
             });
+            if self.need_env {
+                let env = self.disturbance_env(t0, t1, &r1, &v1);
+                self.snap.t_ns = t1;
+                self.snap.r_eci_m = r1;
+                self.snap.v_eci_m_s = v1;
+                self.inv_r = inv1;
+                self.rate_integral +=
+                    self.dyn_
+                        .step_env(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref(), Some(&env));
+                continue;
+            }
             // The orbit state is stored before the attitude step, so nothing
             // stays live in registers across the call.
             self.snap.t_ns = t1;
@@ -263,6 +280,44 @@ impl World {
                 .step(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref());
         }
         self.finish_core();
+    }
+
+    /// The mid-step environment of the surface torques for the step from the
+    /// current state (time `t0`) to `t1` at (`r1`, `v1`): chord-midpoint
+    /// position and velocity, the Sun at the mid-step time and the visible
+    /// fraction of its disc there.
+    #[cold]
+    #[inline(never)]
+    fn disturbance_env(&mut self, t0: i64, t1: i64, r1: &Vec3, v1: &Vec3) -> DisturbanceEnv {
+        let r_mid = (self.snap.r_eci_m + r1) * 0.5;
+        let (u, d) = self.sun.eval(t0 + (t1 - t0) / 2);
+        DisturbanceEnv {
+            v_eci_m_s: (self.snap.v_eci_m_s + v1) * 0.5,
+            sun_dir_eci: u,
+            sun_dist_m: d,
+            sun_visible_fraction: eclipse::visible_fraction(self.shadow, &r_mid, &u, d),
+        }
+    }
+
+    /// The external torque on the body at the current state (gravity
+    /// gradient and every disturbance that is on), body axes, N m — what the
+    /// attitude step would hold over a step starting now (evaluated at this
+    /// instant: position, velocity and Sun now). For logs and torque budgets.
+    pub fn external_torque_body_nm(&mut self) -> Vec3 {
+        let r = self.snap.r_eci_m;
+        let ctx = OrbitContext::from_positions_inv(&r, self.inv_r, &r, self.inv_r);
+        let env = self.need_env.then(|| {
+            let (u, d) = self.sun.eval(self.snap.t_ns);
+            DisturbanceEnv {
+                v_eci_m_s: self.snap.v_eci_m_s,
+                sun_dir_eci: u,
+                sun_dist_m: d,
+                sun_visible_fraction: eclipse::visible_fraction(self.shadow, &r, &u, d),
+            }
+        });
+        let ctx = self.need_ctx.then_some(ctx);
+        self.dyn_
+            .external_torque_body(&self.att, ctx.as_ref(), env.as_ref())
     }
 
     /// The integral of the body rate `∫ω dt` (body axes, rad) since the
