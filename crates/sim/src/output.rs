@@ -88,6 +88,12 @@ columns! {
     WHEEL_H_Y: "wheel_h_y_nms", "N m s", "momentum of wheel 2 (pitch axis)";
     WHEEL_H_Z: "wheel_h_z_nms", "N m s", "momentum of wheel 3 (yaw axis)";
     WHEEL_H_S: "wheel_h_s_nms", "N m s", "momentum of wheel 4 (skew; only written when wheels.count = 4)";
+    TAU_GG_X: "tau_gg_x_nm", "N m", "true gravity-gradient torque on the body, body x";
+    TAU_GG_Y: "tau_gg_y_nm", "N m", "true gravity-gradient torque, body y";
+    TAU_GG_Z: "tau_gg_z_nm", "N m", "true gravity-gradient torque, body z";
+    TAU_DIST_X: "tau_dist_x_nm", "N m", "true disturbance torque on the body (constant + residual dipole + drag + solar pressure; 0 when all are off), body x";
+    TAU_DIST_Y: "tau_dist_y_nm", "N m", "true disturbance torque, body y";
+    TAU_DIST_Z: "tau_dist_z_nm", "N m", "true disturbance torque, body z";
     NEES: "nees", "-", "NEES of attitude + drift error (6 dof) at this row";
     ES_NIS: "es_nis", "-", "NIS of the latest earth-sensor update (2 dof)";
     DSS_NIS: "dss_nis", "-", "NIS of the latest sun-sensor update (1 dof as a yaw measurement, the default; 2 dof as two angles)";

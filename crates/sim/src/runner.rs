@@ -1048,8 +1048,9 @@ fn run_inner(
 
         if t == next_log {
             if record {
-                let snap = world.snapshot_ref();
                 let (lat, lon) = world.geodetic_lat_lon_rad();
+                let torques = world.external_torque_parts_body_nm();
+                let snap = world.snapshot_ref();
                 let row = fill_row(
                     snap,
                     &last_tel,
@@ -1059,6 +1060,7 @@ fn run_inner(
                     &gyro,
                     omega0,
                     (lat, lon),
+                    torques,
                 );
                 if ts.rows.len() < ts.rows.capacity() {
                     ts.rows.push(row);
@@ -1097,9 +1099,20 @@ fn fill_row(
     gyro: &Gyro,
     omega0: f64,
     (lat, lon): (f64, f64),
+    (tau_gg, tau_dist): (Vec3, Vec3),
 ) -> Row {
     let mut r: Row = [f64::NAN; N_COLS];
     let mut set = |c: Col, v: f64| r[c as usize] = v;
+    for (c, v) in [
+        (Col::TAU_GG_X, tau_gg.x),
+        (Col::TAU_GG_Y, tau_gg.y),
+        (Col::TAU_GG_Z, tau_gg.z),
+        (Col::TAU_DIST_X, tau_dist.x),
+        (Col::TAU_DIST_Y, tau_dist.y),
+        (Col::TAU_DIST_Z, tau_dist.z),
+    ] {
+        set(c, v);
+    }
     let dph = DEG * S_PER_H;
     set(Col::T, snap.t_ns as f64 / 1e9);
     set(Col::MODE, tel.mode.code() as f64);

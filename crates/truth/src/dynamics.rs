@@ -759,6 +759,24 @@ impl Gyrostat {
         tau
     }
 
+    /// [`Self::external_torque_body`] in two parts: the gravity gradient and
+    /// the disturbances (constant, dipole, drag, solar pressure), each
+    /// evaluated on its own (their sum equals the total to rounding). Copies
+    /// the gyrostat: for logs and torque budgets, not for the step.
+    pub fn external_torque_parts_body(
+        &self,
+        st: &AttitudeState,
+        ctx: Option<&OrbitContext>,
+        env: Option<&DisturbanceEnv>,
+    ) -> (Vec3, Vec3) {
+        let mut g = self.clone();
+        g.dist_on = false;
+        let gg = g.external_torque(st, ctx, env, 0.5, 0.0);
+        g.dist_on = self.dist_on;
+        g.gravity_gradient = false;
+        (gg, g.external_torque(st, ctx, env, 0.5, 0.0))
+    }
+
     /// The external torque (gravity gradient and every disturbance that is
     /// on) at the attitude `st` and the step's mid-point, body axes, N m:
     /// what [`Self::step_env`] holds over a step of zero length (no attitude

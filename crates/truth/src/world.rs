@@ -304,6 +304,23 @@ impl World {
     /// attitude step would hold over a step starting now (evaluated at this
     /// instant: position, velocity and Sun now). For logs and torque budgets.
     pub fn external_torque_body_nm(&mut self) -> Vec3 {
+        let (ctx, env) = self.torque_inputs_now();
+        self.dyn_
+            .external_torque_body(&self.att, ctx.as_ref(), env.as_ref())
+    }
+
+    /// [`Self::external_torque_body_nm`] in two parts, (gravity gradient,
+    /// disturbances), body axes, N m (see
+    /// [`Gyrostat::external_torque_parts_body`]).
+    pub fn external_torque_parts_body_nm(&mut self) -> (Vec3, Vec3) {
+        let (ctx, env) = self.torque_inputs_now();
+        self.dyn_
+            .external_torque_parts_body(&self.att, ctx.as_ref(), env.as_ref())
+    }
+
+    /// The orbit context and disturbance environment at this instant (a step
+    /// of zero length from now).
+    fn torque_inputs_now(&mut self) -> (Option<OrbitContext>, Option<DisturbanceEnv>) {
         let r = self.snap.r_eci_m;
         let ctx = OrbitContext::from_positions_inv(&r, self.inv_r, &r, self.inv_r);
         let env = self.need_env.then(|| {
@@ -315,9 +332,7 @@ impl World {
                 sun_visible_fraction: eclipse::visible_fraction(self.shadow, &r, &u, d),
             }
         });
-        let ctx = self.need_ctx.then_some(ctx);
-        self.dyn_
-            .external_torque_body(&self.att, ctx.as_ref(), env.as_ref())
+        (self.need_ctx.then_some(ctx), env)
     }
 
     /// The integral of the body rate `∫ω dt` (body axes, rad) since the
