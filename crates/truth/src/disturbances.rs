@@ -180,6 +180,47 @@ pub fn srp_force_torque_body(plates: &[Plate], p_pa: f64, s_body: &Vec3) -> (Vec
     (f, t)
 }
 
+/// The aerodynamic torque of [`aero_force_torque_body`] summed before the
+/// cross product (what the attitude step uses): every plate's force is along
+/// `v̂`, so `τ = −½ρC_D|v|² (Σ_{n̂_i·v̂>0} A_i (n̂_i·v̂) c_i) × v̂`.
+/// Equal to the per-plate form to rounding (`tests::torque_sums_match_per_plate_forms`).
+pub fn aero_torque_body(plates: &[Plate], rho_kg_m3: f64, c_d: f64, v_rel_body_m_s: &Vec3) -> Vec3 {
+    let v2 = v_rel_body_m_s.norm_squared();
+    if v2.is_nan() || v2 <= 0.0 {
+        return Vec3::zeros();
+    }
+    let vh = v_rel_body_m_s / v2.sqrt();
+    let mut lever = Vec3::zeros();
+    for p in plates {
+        let c = v3(&p.normal_body).dot(&vh);
+        if c > 0.0 {
+            lever += v3(&p.centre_body_m) * (p.area_m2 * c);
+        }
+    }
+    lever.cross(&vh) * (-0.5 * rho_kg_m3 * c_d * v2)
+}
+
+/// The solar-pressure torque of [`srp_force_torque_body`] in summed form:
+/// `τ = −P [ (Σ A_i cosθ_i (1 − ρ_s,i) c_i) × ŝ + Σ 2 A_i cosθ_i (ρ_s,i cosθ_i + ρ_d,i/3) c_i × n̂_i ]`
+/// over the lit plates. Equal to the per-plate form to rounding.
+pub fn srp_torque_body(plates: &[Plate], p_pa: f64, s_body: &Vec3) -> Vec3 {
+    if p_pa.is_nan() || p_pa <= 0.0 {
+        return Vec3::zeros();
+    }
+    let (mut along_s, mut along_n) = (Vec3::zeros(), Vec3::zeros());
+    for p in plates {
+        let n = v3(&p.normal_body);
+        let c = n.dot(s_body);
+        if c > 0.0 {
+            let k = p.area_m2 * c;
+            let centre = v3(&p.centre_body_m);
+            along_s += centre * (k * (1.0 - p.specular));
+            along_n += centre.cross(&n) * (2.0 * k * (p.specular * c + p.diffuse / 3.0));
+        }
+    }
+    (along_s.cross(s_body) + along_n) * -p_pa
+}
+
 /// Solar radiation pressure on a perfectly absorbing surface facing the Sun,
 /// N/m², at spacecraft–Sun distance `d_m`, times the visible fraction `f`.
 #[inline]
@@ -334,6 +375,42 @@ mod tests {
         // and for a cube Σ_visible (n_i·d̂) n_i = d̂: τ ∝ d̂ × d̂ = 0.
         assert!(ta.norm() <= 1e-15 * fa.norm(), "{ta}");
         assert!(ts.norm() <= 1e-15 * fs.norm(), "{ts}");
+    }
+
+    #[test]
+    fn torque_sums_match_per_plate_forms() {
+        // Random plates, flows and Sun directions (a fixed xorshift stream).
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut u = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut worst = 0.0f64;
+        for _ in 0..2000 {
+            let plates: Vec<Plate> = (0..8)
+                .map(|_| {
+                    let n = Vec3::new(u(), u(), u()).normalize();
+                    let rs = 0.5 * (u() + 1.0);
+                    plate(
+                        3.0 * (u() + 1.0),
+                        [n.x, n.y, n.z],
+                        [2.0 * u(), 2.0 * u(), 2.0 * u()],
+                        rs,
+                        (1.0 - rs) * 0.5 * (u() + 1.0),
+                    )
+                })
+                .collect();
+            let d = Vec3::new(u(), u(), u()).normalize();
+            let (f, t) = aero_force_torque_body(&plates, 1e-14, 2.2, &(d * 7400.0));
+            let t2 = aero_torque_body(&plates, 1e-14, 2.2, &(d * 7400.0));
+            worst = worst.max((t - t2).norm() / (f.norm() * 4.0));
+            let (f, t) = srp_force_torque_body(&plates, 4.5e-6, &d);
+            let t2 = srp_torque_body(&plates, 4.5e-6, &d);
+            worst = worst.max((t - t2).norm() / (f.norm() * 4.0));
+        }
+        assert!(worst < 1e-14, "{worst:e}");
     }
 
     #[test]

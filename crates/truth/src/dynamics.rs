@@ -749,12 +749,12 @@ impl Gyrostat {
             let h = crate::frames::geodetic_height_m(&r);
             let rho = d::exponential_density_kg_m3(h);
             let v_rel = to_body(&d::velocity_wrt_atmosphere_eci(&r, &env.v_eci_m_s));
-            tau += d::aero_force_torque_body(plates, rho, self.dist.drag_coefficient, &v_rel).1;
+            tau += d::aero_torque_body(plates, rho, self.dist.drag_coefficient, &v_rel);
         }
         if self.dist.solar_pressure && env.sun_visible_fraction > 0.0 {
             let (s, dist) = d::sun_from_spacecraft_eci(&env.sun_dir_eci, env.sun_dist_m, &r);
             let p = d::solar_pressure_pa(dist, env.sun_visible_fraction);
-            tau += d::srp_force_torque_body(plates, p, &to_body(&s)).1;
+            tau += d::srp_torque_body(plates, p, &to_body(&s));
         }
         tau
     }
@@ -818,6 +818,7 @@ impl Gyrostat {
     /// [`Self::step`] with the mid-step environment of the aerodynamic and
     /// solar-pressure torques (`env`; `None`: those torques are not applied).
     /// Never takes the scalar fast path (which has no disturbances).
+    #[inline(never)]
     pub fn step_env(
         &self,
         st: &mut AttitudeState,

@@ -249,6 +249,23 @@ impl World {
     /// attitude, wheels) only; the environment stays at its previous time
     /// until [`Self::update_environment`]. No allocation.
     pub fn advance_to(&mut self, t_ns: i64, cmd: &WheelCommand) {
+        if self.need_env {
+            return self.advance_to_with_env(t_ns, cmd);
+        }
+        self.advance_impl::<false>(t_ns, cmd);
+    }
+
+    /// [`Self::advance_to`] when the surface torques are on (each step gets
+    /// its [`DisturbanceEnv`]); out of line, so the plain path is the code it
+    /// was without them.
+    #[cold]
+    #[inline(never)]
+    fn advance_to_with_env(&mut self, t_ns: i64, cmd: &WheelCommand) {
+        self.advance_impl::<true>(t_ns, cmd);
+    }
+
+    #[inline(always)]
+    fn advance_impl<const ENV: bool>(&mut self, t_ns: i64, cmd: &WheelCommand) {
         while self.snap.t_ns < t_ns {
             let t0 = self.snap.t_ns;
             let t1 = t_ns.min(t0 + MAX_ATTITUDE_STEP_NS);
@@ -258,26 +275,29 @@ impl World {
             let ctx = self.need_ctx.then(|| {
                 OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1)
             });
-            if self.need_env {
-                let env = self.disturbance_env(t0, t1, &r1, &v1);
-                self.snap.t_ns = t1;
-                self.snap.r_eci_m = r1;
-                self.snap.v_eci_m_s = v1;
-                self.inv_r = inv1;
-                self.rate_integral +=
-                    self.dyn_
-                        .step_env(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref(), Some(&env));
-                continue;
-            }
+            let env = if ENV {
+                Some(self.disturbance_env(t0, t1, &r1, &v1))
+            } else {
+                None
+            };
             // The orbit state is stored before the attitude step, so nothing
             // stays live in registers across the call.
             self.snap.t_ns = t1;
             self.snap.r_eci_m = r1;
             self.snap.v_eci_m_s = v1;
             self.inv_r = inv1;
-            self.rate_integral += self
-                .dyn_
-                .step(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref());
+            self.rate_integral += if ENV {
+                self.dyn_.step_env(
+                    &mut self.att,
+                    dt,
+                    &cmd.torque_nm,
+                    ctx.as_ref(),
+                    env.as_ref(),
+                )
+            } else {
+                self.dyn_
+                    .step(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref())
+            };
         }
         self.finish_core();
     }
