@@ -235,24 +235,9 @@ pub struct DisturbancesFile {
     pub drag_coefficient: f64,
     /// Solar-radiation-pressure torque on the plates.
     pub solar_pressure: bool,
-    /// The surface model (`[[disturbances.plates]]`), at most 16 plates.
-    pub plates: Vec<PlateFile>,
-}
-
-/// `[[disturbances.plates]]`: one flat plate.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlateFile {
-    /// Area, m².
-    pub area_m2: f64,
-    /// Outward unit normal, body axes.
-    pub normal_body: [f64; 3],
-    /// Centre of pressure w.r.t. the centre of mass, body axes, m.
-    pub centre_body_m: [f64; 3],
-    /// Specularly reflected fraction of sunlight.
-    pub specular: f64,
-    /// Diffusely reflected fraction of sunlight.
-    pub diffuse: f64,
+    /// The surface model (`[[disturbances.plates]]`, SI already: the truth
+    /// model's [`nadir_truth::disturbances::Plate`]), at most 16 plates.
+    pub plates: Vec<nadir_truth::disturbances::Plate>,
 }
 
 /// `[wheels]`.

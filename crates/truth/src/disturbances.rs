@@ -62,8 +62,10 @@ pub const AU_M: f64 = 149_597_870_700.0;
 /// Earth rotation rate, rad/s (the atmosphere co-rotates with it).
 pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115_146_706_979e-5;
 
-/// One flat plate of the surface model (body axes).
+/// One flat plate of the surface model (body axes); also the scenario's
+/// `[[disturbances.plates]]` table (unknown keys rejected).
 #[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Plate {
     /// Area, m².
     pub area_m2: f64,
