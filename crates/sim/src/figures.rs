@@ -1,4 +1,6 @@
-//! The paper's Figures 5–11 redrawn from a run's time series, as PNG and SVG.
+//! The paper's Figures 5–11 redrawn from a run's time series, as PNG and SVG,
+//! and, when a disturbance torque is on, a figure of the external torques and
+//! wheel momenta (`fig_torques`).
 //!
 //! Each figure is a stack of panels (one per axis or quantity) sharing the
 //! time axis; titles read "Paper Fig. N — …", axes carry units. Text uses
@@ -479,5 +481,80 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
             .collect(),
         columns: 1,
     });
+
+    // Beyond the paper: the external torques and the wheel momenta, drawn only
+    // when a disturbance torque is on (the paper's scenario has none).
+    let dist = [Col::TAU_DIST_X, Col::TAU_DIST_Y, Col::TAU_DIST_Z];
+    let any_dist = ts
+        .rows
+        .iter()
+        .any(|r| dist.iter().any(|c| r[*c as usize] != 0.0));
+    if any_dist {
+        let gg = [Col::TAU_GG_X, Col::TAU_GG_Y, Col::TAU_GG_Z];
+        let wheels = [Col::WHEEL_H_X, Col::WHEEL_H_Y, Col::WHEEL_H_Z];
+        let mut panels: Vec<Panel> = (0..3)
+            .map(|i| Panel {
+                y_label: format!("torque {} (N m)", xyz[i]),
+                series: vec![
+                    series(ts, gg[i], 0.0, 1.0, 0.0, "gravity gradient", 0),
+                    series(ts, dist[i], 0.0, 1.0, 0.0, "disturbances", 1),
+                ],
+                hlines: vec![],
+            })
+            .collect();
+        panels.push(Panel {
+            y_label: "wheel momentum (N m s)".into(),
+            series: (0..3)
+                .map(|i| series(ts, wheels[i], 0.0, 1.0, 0.0, xyz[i], i))
+                .collect(),
+            hlines: vec![],
+        });
+        out.push(Figure {
+            stem: "fig_torques".into(),
+            title: "nadir — true external torques on the body (body axes) and wheel momenta".into(),
+            x_label: "time since epoch (s)".into(),
+            panels,
+            columns: 1,
+        });
+    }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::{Row, N_COLS};
+
+    fn ts(dist: f64) -> TimeSeries {
+        let mut t = TimeSeries::with_capacity(10, 3);
+        for k in 0..10 {
+            let mut r: Row = [0.0; N_COLS];
+            r[Col::T as usize] = k as f64 * 10.0;
+            r[Col::TAU_GG_X as usize] = 1e-6;
+            r[Col::TAU_DIST_Y as usize] = if k == 5 { dist } else { 0.0 };
+            t.rows.push(r);
+        }
+        t
+    }
+
+    #[test]
+    fn torque_figure_only_with_disturbances() {
+        let ctx = FigureContext {
+            steady_state_start_s: 0.0,
+            filter_in_loop_after_s: 0.0,
+            omega0_rad_s: 1e-3,
+        };
+        let stems = |t: &TimeSeries| -> Vec<String> {
+            paper_figures(t, &ctx).into_iter().map(|f| f.stem).collect()
+        };
+        let without = stems(&ts(0.0));
+        assert_eq!(without.len(), 7, "{without:?}");
+        assert!(!without.iter().any(|s| s == "fig_torques"));
+        let with = stems(&ts(2e-6));
+        assert_eq!(with.len(), 8);
+        assert_eq!(with.last().map(String::as_str), Some("fig_torques"));
+        let f = paper_figures(&ts(2e-6), &ctx).pop().unwrap();
+        assert_eq!(f.panels.len(), 4);
+        assert_eq!(f.panels[1].series[1].points[5], (50.0, 2e-6));
+    }
 }
