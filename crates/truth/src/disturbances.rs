@@ -116,15 +116,13 @@ const EXP_ATMOSPHERE: [(f64, f64, f64); 28] = [
 /// (Vallado Table 8-4; the first band below 25 km, the last above 1000 km).
 pub fn exponential_density_kg_m3(h_m: f64) -> f64 {
     let h_km = h_m * 1e-3;
-    let mut band = EXP_ATMOSPHERE[0];
-    for b in EXP_ATMOSPHERE.iter() {
-        if h_km >= b.0 {
-            band = *b;
-        } else {
-            break;
-        }
-    }
-    let (h0, rho0, scale) = band;
+    // The band of the largest base altitude not above h (the first band below
+    // 25 km and for NaN), searched from the top: LEO heights are near it.
+    let (h0, rho0, scale) = *EXP_ATMOSPHERE
+        .iter()
+        .rev()
+        .find(|b| h_km >= b.0)
+        .unwrap_or(&EXP_ATMOSPHERE[0]);
     rho0 * (-(h_km - h0) / scale).exp()
 }
 
