@@ -30,9 +30,11 @@ fn one_orbit(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("truth");
     g.sample_size(10);
-    g.bench_function("one_orbit_32ms_steps", |b| {
+    // One orbit of 32.768 ms steps from a fresh world, reading the core
+    // snapshot after each (what the runner does at a gyro tick).
+    let orbit = |b: &mut criterion::Bencher, cfg: &WorldConfig| {
         b.iter_batched(
-            || World::new(&cfg).unwrap(),
+            || World::new(cfg).unwrap(),
             |mut w| {
                 let mut acc = 0.0;
                 for k in 1..=n_steps {
@@ -44,7 +46,8 @@ fn one_orbit(c: &mut Criterion) {
             },
             criterion::BatchSize::LargeInput,
         )
-    });
+    };
+    g.bench_function("one_orbit_32ms_steps", |b| orbit(b, &cfg));
     // The same with drag, solar pressure and a residual dipole on a ten-plate
     // surface (the layout of scenarios/disturbances.toml): each step also gets
     // its mid-step velocity, Sun and eclipse fraction and the generic path.
@@ -88,21 +91,7 @@ fn one_orbit(c: &mut Criterion) {
         }
         d.n_plates = k;
     }
-    g.bench_function("one_orbit_32ms_steps_disturbances", |b| {
-        b.iter_batched(
-            || World::new(&cfg_d).unwrap(),
-            |mut w| {
-                let mut acc = 0.0;
-                for k in 1..=n_steps {
-                    w.advance_to(k * GYRO_NS, &cmd);
-                    let s = w.snapshot_ref();
-                    acc += s.q_body_from_eci.w + s.omega_body_wrt_eci_rad_s.x;
-                }
-                black_box(acc)
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
+    g.bench_function("one_orbit_32ms_steps_disturbances", |b| orbit(b, &cfg_d));
     // Environment alone: worlds at the ES times of one orbit, prepared outside
     // the timed routine (each is a clone of the world at that time).
     let n_es = (ORBIT_S * 1e9 / ES_NS as f64).ceil() as i64;
