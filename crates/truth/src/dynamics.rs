@@ -726,7 +726,6 @@ impl Gyrostat {
     /// fraction `f_mid` of the step, body axes, N m: position from the chord,
     /// velocity and Sun from `env` (mid-step), the directions rotated to the
     /// body by the attitude predicted to first order (`x_b = x_b0 − ½Δt ω × x_b0`).
-    #[cold]
     #[inline(never)]
     fn surface_torque(
         &self,

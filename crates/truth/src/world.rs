@@ -258,7 +258,6 @@ impl World {
     /// [`Self::advance_to`] when the surface torques are on (each step gets
     /// its [`DisturbanceEnv`]); out of line, so the plain path is the code it
     /// was without them.
-    #[cold]
     #[inline(never)]
     fn advance_to_with_env(&mut self, t_ns: i64, cmd: &WheelCommand) {
         self.advance_impl::<true>(t_ns, cmd);
@@ -306,7 +305,6 @@ impl World {
     /// current state (time `t0`) to `t1` at (`r1`, `v1`): chord-midpoint
     /// position and velocity, the Sun at the mid-step time and the visible
     /// fraction of its disc there.
-    #[cold]
     #[inline(never)]
     fn disturbance_env(&mut self, t0: i64, t1: i64, r1: &Vec3, v1: &Vec3) -> DisturbanceEnv {
         let r_mid = (self.snap.r_eci_m + r1) * 0.5;
