@@ -49,6 +49,9 @@ impl Default for SunSensorParams {
 
 /// The flight software. Fixed size; `step` does not allocate and never panics.
 #[derive(Clone, Debug)]
+// Cache-line aligned: its hot state's 16-byte loads never split a line,
+// wherever the caller puts it (as for the truth `World`).
+#[repr(align(64))]
 pub struct FlightSoftware {
     params: FswParams,
     gyro: GyroProcessor,

@@ -112,6 +112,8 @@ pub enum RunError {
 
 /// Streaming metrics of one run.
 #[derive(Clone, Debug)]
+// Cache-line aligned, as the truth `World` (16-byte loads never split a line).
+#[repr(align(64))]
 pub struct RunMetrics {
     /// The 3-vector metrics of [`MetricSet::Full`], pushed together (one
     /// finiteness test, one pass): lanes [`LANE_EST`] estimation error (rad),
@@ -601,6 +603,8 @@ impl TruthBatchOut {
 
 /// The cycles of [`RunMetrics`] not yet pushed.
 #[derive(Clone, Debug)]
+// Cache-line aligned, as the truth `World`.
+#[repr(align(64))]
 struct CycleBatch {
     len: usize,
     input: TruthBatchIn,

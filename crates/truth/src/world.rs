@@ -120,6 +120,10 @@ pub enum WorldError {
 
 /// The simulated world.
 #[derive(Clone, Debug)]
+// Cache-line aligned, so that no 16-byte load of its hot fields splits a line
+// whatever the stack address: `truth/one_orbit_32ms_steps` was bimodal from
+// process to process (about 15.4 or 18.3 ms) without it, 15.2–15.6 ms with it.
+#[repr(align(64))]
 pub struct World {
     epoch: Epoch,
     jd_utc_whole: f64,

@@ -322,6 +322,8 @@ impl GyroConfig {
 
 /// The gyro package model. See the module docs.
 #[derive(Clone, Debug)]
+// Cache-line aligned, as the `World` (16-byte loads never split a line).
+#[repr(align(64))]
 pub struct Gyro {
     cfg: GyroConfig,
     /// I + S.
