@@ -126,11 +126,6 @@ pub fn exponential_density_kg_m3(h_m: f64) -> f64 {
     rho0 * (-(h_km - h0) / scale).exp()
 }
 
-#[inline]
-fn v3(a: &[f64; 3]) -> Vec3 {
-    Vec3::new(a[0], a[1], a[2])
-}
-
 /// Aerodynamic force and torque on the plates (body axes, N and N m) for the
 /// flow-relative velocity `v_rel_body` (m/s, the spacecraft's velocity
 /// relative to the atmosphere), density `rho` and drag coefficient `c_d`.
@@ -149,11 +144,11 @@ pub fn aero_force_torque_body(
     let vh = v_rel_body_m_s / vn;
     let q = 0.5 * rho_kg_m3 * c_d * v2;
     for p in plates {
-        let c = v3(&p.normal_body).dot(&vh);
+        let c = Vec3::from(p.normal_body).dot(&vh);
         if c > 0.0 {
             let fi = vh * (-q * p.area_m2 * c);
             f += fi;
-            t += v3(&p.centre_body_m).cross(&fi);
+            t += Vec3::from(p.centre_body_m).cross(&fi);
         }
     }
     (f, t)
@@ -168,13 +163,13 @@ pub fn srp_force_torque_body(plates: &[Plate], p_pa: f64, s_body: &Vec3) -> (Vec
         return (f, t);
     }
     for p in plates {
-        let n = v3(&p.normal_body);
+        let n = Vec3::from(p.normal_body);
         let c = n.dot(s_body);
         if c > 0.0 {
             let fi = (s_body * (1.0 - p.specular) + n * (2.0 * (p.specular * c + p.diffuse / 3.0)))
                 * (-p_pa * p.area_m2 * c);
             f += fi;
-            t += v3(&p.centre_body_m).cross(&fi);
+            t += Vec3::from(p.centre_body_m).cross(&fi);
         }
     }
     (f, t)
@@ -192,9 +187,9 @@ pub fn aero_torque_body(plates: &[Plate], rho_kg_m3: f64, c_d: f64, v_rel_body_m
     let vh = v_rel_body_m_s / v2.sqrt();
     let mut lever = Vec3::zeros();
     for p in plates {
-        let c = v3(&p.normal_body).dot(&vh);
+        let c = Vec3::from(p.normal_body).dot(&vh);
         if c > 0.0 {
-            lever += v3(&p.centre_body_m) * (p.area_m2 * c);
+            lever += Vec3::from(p.centre_body_m) * (p.area_m2 * c);
         }
     }
     lever.cross(&vh) * (-0.5 * rho_kg_m3 * c_d * v2)
@@ -209,11 +204,11 @@ pub fn srp_torque_body(plates: &[Plate], p_pa: f64, s_body: &Vec3) -> Vec3 {
     }
     let (mut along_s, mut along_n) = (Vec3::zeros(), Vec3::zeros());
     for p in plates {
-        let n = v3(&p.normal_body);
+        let n = Vec3::from(p.normal_body);
         let c = n.dot(s_body);
         if c > 0.0 {
             let k = p.area_m2 * c;
-            let centre = v3(&p.centre_body_m);
+            let centre = Vec3::from(p.centre_body_m);
             along_s += centre * (k * (1.0 - p.specular));
             along_n += centre.cross(&n) * (2.0 * k * (p.specular * c + p.diffuse / 3.0));
         }

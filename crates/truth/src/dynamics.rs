@@ -360,7 +360,8 @@ impl Disturbances {
                 return err("disturbances.plates.area_m2", p.area_m2, "[0, 1000] m²");
             }
             let n2: f64 = p.normal_body.iter().map(|x| x * x).sum();
-            if (n2.sqrt() - 1.0).abs().is_nan() || (n2.sqrt() - 1.0).abs() > 1e-6 {
+            let dn = (n2.sqrt() - 1.0).abs();
+            if dn.is_nan() || dn > 1e-6 {
                 return err(
                     "disturbances.plates.normal_body",
                     n2.sqrt(),
@@ -683,43 +684,71 @@ impl Gyrostat {
         half_sub_dt: f64,
     ) -> Vec3 {
         let mut tau = Vec3::zeros();
-        let Some(ctx) = ctx else {
-            if self.dist_on {
-                tau += Vec3::from(self.dist.constant_body_torque_nm);
-            }
-            return tau;
-        };
-        let w = &st.omega_body_wrt_eci_rad_s;
-        if self.gravity_gradient {
-            let (nadir0, nadir1) = (ctx.nadir0_eci(), ctx.nadir1_eci());
-            let n_eci = nadir0 + (nadir1 - nadir0) * f_mid;
-            let n0 = st.q_body_from_eci * n_eci;
-            // First-order prediction of the body attitude at the sub-step mid-point.
-            let n = n0 - w.cross(&n0) * half_sub_dt;
-            tau += match &self.diag {
-                // n × (I n) for I = diag(I_x, I_y, I_z): ((I_z − I_y) n_y n_z, cyclic).
-                Some(_) => {
-                    let k = self.i_diff * ctx.gg_k_s2();
-                    Vec3::new(k.x * (n.y * n.z), k.y * (n.z * n.x), k.z * (n.x * n.y))
-                }
-                None => n.cross(&(self.i * n)) * ctx.gg_k_s2(),
-            };
+        if let (true, Some(ctx)) = (self.gravity_gradient, ctx) {
+            tau += self.gravity_gradient_part(st, ctx, f_mid, half_sub_dt);
         }
         if self.dist_on {
-            tau += Vec3::from(self.dist.constant_body_torque_nm);
-            let m = Vec3::from(self.dist.residual_dipole_body_am2);
-            if m != Vec3::zeros() {
-                // The field at the mid-step position, in the mid-step body axes
-                // predicted to first order (as the gravity gradient's nadir).
-                let b0 = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m());
-                let b_body = b0 - w.cross(&b0) * half_sub_dt;
-                tau += m.cross(&b_body);
-            }
-            if let (true, Some(env)) = (self.dist.needs_env(), env) {
-                tau += self.surface_torque(st, ctx, env, f_mid, half_sub_dt);
-            }
+            self.add_disturbances(&mut tau, st, ctx, env, f_mid, half_sub_dt);
         }
         tau
+    }
+
+    /// The gravity-gradient torque at the fraction `f_mid` of the step and
+    /// the attitude predicted to the sub-step mid-point, body axes, N m.
+    #[inline(always)]
+    fn gravity_gradient_part(
+        &self,
+        st: &AttitudeState,
+        ctx: &OrbitContext,
+        f_mid: f64,
+        half_sub_dt: f64,
+    ) -> Vec3 {
+        let w = &st.omega_body_wrt_eci_rad_s;
+        let (nadir0, nadir1) = (ctx.nadir0_eci(), ctx.nadir1_eci());
+        let n_eci = nadir0 + (nadir1 - nadir0) * f_mid;
+        let n0 = st.q_body_from_eci * n_eci;
+        // First-order prediction of the body attitude at the sub-step mid-point.
+        let n = n0 - w.cross(&n0) * half_sub_dt;
+        match &self.diag {
+            // n × (I n) for I = diag(I_x, I_y, I_z): ((I_z − I_y) n_y n_z, cyclic).
+            Some(_) => {
+                let k = self.i_diff * ctx.gg_k_s2();
+                Vec3::new(k.x * (n.y * n.z), k.y * (n.z * n.x), k.z * (n.x * n.y))
+            }
+            None => n.cross(&(self.i * n)) * ctx.gg_k_s2(),
+        }
+    }
+
+    /// Add the disturbance torques to `tau`, in this order: the constant
+    /// torque, and with an orbit context the residual dipole and (with `env`)
+    /// the drag and solar pressure, at the fraction `f_mid` of the step and the
+    /// attitude predicted to its mid-point.
+    #[inline(always)]
+    fn add_disturbances(
+        &self,
+        tau: &mut Vec3,
+        st: &AttitudeState,
+        ctx: Option<&OrbitContext>,
+        env: Option<&DisturbanceEnv>,
+        f_mid: f64,
+        half_sub_dt: f64,
+    ) {
+        *tau += Vec3::from(self.dist.constant_body_torque_nm);
+        let Some(ctx) = ctx else {
+            return;
+        };
+        let m = Vec3::from(self.dist.residual_dipole_body_am2);
+        if m != Vec3::zeros() {
+            // The field at the mid-step position, in the mid-step body axes
+            // predicted to first order (as the gravity gradient's nadir).
+            let w = &st.omega_body_wrt_eci_rad_s;
+            let b0 = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m());
+            let b_body = b0 - w.cross(&b0) * half_sub_dt;
+            *tau += m.cross(&b_body);
+        }
+        if let (true, Some(env)) = (self.dist.needs_env(), env) {
+            *tau += self.surface_torque(st, ctx, env, f_mid, half_sub_dt);
+        }
     }
 
     /// Aerodynamic and solar-pressure torque ([`crate::disturbances`]) at the
@@ -760,20 +789,22 @@ impl Gyrostat {
 
     /// [`Self::external_torque_body`] in two parts: the gravity gradient and
     /// the disturbances (constant, dipole, drag, solar pressure), each
-    /// evaluated on its own (their sum equals the total to rounding). Copies
-    /// the gyrostat: for logs and torque budgets, not for the step.
+    /// evaluated on its own (their sum equals the total to rounding). For
+    /// logs and torque budgets.
     pub fn external_torque_parts_body(
         &self,
         st: &AttitudeState,
         ctx: Option<&OrbitContext>,
         env: Option<&DisturbanceEnv>,
     ) -> (Vec3, Vec3) {
-        let mut g = self.clone();
-        g.dist_on = false;
-        let gg = g.external_torque(st, ctx, env, 0.5, 0.0);
-        g.dist_on = self.dist_on;
-        g.gravity_gradient = false;
-        (gg, g.external_torque(st, ctx, env, 0.5, 0.0))
+        let (mut gg, mut dist) = (Vec3::zeros(), Vec3::zeros());
+        if let (true, Some(c)) = (self.gravity_gradient, ctx) {
+            gg += self.gravity_gradient_part(st, c, 0.5, 0.0);
+        }
+        if self.dist_on {
+            self.add_disturbances(&mut dist, st, ctx, env, 0.5, 0.0);
+        }
+        (gg, dist)
     }
 
     /// The external torque (gravity gradient and every disturbance that is

@@ -312,12 +312,20 @@ impl World {
     #[inline(never)]
     fn disturbance_env(&mut self, t0: i64, t1: i64, r1: &Vec3, v1: &Vec3) -> DisturbanceEnv {
         let r_mid = (self.snap.r_eci_m + r1) * 0.5;
-        let (u, d) = self.sun.eval(t0 + (t1 - t0) / 2);
+        let v_mid = (self.snap.v_eci_m_s + v1) * 0.5;
+        self.env_at(t0 + (t1 - t0) / 2, &r_mid, &v_mid)
+    }
+
+    /// The surface torques' environment at time `t_ns` and position `r`,
+    /// velocity `v`: the Sun then and the visible fraction of its disc at `r`.
+    #[inline]
+    fn env_at(&mut self, t_ns: i64, r: &Vec3, v: &Vec3) -> DisturbanceEnv {
+        let (u, d) = self.sun.eval(t_ns);
         DisturbanceEnv {
-            v_eci_m_s: (self.snap.v_eci_m_s + v1) * 0.5,
+            v_eci_m_s: *v,
             sun_dir_eci: u,
             sun_dist_m: d,
-            sun_visible_fraction: eclipse::visible_fraction(self.shadow, &r_mid, &u, d),
+            sun_visible_fraction: eclipse::visible_fraction(self.shadow, r, &u, d),
         }
     }
 
@@ -345,15 +353,8 @@ impl World {
     fn torque_inputs_now(&mut self) -> (Option<OrbitContext>, Option<DisturbanceEnv>) {
         let r = self.snap.r_eci_m;
         let ctx = OrbitContext::from_positions_inv(&r, self.inv_r, &r, self.inv_r);
-        let env = self.need_env.then(|| {
-            let (u, d) = self.sun.eval(self.snap.t_ns);
-            DisturbanceEnv {
-                v_eci_m_s: self.snap.v_eci_m_s,
-                sun_dir_eci: u,
-                sun_dist_m: d,
-                sun_visible_fraction: eclipse::visible_fraction(self.shadow, &r, &u, d),
-            }
-        });
+        let (t, v) = (self.snap.t_ns, self.snap.v_eci_m_s);
+        let env = self.need_env.then(|| self.env_at(t, &r, &v));
         (self.need_ctx.then_some(ctx), env)
     }
 
