@@ -38,8 +38,10 @@
 //!   what the world hands to the gyro model.
 //! * Fast path: a principal-axes inertia with the three wheels on the body
 //!   axes and no disturbances (the default spacecraft) takes a scalar copy
-//!   of the same equations (`step_principal`; ≈ 490 instructions per step in
-//!   the default run, against ≈ 550 for the generic nalgebra path); its
+//!   of the same equations ([`principal`]: its Euler-equation stages expanded
+//!   so that each stage's dependency chain on ω is short; ≈ 510 instructions
+//!   per step in the default run, against ≈ 550 for the generic nalgebra
+//!   path); its
 //!   gravity gradient takes the mid-step nadir direction from the chord
 //!   `r0 + r1` (no normalised nadirs; the same value to ~1e-10 relative).
 //! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
@@ -63,6 +65,9 @@ use crate::{Mat3, Quat, Vec3};
 use nadir_geometry::consts::{MU_EARTH_M3_S2, R_EARTH_M};
 use nadir_geometry::Quaternion;
 use nadir_interfaces::MAX_WHEELS;
+
+mod principal;
+use principal::Principal;
 
 /// A bad parameter: names the field, the value and the allowed range.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -451,7 +456,7 @@ pub struct AttitudeState {
 /// (ECI, m) and its reciprocal norm at the start and end of the step, from
 /// which the torques form what they need ([`Self::nadir0_eci`],
 /// [`Self::nadir1_eci`], [`Self::gg_k_s2`], [`Self::r_mid_eci_m`]; the
-/// principal fast path uses `r0 + r1` directly, see [`step_principal`]).
+/// principal fast path uses `r0 + r1` directly, see [`principal`]).
 /// Built without arithmetic, so the per-event cost is a few stores.
 #[derive(Clone, Copy, Debug)]
 pub struct OrbitContext {
@@ -532,22 +537,9 @@ pub struct Gyrostat {
     axes_identity: bool,
     /// `(I_z − I_y, I_x − I_z, I_y − I_x)` (used with a diagonal inertia).
     i_diff: Vec3,
-    /// The scalar fast path applies ([`step_principal`]): principal
+    /// The scalar fast path applies ([`principal`]): principal
     /// axes inertia, wheels on the body axes, no disturbances.
     principal: Option<Principal>,
-}
-
-/// The constants of [`step_principal`], in the order used.
-#[derive(Clone, Copy, Debug)]
-struct Principal {
-    /// `I_x, I_y, I_z`.
-    i: [f64; 3],
-    /// `1/I_x, 1/I_y, 1/I_z`.
-    j: [f64; 3],
-    /// `I_z − I_y, I_x − I_z, I_y − I_x`.
-    d: [f64; 3],
-    /// Gravity-gradient torque on.
-    gg: bool,
 }
 
 impl Gyrostat {
@@ -590,12 +582,11 @@ impl Gyrostat {
                 cfg.inertia.yy - cfg.inertia.xx,
             ),
             principal: match diag {
-                Some((d, dinv))
+                Some((_, dinv))
                     if cfg.wheels.layout == WheelLayout::ThreeOrthogonal
                         && !cfg.disturbances.any() =>
                 {
                     Some(Principal {
-                        i: [d.x, d.y, d.z],
                         j: [dinv.x, dinv.y, dinv.z],
                         d: [
                             cfg.inertia.zz - cfg.inertia.yy,
@@ -840,7 +831,7 @@ impl Gyrostat {
             return Vec3::zeros();
         }
         if let Some(p) = &self.principal {
-            return step_principal(self, p, st, dt_s, cmd_nm, ctx);
+            return principal::step(self, p, st, dt_s, cmd_nm, ctx);
         }
         self.step_env(st, dt_s, cmd_nm, ctx, None)
     }
@@ -1098,171 +1089,6 @@ impl Gyrostat {
     }
 }
 
-/// [`Gyrostat::step`] for a principal-axes
-/// inertia, the three wheels on the body axes (`A = I`) and no disturbances
-/// (the default spacecraft): the same equations as the generic path
-/// (midpoint gravity gradient, RK4 on ω, Magnus on q — see
-/// [`Gyrostat::rk4_diag`] and [`Gyrostat::finish_step`]), written on plain
-/// `f64` scalars so that the compiler keeps the short dependency chains in
-/// registers (no nalgebra temporaries). Equal to the generic path to
-/// rounding (`tests::principal_fast_path_matches_generic`).
-/// Returns `∫ω dt` over the step.
-///
-/// The gravity-gradient torque is formed first (few live values), then the
-/// wheel torque limits and the no-split test (|h| + |τ| Δt < h_max for the
-/// three wheels; otherwise [`Gyrostat::step_split`], which recomputes it).
-#[inline(always)]
-fn step_principal(
-    g: &Gyrostat,
-    p: &Principal,
-    st: &mut AttitudeState,
-    h: f64,
-    cmd_nm: &[f64; MAX_WHEELS],
-    ctx: Option<&OrbitContext>,
-) -> Vec3 {
-    let hh = 0.5 * h;
-    let q = st.q_body_from_eci.into_inner();
-    let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
-    let w0 = st.omega_body_wrt_eci_rad_s;
-    let (wx, wy, wz) = (w0.x, w0.y, w0.z);
-    let (mut tx, mut ty, mut tz) = (0.0, 0.0, 0.0);
-    if let (true, Some(c)) = (p.gg, ctx) {
-        // Mid-step nadir direction (ECI) from the chord `v = r0 + r1`
-        // (= −2 n̂_mid / im to O(Δθ²) ≈ 1e-10 relative, like the normalised
-        // interpolation of the two nadirs it replaces; the torque is quadratic
-        // in n, so the sign drops out and the scale goes into
-        // k = 3μ im³ · im²/4), rotated to body axes: n0 = v + qw t + qv × t,
-        // t = 2 qv × v.
-        let vx = c.r0_eci_m.x + c.r1_eci_m.x;
-        let vy = c.r0_eci_m.y + c.r1_eci_m.y;
-        let vz = c.r0_eci_m.z + c.r1_eci_m.z;
-        let ux = 2.0 * (qy * vz - qz * vy);
-        let uy = 2.0 * (qz * vx - qx * vz);
-        let uz = 2.0 * (qx * vy - qy * vx);
-        let n0x = vx + qw * ux + (qy * uz - qz * uy);
-        let n0y = vy + qw * uy + (qz * ux - qx * uz);
-        let n0z = vz + qw * uz + (qx * uy - qy * ux);
-        // First-order prediction to the mid-step attitude: n = n0 − (h/2) ω × n0.
-        let nx = n0x - (wy * n0z - wz * n0y) * hh;
-        let ny = n0y - (wz * n0x - wx * n0z) * hh;
-        let nz = n0z - (wx * n0y - wy * n0x) * hh;
-        let im = c.inv_r_mid();
-        let im2 = im * im;
-        let k = (0.75 * MU_EARTH_M3_S2) * (im2 * im2 * im);
-        tx = p.d[0] * k * (ny * nz);
-        ty = p.d[1] * k * (nz * nx);
-        tz = p.d[2] * k * (nx * ny);
-    }
-    // Wheel torques (limit), then the no-split test.
-    let lim = |c: f64| {
-        let a = c.abs();
-        if a <= g.tau_max {
-            c
-        } else if a.is_finite() {
-            g.tau_max.copysign(c)
-        } else {
-            0.0
-        }
-    };
-    let tau_w = [lim(cmd_nm[0]), lim(cmd_nm[1]), lim(cmd_nm[2]), 0.0];
-    let hw = &st.wheel_h_nms;
-    if !(hw[0].abs() + tau_w[0].abs() * h < g.h_max
-        && hw[1].abs() + tau_w[1].abs() * h < g.h_max
-        && hw[2].abs() + tau_w[2].abs() * h < g.h_max)
-    {
-        return g.step_split(st, h, tau_w, ctx, None);
-    }
-    // Net torque T = τ_ext − A τ_w (A = I).
-    let (tx, ty, tz) = (tx - tau_w[0], ty - tau_w[1], tz - tau_w[2]);
-    let (i, j) = (&p.i, &p.j);
-    // f(ω, B) = J∘(T − ω × (I∘ω + B)), B(s) = h_w0 + τ_w s.
-    #[inline(always)]
-    fn f(
-        w: (f64, f64, f64),
-        i: &[f64; 3],
-        j: &[f64; 3],
-        b: (f64, f64, f64),
-        t: (f64, f64, f64),
-    ) -> (f64, f64, f64) {
-        let hx = i[0] * w.0 + b.0;
-        let hy = i[1] * w.1 + b.1;
-        let hz = i[2] * w.2 + b.2;
-        (
-            j[0] * (t.0 - (w.1 * hz - w.2 * hy)),
-            j[1] * (t.1 - (w.2 * hx - w.0 * hz)),
-            j[2] * (t.2 - (w.0 * hy - w.1 * hx)),
-        )
-    }
-    let t = (tx, ty, tz);
-    let b0 = (hw[0], hw[1], hw[2]);
-    let b_h2 = (
-        hw[0] + tau_w[0] * hh,
-        hw[1] + tau_w[1] * hh,
-        hw[2] + tau_w[2] * hh,
-    );
-    let b_h = (
-        hw[0] + tau_w[0] * h,
-        hw[1] + tau_w[1] * h,
-        hw[2] + tau_w[2] * h,
-    );
-    let w = (wx, wy, wz);
-    let k1 = f(w, i, j, b0, t);
-    let k2 = f(
-        (wx + k1.0 * hh, wy + k1.1 * hh, wz + k1.2 * hh),
-        i,
-        j,
-        b_h2,
-        t,
-    );
-    let k3 = f(
-        (wx + k2.0 * hh, wy + k2.1 * hh, wz + k2.2 * hh),
-        i,
-        j,
-        b_h2,
-        t,
-    );
-    let k4 = f((wx + k3.0 * h, wy + k3.1 * h, wz + k3.2 * h), i, j, b_h, t);
-    let h6 = h * (1.0 / 6.0);
-    let h2_12 = h * h * (1.0 / 12.0);
-    let w1x = wx + (k1.0 + 2.0 * (k2.0 + k3.0) + k4.0) * h6;
-    let w1y = wy + (k1.1 + 2.0 * (k2.1 + k3.1) + k4.1) * h6;
-    let w1z = wz + (k1.2 + 2.0 * (k2.2 + k3.2) + k4.2) * h6;
-    st.omega_body_wrt_eci_rad_s = Vec3::new(w1x, w1y, w1z);
-    // ∫ω dt (cubic Hermite) and the Magnus vector Θ = ∫ω dt + (h²/12) ω0 × ω1.
-    let ix = (wx + w1x) * hh + (k1.0 - k4.0) * h2_12;
-    let iy = (wy + w1y) * hh + (k1.1 - k4.1) * h2_12;
-    let iz = (wz + w1z) * hh + (k1.2 - k4.2) * h2_12;
-    let thx = ix + (wy * w1z - wz * w1y) * h2_12;
-    let thy = iy + (wz * w1x - wx * w1z) * h2_12;
-    let thz = iz + (wx * w1y - wy * w1x) * h2_12;
-    // q0 normalised to first order (see `finish_step`).
-    let n2 = (qw * qw + qx * qx) + (qy * qy + qz * qz);
-    let cn = if (n2 - 1.0).abs() < 1e-6 {
-        0.5 * (3.0 - n2)
-    } else {
-        1.0 / n2.sqrt()
-    };
-    let (qw, qx, qy, qz) = (qw * cn, qx * cn, qy * cn, qz * cn);
-    let phi2 = thx * thx + thy * thy + thz * thz;
-    let (c, so) = half_angle_cos_sinc(phi2);
-    // (c, −s Θ) ⊗ (qw, qv) = (c qw + s Θ·qv, c qv − s (qw Θ + Θ × qv)).
-    let tq = thx * qx + thy * qy + thz * qz;
-    let mx = thx * qw + (thy * qz - thz * qy);
-    let my = thy * qw + (thz * qx - thx * qz);
-    let mz = thz * qw + (thx * qy - thy * qx);
-    st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(
-        c * qw + so * tq,
-        qx * c - mx * so,
-        qy * c - my * so,
-        qz * c - mz * so,
-    ));
-    let hw = &mut st.wheel_h_nms;
-    hw[0] += tau_w[0] * h;
-    hw[1] += tau_w[1] * h;
-    hw[2] += tau_w[2] * h;
-    Vec3::new(ix, iy, iz)
-}
-
 /// `(cos(φ/2), sin(φ/2)/φ)` from `φ²` (the Magnus rotation's half-angle
 /// terms): Taylor series below `φ² = 1e-4` (truncation < φ⁶/46080 ≈ 2e-17),
 /// `sin_cos` above.
@@ -1397,7 +1223,7 @@ mod tests {
         );
     }
 
-    /// The scalar fast path ([`step_principal`]) against the generic path
+    /// The scalar fast path ([`principal`]) against the generic path
     /// (the same gyrostat with the fast path switched off) on a tumbling
     /// body with gravity gradient, stored wheel momentum and torques, over
     /// 1 000 steps: equal to rounding (the summation order differs).

@@ -1,0 +1,223 @@
+//! # The attitude step's fast path: principal inertia, wheels on the body axes
+//!
+//! [`super::Gyrostat::step`] for the default spacecraft (principal-axes
+//! inertia `I = diag(I_x, I_y, I_z)`, the three wheels on the body axes so
+//! `A = I₃`, no disturbances): the equations of the generic path (midpoint
+//! gravity gradient, RK4 on ω, Magnus on q; see the parent module) written
+//! out on plain `f64` scalars, so that the compiler keeps the short
+//! dependency chains in registers (no nalgebra temporaries).
+//!
+//! The Euler-equation stages are expanded so that each stage's dependency
+//! chain on ω is four operations long (it was six: `I∘u + b`, the cross
+//! product, `T −`, `J∘`, and the stage's scaling and sum); the constants of
+//! the expansion depend only on the wheels and the torque, not on ω, and are
+//! formed off that chain. This made the truth step about 8 % faster
+//! (`benches/truth_step.rs`) for the same instruction count, to within 5 %.
+//!
+//! ## Equations, in the order evaluated
+//! With `p_yzx(v) = (v_y, v_z, v_x)` and `p_zxy(v) = (v_z, v_x, v_y)`, so
+//! `a × b = p_yzx(a)∘p_zxy(b) − p_zxy(a)∘p_yzx(b)` (`∘`: per component):
+//! ```text
+//! gravity gradient (mid-step):  v = r0 + r1,  u = 2 q_v × v,
+//!   n0 = (v + q_w u) + q_v × u            (= R(q) v)
+//!   n  = n0 − (ω0 × n0) h/2               (attitude predicted to mid-step)
+//!   τ_gg = (d k)∘(p_yzx(n)∘p_zxy(n)),  d = (I_z−I_y, I_x−I_z, I_y−I_x),
+//!   k = ¾ μ im⁵ (v = −2 n̂/im to O(Δθ²), im = mean of 1/|r0|, 1/|r1|)
+//! net torque  T = τ_gg − τ_w
+//! stages  g = (h/2) f(u),  f(u) = J∘(T − u × (I∘u + b(s))),  J = I⁻¹, expanded
+//!   so that each stage's dependency chain is four operations long:
+//!   g(u) = (A + β1∘p_zxy(u)) − p_yzx(u)∘(α∘p_zxy(u) + β2)
+//!   c = (h/2) J,  A = c∘T,  α = c∘d,  β1 = c∘p_yzx(b),  β2 = c∘p_zxy(b),
+//!   b(s) = h_w0 + τ_w s  for s = 0, h/2, h
+//! RK4   g1 = g(ω0; 0), g2 = g(ω0 + g1; h/2), g3 = g(ω0 + g2; h/2),
+//!       g4 = g(ω0 + (g3 + g3); h),  ω1 = ω0 + ((g1 + 2(g2 + g3)) + g4)/3
+//! ∫ω dt = (ω0 + ω1) h/2 + (g1 − g4) h/6        (cubic Hermite; = (h²/12)(k1 − k4))
+//! Θ     = ∫ω dt + (ω0 × ω1) h²/12               (4th-order Magnus)
+//! q1    = (c', −s' Θ) ⊗ q0:  q1_w = c' q_w + s' (Θ·q_v),
+//!         q1_v = q_v c' − (Θ q_w + Θ × q_v) s',
+//!   c' = cos(|Θ|/2) ν, s' = sin(|Θ|/2)/|Θ| · ν, ν = (3 − |q0|²)/2 (first-order
+//!   renormalisation of q0, folded into c' and s')
+//! h_w1  = h_w0 + τ_w h
+//! ```
+//! The generic path ([`Gyrostat::rk4_diag`](super::Gyrostat) and
+//! `finish_step`) computes the same quantities in another order; the two
+//! agree to rounding (`super::tests::principal_fast_path_matches_generic`).
+
+use super::{half_angle_cos_sinc, AttitudeState, Gyrostat, OrbitContext};
+use crate::{Quat, Vec3};
+use nadir_geometry::consts::MU_EARTH_M3_S2;
+use nadir_geometry::Quaternion;
+use nadir_interfaces::MAX_WHEELS;
+
+/// The constants of the fast path, in the order used.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Principal {
+    /// `1/I_x, 1/I_y, 1/I_z`.
+    pub(super) j: [f64; 3],
+    /// `I_z − I_y, I_x − I_z, I_y − I_x`.
+    pub(super) d: [f64; 3],
+    /// Gravity-gradient torque on.
+    pub(super) gg: bool,
+}
+
+/// The wheel torques actually applied (torque limit, non-finite → 0), and
+/// whether no wheel can reach its momentum limit within the step
+/// (`|h| + |τ| Δt < h_max` for the three wheels).
+#[inline(always)]
+fn wheel_torques(
+    g: &Gyrostat,
+    hw: &[f64; MAX_WHEELS],
+    cmd: &[f64; MAX_WHEELS],
+    h: f64,
+) -> ([f64; MAX_WHEELS], bool) {
+    let lim = |c: f64| {
+        let a = c.abs();
+        if a <= g.tau_max {
+            c
+        } else if a.is_finite() {
+            g.tau_max.copysign(c)
+        } else {
+            0.0
+        }
+    };
+    let tau_w = [lim(cmd[0]), lim(cmd[1]), lim(cmd[2]), 0.0];
+    let no_split = hw[0].abs() + tau_w[0].abs() * h < g.h_max
+        && hw[1].abs() + tau_w[1].abs() * h < g.h_max
+        && hw[2].abs() + tau_w[2].abs() * h < g.h_max;
+    (tau_w, no_split)
+}
+
+/// `k = ¾ μ im⁵` of the chord form of the gravity gradient.
+#[inline(always)]
+fn gg_k(c: &OrbitContext) -> f64 {
+    let im = c.inv_r_mid();
+    let im2 = im * im;
+    (0.75 * MU_EARTH_M3_S2) * (im2 * im2 * im)
+}
+
+/// `(c', s')` of the quaternion update from `|Θ|²` and `|q0|²`.
+#[inline(always)]
+fn rotation_terms(phi2: f64, n2: f64) -> (f64, f64) {
+    let cn = if (n2 - 1.0).abs() < 1e-6 {
+        0.5 * (3.0 - n2)
+    } else {
+        1.0 / n2.sqrt()
+    };
+    let (c, so) = half_angle_cos_sinc(phi2);
+    (c * cn, so * cn)
+}
+
+const THIRD: f64 = 1.0 / 3.0;
+
+/// The fast path (the equations of the module doc). Returns `∫ω dt` over
+/// the step; a step in which a wheel may reach its momentum limit goes to
+/// [`Gyrostat::step_split`] (the generic split loop).
+#[inline(always)]
+pub(super) fn step(
+    g: &Gyrostat,
+    p: &Principal,
+    st: &mut AttitudeState,
+    h: f64,
+    cmd_nm: &[f64; MAX_WHEELS],
+    ctx: Option<&OrbitContext>,
+) -> Vec3 {
+    let hh = 0.5 * h;
+    let q = st.q_body_from_eci.into_inner();
+    let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
+    let w0 = st.omega_body_wrt_eci_rad_s;
+    let (wx, wy, wz) = (w0.x, w0.y, w0.z);
+    let (mut tx, mut ty, mut tz) = (0.0, 0.0, 0.0);
+    if let (true, Some(c)) = (p.gg, ctx) {
+        let vx = c.r0_eci_m.x + c.r1_eci_m.x;
+        let vy = c.r0_eci_m.y + c.r1_eci_m.y;
+        let vz = c.r0_eci_m.z + c.r1_eci_m.z;
+        let ux = 2.0 * (qy * vz - qz * vy);
+        let uy = 2.0 * (qz * vx - qx * vz);
+        let uz = 2.0 * (qx * vy - qy * vx);
+        let n0x = (vx + qw * ux) + (qy * uz - qz * uy);
+        let n0y = (vy + qw * uy) + (qz * ux - qx * uz);
+        let n0z = (vz + qw * uz) + (qx * uy - qy * ux);
+        let nx = n0x - (wy * n0z - wz * n0y) * hh;
+        let ny = n0y - (wz * n0x - wx * n0z) * hh;
+        let nz = n0z - (wx * n0y - wy * n0x) * hh;
+        let k = gg_k(c);
+        tx = (p.d[0] * k) * (ny * nz);
+        ty = (p.d[1] * k) * (nz * nx);
+        tz = (p.d[2] * k) * (nx * ny);
+    }
+    let hw = st.wheel_h_nms;
+    let (tau_w, no_split) = wheel_torques(g, &hw, cmd_nm, h);
+    if !no_split {
+        return g.step_split(st, h, tau_w, ctx, None);
+    }
+    let (tx, ty, tz) = (tx - tau_w[0], ty - tau_w[1], tz - tau_w[2]);
+    let (c0, c1, c2) = (p.j[0] * hh, p.j[1] * hh, p.j[2] * hh);
+    let a = (c0 * tx, c1 * ty, c2 * tz);
+    let al = (c0 * p.d[0], c1 * p.d[1], c2 * p.d[2]);
+    let beta = |b: (f64, f64, f64)| {
+        (
+            (c0 * b.1, c1 * b.2, c2 * b.0),
+            (c0 * b.2, c1 * b.0, c2 * b.1),
+        )
+    };
+    let (b1s, b2s) = beta((hw[0], hw[1], hw[2]));
+    let (b1m, b2m) = beta((
+        hw[0] + tau_w[0] * hh,
+        hw[1] + tau_w[1] * hh,
+        hw[2] + tau_w[2] * hh,
+    ));
+    let (b1e, b2e) = beta((
+        hw[0] + tau_w[0] * h,
+        hw[1] + tau_w[1] * h,
+        hw[2] + tau_w[2] * h,
+    ));
+    type T3 = (f64, f64, f64);
+    #[inline(always)]
+    fn stage(u: T3, a: T3, al: T3, b1: T3, b2: T3) -> T3 {
+        (
+            (a.0 + b1.0 * u.2) - u.1 * (al.0 * u.2 + b2.0),
+            (a.1 + b1.1 * u.0) - u.2 * (al.1 * u.0 + b2.1),
+            (a.2 + b1.2 * u.1) - u.0 * (al.2 * u.1 + b2.2),
+        )
+    }
+    let g1 = stage((wx, wy, wz), a, al, b1s, b2s);
+    let g2 = stage((wx + g1.0, wy + g1.1, wz + g1.2), a, al, b1m, b2m);
+    let g3 = stage((wx + g2.0, wy + g2.1, wz + g2.2), a, al, b1m, b2m);
+    let g4 = stage(
+        (wx + (g3.0 + g3.0), wy + (g3.1 + g3.1), wz + (g3.2 + g3.2)),
+        a,
+        al,
+        b1e,
+        b2e,
+    );
+    let h6 = h * (1.0 / 6.0);
+    let h2_12 = h * h * (1.0 / 12.0);
+    let w1x = wx + ((g1.0 + 2.0 * (g2.0 + g3.0)) + g4.0) * THIRD;
+    let w1y = wy + ((g1.1 + 2.0 * (g2.1 + g3.1)) + g4.1) * THIRD;
+    let w1z = wz + ((g1.2 + 2.0 * (g2.2 + g3.2)) + g4.2) * THIRD;
+    st.omega_body_wrt_eci_rad_s = Vec3::new(w1x, w1y, w1z);
+    let ix = (wx + w1x) * hh + (g1.0 - g4.0) * h6;
+    let iy = (wy + w1y) * hh + (g1.1 - g4.1) * h6;
+    let iz = (wz + w1z) * hh + (g1.2 - g4.2) * h6;
+    let thx = ix + (wy * w1z - wz * w1y) * h2_12;
+    let thy = iy + (wz * w1x - wx * w1z) * h2_12;
+    let thz = iz + (wx * w1y - wy * w1x) * h2_12;
+    let n2 = (qx * qx + qz * qz) + (qy * qy + qw * qw);
+    let phi2 = (thx * thx + thz * thz) + thy * thy;
+    let (c, so) = rotation_terms(phi2, n2);
+    let tq = (thx * qx + thz * qz) + thy * qy;
+    let mx = thx * qw + (thy * qz - thz * qy);
+    let my = thy * qw + (thz * qx - thx * qz);
+    let mz = thz * qw + (thx * qy - thy * qx);
+    st.q_body_from_eci = Quat::new_unchecked(Quaternion::new(
+        c * qw + so * tq,
+        qx * c - mx * so,
+        qy * c - my * so,
+        qz * c - mz * so,
+    ));
+    let hw1 = &mut st.wheel_h_nms;
+    hw1[0] = hw[0] + tau_w[0] * h;
+    hw1[1] = hw[1] + tau_w[1] * h;
+    hw1[2] = hw[2] + tau_w[2] * h;
+    Vec3::new(ix, iy, iz)
+}
