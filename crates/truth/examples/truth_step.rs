@@ -16,7 +16,9 @@ fn main() {
     let cmd = WheelCommand {
         torque_nm: [1e-4, -2e-4, 5e-5, 0.0],
     };
-    let mut w = World::new(&WorldConfig::table1()).unwrap();
+    let mut cfg = WorldConfig::table1();
+    cfg.spacecraft.gravity_gradient = std::env::var_os("NOGG").is_none();
+    let mut w = World::new(&cfg).unwrap();
     let t0 = std::time::Instant::now();
     let mut acc = 0.0;
     for k in 1..=n_steps {

@@ -594,11 +594,26 @@ impl Gyrostat {
                             cfg.inertia.yy - cfg.inertia.xx,
                         ],
                         gg: cfg.gravity_gradient,
+                        avx2: Principal::avx2_available(),
                     })
                 }
                 _ => None,
             },
         })
+    }
+    /// Whether the attitude step takes its AVX2 copy (x86-64 CPUs with AVX2,
+    /// fast path only; the same bits as the scalar copy).
+    #[inline]
+    pub fn vector_path(&self) -> bool {
+        self.principal.is_some_and(|p| p.avx2)
+    }
+    /// Switch the AVX2 copy of the attitude step off (`false`) or back on
+    /// (`true`, taken only where the CPU has AVX2). For tests and benchmarks:
+    /// the results are the same bits either way.
+    pub fn set_vector_path(&mut self, on: bool) {
+        if let Some(p) = &mut self.principal {
+            p.avx2 = on && Principal::avx2_available();
+        }
     }
     /// Inertia matrix.
     pub fn inertia(&self) -> &Mat3 {
@@ -820,6 +835,7 @@ impl Gyrostat {
     /// split step), locally O(h⁵) — what a rate-integrating gyro aligned with
     /// the body axes accumulates (see [`crate::world::World::take_rate_integral`]).
     /// Zero when `dt_s` is not positive.
+    #[inline(always)]
     pub fn step(
         &self,
         st: &mut AttitudeState,
@@ -1260,6 +1276,78 @@ mod tests {
             assert!((a.wheel_h_nms[k] - b.wheel_h_nms[k]).abs() < 1e-13);
         }
         assert!(a.omega_body_wrt_eci_rad_s != st0.omega_body_wrt_eci_rad_s);
+    }
+
+    /// The AVX2 copy of the fast path against the scalar copy, bit for bit:
+    /// 20 000 random states, wheel momenta, commands (some past the torque
+    /// limit, some non-finite, some splitting the step at a momentum limit),
+    /// orbit chords and step lengths, each stepped once by both, plus a
+    /// 5 000-step run of each. On a CPU without AVX2 there is only one copy
+    /// and the test says so.
+    #[test]
+    fn avx2_path_matches_scalar_bit_for_bit() {
+        let mut vector = Gyrostat::new(&SpacecraftConfig::table1()).unwrap();
+        vector.set_vector_path(true);
+        if !vector.vector_path() {
+            println!("no AVX2 on this CPU: only the scalar copy exists here");
+            return;
+        }
+        let mut scalar = vector.clone();
+        scalar.set_vector_path(false);
+        assert!(!scalar.vector_path());
+        // SplitMix64, for reproducible test inputs.
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut u = move || {
+            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let bits = |st: &AttitudeState, i: &Vec3| {
+            let q = st.q_body_from_eci.into_inner();
+            let w = &st.omega_body_wrt_eci_rad_s;
+            let mut v = vec![q.w, q.i, q.j, q.k, w.x, w.y, w.z, i.x, i.y, i.z];
+            v.extend_from_slice(&st.wheel_h_nms);
+            v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        for case in 0..20_000 {
+            let st = AttitudeState {
+                q_body_from_eci: Quat::from_scaled_axis(Vec3::new(u(), u(), u()) * 3.0),
+                omega_body_wrt_eci_rad_s: Vec3::new(u(), u(), u())
+                    * if case % 2 == 0 { 2e-3 } else { 0.5 },
+                wheel_h_nms: [u() * 5.0, u() * 5.0, u() * 5.0, 0.0],
+            };
+            let mut cmd = [u() * 0.06, u() * 0.06, u() * 0.06, 0.0];
+            if case % 97 == 0 {
+                cmd[case % 3] = f64::NAN;
+            }
+            let r0 = Vec3::new(u(), u(), u()).normalize() * (6.9e6 + 1e6 * u());
+            let r1 = r0 + Vec3::new(u(), u(), u()) * 300.0;
+            let ctx = OrbitContext::from_positions(&r0, &r1);
+            let h = 0.032768 * (1.0 + 0.5 * u());
+            let (mut a, mut b) = (st, st);
+            let ia = vector.step(&mut a, h, &cmd, Some(&ctx));
+            let ib = scalar.step(&mut b, h, &cmd, Some(&ctx));
+            assert_eq!(bits(&a, &ia), bits(&b, &ib), "case {case}");
+        }
+        let mut a = AttitudeState {
+            q_body_from_eci: Quat::from_scaled_axis(Vec3::new(0.3, -0.2, 0.1)),
+            omega_body_wrt_eci_rad_s: Vec3::new(0.01, -0.02, 0.015),
+            wheel_h_nms: [1.0, -2.0, 0.5, 0.0],
+        };
+        let mut b = a;
+        let cmd = [0.01, -0.02, 0.03, 0.0];
+        for k in 0..5000 {
+            let ang = k as f64 * 1e-3;
+            let r0 = Vec3::new(ang.cos(), ang.sin(), 0.1) * 7.0e6;
+            let r1 = Vec3::new((ang + 1e-3).cos(), (ang + 1e-3).sin(), 0.1) * 7.0e6;
+            let ctx = OrbitContext::from_positions(&r0, &r1);
+            let ia = vector.step(&mut a, 0.032768, &cmd, Some(&ctx));
+            let ib = scalar.step(&mut b, 0.032768, &cmd, Some(&ctx));
+            assert_eq!(bits(&a, &ia), bits(&b, &ib), "step {k}");
+        }
+        println!("AVX2 and scalar fast paths: 25 000 steps, every bit equal");
     }
 
     #[test]

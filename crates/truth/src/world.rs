@@ -247,6 +247,13 @@ impl World {
         &self.dyn_
     }
 
+    /// Switch the AVX2 copy of the attitude step off or back on
+    /// ([`Gyrostat::set_vector_path`]; the same bits either way). For tests
+    /// and benchmarks.
+    pub fn set_vector_path(&mut self, on: bool) {
+        self.dyn_.set_vector_path(on);
+    }
+
     /// Integrate from the current time to `t_ns` (> current) with the wheel
     /// command held constant (zero-order hold). Times not after the current
     /// time are ignored. Updates the core of the snapshot (orbit, gravity,
@@ -256,6 +263,21 @@ impl World {
         if self.need_env {
             return self.advance_to_with_env(t_ns, cmd);
         }
+        #[cfg(target_arch = "x86_64")]
+        if self.dyn_.vector_path() {
+            // SAFETY: the gyrostat takes its vector path only on a CPU that
+            // reports AVX2 (`Gyrostat::vector_path`).
+            return unsafe { self.advance_avx2(t_ns, cmd) };
+        }
+        self.advance_impl::<false>(t_ns, cmd);
+    }
+
+    /// [`Self::advance_to`] compiled for AVX2 (the orbit evaluation, the
+    /// bookkeeping and the attitude step's vector copy in one function).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline(never)]
+    fn advance_avx2(&mut self, t_ns: i64, cmd: &WheelCommand) {
         self.advance_impl::<false>(t_ns, cmd);
     }
 
@@ -496,6 +518,36 @@ mod tests {
         // The Sun moved and the Earth turned over the 100 s.
         let s0 = World::new(&cfg).unwrap().snapshot();
         assert!(s1.gmst_rad != s0.gmst_rad && s1.sun_dir_eci != s0.sun_dir_eci);
+    }
+
+    /// The world with the AVX2 attitude step (`advance_to`'s AVX2 copy)
+    /// against the scalar world, bit for bit, over 20 000 gyro steps of the
+    /// Table 1 world with a tumbling start and wheel commands that change
+    /// every step. Without AVX2 both are the scalar world.
+    #[test]
+    fn vector_and_scalar_worlds_agree_bit_for_bit() {
+        let mut cfg = WorldConfig::table1();
+        cfg.initial_rate_body_wrt_orbit_rad_s = Vec3::new(0.02, -0.01, 0.005);
+        let mut a = World::new(&cfg).unwrap();
+        let mut b = World::new(&cfg).unwrap();
+        a.set_vector_path(true);
+        b.set_vector_path(false);
+        for k in 1..=20_000i64 {
+            let ph = k as f64 * 1e-3;
+            let cmd = WheelCommand {
+                torque_nm: [1e-3 * ph.sin(), -2e-3 * ph.cos(), 5e-4, 0.0],
+            };
+            a.advance_to(k * 32_768_000, &cmd);
+            b.advance_to(k * 32_768_000, &cmd);
+            let (sa, sb) = (a.snapshot_ref(), b.snapshot_ref());
+            let qa = sa.q_body_from_eci.into_inner();
+            let qb = sb.q_body_from_eci.into_inner();
+            assert_eq!(qa.coords, qb.coords, "step {k}");
+            assert_eq!(sa.omega_body_wrt_eci_rad_s, sb.omega_body_wrt_eci_rad_s);
+            assert_eq!(sa.wheel_h_nms, sb.wheel_h_nms);
+            assert_eq!(sa.r_eci_m, sb.r_eci_m);
+            assert_eq!(a.take_rate_integral(), b.take_rate_integral());
+        }
     }
 
     /// A runner that forgets `update_environment` fails the debug build.

@@ -58,6 +58,41 @@ pub(super) struct Principal {
     pub(super) d: [f64; 3],
     /// Gravity-gradient torque on.
     pub(super) gg: bool,
+    /// Take the AVX2 copy (the CPU has AVX2, and it is not switched off).
+    pub(super) avx2: bool,
+}
+
+impl Principal {
+    /// The CPU this runs on can take the AVX2 copy.
+    pub(super) fn avx2_available() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx2")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+}
+
+/// The fast path (AVX2 copy when available). Returns `∫ω dt` over the step.
+#[inline(always)]
+pub(super) fn step(
+    g: &Gyrostat,
+    p: &Principal,
+    st: &mut AttitudeState,
+    h: f64,
+    cmd_nm: &[f64; MAX_WHEELS],
+    ctx: Option<&OrbitContext>,
+) -> Vec3 {
+    #[cfg(target_arch = "x86_64")]
+    if p.avx2 {
+        // SAFETY: `p.avx2` is only set when the running CPU reports AVX2
+        // (`Principal::avx2_available`), the one feature `step_avx2` enables.
+        return unsafe { avx2::step_avx2(g, p, st, h, cmd_nm, ctx) };
+    }
+    step_scalar(g, p, st, h, cmd_nm, ctx)
 }
 
 /// The wheel torques actually applied (torque limit, non-finite → 0), and
@@ -113,7 +148,7 @@ const THIRD: f64 = 1.0 / 3.0;
 /// the step; a step in which a wheel may reach its momentum limit goes to
 /// [`Gyrostat::step_split`] (the generic split loop).
 #[inline(always)]
-pub(super) fn step(
+pub(super) fn step_scalar(
     g: &Gyrostat,
     p: &Principal,
     st: &mut AttitudeState,
@@ -220,4 +255,233 @@ pub(super) fn step(
     hw1[1] = hw[1] + tau_w[1] * h;
     hw1[2] = hw[2] + tau_w[2] * h;
     Vec3::new(ix, iy, iz)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The AVX2 copy of [`super::step_scalar`]: x, y, z in lanes 0–2 of a
+    //! `__m256d` (lane 3 is carried along and never read into lanes 0–2).
+    //!
+    //! Loads and stores of the state are written out so that each load
+    //! reads exactly what one earlier store wrote (the quaternion and the
+    //! wheel momenta 32 bytes at a time, the rate 16 + 8 bytes, the orbit
+    //! positions 8 bytes at a time whatever wrote them): a load that spans
+    //! several stores is not forwarded from them and waits, and on the
+    //! step's dependency chain that cost about a quarter of the step.
+    use super::*;
+    use core::arch::x86_64::*;
+
+    /// `p_yzx(v)`: lanes (1, 2, 0, 3).
+    macro_rules! yzx {
+        ($v:expr) => {
+            _mm256_permute4x64_pd::<0b11_00_10_01>($v)
+        };
+    }
+    /// `p_zxy(v)`: lanes (2, 0, 1, 3).
+    macro_rules! zxy {
+        ($v:expr) => {
+            _mm256_permute4x64_pd::<0b11_01_00_10>($v)
+        };
+    }
+    macro_rules! mul {
+        ($a:expr, $b:expr) => {
+            _mm256_mul_pd($a, $b)
+        };
+    }
+    macro_rules! add {
+        ($a:expr, $b:expr) => {
+            _mm256_add_pd($a, $b)
+        };
+    }
+    macro_rules! sub {
+        ($a:expr, $b:expr) => {
+            _mm256_sub_pd($a, $b)
+        };
+    }
+    /// `a × b` from the permuted `a` and `b`.
+    macro_rules! cross {
+        ($a_yzx:expr, $a_zxy:expr, $b:expr) => {{
+            let b = $b;
+            sub!(mul!($a_yzx, zxy!(b)), mul!($a_zxy, yzx!(b)))
+        }};
+    }
+
+    /// A vector written by this module: 16 + 8-byte loads (lane 3 = 0).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn load_own(v: &Vec3) -> __m256d {
+        let p = v.as_ptr();
+        // SAFETY: a `Vec3` is three contiguous f64 (nalgebra array storage):
+        // bytes 0–15 are x, y and bytes 16–23 are z.
+        unsafe {
+            let lo = _mm_loadu_pd(p);
+            let hi = _mm_load_sd(p.add(2));
+            _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
+        }
+    }
+
+    /// The counterpart of [`load_own`]: 16 + 8-byte stores.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn store_own(v: &mut Vec3, x: __m256d) {
+        let p = v.as_mut_ptr();
+        // SAFETY: as in `load_own`, 24 writable bytes.
+        unsafe {
+            _mm_storeu_pd(p, _mm256_castpd256_pd128(x));
+            _mm_store_sd(p.add(2), _mm256_extractf128_pd::<1>(x));
+        }
+    }
+
+    /// A vector written elsewhere (the orbit positions): three 8-byte loads,
+    /// each forwarded from whatever store wrote its component (lane 3 = 0).
+    /// They are volatile so that the compiler does not merge them into one
+    /// wider load (which would span the writer's separate stores).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn load_foreign(v: &Vec3) -> __m256d {
+        // SAFETY: each pointer comes from a reference to an initialised f64.
+        let (x, y, z) = unsafe {
+            (
+                core::ptr::read_volatile(&v.x),
+                core::ptr::read_volatile(&v.y),
+                core::ptr::read_volatile(&v.z),
+            )
+        };
+        _mm256_set_pd(0.0, z, y, x)
+    }
+
+    /// Four f64 at `p` (32 bytes, unaligned).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn load4(p: &[f64; 4]) -> __m256d {
+        // SAFETY: `p` is four contiguous f64.
+        unsafe { _mm256_loadu_pd(p.as_ptr()) }
+    }
+
+    /// Store four f64 at `p` (32 bytes, unaligned).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn store4(p: &mut [f64; 4], x: __m256d) {
+        // SAFETY: `p` is four contiguous, writable f64.
+        unsafe { _mm256_storeu_pd(p.as_mut_ptr(), x) }
+    }
+
+    /// The lanes of `v`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes(v: __m256d) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        store4(&mut out, v);
+        out
+    }
+
+    /// `(v_x + v_z) + v_y` (the reductions' order).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn sum_xzy(v: __m256d) -> f64 {
+        let lo = _mm256_castpd256_pd128(v);
+        let s = _mm_add_sd(lo, _mm256_extractf128_pd::<1>(v));
+        _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(lo, lo)))
+    }
+
+    /// [`super::step_scalar`], lane for lane.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) fn step_avx2(
+        g: &Gyrostat,
+        p: &Principal,
+        st: &mut AttitudeState,
+        h: f64,
+        cmd_nm: &[f64; MAX_WHEELS],
+        ctx: Option<&OrbitContext>,
+    ) -> Vec3 {
+        let hh = 0.5 * h;
+        // q = (x, y, z, w): nalgebra's quaternion coordinates are i, j, k, w.
+        let qv = load4(
+            st.q_body_from_eci
+                .as_ref()
+                .coords
+                .as_slice()
+                .try_into()
+                .expect("four coordinates"),
+        );
+        let qw = _mm256_permute4x64_pd::<0b11_11_11_11>(qv);
+        let (q_yzx, q_zxy) = (yzx!(qv), zxy!(qv));
+        let w = load_own(&st.omega_body_wrt_eci_rad_s);
+        let (w_yzx, w_zxy) = (yzx!(w), zxy!(w));
+        let vhh = _mm256_set1_pd(hh);
+        let mut tau = _mm256_setzero_pd();
+        if let (true, Some(c)) = (p.gg, ctx) {
+            let v = add!(load_foreign(&c.r0_eci_m), load_foreign(&c.r1_eci_m));
+            let u = mul!(_mm256_set1_pd(2.0), cross!(q_yzx, q_zxy, v));
+            let n0 = add!(add!(v, mul!(qw, u)), cross!(q_yzx, q_zxy, u));
+            let n = sub!(n0, mul!(cross!(w_yzx, w_zxy, n0), vhh));
+            let k = _mm256_set1_pd(gg_k(c));
+            let dk = mul!(_mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]), k);
+            tau = mul!(dk, mul!(yzx!(n), zxy!(n)));
+        }
+        let hw = st.wheel_h_nms;
+        let (tau_w, no_split) = wheel_torques(g, &hw, cmd_nm, h);
+        if !no_split {
+            return g.step_split(st, h, tau_w, ctx, None);
+        }
+        let tw = load4(&tau_w);
+        let t = sub!(tau, tw);
+        let c = mul!(_mm256_set_pd(0.0, p.j[2], p.j[1], p.j[0]), vhh);
+        let a = mul!(c, t);
+        let al = mul!(c, _mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]));
+        let hwv = load4(&st.wheel_h_nms);
+        let beta = |b: __m256d| (mul!(c, yzx!(b)), mul!(c, zxy!(b)));
+        let (b1s, b2s) = beta(hwv);
+        let (b1m, b2m) = beta(add!(hwv, mul!(tw, vhh)));
+        let vh = _mm256_set1_pd(h);
+        let (b1e, b2e) = beta(add!(hwv, mul!(tw, vh)));
+        let stage = |u: __m256d, b1: __m256d, b2: __m256d| {
+            let (u_yzx, u_zxy) = (yzx!(u), zxy!(u));
+            sub!(
+                add!(a, mul!(b1, u_zxy)),
+                mul!(u_yzx, add!(mul!(al, u_zxy), b2))
+            )
+        };
+        let g1 = stage(w, b1s, b2s);
+        let g2 = stage(add!(w, g1), b1m, b2m);
+        let g3 = stage(add!(w, g2), b1m, b2m);
+        let g4 = stage(add!(w, add!(g3, g3)), b1e, b2e);
+        let h6 = _mm256_set1_pd(h * (1.0 / 6.0));
+        let h2_12 = _mm256_set1_pd(h * h * (1.0 / 12.0));
+        let two = _mm256_set1_pd(2.0);
+        let w1 = add!(
+            w,
+            mul!(
+                add!(add!(g1, mul!(two, add!(g2, g3))), g4),
+                _mm256_set1_pd(THIRD)
+            )
+        );
+        let iw = add!(mul!(add!(w, w1), vhh), mul!(sub!(g1, g4), h6));
+        let th = add!(iw, mul!(cross!(w_yzx, w_zxy, w1), h2_12));
+        let qq = lanes(mul!(qv, qv));
+        let n2 = (qq[0] + qq[2]) + (qq[1] + qq[3]);
+        let phi2 = sum_xzy(mul!(th, th));
+        let (cc, so) = rotation_terms(phi2, n2);
+        let tq = sum_xzy(mul!(th, qv));
+        let m = add!(mul!(th, qw), cross!(yzx!(th), zxy!(th), qv));
+        let q1v = sub!(mul!(qv, _mm256_set1_pd(cc)), mul!(m, _mm256_set1_pd(so)));
+        let qw1 = cc * _mm256_cvtsd_f64(qw) + so * tq;
+        let q1 = _mm256_blend_pd::<0b1000>(q1v, _mm256_set1_pd(qw1));
+        // `as_mut_unchecked` skips the unit-norm check: q1 is unit to
+        // rounding (see the module doc).
+        let coords: &mut [f64; 4] = st
+            .q_body_from_eci
+            .as_mut_unchecked()
+            .coords
+            .as_mut_slice()
+            .try_into()
+            .expect("four coordinates");
+        store4(coords, q1);
+        store_own(&mut st.omega_body_wrt_eci_rad_s, w1);
+        store4(&mut st.wheel_h_nms, add!(hwv, mul!(tw, vh)));
+        let mut out = Vec3::zeros();
+        store_own(&mut out, iw);
+        out
+    }
 }
