@@ -2,7 +2,8 @@
 //! as a plain program: one orbit of 32.768 ms `World::advance_to` steps, the
 //! core snapshot read after each. A fixed workload for instruction counts,
 //! `valgrind --tool=callgrind target/release/examples/truth_step [orbits]`,
-//! and for whole-process timing.
+//! and for timing (`truth_step 3`, or `truth_step 3 scalar` for the scalar
+//! attitude step on a CPU with AVX2).
 use nadir_interfaces::WheelCommand;
 use nadir_truth::world::{World, WorldConfig};
 use std::hint::black_box;
@@ -16,9 +17,11 @@ fn main() {
     let cmd = WheelCommand {
         torque_nm: [1e-4, -2e-4, 5e-5, 0.0],
     };
-    let mut cfg = WorldConfig::table1();
-    cfg.spacecraft.gravity_gradient = std::env::var_os("NOGG").is_none();
-    let mut w = World::new(&cfg).unwrap();
+    let mut w = World::new(&WorldConfig::table1()).unwrap();
+    // `truth_step ORBITS scalar`: the scalar attitude step (the same bits).
+    if std::env::args().nth(2).as_deref() == Some("scalar") {
+        w.set_vector_path(false);
+    }
     let t0 = std::time::Instant::now();
     let mut acc = 0.0;
     for k in 1..=n_steps {

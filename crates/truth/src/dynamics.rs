@@ -852,6 +852,32 @@ impl Gyrostat {
         self.step_env(st, dt_s, cmd_nm, ctx, None)
     }
 
+    /// [`Self::step`] for a caller compiled with AVX2: the vector copy of the
+    /// fast path inlined into it (the state and the orbit positions stay in
+    /// registers); every other case as [`Self::step`].
+    ///
+    /// # Safety
+    /// The caller must run with AVX2 enabled (`#[target_feature(enable =
+    /// "avx2")]`) on a CPU that has it.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) unsafe fn step_avx2_inline(
+        &self,
+        st: &mut AttitudeState,
+        dt_s: f64,
+        cmd_nm: &[f64; MAX_WHEELS],
+        ctx: Option<&OrbitContext>,
+    ) -> Vec3 {
+        if dt_s.is_nan() || dt_s <= 0.0 {
+            return Vec3::zeros();
+        }
+        if let Some(p) = &self.principal {
+            // SAFETY: the caller runs with AVX2 (this function's contract).
+            return unsafe { principal::avx2::step_body(self, p, st, dt_s, cmd_nm, ctx) };
+        }
+        self.step_env(st, dt_s, cmd_nm, ctx, None)
+    }
+
     /// [`Self::step`] with the mid-step environment of the aerodynamic and
     /// solar-pressure torques (`env`; `None`: those torques are not applied).
     /// Never takes the scalar fast path (which has no disturbances).

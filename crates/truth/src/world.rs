@@ -269,7 +269,7 @@ impl World {
             // reports AVX2 (`Gyrostat::vector_path`).
             return unsafe { self.advance_avx2(t_ns, cmd) };
         }
-        self.advance_impl::<false>(t_ns, cmd);
+        self.advance_impl::<false, false>(t_ns, cmd);
     }
 
     /// [`Self::advance_to`] compiled for AVX2 (the orbit evaluation, the
@@ -278,7 +278,7 @@ impl World {
     #[target_feature(enable = "avx2")]
     #[inline(never)]
     fn advance_avx2(&mut self, t_ns: i64, cmd: &WheelCommand) {
-        self.advance_impl::<false>(t_ns, cmd);
+        self.advance_impl::<false, true>(t_ns, cmd);
     }
 
     /// [`Self::advance_to`] when the surface torques are on (each step gets
@@ -286,11 +286,11 @@ impl World {
     /// was without them.
     #[inline(never)]
     fn advance_to_with_env(&mut self, t_ns: i64, cmd: &WheelCommand) {
-        self.advance_impl::<true>(t_ns, cmd);
+        self.advance_impl::<true, false>(t_ns, cmd);
     }
 
     #[inline(always)]
-    fn advance_impl<const ENV: bool>(&mut self, t_ns: i64, cmd: &WheelCommand) {
+    fn advance_impl<const ENV: bool, const AVX2: bool>(&mut self, t_ns: i64, cmd: &WheelCommand) {
         while self.snap.t_ns < t_ns {
             let t0 = self.snap.t_ns;
             let t1 = t_ns.min(t0 + MAX_ATTITUDE_STEP_NS);
@@ -319,6 +319,16 @@ impl World {
                     ctx.as_ref(),
                     env.as_ref(),
                 )
+            } else if AVX2 {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `AVX2` is true only in `advance_avx2`, which runs
+                // with AVX2 enabled on a CPU that has it.
+                unsafe {
+                    self.dyn_
+                        .step_avx2_inline(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref())
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                unreachable!("AVX2 world path on a non-x86-64 target")
             } else {
                 self.dyn_
                     .step(&mut self.att, dt, &cmd.torque_nm, ctx.as_ref())

@@ -4,15 +4,31 @@
 //! inertia `I = diag(I_x, I_y, I_z)`, the three wheels on the body axes so
 //! `A = I₃`, no disturbances): the equations of the generic path (midpoint
 //! gravity gradient, RK4 on ω, Magnus on q; see the parent module) written
-//! out on plain `f64` scalars, so that the compiler keeps the short
-//! dependency chains in registers (no nalgebra temporaries).
+//! out, in two copies that give the same bits:
+//! * [`step_scalar`]: plain `f64` scalars (every target);
+//! * `avx2::step_body` (x86-64 CPUs with AVX2, detected at run time): the
+//!   same operations with x, y, z in lanes 0–2 of one 256-bit register.
+//!   Lane for lane it performs the scalar copy's operations in the scalar
+//!   copy's order (no FMA: Rust never contracts `a·b + c`), and the three
+//!   reductions (`|q|²`, `|Θ|²`, `Θ·q_v`) are written in both in the order the
+//!   vector code sums them. `tests::avx2_path_matches_scalar_bit_for_bit`
+//!   (25 000 random and sequential steps) and
+//!   `world::tests::vector_and_scalar_worlds_agree_bit_for_bit` (20 000 world
+//!   steps) check every bit. It is reached two ways: from
+//!   [`Gyrostat::step`] through `avx2::step_avx2`, and inlined into the AVX2
+//!   copy of `World::advance_to` through `Gyrostat::step_avx2_inline`, so that
+//!   the orbit positions and the state pass in registers. Its loads and
+//!   stores are matched (see the `avx2` module): a load that spans several
+//!   earlier stores is not forwarded from them, and on the step's chain that
+//!   had cost about a quarter of the world step.
+//!   `World::set_vector_path(false)` / `Gyrostat::set_vector_path(false)`
+//!   select the scalar copy (for tests and benchmarks).
 //!
 //! The Euler-equation stages are expanded so that each stage's dependency
 //! chain on ω is four operations long (it was six: `I∘u + b`, the cross
 //! product, `T −`, `J∘`, and the stage's scaling and sum); the constants of
 //! the expansion depend only on the wheels and the torque, not on ω, and are
-//! formed off that chain. This made the truth step about 8 % faster
-//! (`benches/truth_step.rs`) for the same instruction count, to within 5 %.
+//! formed off that chain.
 //!
 //! ## Equations, in the order evaluated
 //! With `p_yzx(v) = (v_y, v_z, v_x)` and `p_zxy(v) = (v_z, v_x, v_y)`, so
@@ -258,7 +274,9 @@ pub(super) fn step_scalar(
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+pub(super) mod avx2 {
+    // The helpers are `unsafe fn`s inlined into AVX2 code (see `step_body`).
+    #![allow(unsafe_op_in_unsafe_fn, unused_unsafe)]
     //! The AVX2 copy of [`super::step_scalar`]: x, y, z in lanes 0–2 of a
     //! `__m256d` (lane 3 is carried along and never read into lanes 0–2).
     //!
@@ -307,9 +325,8 @@ mod avx2 {
     }
 
     /// A vector written by this module: 16 + 8-byte loads (lane 3 = 0).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn load_own(v: &Vec3) -> __m256d {
+    #[inline(always)]
+    unsafe fn load_own(v: &Vec3) -> __m256d {
         let p = v.as_ptr();
         // SAFETY: a `Vec3` is three contiguous f64 (nalgebra array storage):
         // bytes 0–15 are x, y and bytes 16–23 are z.
@@ -321,9 +338,8 @@ mod avx2 {
     }
 
     /// The counterpart of [`load_own`]: 16 + 8-byte stores.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn store_own(v: &mut Vec3, x: __m256d) {
+    #[inline(always)]
+    unsafe fn store_own(v: &mut Vec3, x: __m256d) {
         let p = v.as_mut_ptr();
         // SAFETY: as in `load_own`, 24 writable bytes.
         unsafe {
@@ -336,9 +352,8 @@ mod avx2 {
     /// each forwarded from whatever store wrote its component (lane 3 = 0).
     /// They are volatile so that the compiler does not merge them into one
     /// wider load (which would span the writer's separate stores).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn load_foreign(v: &Vec3) -> __m256d {
+    #[inline(always)]
+    unsafe fn load_foreign(v: &Vec3) -> __m256d {
         // SAFETY: each pointer comes from a reference to an initialised f64.
         let (x, y, z) = unsafe {
             (
@@ -351,43 +366,59 @@ mod avx2 {
     }
 
     /// Four f64 at `p` (32 bytes, unaligned).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn load4(p: &[f64; 4]) -> __m256d {
+    #[inline(always)]
+    unsafe fn load4(p: &[f64; 4]) -> __m256d {
         // SAFETY: `p` is four contiguous f64.
         unsafe { _mm256_loadu_pd(p.as_ptr()) }
     }
 
     /// Store four f64 at `p` (32 bytes, unaligned).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn store4(p: &mut [f64; 4], x: __m256d) {
+    #[inline(always)]
+    unsafe fn store4(p: &mut [f64; 4], x: __m256d) {
         // SAFETY: `p` is four contiguous, writable f64.
         unsafe { _mm256_storeu_pd(p.as_mut_ptr(), x) }
     }
 
     /// The lanes of `v`.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn lanes(v: __m256d) -> [f64; 4] {
+    #[inline(always)]
+    unsafe fn lanes(v: __m256d) -> [f64; 4] {
         let mut out = [0.0; 4];
         store4(&mut out, v);
         out
     }
 
     /// `(v_x + v_z) + v_y` (the reductions' order).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn sum_xzy(v: __m256d) -> f64 {
+    #[inline(always)]
+    unsafe fn sum_xzy(v: __m256d) -> f64 {
         let lo = _mm256_castpd256_pd128(v);
         let s = _mm_add_sd(lo, _mm256_extractf128_pd::<1>(v));
         _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(lo, lo)))
     }
 
-    /// [`super::step_scalar`], lane for lane.
+    /// [`super::step_scalar`] compiled for AVX2 (the entry of
+    /// [`Gyrostat::step`](super::super::Gyrostat::step) on an AVX2 CPU).
     #[target_feature(enable = "avx2")]
     #[inline]
     pub(super) fn step_avx2(
+        g: &Gyrostat,
+        p: &Principal,
+        st: &mut AttitudeState,
+        h: f64,
+        cmd_nm: &[f64; MAX_WHEELS],
+        ctx: Option<&OrbitContext>,
+    ) -> Vec3 {
+        // SAFETY: this function runs with AVX2 enabled.
+        unsafe { step_body(g, p, st, h, cmd_nm, ctx) }
+    }
+
+    /// [`super::step_scalar`], lane for lane, inlined into its caller.
+    ///
+    /// # Safety
+    /// The caller must run with AVX2 enabled (`#[target_feature(enable =
+    /// "avx2")]`, on a CPU that has it): the intrinsics here are inlined into
+    /// it and compiled with its features.
+    #[inline(always)]
+    pub(crate) unsafe fn step_body(
         g: &Gyrostat,
         p: &Principal,
         st: &mut AttitudeState,
