@@ -38,7 +38,7 @@
 //!   what the world hands to the gyro model.
 //! * Fast path: a principal-axes inertia with the three wheels on the body
 //!   axes and no disturbances (the default spacecraft) takes a scalar copy
-//!   of the same equations ([`principal`]: its Euler-equation stages expanded
+//!   of the same equations (`principal`: its Euler-equation stages expanded
 //!   so that each stage's dependency chain on ω is short; ≈ 510 instructions
 //!   per step in the default run, against ≈ 550 for the generic nalgebra
 //!   path); its
@@ -456,7 +456,7 @@ pub struct AttitudeState {
 /// (ECI, m) and its reciprocal norm at the start and end of the step, from
 /// which the torques form what they need ([`Self::nadir0_eci`],
 /// [`Self::nadir1_eci`], [`Self::gg_k_s2`], [`Self::r_mid_eci_m`]; the
-/// principal fast path uses `r0 + r1` directly, see [`principal`]).
+/// principal fast path uses `r0 + r1` directly, see `dynamics/principal.rs`).
 /// Built without arithmetic, so the per-event cost is a few stores.
 #[derive(Clone, Copy, Debug)]
 pub struct OrbitContext {
@@ -537,7 +537,7 @@ pub struct Gyrostat {
     axes_identity: bool,
     /// `(I_z − I_y, I_x − I_z, I_y − I_x)` (used with a diagonal inertia).
     i_diff: Vec3,
-    /// The scalar fast path applies ([`principal`]): principal
+    /// The fast path applies (`principal`): principal
     /// axes inertia, wheels on the body axes, no disturbances.
     principal: Option<Principal>,
 }
@@ -1265,7 +1265,7 @@ mod tests {
         );
     }
 
-    /// The scalar fast path ([`principal`]) against the generic path
+    /// The fast path (`principal`) against the generic path
     /// (the same gyrostat with the fast path switched off) on a tumbling
     /// body with gravity gradient, stored wheel momentum and torques, over
     /// 1 000 steps: equal to rounding (the summation order differs).

@@ -26,13 +26,17 @@
 //! * `advance_to` and `update_environment` do not allocate
 //!   (`tests/world_no_alloc.rs`); `snapshot()` is a copy and `snapshot_ref()`
 //!   a reference (the runner's per-event path).
-//! * Cost (callgrind, default scenario, 15 orbits = 3 148 306 events):
-//!   ≈ 670 instructions per `advance_to` — the attitude step (RK4 + Magnus +
-//!   gravity gradient, [`crate::dynamics::Gyrostat::step`], scalar fast path)
-//!   ≈ 490, the orbit Hermite evaluation, gravity, the `∫ω dt` sum and step
-//!   bookkeeping ≈ 180 (the 1 s orbit RK4 amortised; the step's
-//!   [`crate::dynamics::OrbitContext`] is the two positions and their
-//!   reciprocal norms, stored without arithmetic); `update_environment` (Sun, eclipse, GMST) ≈ 215 per
+//! * Cost (callgrind, `examples/truth_step.rs`, one orbit of 32.768 ms
+//!   steps): ≈ 522 instructions per `advance_to` on a CPU with AVX2 (the
+//!   AVX2 copy, [`World::advance_to`] → `advance_avx2` with the attitude
+//!   step's vector copy inlined), ≈ 727 with the scalar copy (the attitude
+//!   step ≈ 510 of them: RK4 + Magnus + gravity gradient,
+//!   [`crate::dynamics::Gyrostat::step`]; the orbit Hermite evaluation,
+//!   gravity, the `∫ω dt` sum and step bookkeeping the rest, the 1 s orbit
+//!   RK4 amortised; the step's [`crate::dynamics::OrbitContext`] is the two
+//!   positions and their reciprocal norms, stored without arithmetic).
+//!   Both copies give the same bits (`tests::vector_and_scalar_worlds_agree_bit_for_bit`).
+//!   `update_environment` (Sun, eclipse, GMST) ≈ 215 per
 //!   call (`examples/truth_loop.rs`), which the runner makes at the 4 Hz
 //!   sensor and log events only (before the split, Sun, eclipse and GMST
 //!   cost ≈ 240 at every event).
