@@ -37,11 +37,11 @@
 //!   The step also returns `∫ω dt` (the same cubic Hermite, locally O(h⁵)),
 //!   what the world hands to the gyro model.
 //! * Fast path: a principal-axes inertia with the three wheels on the body
-//!   axes and no disturbances (the default spacecraft) takes a scalar copy
-//!   of the same equations (`principal`: its Euler-equation stages expanded
-//!   so that each stage's dependency chain on ω is short; ≈ 510 instructions
-//!   per step in the default run, against ≈ 550 for the generic nalgebra
-//!   path); its
+//!   axes and no disturbances (the default spacecraft) takes a written-out
+//!   copy of the same equations (`principal`: its Euler-equation stages
+//!   expanded so that each stage's dependency chain on ω is short; a scalar
+//!   copy, ≈ 510 instructions per step in `examples/truth_step.rs`, and a
+//!   bit-identical AVX2 copy); its
 //!   gravity gradient takes the mid-step nadir direction from the chord
 //!   `r0 + r1` (no normalised nadirs; the same value to ~1e-10 relative).
 //! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
@@ -664,18 +664,23 @@ impl Gyrostat {
     pub fn limit_torque(&self, cmd: &[f64; MAX_WHEELS]) -> [f64; MAX_WHEELS] {
         let mut t = [0.0; MAX_WHEELS];
         for k in 0..self.n_wheels {
-            let c = cmd[k];
-            let a = c.abs();
-            // = c.clamp(−τ_max, τ_max) for finite c (one compare when within).
-            t[k] = if a <= self.tau_max {
-                c
-            } else if a.is_finite() {
-                self.tau_max.copysign(c)
-            } else {
-                0.0
-            };
+            t[k] = self.limited(cmd[k]);
         }
         t
+    }
+
+    /// One wheel's applied torque for a command `c`: `c.clamp(−τ_max, τ_max)`
+    /// for finite `c` (one compare when within), 0 when not finite.
+    #[inline(always)]
+    fn limited(&self, c: f64) -> f64 {
+        let a = c.abs();
+        if a <= self.tau_max {
+            c
+        } else if a.is_finite() {
+            self.tau_max.copysign(c)
+        } else {
+            0.0
+        }
     }
 
     /// External torque (gravity gradient + disturbances) at the mid-point of
@@ -835,7 +840,6 @@ impl Gyrostat {
     /// split step), locally O(h⁵) — what a rate-integrating gyro aligned with
     /// the body axes accumulates (see [`crate::world::World::take_rate_integral`]).
     /// Zero when `dt_s` is not positive.
-    #[inline(always)]
     pub fn step(
         &self,
         st: &mut AttitudeState,
@@ -854,7 +858,8 @@ impl Gyrostat {
 
     /// [`Self::step`] for a caller compiled with AVX2: the vector copy of the
     /// fast path inlined into it (the state and the orbit positions stay in
-    /// registers); every other case as [`Self::step`].
+    /// registers); every other case (no fast path, a step that is not
+    /// positive or NaN) goes to [`Self::step`].
     ///
     /// # Safety
     /// The caller must run with AVX2 enabled (`#[target_feature(enable =
@@ -868,14 +873,13 @@ impl Gyrostat {
         cmd_nm: &[f64; MAX_WHEELS],
         ctx: Option<&OrbitContext>,
     ) -> Vec3 {
-        if dt_s.is_nan() || dt_s <= 0.0 {
-            return Vec3::zeros();
-        }
-        if let Some(p) = &self.principal {
+        match &self.principal {
             // SAFETY: the caller runs with AVX2 (this function's contract).
-            return unsafe { principal::avx2::step_body(self, p, st, dt_s, cmd_nm, ctx) };
+            Some(p) if dt_s > 0.0 => unsafe {
+                principal::avx2::step_body(self, p, st, dt_s, cmd_nm, ctx)
+            },
+            _ => self.step(st, dt_s, cmd_nm, ctx),
         }
-        self.step_env(st, dt_s, cmd_nm, ctx, None)
     }
 
     /// [`Self::step`] with the mid-step environment of the aerodynamic and

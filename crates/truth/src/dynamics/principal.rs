@@ -20,7 +20,7 @@
 //!   the orbit positions and the state pass in registers. Its loads and
 //!   stores are matched (see the `avx2` module): a load that spans several
 //!   earlier stores is not forwarded from them, and on the step's chain that
-//!   had cost about a quarter of the world step.
+//!   had cost about a fifth of the world step (72 → 58 ns).
 //!   `World::set_vector_path(false)` / `Gyrostat::set_vector_path(false)`
 //!   select the scalar copy (for tests and benchmarks).
 //!
@@ -111,7 +111,7 @@ pub(super) fn step(
     step_scalar(g, p, st, h, cmd_nm, ctx)
 }
 
-/// The wheel torques actually applied (torque limit, non-finite → 0), and
+/// The wheel torques actually applied ([`Gyrostat::limit_torque`]), and
 /// whether no wheel can reach its momentum limit within the step
 /// (`|h| + |τ| Δt < h_max` for the three wheels).
 #[inline(always)]
@@ -121,17 +121,9 @@ fn wheel_torques(
     cmd: &[f64; MAX_WHEELS],
     h: f64,
 ) -> ([f64; MAX_WHEELS], bool) {
-    let lim = |c: f64| {
-        let a = c.abs();
-        if a <= g.tau_max {
-            c
-        } else if a.is_finite() {
-            g.tau_max.copysign(c)
-        } else {
-            0.0
-        }
-    };
-    let tau_w = [lim(cmd[0]), lim(cmd[1]), lim(cmd[2]), 0.0];
+    // [`Gyrostat::limit_torque`] for the three wheels, without its loop over
+    // the wheel count (32 instructions per step).
+    let tau_w = [g.limited(cmd[0]), g.limited(cmd[1]), g.limited(cmd[2]), 0.0];
     let no_split = hw[0].abs() + tau_w[0].abs() * h < g.h_max
         && hw[1].abs() + tau_w[1].abs() * h < g.h_max
         && hw[2].abs() + tau_w[2].abs() * h < g.h_max;
@@ -285,7 +277,7 @@ pub(super) mod avx2 {
     //! wheel momenta 32 bytes at a time, the rate 16 + 8 bytes, the orbit
     //! positions 8 bytes at a time whatever wrote them): a load that spans
     //! several stores is not forwarded from them and waits, and on the
-    //! step's dependency chain that cost about a quarter of the step.
+    //! step's dependency chain that cost about a fifth of the world step.
     use super::*;
     use core::arch::x86_64::*;
 
@@ -451,8 +443,8 @@ pub(super) mod avx2 {
             let dk = mul!(_mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]), k);
             tau = mul!(dk, mul!(yzx!(n), zxy!(n)));
         }
-        let hw = st.wheel_h_nms;
-        let (tau_w, no_split) = wheel_torques(g, &hw, cmd_nm, h);
+        let hwv = load4(&st.wheel_h_nms);
+        let (tau_w, no_split) = wheel_torques(g, &st.wheel_h_nms, cmd_nm, h);
         if !no_split {
             return g.step_split(st, h, tau_w, ctx, None);
         }
@@ -461,7 +453,6 @@ pub(super) mod avx2 {
         let c = mul!(_mm256_set_pd(0.0, p.j[2], p.j[1], p.j[0]), vhh);
         let a = mul!(c, t);
         let al = mul!(c, _mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]));
-        let hwv = load4(&st.wheel_h_nms);
         let beta = |b: __m256d| (mul!(c, yzx!(b)), mul!(c, zxy!(b)));
         let (b1s, b2s) = beta(hwv);
         let (b1m, b2m) = beta(add!(hwv, mul!(tw, vhh)));
