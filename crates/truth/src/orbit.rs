@@ -391,6 +391,13 @@ impl OrbitTrack {
         }
         self.seg.eval(t_ns)
     }
+    /// Position and velocity at `t_ns` if the current segment holds it
+    /// (`t_ns` ≤ its end; the same values [`Self::eval`] gives there), else
+    /// `None`. Does not step the propagator.
+    #[inline(always)]
+    pub fn eval_within(&self, t_ns: i64) -> Option<(Vec3, Vec3)> {
+        (t_ns <= self.seg.t1_ns()).then(|| self.seg.eval(t_ns))
+    }
     /// Step the propagator until the segment contains `t_ns` (once per
     /// orbit step, 1 s: off the per-event path).
     #[inline(never)]

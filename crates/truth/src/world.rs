@@ -27,14 +27,16 @@
 //!   (`tests/world_no_alloc.rs`); `snapshot()` is a copy and `snapshot_ref()`
 //!   a reference (the runner's per-event path).
 //! * Cost (callgrind, `examples/truth_step.rs`, one orbit of 32.768 ms
-//!   steps): ≈ 522 instructions per `advance_to` on a CPU with AVX2 (the
+//!   steps): ≈ 585 instructions per `advance_to` on a CPU with AVX2 (the
 //!   AVX2 copy, [`World::advance_to`] → `advance_avx2` with the attitude
-//!   step's vector copy inlined), ≈ 727 with the scalar copy (the attitude
-//!   step ≈ 510 of them: RK4 + Magnus + gravity gradient,
+//!   step's vector copy inlined), ≈ 833 with the scalar copy (the attitude
+//!   step the most of them: RK4 + Magnus + gravity gradient, written for
+//!   short dependency chains rather than few instructions,
 //!   [`crate::dynamics::Gyrostat::step`]; the orbit Hermite evaluation,
 //!   gravity, the `∫ω dt` sum and step bookkeeping the rest, the 1 s orbit
 //!   RK4 amortised; the step's [`crate::dynamics::OrbitContext`] is the two
-//!   positions and their reciprocal norms, stored without arithmetic).
+//!   positions and their reciprocal norms, stored without arithmetic; the
+//!   next step's orbit point is evaluated one step ahead, `OrbitAhead`).
 //!   Both copies give the same bits (`tests::vector_and_scalar_worlds_agree_bit_for_bit`).
 //!   `update_environment` (Sun, eclipse, GMST) ≈ 215 per
 //!   call (`examples/truth_loop.rs`), which the runner makes at the 4 Hz
@@ -143,9 +145,58 @@ pub struct World {
     sun: SunTrack,
     /// 1/|r| at the current time.
     inv_r: f64,
+    /// The orbit one step ahead ([`OrbitAhead`]).
+    ahead: OrbitAhead,
     /// `∫ω dt` (body axes) since the last [`World::take_rate_integral`].
     rate_integral: Vec3,
     snap: TruthSnapshot,
+}
+
+/// The orbit at the end of the next step, evaluated during the current one.
+///
+/// A step needs the orbit at its end (the gravity gradient's chord, the
+/// snapshot), and the Hermite evaluation, square root and division that give
+/// it would otherwise head the step's dependency chain. So each step also
+/// evaluates the orbit one step of the same length ahead, when that time is
+/// in the current Hermite segment, off the chain; the next step uses it if it
+/// ends at that time (in a fixed-step loop, every step but the one after an
+/// orbit node). The value is the one the next step would compute (the same
+/// segment, the same operations): the same bits with or without it.
+/// `examples/truth_step.rs`: 55.2 → 52.6 ns per world step (medians of 21
+/// interleaved runs); `tests::orbit_ahead_gives_the_bits_of_direct_evaluation`.
+#[derive(Clone, Copy, Debug)]
+struct OrbitAhead {
+    /// Time, ns (−1: none).
+    t_ns: i64,
+    r_eci_m: Vec3,
+    v_eci_m_s: Vec3,
+    inv_r: f64,
+}
+
+impl OrbitAhead {
+    const NONE: OrbitAhead = OrbitAhead {
+        t_ns: -1,
+        r_eci_m: Vec3::new(0.0, 0.0, 0.0),
+        v_eci_m_s: Vec3::new(0.0, 0.0, 0.0),
+        inv_r: 0.0,
+    };
+
+    /// The orbit at `t_ns` if the current segment of `track` holds it, else
+    /// none (the propagator is not stepped ahead). Field by field: the next
+    /// step loads each field as it was stored (a load spanning two stores is
+    /// not forwarded from them; a whole-struct copy here cost 2.5 ns a step).
+    #[inline(always)]
+    fn update(&mut self, track: &OrbitTrack, t_ns: i64) {
+        match track.eval_within(t_ns) {
+            Some((r, v)) => {
+                self.t_ns = t_ns;
+                self.r_eci_m = r;
+                self.v_eci_m_s = v;
+                self.inv_r = 1.0 / r.norm();
+            }
+            None => self.t_ns = -1,
+        }
+    }
 }
 
 impl World {
@@ -227,6 +278,7 @@ impl World {
             shadow: cfg.eclipse_model,
             sun,
             inv_r: 1.0 / r0.norm(),
+            ahead: OrbitAhead::NONE,
             rate_integral: Vec3::zeros(),
             snap,
         };
@@ -298,8 +350,13 @@ impl World {
         while self.snap.t_ns < t_ns {
             let t0 = self.snap.t_ns;
             let t1 = t_ns.min(t0 + MAX_ATTITUDE_STEP_NS);
-            let (r1, v1) = self.orbit.eval(t1);
-            let inv1 = 1.0 / r1.norm();
+            let (r1, v1, inv1) = if t1 == self.ahead.t_ns {
+                (self.ahead.r_eci_m, self.ahead.v_eci_m_s, self.ahead.inv_r)
+            } else {
+                let (r1, v1) = self.orbit.eval(t1);
+                (r1, v1, 1.0 / r1.norm())
+            };
+            self.ahead.update(&self.orbit, t1 + (t1 - t0));
             let dt = (t1 - t0) as f64 * 1e-9;
             let ctx = self.need_ctx.then(|| {
                 OrbitContext::from_positions_inv(&self.snap.r_eci_m, self.inv_r, &r1, inv1)
@@ -538,6 +595,44 @@ mod tests {
     /// against the scalar world, bit for bit, over 20 000 gyro steps of the
     /// Table 1 world with a tumbling start and wheel commands that change
     /// every step. Without AVX2 both are the scalar world.
+    /// The orbit evaluated one step ahead (`OrbitAhead`) is the orbit a
+    /// fresh track gives at the same time, to the bit, whether the next step
+    /// uses it (fixed steps) or not (steps that change length at the 250 ms
+    /// sensor events, steps longer than the attitude step limit, steps that
+    /// cross an orbit node).
+    #[test]
+    fn orbit_ahead_gives_the_bits_of_direct_evaluation() {
+        let cfg = WorldConfig::table1();
+        let mut w = World::new(&cfg).unwrap();
+        let mut track =
+            OrbitTrack::new(Propagator::from_elements(&cfg.elements, cfg.force_model).unwrap());
+        let cmd = WheelCommand::default();
+        let (mut gyro, mut es, mut used) = (32_768_000i64, 250_000_000i64, 0usize);
+        for k in 0..30_000 {
+            // The runner's event pattern, with a long step every 1000 events.
+            let t = if k % 1000 == 999 {
+                w.t_ns() + 130_000_000
+            } else {
+                gyro.min(es)
+            };
+            used += usize::from(t == w.ahead.t_ns);
+            w.advance_to(t, &cmd);
+            let (r, v) = track.eval(t);
+            let s = w.snapshot_ref();
+            assert_eq!((s.r_eci_m, s.v_eci_m_s), (r, v), "event {k} at {t} ns");
+            assert_eq!(w.inv_r.to_bits(), (1.0 / r.norm()).to_bits());
+            while gyro <= t {
+                gyro += 32_768_000;
+            }
+            while es <= t {
+                es += 250_000_000;
+            }
+        }
+        // Most events end a step as long as the previous one (19 506 of
+        // 30 000 here: the 4 Hz events split two of every 7.6 gyro steps).
+        assert!(used > 15_000, "look-ahead used at {used} of 30000 events");
+    }
+
     #[test]
     fn vector_and_scalar_worlds_agree_bit_for_bit() {
         let mut cfg = WorldConfig::table1();

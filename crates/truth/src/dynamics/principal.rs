@@ -24,35 +24,63 @@
 //!   `World::set_vector_path(false)` / `Gyrostat::set_vector_path(false)`
 //!   select the scalar copy (for tests and benchmarks).
 //!
-//! The Euler-equation stages are expanded so that each stage's dependency
-//! chain on ω is four operations long (it was six: `I∘u + b`, the cross
-//! product, `T −`, `J∘`, and the stage's scaling and sum); the constants of
-//! the expansion depend only on the wheels and the torque, not on ω, and are
-//! formed off that chain.
+//! ## Written for short dependency chains
+//! The step's time is set by its longest dependency chain, not by its
+//! arithmetic: from the loads of `q0` and `ω0` through the gravity gradient,
+//! the four stages and the quaternion update to the stores of `q1` and `ω1`.
+//! Before this rearrangement one world step took 88 ns alone (an `lfence`
+//! between steps, ≈ 300 cycles at the machine's 3.41 GHz) and 59 ns in a
+//! loop, where `llvm-mca` (Ice Lake server model) puts its port-pressure bound
+//! at 91 cycles (27 ns). So the equations are rearranged, exactly in real
+//! arithmetic, to move work off that chain (ns per world step,
+//! `examples/truth_step.rs`, medians of 21 interleaved runs):
+//! * the stages are expanded about `ω0`: everything that depends only on `ω0`,
+//!   the wheels and the torque is formed beside the chain, and each stage's
+//!   chain is five operations on the previous stage's increment (seven
+//!   before; 58.7 → 56.0);
+//! * `∫ω dt` does not depend on `g4` (`ω0 h + (g1 + g2 + g3) h/3`), and the
+//!   Magnus term is split so that only `w' × g4` waits for the last stage
+//!   (56.0 → 54.9);
+//! * `|Θ|²` and `Θ·q_v` are summed in every lane, and ν is folded into the
+//!   half-angle series, so the update needs no broadcast on the chain (−0.5);
+//! * the gravity gradient forms the permutations of `n0` and `n` directly
+//!   (`p_yzx(a × b) = p_zxy(a)∘b − a∘p_zxy(b)`,
+//!   `p_zxy(a × b) = a∘p_yzx(b) − p_yzx(a)∘b`: the same products, so the same
+//!   bits as permuting), folds `2` into `v`, `h/2` into `ω0` and `c` into
+//!   `d k` (−0.7);
+//! * the world evaluates the orbit one step ahead (`World`'s `OrbitAhead`,
+//!   −2.6).
+//!
+//! Each rearrangement changes the rounding, not the method: the torque-free
+//! and conservation tests and the generic-path comparison pass with the same
+//! tolerances.
 //!
 //! ## Equations, in the order evaluated
 //! With `p_yzx(v) = (v_y, v_z, v_x)` and `p_zxy(v) = (v_z, v_x, v_y)`, so
 //! `a × b = p_yzx(a)∘p_zxy(b) − p_zxy(a)∘p_yzx(b)` (`∘`: per component):
 //! ```text
-//! gravity gradient (mid-step):  v = r0 + r1,  u = 2 q_v × v,
-//!   n0 = (v + q_w u) + q_v × u            (= R(q) v)
-//!   n  = n0 − (ω0 × n0) h/2               (attitude predicted to mid-step)
-//!   τ_gg = (d k)∘(p_yzx(n)∘p_zxy(n)),  d = (I_z−I_y, I_x−I_z, I_y−I_x),
+//! wheel torques τ_w (limited); a step in which a wheel may saturate → step_split
+//! c = (h/2) J,  J = I⁻¹,  d = (I_z−I_y, I_x−I_z, I_y−I_x),  α = c∘d
+//! gravity gradient (mid-step):  v = r0 + r1,  u = q_v × (2v)   (= 2 q_v × v)
+//!   n0 = (v + q_w u) + q_v × u                  (= R(q) v)
+//!   n  = n0 − ω' × n0,  ω' = ω0 h/2             (attitude predicted to mid-step)
 //!   k = ¾ μ im⁵ (v = −2 n̂/im to O(Δθ²), im = mean of 1/|r0|, 1/|r1|)
-//! net torque  T = τ_gg − τ_w
-//! stages  g = (h/2) f(u),  f(u) = J∘(T − u × (I∘u + b(s))),  J = I⁻¹, expanded
-//!   so that each stage's dependency chain is four operations long:
-//!   g(u) = (A + β1∘p_zxy(u)) − p_yzx(u)∘(α∘p_zxy(u) + β2)
-//!   c = (h/2) J,  A = c∘T,  α = c∘d,  β1 = c∘p_yzx(b),  β2 = c∘p_zxy(b),
-//!   b(s) = h_w0 + τ_w s  for s = 0, h/2, h
-//! RK4   g1 = g(ω0; 0), g2 = g(ω0 + g1; h/2), g3 = g(ω0 + g2; h/2),
-//!       g4 = g(ω0 + (g3 + g3); h),  ω1 = ω0 + ((g1 + 2(g2 + g3)) + g4)/3
-//! ∫ω dt = (ω0 + ω1) h/2 + (g1 − g4) h/6        (cubic Hermite; = (h²/12)(k1 − k4))
-//! Θ     = ∫ω dt + (ω0 × ω1) h²/12               (4th-order Magnus)
+//! A = (c∘(d k))∘(p_yzx(n)∘p_zxy(n)) − c∘τ_w     (= c∘(τ_gg − τ_w); 0 − c∘τ_w without it)
+//! stages  g = (h/2) f(u),  f(u) = J∘(T − u × (I∘u + b(s))),  T = τ_gg − τ_w:
+//!   g(u) = (A + β1∘p_zxy(u)) − p_yzx(u)∘(α∘p_zxy(u) + β2),
+//!   β1 = c∘p_yzx(b),  β2 = c∘p_zxy(b),  b(s) = h_w0 + τ_w s  for s = 0, h/2, h;
+//!   about ω0, with u = ω0 + δ:
+//!   g = (G + P∘p_zxy(δ)) − p_yzx(δ)∘(K + α∘p_zxy(δ)),
+//!   K = α∘p_zxy(ω0) + β2,  G = A + (β1∘p_zxy(ω0) − p_yzx(ω0)∘K),  P = β1 − α∘p_yzx(ω0)
+//! RK4   g1 = G(0),  g2 = g(δ = g1; h/2),  g3 = g(δ = g2; h/2),  g4 = g(δ = g3 + g3; h)
+//!       S = g1 + 2(g2 + g3),  ω1 = ω0 + (S + g4)/3
+//! ∫ω dt = ω0 h + ((g1 + g2) + g3) h/3     (= (ω0 + ω1) h/2 + (g1 − g4) h/6, the cubic Hermite)
+//! Θ     = (∫ω dt + w' × S) + w' × g4,  w' = ω0 h²/36   (= ∫ω dt + (ω0 × ω1) h²/12, 4th-order Magnus)
 //! q1    = (c', −s' Θ) ⊗ q0:  q1_w = c' q_w + s' (Θ·q_v),
 //!         q1_v = q_v c' − (Θ q_w + Θ × q_v) s',
-//!   c' = cos(|Θ|/2) ν, s' = sin(|Θ|/2)/|Θ| · ν, ν = (3 − |q0|²)/2 (first-order
-//!   renormalisation of q0, folded into c' and s')
+//!   ν = (3 − |q0|²)/2 (first-order renormalisation of q0), and for |Θ|² < 1e-4
+//!   c' = (ν − |Θ|² ν/8) + |Θ|⁴ ν/384 = ν cos(|Θ|/2),
+//!   s' = (ν/2 − |Θ|² ν/48) + |Θ|⁴ ν/3840 = ν sin(|Θ|/2)/|Θ|  (to < 2e-17)
 //! h_w1  = h_w0 + τ_w h
 //! ```
 //! The generic path ([`Gyrostat::rk4_diag`](super::Gyrostat) and
@@ -138,16 +166,35 @@ fn gg_k(c: &OrbitContext) -> f64 {
     (0.75 * MU_EARTH_M3_S2) * (im2 * im2 * im)
 }
 
-/// `(c', s')` of the quaternion update from `|Θ|²` and `|q0|²`.
+/// `(c', s')` of the quaternion update from `|Θ|²` and `|q0|²`: below
+/// `φ² = 1e-4` the series of [`half_angle_cos_sinc`] with ν folded into its
+/// coefficients (`c' = (ν − φ² ν/8) + φ⁴ ν/384`,
+/// `s' = (ν/2 − φ² ν/48) + φ⁴ ν/3840`), so that ν is off the chain from φ²;
+/// above it `sin_cos`.
 #[inline(always)]
 fn rotation_terms(phi2: f64, n2: f64) -> (f64, f64) {
-    let cn = if (n2 - 1.0).abs() < 1e-6 {
+    let cn = renormalisation(n2);
+    if phi2 < 1e-4 {
+        let pp = phi2 * phi2;
+        (
+            (cn * 1.0 - phi2 * (cn * 0.125)) + pp * (cn * (1.0 / 384.0)),
+            (cn * 0.5 - phi2 * (cn * (1.0 / 48.0))) + pp * (cn * (1.0 / 3840.0)),
+        )
+    } else {
+        let (c, so) = half_angle_cos_sinc(phi2);
+        (c * cn, so * cn)
+    }
+}
+
+/// ν, the factor that renormalises `q0` (`|q0|² = n2`): `(3 − n2)/2` to first
+/// order near 1, `1/√n2` otherwise.
+#[inline(always)]
+fn renormalisation(n2: f64) -> f64 {
+    if (n2 - 1.0).abs() < 1e-6 {
         0.5 * (3.0 - n2)
     } else {
         1.0 / n2.sqrt()
-    };
-    let (c, so) = half_angle_cos_sinc(phi2);
-    (c * cn, so * cn)
+    }
 }
 
 const THIRD: f64 = 1.0 / 3.0;
@@ -164,87 +211,105 @@ pub(super) fn step_scalar(
     cmd_nm: &[f64; MAX_WHEELS],
     ctx: Option<&OrbitContext>,
 ) -> Vec3 {
+    type T3 = (f64, f64, f64);
     let hh = 0.5 * h;
     let q = st.q_body_from_eci.into_inner();
     let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
     let w0 = st.omega_body_wrt_eci_rad_s;
     let (wx, wy, wz) = (w0.x, w0.y, w0.z);
-    let (mut tx, mut ty, mut tz) = (0.0, 0.0, 0.0);
-    if let (true, Some(c)) = (p.gg, ctx) {
-        let vx = c.r0_eci_m.x + c.r1_eci_m.x;
-        let vy = c.r0_eci_m.y + c.r1_eci_m.y;
-        let vz = c.r0_eci_m.z + c.r1_eci_m.z;
-        let ux = 2.0 * (qy * vz - qz * vy);
-        let uy = 2.0 * (qz * vx - qx * vz);
-        let uz = 2.0 * (qx * vy - qy * vx);
-        let n0x = (vx + qw * ux) + (qy * uz - qz * uy);
-        let n0y = (vy + qw * uy) + (qz * ux - qx * uz);
-        let n0z = (vz + qw * uz) + (qx * uy - qy * ux);
-        let nx = n0x - (wy * n0z - wz * n0y) * hh;
-        let ny = n0y - (wz * n0x - wx * n0z) * hh;
-        let nz = n0z - (wx * n0y - wy * n0x) * hh;
-        let k = gg_k(c);
-        tx = (p.d[0] * k) * (ny * nz);
-        ty = (p.d[1] * k) * (nz * nx);
-        tz = (p.d[2] * k) * (nx * ny);
-    }
     let hw = st.wheel_h_nms;
     let (tau_w, no_split) = wheel_torques(g, &hw, cmd_nm, h);
     if !no_split {
         return g.step_split(st, h, tau_w, ctx, None);
     }
-    let (tx, ty, tz) = (tx - tau_w[0], ty - tau_w[1], tz - tau_w[2]);
     let (c0, c1, c2) = (p.j[0] * hh, p.j[1] * hh, p.j[2] * hh);
-    let a = (c0 * tx, c1 * ty, c2 * tz);
+    // A = (c∘d k)∘(p_yzx(n)∘p_zxy(n)) − c∘τ_w (no gravity gradient: 0 − c∘τ_w).
+    let ctw = (c0 * tau_w[0], c1 * tau_w[1], c2 * tau_w[2]);
+    let mut a = (0.0 - ctw.0, 0.0 - ctw.1, 0.0 - ctw.2);
+    if let (true, Some(cx)) = (p.gg, ctx) {
+        let vx = cx.r0_eci_m.x + cx.r1_eci_m.x;
+        let vy = cx.r0_eci_m.y + cx.r1_eci_m.y;
+        let vz = cx.r0_eci_m.z + cx.r1_eci_m.z;
+        let (v2x, v2y, v2z) = (vx + vx, vy + vy, vz + vz);
+        let ux = qy * v2z - qz * v2y;
+        let uy = qz * v2x - qx * v2z;
+        let uz = qx * v2y - qy * v2x;
+        let n0x = (vx + qw * ux) + (qy * uz - qz * uy);
+        let n0y = (vy + qw * uy) + (qz * ux - qx * uz);
+        let n0z = (vz + qw * uz) + (qx * uy - qy * ux);
+        let (wpx, wpy, wpz) = (wx * hh, wy * hh, wz * hh);
+        let nx = n0x - (wpy * n0z - wpz * n0y);
+        let ny = n0y - (wpz * n0x - wpx * n0z);
+        let nz = n0z - (wpx * n0y - wpy * n0x);
+        let k = gg_k(cx);
+        let cdk = (c0 * (p.d[0] * k), c1 * (p.d[1] * k), c2 * (p.d[2] * k));
+        a = (
+            cdk.0 * (ny * nz) - ctw.0,
+            cdk.1 * (nz * nx) - ctw.1,
+            cdk.2 * (nx * ny) - ctw.2,
+        );
+    }
     let al = (c0 * p.d[0], c1 * p.d[1], c2 * p.d[2]);
-    let beta = |b: (f64, f64, f64)| {
-        (
+    // The stage constants about ω0 for the wheel momenta b (β1 = c∘p_yzx(b),
+    // β2 = c∘p_zxy(b)): (G, P, K).
+    let consts = |b: T3| -> (T3, T3, T3) {
+        let (b1, b2) = (
             (c0 * b.1, c1 * b.2, c2 * b.0),
             (c0 * b.2, c1 * b.0, c2 * b.1),
+        );
+        let k = (al.0 * wz + b2.0, al.1 * wx + b2.1, al.2 * wy + b2.2);
+        (
+            (
+                a.0 + (b1.0 * wz - wy * k.0),
+                a.1 + (b1.1 * wx - wz * k.1),
+                a.2 + (b1.2 * wy - wx * k.2),
+            ),
+            (b1.0 - al.0 * wy, b1.1 - al.1 * wz, b1.2 - al.2 * wx),
+            k,
         )
     };
-    let (b1s, b2s) = beta((hw[0], hw[1], hw[2]));
-    let (b1m, b2m) = beta((
+    let (gs, _, _) = consts((hw[0], hw[1], hw[2]));
+    let (gm, pm, km) = consts((
         hw[0] + tau_w[0] * hh,
         hw[1] + tau_w[1] * hh,
         hw[2] + tau_w[2] * hh,
     ));
-    let (b1e, b2e) = beta((
+    let (ge, pe, ke) = consts((
         hw[0] + tau_w[0] * h,
         hw[1] + tau_w[1] * h,
         hw[2] + tau_w[2] * h,
     ));
-    type T3 = (f64, f64, f64);
     #[inline(always)]
-    fn stage(u: T3, a: T3, al: T3, b1: T3, b2: T3) -> T3 {
+    fn stage(d: T3, g: T3, p: T3, k: T3, al: T3) -> T3 {
         (
-            (a.0 + b1.0 * u.2) - u.1 * (al.0 * u.2 + b2.0),
-            (a.1 + b1.1 * u.0) - u.2 * (al.1 * u.0 + b2.1),
-            (a.2 + b1.2 * u.1) - u.0 * (al.2 * u.1 + b2.2),
+            (g.0 + p.0 * d.2) - d.1 * (k.0 + al.0 * d.2),
+            (g.1 + p.1 * d.0) - d.2 * (k.1 + al.1 * d.0),
+            (g.2 + p.2 * d.1) - d.0 * (k.2 + al.2 * d.1),
         )
     }
-    let g1 = stage((wx, wy, wz), a, al, b1s, b2s);
-    let g2 = stage((wx + g1.0, wy + g1.1, wz + g1.2), a, al, b1m, b2m);
-    let g3 = stage((wx + g2.0, wy + g2.1, wz + g2.2), a, al, b1m, b2m);
-    let g4 = stage(
-        (wx + (g3.0 + g3.0), wy + (g3.1 + g3.1), wz + (g3.2 + g3.2)),
-        a,
-        al,
-        b1e,
-        b2e,
+    let g1 = gs;
+    let g2 = stage(g1, gm, pm, km, al);
+    let g3 = stage(g2, gm, pm, km, al);
+    let g4 = stage((g3.0 + g3.0, g3.1 + g3.1, g3.2 + g3.2), ge, pe, ke, al);
+    let sum = (
+        g1.0 + 2.0 * (g2.0 + g3.0),
+        g1.1 + 2.0 * (g2.1 + g3.1),
+        g1.2 + 2.0 * (g2.2 + g3.2),
     );
-    let h6 = h * (1.0 / 6.0);
-    let h2_12 = h * h * (1.0 / 12.0);
-    let w1x = wx + ((g1.0 + 2.0 * (g2.0 + g3.0)) + g4.0) * THIRD;
-    let w1y = wy + ((g1.1 + 2.0 * (g2.1 + g3.1)) + g4.1) * THIRD;
-    let w1z = wz + ((g1.2 + 2.0 * (g2.2 + g3.2)) + g4.2) * THIRD;
-    st.omega_body_wrt_eci_rad_s = Vec3::new(w1x, w1y, w1z);
-    let ix = (wx + w1x) * hh + (g1.0 - g4.0) * h6;
-    let iy = (wy + w1y) * hh + (g1.1 - g4.1) * h6;
-    let iz = (wz + w1z) * hh + (g1.2 - g4.2) * h6;
-    let thx = ix + (wy * w1z - wz * w1y) * h2_12;
-    let thy = iy + (wz * w1x - wx * w1z) * h2_12;
-    let thz = iz + (wx * w1y - wy * w1x) * h2_12;
+    st.omega_body_wrt_eci_rad_s = Vec3::new(
+        wx + (sum.0 + g4.0) * THIRD,
+        wy + (sum.1 + g4.1) * THIRD,
+        wz + (sum.2 + g4.2) * THIRD,
+    );
+    let h3 = h * THIRD;
+    let ix = wx * h + ((g1.0 + g2.0) + g3.0) * h3;
+    let iy = wy * h + ((g1.1 + g2.1) + g3.1) * h3;
+    let iz = wz * h + ((g1.2 + g2.2) + g3.2) * h3;
+    let h2_36 = h * h * (1.0 / 36.0);
+    let (px, py, pz) = (wx * h2_36, wy * h2_36, wz * h2_36);
+    let thx = (ix + (py * sum.2 - pz * sum.1)) + (py * g4.2 - pz * g4.1);
+    let thy = (iy + (pz * sum.0 - px * sum.2)) + (pz * g4.0 - px * g4.2);
+    let thz = (iz + (px * sum.1 - py * sum.0)) + (px * g4.1 - py * g4.0);
     let n2 = (qx * qx + qz * qz) + (qy * qy + qw * qw);
     let phi2 = (thx * thx + thz * thz) + thy * thy;
     let (c, so) = rotation_terms(phi2, n2);
@@ -379,12 +444,16 @@ pub(super) mod avx2 {
         out
     }
 
-    /// `(v_x + v_z) + v_y` (the reductions' order).
+    /// `(v_x + v_z) + v_y` (the reductions' order) in every lane.
     #[inline(always)]
-    unsafe fn sum_xzy(v: __m256d) -> f64 {
-        let lo = _mm256_castpd256_pd128(v);
-        let s = _mm_add_sd(lo, _mm256_extractf128_pd::<1>(v));
-        _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(lo, lo)))
+    unsafe fn hsum_xzy(v: __m256d) -> __m256d {
+        add!(
+            add!(
+                _mm256_permute4x64_pd::<0b00_00_00_00>(v),
+                _mm256_permute4x64_pd::<0b10_10_10_10>(v)
+            ),
+            _mm256_permute4x64_pd::<0b01_01_01_01>(v)
+        )
     }
 
     /// [`super::step_scalar`] compiled for AVX2 (the entry of
@@ -433,63 +502,123 @@ pub(super) mod avx2 {
         let w = load_own(&st.omega_body_wrt_eci_rad_s);
         let (w_yzx, w_zxy) = (yzx!(w), zxy!(w));
         let vhh = _mm256_set1_pd(hh);
-        let mut tau = _mm256_setzero_pd();
-        if let (true, Some(c)) = (p.gg, ctx) {
-            let v = add!(load_foreign(&c.r0_eci_m), load_foreign(&c.r1_eci_m));
-            let u = mul!(_mm256_set1_pd(2.0), cross!(q_yzx, q_zxy, v));
-            let n0 = add!(add!(v, mul!(qw, u)), cross!(q_yzx, q_zxy, u));
-            let n = sub!(n0, mul!(cross!(w_yzx, w_zxy, n0), vhh));
-            let k = _mm256_set1_pd(gg_k(c));
-            let dk = mul!(_mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]), k);
-            tau = mul!(dk, mul!(yzx!(n), zxy!(n)));
-        }
         let hwv = load4(&st.wheel_h_nms);
         let (tau_w, no_split) = wheel_torques(g, &st.wheel_h_nms, cmd_nm, h);
         if !no_split {
             return g.step_split(st, h, tau_w, ctx, None);
         }
         let tw = load4(&tau_w);
-        let t = sub!(tau, tw);
         let c = mul!(_mm256_set_pd(0.0, p.j[2], p.j[1], p.j[0]), vhh);
-        let a = mul!(c, t);
-        let al = mul!(c, _mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]));
-        let beta = |b: __m256d| (mul!(c, yzx!(b)), mul!(c, zxy!(b)));
-        let (b1s, b2s) = beta(hwv);
-        let (b1m, b2m) = beta(add!(hwv, mul!(tw, vhh)));
-        let vh = _mm256_set1_pd(h);
-        let (b1e, b2e) = beta(add!(hwv, mul!(tw, vh)));
-        let stage = |u: __m256d, b1: __m256d, b2: __m256d| {
+        let ctw = mul!(c, tw);
+        let mut a = sub!(_mm256_setzero_pd(), ctw);
+        if let (true, Some(cx)) = (p.gg, ctx) {
+            let v = add!(load_foreign(&cx.r0_eci_m), load_foreign(&cx.r1_eci_m));
+            let v2 = add!(v, v);
+            let u = cross!(q_yzx, q_zxy, v2);
             let (u_yzx, u_zxy) = (yzx!(u), zxy!(u));
-            sub!(
-                add!(a, mul!(b1, u_zxy)),
-                mul!(u_yzx, add!(mul!(al, u_zxy), b2))
-            )
-        };
-        let g1 = stage(w, b1s, b2s);
-        let g2 = stage(add!(w, g1), b1m, b2m);
-        let g3 = stage(add!(w, g2), b1m, b2m);
-        let g4 = stage(add!(w, add!(g3, g3)), b1e, b2e);
-        let h6 = _mm256_set1_pd(h * (1.0 / 6.0));
-        let h2_12 = _mm256_set1_pd(h * h * (1.0 / 12.0));
-        let two = _mm256_set1_pd(2.0);
-        let w1 = add!(
-            w,
-            mul!(
-                add!(add!(g1, mul!(two, add!(g2, g3))), g4),
-                _mm256_set1_pd(THIRD)
-            )
+            // n0 and its two permutations, each formed directly
+            // (p_yzx(a × b) = p_zxy(a)∘b − a∘p_zxy(b),
+            // p_zxy(a × b) = a∘p_yzx(b) − p_yzx(a)∘b: the same products).
+            let n0 = add!(
+                add!(v, mul!(qw, u)),
+                sub!(mul!(q_yzx, u_zxy), mul!(q_zxy, u_yzx))
+            );
+            let n0_yzx = add!(
+                add!(yzx!(v), mul!(qw, u_yzx)),
+                sub!(mul!(q_zxy, u), mul!(qv, u_zxy))
+            );
+            let n0_zxy = add!(
+                add!(zxy!(v), mul!(qw, u_zxy)),
+                sub!(mul!(qv, u_yzx), mul!(q_yzx, u))
+            );
+            let wp = mul!(w, vhh);
+            let (wp_yzx, wp_zxy) = (yzx!(wp), zxy!(wp));
+            let n_yzx = sub!(n0_yzx, sub!(mul!(wp_zxy, n0), mul!(wp, n0_zxy)));
+            let n_zxy = sub!(n0_zxy, sub!(mul!(wp, n0_yzx), mul!(wp_yzx, n0)));
+            let k = _mm256_set1_pd(gg_k(cx));
+            let cdk = mul!(c, mul!(_mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]), k));
+            a = sub!(mul!(cdk, mul!(n_yzx, n_zxy)), ctw);
+        }
+        let al = mul!(c, _mm256_set_pd(0.0, p.d[2], p.d[1], p.d[0]));
+        let al_wz = mul!(al, w_zxy);
+        let al_wy = mul!(al, w_yzx);
+        // The stage constants about ω0 for the wheel momenta b: (G, P, K).
+        // (Macros, not closures: a closure called three times may be left
+        // out of line, compiled without AVX2, at ~5× the cost of the step.)
+        macro_rules! consts {
+            ($b:expr) => {{
+                let b = $b;
+                let (b1, b2) = (mul!(c, yzx!(b)), mul!(c, zxy!(b)));
+                let k = add!(al_wz, b2);
+                (
+                    add!(a, sub!(mul!(b1, w_zxy), mul!(w_yzx, k))),
+                    sub!(b1, al_wy),
+                    k,
+                )
+            }};
+        }
+        let (gs, _, _) = consts!(hwv);
+        let (gm, pm, km) = consts!(add!(hwv, mul!(tw, vhh)));
+        let vh = _mm256_set1_pd(h);
+        let (ge, pe, ke) = consts!(add!(hwv, mul!(tw, vh)));
+        macro_rules! stage {
+            ($d:expr, $g:expr, $p:expr, $k:expr) => {{
+                let d = $d;
+                let (d_yzx, d_zxy) = (yzx!(d), zxy!(d));
+                sub!(
+                    add!($g, mul!($p, d_zxy)),
+                    mul!(d_yzx, add!($k, mul!(al, d_zxy)))
+                )
+            }};
+        }
+        let g1 = gs;
+        let g2 = stage!(g1, gm, pm, km);
+        let g3 = stage!(g2, gm, pm, km);
+        let g4 = stage!(add!(g3, g3), ge, pe, ke);
+        let sum = add!(g1, mul!(_mm256_set1_pd(2.0), add!(g2, g3)));
+        let w1 = add!(w, mul!(add!(sum, g4), _mm256_set1_pd(THIRD)));
+        let iw = add!(
+            mul!(w, vh),
+            mul!(add!(add!(g1, g2), g3), _mm256_set1_pd(h * THIRD))
         );
-        let iw = add!(mul!(add!(w, w1), vhh), mul!(sub!(g1, g4), h6));
-        let th = add!(iw, mul!(cross!(w_yzx, w_zxy, w1), h2_12));
+        let wp = mul!(w, _mm256_set1_pd(h * h * (1.0 / 36.0)));
+        let (wp_yzx, wp_zxy) = (yzx!(wp), zxy!(wp));
+        let th = add!(
+            add!(iw, cross!(wp_yzx, wp_zxy, sum)),
+            cross!(wp_yzx, wp_zxy, g4)
+        );
         let qq = lanes(mul!(qv, qv));
         let n2 = (qq[0] + qq[2]) + (qq[1] + qq[3]);
-        let phi2 = sum_xzy(mul!(th, th));
-        let (cc, so) = rotation_terms(phi2, n2);
-        let tq = sum_xzy(mul!(th, qv));
+        let cn = renormalisation(n2);
+        let p2 = hsum_xzy(mul!(th, th));
+        let phi2 = _mm256_cvtsd_f64(p2);
+        let (cc, so) = if phi2 < 1e-4 {
+            // `rotation_terms`' series in every lane.
+            let pp = mul!(p2, p2);
+            macro_rules! k {
+                ($x:expr) => {
+                    _mm256_set1_pd(cn * $x)
+                };
+            }
+            (
+                add!(
+                    sub!(k!(1.0), mul!(p2, k!(0.125))),
+                    mul!(pp, k!(1.0 / 384.0))
+                ),
+                add!(
+                    sub!(k!(0.5), mul!(p2, k!(1.0 / 48.0))),
+                    mul!(pp, k!(1.0 / 3840.0))
+                ),
+            )
+        } else {
+            let (cc, so) = rotation_terms(phi2, n2);
+            (_mm256_set1_pd(cc), _mm256_set1_pd(so))
+        };
+        let tq = hsum_xzy(mul!(th, qv));
         let m = add!(mul!(th, qw), cross!(yzx!(th), zxy!(th), qv));
-        let q1v = sub!(mul!(qv, _mm256_set1_pd(cc)), mul!(m, _mm256_set1_pd(so)));
-        let qw1 = cc * _mm256_cvtsd_f64(qw) + so * tq;
-        let q1 = _mm256_blend_pd::<0b1000>(q1v, _mm256_set1_pd(qw1));
+        let q1v = sub!(mul!(qv, cc), mul!(m, so));
+        let qw1 = add!(mul!(cc, qw), mul!(so, tq));
+        let q1 = _mm256_blend_pd::<0b1000>(q1v, qw1);
         // `as_mut_unchecked` skips the unit-norm check: q1 is unit to
         // rounding (see the module doc).
         let coords: &mut [f64; 4] = st
