@@ -162,7 +162,7 @@ pub struct World {
 /// ends at that time (in a fixed-step loop, every step but the one after an
 /// orbit node). The value is the one the next step would compute (the same
 /// segment, the same operations): the same bits with or without it.
-/// `examples/truth_step.rs`: 55.2 → 52.6 ns per world step (medians of 21
+/// `examples/truth_step.rs`: 54.6 → 51.2 ns per world step (medians of 25
 /// interleaved runs); `tests::orbit_ahead_gives_the_bits_of_direct_evaluation`.
 #[derive(Clone, Copy, Debug)]
 struct OrbitAhead {

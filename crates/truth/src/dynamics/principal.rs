@@ -33,23 +33,23 @@
 //! loop, where `llvm-mca` (Ice Lake server model) puts its port-pressure bound
 //! at 91 cycles (27 ns). So the equations are rearranged, exactly in real
 //! arithmetic, to move work off that chain (ns per world step,
-//! `examples/truth_step.rs`, medians of 21 interleaved runs):
+//! `examples/truth_step.rs`, medians of one set of 25 interleaved runs):
 //! * the stages are expanded about `ω0`: everything that depends only on `ω0`,
 //!   the wheels and the torque is formed beside the chain, and each stage's
 //!   chain is five operations on the previous stage's increment (seven
-//!   before; 58.7 → 56.0);
+//!   before; 59.6 → 57.2);
 //! * `∫ω dt` does not depend on `g4` (`ω0 h + (g1 + g2 + g3) h/3`), and the
 //!   Magnus term is split so that only `w' × g4` waits for the last stage
-//!   (56.0 → 54.9);
+//!   (→ 55.7);
 //! * `|Θ|²` and `Θ·q_v` are summed in every lane, and ν is folded into the
-//!   half-angle series, so the update needs no broadcast on the chain (−0.5);
+//!   half-angle series, so the update needs no broadcast on the chain (→ 55.5);
 //! * the gravity gradient forms the permutations of `n0` and `n` directly
 //!   (`p_yzx(a × b) = p_zxy(a)∘b − a∘p_zxy(b)`,
 //!   `p_zxy(a × b) = a∘p_yzx(b) − p_yzx(a)∘b`: the same products, so the same
 //!   bits as permuting), folds `2` into `v`, `h/2` into `ω0` and `c` into
-//!   `d k` (−0.7);
+//!   `d k` (→ 54.6);
 //! * the world evaluates the orbit one step ahead (`World`'s `OrbitAhead`,
-//!   −2.6).
+//!   → 51.3).
 //!
 //! Each rearrangement changes the rounding, not the method: the torque-free
 //! and conservation tests and the generic-path comparison pass with the same
