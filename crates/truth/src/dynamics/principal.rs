@@ -166,14 +166,14 @@ fn gg_k(c: &OrbitContext) -> f64 {
     (0.75 * MU_EARTH_M3_S2) * (im2 * im2 * im)
 }
 
-/// `(c', s')` of the quaternion update from `|Θ|²` and `|q0|²`: below
+/// `(c', s')` of the quaternion update from `|Θ|²` and ν
+/// ([`renormalisation`]): below
 /// `φ² = 1e-4` the series of [`half_angle_cos_sinc`] with ν folded into its
 /// coefficients (`c' = (ν − φ² ν/8) + φ⁴ ν/384`,
 /// `s' = (ν/2 − φ² ν/48) + φ⁴ ν/3840`), so that ν is off the chain from φ²;
 /// above it `sin_cos`.
 #[inline(always)]
-fn rotation_terms(phi2: f64, n2: f64) -> (f64, f64) {
-    let cn = renormalisation(n2);
+fn rotation_terms(phi2: f64, cn: f64) -> (f64, f64) {
     if phi2 < 1e-4 {
         let pp = phi2 * phi2;
         (
@@ -312,7 +312,7 @@ pub(super) fn step_scalar(
     let thz = (iz + (px * sum.1 - py * sum.0)) + (px * g4.1 - py * g4.0);
     let n2 = (qx * qx + qz * qz) + (qy * qy + qw * qw);
     let phi2 = (thx * thx + thz * thz) + thy * thy;
-    let (c, so) = rotation_terms(phi2, n2);
+    let (c, so) = rotation_terms(phi2, renormalisation(n2));
     let tq = (thx * qx + thz * qz) + thy * qy;
     let mx = thx * qw + (thy * qz - thz * qy);
     let my = thy * qw + (thz * qx - thx * qz);
@@ -611,7 +611,7 @@ pub(super) mod avx2 {
                 ),
             )
         } else {
-            let (cc, so) = rotation_terms(phi2, n2);
+            let (cc, so) = rotation_terms(phi2, cn);
             (_mm256_set1_pd(cc), _mm256_set1_pd(so))
         };
         let tq = hsum_xzy(mul!(th, qv));
