@@ -191,7 +191,10 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
                 .progress_chars("=> "),
             );
             let pb2 = pb.clone();
-            let mut progress = move |t_ns: i64| pb2.set_position((t_ns / 1_000_000_000) as u64);
+            let mut progress = move |t_ns: i64| {
+                pb2.set_position((t_ns / 1_000_000_000) as u64);
+                nadir_sim::runner::Flow::Continue(())
+            };
             let report = app::run_and_write(&scn, &opts, &mut progress)?;
             pb.finish_and_clear();
             let s = &report.summary;

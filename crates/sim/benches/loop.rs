@@ -20,13 +20,13 @@ fn one_orbit(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("one_orbit_recorded", |b| {
         b.iter(|| {
-            let r = runner::run(black_box(&scn), true, &mut |_| {}).expect("runs");
+            let r = runner::run(black_box(&scn), true, &mut runner::quiet).expect("runs");
             black_box(r.metrics.n_cycles)
         })
     });
     g.bench_function("one_orbit_metrics_only", |b| {
         b.iter(|| {
-            let r = runner::run(black_box(&scn), false, &mut |_| {}).expect("runs");
+            let r = runner::run(black_box(&scn), false, &mut runner::quiet).expect("runs");
             black_box(r.metrics.n_cycles)
         })
     });

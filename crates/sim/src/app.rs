@@ -81,7 +81,7 @@ pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
 pub fn run_and_write(
     scn: &Scenario,
     opts: &RunOptions,
-    progress: &mut (dyn FnMut(i64) + Send),
+    progress: &mut (dyn FnMut(i64) -> runner::Flow + Send),
 ) -> Result<RunReport, AppError> {
     check_options(opts)?;
     let out = OutputDir::create(&opts.out_dir)?;
@@ -93,7 +93,9 @@ pub fn run_and_write(
             let mut scn_b = scn.clone();
             scn_b.control.orbit_rate_compensation = false;
             scn_b.fsw.control.orbit_rate_compensation = false;
-            s.spawn(move || runner::run_metrics(&scn_b, MetricSet::PointingOnly, &mut |_| {}))
+            s.spawn(move || {
+                runner::run_metrics(&scn_b, MetricSet::PointingOnly, &mut runner::quiet)
+            })
         });
         let join_twin = |h: std::thread::ScopedJoinHandle<'_, Result<RunResult, RunError>>| {
             h.join()

@@ -695,7 +695,7 @@ fn run_one_texts(
 ) -> Result<(McRun, ClaimTexts), RunError> {
     let mut scn = base.clone();
     scn.seed = seed;
-    let a = runner::run(&scn, false, &mut |_| {})?;
+    let a = runner::run(&scn, false, &mut runner::quiet)?;
     let b = if compare {
         let mut scn_b = scn.clone();
         scn_b.control.orbit_rate_compensation = false;
@@ -704,7 +704,7 @@ fn run_one_texts(
         Some(runner::run_metrics(
             &scn_b,
             runner::MetricSet::PointingOnly,
-            &mut |_| {},
+            &mut runner::quiet,
         )?)
     } else {
         None

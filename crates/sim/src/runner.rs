@@ -108,6 +108,21 @@ pub enum RunError {
     /// A model rejected its configuration (should have been caught by the scenario).
     #[error("model configuration rejected: {0}")]
     Config(String),
+    /// The progress callback asked the run to stop (an interrupt).
+    #[error("run cancelled")]
+    Cancelled,
+}
+
+/// What a progress callback returns: `Continue(())` to go on, `Break(())`
+/// to stop the run (it then returns [`RunError::Cancelled`]). The callback
+/// is called every 16 384 flight-software cycles (about 9 simulated
+/// minutes) and once at the end, so a stop request is seen within
+/// milliseconds of wall time.
+pub type Flow = std::ops::ControlFlow<()>;
+
+/// A progress callback that reports nothing and never stops the run.
+pub fn quiet(_t_ns: i64) -> Flow {
+    Flow::Continue(())
 }
 
 /// Streaming metrics of one run.
@@ -777,11 +792,12 @@ fn estimation_error_cold(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> Vec3 {
 }
 
 /// Run a scenario. `record` keeps the time series and events; `progress` is
-/// called now and then with the simulation time reached (ns).
+/// called now and then with the simulation time reached (ns), and may stop
+/// the run ([`Flow`]).
 pub fn run(
     scn: &Scenario,
     record: bool,
-    progress: &mut dyn FnMut(i64),
+    progress: &mut dyn FnMut(i64) -> Flow,
 ) -> Result<RunResult, RunError> {
     run_inner(scn, record, MetricSet::Full, progress, None)
 }
@@ -791,7 +807,7 @@ pub fn run(
 pub fn run_metrics(
     scn: &Scenario,
     set: MetricSet,
-    progress: &mut dyn FnMut(i64),
+    progress: &mut dyn FnMut(i64) -> Flow,
 ) -> Result<RunResult, RunError> {
     run_inner(scn, false, set, progress, None)
 }
@@ -802,7 +818,7 @@ pub fn run_metrics(
 pub fn run_observed(
     scn: &Scenario,
     record: bool,
-    progress: &mut dyn FnMut(i64),
+    progress: &mut dyn FnMut(i64) -> Flow,
     bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
 ) -> Result<RunResult, RunError> {
     run_inner(scn, record, MetricSet::Full, progress, Some(bus_observer))
@@ -817,7 +833,7 @@ fn run_inner(
     scn: &Scenario,
     record: bool,
     set: MetricSet,
-    progress: &mut dyn FnMut(i64),
+    progress: &mut dyn FnMut(i64) -> Flow,
     mut bus_observer: Option<&mut BusObserver<'_>>,
 ) -> Result<RunResult, RunError> {
     let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
@@ -1042,8 +1058,8 @@ fn run_inner(
                     }
                     debug_assert_eq!(sps.in_outage(t), prev_outage, "outage edge missed");
                 }
-                if k_gyro & 0x3fff == 0 {
-                    progress(t);
+                if k_gyro & 0x3fff == 0 && progress(t).is_break() {
+                    return Err(RunError::Cancelled);
                 }
             }
             k_gyro += 1;
@@ -1077,7 +1093,9 @@ fn run_inner(
         }
     }
     let wall_time_s = t_wall.elapsed().as_secs_f64();
-    progress(end);
+    if progress(end).is_break() {
+        return Err(RunError::Cancelled);
+    }
     m.finish();
     let tel = last_tel;
     m.es_updates = tel.n_es_updates;

@@ -21,7 +21,7 @@ fn run(extra: &[&str]) -> nadir_sim::summary::Summary {
     .collect();
     sets.extend(extra.iter().map(|s| s.to_string()));
     let scn = scenario::build(None, &sets).expect("valid");
-    let a = runner::run(&scn, false, &mut |_| {}).unwrap();
+    let a = runner::run(&scn, false, &mut runner::quiet).unwrap();
     summarize(&scn, &a, None)
 }
 

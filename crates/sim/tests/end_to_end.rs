@@ -24,7 +24,7 @@ fn short(extra: &[&str]) -> Scenario {
 #[test]
 fn e2e_three_orbits_meets_the_paper_claims() {
     let scn = short(&[]);
-    let a = runner::run(&scn, true, &mut |_| {}).unwrap();
+    let a = runner::run(&scn, true, &mut runner::quiet).unwrap();
     let s = summarize(&scn, &a, None);
     let m = &s.metrics;
     eprintln!("{}", serde_json::to_string_pretty(&s.metrics).unwrap());
@@ -101,8 +101,8 @@ fn determinism_same_seed_same_bytes_other_seed_differs() {
         &sets.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
     )
     .unwrap();
-    let a = runner::run(&scn, true, &mut |_| {}).unwrap();
-    let b = runner::run(&scn, true, &mut |_| {}).unwrap();
+    let a = runner::run(&scn, true, &mut runner::quiet).unwrap();
+    let b = runner::run(&scn, true, &mut runner::quiet).unwrap();
     let sa = summarize(&scn, &a, None);
     let sb = summarize(&scn, &b, None);
     assert_eq!(
@@ -118,7 +118,7 @@ fn determinism_same_seed_same_bytes_other_seed_differs() {
     let mut sets2: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     sets2.push("seed=12345".into());
     let scn2 = scenario::build(None, &sets2).unwrap();
-    let c = runner::run(&scn2, true, &mut |_| {}).unwrap();
+    let c = runner::run(&scn2, true, &mut runner::quiet).unwrap();
     assert_ne!(csv_bytes(&a), csv_bytes(&c));
 }
 
@@ -127,7 +127,7 @@ fn e2e_uplinked_drift_compensation_is_accounted_once() {
     // With a ground-calibrated drift compensation uplinked, the filter estimates only the
     // remainder; the residual drift (total estimate − total true drift) must stay small.
     let scn = short(&["uplink.gyro_drift_comp_deg_h=[-4.0, 4.0, 4.5]"]);
-    let a = runner::run(&scn, false, &mut |_| {}).unwrap();
+    let a = runner::run(&scn, false, &mut runner::quiet).unwrap();
     let s = summarize(&scn, &a, None);
     for (i, st) in s.metrics.residual_drift_deg_h.axes().iter().enumerate() {
         assert!(
@@ -145,8 +145,9 @@ fn e2e_uplinked_drift_compensation_is_accounted_once() {
 #[test]
 fn pointing_only_metrics_match_the_full_run() {
     let scn = short(&["duration.orbits=2", "output.steady_state_start_s=7000"]);
-    let full = runner::run(&scn, false, &mut |_| {}).unwrap();
-    let po = runner::run_metrics(&scn, runner::MetricSet::PointingOnly, &mut |_| {}).unwrap();
+    let full = runner::run(&scn, false, &mut runner::quiet).unwrap();
+    let po =
+        runner::run_metrics(&scn, runner::MetricSet::PointingOnly, &mut runner::quiet).unwrap();
     let (a, b) = (&full.metrics, &po.metrics);
     assert!(a.n_cycles_steady > 50_000);
     assert_eq!(a.n_cycles, b.n_cycles);
@@ -192,7 +193,7 @@ fn sps_outage_events_match_the_per_cycle_state() {
         ],
     )
     .expect("valid");
-    let r = runner::run(&scn, true, &mut |_| {}).unwrap();
+    let r = runner::run(&scn, true, &mut runner::quiet).unwrap();
     let got: Vec<(i64, bool)> = r
         .events
         .iter()

@@ -68,7 +68,7 @@ fn mc_is_independent_of_threads_and_equals_single_runs() {
         assert_eq!(r.seed, seed);
         // Exactly what `nadir run --set seed=<seed> --no-compare` computes.
         let single = tiny(&[format!("seed={seed}")]);
-        let a = runner::run(&single, false, &mut |_| {}).unwrap();
+        let a = runner::run(&single, false, &mut runner::quiet).unwrap();
         let s = summarize(&single, &a, None);
         let expect = McRun::from_summary(i, &s);
         assert_eq!(run_numbers(r), run_numbers(&expect), "run {i}");

@@ -27,7 +27,7 @@ fn replay_case(sets: &[&str]) {
     let scn = scenario::build(None, &sets).expect("valid scenario");
     let mut bus: Vec<FswInputs> = Vec::new();
     let mut digests: Vec<u64> = Vec::new();
-    runner::run_observed(&scn, false, &mut |_| {}, &mut |inp, out| {
+    runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, out| {
         bus.push(*inp);
         digests.push(digest(out));
     })
@@ -91,7 +91,10 @@ fn quiet_cycles_match_general_path() {
         let toml = "[sps]\noutages_s = [[1500.0, 1700.0]]\n";
         let scn = scenario::build(Some((toml, "test.toml")), &sets).expect("valid scenario");
         let mut bus: Vec<FswInputs> = Vec::new();
-        runner::run_observed(&scn, false, &mut |_| {}, &mut |inp, _| bus.push(*inp)).expect("run");
+        runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
+            bus.push(*inp)
+        })
+        .expect("run");
         let quiet = bus
             .iter()
             .filter(|b| b.sps.is_none() && b.earth_sensor.is_none() && b.sun_sensor.is_none())
