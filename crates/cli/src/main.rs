@@ -1,21 +1,33 @@
 //! `nadir` — run the paper's scenario (or another) and show scenarios.
 //!
 //! * `nadir run [SCENARIO.toml] [--out DIR] [--set KEY=VALUE]... [--format csv|parquet]`
-//! * `nadir mc [SCENARIO.toml] [--runs N] [--jobs J] [--seed-base S] [--set KEY=VALUE]... [--out DIR] [--compare]`
+//! * `nadir mc [SCENARIO.toml] [--runs N] [--jobs J] [--seed-base S] [--set KEY=VALUE]... [--out DIR] [--compare] [--resume]`
 //! * `nadir scenario show [SCENARIO.toml] [--set KEY=VALUE]...`
 //!
-//! Bad input gives one error naming the key path and a non-zero exit
-//! status (2), and leaves no output directory behind.
+//! Exit status: 0 when the command completed (whatever the claims say),
+//! 2 for bad input (a scenario key, an option, an output folder nadir may
+//! not write into, a cost over the guard without `--yes`), 1 when writing
+//! failed, 130 / 143 when interrupted by SIGINT / SIGTERM. Bad input gives
+//! one error line naming the key or option and creates nothing.
+//!
+//! Signals belong to this program, not to the library: SIGINT and SIGTERM
+//! set a flag that the run polls; the run then stops, its staged files are
+//! removed, and the previous contents of the output folder are untouched
+//! (a Monte Carlo keeps its finished runs' records, for `--resume`). A
+//! second signal exits at once.
 
-use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use nadir_sim::app::{self, Format, RunOptions};
-use nadir_sim::mc::{self, McOptions};
-use nadir_sim::scenario;
+use nadir_sim::cost::{self, Guard, Shape};
+use nadir_sim::mc::{self, McError, McOptions};
+use nadir_sim::scenario::{self, Scenario};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 #[derive(Parser)]
 #[command(
@@ -41,7 +53,8 @@ enum Cmd {
     Run {
         /// Scenario file (TOML, merged over the paper's defaults).
         scenario: Option<PathBuf>,
-        /// Output directory (replaced if it holds a previous nadir run).
+        /// Output directory. nadir replaces only the files it wrote there itself
+        /// (listed in its nadir-manifest.json) and refuses a folder holding others.
         #[arg(long, default_value = "nadir-out")]
         out: PathBuf,
         /// Override a scenario key by its dotted path, e.g. --set control.orbit_rate_compensation=false.
@@ -56,9 +69,17 @@ enum Cmd {
         /// Skip the figures and the report.
         #[arg(long)]
         no_figures: bool,
+        /// Write into a folder that holds files nadir did not write (they are never deleted
+        /// or overwritten).
+        #[arg(long)]
+        force: bool,
+        /// Run even if the cost estimate is over the guard (10 min, 4 GB of memory, 10 GB on disk).
+        #[arg(long)]
+        yes: bool,
     },
     /// Monte Carlo over seeds: run i uses seed = seed-base + i (reproduce it alone with
-    /// `nadir run --set seed=<seed>`); writes mc_summary.json and mc_runs.csv.
+    /// `nadir run --set seed=<seed>`); writes mc_summary.json, mc_runs.csv and the per-run
+    /// records mc_records.jsonl.
     Mc {
         /// Scenario file (TOML, merged over the paper's defaults).
         scenario: Option<PathBuf>,
@@ -79,12 +100,23 @@ enum Cmd {
         /// Override a scenario key by its dotted path (applies to every run).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Output directory (replaced if it holds a previous nadir mc output).
+        /// Output directory (nadir replaces only the files it wrote there itself).
         #[arg(long, default_value = "nadir-mc")]
         out: PathBuf,
         /// Also run every seed without orbit-rate compensation (evaluates that claim; twice the time).
         #[arg(long)]
         compare: bool,
+        /// Continue an interrupted campaign from its records in the output folder (same
+        /// scenario and options); only the missing runs are made.
+        #[arg(long)]
+        resume: bool,
+        /// Write into a folder that holds files nadir did not write (never deleted or
+        /// overwritten), or start an interrupted campaign over.
+        #[arg(long)]
+        force: bool,
+        /// Run even if the cost estimate is over the guard (10 min, 4 GB of memory, 10 GB on disk).
+        #[arg(long)]
+        yes: bool,
     },
     /// Scenario files.
     Scenario {
@@ -105,53 +137,27 @@ enum ScenarioCmd {
     },
 }
 
+/// Exit status for bad input.
+const EXIT_BAD_INPUT: u8 = 2;
+/// Exit status when writing failed.
+const EXIT_FAILED: u8 = 1;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match real_main(cli) {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(1)
-        }
-    }
-}
-
-fn real_main(cli: Cli) -> Result<ExitCode> {
+    let interrupt = Interrupt::install();
     match cli.cmd {
         Cmd::Scenario {
             cmd: ScenarioCmd::Show { scenario, set },
-        } => {
-            if scenario.is_none() && set.is_empty() {
-                let _ = write!(std::io::stdout().lock(), "{}", scenario::PAPER_TOML);
-                return Ok(ExitCode::SUCCESS);
-            }
-            match scenario::load(scenario.as_deref(), &set) {
-                Ok(s) => {
-                    let _ = write!(std::io::stdout().lock(), "{}", s.effective_toml);
-                    Ok(ExitCode::SUCCESS)
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    Ok(ExitCode::from(2))
-                }
-            }
-        }
-        Cmd::Mc {
-            scenario: path,
-            runs,
-            jobs,
-            seed_base,
-            set,
-            out,
-            compare,
-        } => mc_main(path, &runs, jobs, seed_base, &set, out, compare),
+        } => scenario_show(scenario, &set),
         Cmd::Run {
-            scenario: path,
+            scenario,
             out,
             set,
             format,
             no_compare,
             no_figures,
+            force,
+            yes,
         } => {
             let opts = RunOptions {
                 out_dir: out,
@@ -161,142 +167,368 @@ fn real_main(cli: Cli) -> Result<ExitCode> {
                 },
                 compare_no_compensation: !no_compare,
                 figures: !no_figures,
+                force,
             };
-            // Validate everything before anything is run or created.
-            let scn = match scenario::load(path.as_deref(), &set) {
-                Ok(s) => s,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return Ok(ExitCode::from(2));
-                }
+            run_main(scenario, &set, &opts, yes, &interrupt)
+        }
+        Cmd::Mc {
+            scenario,
+            runs,
+            jobs,
+            seed_base,
+            set,
+            out,
+            compare,
+            resume,
+            force,
+            yes,
+        } => {
+            let args = McArgs {
+                runs,
+                jobs,
+                seed_base,
+                out,
+                compare,
+                resume,
+                force,
             };
-            if let Err(e) = app::check_options(&opts) {
-                eprintln!("error: {e}");
-                return Ok(ExitCode::from(2));
-            }
-            let tty = std::io::stdout().is_terminal();
-            let pb = ProgressBar::with_draw_target(
-                Some(scn.duration_ns as u64 / 1_000_000_000),
-                if tty {
-                    ProgressDrawTarget::stdout()
-                } else {
-                    ProgressDrawTarget::hidden()
-                },
-            );
-            pb.set_style(
-                ProgressStyle::with_template(
-                    "{spinner} simulating [{bar:40}] {pos}/{len} s ({eta})",
-                )
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-            );
-            let pb2 = pb.clone();
-            let mut progress = move |t_ns: i64| {
-                pb2.set_position((t_ns / 1_000_000_000) as u64);
-                nadir_sim::runner::Flow::Continue(())
-            };
-            let report = app::run_and_write(&scn, &opts, &mut progress)?;
-            pb.finish_and_clear();
-            let s = &report.summary;
-            let n_pass = s.claims.iter().filter(|c| c.pass).count();
-            let n_eval = s.claims.iter().filter(|c| c.evaluated).count();
-            // Write errors (e.g. a closed pipe) are ignored: the outputs are already on disk.
-            let mut so = std::io::stdout().lock();
-            let _ = writeln!(
-                so,
-                "nadir: {:.0} s simulated in {:.3} s (loop); outputs in {} ({:.3} s to write)",
-                s.duration_s,
-                s.wall_time_s,
-                report.out_dir.display(),
-                report.write_time_s
-            );
-            let _ = writeln!(
-                so,
-                "claims: {n_pass} of {n_eval} evaluated pass ({} skipped)",
-                s.claims.len() - n_eval
-            );
-            for c in &s.claims {
-                let _ = writeln!(
-                    so,
-                    "  [{}] {}: {} {} (paper {})",
-                    c.verdict(),
-                    c.claim,
-                    fmt_num(c.nadir_value),
-                    c.unit,
-                    c.paper_value
-                );
-            }
-            Ok(ExitCode::SUCCESS)
+            mc_main(scenario, &set, args, yes, &interrupt)
         }
     }
+}
+
+/// Print one error line and return `code`.
+fn fail(e: &dyn std::fmt::Display, code: u8) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(code)
+}
+
+fn print_notes(notes: &[String]) {
+    for n in notes {
+        eprintln!("note: {n}");
+    }
+}
+
+fn scenario_show(path: Option<PathBuf>, set: &[String]) -> ExitCode {
+    if path.is_none() && set.is_empty() {
+        let _ = write!(std::io::stdout().lock(), "{}", scenario::PAPER_TOML);
+        return ExitCode::SUCCESS;
+    }
+    match scenario::load(path.as_deref(), set) {
+        Ok(s) => {
+            let _ = write!(std::io::stdout().lock(), "{}", s.effective_toml);
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(&e, EXIT_BAD_INPUT),
+    }
+}
+
+/// SIGINT / SIGTERM as flags the runs poll; a second signal exits at once.
+struct Interrupt {
+    int: Arc<AtomicBool>,
+    term: Arc<AtomicBool>,
+}
+
+impl Interrupt {
+    fn install() -> Interrupt {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let it = Interrupt {
+            int: Arc::new(AtomicBool::new(false)),
+            term: Arc::new(AtomicBool::new(false)),
+        };
+        for (sig, flag, code) in [(SIGINT, &it.int, 130), (SIGTERM, &it.term, 143)] {
+            // The conditional shutdown first: it fires when the flag is already set.
+            let _ = signal_hook::flag::register_conditional_shutdown(sig, code, Arc::clone(flag));
+            let _ = signal_hook::flag::register(sig, Arc::clone(flag));
+        }
+        it
+    }
+
+    fn requested(&self) -> bool {
+        self.int.load(Ordering::Relaxed) || self.term.load(Ordering::Relaxed)
+    }
+
+    /// The exit status of an interrupted command, with a line saying what was kept.
+    fn exit(&self, kept: &str) -> ExitCode {
+        let (name, code) = if self.term.load(Ordering::Relaxed) {
+            ("SIGTERM", 143)
+        } else {
+            ("SIGINT", 130)
+        };
+        eprintln!("nadir: interrupted by {name}; {kept}");
+        ExitCode::from(code)
+    }
+}
+
+/// Progress: a bar on a terminal; otherwise a line on stderr every few
+/// seconds once a command runs longer than that.
+struct Progress {
+    bar: ProgressBar,
+    tty: bool,
+    total: u64,
+    unit: &'static str,
+    start: Instant,
+    last_line: Mutex<Instant>,
+}
+
+/// Seconds between progress lines without a terminal.
+const PROGRESS_LINE_S: u64 = 5;
+
+impl Progress {
+    fn new(total: u64, unit: &'static str, template: &str) -> Progress {
+        let tty = std::io::stdout().is_terminal();
+        let bar = ProgressBar::with_draw_target(
+            Some(total),
+            if tty {
+                ProgressDrawTarget::stdout()
+            } else {
+                ProgressDrawTarget::hidden()
+            },
+        );
+        bar.set_style(
+            ProgressStyle::with_template(template)
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        let now = Instant::now();
+        Progress {
+            bar,
+            tty,
+            total,
+            unit,
+            start: now,
+            last_line: Mutex::new(now),
+        }
+    }
+
+    fn set(&self, pos: u64) {
+        self.bar.set_position(pos);
+        if self.tty {
+            return;
+        }
+        let mut last = self.last_line.lock().unwrap_or_else(|p| p.into_inner());
+        if last.elapsed() < Duration::from_secs(PROGRESS_LINE_S) || pos >= self.total {
+            return;
+        }
+        *last = Instant::now();
+        let el = self.start.elapsed().as_secs_f64();
+        let frac = pos as f64 / self.total.max(1) as f64;
+        let left = if frac > 0.0 {
+            format!(", about {} left", cost::Duration(el * (1.0 - frac) / frac))
+        } else {
+            String::new()
+        };
+        eprintln!(
+            "nadir: {:.0} % ({pos} of {} {}), {} elapsed{left}",
+            100.0 * frac,
+            self.total,
+            self.unit,
+            cost::Duration(el)
+        );
+    }
+}
+
+/// The cost guard: `Err` (exit 2) when over the limits without `--yes`.
+fn guard(scn: &Scenario, shape: Shape, yes: bool) -> Result<(), ExitCode> {
+    let est = cost::estimate(scn, shape);
+    match Guard::default().check(&est) {
+        Ok(()) => Ok(()),
+        Err(_) if yes => {
+            eprintln!("nadir: estimated cost {est}; running it (--yes)");
+            Ok(())
+        }
+        Err(e) => Err(fail(&e, EXIT_BAD_INPUT)),
+    }
+}
+
+fn cores() -> u64 {
+    std::thread::available_parallelism().map_or(1, |n| n.get() as u64)
+}
+
+fn run_main(
+    path: Option<PathBuf>,
+    set: &[String],
+    opts: &RunOptions,
+    yes: bool,
+    interrupt: &Interrupt,
+) -> ExitCode {
+    // Validate everything before anything is run or created.
+    let scn = match scenario::load(path.as_deref(), set) {
+        Ok(s) => s,
+        Err(e) => return fail(&e, EXIT_BAD_INPUT),
+    };
+    if let Err(e) = app::check_options(opts) {
+        return fail(&e, EXIT_BAD_INPUT);
+    }
+    let shape = Shape {
+        runs: 1,
+        jobs: 1,
+        cores: cores(),
+        twin: opts.compare_no_compensation,
+        timeseries: true,
+        parquet: opts.format == Format::Parquet,
+        figures: opts.figures,
+    };
+    if let Err(code) = guard(&scn, shape, yes) {
+        return code;
+    }
+    let pb = Progress::new(
+        (scn.duration_ns / 1_000_000_000) as u64,
+        "s simulated",
+        "{spinner} simulating [{bar:40}] {pos}/{len} s ({eta})",
+    );
+    let mut progress = |t_ns: i64| pb.set((t_ns / 1_000_000_000) as u64);
+    let stop = || interrupt.requested();
+    let result = app::run_and_write(&scn, opts, &mut progress, &stop);
+    pb.bar.finish_and_clear();
+    let report = match result {
+        Ok(r) => r,
+        Err(e) if e.is_cancelled() => {
+            return interrupt
+                .exit("nothing of this run was written; the output folder is as it was")
+        }
+        Err(e @ app::AppError::Folder(_)) => return fail(&e, EXIT_BAD_INPUT),
+        Err(e) => return fail(&e, EXIT_FAILED),
+    };
+    print_notes(&report.notes);
+    print_run_report(&report);
+    ExitCode::SUCCESS
+}
+
+fn print_run_report(report: &app::RunReport) {
+    let s = &report.summary;
+    let n_pass = s.claims.iter().filter(|c| c.pass).count();
+    let n_eval = s.claims.iter().filter(|c| c.evaluated).count();
+    // Write errors (e.g. a closed pipe) are ignored: the outputs are already on disk.
+    let mut so = std::io::stdout().lock();
+    let _ = writeln!(
+        so,
+        "nadir: {:.0} s simulated in {:.3} s (loop); outputs in {} ({:.3} s to write)",
+        s.duration_s,
+        s.wall_time_s,
+        report.out_dir.display(),
+        report.write_time_s
+    );
+    let _ = writeln!(
+        so,
+        "claims: {n_pass} of {n_eval} evaluated pass ({} skipped)",
+        s.claims.len() - n_eval
+    );
+    for c in &s.claims {
+        let _ = writeln!(
+            so,
+            "  [{}] {}: {} {} (paper {})",
+            c.verdict(),
+            c.claim,
+            fmt_num(c.nadir_value),
+            c.unit,
+            c.paper_value
+        );
+    }
+}
+
+/// `nadir mc`'s options as typed.
+struct McArgs {
+    runs: String,
+    jobs: Option<String>,
+    seed_base: Option<String>,
+    out: PathBuf,
+    compare: bool,
+    resume: bool,
+    force: bool,
+}
+
+fn mc_options(a: McArgs, scn: &Scenario) -> Result<McOptions, McError> {
+    let runs = mc::parse_count("--runs", &a.runs, 1, mc::MAX_RUNS)? as usize;
+    let jobs = match a.jobs {
+        Some(j) => mc::parse_count("--jobs", &j, 1, mc::MAX_JOBS)? as usize,
+        None => cores().min(mc::MAX_JOBS) as usize,
+    };
+    let seed_base = match a.seed_base {
+        Some(s) => mc::parse_count("--seed-base", &s, 0, mc::MAX_SEED)?,
+        None => scn.seed,
+    };
+    let opts = McOptions {
+        runs,
+        jobs,
+        seed_base,
+        compare_no_compensation: a.compare,
+        out_dir: a.out,
+        force: a.force,
+        resume: a.resume,
+    };
+    mc::check_options(&opts)?;
+    Ok(opts)
 }
 
 /// `nadir mc`: validate everything (scenario, options, output directory), run, write, print the table.
 fn mc_main(
     path: Option<PathBuf>,
-    runs: &str,
-    jobs: Option<String>,
-    seed_base: Option<String>,
     set: &[String],
-    out: PathBuf,
-    compare: bool,
-) -> Result<ExitCode> {
-    let bad = |e: &dyn std::fmt::Display| {
-        eprintln!("error: {e}");
-        Ok(ExitCode::from(2))
-    };
+    args: McArgs,
+    yes: bool,
+    interrupt: &Interrupt,
+) -> ExitCode {
     let scn = match scenario::load(path.as_deref(), set) {
         Ok(s) => s,
-        Err(e) => return bad(&e),
+        Err(e) => return fail(&e, EXIT_BAD_INPUT),
     };
-    let opts = (|| -> Result<McOptions, mc::McError> {
-        let runs = mc::parse_count("--runs", runs, 1, mc::MAX_RUNS)? as usize;
-        let jobs = match jobs {
-            Some(j) => mc::parse_count("--jobs", &j, 1, mc::MAX_JOBS)? as usize,
-            None => std::thread::available_parallelism()
-                .map_or(1, |n| n.get().min(mc::MAX_JOBS as usize)),
-        };
-        let seed_base = match seed_base {
-            Some(s) => mc::parse_count("--seed-base", &s, 0, mc::MAX_SEED)?,
-            None => scn.seed,
-        };
-        let opts = McOptions {
-            runs,
-            jobs,
-            seed_base,
-            compare_no_compensation: compare,
-            out_dir: out,
-        };
-        mc::check_options(&opts)?;
-        Ok(opts)
-    })();
-    let opts = match opts {
+    let opts = match mc_options(args, &scn) {
         Ok(o) => o,
-        Err(e) => return bad(&e),
+        Err(e) => return fail(&e, EXIT_BAD_INPUT),
     };
-    let tty = std::io::stdout().is_terminal();
-    let pb = ProgressBar::with_draw_target(
-        Some(opts.runs as u64),
-        if tty {
-            ProgressDrawTarget::stdout()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
+    let shape = Shape {
+        runs: opts.runs as u64,
+        jobs: opts.jobs as u64,
+        cores: cores(),
+        twin: opts.compare_no_compensation,
+        timeseries: false,
+        parquet: false,
+        figures: false,
+    };
+    if let Err(code) = guard(&scn, shape, yes) {
+        return code;
+    }
+    let pb = Progress::new(
+        opts.runs as u64,
+        "runs",
+        "{spinner} Monte Carlo [{bar:40}] {pos}/{len} runs ({eta})",
     );
-    pb.set_style(
-        ProgressStyle::with_template("{spinner} Monte Carlo [{bar:40}] {pos}/{len} runs ({eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    let pb2 = pb.clone();
-    let progress = move |done: usize| pb2.set_position(done as u64);
-    let report = mc::run_and_write(&scn, &opts, &progress)?;
-    pb.finish_and_clear();
+    let progress = |done: usize| pb.set(done as u64);
+    let stop = || interrupt.requested();
+    let result = mc::run_and_write(&scn, &opts, &progress, &stop);
+    pb.bar.finish_and_clear();
+    let report = match result {
+        Ok(r) => r,
+        Err(McError::Cancelled) => {
+            return interrupt.exit(&format!(
+                "the finished runs are recorded in {}; continue with --resume",
+                opts.out_dir
+                    .join(nadir_sim::campaign::RECORDS_FILE)
+                    .display()
+            ))
+        }
+        Err(e @ (McError::Run { .. } | McError::Output(_) | McError::Records(_))) => {
+            return fail(&e, EXIT_FAILED)
+        }
+        Err(e) => return fail(&e, EXIT_BAD_INPUT),
+    };
+    print_notes(&report.notes);
+    print_mc_report(&report);
+    ExitCode::SUCCESS
+}
+
+fn print_mc_report(report: &mc::McReport) {
     let s = &report.summary;
     let mut so = std::io::stdout().lock();
+    let resumed = if report.resumed_runs > 0 {
+        format!(" ({} taken from the records)", report.resumed_runs)
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         so,
-        "nadir mc: {} runs of {:.0} s (seeds {} ..= {}) on {} threads in {:.1} s; outputs in {}",
+        "nadir mc: {} runs{resumed} of {:.0} s (seeds {} ..= {}) on {} threads in {:.1} s; outputs in {}",
         s.runs,
         s.duration_s,
         s.seeds.first().copied().unwrap_or(0),
@@ -358,7 +590,6 @@ fn mc_main(
             );
         }
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 fn fmt_num(v: f64) -> String {

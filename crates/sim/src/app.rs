@@ -1,14 +1,15 @@
 //! `nadir run` as a library call: run a validated scenario (and, on a second
 //! thread, its twin without orbit-rate compensation), then write every
-//! output into a temporary sibling of the output directory and rename it
-//! into place.
+//! output through an [`OutputDir`] (staged files renamed into place at the
+//! end, a manifest of what nadir wrote; see [`crate::outdir`]).
 
 use crate::figures::{self, FigureContext};
-use crate::output::{write_events_csv, OutputDir, OutputError};
+use crate::outdir::{OpenOptions, OutputDir, OutputError};
+use crate::output::write_events_csv;
 use crate::runner::{self, MetricSet, RunError, RunResult};
 use crate::scenario::Scenario;
 use crate::summary::{summarize, Summary};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Time-series file format.
@@ -31,12 +32,18 @@ pub struct RunOptions {
     pub compare_no_compensation: bool,
     /// Draw the figures and the report.
     pub figures: bool,
+    /// Write even though the output folder holds files nadir did not
+    /// write (they are never deleted or overwritten).
+    pub force: bool,
 }
 
 /// Errors of [`run_and_write`].
 #[derive(Debug, thiserror::Error)]
 pub enum AppError {
-    /// Output directory or format problem.
+    /// The output folder cannot be written into (bad input: nothing was run).
+    #[error(transparent)]
+    Folder(OutputError),
+    /// Output directory or format problem while writing.
     #[error(transparent)]
     Output(#[from] OutputError),
     /// Model construction.
@@ -47,6 +54,13 @@ pub enum AppError {
     Figure(String),
 }
 
+impl AppError {
+    /// Whether the run was stopped by its progress callback (an interrupt).
+    pub fn is_cancelled(&self) -> bool {
+        matches!(self, AppError::Run(RunError::Cancelled))
+    }
+}
+
 /// What was written.
 #[derive(Debug)]
 pub struct RunReport {
@@ -54,6 +68,9 @@ pub struct RunReport {
     pub summary: Summary,
     /// Final output directory.
     pub out_dir: PathBuf,
+    /// What the output folder's checks cleaned up or noticed (stale lock,
+    /// temporary files of an interrupted run, changed files left in place).
+    pub notes: Vec<String>,
     /// Wall time from the end of the main run's loop to the last output
     /// written (CSV, JSON, figures, report; overlaps the end of the
     /// comparison run, which `summary.json` waits for), s.
@@ -70,7 +87,40 @@ pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// Run the scenario and write all outputs.
+/// The files a run writes at the top of its folder (figures go under
+/// `figures/`).
+fn top_level_files(opts: &RunOptions) -> Vec<&'static str> {
+    let mut v = vec![
+        match opts.format {
+            Format::Csv => "timeseries.csv",
+            Format::Parquet => "timeseries.parquet",
+        },
+        "events.csv",
+        "summary.json",
+    ];
+    if opts.figures {
+        v.push("report.html");
+    }
+    v
+}
+
+/// Open the run's output folder (lock, manifest and content checks).
+pub fn open_output(opts: &RunOptions) -> Result<OutputDir, OutputError> {
+    check_options(opts)?;
+    OutputDir::open(
+        &opts.out_dir,
+        OpenOptions {
+            force: opts.force,
+            command: "run",
+            will_write: &top_level_files(opts),
+        },
+    )
+}
+
+/// Run the scenario and write all outputs. `progress` is called with the
+/// simulation time reached (ns); `stop` is polled during both runs and
+/// before the outputs are put in place (`true`: [`RunError::Cancelled`],
+/// nothing of this run is left in the folder).
 ///
 /// Order (2 cores in mind): the comparison run (no time series) starts on a
 /// second thread; as soon as the main run is done, its outputs that do not
@@ -81,12 +131,18 @@ pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
 pub fn run_and_write(
     scn: &Scenario,
     opts: &RunOptions,
-    progress: &mut (dyn FnMut(i64) -> runner::Flow + Send),
+    progress: &mut (dyn FnMut(i64) + Send),
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<RunReport, AppError> {
-    check_options(opts)?;
-    let out = OutputDir::create(&opts.out_dir)?;
-    let fig_dir = out.path("figures");
-    let (dir, fig_dir) = (&out, &fig_dir);
+    let flow = |stop: &(dyn Fn() -> bool + Sync)| {
+        if stop() {
+            runner::Flow::Break(())
+        } else {
+            runner::Flow::Continue(())
+        }
+    };
+    let out = open_output(opts).map_err(AppError::Folder)?;
+    let dir = &out;
 
     let (summary, t_write) = std::thread::scope(|s| -> Result<_, AppError> {
         let twin = opts.compare_no_compensation.then(|| {
@@ -94,14 +150,18 @@ pub fn run_and_write(
             scn_b.control.orbit_rate_compensation = false;
             scn_b.fsw.control.orbit_rate_compensation = false;
             s.spawn(move || {
-                runner::run_metrics(&scn_b, MetricSet::PointingOnly, &mut runner::quiet)
+                runner::run_metrics(&scn_b, MetricSet::PointingOnly, &mut |_| flow(stop))
             })
         });
         let join_twin = |h: std::thread::ScopedJoinHandle<'_, Result<RunResult, RunError>>| {
             h.join()
                 .unwrap_or_else(|_| Err(RunError::Config("comparison run panicked".into())))
         };
-        let a = match runner::run(scn, true, progress) {
+        let mut main_progress = |t| {
+            progress(t);
+            flow(stop)
+        };
+        let a = match runner::run(scn, true, &mut main_progress) {
             Ok(a) => a,
             Err(e) => {
                 // The comparison run is joined by the scope; its result is moot.
@@ -127,8 +187,8 @@ pub fn run_and_write(
             let figs = figs_png_thread;
             let mut out = Vec::with_capacity(figs.len());
             for f in figs.iter() {
-                figures::render_png(f, fig_dir).map_err(AppError::Figure)?;
-                let p = fig_dir.join(format!("{}.png", f.stem));
+                let rel = format!("figures/{}.png", f.stem);
+                let p = dir.write_path(&rel, |p| figures::render_png(f, p))?;
                 let bytes = std::fs::read(&p).map_err(|e| OutputError::Io {
                     path: p.display().to_string(),
                     message: e.to_string(),
@@ -146,7 +206,8 @@ pub fn run_and_write(
             }
             dir.write_with("events.csv", |w| write_events_csv(&a.events, w))?;
             for f in figs.iter() {
-                figures::render_svg(f, fig_dir).map_err(AppError::Figure)?;
+                let rel = format!("figures/{}.svg", f.stem);
+                dir.write_path(&rel, |p| figures::render_svg(f, p))?;
             }
             Ok(())
         })();
@@ -170,16 +231,14 @@ pub fn run_and_write(
         }
         Ok((summary, t_write))
     })?;
-    let out_dir = out.commit()?;
+    if stop() {
+        return Err(RunError::Cancelled.into()); // dropping `out` removes the staged files
+    }
+    let (out_dir, notes) = out.commit()?;
     Ok(RunReport {
         summary,
         out_dir,
+        notes,
         write_time_s: t_write.elapsed().as_secs_f64(),
     })
-}
-
-/// Convenience: the directory a run would write to, resolved against the
-/// current directory (for messages).
-pub fn display_dir(p: &Path) -> String {
-    p.display().to_string()
 }

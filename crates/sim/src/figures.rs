@@ -227,25 +227,23 @@ fn size(f: &Figure) -> (u32, u32) {
 
 /// Render `f` to `<dir>/<stem>.png` and `<dir>/<stem>.svg`.
 pub fn render(f: &Figure, dir: &Path) -> Result<(), String> {
-    render_png(f, dir)?;
-    render_svg(f, dir)
+    render_png(f, &dir.join(format!("{}.png", f.stem)))?;
+    render_svg(f, &dir.join(format!("{}.svg", f.stem)))
 }
 
-/// Render `f` to `<dir>/<stem>.png` (one RGB bitmap of the figure's size,
-/// ~5 MB, alive only during the call).
-pub fn render_png(f: &Figure, dir: &Path) -> Result<(), String> {
+/// Render `f` as a PNG file at `path` (its name must end in `.png`; one
+/// RGB bitmap of the figure's size, ~5 MB, alive only during the call).
+pub fn render_png(f: &Figure, path: &Path) -> Result<(), String> {
     register_font();
-    let png = dir.join(format!("{}.png", f.stem));
-    draw(BitMapBackend::new(&png, size(f)).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", png.display()))
+    draw(BitMapBackend::new(path, size(f)).into_drawing_area(), f)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Render `f` to `<dir>/<stem>.svg`.
-pub fn render_svg(f: &Figure, dir: &Path) -> Result<(), String> {
+/// Render `f` as an SVG file at `path`.
+pub fn render_svg(f: &Figure, path: &Path) -> Result<(), String> {
     register_font();
-    let svg = dir.join(format!("{}.svg", f.stem));
-    draw(SVGBackend::new(&svg, size(f)).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", svg.display()))
+    draw(SVGBackend::new(path, size(f)).into_drawing_area(), f)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Context numbers the figures need.

@@ -39,14 +39,18 @@
 //! into a temporary sibling directory and renamed into place; nothing is
 //! created before every run has succeeded.
 
+use crate::campaign::{self, CampaignKey, ClaimTexts, RunRecord, RECORDS_FILE};
+use crate::outdir::{OpenOptions, OutputDir, OutputError};
 use crate::output::write_f64;
-use crate::runner::{self, RunError};
+use crate::runner::{self, Flow, RunError};
 use crate::scenario::Scenario;
 use crate::summary::{summarize, ScenarioInfo, Summary};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Largest `--runs`.
@@ -71,6 +75,28 @@ pub struct McOptions {
     pub compare_no_compensation: bool,
     /// Output directory.
     pub out_dir: PathBuf,
+    /// Write even though the folder holds files nadir did not write (never
+    /// deleted or overwritten), or an unfinished campaign's records (which
+    /// are then discarded).
+    pub force: bool,
+    /// Continue the campaign recorded in the folder's `mc_records.jsonl`
+    /// (same scenario and options): only the runs it lacks are made.
+    pub resume: bool,
+}
+
+impl McOptions {
+    /// `runs` runs from `seed_base`, one thread, no twin, into `out_dir`.
+    pub fn new(runs: usize, seed_base: u64, out_dir: PathBuf) -> McOptions {
+        McOptions {
+            runs,
+            jobs: 1,
+            seed_base,
+            compare_no_compensation: false,
+            out_dir,
+            force: false,
+            resume: false,
+        }
+    }
 }
 
 /// Errors of the Monte Carlo.
@@ -86,17 +112,41 @@ pub enum McError {
         /// The allowed range in words.
         allowed: String,
     },
-    /// The output directory exists and was not written by `nadir mc`.
-    #[error("output directory `{0}` exists and is not a nadir mc output directory (no mc_summary.json); refusing to replace it")]
-    NotOurs(String),
-    /// Filesystem error.
-    #[error("cannot write `{path}`: {message}")]
-    Io {
-        /// Path.
-        path: String,
-        /// OS message.
-        message: String,
+    /// The output folder cannot be written into (bad input: nothing was run).
+    #[error(transparent)]
+    Folder(OutputError),
+    /// Writing an output failed (see [`crate::outdir`]).
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The folder holds an interrupted campaign and neither `--resume` nor
+    /// `--force` was given.
+    #[error(
+        "output directory `{dir}` holds an interrupted campaign ({done} runs recorded in \
+         {records}); continue it with --resume (same scenario and options), or pass --force to \
+         start it over"
+    )]
+    Unfinished {
+        /// The folder.
+        dir: String,
+        /// Runs recorded.
+        done: usize,
+        /// The journal.
+        records: String,
     },
+    /// `--resume` with records of another campaign.
+    #[error("cannot resume the campaign in `{dir}`: {difference}")]
+    Resume {
+        /// The folder.
+        dir: String,
+        /// What differs, in the words of the option to change.
+        difference: String,
+    },
+    /// The records could not be read.
+    #[error("cannot read the campaign records: {0}")]
+    Records(String),
+    /// Stopped by the `stop` callback (an interrupt); finished runs are recorded.
+    #[error("Monte Carlo cancelled")]
+    Cancelled,
     /// A run failed.
     #[error("run {run} (seed {seed}): {source}")]
     Run {
@@ -166,16 +216,6 @@ pub fn check_options(opts: &McOptions) -> Result<(), McError> {
 fn check_out_dir(p: &Path) -> Result<(), McError> {
     if p.as_os_str().is_empty() {
         return Err(opt_err("--out", "\"\"", "a directory path".into()));
-    }
-    if p.exists() {
-        let ours = p.is_dir()
-            && (p.join(SUMMARY_FILE).is_file()
-                || std::fs::read_dir(p)
-                    .map(|mut d| d.next().is_none())
-                    .unwrap_or(false));
-        if !ours {
-            return Err(McError::NotOurs(p.display().to_string()));
-        }
     }
     Ok(())
 }
@@ -684,7 +724,7 @@ pub fn chi2_bounds_95(k: f64) -> (f64, f64) {
 /// Run one seed of the Monte Carlo: the scenario with `seed` (and, with
 /// `compare`, its twin without orbit-rate compensation), summarised.
 pub fn run_one(base: &Scenario, run: usize, seed: u64, compare: bool) -> Result<McRun, RunError> {
-    run_one_texts(base, run, seed, compare).map(|r| r.0)
+    run_one_texts(base, run, seed, compare, &|| false).map(|r| r.0)
 }
 
 fn run_one_texts(
@@ -692,10 +732,18 @@ fn run_one_texts(
     run: usize,
     seed: u64,
     compare: bool,
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<(McRun, ClaimTexts), RunError> {
     let mut scn = base.clone();
     scn.seed = seed;
-    let a = runner::run(&scn, false, &mut runner::quiet)?;
+    let mut progress = |_| {
+        if stop() {
+            Flow::Break(())
+        } else {
+            Flow::Continue(())
+        }
+    };
+    let a = runner::run(&scn, false, &mut progress)?;
     let b = if compare {
         let mut scn_b = scn.clone();
         scn_b.control.orbit_rate_compensation = false;
@@ -704,7 +752,7 @@ fn run_one_texts(
         Some(runner::run_metrics(
             &scn_b,
             runner::MetricSet::PointingOnly,
-            &mut runner::quiet,
+            &mut progress,
         )?)
     } else {
         None
@@ -725,6 +773,19 @@ fn run_one_texts(
     Ok((McRun::from_summary(run, &s), texts))
 }
 
+/// What a campaign needs besides the scenario and the options.
+pub struct CampaignIo<'a> {
+    /// Runs already recorded (a resumed campaign), by index.
+    pub done: BTreeMap<usize, RunRecord>,
+    /// Called with each new record as its run finishes (the journal).
+    pub record: &'a (dyn Fn(&RunRecord) -> Result<(), McError> + Sync),
+    /// Called with the number of runs finished so far (resumed ones included).
+    pub progress: &'a (dyn Fn(usize) + Sync),
+    /// Polled before each run and during it: `true` stops the campaign
+    /// ([`McError::Cancelled`]).
+    pub stop: &'a (dyn Fn() -> bool + Sync),
+}
+
 /// Run the Monte Carlo (no I/O). `progress` is called with the number of
 /// runs completed so far, from the worker threads.
 pub fn run_mc(
@@ -732,83 +793,115 @@ pub fn run_mc(
     opts: &McOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<McSummary, McError> {
+    run_campaign(
+        scn,
+        opts,
+        CampaignIo {
+            done: BTreeMap::new(),
+            record: &|_| Ok(()),
+            progress,
+            stop: &|| false,
+        },
+    )
+}
+
+/// Run the runs `io.done` lacks on `opts.jobs` threads, handing each record
+/// to `io.record`, then aggregate all of them in index order.
+pub fn run_campaign(
+    scn: &Scenario,
+    opts: &McOptions,
+    io: CampaignIo<'_>,
+) -> Result<McSummary, McError> {
     let t0 = Instant::now();
     let n = opts.runs;
     let seeds: Vec<u64> = (0..n as u64).map(|i| opts.seed_base + i).collect();
-    let jobs = opts.jobs.clamp(1, n.max(1));
+    let todo: Vec<usize> = (0..n).filter(|i| !io.done.contains_key(i)).collect();
+    let jobs = opts.jobs.clamp(1, todo.len().max(1));
     let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let mut slots: Vec<Option<Result<(McRun, ClaimTexts), RunError>>> =
-        (0..n).map(|_| None).collect();
+    let finished = AtomicUsize::new(io.done.len());
+    let failure: Mutex<Option<McError>> = Mutex::new(None);
+    let fail = |e: McError| {
+        next.store(todo.len(), Ordering::Relaxed); // stop handing out work
+        let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
+        f.get_or_insert(e);
+    };
+    let mut records = io.done;
+    if !records.is_empty() {
+        (io.progress)(records.len());
+    }
     std::thread::scope(|s| {
-        let workers: Vec<_> = (0..jobs)
-            .map(|_| {
-                s.spawn(|| {
-                    let mut out = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        if i >= n {
+        let worker = || {
+            let mut out = Vec::new();
+            loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= todo.len() || (io.stop)() {
+                    break;
+                }
+                let i = todo[k];
+                match run_one_texts(scn, i, seeds[i], opts.compare_no_compensation, io.stop) {
+                    Ok((r, t)) => {
+                        let rec = RunRecord::of(&r, (i == 0).then_some(&t));
+                        if let Err(e) = (io.record)(&rec) {
+                            fail(e);
                             break;
                         }
-                        let r = run_one_texts(scn, i, seeds[i], opts.compare_no_compensation);
-                        let failed = r.is_err();
-                        out.push((i, r));
-                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                        if failed {
-                            // Stop handing out work; the first failure is reported.
-                            next.store(n, Ordering::Relaxed);
-                        }
+                        out.push(rec);
+                        (io.progress)(finished.fetch_add(1, Ordering::Relaxed) + 1);
                     }
-                    out
-                })
-            })
-            .collect();
+                    Err(RunError::Cancelled) => break,
+                    Err(source) => {
+                        fail(McError::Run {
+                            run: i,
+                            seed: seeds[i],
+                            source,
+                        });
+                        break;
+                    }
+                }
+            }
+            out
+        };
+        let workers: Vec<_> = (0..jobs).map(|_| s.spawn(worker)).collect();
         for w in workers {
-            match w.join() {
-                Ok(out) => {
-                    for (i, r) in out {
-                        slots[i] = Some(r);
-                    }
-                }
-                Err(_) => {
-                    // A panicking worker: mark its unfinished runs below.
-                }
+            // A panicking worker's runs are reported missing below.
+            for rec in w.join().unwrap_or_default() {
+                records.insert(rec.run, rec);
             }
         }
     });
-    let mut runs = Vec::with_capacity(n);
-    let mut texts = ClaimTexts::new();
-    for (i, slot) in slots.into_iter().enumerate() {
-        match slot {
-            Some(Ok((r, t))) => {
-                if i == 0 {
-                    texts = t;
-                }
-                runs.push(r)
-            }
-            Some(Err(e)) => {
-                return Err(McError::Run {
-                    run: i,
-                    seed: seeds[i],
-                    source: e,
-                })
-            }
-            None => return Err(McError::Run {
-                run: i,
-                seed: seeds[i],
-                source: RunError::Config(
-                    "run did not complete (worker panicked or stopped after an earlier failure)"
-                        .into(),
-                ),
-            }),
-        }
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
     }
+    if (io.stop)() {
+        return Err(McError::Cancelled);
+    }
+    let (runs, texts) = collect_runs(&records, &seeds)?;
     let wall = t0.elapsed().as_secs_f64();
     Ok(aggregate(scn, opts, seeds, runs, texts, jobs, wall))
 }
 
-/// (claim, paper value, unit, statistic) of each claims-table row.
-type ClaimTexts = Vec<(String, String, String, String)>;
+/// Every run 0..n from the records, in index order, and run 0's claim texts.
+fn collect_runs(
+    records: &BTreeMap<usize, RunRecord>,
+    seeds: &[u64],
+) -> Result<(Vec<McRun>, ClaimTexts), McError> {
+    let mut runs = Vec::with_capacity(seeds.len());
+    for (i, &seed) in seeds.iter().enumerate() {
+        let Some(rec) = records.get(&i) else {
+            return Err(McError::Run {
+                run: i,
+                seed,
+                source: RunError::Config("run did not complete (its worker panicked)".into()),
+            });
+        };
+        runs.push(rec.to_run());
+    }
+    let texts = records
+        .get(&0)
+        .and_then(|r| r.claim_texts.clone())
+        .unwrap_or_default();
+    Ok((runs, texts))
+}
 
 fn aggregate(
     scn: &Scenario,
@@ -923,59 +1016,13 @@ fn aggregate(
     }
 }
 
-/// Write `mc_summary.json` and `mc_runs.csv` into a temporary sibling of
-/// `out_dir` and rename it into place (replacing a previous `nadir mc`
-/// output). Returns the final path.
-pub fn write_outputs(s: &McSummary, out_dir: &Path) -> Result<PathBuf, McError> {
-    check_out_dir(out_dir)?;
-    let io = |p: &Path, e: std::io::Error| McError::Io {
-        path: p.display().to_string(),
-        message: e.to_string(),
-    };
-    let name = out_dir
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "nadir-mc".into());
-    let parent = match out_dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
-    let tmp = TmpDir(parent.join(format!(".{name}.partial-{}", std::process::id())));
-    if tmp.0.exists() {
-        let _ = std::fs::remove_dir_all(&tmp.0);
-    }
-    std::fs::create_dir_all(&tmp.0).map_err(|e| io(&tmp.0, e))?;
-
-    let json = serde_json::to_string_pretty(s).map_err(|e| McError::Io {
-        path: SUMMARY_FILE.into(),
-        message: e.to_string(),
-    })?;
-    let p = tmp.0.join(SUMMARY_FILE);
-    std::fs::write(&p, json.as_bytes()).map_err(|e| io(&p, e))?;
-
-    let p = tmp.0.join(RUNS_FILE);
-    let mut w = std::io::BufWriter::new(std::fs::File::create(&p).map_err(|e| io(&p, e))?);
-    write_runs_csv(s, &mut w)
-        .and_then(|_| w.flush())
-        .map_err(|e| io(&p, e))?;
-    drop(w);
-
-    if out_dir.exists() {
-        std::fs::remove_dir_all(out_dir).map_err(|e| io(out_dir, e))?;
-    }
-    std::fs::rename(&tmp.0, out_dir).map_err(|e| io(out_dir, e))?;
-    std::mem::forget(tmp);
-    Ok(out_dir.to_path_buf())
-}
-
-/// Removes the temporary directory unless forgotten after the rename.
-struct TmpDir(PathBuf);
-
-impl Drop for TmpDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// Write `mc_summary.json` and `mc_runs.csv` (staged; in place at commit).
+fn write_outputs(s: &McSummary, dir: &OutputDir) -> Result<(), McError> {
+    let json = serde_json::to_string_pretty(s)
+        .map_err(|e| McError::Output(OutputError::Unsupported(format!("{SUMMARY_FILE}: {e}"))))?;
+    dir.write(SUMMARY_FILE, json.as_bytes())?;
+    dir.write_with(RUNS_FILE, |w| write_runs_csv(s, w))?;
+    Ok(())
 }
 
 /// `mc_runs.csv`: one row per run.
@@ -1050,16 +1097,100 @@ pub struct McReport {
     pub summary: McSummary,
     /// The final output directory.
     pub out_dir: PathBuf,
+    /// Runs taken from the records of an interrupted campaign (`--resume`).
+    pub resumed_runs: usize,
+    /// What the output folder's checks cleaned up or noticed.
+    pub notes: Vec<String>,
 }
 
-/// Check, run and write.
+/// Check, run and write: open the folder, read the records to resume (or
+/// refuse an interrupted campaign), journal every finished run, then
+/// write the summary and the table. `stop` is polled during the runs.
 pub fn run_and_write(
     scn: &Scenario,
     opts: &McOptions,
     progress: &(dyn Fn(usize) + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<McReport, McError> {
     check_options(opts)?;
-    let summary = run_mc(scn, opts, progress)?;
-    let out_dir = write_outputs(&summary, &opts.out_dir)?;
-    Ok(McReport { summary, out_dir })
+    let dir = OutputDir::open(
+        &opts.out_dir,
+        OpenOptions {
+            force: opts.force,
+            command: "mc",
+            will_write: &[SUMMARY_FILE, RUNS_FILE, RECORDS_FILE],
+        },
+    )
+    .map_err(McError::Folder)?;
+    let key = CampaignKey::new(
+        &ScenarioInfo::of(scn).fnv1a64,
+        opts.seed_base,
+        opts.runs,
+        opts.compare_no_compensation,
+    );
+    let done = records_to_resume(&dir, opts, &key)?;
+    let resumed_runs = done.len();
+    let fresh = !(opts.resume && dir.owns(RECORDS_FILE));
+    let mut journal = dir.journal(RECORDS_FILE, fresh)?;
+    if fresh {
+        journal.append(&campaign::header_line(&key))?;
+    }
+    let journal = Mutex::new(journal);
+    let record = |r: &RunRecord| -> Result<(), McError> {
+        let mut j = journal.lock().unwrap_or_else(|p| p.into_inner());
+        Ok(j.append(&campaign::record_line(r))?)
+    };
+    let io = CampaignIo {
+        done,
+        record: &record,
+        progress,
+        stop,
+    };
+    let summary = run_campaign(scn, opts, io)?;
+    drop(journal);
+    write_outputs(&summary, &dir)?;
+    let (out_dir, notes) = dir.commit()?;
+    Ok(McReport {
+        summary,
+        out_dir,
+        resumed_runs,
+        notes,
+    })
+}
+
+/// The records of the folder's campaign to build on: with `--resume`,
+/// those of the same campaign (another campaign's are refused); without,
+/// none, and an interrupted campaign is refused unless `--force`.
+fn records_to_resume(
+    dir: &OutputDir,
+    opts: &McOptions,
+    key: &CampaignKey,
+) -> Result<BTreeMap<usize, RunRecord>, McError> {
+    if !dir.owns(RECORDS_FILE) {
+        return Ok(BTreeMap::new());
+    }
+    let path = dir.root().join(RECORDS_FILE);
+    let j = campaign::read(&path).map_err(McError::Records)?;
+    let dir_name = dir.root().display().to_string();
+    if !opts.resume {
+        let interrupted = dir.previous().is_some_and(|m| !m.complete);
+        if interrupted && !j.records.is_empty() && !opts.force {
+            return Err(McError::Unfinished {
+                dir: dir_name,
+                done: j.records.len(),
+                records: path.display().to_string(),
+            });
+        }
+        return Ok(BTreeMap::new());
+    }
+    let recorded = j
+        .key
+        .ok_or_else(|| McError::Records(format!("{}: no campaign header", path.display())))?;
+    if let Some(difference) = key.difference(&recorded) {
+        return Err(McError::Resume {
+            dir: dir_name,
+            difference,
+        });
+    }
+    Ok(j.records)
 }

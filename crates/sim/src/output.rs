@@ -1,17 +1,12 @@
 //! Run outputs: the time-series column table (one definition, used by the
-//! runner, the CSV writer, the figures and `docs/outputs.md`), events,
-//! `summary.json`, and the atomic output directory.
-//!
-//! The output directory is written as a temporary sibling
-//! (`.<name>.partial-<pid>`) and renamed into place only when every file has
-//! been written, so a failed run leaves no output directory behind.
+//! runner, the CSV writer, the figures and `docs/outputs.md`), events and
+//! their CSV writers. The output folder itself is [`crate::outdir`].
 //!
 //! Verified by `crates/sim/tests/outputs.rs` and the CLI tests in
 //! `crates/cli/tests/cli.rs`.
 
 use serde::Serialize;
 use std::io::Write;
-use std::path::{Path, PathBuf};
 
 /// One time-series column: name (with its unit), unit, description.
 #[derive(Clone, Copy, Debug)]
@@ -454,116 +449,4 @@ pub fn write_events_csv<W: Write>(events: &[Event], w: &mut W) -> std::io::Resul
         w.write_all(b"\n")?;
     }
     Ok(())
-}
-
-/// An output directory written atomically: files go to a temporary sibling,
-/// which [`OutputDir::commit`] renames to the final path. Dropping it
-/// uncommitted removes the temporary directory.
-#[derive(Debug)]
-pub struct OutputDir {
-    final_path: PathBuf,
-    tmp_path: PathBuf,
-    committed: bool,
-}
-
-/// Output-directory errors.
-#[derive(Debug, thiserror::Error)]
-pub enum OutputError {
-    /// The target exists and does not look like a nadir output directory.
-    #[error("output directory `{0}` exists and is not a nadir output directory (no summary.json); refusing to replace it")]
-    NotOurs(String),
-    /// Filesystem error.
-    #[error("cannot write `{path}`: {message}")]
-    Io {
-        /// Path.
-        path: String,
-        /// OS message.
-        message: String,
-    },
-    /// Output format not available.
-    #[error("{0}")]
-    Unsupported(String),
-}
-
-fn io_err(p: &Path, e: std::io::Error) -> OutputError {
-    OutputError::Io {
-        path: p.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
-impl OutputDir {
-    /// Check the target and create the temporary sibling.
-    pub fn create(final_path: &Path) -> Result<OutputDir, OutputError> {
-        if final_path.exists() {
-            let ours = final_path.join("summary.json").is_file()
-                || std::fs::read_dir(final_path)
-                    .map(|mut d| d.next().is_none())
-                    .unwrap_or(false);
-            if !ours {
-                return Err(OutputError::NotOurs(final_path.display().to_string()));
-            }
-        }
-        let name = final_path
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "nadir-out".into());
-        let parent = match final_path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&parent).map_err(|e| io_err(&parent, e))?;
-        let tmp_path = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        if tmp_path.exists() {
-            let _ = std::fs::remove_dir_all(&tmp_path);
-        }
-        std::fs::create_dir_all(tmp_path.join("figures")).map_err(|e| io_err(&tmp_path, e))?;
-        Ok(OutputDir {
-            final_path: final_path.to_path_buf(),
-            tmp_path,
-            committed: false,
-        })
-    }
-
-    /// Path of a file inside the (temporary) directory.
-    pub fn path(&self, rel: &str) -> PathBuf {
-        self.tmp_path.join(rel)
-    }
-
-    /// Write a whole file.
-    pub fn write(&self, rel: &str, bytes: &[u8]) -> Result<(), OutputError> {
-        let p = self.path(rel);
-        std::fs::write(&p, bytes).map_err(|e| io_err(&p, e))
-    }
-
-    /// Write through a buffered writer.
-    pub fn write_with(
-        &self,
-        rel: &str,
-        f: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-    ) -> Result<(), OutputError> {
-        let p = self.path(rel);
-        let file = std::fs::File::create(&p).map_err(|e| io_err(&p, e))?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-        f(&mut w).and_then(|_| w.flush()).map_err(|e| io_err(&p, e))
-    }
-
-    /// Rename into place (replacing a previous nadir output directory).
-    pub fn commit(mut self) -> Result<PathBuf, OutputError> {
-        if self.final_path.exists() {
-            std::fs::remove_dir_all(&self.final_path).map_err(|e| io_err(&self.final_path, e))?;
-        }
-        std::fs::rename(&self.tmp_path, &self.final_path)
-            .map_err(|e| io_err(&self.final_path, e))?;
-        self.committed = true;
-        Ok(self.final_path.clone())
-    }
-}
-
-impl Drop for OutputDir {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_dir_all(&self.tmp_path);
-        }
-    }
 }

@@ -611,9 +611,44 @@ pub struct Scenario {
 
 fn range_err(key: &str, value: impl std::fmt::Display, allowed: &str) -> ScenarioError {
     ScenarioError::Range {
-        key: key.to_string(),
-        value: value.to_string(),
+        key: clip(key, MESSAGE_VALUE_MAX),
+        value: short_value(&value.to_string()),
         allowed: allowed.to_string(),
+    }
+}
+
+/// Longest user text quoted in a message, characters.
+pub const MESSAGE_VALUE_MAX: usize = 80;
+/// Longest parser message quoted, characters.
+const MESSAGE_DETAIL_MAX: usize = 400;
+
+/// `s` cut to `max` characters, with an ellipsis and the full length when cut.
+pub fn clip(s: &str, max: usize) -> String {
+    let n = s.chars().count();
+    if n <= max {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(max).collect();
+    format!("{head}… ({n} characters)")
+}
+
+/// A number as a user would write it: shortest round-trip decimal, in
+/// scientific notation when that is shorter (`1e308`, not 309 digits).
+pub fn short_number(v: f64) -> String {
+    let plain = format!("{v}");
+    let sci = format!("{v:e}");
+    if v.is_finite() && sci.len() < plain.len() {
+        sci
+    } else {
+        plain
+    }
+}
+
+/// A value for a message: numbers short ([`short_number`]), text clipped.
+fn short_value(text: &str) -> String {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && text.len() > 12 => short_number(v),
+        _ => clip(text, MESSAGE_VALUE_MAX),
     }
 }
 
@@ -957,6 +992,24 @@ impl Scenario {
         let deg_h = RAD_PER_DEG / S_PER_H;
         let g = &f.gyro;
         let gyro_period_s = check_pos("gyro.period_ms", g.period_ms, 0.0, 1000.0)? * 1e-3;
+        if s_to_ns(gyro_period_s) < 1 {
+            return Err(range_err(
+                "gyro.period_ms",
+                g.period_ms,
+                "1e-6 ..= 1000 (1 ns is the simulation's time resolution)",
+            ));
+        }
+        if s_to_ns(interval_s) < s_to_ns(gyro_period_s) {
+            return Err(range_err(
+                "output.interval_s",
+                interval_s,
+                &format!(
+                    "at least the flight-software cycle, gyro.period_ms = {} ms (rows are \
+                     logged from the cycle's telemetry)",
+                    short_number(g.period_ms)
+                ),
+            ));
+        }
         check_arr(
             "gyro.fixed_drift_deg_h",
             &g.fixed_drift_deg_h,
@@ -1451,8 +1504,11 @@ impl Scenario {
 pub fn parse_toml(text: &str, source_name: &str) -> Result<toml::Table, ScenarioError> {
     text.parse::<toml::Table>()
         .map_err(|e| ScenarioError::Syntax {
-            source_name: source_name.to_string(),
-            message: e.to_string().trim_end().replace('\n', " | "),
+            source_name: clip(source_name, MESSAGE_VALUE_MAX),
+            message: clip(
+                &e.to_string().trim_end().replace('\n', " | "),
+                MESSAGE_DETAIL_MAX,
+            ),
         })
 }
 
@@ -1472,9 +1528,14 @@ pub fn merge(base: &mut toml::Table, over: toml::Table) {
 /// parsed as a TOML value, falling back to a plain string.
 pub fn apply_override(root: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     let oerr = |m: &str| ScenarioError::Override {
-        arg: arg.to_string(),
+        arg: clip(arg, MESSAGE_VALUE_MAX),
         message: m.to_string(),
     };
+    if arg.contains(['\n', '\r']) {
+        return Err(oerr(
+            "the value contains a line break; give one KEY=VALUE per --set",
+        ));
+    }
     let (key, raw) = arg
         .split_once('=')
         .ok_or_else(|| oerr("expected KEY=VALUE, e.g. gyro.period_ms=32.768"))?;
@@ -1486,9 +1547,19 @@ pub fn apply_override(root: &mut toml::Table, arg: &str) -> Result<(), ScenarioE
     }
     let raw = raw.trim();
     let value = match format!("v = {raw}").parse::<toml::Table>() {
-        Ok(mut t) => t
+        Ok(mut t) if t.len() == 1 => t
             .remove("v")
             .unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Ok(_) => return Err(oerr("the value must be a single TOML value")),
+        Err(_) if looks_like_integer(raw) => {
+            return Err(ScenarioError::Range {
+                key: clip(key, MESSAGE_VALUE_MAX),
+                value: clip(raw, MESSAGE_VALUE_MAX),
+                allowed: "an integer in -9223372036854775808 ..= 9223372036854775807 \
+                          (TOML integers are 64-bit)"
+                    .into(),
+            })
+        }
         Err(_) => toml::Value::String(raw.to_string()),
     };
     let parts: Vec<&str> = key.split('.').map(str::trim).collect();
@@ -1511,13 +1582,44 @@ pub fn apply_override(root: &mut toml::Table, arg: &str) -> Result<(), ScenarioE
     Ok(())
 }
 
+/// Digits with an optional sign (and `_` separators), as TOML writes integers.
+fn looks_like_integer(raw: &str) -> bool {
+    let digits = raw.strip_prefix(['+', '-']).unwrap_or(raw);
+    !digits.is_empty()
+        && digits.chars().all(|c| c.is_ascii_digit() || c == '_')
+        && digits.chars().next().is_some_and(|c| c.is_ascii_digit())
+}
+
+/// Error unless every `--set` key is given once.
+fn check_override_keys(overrides: &[String]) -> Result<(), ScenarioError> {
+    let mut seen: std::collections::BTreeMap<String, &str> = Default::default();
+    for o in overrides {
+        let Some((key, _)) = o.split_once('=') else {
+            continue; // apply_override names the malformed one
+        };
+        let key: Vec<&str> = key.split('.').map(str::trim).collect();
+        let key = key.join(".");
+        if let Some(first) = seen.insert(key.clone(), o) {
+            return Err(ScenarioError::Override {
+                arg: clip(o, MESSAGE_VALUE_MAX),
+                message: format!(
+                    "the key `{}` is already set by --set `{}`; give each key once",
+                    clip(&key, MESSAGE_VALUE_MAX),
+                    clip(first, MESSAGE_VALUE_MAX)
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Type a merged table into a [`ScenarioFile`]; errors carry the key path.
 pub fn type_table(table: toml::Table) -> Result<ScenarioFile, ScenarioError> {
     let value = toml::Value::Table(table);
     serde_path_to_error::deserialize::<_, ScenarioFile>(value).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner().to_string();
-        let inner = inner.trim_end().replace('\n', " | ");
+        let inner = clip(&inner.trim_end().replace('\n', " | "), MESSAGE_DETAIL_MAX);
         let key = if path == "." { String::new() } else { path };
         ScenarioError::Type {
             key,
@@ -1541,6 +1643,7 @@ pub fn build(
         }
         None => "paper (built-in scenarios/paper.toml)".to_string(),
     };
+    check_override_keys(overrides)?;
     for o in overrides {
         apply_override(&mut root, o)?;
     }
@@ -1549,16 +1652,43 @@ pub fn build(
     Scenario::from_file(&file, &source_name, effective)
 }
 
+/// Largest scenario file read, bytes (the paper's is 12 kB).
+pub const MAX_SCENARIO_BYTES: u64 = 10 * 1024 * 1024;
+
+/// Read a scenario file of at most [`MAX_SCENARIO_BYTES`], refusing a
+/// larger one (or an endless stream such as `/dev/zero`) before parsing.
+fn read_limited(p: &Path) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    let io = |message: String| ScenarioError::Io {
+        path: clip(&p.display().to_string(), MESSAGE_VALUE_MAX),
+        message,
+    };
+    let file = std::fs::File::open(p).map_err(|e| io(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENARIO_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(io(format!(
+            "larger than {} MB, the limit for a scenario file (refused before parsing)",
+            MAX_SCENARIO_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        io(format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
 /// Read a scenario file (or the built-in paper scenario when `path` is `None`)
 /// and apply overrides.
 pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
     match path {
         None => build(None, overrides),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| ScenarioError::Io {
-                path: p.display().to_string(),
-                message: e.to_string(),
-            })?;
+            let text = read_limited(p)?;
             build(Some((&text, &p.display().to_string())), overrides)
         }
     }

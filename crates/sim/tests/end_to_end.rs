@@ -9,12 +9,14 @@ use nadir_sim::scenario::{self, Scenario};
 use nadir_sim::summary::summarize;
 
 fn short(extra: &[&str]) -> Scenario {
+    let key = |s: &str| s.split('=').next().unwrap_or_default().to_string();
     let mut sets: Vec<String> = [
         "duration.orbits=3",
         "control.filter_in_loop_after_s=6081",
         "output.steady_state_start_s=9000",
     ]
     .iter()
+    .filter(|s| !extra.iter().any(|e| key(e) == key(s)))
     .map(|s| s.to_string())
     .collect();
     sets.extend(extra.iter().map(|s| s.to_string()));

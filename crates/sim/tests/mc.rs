@@ -24,12 +24,34 @@ fn tiny(extra: &[String]) -> Scenario {
 
 fn opts(jobs: usize, seed_base: u64) -> McOptions {
     McOptions {
-        runs: 4,
         jobs,
-        seed_base,
-        compare_no_compensation: false,
-        out_dir: std::env::temp_dir().join("unused"),
+        ..McOptions::new(4, seed_base, std::env::temp_dir().join("unused"))
     }
+}
+
+/// Never stop.
+fn go() -> bool {
+    false
+}
+
+/// A fresh scratch folder.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("nadir-mc-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `mc_summary.json` as JSON without the timing fields.
+fn summary_file_numbers(dir: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("mc_summary.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("timing");
+    for r in o["per_run"].as_array_mut().unwrap() {
+        r.as_object_mut().unwrap().remove("wall_time_s");
+    }
+    v
 }
 
 /// The summary as JSON without what legitimately depends on the machine
@@ -145,16 +167,14 @@ fn mc_compare_evaluates_the_degradation_claim() {
 #[test]
 fn mc_writes_both_files_and_rejects_bad_options() {
     let scn = tiny(&[]);
-    let d = std::env::temp_dir().join(format!("nadir-mc-test-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+    let d = scratch("files");
     let out = d.join("mc");
     let mut o = opts(2, 3);
     o.runs = 2;
     o.out_dir = out.clone();
     for _ in 0..2 {
-        // The second time replaces the first (it holds mc_summary.json).
-        let r = mc::run_and_write(&scn, &o, &|_| {}).unwrap();
+        // The second time replaces the first (its files are in the manifest).
+        let r = mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap();
         assert_eq!(r.out_dir, out);
     }
     let json: serde_json::Value =
@@ -168,6 +188,20 @@ fn mc_writes_both_files_and_rejects_bad_options() {
     let cols = lines[0].split(',').count();
     assert!(lines.iter().all(|l| l.split(',').count() == cols));
     assert!(lines[1].starts_with("0,3,"));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "mc_records.jsonl",
+            "mc_runs.csv",
+            "mc_summary.json",
+            "nadir-manifest.json"
+        ]
+    );
 
     // Bad options: one error naming the option, nothing created.
     let bad = d.join("bad");
@@ -177,36 +211,101 @@ fn mc_writes_both_files_and_rejects_bad_options() {
         (2, 1, mc::MAX_SEED, "--seed-base"),
     ] {
         let o = McOptions {
-            runs,
             jobs,
-            seed_base: seed,
-            compare_no_compensation: false,
-            out_dir: bad.clone(),
+            ..McOptions::new(runs, seed, bad.clone())
         };
-        let e = mc::run_and_write(&scn, &o, &|_| {})
+        let e = mc::run_and_write(&scn, &o, &|_| {}, &go)
             .unwrap_err()
             .to_string();
         assert!(e.contains(key) && e.contains("allowed"), "{e}");
         assert!(!bad.exists());
     }
-    // A directory that is not ours is refused before anything runs.
+    // A folder holding a file nadir did not write is refused before anything runs.
     std::fs::create_dir_all(&bad).unwrap();
     std::fs::write(bad.join("precious.txt"), "x").unwrap();
     let mut o = opts(1, 0);
     o.out_dir = bad.clone();
-    let e = mc::run_and_write(&scn, &o, &|_| {})
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("not a nadir mc output directory"), "{e}");
-    assert!(bad.join("precious.txt").exists());
-    let names: Vec<String> = std::fs::read_dir(&d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert!(
-        names.iter().all(|n| !n.contains("partial")),
-        "left behind: {names:?}"
+    let e = mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap_err();
+    assert!(matches!(e, mc::McError::Folder(_)), "{e}");
+    assert!(e.to_string().contains("precious.txt"), "{e}");
+    assert_eq!(std::fs::read_dir(&bad).unwrap().count(), 1);
+    // With --force it writes beside it, and a second run still keeps it.
+    o.runs = 1;
+    o.force = true;
+    mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap();
+    mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(bad.join("precious.txt")).unwrap(),
+        "x"
     );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Stop after `n` runs are recorded (one worker: the same runs every time).
+fn stop_after(n: usize) -> (impl Fn(usize) + Sync, impl Fn() -> bool + Sync) {
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let d2 = std::sync::Arc::clone(&done);
+    (
+        move |k: usize| d2.store(k, std::sync::atomic::Ordering::SeqCst),
+        move || done.load(std::sync::atomic::Ordering::SeqCst) >= n,
+    )
+}
+
+#[test]
+fn mc_interrupted_and_resumed_equals_uninterrupted() {
+    let scn = tiny(&[]);
+    let d = scratch("resume");
+    let mut o = opts(1, 11);
+    o.out_dir = d.join("whole");
+    mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap();
+    let whole = summary_file_numbers(&o.out_dir);
+
+    // Interrupted after 2 of 4 runs: records kept, no summary, manifest incomplete.
+    o.out_dir = d.join("cut");
+    let (progress, stop) = stop_after(2);
+    let e = mc::run_and_write(&scn, &o, &progress, &stop).unwrap_err();
+    assert!(matches!(e, mc::McError::Cancelled), "{e}");
+    assert!(!o.out_dir.join("mc_summary.json").exists());
+    let journal = std::fs::read_to_string(o.out_dir.join("mc_records.jsonl")).unwrap();
+    assert_eq!(journal.lines().count(), 3, "header + 2 records");
+    let manifest = std::fs::read_to_string(o.out_dir.join("nadir-manifest.json")).unwrap();
+    assert!(manifest.contains("\"complete\": false"), "{manifest}");
+    // A kill in the middle of a write leaves a partial line: ignored.
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(o.out_dir.join("mc_records.jsonl"))
+        .unwrap();
+    std::io::Write::write_all(&mut f, b"{\"run\": {\"run\": 3, \"se").unwrap();
+    drop(f);
+
+    // Without --resume the interrupted campaign is refused, naming --resume.
+    let e = mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap_err();
+    assert!(e.to_string().contains("--resume"), "{e}");
+    // --resume with another campaign's options is refused, naming the option.
+    o.resume = true;
+    o.seed_base = 12;
+    let e = mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap_err();
+    assert!(e.to_string().contains("--seed-base 12"), "{e}");
+    o.seed_base = 11;
+    let other = tiny(&["seed=99".into()]);
+    let e = mc::run_and_write(&other, &o, &|_| {}, &go).unwrap_err();
+    assert!(e.to_string().contains("scenario differs"), "{e}");
+
+    // Resumed: only the missing runs are made; the summary is the uninterrupted one.
+    o.jobs = 2;
+    let r = mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap();
+    assert_eq!(r.resumed_runs, 2);
+    assert_eq!(summary_file_numbers(&o.out_dir), whole);
+    let journal = std::fs::read_to_string(o.out_dir.join("mc_records.jsonl")).unwrap();
+    assert_eq!(
+        journal.lines().count(),
+        5,
+        "header + 4 records, partial line cut"
+    );
+    // Resuming a finished campaign makes no run and gives the same summary.
+    let r = mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap();
+    assert_eq!(r.resumed_runs, 4);
+    assert_eq!(summary_file_numbers(&o.out_dir), whole);
     let _ = std::fs::remove_dir_all(&d);
 }
 
