@@ -269,10 +269,19 @@ struct Progress {
     unit: &'static str,
     start: Instant,
     last_line: Mutex<Instant>,
+    line_interval: Duration,
 }
 
-/// Seconds between progress lines without a terminal.
-const PROGRESS_LINE_S: u64 = 5;
+/// Seconds between progress lines without a terminal (the environment
+/// variable `NADIR_PROGRESS_S` overrides it, for tests).
+fn progress_line_interval() -> Duration {
+    let s = std::env::var("NADIR_PROGRESS_S")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|v| v.is_finite() && *v >= 0.0)
+        .unwrap_or(5.0);
+    Duration::from_secs_f64(s)
+}
 
 impl Progress {
     fn new(total: u64, unit: &'static str, template: &str) -> Progress {
@@ -298,6 +307,7 @@ impl Progress {
             unit,
             start: now,
             last_line: Mutex::new(now),
+            line_interval: progress_line_interval(),
         }
     }
 
@@ -307,7 +317,7 @@ impl Progress {
             return;
         }
         let mut last = self.last_line.lock().unwrap_or_else(|p| p.into_inner());
-        if last.elapsed() < Duration::from_secs(PROGRESS_LINE_S) || pos >= self.total {
+        if last.elapsed() < self.line_interval || pos >= self.total {
             return;
         }
         *last = Instant::now();

@@ -32,8 +32,8 @@
 //! ## Guard
 //! [`Guard::check`] refuses (with the estimate in the message) when the
 //! wall time exceeds [`Guard::max_seconds`] (10 min), memory
-//! [`Guard::max_memory_bytes`] (4 GiB) or disk [`Guard::max_disk_bytes`]
-//! (10 GiB). The command-line program never waits for an answer: it
+//! [`Guard::max_memory_bytes`] (4 GB) or disk [`Guard::max_disk_bytes`]
+//! (10 GB). The command-line program never waits for an answer: it
 //! prints the estimate and stops, and `--yes` runs it anyway.
 //!
 //! Verified by `crates/sim/tests/cost.rs` (the default run's estimate
@@ -181,8 +181,8 @@ impl Default for Guard {
     fn default() -> Self {
         Guard {
             max_seconds: 600.0,
-            max_memory_bytes: 4.0 * (1u64 << 30) as f64,
-            max_disk_bytes: 10.0 * (1u64 << 30) as f64,
+            max_memory_bytes: 4e9,
+            max_disk_bytes: 10e9,
         }
     }
 }

@@ -622,14 +622,26 @@ pub const MESSAGE_VALUE_MAX: usize = 80;
 /// Longest parser message quoted, characters.
 const MESSAGE_DETAIL_MAX: usize = 400;
 
-/// `s` cut to `max` characters, with an ellipsis and the full length when cut.
+/// `s` for a one-line message: control characters escaped (`\n`), cut to
+/// `max` characters with an ellipsis and the full length when longer.
 pub fn clip(s: &str, max: usize) -> String {
     let n = s.chars().count();
-    if n <= max {
-        return s.to_string();
+    let mut out: String = s
+        .chars()
+        .take(max)
+        .flat_map(|c| {
+            let e: Vec<char> = if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            };
+            e
+        })
+        .collect();
+    if n > max {
+        out.push_str(&format!("… ({n} characters)"));
     }
-    let head: String = s.chars().take(max).collect();
-    format!("{head}… ({n} characters)")
+    out
 }
 
 /// A number as a user would write it: shortest round-trip decimal, in
@@ -647,7 +659,7 @@ pub fn short_number(v: f64) -> String {
 /// A value for a message: numbers short ([`short_number`]), text clipped.
 fn short_value(text: &str) -> String {
     match text.parse::<f64>() {
-        Ok(v) if v.is_finite() && text.len() > 12 => short_number(v),
+        Ok(v) if v.is_finite() => short_number(v),
         _ => clip(text, MESSAGE_VALUE_MAX),
     }
 }
@@ -884,16 +896,6 @@ impl Scenario {
             0.0,
             duration_s.max(1.0),
         )?;
-        if duration_s / interval_s > 2.0e6 {
-            return Err(range_err(
-                "output.interval_s",
-                interval_s,
-                &format!(
-                    "at least duration / 2e6 = {:.3} s (time-series memory)",
-                    duration_s / 2.0e6
-                ),
-            ));
-        }
         let ss_s = check(
             "output.steady_state_start_s",
             f.output.steady_state_start_s,
