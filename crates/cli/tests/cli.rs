@@ -234,3 +234,27 @@ fn short_run_writes_every_output() {
     assert!(d.join("mine").join("keep.txt").is_file());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Short runs just work: the duration-dependent times are "auto" in the
+/// embedded scenario, and summary.json states the windows used.
+#[test]
+fn one_and_three_orbit_runs_succeed_with_windows_from_the_duration() {
+    for (orbits, ss, fil) in [("1", 2667.0, 2000.0), ("3", 8000.0, 6000.0)] {
+        let d = tmp(&format!("orbits{orbits}"));
+        let o = bin()
+            .current_dir(&d)
+            .args(["run", "--out", "o", "--no-figures", "--no-compare"])
+            .args(["--set", &format!("duration.orbits={orbits}")])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("o/summary.json")).unwrap())
+                .unwrap();
+        let w = &json["windows"];
+        assert_eq!(w["steady_state_start_s"], ss, "{w}");
+        assert_eq!(w["filter_in_loop_after_s"], fil, "{w}");
+        assert_eq!(w["steady_state_start_from"], "auto");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}

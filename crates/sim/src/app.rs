@@ -172,7 +172,7 @@ pub fn run_and_write(
 
         let figs = if opts.figures {
             let ctx = FigureContext {
-                steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+                steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
                 filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
                 omega0_rad_s: scn.orbit.omega0_rad_s(),
             };

@@ -1003,7 +1003,7 @@ fn aggregate(
         seeds,
         compare_no_compensation: opts.compare_no_compensation,
         duration_s: scn.duration_s(),
-        steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+        steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
         claims,
         across_runs,
         consistency,

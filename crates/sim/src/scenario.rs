@@ -149,8 +149,76 @@ pub struct DurationFile {
 pub struct OutputFile {
     /// Time-series row interval, s.
     pub interval_s: f64,
-    /// Start of the steady-state metric window, s.
-    pub steady_state_start_s: f64,
+    /// Start of the steady-state metric window, s, or `"auto"`.
+    pub steady_state_start_s: TimeKey,
+}
+
+/// A duration-dependent time key: seconds, or `"auto"` (resolved from the
+/// run's duration by [`auto_times`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeKey {
+    /// Resolve from the duration.
+    Auto,
+    /// This many seconds.
+    Seconds(f64),
+}
+
+impl<'de> Deserialize<'de> for TimeKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<TimeKey, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = TimeKey;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number of seconds or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<TimeKey, E> {
+                Ok(TimeKey::Seconds(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<TimeKey, E> {
+                Ok(TimeKey::Seconds(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<TimeKey, E> {
+                Ok(TimeKey::Seconds(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<TimeKey, E> {
+                if v == "auto" {
+                    Ok(TimeKey::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Which duration-dependent times were `"auto"`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AutoTimes {
+    /// `output.steady_state_start_s`.
+    pub steady_state_start: bool,
+    /// `control.filter_in_loop_after_s`.
+    pub filter_in_loop_after: bool,
+}
+
+/// The paper's run: 15 nodal orbits of Table 1, s.
+pub const PAPER_DURATION_S: f64 = 15.0 * 6080.929;
+/// The paper's filter-in-the-loop time, s.
+pub const PAPER_FILTER_IN_LOOP_S: f64 = 30_000.0;
+/// The paper's steady-state window start, s.
+pub const PAPER_STEADY_STATE_S: f64 = 40_000.0;
+
+/// The `"auto"` times for a run of `duration_s`: the paper's 30 000 s
+/// (filter in the loop) and 40 000 s (steady-state window start) for runs
+/// as long as the paper's 15 orbits or longer, scaled down in proportion
+/// for shorter runs, rounded to the second: 3 orbits give 6000 s and
+/// 8000 s, one orbit 2000 s and 2667 s. Returns (filter in loop, window start).
+pub fn auto_times(duration_s: f64) -> (f64, f64) {
+    let frac = (duration_s / PAPER_DURATION_S).min(1.0);
+    (
+        (PAPER_FILTER_IN_LOOP_S * frac).round(),
+        (PAPER_STEADY_STATE_S * frac).round(),
+    )
 }
 
 /// `[epoch]`.
@@ -484,8 +552,8 @@ pub struct FilterFile {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControlFile {
-    /// Filter in the loop after, s.
-    pub filter_in_loop_after_s: f64,
+    /// Filter in the loop after, s, or `"auto"`.
+    pub filter_in_loop_after_s: TimeKey,
     /// Use the SPS-derived orbit-frame motion.
     pub orbit_rate_compensation: bool,
     /// Closed-loop natural frequency, rad/s (default: flight software's).
@@ -580,6 +648,9 @@ pub struct Scenario {
     pub output_interval_ns: i64,
     /// Steady-state window start, ns.
     pub steady_state_start_ns: i64,
+    /// Whether the window start and the filter-in-loop time came from
+    /// `"auto"` ([`auto_times`]) rather than a number.
+    pub auto_times: AutoTimes,
     /// Epoch (UTC).
     pub epoch: hifitime::Epoch,
     /// Orbit.
@@ -645,14 +716,13 @@ pub fn clip(s: &str, max: usize) -> String {
 }
 
 /// A number as a user would write it: shortest round-trip decimal, in
-/// scientific notation when that is shorter (`1e308`, not 309 digits).
+/// scientific notation outside 1e-4 ≤ |v| < 1e15 (`1e308`, not 309
+/// digits; `4e-10`; but `40000`).
 pub fn short_number(v: f64) -> String {
-    let plain = format!("{v}");
-    let sci = format!("{v:e}");
-    if v.is_finite() && sci.len() < plain.len() {
-        sci
+    if v.is_finite() && v != 0.0 && !(1e-4..1e15).contains(&v.abs()) {
+        format!("{v:e}")
     } else {
-        plain
+        format!("{v}")
     }
 }
 
@@ -896,19 +966,26 @@ impl Scenario {
             0.0,
             duration_s.max(1.0),
         )?;
-        let ss_s = check(
-            "output.steady_state_start_s",
-            f.output.steady_state_start_s,
-            0.0,
-            duration_s,
-        )?;
-        if ss_s >= duration_s {
-            return Err(range_err(
-                "output.steady_state_start_s",
-                ss_s,
-                &format!("0 ..< the duration ({duration_s:.3} s)"),
-            ));
-        }
+        let (auto_filter_s, auto_ss_s) = auto_times(duration_s);
+        let ss_s = match f.output.steady_state_start_s {
+            TimeKey::Auto => auto_ss_s,
+            TimeKey::Seconds(v) => {
+                let v = check("output.steady_state_start_s", v, 0.0, 1.0e9)?;
+                if v >= duration_s {
+                    return Err(range_err(
+                        "output.steady_state_start_s",
+                        v,
+                        &format!(
+                            "0 ..< the run's end, {} s (duration.orbits = {}); set it below \
+                             that, or to \"auto\" ({auto_ss_s} s for this duration)",
+                            short_number(duration_s),
+                            short_number(orbits)
+                        ),
+                    ));
+                }
+                v
+            }
+        };
 
         let utc = f.epoch.utc.trim();
         let with_scale = if utc.ends_with("UTC") {
@@ -1215,12 +1292,10 @@ impl Scenario {
 
         let c = &f.control;
         let control = ControlSi {
-            filter_in_loop_after_s: check(
-                "control.filter_in_loop_after_s",
-                c.filter_in_loop_after_s,
-                0.0,
-                1.0e9,
-            )?,
+            filter_in_loop_after_s: match c.filter_in_loop_after_s {
+                TimeKey::Auto => auto_filter_s,
+                TimeKey::Seconds(v) => check("control.filter_in_loop_after_s", v, 0.0, 1.0e9)?,
+            },
             orbit_rate_compensation: c.orbit_rate_compensation,
         };
 
@@ -1475,6 +1550,10 @@ impl Scenario {
             duration_ns: s_to_ns(duration_s),
             output_interval_ns: s_to_ns(interval_s),
             steady_state_start_ns: s_to_ns(ss_s),
+            auto_times: AutoTimes {
+                steady_state_start: f.output.steady_state_start_s == TimeKey::Auto,
+                filter_in_loop_after: f.control.filter_in_loop_after_s == TimeKey::Auto,
+            },
             epoch,
             orbit,
             spacecraft,

@@ -148,6 +148,19 @@ pub struct CountersOut {
     pub events: usize,
 }
 
+/// The duration-dependent times of a run (`"auto"` keys resolved).
+#[derive(Clone, Debug, Serialize)]
+pub struct Windows {
+    /// Steady-state metric window start, s.
+    pub steady_state_start_s: f64,
+    /// `"auto"` or `"given"`.
+    pub steady_state_start_from: &'static str,
+    /// Filter in the control loop after, s.
+    pub filter_in_loop_after_s: f64,
+    /// `"auto"` or `"given"`.
+    pub filter_in_loop_after_from: &'static str,
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -161,6 +174,8 @@ pub struct Summary {
     pub duration_s: f64,
     /// Steady-state window start, s.
     pub steady_state_start_s: f64,
+    /// The duration-dependent times used, and how each was set.
+    pub windows: Windows,
     /// Wall time of the simulation loop, s.
     pub wall_time_s: f64,
     /// Metrics (steady state).
@@ -188,6 +203,14 @@ fn metrics_out(r: &RunResult) -> MetricsOut {
 }
 
 const AXES: [&str; 3] = ["roll (x)", "pitch (y)", "yaw (z)"];
+
+fn from(auto: bool) -> &'static str {
+    if auto {
+        "auto"
+    } else {
+        "given"
+    }
+}
 
 /// Build the summary of a run (and of its no-compensation twin, if made).
 pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summary {
@@ -289,7 +312,13 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         scenario: ScenarioInfo::of(scn),
         seed: scn.seed,
         duration_s: scn.duration_s(),
-        steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+        steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
+        windows: Windows {
+            steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
+            steady_state_start_from: from(scn.auto_times.steady_state_start),
+            filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
+            filter_in_loop_after_from: from(scn.auto_times.filter_in_loop_after),
+        },
         wall_time_s: a.wall_time_s,
         metrics,
         consistency: ConsistencyOut {

@@ -299,3 +299,59 @@ fn disturbance_scenario_carries_its_surface_model() {
     let paper = scenario::load(None, &[]).unwrap();
     assert!(!paper.world.spacecraft.disturbances.any());
 }
+
+#[test]
+fn auto_times_follow_the_duration() {
+    use nadir_sim::scenario::{auto_times, PAPER_DURATION_S};
+    assert_eq!(auto_times(PAPER_DURATION_S), (30_000.0, 40_000.0));
+    assert_eq!(auto_times(10.0 * PAPER_DURATION_S), (30_000.0, 40_000.0));
+    assert_eq!(auto_times(PAPER_DURATION_S / 5.0), (6_000.0, 8_000.0));
+    assert_eq!(auto_times(PAPER_DURATION_S / 15.0), (2_000.0, 2_667.0));
+    // The embedded scenario resolves them; 15 orbits give the paper's times.
+    let s = scenario::build(None, &[]).unwrap();
+    assert_eq!(s.steady_state_start_ns, 40_000_000_000_000);
+    assert_eq!(s.control.filter_in_loop_after_s, 30_000.0);
+    assert!(s.auto_times.steady_state_start && s.auto_times.filter_in_loop_after);
+    let s = scenario::build(None, &["duration.orbits=3".into()]).unwrap();
+    assert_eq!(s.steady_state_start_ns, 8_000_000_000_000);
+    assert_eq!(s.control.filter_in_loop_after_s, 6_000.0);
+    // A number is taken as given.
+    let s = scenario::build(
+        None,
+        &[
+            "duration.orbits=3".into(),
+            "output.steady_state_start_s=9000".into(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(s.steady_state_start_ns, 9_000_000_000_000);
+    assert!(!s.auto_times.steady_state_start && s.auto_times.filter_in_loop_after);
+}
+
+#[test]
+fn a_time_key_conflicting_with_the_duration_names_the_key_and_the_fix() {
+    let e = scenario::build(
+        None,
+        &[
+            "duration.orbits=3".into(),
+            "output.steady_state_start_s=40000".into(),
+        ],
+    )
+    .unwrap_err()
+    .to_string();
+    for needle in [
+        "output.steady_state_start_s",
+        "40000",
+        "duration.orbits = 3",
+        "\"auto\" (8000 s",
+    ] {
+        assert!(e.contains(needle), "`{needle}` missing: {e}");
+    }
+    let e = scenario::build(None, &["control.filter_in_loop_after_s=\"soon\"".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("control.filter_in_loop_after_s") && e.contains("\"auto\""),
+        "{e}"
+    );
+}
