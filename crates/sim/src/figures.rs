@@ -3,7 +3,11 @@
 //! wheel momenta (`fig_torques`).
 //!
 //! Each figure is a stack of panels (one per axis or quantity) sharing the
-//! time axis; titles read "Paper Fig. N — …", axes carry units. Text uses
+//! time axis; titles read "Paper Fig. N — …", axes carry units. Each
+//! y axis is scaled to its data; a claim's reference line (dashed grey) is
+//! drawn when it lies within twice the data's extent, and otherwise named
+//! in the legend ("±0.05 deg/h claim: beyond this axis"), so a signal far
+//! below its claim is still visible. Text uses
 //! DejaVu Sans embedded from `assets/fonts/` (registered with plotters'
 //! `register_font`, no system font library). The data are the decimated
 //! time-series rows (`output.interval_s`), so short spikes between rows are
@@ -85,9 +89,23 @@ fn y_range(p: &Panel) -> (f64, f64) {
             }
         }
     }
-    for (v, _) in &p.hlines {
-        lo = lo.min(*v);
-        hi = hi.max(*v);
+    // The axis follows the data; a reference line (a claim) widens it only
+    // when it lies within twice the data's extent, so a small signal is
+    // never flattened against a distant claim line (the line is then named
+    // in the legend instead, see `draw_panel`).
+    if lo.is_finite() && hi.is_finite() {
+        let reach = 2.0 * lo.abs().max(hi.abs()).max(hi - lo);
+        for (v, _) in &p.hlines {
+            if v.abs() <= reach {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+        }
+    } else {
+        for (v, _) in &p.hlines {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
     }
     if !lo.is_finite() || !hi.is_finite() {
         return (-1.0, 1.0);
@@ -128,6 +146,19 @@ fn draw_panel<DB: DrawingBackend>(
     let grey = RGBColor(120, 120, 120);
     for (v, label) in &p.hlines {
         let v = *v;
+        if !(ylo..=yhi).contains(&v) {
+            // Off the axis: named in the legend, not drawn.
+            if !label.is_empty() {
+                chart
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                    .map_err(|e| e.to_string())?
+                    .label(format!("{label}: beyond this axis"))
+                    .legend(move |(a, b)| {
+                        PathElement::new(vec![(a, b), (a + 18, b)], grey.mix(0.4))
+                    });
+            }
+            continue;
+        }
         let anno = chart
             .draw_series(DashedLineSeries::new(
                 [(x.0, v), (x.1, v)],
@@ -522,6 +553,28 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
 mod tests {
     use super::*;
     use crate::output::{Row, N_COLS};
+
+    fn panel(ys: &[f64], claim: f64) -> Panel {
+        Panel {
+            y_label: "y".into(),
+            series: vec![Series {
+                label: String::new(),
+                color: 0,
+                points: ys.iter().enumerate().map(|(i, &y)| (i as f64, y)).collect(),
+            }],
+            hlines: band(claim, "claim"),
+        }
+    }
+
+    #[test]
+    fn axes_follow_the_data_not_a_distant_claim() {
+        // Today's Fig. 8: 0.003 deg/h against a ±0.05 deg/h claim.
+        let (lo, hi) = y_range(&panel(&[0.0012, 0.0031], 0.05));
+        assert!(lo > 0.001 && hi < 0.0033, "({lo}, {hi})");
+        // A claim within reach of the data is drawn, so the axis takes it in.
+        let (lo, hi) = y_range(&panel(&[-0.008, 0.011], 0.02));
+        assert!(lo < -0.02 && hi > 0.02, "({lo}, {hi})");
+    }
 
     fn ts(dist: f64) -> TimeSeries {
         let mut t = TimeSeries::with_capacity(10, 3);
