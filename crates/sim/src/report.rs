@@ -87,7 +87,7 @@ Simulation loop wall time {:.3} s. nadir {}.</p>
         s.scenario.fnv1a64,
         s.seed,
         s.duration_s,
-        s.duration_s / 6080.929,
+        s.duration_orbits,
         s.steady_state_start_s,
         s.wall_time_s,
         s.nadir_version,

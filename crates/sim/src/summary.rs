@@ -172,6 +172,8 @@ pub struct Summary {
     pub seed: u64,
     /// Simulated duration, s.
     pub duration_s: f64,
+    /// The same in nodal orbits of the scenario's orbit.
+    pub duration_orbits: f64,
     /// Steady-state window start, s.
     pub steady_state_start_s: f64,
     /// The duration-dependent times used, and how each was set.
@@ -312,6 +314,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         scenario: ScenarioInfo::of(scn),
         seed: scn.seed,
         duration_s: scn.duration_s(),
+        duration_orbits: scn.duration_s() / scn.orbit.nodal_period_s,
         steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
         windows: Windows {
             steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
