@@ -15,6 +15,8 @@
 
 pub mod app;
 pub mod figures;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod mc;
 pub mod metrics;
 pub mod output;
