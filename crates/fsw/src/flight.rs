@@ -504,7 +504,7 @@ impl FlightSoftware {
                     // instructions, too much for every 4 Hz sample).
                     let stale = self
                         .sun_dec_cache
-                        .is_none_or(|(t0, _)| (t_ns - t0).abs() >= 60_000_000_000);
+                        .is_none_or(|(t0, _)| t_ns.abs_diff(t0) >= 60_000_000_000);
                     if stale {
                         let jd0 = self.params.epoch_jd_utc;
                         let jd_tt = jd0.0
@@ -641,7 +641,8 @@ impl FlightSoftware {
         }
         if cov_changed {
             if let Some((w, t_fix)) = self.pending_omega0e.take() {
-                let age_s = (t_ns - t_fix) as f64 * 1e-9;
+                // Saturating: time tags arrive as they are (any order, any value).
+                let age_s = t_ns.saturating_sub(t_fix) as f64 * 1e-9;
                 self.filter
                     .update_omega0e(w + self.filter.x()[idx::OMEGA0E.start + 1] * age_s);
             }
@@ -722,7 +723,8 @@ const UNIFORM_ATAN_SERIES_MAX: f64 = 0.02;
 /// Without orbit-rate compensation: the in-plane correction `du = wrap(u_unif − u)` that
 /// turns the SPS orbit frame into the frame advanced at the mean rate ω0 from the first fix
 /// (`u` = argument of latitude of r, `u_unif = u0 + ω0 (t − t0)`). `None` for a degenerate
-/// or equatorial orbit (then no correction, as before).
+/// or equatorial orbit (then no correction, as before). Time differences saturate (any time
+/// tags, however far apart or out of order, give a finite angle and no overflow).
 ///
 /// Per cycle this is [`uniform_du_fast`] (no atan2, no fmod): `u_unif = a + δ` with `a` the
 /// uniform angle at a reference time ≤ 2 s old (its cos, sin cached), `δ = ω0 (t − t_ref)`,
@@ -745,9 +747,9 @@ fn uniform_pitch_correction(
     let (anchor, uniform_ref) = (&mut st.anchor, &mut st.reference);
     if let Some((t0, u0)) = *anchor {
         let rf = match *uniform_ref {
-            Some(rf) if (0..=UNIFORM_REF_MAX_AGE_NS).contains(&(t_ns - rf.t_ns)) => rf,
+            Some(rf) if (0..=UNIFORM_REF_MAX_AGE_NS).contains(&t_ns.saturating_sub(rf.t_ns)) => rf,
             _ => {
-                let a = u0 + w0 * (t_ns - t0) as f64 * 1e-9;
+                let a = u0 + w0 * t_ns.saturating_sub(t0) as f64 * 1e-9;
                 let rf = UniformRef {
                     t_ns,
                     a,
@@ -758,16 +760,17 @@ fn uniform_pitch_correction(
                 rf
             }
         };
+        // 0 ≤ t − t_ref ≤ 2 s here (the reference is that recent, or taken now): no overflow.
         let delta = w0 * (t_ns - rf.t_ns) as f64 * 1e-9;
         if let Some(e) = uniform_du_fast(r, v, rf.cos_a, rf.sin_a) {
             return Some(e + delta);
         }
-        let u_unif = u0 + w0 * (t_ns - t0) as f64 * 1e-9;
+        let u_unif = u0 + w0 * t_ns.saturating_sub(t0) as f64 * 1e-9;
         return uniform_du_reference(r, v, u_unif);
     }
     let u = argument_of_latitude(r, v)?;
     let (t0, u0) = *anchor.insert((t_ns, u));
-    uniform_du_reference(r, v, u0 + w0 * (t_ns - t0) as f64 * 1e-9)
+    uniform_du_reference(r, v, u0 + w0 * t_ns.saturating_sub(t0) as f64 * 1e-9)
 }
 
 /// The old form of the in-plane correction: `wrap(u_unif − u)` with `u` by atan2.
