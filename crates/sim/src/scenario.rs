@@ -38,11 +38,15 @@ use std::path::Path;
 pub const PAPER_TOML: &str = include_str!("../../../scenarios/paper.toml");
 
 /// Errors raised while reading, overriding, typing or validating a scenario.
+///
+/// The fields hold the full text; the message (`Display`) shows each through [`clip`], so a
+/// long value in the input (a 10 000-character string, key or `--set` argument) cannot make
+/// the message long: at most [`CLIP_FIELD_CHARS`] characters per field.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario file `{path}`: {message}")]
+    #[error("cannot read scenario file `{}`: {}", clip(.path), clip(.message))]
     Io {
         /// File path.
         path: String,
@@ -50,7 +54,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// The text is not valid TOML.
-    #[error("scenario `{source_name}` is not valid TOML: {message}")]
+    #[error("scenario `{}` is not valid TOML: {}", clip(.source_name), clip(.message))]
     Syntax {
         /// File name (or `--set`).
         source_name: String,
@@ -58,7 +62,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A key is unknown or its value has the wrong type.
-    #[error("scenario key `{key}`: {message}")]
+    #[error("scenario key `{}`: {}", clip(.key), clip(.message))]
     Type {
         /// Dotted key path.
         key: String,
@@ -66,7 +70,12 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value is outside its allowed range.
-    #[error("scenario key `{key}` = {value} is out of range (allowed: {allowed})")]
+    #[error(
+        "scenario key `{}` = {} is out of range (allowed: {})",
+        clip(.key),
+        clip(.value),
+        clip(.allowed)
+    )]
     Range {
         /// Dotted key path.
         key: String,
@@ -76,13 +85,81 @@ pub enum ScenarioError {
         allowed: String,
     },
     /// A `--set` argument is malformed.
-    #[error("--set `{arg}`: {message}")]
+    #[error("--set `{}`: {}", clip(.arg), clip(.message))]
     Override {
         /// The argument as given.
         arg: String,
         /// What was wrong.
         message: String,
     },
+}
+
+/// Longest quoted value (between backticks or double quotes) or unquoted word (run without
+/// whitespace) that [`clip`] shows, in characters.
+pub const CLIP_QUOTED_CHARS: usize = 80;
+
+/// Longest field of a [`ScenarioError`] message, in characters (see [`clip`]).
+pub const CLIP_FIELD_CHARS: usize = 1000;
+
+/// A field of an error message as shown: every quoted value (between backticks or double
+/// quotes; an unclosed quote runs to the end) and every unquoted word longer than
+/// [`CLIP_QUOTED_CHARS`] characters is cut there, with an ellipsis (`…`); then the whole is
+/// cut at [`CLIP_FIELD_CHARS`] characters likewise. Short text is unchanged. The one helper
+/// every [`ScenarioError`] variant's message goes through.
+pub fn clip(s: &str) -> std::borrow::Cow<'_, str> {
+    let long_run = |s: &str| {
+        let (mut quote, mut run) = (None, 0usize);
+        for c in s.chars() {
+            match quote {
+                Some(q) if c == q => (quote, run) = (None, 0),
+                None if c == '`' || c == '"' => (quote, run) = (Some(c), 0),
+                None if c.is_whitespace() => run = 0,
+                _ => run += 1,
+            }
+            if run > CLIP_QUOTED_CHARS {
+                return true;
+            }
+        }
+        false
+    };
+    if s.chars().count() <= CLIP_FIELD_CHARS && !long_run(s) {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut out = String::new();
+    let (mut quote, mut run, mut n) = (None, 0usize, 0usize);
+    for c in s.chars() {
+        let keep = match quote {
+            Some(q) if c == q => {
+                (quote, run) = (None, 0);
+                true
+            }
+            None if c == '`' || c == '"' => {
+                (quote, run) = (Some(c), 0);
+                true
+            }
+            None if c.is_whitespace() => {
+                run = 0;
+                true
+            }
+            _ => {
+                run += 1;
+                if run == CLIP_QUOTED_CHARS + 1 {
+                    out.push('…');
+                    n += 1;
+                }
+                run <= CLIP_QUOTED_CHARS
+            }
+        };
+        if keep {
+            if n + 1 >= CLIP_FIELD_CHARS {
+                out.push('…');
+                break;
+            }
+            out.push(c);
+            n += 1;
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 impl ScenarioError {

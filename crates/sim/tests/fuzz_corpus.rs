@@ -58,3 +58,30 @@ fn fsw_bus_corpus_and_regressions_replay() {
     let (n, _) = replay("fsw_bus", &[], nadir_sim::fuzzing::fsw_bus);
     assert!(n > 0, "no fsw_bus seeds or corpus replayed");
 }
+
+/// Error messages stay short whatever the input: a 10 000-character value in each kind of
+/// error (syntax, type, range, override) is cut with an ellipsis (`ScenarioError`'s `clip`).
+#[test]
+fn scenario_error_messages_are_bounded() {
+    let long = "x".repeat(10_000);
+    let cases = [
+        (format!("seed = {long}"), vec![]),
+        (format!("[epoch]\nutc = \"{long}\""), vec![]),
+        (format!("[epoch]\nutc = \"{}\"", "ab ".repeat(3000)), vec![]),
+        (format!("[orbit]\nforce_model = \"{long}\""), vec![]),
+        (format!("{long} = 1"), vec![]),
+        (String::new(), vec![long.clone()]),
+        (String::new(), vec![format!("{long}=1")]),
+        (String::new(), vec![format!("seed={long}")]),
+        (String::new(), vec![format!("seed=\"{long}")]),
+    ];
+    for (text, sets) in cases {
+        let e =
+            nadir_sim::scenario::build(Some((&text, "long.toml")), &sets).expect_err("an error");
+        let msg = e.to_string();
+        assert!(
+            msg.chars().count() <= 1000 && (msg.contains("xxxxxxxxxx…") || msg.contains("ab ab…")),
+            "{msg}"
+        );
+    }
+}
