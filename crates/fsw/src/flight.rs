@@ -532,6 +532,12 @@ impl FlightSoftware {
             // No sample, or an invalid or non-finite one.
             _ => {}
         }
+        // Nor one beyond [`ES_MAX_ANGLE_RAD`]: not a measurement of the Earth's direction (and a
+        // huge finite angle made the attitude quaternion NaN, for good, when it initialised the
+        // attitude or reset the direct-mode one; found by fuzz target fsw_bus).
+        let es_new = es_new.filter(|(r, p)| {
+            libm::fabs(*r) <= ES_MAX_ANGLE_RAD && libm::fabs(*p) <= ES_MAX_ANGLE_RAD
+        });
         if es_new.is_some() {
             self.last_es = es_new;
         }
@@ -682,6 +688,10 @@ impl FlightSoftware {
         &self.out
     }
 }
+
+/// Largest earth-sensor roll or pitch taken as a measurement, rad (90°: an earth sensor that
+/// sees the Earth cannot report more; Table 1's lock range is far inside).
+const ES_MAX_ANGLE_RAD: f64 = core::f64::consts::FRAC_PI_2;
 
 /// The start of a cycle's telemetry: its time, and this cycle's update flags cleared.
 #[inline(always)]

@@ -542,6 +542,14 @@ fn check_outputs(base: &Base, inp: &FswInputs, o: &FswOutputs, k: usize) {
         ctx()
     );
     assert_eq!(o.telemetry.t_ns, inp.t_ns, "telemetry time: {}", ctx());
+    // Every estimate, covariance, innovation and NIS is finite, unless the flight software
+    // flagged this cycle's covariance as repaired.
+    assert!(
+        output_floats(o).all(f64::is_finite) || o.telemetry.covariance_reset,
+        "non-finite telemetry without a flag: {}\n{:?}",
+        ctx(),
+        o.telemetry
+    );
 }
 
 /// Fuzz target `fsw_bus`: the first byte selects the start state (fresh or warmed-up flight
@@ -552,8 +560,15 @@ fn check_outputs(base: &Base, inp: &FswInputs, o: &FswOutputs, k: usize) {
 /// and counts likewise (i64::MIN/MAX, non-monotonic). Up to [`MAX_CYCLES`] decoded cycles, then
 /// [`TAIL_CYCLES`] nominal ones. Each cycle is run on the normal path ([`FlightSoftware::step`])
 /// and on the general path only; asserts: no panic, the same outputs from both, a finite wheel
-/// command within the torque limit, and the telemetry's time and command those of the cycle.
+/// command within the torque limit, the telemetry's time and command those of the cycle, and
+/// every float of the telemetry finite unless the cycle flags a covariance repair.
 pub fn fsw_bus(data: &[u8]) {
+    fsw_bus_observed(data, &mut |_, _, _| {});
+}
+
+/// [`fsw_bus`], calling `observer` with the start state's name, each cycle's inputs and the
+/// normal path's outputs (after the checks).
+pub fn fsw_bus_observed(data: &[u8], observer: &mut dyn FnMut(&str, &FswInputs, &FswOutputs)) {
     let Some((&sel, rest)) = data.split_first() else {
         return;
     };
@@ -566,11 +581,11 @@ pub fn fsw_bus(data: &[u8]) {
     let mut k = 0;
     while k < MAX_CYCLES && !r.is_empty() {
         let inp = decode_cycle(&mut r, base, &nominal(k));
-        run_cycle(base, &mut a, &mut b, &inp, k);
+        run_cycle(base, &mut a, &mut b, &inp, k, observer);
         k += 1;
     }
     for _ in 0..TAIL_CYCLES {
-        run_cycle(base, &mut a, &mut b, &nominal(k), k);
+        run_cycle(base, &mut a, &mut b, &nominal(k), k, observer);
         k += 1;
     }
 }
@@ -581,6 +596,7 @@ fn run_cycle(
     b: &mut FlightSoftware,
     inp: &FswInputs,
     k: usize,
+    observer: &mut dyn FnMut(&str, &FswInputs, &FswOutputs),
 ) {
     let oa = a.step(inp);
     check_outputs(base, inp, oa, k);
@@ -591,4 +607,5 @@ fn run_cycle(
          step: {oa:?}\ngeneral: {ob:?}",
         base.name
     );
+    observer(base.name, inp, oa);
 }
