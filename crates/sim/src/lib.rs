@@ -20,6 +20,8 @@ pub mod app;
 pub mod campaign;
 pub mod cost;
 pub mod figures;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod mc;
 pub mod metrics;
 pub mod outdir;

@@ -38,11 +38,15 @@ use std::path::Path;
 pub const PAPER_TOML: &str = include_str!("../../../scenarios/paper.toml");
 
 /// Errors raised while reading, overriding, typing or validating a scenario.
+///
+/// The fields hold the full text; the message (`Display`) shows each through [`clip`], so a
+/// long value in the input (a 10 000-character string, key or `--set` argument) cannot make
+/// the message long: at most [`CLIP_FIELD_CHARS`] characters per field.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario file `{path}`: {message}")]
+    #[error("cannot read scenario file `{}`: {}", clip(.path), clip(.message))]
     Io {
         /// File path.
         path: String,
@@ -50,7 +54,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// The text is not valid TOML.
-    #[error("scenario `{source_name}` is not valid TOML: {message}")]
+    #[error("scenario `{}` is not valid TOML: {}", clip(.source_name), clip(.message))]
     Syntax {
         /// File name (or `--set`).
         source_name: String,
@@ -58,7 +62,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A key is unknown or its value has the wrong type.
-    #[error("scenario key `{key}`: {message}")]
+    #[error("scenario key `{}`: {}", clip(.key), clip(.message))]
     Type {
         /// Dotted key path.
         key: String,
@@ -66,7 +70,12 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value is outside its allowed range.
-    #[error("scenario key `{key}` = {value} is out of range (allowed: {allowed})")]
+    #[error(
+        "scenario key `{}` = {} is out of range (allowed: {})",
+        clip(.key),
+        clip(.value),
+        clip(.allowed)
+    )]
     Range {
         /// Dotted key path.
         key: String,
@@ -76,13 +85,86 @@ pub enum ScenarioError {
         allowed: String,
     },
     /// A `--set` argument is malformed.
-    #[error("--set `{arg}`: {message}")]
+    #[error("--set `{}`: {}", clip(.arg), clip(.message))]
     Override {
         /// The argument as given.
         arg: String,
         /// What was wrong.
         message: String,
     },
+}
+
+/// Longest quoted value (between backticks or double quotes) or unquoted word (run without
+/// whitespace) that [`clip`] shows, in characters.
+pub const CLIP_QUOTED_CHARS: usize = 80;
+
+/// Longest field of a [`ScenarioError`] message, in characters (see [`clip`]).
+pub const CLIP_FIELD_CHARS: usize = 1000;
+
+/// A field of an error message as shown: every quoted value (between backticks or double
+/// quotes; an unclosed quote runs to the end) and every unquoted word longer than
+/// [`CLIP_QUOTED_CHARS`] characters is cut there, with an ellipsis (`…`); then the whole is
+/// cut at [`CLIP_FIELD_CHARS`] characters likewise; control characters are escaped (`\n`),
+/// so a message is one line. Short text is unchanged. The one helper every
+/// [`ScenarioError`] variant's message goes through.
+pub fn clip(s: &str) -> std::borrow::Cow<'_, str> {
+    let long_run = |s: &str| {
+        let (mut quote, mut run) = (None, 0usize);
+        for c in s.chars() {
+            match quote {
+                Some(q) if c == q => (quote, run) = (None, 0),
+                None if c == '`' || c == '"' => (quote, run) = (Some(c), 0),
+                None if c.is_whitespace() => run = 0,
+                _ => run += 1,
+            }
+            if run > CLIP_QUOTED_CHARS {
+                return true;
+            }
+        }
+        false
+    };
+    if s.chars().count() <= CLIP_FIELD_CHARS && !long_run(s) && !s.chars().any(char::is_control) {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut out = String::new();
+    let (mut quote, mut run, mut n) = (None, 0usize, 0usize);
+    for c in s.chars() {
+        let keep = match quote {
+            Some(q) if c == q => {
+                (quote, run) = (None, 0);
+                true
+            }
+            None if c == '`' || c == '"' => {
+                (quote, run) = (Some(c), 0);
+                true
+            }
+            None if c.is_whitespace() => {
+                run = 0;
+                true
+            }
+            _ => {
+                run += 1;
+                if run == CLIP_QUOTED_CHARS + 1 {
+                    out.push('…');
+                    n += 1;
+                }
+                run <= CLIP_QUOTED_CHARS
+            }
+        };
+        if keep {
+            if n + 1 >= CLIP_FIELD_CHARS {
+                out.push('…');
+                break;
+            }
+            if c.is_control() {
+                out.extend(c.escape_default()); // one line: `\n`, not a line break
+            } else {
+                out.push(c);
+            }
+            n += 1;
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 impl ScenarioError {
@@ -682,37 +764,10 @@ pub struct Scenario {
 
 fn range_err(key: &str, value: impl std::fmt::Display, allowed: &str) -> ScenarioError {
     ScenarioError::Range {
-        key: clip(key, MESSAGE_VALUE_MAX),
+        key: key.to_string(),
         value: short_value(&value.to_string()),
         allowed: allowed.to_string(),
     }
-}
-
-/// Longest user text quoted in a message, characters.
-pub const MESSAGE_VALUE_MAX: usize = 80;
-/// Longest parser message quoted, characters.
-const MESSAGE_DETAIL_MAX: usize = 400;
-
-/// `s` for a one-line message: control characters escaped (`\n`), cut to
-/// `max` characters with an ellipsis and the full length when longer.
-pub fn clip(s: &str, max: usize) -> String {
-    let n = s.chars().count();
-    let mut out: String = s
-        .chars()
-        .take(max)
-        .flat_map(|c| {
-            let e: Vec<char> = if c.is_control() {
-                c.escape_default().collect()
-            } else {
-                vec![c]
-            };
-            e
-        })
-        .collect();
-    if n > max {
-        out.push_str(&format!("… ({n} characters)"));
-    }
-    out
 }
 
 /// A number as a user would write it: shortest round-trip decimal, in
@@ -730,7 +785,7 @@ pub fn short_number(v: f64) -> String {
 fn short_value(text: &str) -> String {
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() => short_number(v),
-        _ => clip(text, MESSAGE_VALUE_MAX),
+        _ => text.to_string(),
     }
 }
 
@@ -1585,11 +1640,8 @@ impl Scenario {
 pub fn parse_toml(text: &str, source_name: &str) -> Result<toml::Table, ScenarioError> {
     text.parse::<toml::Table>()
         .map_err(|e| ScenarioError::Syntax {
-            source_name: clip(source_name, MESSAGE_VALUE_MAX),
-            message: clip(
-                &e.to_string().trim_end().replace('\n', " | "),
-                MESSAGE_DETAIL_MAX,
-            ),
+            source_name: source_name.to_string(),
+            message: e.to_string().trim_end().replace('\n', " | "),
         })
 }
 
@@ -1609,7 +1661,7 @@ pub fn merge(base: &mut toml::Table, over: toml::Table) {
 /// parsed as a TOML value, falling back to a plain string.
 pub fn apply_override(root: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     let oerr = |m: &str| ScenarioError::Override {
-        arg: clip(arg, MESSAGE_VALUE_MAX),
+        arg: arg.to_string(),
         message: m.to_string(),
     };
     if arg.contains(['\n', '\r']) {
@@ -1634,8 +1686,8 @@ pub fn apply_override(root: &mut toml::Table, arg: &str) -> Result<(), ScenarioE
         Ok(_) => return Err(oerr("the value must be a single TOML value")),
         Err(_) if looks_like_integer(raw) => {
             return Err(ScenarioError::Range {
-                key: clip(key, MESSAGE_VALUE_MAX),
-                value: clip(raw, MESSAGE_VALUE_MAX),
+                key: key.to_string(),
+                value: raw.to_string(),
                 allowed: "an integer in -9223372036854775808 ..= 9223372036854775807 \
                           (TOML integers are 64-bit)"
                     .into(),
@@ -1682,11 +1734,10 @@ fn check_override_keys(overrides: &[String]) -> Result<(), ScenarioError> {
         let key = key.join(".");
         if let Some(first) = seen.insert(key.clone(), o) {
             return Err(ScenarioError::Override {
-                arg: clip(o, MESSAGE_VALUE_MAX),
+                arg: o.to_string(),
                 message: format!(
                     "the key `{}` is already set by --set `{}`; give each key once",
-                    clip(&key, MESSAGE_VALUE_MAX),
-                    clip(first, MESSAGE_VALUE_MAX)
+                    key, first
                 ),
             });
         }
@@ -1700,7 +1751,7 @@ pub fn type_table(table: toml::Table) -> Result<ScenarioFile, ScenarioError> {
     serde_path_to_error::deserialize::<_, ScenarioFile>(value).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner().to_string();
-        let inner = clip(&inner.trim_end().replace('\n', " | "), MESSAGE_DETAIL_MAX);
+        let inner = inner.trim_end().replace('\n', " | ");
         let key = if path == "." { String::new() } else { path };
         ScenarioError::Type {
             key,
@@ -1741,7 +1792,7 @@ pub const MAX_SCENARIO_BYTES: u64 = 10 * 1024 * 1024;
 fn read_limited(p: &Path) -> Result<String, ScenarioError> {
     use std::io::Read;
     let io = |message: String| ScenarioError::Io {
-        path: clip(&p.display().to_string(), MESSAGE_VALUE_MAX),
+        path: p.display().to_string(),
         message,
     };
     let file = std::fs::File::open(p).map_err(|e| io(e.to_string()))?;
