@@ -1,0 +1,445 @@
+//! The scenario file as written: one serde type per TOML table, in
+//! datasheet units with the unit in every key, `deny_unknown_fields` on
+//! every table, so an unknown key or a wrong type names its dotted path.
+//! Values are checked and converted to SI by the section functions of the
+//! parent module, not here.
+
+use serde::Deserialize;
+
+/// The scenario file as written (datasheet units).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Master seed.
+    pub seed: u64,
+    /// `[duration]`.
+    pub duration: DurationFile,
+    /// `[output]`.
+    pub output: OutputFile,
+    /// `[epoch]`.
+    pub epoch: EpochFile,
+    /// `[orbit]`.
+    pub orbit: OrbitFile,
+    /// `[spacecraft]`.
+    pub spacecraft: SpacecraftFile,
+    /// `[wheels]`.
+    pub wheels: WheelsFile,
+    /// `[disturbances]`.
+    pub disturbances: DisturbancesFile,
+    /// `[gyro]`.
+    pub gyro: GyroFile,
+    /// `[earth_sensor]`.
+    pub earth_sensor: EarthSensorFile,
+    /// `[sun_sensor]`.
+    pub sun_sensor: SunSensorFile,
+    /// `[sps]`.
+    pub sps: SpsFile,
+    /// `[uplink]`.
+    pub uplink: UplinkFile,
+    /// `[filter]`.
+    pub filter: FilterFile,
+    /// `[control]`.
+    pub control: ControlFile,
+}
+
+/// `[duration]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DurationFile {
+    /// Duration in nodal orbits.
+    pub orbits: f64,
+}
+
+/// `[output]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputFile {
+    /// Time-series row interval, s.
+    pub interval_s: f64,
+    /// Start of the steady-state metric window, s, or `"auto"`.
+    pub steady_state_start_s: TimeKey,
+}
+
+/// A duration-dependent time key: seconds, or `"auto"` (resolved from the
+/// run's duration by [`auto_times`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeKey {
+    /// Resolve from the duration.
+    Auto,
+    /// This many seconds.
+    Seconds(f64),
+}
+
+impl<'de> Deserialize<'de> for TimeKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<TimeKey, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = TimeKey;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number of seconds or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<TimeKey, E> {
+                Ok(TimeKey::Seconds(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<TimeKey, E> {
+                Ok(TimeKey::Seconds(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<TimeKey, E> {
+                Ok(TimeKey::Seconds(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<TimeKey, E> {
+                if v == "auto" {
+                    Ok(TimeKey::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[epoch]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpochFile {
+    /// ISO 8601 UTC, e.g. `2002-01-01T03:50:00`.
+    pub utc: String,
+}
+
+/// `[orbit]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitFile {
+    /// Semi-major axis, km.
+    pub semi_major_axis_km: f64,
+    /// Eccentricity.
+    pub eccentricity: f64,
+    /// Inclination, deg.
+    pub inclination_deg: f64,
+    /// Right ascension of the ascending node, deg.
+    pub raan_deg: f64,
+    /// Argument of perigee, deg.
+    pub arg_perigee_deg: f64,
+    /// Mean anomaly, deg.
+    pub mean_anomaly_deg: f64,
+    /// Nodal period, s.
+    pub nodal_period_s: f64,
+    /// Force model.
+    pub force_model: ForceModelKind,
+    /// Earth-shadow model.
+    pub eclipse_model: EclipseModelKind,
+}
+
+/// Earth-shadow model.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EclipseModelKind {
+    /// Umbra and penumbra cones.
+    Conical,
+    /// Cylinder of Earth radius.
+    Cylindrical,
+    /// Never eclipsed.
+    None,
+}
+
+/// Orbit force model.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceModelKind {
+    /// Point-mass Earth.
+    TwoBody,
+    /// Point mass + J2.
+    J2,
+}
+
+/// `[spacecraft]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpacecraftFile {
+    /// Principal inertia (roll x, pitch y, yaw z), kg m².
+    pub inertia_kg_m2: [f64; 3],
+    /// Initial roll, pitch, yaw w.r.t. the orbit frame, deg.
+    pub initial_attitude_deg: [f64; 3],
+    /// Initial body rate w.r.t. the orbit frame, deg/s.
+    pub initial_rate_deg_s: [f64; 3],
+    /// Gravity-gradient torque on.
+    pub gravity_gradient: bool,
+}
+
+/// `[disturbances]`: optional disturbance torques (all off in the paper's scenario).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbancesFile {
+    /// Constant torque in body axes, N m.
+    pub constant_body_torque_nm: [f64; 3],
+    /// Residual magnetic dipole in body axes, A m².
+    pub residual_dipole_body_am2: [f64; 3],
+    /// Aerodynamic drag torque on the plates.
+    pub aerodynamic: bool,
+    /// Drag coefficient of every plate.
+    pub drag_coefficient: f64,
+    /// Solar-radiation-pressure torque on the plates.
+    pub solar_pressure: bool,
+    /// The surface model (`[[disturbances.plates]]`, SI already: the truth
+    /// model's [`nadir_truth::disturbances::Plate`]), at most 16 plates.
+    pub plates: Vec<nadir_truth::disturbances::Plate>,
+}
+
+/// `[wheels]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelsFile {
+    /// Number of wheels: 3 (body axes) or 4 (pyramid).
+    pub count: u32,
+    /// Elevation of the pyramid spin axes above the body x–y plane, deg (4 wheels).
+    pub pyramid_elevation_deg: f64,
+    /// Momentum limit per wheel, N m s.
+    pub h_max_nms: f64,
+    /// Torque limit per wheel, N m.
+    pub torque_max_nm: f64,
+    /// Initial momentum per wheel, N m s.
+    pub initial_h_nms: Vec<f64>,
+}
+
+/// Gyro random-drift model family.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GyroModelKind {
+    /// Fixed drift + white rate noise (the paper).
+    White,
+    /// ARW + rate random walk (+ optional Gauss–Markov bias).
+    Farrenkopf,
+}
+
+/// `[gyro]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GyroFile {
+    /// Sync interval, ms.
+    pub period_ms: f64,
+    /// Random-drift model.
+    pub random_drift_model: GyroModelKind,
+    /// Fixed drift (x, y, z), deg/h.
+    pub fixed_drift_deg_h: [f64; 3],
+    /// White rate noise 3σ per sample, deg/h.
+    pub random_drift_deg_h_3sigma: f64,
+    /// Angle random walk, deg/√h.
+    pub arw_deg_sqrt_h: f64,
+    /// Rate random walk, deg/h/√h.
+    pub rrw_deg_h_sqrt_h: f64,
+    /// Gauss–Markov bias stationary σ, deg/h (0 = none).
+    pub bias_gm_sigma_deg_h: f64,
+    /// Gauss–Markov correlation time, h.
+    pub bias_gm_tau_h: f64,
+    /// Angle per count, deg.
+    pub quantization_deg: f64,
+    /// Scale-factor error per channel, ppm.
+    pub scale_factor_ppm: [f64; 3],
+    /// Misalignments [kU1, kU2, kU3, kL1, kL2, kL3], µrad.
+    pub misalignment_urad: [f64; 6],
+    /// Saturation rate, deg/s.
+    pub max_rate_deg_s: f64,
+}
+
+/// Earth-sensor model family.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EarthSensorModelKind {
+    /// The paper's sinusoidal systematic errors + white noise.
+    Parametric,
+    /// The physical conical-scan sensor (systematic errors emerge from the horizon geometry).
+    Conical,
+}
+
+/// CO₂ horizon model of the conical sensor.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HorizonModelKind {
+    /// SeaWiFS empirical flattening and seasonal shift on top of the height.
+    Seawifs,
+    /// WGS-84 raised by the height, no season.
+    Wgs84,
+    /// Sphere of radius R_E + height.
+    Spherical,
+}
+
+/// `[earth_sensor.conical]`: used when `earth_sensor.model = "conical"`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConicalFile {
+    /// Heads fitted (1: +y only, 2: ±y).
+    pub n_heads: u8,
+    /// Cone half-angle, deg.
+    pub cone_half_angle_deg: f64,
+    /// Crossing timing noise, 1σ phase per crossing, deg.
+    pub crossing_noise_deg: f64,
+    /// Phase quantum of the crossing counter, deg (0 = none).
+    pub phase_quantum_deg: f64,
+    /// Horizon model.
+    pub horizon_model: HorizonModelKind,
+    /// Horizon height above R_E, km.
+    pub horizon_height_km: f64,
+    /// Horizon "weather" 1σ, km (0 = off).
+    pub weather_sigma_km: f64,
+    /// Weather correlation time, s.
+    pub weather_tau_s: f64,
+    /// The ground predicts the systematic error and the flight software corrects it.
+    pub ground_corrections: bool,
+    /// Leave the 2ω0 harmonic out of the ground correction, so the filter's 2ω0 states
+    /// estimate it (the paper's §2.5 split: 2ω0 estimated onboard, the rest ground-predicted).
+    pub filter_estimates_2w0: bool,
+}
+
+/// `[earth_sensor.roll]` / `[earth_sensor.pitch]`: systematic error of one axis.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EsAxisFile {
+    /// 2ω0 amplitude, deg.
+    pub amp_2w0_deg: f64,
+    /// 2ω0 phase, deg.
+    pub phase_2w0_deg: f64,
+    /// 1ω0 amplitude, deg.
+    pub amp_1w0_deg: f64,
+    /// 1ω0 phase, deg.
+    pub phase_1w0_deg: f64,
+    /// Constant bias, deg.
+    pub bias_deg: f64,
+}
+
+/// One `[[earth_sensor.glitches]]` entry.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EsGlitchFile {
+    /// Start, s.
+    pub t_start_s: f64,
+    /// End, s.
+    pub t_end_s: f64,
+    /// Offset [roll, pitch], deg.
+    pub offset_deg: [f64; 2],
+    /// Flag the samples invalid.
+    #[serde(default)]
+    pub invalidate: bool,
+}
+
+/// `[earth_sensor]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EarthSensorFile {
+    /// Model family.
+    pub model: EarthSensorModelKind,
+    /// Output rate, Hz.
+    pub rate_hz: f64,
+    /// White noise 3σ per axis, deg.
+    pub noise_deg_3sigma: f64,
+    /// Lock range, deg.
+    pub lock_range_deg: f64,
+    /// Roll systematic error.
+    pub roll: EsAxisFile,
+    /// Pitch systematic error.
+    pub pitch: EsAxisFile,
+    /// Scheduled glitches.
+    pub glitches: Vec<EsGlitchFile>,
+    /// Conical-scan model parameters.
+    pub conical: ConicalFile,
+}
+
+/// Sun-sensor FOV shape.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FovShapeKind {
+    /// Square.
+    Square,
+    /// Circular.
+    Circular,
+}
+
+/// `[sun_sensor]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SunSensorFile {
+    /// Output rate, Hz.
+    pub rate_hz: f64,
+    /// Boresight azimuth in the body x–y plane (from +x towards +y), deg.
+    pub boresight_azimuth_deg: f64,
+    /// Boresight elevation above the x–y plane (towards −z), deg.
+    pub boresight_elevation_deg: f64,
+    /// FOV shape.
+    pub fov_shape: FovShapeKind,
+    /// FOV half-angle, deg.
+    pub fov_half_angle_deg: f64,
+    /// Noise 3σ per angle, deg.
+    pub noise_deg_3sigma: f64,
+    /// Quantisation step, deg (0 = none).
+    pub lsb_deg: f64,
+}
+
+/// `[sps]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpsFile {
+    /// Fix rate, Hz.
+    pub rate_hz: f64,
+    /// Position noise 1σ per component, m.
+    pub position_noise_m: f64,
+    /// Velocity noise 1σ per component, m/s.
+    pub velocity_noise_m_s: f64,
+    /// Delivery latency, ms.
+    pub latency_ms: f64,
+    /// Outage windows `[start_s, end_s]`.
+    pub outages_s: Vec<[f64; 2]>,
+}
+
+/// `[uplink]`: ground-calibrated gyro corrections the flight software applies.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UplinkFile {
+    /// Fixed drift to compensate (x, y, z), deg/h.
+    pub gyro_drift_comp_deg_h: [f64; 3],
+    /// Scale-factor correction per channel, ppm.
+    pub gyro_scale_factor_ppm: [f64; 3],
+}
+
+/// `[filter]`: Kalman-filter tuning; a key left out keeps the flight
+/// software's Table 1 default (measurement noises default to the sensor
+/// sections' values).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterFile {
+    /// Earth-sensor noise the filter assumes, 3σ per axis, deg.
+    pub es_noise_deg_3sigma: Option<f64>,
+    /// Sun-sensor noise the filter assumes, 3σ per angle, deg.
+    pub dss_noise_deg_3sigma: Option<f64>,
+    /// NIS gate, earth sensor (χ², 2 dof).
+    pub gate_es_nis: Option<f64>,
+    /// NIS gate, sun sensor (χ², 2 dof).
+    pub gate_dss_nis: Option<f64>,
+    /// SPS ω0E pseudo-measurement noise 1σ, rad/s.
+    pub sps_omega0e_noise_rad_s: Option<f64>,
+    /// Process noise on attitude, rad²/s.
+    pub q_att_rad2_s: Option<f64>,
+    /// Process noise on drift, (rad/s)²/s.
+    pub q_drift_rad2_s3: Option<f64>,
+    /// Process noise driving dω0E/dt, (rad/s²)²/s.
+    pub q_omega0e_rad2_s5: Option<f64>,
+    /// Process noise driving the ES systematic-error rates, (rad/s)²/s.
+    pub q_es_sys_rad2_s3: Option<f64>,
+}
+
+/// `[control]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlFile {
+    /// Filter in the loop after, s, or `"auto"`.
+    pub filter_in_loop_after_s: TimeKey,
+    /// Use the SPS-derived orbit-frame motion.
+    pub orbit_rate_compensation: bool,
+    /// Closed-loop natural frequency, rad/s (default: flight software's).
+    pub natural_freq_rad_s: Option<f64>,
+    /// Closed-loop damping ratio.
+    pub damping: Option<f64>,
+    /// Direct-sensor → filter handover blend, s.
+    pub handover_blend_s: Option<f64>,
+    /// Rate-feedback low-pass time constant, s.
+    pub rate_filter_tau_s: Option<f64>,
+}

@@ -1,0 +1,158 @@
+//! The flight software's parameters: its Table 1 defaults
+//! ([`FswParams::table1`]), then what the scenario says the ground knows and
+//! uplinks (orbit period, gyro interval and count, the sun sensor's mount,
+//! inertia, wheels, `[uplink]` calibration), then `[control]` and `[filter]`
+//! tuning. Validated by building a flight software once.
+//!
+//! Today the filter's measurement noises default to the truth sensors'
+//! sections (a key of `[filter]` overrides them); `docs/model.md#knowledge-vs-truth`
+//! says where this is going.
+
+use super::error::{check, check_arr, check_pos, ScenarioError};
+use super::file::{ControlFile, FilterFile, UplinkFile};
+use super::time::{split_jd_utc, tt_minus_utc_s};
+use super::{ControlSi, OrbitSi, SpacecraftSi, WheelsSi};
+use nadir_fsw::FswParams;
+use nadir_geometry::consts::{RAD_PER_DEG, S_PER_H};
+use nadir_truth::dynamics::WheelConfig;
+use nadir_truth::sensors::gyro::GyroConfig;
+use nadir_truth::sensors::sun_sensor::DssConfig;
+
+/// What the flight software's parameters are built from.
+pub(crate) struct FswParts<'a> {
+    pub epoch: &'a hifitime::Epoch,
+    pub orbit: &'a OrbitSi,
+    pub gyro: &'a GyroConfig,
+    /// `gyro.period_ms` in seconds, as the user's number (not via ns).
+    pub gyro_period_s: f64,
+    pub es_noise_rad: f64,
+    pub sun_sensor: &'a DssConfig,
+    pub spacecraft: &'a SpacecraftSi,
+    pub wheels: &'a WheelsSi,
+    pub wheel_config: &'a WheelConfig,
+    pub control: &'a ControlSi,
+    pub control_file: &'a ControlFile,
+    pub filter_file: &'a FilterFile,
+    pub uplink: &'a UplinkFile,
+}
+
+/// The flight software's parameters (the conical sensor's processing is
+/// added by [`super::conical`]).
+pub(crate) fn fsw_params(p: &FswParts<'_>) -> Result<FswParams, ScenarioError> {
+    let mut fsw = FswParams::table1(split_jd_utc(p.epoch));
+    let omega0 = p.orbit.omega0_rad_s();
+    fsw.orbit.omega0_rad_s = omega0;
+    fsw.filter.omega0_rad_s = omega0;
+    fsw.tt_minus_utc_s = tt_minus_utc_s(p.epoch);
+    fsw.gyro.count_rad = p.gyro.quantization_rad;
+    fsw.gyro.interval_s = p.gyro_period_s;
+    uplink(&mut fsw, p.uplink)?;
+    fsw.sun_sensor.q_sensor_from_body_wxyz =
+        nadir_geometry::quat_wxyz(&p.sun_sensor.q_sensor_from_body);
+    fsw.control.filter_in_loop_after_s = p.control.filter_in_loop_after_s;
+    fsw.control.orbit_rate_compensation = p.control.orbit_rate_compensation;
+    fsw.control.inertia_kg_m2 = p.spacecraft.inertia_kg_m2;
+    fsw.control.n_wheels = p.wheels.count;
+    fsw.control.wheel_torque_max_nm = p.wheels.torque_max_nm;
+    fsw.control.wheel_h_max_nms = p.wheels.h_max_nms;
+    for (k, a) in p.wheel_config.axes().iter().enumerate() {
+        fsw.control.wheel_axes_body[k] = [a.x, a.y, a.z];
+    }
+    control_tuning(&mut fsw, p.control_file)?;
+    filter_tuning(&mut fsw, p.filter_file, p.es_noise_rad, p.sun_sensor)?;
+    Ok(fsw)
+}
+
+/// `[uplink]`: the ground's gyro calibration.
+fn uplink(fsw: &mut FswParams, up: &UplinkFile) -> Result<(), ScenarioError> {
+    fsw.gyro.drift_comp_rad_s = check_arr(
+        "uplink.gyro_drift_comp_deg_h",
+        &up.gyro_drift_comp_deg_h,
+        -3600.0,
+        3600.0,
+    )?
+    .map(|x| x * RAD_PER_DEG / S_PER_H);
+    fsw.gyro.scale_factor = check_arr(
+        "uplink.gyro_scale_factor_ppm",
+        &up.gyro_scale_factor_ppm,
+        -1.0e5,
+        1.0e5,
+    )?
+    .map(|x| x * 1e-6);
+    Ok(())
+}
+
+/// `[control]`'s optional tuning keys.
+fn control_tuning(fsw: &mut FswParams, c: &ControlFile) -> Result<(), ScenarioError> {
+    if let Some(v) = c.natural_freq_rad_s {
+        fsw.control.natural_freq_rad_s = check_pos("control.natural_freq_rad_s", v, 0.0, 4.99)?;
+    }
+    if let Some(v) = c.damping {
+        fsw.control.damping = check_pos("control.damping", v, 0.0, 5.0)?;
+    }
+    if let Some(v) = c.handover_blend_s {
+        fsw.control.handover_blend_s = check("control.handover_blend_s", v, 0.0, 1.0e6)?;
+    }
+    if let Some(v) = c.rate_filter_tau_s {
+        fsw.control.rate_filter_tau_s = check("control.rate_filter_tau_s", v, 0.0, 1.0e3)?;
+    }
+    Ok(())
+}
+
+/// `[filter]`: measurement noises (default: the sensor sections', floored
+/// at 1e-6°), gates, process noises.
+fn filter_tuning(
+    fsw: &mut FswParams,
+    fl: &FilterFile,
+    es_noise_rad: f64,
+    dss: &DssConfig,
+) -> Result<(), ScenarioError> {
+    let floor = 1e-6 * RAD_PER_DEG;
+    fsw.filter.es_noise_rad = match fl.es_noise_deg_3sigma {
+        Some(v) => check_pos("filter.es_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
+        None => es_noise_rad.max(floor),
+    };
+    fsw.filter.dss_noise_rad = match fl.dss_noise_deg_3sigma {
+        Some(v) => check_pos("filter.dss_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
+        None => {
+            let q = dss.lsb_rad;
+            (dss.noise_sigma_rad.powi(2) + q * q / 12.0)
+                .sqrt()
+                .max(floor)
+        }
+    };
+    let f = &mut fsw.filter;
+    if let Some(v) = fl.gate_es_nis {
+        f.gate_es_nis = check_pos("filter.gate_es_nis", v, 0.0, 1.0e6)?;
+    }
+    if let Some(v) = fl.gate_dss_nis {
+        f.gate_dss_nis = check_pos("filter.gate_dss_nis", v, 0.0, 1.0e6)?;
+    }
+    if let Some(v) = fl.sps_omega0e_noise_rad_s {
+        f.sps_omega0e_noise_rad_s = check_pos("filter.sps_omega0e_noise_rad_s", v, 0.0, 1.0)?;
+    }
+    if let Some(v) = fl.q_att_rad2_s {
+        f.noise.att_rad2_s = check("filter.q_att_rad2_s", v, 0.0, 1.0)?;
+    }
+    if let Some(v) = fl.q_drift_rad2_s3 {
+        f.noise.drift_rad2_s3 = check("filter.q_drift_rad2_s3", v, 0.0, 1.0)?;
+    }
+    if let Some(v) = fl.q_omega0e_rad2_s5 {
+        f.noise.omega0e = check("filter.q_omega0e_rad2_s5", v, 0.0, 1.0)?;
+    }
+    if let Some(v) = fl.q_es_sys_rad2_s3 {
+        f.noise.es_sys = check("filter.q_es_sys_rad2_s3", v, 0.0, 1.0)?;
+    }
+    Ok(())
+}
+
+/// Build a flight software once, so a parameter it refuses is an error now.
+pub(crate) fn check_fsw(fsw: &FswParams) -> Result<(), ScenarioError> {
+    nadir_fsw::FlightSoftware::new(*fsw)
+        .map(|_| ())
+        .map_err(|e| ScenarioError::Range {
+            key: format!("(flight software) {}", e.field),
+            value: e.value.to_string(),
+            allowed: e.allowed.to_string(),
+        })
+}

@@ -1,0 +1,297 @@
+//! Scenario files: TOML in datasheet units → a validated SI [`Scenario`].
+//!
+//! Two stages:
+//! 1. **The file as written** ([`file`], [`parse`]): a user file is
+//!    deep-merged over the embedded [`PAPER_TOML`] (keys it leaves out keep
+//!    the paper's values), `--set key.path=value` overrides are applied to
+//!    the merged table (each key once), and the result is typed into
+//!    [`ScenarioFile`] with `serde_path_to_error`, so a type error or an
+//!    unknown key names its dotted key path.
+//! 2. **Validation, section by section** ([`Scenario::from_file`]): each
+//!    section's function checks its keys — each key in one place, against
+//!    one range — and converts to SI (radians, metres, seconds, integer
+//!    nanoseconds): [`orbit`](self::orbit), [`time`] (duration, output,
+//!    epoch and the `"auto"` times), [`spacecraft`] (inertia, wheels,
+//!    disturbances and the truth world), [`sensors`] (gyro, parametric
+//!    earth sensor, sun sensor, SPS), [`conical`] (the conical-scan earth
+//!    sensor and the ground's predicted corrections) and [`fsw`] (the
+//!    flight software's parameters). A bad value gives
+//!    [`ScenarioError::Range`] with the key path as the user wrote it, the
+//!    value and the allowed range; a limit that depends on another key says
+//!    which key to change and to what.
+//!
+//! Units and conventions: `docs/model.md#units`; how Table 1 maps to the
+//! keys: `docs/model.md#table-1`. Nothing here touches the filesystem
+//! except [`load`], which reads the file (at most 10 MB) and names it in
+//! errors.
+//!
+//! Verified by `crates/sim/tests/scenario.rs` (malformed TOML, unknown key,
+//! wrong type, out-of-range value, `--set` overrides, paper defaults, the
+//! `"auto"` times) and the fuzz target `scenario` (docs/fuzzing.md).
+
+mod conical;
+mod error;
+mod file;
+mod fsw;
+mod orbit;
+mod parse;
+mod sensors;
+mod spacecraft;
+mod time;
+
+pub use error::{clip, short_number, ScenarioError, CLIP_FIELD_CHARS, CLIP_QUOTED_CHARS};
+pub use file::*;
+pub use parse::{apply_override, merge, parse_toml, type_table, MAX_SCENARIO_BYTES};
+pub use time::{
+    auto_times, split_jd_utc, tt_minus_utc_s, AutoTimes, PAPER_DURATION_S, PAPER_FILTER_IN_LOOP_S,
+    PAPER_STEADY_STATE_S,
+};
+
+use nadir_fsw::FswParams;
+use nadir_geometry::consts::NS_PER_S;
+use nadir_truth::sensors::conical::ConicalEarthSensorConfig;
+use nadir_truth::sensors::earth_sensor::EarthSensorConfig;
+use nadir_truth::sensors::gyro::GyroConfig;
+use nadir_truth::sensors::sps::SpsConfig;
+use nadir_truth::sensors::sun_sensor::DssConfig;
+use nadir_truth::world::WorldConfig;
+use std::path::Path;
+
+/// The paper's scenario (Table 1 as `docs/model.md#table-1` reads it), embedded.
+pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper.toml");
+
+/// Orbit, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct OrbitSi {
+    /// Semi-major axis, m.
+    pub a_m: f64,
+    /// Eccentricity.
+    pub e: f64,
+    /// Inclination, rad.
+    pub i_rad: f64,
+    /// RAAN, rad.
+    pub raan_rad: f64,
+    /// Argument of perigee, rad.
+    pub argp_rad: f64,
+    /// Mean anomaly, rad.
+    pub mean_anomaly_rad: f64,
+    /// Nodal period, s.
+    pub nodal_period_s: f64,
+    /// Force model.
+    pub force_model: ForceModelKind,
+}
+
+impl OrbitSi {
+    /// Nominal orbit rate ω0 = 2π / nodal period, rad/s.
+    pub fn omega0_rad_s(&self) -> f64 {
+        core::f64::consts::TAU / self.nodal_period_s
+    }
+}
+
+/// Spacecraft, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct SpacecraftSi {
+    /// Principal inertia (x, y, z), kg m².
+    pub inertia_kg_m2: [f64; 3],
+    /// Initial roll, pitch, yaw, rad.
+    pub initial_attitude_rad: [f64; 3],
+    /// Initial body rate w.r.t. the orbit frame, rad/s.
+    pub initial_rate_body_wrt_orbit_rad_s: [f64; 3],
+    /// Gravity-gradient torque on.
+    pub gravity_gradient: bool,
+}
+
+/// Wheels, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelsSi {
+    /// Number of wheels (1..=4).
+    pub count: usize,
+    /// Momentum limit, N m s.
+    pub h_max_nms: f64,
+    /// Torque limit, N m.
+    pub torque_max_nm: f64,
+    /// Initial momenta, N m s (unused entries 0).
+    pub initial_h_nms: [f64; 4],
+}
+
+/// Control, SI.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlSi {
+    /// Filter in the loop after, s.
+    pub filter_in_loop_after_s: f64,
+    /// Use the SPS-derived orbit-frame motion.
+    pub orbit_rate_compensation: bool,
+}
+
+/// A validated scenario, SI units.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Where it came from (file path or `paper`).
+    pub source_name: String,
+    /// The effective scenario (after merging and overrides), as TOML text.
+    pub effective_toml: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Simulated duration, ns.
+    pub duration_ns: i64,
+    /// Time-series interval, ns.
+    pub output_interval_ns: i64,
+    /// Steady-state window start, ns.
+    pub steady_state_start_ns: i64,
+    /// Whether the window start and the filter-in-loop time came from
+    /// `"auto"` ([`auto_times`]) rather than a number.
+    pub auto_times: AutoTimes,
+    /// Epoch (UTC).
+    pub epoch: hifitime::Epoch,
+    /// Orbit.
+    pub orbit: OrbitSi,
+    /// Spacecraft.
+    pub spacecraft: SpacecraftSi,
+    /// Wheels.
+    pub wheels: WheelsSi,
+    /// Gyro (truth model).
+    pub gyro: GyroConfig,
+    /// Earth-sensor model in use.
+    pub earth_sensor_model: EarthSensorModelKind,
+    /// Earth sensor, parametric model (built and validated in every case; used when selected).
+    pub earth_sensor: EarthSensorConfig,
+    /// Earth sensor, conical-scan model (when selected).
+    pub conical_earth_sensor: Option<ConicalEarthSensorConfig>,
+    /// Sun sensor (truth model).
+    pub sun_sensor: DssConfig,
+    /// SPS receiver (truth model).
+    pub sps: SpsConfig,
+    /// Control.
+    pub control: ControlSi,
+    /// The flight software's parameters (Table 1 defaults with the scenario's
+    /// overrides), validated.
+    pub fsw: FswParams,
+    /// The truth world's configuration, validated.
+    pub world: WorldConfig,
+}
+
+impl Scenario {
+    /// Validate and convert a typed file to SI, section by section.
+    pub fn from_file(
+        f: &ScenarioFile,
+        source_name: &str,
+        effective_toml: String,
+    ) -> Result<Scenario, ScenarioError> {
+        let orbit = orbit::orbit(&f.orbit)?;
+        let times = time::times(f, &orbit)?;
+        let epoch = time::epoch(f)?;
+        let spacecraft = spacecraft::spacecraft(&f.spacecraft)?;
+        let disturbances = spacecraft::disturbances(&f.disturbances)?;
+        let wheels = spacecraft::wheels(&f.wheels)?;
+        let (gyro, gyro_period_s) = sensors::gyro(&f.gyro, &times)?;
+        let earth_sensor = sensors::earth_sensor(&f.earth_sensor, orbit.nodal_period_s, &times)?;
+        let sun_sensor = sensors::sun_sensor(&f.sun_sensor)?;
+        let sps = sensors::sps(&f.sps, &times)?;
+        let control = ControlSi {
+            filter_in_loop_after_s: times.filter_in_loop_after_s,
+            orbit_rate_compensation: f.control.orbit_rate_compensation,
+        };
+        let wheel_config = spacecraft::wheel_config(&f.wheels, &wheels)?;
+        let mut fsw = fsw::fsw_params(&fsw::FswParts {
+            epoch: &epoch,
+            orbit: &orbit,
+            gyro: &gyro,
+            gyro_period_s,
+            es_noise_rad: earth_sensor.noise_sigma_rad[0],
+            sun_sensor: &sun_sensor,
+            spacecraft: &spacecraft,
+            wheels: &wheels,
+            wheel_config: &wheel_config,
+            control: &control,
+            control_file: &f.control,
+            filter_file: &f.filter,
+            uplink: &f.uplink,
+        })?;
+        let world = spacecraft::world_config(spacecraft::WorldParts {
+            epoch,
+            orbit: &orbit,
+            orbit_file: &f.orbit,
+            spacecraft: &spacecraft,
+            wheels: &wheels,
+            wheel_config,
+            disturbances,
+        })?;
+        let conical_earth_sensor = match f.earth_sensor.model {
+            EarthSensorModelKind::Conical => {
+                let rate = sensors::es_rate_hz(&f.earth_sensor)?;
+                Some(conical::conical(
+                    &f.earth_sensor,
+                    rate,
+                    &orbit,
+                    &world,
+                    &mut fsw,
+                )?)
+            }
+            EarthSensorModelKind::Parametric => None,
+        };
+        fsw::check_fsw(&fsw)?;
+        Ok(Scenario {
+            source_name: source_name.to_string(),
+            effective_toml,
+            seed: f.seed,
+            duration_ns: time::s_to_ns(times.duration_s),
+            output_interval_ns: time::s_to_ns(times.interval_s),
+            steady_state_start_ns: time::s_to_ns(times.steady_state_start_s),
+            auto_times: times.auto,
+            epoch,
+            orbit,
+            spacecraft,
+            wheels,
+            gyro,
+            earth_sensor_model: f.earth_sensor.model,
+            earth_sensor,
+            conical_earth_sensor,
+            sun_sensor,
+            sps,
+            control,
+            fsw,
+            world,
+        })
+    }
+
+    /// Duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.duration_ns as f64 / NS_PER_S as f64
+    }
+}
+
+/// Build a scenario from an optional user TOML text (merged over the paper's
+/// defaults) and `--set` overrides.
+pub fn build(
+    user_text: Option<(&str, &str)>,
+    overrides: &[String],
+) -> Result<Scenario, ScenarioError> {
+    let mut root = parse_toml(PAPER_TOML, "built-in paper.toml")?;
+    let source_name = match user_text {
+        Some((text, name)) => {
+            let user = parse_toml(text, name)?;
+            merge(&mut root, user);
+            name.to_string()
+        }
+        None => "paper (built-in scenarios/paper.toml)".to_string(),
+    };
+    parse::check_override_keys(overrides)?;
+    for o in overrides {
+        apply_override(&mut root, o)?;
+    }
+    let effective = toml::to_string(&root).unwrap_or_default();
+    let file = type_table(root)?;
+    Scenario::from_file(&file, &source_name, effective)
+}
+
+/// Read a scenario file (or the built-in paper scenario when `path` is `None`)
+/// and apply overrides.
+pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    match path {
+        None => build(None, overrides),
+        Some(p) => {
+            let text = parse::read_limited(p)?;
+            build(Some((&text, &p.display().to_string())), overrides)
+        }
+    }
+}

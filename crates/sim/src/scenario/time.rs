@@ -1,0 +1,143 @@
+//! `[duration]`, `[output]`, `[epoch]` and the duration-dependent times:
+//! the run's length, the time-series interval, the metric window, the
+//! filter-in-loop time (each a number or `"auto"`, [`auto_times`]) and the
+//! epoch. Integer nanoseconds from here on ([`s_to_ns`]).
+
+use super::error::{check, check_pos, range_err, short_number, ScenarioError};
+use super::file::{ScenarioFile, TimeKey};
+use super::OrbitSi;
+use nadir_geometry::consts::NS_PER_S;
+
+/// Which duration-dependent times were `"auto"`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AutoTimes {
+    /// `output.steady_state_start_s`.
+    pub steady_state_start: bool,
+    /// `control.filter_in_loop_after_s`.
+    pub filter_in_loop_after: bool,
+}
+
+/// The paper's run: 15 nodal orbits of Table 1, s.
+pub const PAPER_DURATION_S: f64 = 15.0 * 6080.929;
+/// The paper's filter-in-the-loop time, s.
+pub const PAPER_FILTER_IN_LOOP_S: f64 = 30_000.0;
+/// The paper's steady-state window start, s.
+pub const PAPER_STEADY_STATE_S: f64 = 40_000.0;
+
+/// The `"auto"` times for a run of `duration_s`: the paper's 30 000 s
+/// (filter in the loop) and 40 000 s (steady-state window start) for runs
+/// as long as the paper's 15 orbits or longer, scaled down in proportion
+/// for shorter runs, rounded to the second: 3 orbits give 6000 s and
+/// 8000 s, one orbit 2000 s and 2667 s. Returns (filter in loop, window start).
+pub fn auto_times(duration_s: f64) -> (f64, f64) {
+    let frac = (duration_s / PAPER_DURATION_S).min(1.0);
+    (
+        (PAPER_FILTER_IN_LOOP_S * frac).round(),
+        (PAPER_STEADY_STATE_S * frac).round(),
+    )
+}
+
+/// The run's times, validated (s).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Times {
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Time-series interval, s.
+    pub interval_s: f64,
+    /// Metric window start, s.
+    pub steady_state_start_s: f64,
+    /// Filter in the loop after, s.
+    pub filter_in_loop_after_s: f64,
+    /// Which were `"auto"`.
+    pub auto: AutoTimes,
+}
+
+/// Validate the run's times against the orbit's period.
+pub(crate) fn times(f: &ScenarioFile, orbit: &OrbitSi) -> Result<Times, ScenarioError> {
+    let orbits = check_pos("duration.orbits", f.duration.orbits, 0.0, 1000.0)?;
+    let duration_s = orbits * orbit.nodal_period_s;
+    let interval_s = check_pos(
+        "output.interval_s",
+        f.output.interval_s,
+        0.0,
+        duration_s.max(1.0),
+    )?;
+    let (auto_filter_s, auto_ss_s) = auto_times(duration_s);
+    let steady_state_start_s = match f.output.steady_state_start_s {
+        TimeKey::Auto => auto_ss_s,
+        TimeKey::Seconds(v) => {
+            let v = check("output.steady_state_start_s", v, 0.0, 1.0e9)?;
+            if v >= duration_s {
+                return Err(range_err(
+                    "output.steady_state_start_s",
+                    v,
+                    &format!(
+                        "0 ..< the run's end, {} s (duration.orbits = {}); set it below \
+                         that, or to \"auto\" ({auto_ss_s} s for this duration)",
+                        short_number(duration_s),
+                        short_number(orbits)
+                    ),
+                ));
+            }
+            v
+        }
+    };
+    let filter_in_loop_after_s = match f.control.filter_in_loop_after_s {
+        TimeKey::Auto => auto_filter_s,
+        TimeKey::Seconds(v) => check("control.filter_in_loop_after_s", v, 0.0, 1.0e9)?,
+    };
+    Ok(Times {
+        duration_s,
+        interval_s,
+        steady_state_start_s,
+        filter_in_loop_after_s,
+        auto: AutoTimes {
+            steady_state_start: f.output.steady_state_start_s == TimeKey::Auto,
+            filter_in_loop_after: f.control.filter_in_loop_after_s == TimeKey::Auto,
+        },
+    })
+}
+
+/// `[epoch]`: an ISO 8601 UTC date-time within the ephemerides' years.
+pub(crate) fn epoch(f: &ScenarioFile) -> Result<hifitime::Epoch, ScenarioError> {
+    let utc = f.epoch.utc.trim();
+    let with_scale = if utc.ends_with("UTC") {
+        utc.to_string()
+    } else {
+        format!("{utc} UTC")
+    };
+    let epoch =
+        hifitime::Epoch::from_gregorian_str(&with_scale).map_err(|e| ScenarioError::Type {
+            key: "epoch.utc".into(),
+            message: format!(
+                "`{}` is not an ISO 8601 UTC date-time like 2002-01-01T03:50:00 ({e})",
+                f.epoch.utc
+            ),
+        })?;
+    if !(1980..=2100).contains(&epoch.year()) {
+        return Err(range_err(
+            "epoch.utc",
+            &f.epoch.utc,
+            "years 1980 ..= 2100 (analytic ephemerides)",
+        ));
+    }
+    Ok(epoch)
+}
+
+/// Seconds to integer nanoseconds (rounded).
+pub(crate) fn s_to_ns(s: f64) -> i64 {
+    (s * NS_PER_S as f64).round() as i64
+}
+
+/// Julian date (UTC) of `epoch` split into a whole and a fractional part.
+pub fn split_jd_utc(epoch: &hifitime::Epoch) -> (f64, f64) {
+    let d = epoch.to_jde_utc_duration();
+    let days = d.to_unit(hifitime::Unit::Day).floor();
+    let frac = (d - hifitime::Unit::Day * days).to_unit(hifitime::Unit::Day);
+    (days, frac)
+}
+
+/// TT − UTC at `epoch`, s (32.184 s + TAI − UTC).
+pub fn tt_minus_utc_s(epoch: &hifitime::Epoch) -> f64 {
+    32.184 + (epoch.to_tai_seconds() - epoch.to_utc_seconds())
+}
