@@ -142,8 +142,15 @@ fn repro_an_interval_that_rounds_to_zero_is_an_error_not_a_panic() {
             "output.steady_state_start_s=0",
         ],
     );
-    refused(&o, &["output.interval_s", "4e-10", "gyro.period_ms"]);
+    // The first key out of range is the duration (0.6 ms of run).
+    refused(&o, &["duration.orbits", "1e-7", "one second"]);
     assert!(!d.join("a").exists(), "no parent folders left behind");
+    let o = nadir(
+        &d,
+        &["run", "--out", "a/b/o", "--set", "output.interval_s=4e-10"],
+    );
+    refused(&o, &["output.interval_s", "4e-10", "gyro.period_ms"]);
+    assert!(!d.join("a").exists());
     let o = nadir(&d, &["run", "--out", "o", "--set", "gyro.period_ms=1e-7"]);
     refused(&o, &["gyro.period_ms", "1e-7", "1 ns"]);
     let _ = std::fs::remove_dir_all(&d);

@@ -355,3 +355,117 @@ fn a_time_key_conflicting_with_the_duration_names_the_key_and_the_fix() {
         "{e}"
     );
 }
+
+/// Every dotted key of the embedded scenario (array indices stripped).
+fn paper_keys() -> std::collections::BTreeSet<String> {
+    fn walk(t: &toml::Table, prefix: &str, out: &mut std::collections::BTreeSet<String>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            if let toml::Value::Table(sub) = v {
+                walk(sub, &key, out);
+            } else {
+                out.insert(key);
+            }
+        }
+    }
+    let mut out = std::collections::BTreeSet::new();
+    walk(&scenario::PAPER_TOML.parse().unwrap(), "", &mut out);
+    out
+}
+
+/// Validation is one truth: each error names the key the user wrote (a key
+/// that exists), and a limit that depends on another key says so. The
+/// cases are the house issue's adversarial findings.
+#[test]
+fn errors_name_the_key_the_user_wrote() {
+    let keys = paper_keys();
+    let conical = "earth_sensor.model=\"conical\"";
+    let cases: &[(&[&str], &str, &[&str])] = &[
+        (
+            &[conical, "earth_sensor.conical.horizon_height_km=150"],
+            "earth_sensor.conical.horizon_height_km",
+            &["100"],
+        ),
+        (
+            &[conical, "earth_sensor.conical.weather_tau_s=1e7"],
+            "earth_sensor.conical.weather_tau_s",
+            &["1000000"],
+        ),
+        (
+            &[conical, "earth_sensor.conical.weather_sigma_km=30"],
+            "earth_sensor.conical.weather_sigma_km",
+            &["20"],
+        ),
+        (
+            &[conical, "earth_sensor.conical.cone_half_angle_deg=5"],
+            "earth_sensor.conical.cone_half_angle_deg",
+            &["ground_corrections = false"],
+        ),
+        (
+            &[conical, "earth_sensor.rate_hz=50"],
+            "earth_sensor.rate_hz",
+            &["gyro.period_ms"],
+        ),
+        (
+            &["earth_sensor.rate_hz=1000"],
+            "earth_sensor.rate_hz",
+            &["one sample per cycle"],
+        ),
+        (
+            &["sun_sensor.rate_hz=100"],
+            "sun_sensor.rate_hz",
+            &["30.52"],
+        ),
+        (&["sps.rate_hz=50"], "sps.rate_hz", &["gyro.period_ms"]),
+        (
+            &["duration.orbits=1e-308"],
+            "duration.orbits",
+            &["1e-308", "one second"],
+        ),
+        (
+            &["gyro.quantization_deg=1e-308"],
+            "gyro.quantization_deg",
+            &["gyro.max_rate_deg_s", "gyro.period_ms"],
+        ),
+        (
+            &["gyro.period_ms=1e-7"],
+            "gyro.period_ms",
+            &["1e-7", "1 ns"],
+        ),
+        (
+            &["output.interval_s=1e308"],
+            "output.interval_s",
+            &["1e308", "duration.orbits"],
+        ),
+        (
+            &["output.interval_s=0.001"],
+            "output.interval_s",
+            &["gyro.period_ms"],
+        ),
+        (
+            &[
+                "wheels.count=4",
+                "wheels.initial_h_nms=[0, 0, 0, 0]",
+                "wheels.pyramid_elevation_deg=1e-300",
+            ],
+            "wheels.pyramid_elevation_deg",
+            &["5 ..= 85"],
+        ),
+    ];
+    for (sets, key, needles) in cases {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let e = scenario::build(None, &sets).expect_err(&format!("{sets:?} should fail"));
+        let msg = e.to_string();
+        assert_eq!(e.key(), Some(*key), "{sets:?}: {msg}");
+        let bare: String = key.split('[').next().unwrap().to_string();
+        assert!(keys.contains(&bare), "{key} is not a scenario key");
+        for n in *needles {
+            assert!(msg.contains(n), "{sets:?}: `{n}` missing from: {msg}");
+        }
+        assert!(msg.len() < 400, "{sets:?}: short: {msg}");
+    }
+}

@@ -264,10 +264,13 @@ fn invalid_conical_parameters_name_the_field() {
     );
     let mut c = base;
     c.period_ns = 0;
-    assert_eq!(c.validate().unwrap_err().field, "earth_sensor.scan_rate_hz");
+    assert_eq!(c.validate().unwrap_err().field, "earth_sensor.rate_hz");
     let mut c = base;
     c.n_heads = 3;
-    assert_eq!(c.validate().unwrap_err().field, "earth_sensor.n_heads");
+    assert_eq!(
+        c.validate().unwrap_err().field,
+        "earth_sensor.conical.n_heads"
+    );
     let mut c = base;
     c.crossing_noise_rad = f64::NAN;
     assert_eq!(
@@ -296,7 +299,7 @@ fn invalid_conical_parameters_name_the_field() {
     let mut c = base;
     c.horizon.height_m = 1e6;
     let e = c.validate().unwrap_err();
-    assert_eq!(e.field, "earth_sensor.horizon.height_km");
+    assert_eq!(e.field, "earth_sensor.conical.horizon_height_km");
     assert!(e.to_string().contains("1000"), "{e}");
 }
 

@@ -4,7 +4,7 @@
 //! ground segment's prediction of its systematic error, uplinked as
 //! correction coefficients ([`ground_fit`]).
 
-use super::error::{check, check_pos, range_err, sensor_err, ScenarioError};
+use super::error::{check, check_pos, clip, range_err, sensor_err, ScenarioError};
 use super::file::{EarthSensorFile, HorizonModelKind};
 use super::time::s_to_ns;
 use super::OrbitSi;
@@ -28,7 +28,7 @@ fn config(
         ));
     }
     let k = |f: &str| format!("earth_sensor.conical.{f}");
-    let h_m = check_pos(&k("horizon_height_km"), c.horizon_height_km, 0.0, 200.0)? * 1e3;
+    let h_m = check_pos(&k("horizon_height_km"), c.horizon_height_km, 0.0, 100.0)? * 1e3;
     let base = if c.n_heads == 1 {
         ConicalEarthSensorConfig::default_one_head()
     } else {
@@ -47,9 +47,9 @@ fn config(
             HorizonModelKind::Wgs84 => HorizonConfig::wgs84_raised(h_m),
             HorizonModelKind::Spherical => HorizonConfig::spherical(h_m),
         },
-        horizon_weather_sigma_m: check(&k("weather_sigma_km"), c.weather_sigma_km, 0.0, 50.0)?
+        horizon_weather_sigma_m: check(&k("weather_sigma_km"), c.weather_sigma_km, 0.0, 20.0)?
             * 1e3,
-        horizon_weather_tau_s: check_pos(&k("weather_tau_s"), c.weather_tau_s, 0.0, 1.0e7)?,
+        horizon_weather_tau_s: check(&k("weather_tau_s"), c.weather_tau_s, 1.0, 1.0e6)?,
         ..base
     };
     cfg.validate().map_err(sensor_err)?;
@@ -79,7 +79,18 @@ pub(crate) fn conical(
     p.nominal_orbit_radius_m = orbit.a_m;
     p.apply_corrections = false;
     if c.ground_corrections {
-        let fits = ground_fit(world, &cfg, &p, orbit.nodal_period_s)?;
+        let fits = ground_fit(world, &cfg, &p, orbit.nodal_period_s).map_err(|e| {
+            range_err(
+                "earth_sensor.conical.cone_half_angle_deg",
+                c.cone_half_angle_deg,
+                &format!(
+                    "a cone whose scan crosses the Earth's horizon on this orbit, so the \
+                     ground can predict the systematic error ({}); or set \
+                     earth_sensor.conical.ground_corrections = false",
+                    clip(&e)
+                ),
+            )
+        })?;
         for (corr, fit) in p.corrections.iter_mut().zip(fits.iter()) {
             corr.cos = fit.cos;
             corr.sin = fit.sin;
@@ -104,13 +115,8 @@ pub(crate) fn ground_fit(
     cfg: &ConicalEarthSensorConfig,
     p: &nadir_fsw::earth_sensor::ConicalProcessingParams,
     period_s: f64,
-) -> Result<[nadir_truth::sensors::conical::GroundHarmonicFit; 2], ScenarioError> {
-    let w_err = |e: &dyn std::fmt::Display| ScenarioError::Range {
-        key: "(truth world)".into(),
-        value: String::new(),
-        allowed: e.to_string(),
-    };
-    let mut w = World::new(world).map_err(|e| w_err(&e))?;
+) -> Result<[nadir_truth::sensors::conical::GroundHarmonicFit; 2], String> {
+    let mut w = World::new(world).map_err(|e| e.to_string())?;
     let sin_dec = w.snapshot().sun_dir_eci.z;
     let n = (period_s / 30.0).ceil() as i64;
     let mut states = Vec::with_capacity(n as usize + 1);
@@ -135,5 +141,5 @@ pub(crate) fn ground_fit(
             nadir_fsw::earth_sensor::chords_to_roll_pitch(ch, Some(&nav), &p_off)
         },
     )
-    .map_err(sensor_err)
+    .map_err(|e| format!("{}; {} valid samples", e.allowed, e.value))
 }

@@ -164,6 +164,23 @@ pub fn short_number(v: f64) -> String {
     }
 }
 
+/// A limit for a message: at most 4 significant digits (`30.52`, `1.644e-4`).
+pub fn short_limit(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    let rounded: f64 = format!("{v:.digits$}").parse().unwrap_or(v);
+    if (1e-4..1e15).contains(&v.abs()) {
+        short_number(rounded)
+    } else {
+        format!("{v:.3e}")
+            .replace(".000e", "e")
+            .replace("00e", "e")
+            .replace("0e", "e")
+    }
+}
+
 /// A value for a message: numbers short ([`short_number`]), text clipped.
 fn short_value(text: &str) -> String {
     match text.parse::<f64>() {
@@ -177,7 +194,11 @@ pub(crate) fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, Scenario
     if v.is_finite() && v >= lo && v <= hi {
         Ok(v)
     } else {
-        Err(range_err(key, v, &format!("{lo} ..= {hi}")))
+        Err(range_err(
+            key,
+            v,
+            &format!("{} ..= {}", short_limit(lo), short_limit(hi)),
+        ))
     }
 }
 
@@ -186,7 +207,11 @@ pub(crate) fn check_pos(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, Scen
     if v.is_finite() && v > lo && v <= hi {
         Ok(v)
     } else {
-        Err(range_err(key, v, &format!("> {lo} and <= {hi}")))
+        Err(range_err(
+            key,
+            v,
+            &format!("> {} and <= {}", short_limit(lo), short_limit(hi)),
+        ))
     }
 }
 

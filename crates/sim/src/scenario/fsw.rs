@@ -146,13 +146,34 @@ fn filter_tuning(
     Ok(())
 }
 
-/// Build a flight software once, so a parameter it refuses is an error now.
+/// The scenario key a flight-software parameter is derived from, where
+/// there is one (the parameter's own path otherwise, marked as derived).
+fn scenario_key(fsw_field: &str) -> String {
+    const KEYS: [(&str, &str); 6] = [
+        ("control.wheel_axes_body", "wheels.pyramid_elevation_deg"),
+        ("control.inertia_kg_m2", "spacecraft.inertia_kg_m2"),
+        (
+            "sun_sensor.q_sensor_from_body_wxyz",
+            "sun_sensor.boresight_azimuth_deg",
+        ),
+        ("tt_minus_utc_s", "epoch.utc"),
+        ("gyro.count_rad", "gyro.quantization_deg"),
+        ("gyro.interval_s", "gyro.period_ms"),
+    ];
+    KEYS.iter().find(|(f, _)| *f == fsw_field).map_or_else(
+        || format!("(flight-software parameter) {fsw_field}"),
+        |(_, k)| k.to_string(),
+    )
+}
+
+/// Build a flight software once, so a parameter it refuses is an error now,
+/// naming the scenario key it comes from.
 pub(crate) fn check_fsw(fsw: &FswParams) -> Result<(), ScenarioError> {
     nadir_fsw::FlightSoftware::new(*fsw)
         .map(|_| ())
         .map_err(|e| ScenarioError::Range {
-            key: format!("(flight software) {}", e.field),
+            key: scenario_key(e.field),
             value: e.value.to_string(),
-            allowed: e.allowed.to_string(),
+            allowed: format!("{} (flight-software check of {})", e.allowed, e.field),
         })
 }

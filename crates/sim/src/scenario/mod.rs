@@ -184,9 +184,10 @@ impl Scenario {
         let disturbances = spacecraft::disturbances(&f.disturbances)?;
         let wheels = spacecraft::wheels(&f.wheels)?;
         let (gyro, gyro_period_s) = sensors::gyro(&f.gyro, &times)?;
-        let earth_sensor = sensors::earth_sensor(&f.earth_sensor, orbit.nodal_period_s, &times)?;
-        let sun_sensor = sensors::sun_sensor(&f.sun_sensor)?;
-        let sps = sensors::sps(&f.sps, &times)?;
+        let earth_sensor =
+            sensors::earth_sensor(&f.earth_sensor, orbit.nodal_period_s, &times, &gyro)?;
+        let sun_sensor = sensors::sun_sensor(&f.sun_sensor, &gyro)?;
+        let sps = sensors::sps(&f.sps, &times, &gyro)?;
         let control = ControlSi {
             filter_in_loop_after_s: times.filter_in_loop_after_s,
             orbit_rate_compensation: f.control.orbit_rate_compensation,
@@ -218,7 +219,7 @@ impl Scenario {
         })?;
         let conical_earth_sensor = match f.earth_sensor.model {
             EarthSensorModelKind::Conical => {
-                let rate = sensors::es_rate_hz(&f.earth_sensor)?;
+                let rate = sensors::es_rate_hz(&f.earth_sensor, &gyro)?;
                 Some(conical::conical(
                     &f.earth_sensor,
                     rate,

@@ -3,10 +3,11 @@
 //! then by the model's own `validate`.
 
 use super::error::{
-    check, check_arr, check_pos, range_err, sensor_err, short_number, ScenarioError,
+    check, check_arr, check_pos, range_err, sensor_err, short_limit, short_number, ScenarioError,
 };
 use super::file::{
-    EarthSensorFile, EsAxisFile, FovShapeKind, GyroFile, GyroModelKind, SpsFile, SunSensorFile,
+    EarthSensorFile, EarthSensorModelKind, EsAxisFile, FovShapeKind, GyroFile, GyroModelKind,
+    SpsFile, SunSensorFile,
 };
 use super::time::{s_to_ns, Times};
 use nadir_geometry::consts::{RAD_PER_DEG, S_PER_H};
@@ -17,6 +18,41 @@ use nadir_truth::sensors::sun_sensor::{mount_from_boresight, DssConfig, FovShape
 
 /// deg/h → rad/s.
 const DEG_H: f64 = RAD_PER_DEG / S_PER_H;
+
+/// Counts per sync interval the gyro bus field holds (the truth model's limit).
+const MAX_COUNTS_PER_INTERVAL: f64 = 1.0e9;
+
+/// Lowest sensor rate, Hz.
+const MIN_RATE_HZ: f64 = 0.01;
+
+/// A sensor's output rate: at least [`MIN_RATE_HZ`], at most `max_hz`, and
+/// at most one sample per flight-software cycle (the cycle takes the latest
+/// sample of each sensor, so a faster sensor would be silently decimated).
+pub(crate) fn sensor_rate(
+    key: &str,
+    rate_hz: f64,
+    max_hz: f64,
+    gyro: &GyroConfig,
+) -> Result<f64, ScenarioError> {
+    let cycle_hz = 1e9 / gyro.period_ns as f64;
+    let hi = max_hz.min(cycle_hz);
+    if rate_hz.is_finite() && (MIN_RATE_HZ..=hi).contains(&rate_hz) {
+        return Ok(rate_hz);
+    }
+    let why = if cycle_hz < max_hz {
+        format!(
+            " (the flight software takes one sample per cycle, gyro.period_ms = {} ms)",
+            short_number(gyro.period_ns as f64 * 1e-6)
+        )
+    } else {
+        String::new()
+    };
+    Err(range_err(
+        key,
+        rate_hz,
+        &format!("{MIN_RATE_HZ} ..= {}{why}", short_limit(hi)),
+    ))
+}
 
 /// Validate `[gyro]`; the time-series interval must be at least its cycle.
 /// Returns the model and its period in seconds.
@@ -53,15 +89,31 @@ pub(crate) fn gyro(g: &GyroFile, times: &Times) -> Result<(GyroConfig, f64), Sce
         -1.0e5,
         1.0e5,
     )?;
+    let quantization_deg = check_pos("gyro.quantization_deg", g.quantization_deg, 0.0, 1.0)?;
+    let max_rate_deg_s = check_pos("gyro.max_rate_deg_s", g.max_rate_deg_s, 0.0, 1000.0)?;
+    // One sync interval at the saturation rate must fit the bus's counts.
+    let min_quantum_deg = max_rate_deg_s * period_s / MAX_COUNTS_PER_INTERVAL;
+    if quantization_deg <= min_quantum_deg {
+        return Err(range_err(
+            "gyro.quantization_deg",
+            quantization_deg,
+            &format!(
+                "above {} deg with gyro.max_rate_deg_s = {} and gyro.period_ms = {} (one \
+                 sync interval at the saturation rate must stay below 1e9 counts, the bus's \
+                 32-bit field)",
+                short_limit(min_quantum_deg),
+                short_number(max_rate_deg_s),
+                short_number(g.period_ms)
+            ),
+        ));
+    }
     let gyro = GyroConfig {
         period_ns: s_to_ns(period_s),
-        quantization_rad: check_pos("gyro.quantization_deg", g.quantization_deg, 0.0, 1.0)?
-            * RAD_PER_DEG,
+        quantization_rad: quantization_deg * RAD_PER_DEG,
         scale_factor: g.scale_factor_ppm.map(|x| x * 1e-6),
         misalignment_rad: g.misalignment_urad.map(|x| x * 1e-6),
         fixed_drift_rad_s: g.fixed_drift_deg_h.map(|x| x * DEG_H),
-        max_rate_rad_s: check_pos("gyro.max_rate_deg_s", g.max_rate_deg_s, 0.0, 1000.0)?
-            * RAD_PER_DEG,
+        max_rate_rad_s: max_rate_deg_s * RAD_PER_DEG,
         random_drift: random_drift(g)?,
     };
     gyro.validate().map_err(sensor_err)?;
@@ -140,9 +192,13 @@ fn es_glitches(es: &EarthSensorFile, duration_s: f64) -> Result<Vec<EsGlitch>, S
     Ok(glitches)
 }
 
-/// The earth sensor's output rate, Hz.
-pub(crate) fn es_rate_hz(es: &EarthSensorFile) -> Result<f64, ScenarioError> {
-    check("earth_sensor.rate_hz", es.rate_hz, 0.01, 1000.0)
+/// The earth sensor's output rate, Hz (the conical scan: at most 100 Hz).
+pub(crate) fn es_rate_hz(es: &EarthSensorFile, gyro: &GyroConfig) -> Result<f64, ScenarioError> {
+    let max = match es.model {
+        EarthSensorModelKind::Parametric => 1000.0,
+        EarthSensorModelKind::Conical => 100.0,
+    };
+    sensor_rate("earth_sensor.rate_hz", es.rate_hz, max, gyro)
 }
 
 /// Validate `[earth_sensor]` as the parametric model (built in every case;
@@ -151,6 +207,7 @@ pub(crate) fn earth_sensor(
     es: &EarthSensorFile,
     orbit_period_s: f64,
     times: &Times,
+    gyro: &GyroConfig,
 ) -> Result<EarthSensorConfig, ScenarioError> {
     let noise = check(
         "earth_sensor.noise_deg_3sigma",
@@ -160,7 +217,7 @@ pub(crate) fn earth_sensor(
     )? / 3.0
         * RAD_PER_DEG;
     let cfg = EarthSensorConfig {
-        period_ns: s_to_ns(1.0 / es_rate_hz(es)?),
+        period_ns: s_to_ns(1.0 / es_rate_hz(es, gyro)?),
         noise_sigma_rad: [noise; 2],
         systematic: [es_axis("roll", &es.roll)?, es_axis("pitch", &es.pitch)?],
         orbit_period_s,
@@ -173,8 +230,11 @@ pub(crate) fn earth_sensor(
 }
 
 /// Validate `[sun_sensor]`.
-pub(crate) fn sun_sensor(ss: &SunSensorFile) -> Result<DssConfig, ScenarioError> {
-    let rate = check("sun_sensor.rate_hz", ss.rate_hz, 0.01, 1000.0)?;
+pub(crate) fn sun_sensor(
+    ss: &SunSensorFile,
+    gyro: &GyroConfig,
+) -> Result<DssConfig, ScenarioError> {
+    let rate = sensor_rate("sun_sensor.rate_hz", ss.rate_hz, 1000.0, gyro)?;
     let az = check(
         "sun_sensor.boresight_azimuth_deg",
         ss.boresight_azimuth_deg,
@@ -210,8 +270,12 @@ pub(crate) fn sun_sensor(ss: &SunSensorFile) -> Result<DssConfig, ScenarioError>
 
 /// Validate `[sps]`: outages inside the run, latency below the runner's
 /// 60-fix delivery queue.
-pub(crate) fn sps(sp: &SpsFile, times: &Times) -> Result<SpsConfig, ScenarioError> {
-    let rate = check("sps.rate_hz", sp.rate_hz, 0.01, 1000.0)?;
+pub(crate) fn sps(
+    sp: &SpsFile,
+    times: &Times,
+    gyro: &GyroConfig,
+) -> Result<SpsConfig, ScenarioError> {
+    let rate = sensor_rate("sps.rate_hz", sp.rate_hz, 1000.0, gyro)?;
     for (i, [a, b]) in sp.outages_s.iter().enumerate() {
         let key = format!("sps.outages_s[{i}]");
         check(&format!("{key}[0]"), *a, 0.0, times.duration_s)?;

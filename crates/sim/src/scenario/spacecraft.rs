@@ -87,11 +87,12 @@ pub(crate) fn wheel_config(
     wheels: &WheelsSi,
 ) -> Result<WheelConfig, ScenarioError> {
     let layout = if wheels.count == 4 {
-        let e = check_pos(
+        // Within 5–85°, the four spin axes span 3-D with authority on every axis.
+        let e = check(
             "wheels.pyramid_elevation_deg",
             w.pyramid_elevation_deg,
-            0.0,
-            89.9,
+            5.0,
+            85.0,
         )?;
         WheelLayout::Pyramid4 {
             elevation_rad: e * RAD_PER_DEG,

@@ -3,7 +3,7 @@
 //! filter-in-loop time (each a number or `"auto"`, [`auto_times`]) and the
 //! epoch. Integer nanoseconds from here on ([`s_to_ns`]).
 
-use super::error::{check, check_pos, range_err, short_number, ScenarioError};
+use super::error::{check, range_err, short_limit, short_number, ScenarioError};
 use super::file::{ScenarioFile, TimeKey};
 use super::OrbitSi;
 use nadir_geometry::consts::NS_PER_S;
@@ -54,14 +54,33 @@ pub(crate) struct Times {
 
 /// Validate the run's times against the orbit's period.
 pub(crate) fn times(f: &ScenarioFile, orbit: &OrbitSi) -> Result<Times, ScenarioError> {
-    let orbits = check_pos("duration.orbits", f.duration.orbits, 0.0, 1000.0)?;
+    // At least one second, and at most 1000 orbits.
+    let min_orbits = 1.0 / orbit.nodal_period_s;
+    let orbits = f.duration.orbits;
+    if !(orbits.is_finite() && (min_orbits..=1000.0).contains(&orbits)) {
+        return Err(range_err(
+            "duration.orbits",
+            orbits,
+            &format!(
+                "{} ..= 1000 (at least one second of orbit.nodal_period_s = {} s)",
+                short_limit(min_orbits),
+                short_number(orbit.nodal_period_s)
+            ),
+        ));
+    }
     let duration_s = orbits * orbit.nodal_period_s;
-    let interval_s = check_pos(
-        "output.interval_s",
-        f.output.interval_s,
-        0.0,
-        duration_s.max(1.0),
-    )?;
+    let interval_s = f.output.interval_s;
+    if !(interval_s.is_finite() && interval_s > 0.0 && interval_s <= duration_s) {
+        return Err(range_err(
+            "output.interval_s",
+            interval_s,
+            &format!(
+                "> 0 and at most the run's duration, {} s (duration.orbits = {})",
+                short_number(duration_s),
+                short_number(orbits)
+            ),
+        ));
+    }
     let (auto_filter_s, auto_ss_s) = auto_times(duration_s);
     let steady_state_start_s = match f.output.steady_state_start_s {
         TimeKey::Auto => auto_ss_s,

@@ -277,47 +277,47 @@ impl ConicalEarthSensorConfig {
         let p = self.period_ns;
         ensure(
             (10_000_000..=10_000_000_000).contains(&p),
-            "earth_sensor.scan_rate_hz",
+            "earth_sensor.rate_hz",
             if p > 0 { 1e9 / p as f64 } else { f64::INFINITY },
             "0.1 to 100 Hz",
         )?;
         let g = self.cone_half_angle_rad;
         ensure(
             (5.0 * RAD_PER_DEG..=85.0 * RAD_PER_DEG).contains(&g),
-            "earth_sensor.cone_half_angle_deg",
+            "earth_sensor.conical.cone_half_angle_deg",
             g * DEG_PER_RAD,
             "5 to 85 deg",
         )?;
         ensure(
             self.n_heads == 1 || self.n_heads == 2,
-            "earth_sensor.n_heads",
+            "earth_sensor.conical.n_heads",
             self.n_heads as f64,
             "1 or 2",
         )?;
         let n = self.crossing_noise_rad;
         ensure(
             n.is_finite() && (0.0..=RAD_PER_DEG * 5.0).contains(&n),
-            "earth_sensor.crossing_noise_deg",
+            "earth_sensor.conical.crossing_noise_deg",
             n * DEG_PER_RAD,
             "0 to 5 deg",
         )?;
         let q = self.phase_quantum_rad;
         ensure(
             q.is_finite() && (0.0..=RAD_PER_DEG).contains(&q),
-            "earth_sensor.phase_quantum_deg",
+            "earth_sensor.conical.phase_quantum_deg",
             q * DEG_PER_RAD,
             "0 to 1 deg",
         )?;
         const KEYS: [[&str; 3]; 2] = [
             [
-                "earth_sensor.heads[0].q_head_from_body",
-                "earth_sensor.heads[0].reference_phase_deg",
-                "earth_sensor.heads[0].crossing_bias_deg",
+                "(conical model) heads[0].q_head_from_body",
+                "(conical model) heads[0].reference_phase_deg",
+                "(conical model) heads[0].crossing_bias_deg",
             ],
             [
-                "earth_sensor.heads[1].q_head_from_body",
-                "earth_sensor.heads[1].reference_phase_deg",
-                "earth_sensor.heads[1].crossing_bias_deg",
+                "(conical model) heads[1].q_head_from_body",
+                "(conical model) heads[1].reference_phase_deg",
+                "(conical model) heads[1].crossing_bias_deg",
             ],
         ];
         for (h, k) in self
@@ -352,14 +352,14 @@ impl ConicalEarthSensorConfig {
         let w = self.horizon_weather_sigma_m;
         ensure(
             w.is_finite() && (0.0..=20_000.0).contains(&w),
-            "earth_sensor.horizon.weather_sigma_km",
+            "earth_sensor.conical.weather_sigma_km",
             w * 1e-3,
             "0 to 20 km",
         )?;
         let tau = self.horizon_weather_tau_s;
         ensure(
             (1.0..=1e6).contains(&tau),
-            "earth_sensor.horizon.weather_tau_s",
+            "earth_sensor.conical.weather_tau_s",
             tau,
             "1 to 1e6 s",
         )?;
@@ -1132,7 +1132,7 @@ where
     let nr = rows.len();
     if nr < keep.len() * 2 {
         return Err(SensorConfigError {
-            field: "ground_predict.orbit_states",
+            field: "(ground prediction) orbit states",
             value: nr as f64,
             allowed: "enough valid samples (≥ 2 per coefficient)",
         });
@@ -1143,7 +1143,7 @@ where
     for (ax, fit) in fits.iter_mut().enumerate() {
         let b = nalgebra::DVector::from_fn(nr, |i, _| rows[i].1[ax]);
         let x = svd.solve(&b, 1e-12).map_err(|_| SensorConfigError {
-            field: "ground_predict.orbit_states",
+            field: "(ground prediction) orbit states",
             value: nr as f64,
             allowed: "a well-conditioned fit",
         })?;

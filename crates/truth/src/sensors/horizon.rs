@@ -125,41 +125,41 @@ impl HorizonConfig {
         let h = self.height_m;
         ensure(
             h.is_finite() && (0.0..=100_000.0).contains(&h),
-            "earth_sensor.horizon.height_km",
+            "earth_sensor.conical.horizon_height_km",
             h * 1e-3,
             "0 to 100 km",
         )?;
         let f = self.flattening;
         ensure(
             f.is_finite() && (0.0..=0.05).contains(&f),
-            "earth_sensor.horizon.flattening",
+            "(horizon model) flattening",
             f,
             "0 to 0.05",
         )?;
         let kf = self.flattening_per_sin_dec;
         ensure(
             kf.is_finite() && kf.abs() <= 0.01,
-            "earth_sensor.horizon.flattening_per_sin_dec",
+            "(horizon model) flattening_per_sin_dec",
             kf,
             "|·| ≤ 0.01",
         )?;
         ensure(
             f - kf.abs() >= 0.0,
-            "earth_sensor.horizon.flattening_per_sin_dec",
+            "(horizon model) flattening_per_sin_dec",
             kf,
             "|·| ≤ flattening (f stays ≥ 0)",
         )?;
         let kr = self.radius_per_sin_dec_m;
         ensure(
             kr.is_finite() && kr.abs() <= 50_000.0,
-            "earth_sensor.horizon.radius_per_sin_dec_km",
+            "(horizon model) radius_per_sin_dec_km",
             kr * 1e-3,
             "|·| ≤ 50 km",
         )?;
         let kz = self.centre_shift_per_sin_dec_m;
         ensure(
             kz.is_finite() && kz.abs() <= 50_000.0,
-            "earth_sensor.horizon.centre_shift_per_sin_dec_km",
+            "(horizon model) centre_shift_per_sin_dec_km",
             kz * 1e-3,
             "|·| ≤ 50 km",
         )?;
@@ -323,7 +323,7 @@ mod tests {
         };
         assert_eq!(
             c.validate().unwrap_err().field,
-            "earth_sensor.horizon.height_km"
+            "earth_sensor.conical.horizon_height_km"
         );
         let c = HorizonConfig {
             flattening: f64::NAN,
@@ -331,7 +331,7 @@ mod tests {
         };
         assert_eq!(
             c.validate().unwrap_err().field,
-            "earth_sensor.horizon.flattening"
+            "(horizon model) flattening"
         );
         let c = HorizonConfig {
             centre_shift_per_sin_dec_m: 1e6,
@@ -339,7 +339,7 @@ mod tests {
         };
         assert_eq!(
             c.validate().unwrap_err().field,
-            "earth_sensor.horizon.centre_shift_per_sin_dec_km"
+            "(horizon model) centre_shift_per_sin_dec_km"
         );
         assert!(HorizonConfig::default().validate().is_ok());
     }
