@@ -37,13 +37,59 @@
 //!   The step also returns `∫ω dt` (the same cubic Hermite, locally O(h⁵)),
 //!   what the world hands to the gyro model.
 //! * Fast path: a principal-axes inertia with the three wheels on the body
-//!   axes and no disturbances (the default spacecraft) takes a written-out
-//!   copy of the same equations (`principal`: its Euler-equation stages
-//!   expanded so that each stage's dependency chain on ω is short; a scalar
-//!   copy, ≈ 510 instructions per step in `examples/truth_step.rs`, and a
-//!   bit-identical AVX2 copy); its
+//!   axes and no torque but the gravity gradient (the default spacecraft)
+//!   takes a written-out copy of the same equations (`principal`: its
+//!   Euler-equation stages expanded so that each stage's dependency chain on
+//!   ω is short; a scalar copy, ≈ 510 instructions per step in
+//!   `examples/truth_step.rs`, and a bit-identical AVX2 copy); its
 //!   gravity gradient takes the mid-step nadir direction from the chord
 //!   `r0 + r1` (no normalised nadirs; the same value to ~1e-10 relative).
+//!
+//! ## The step contract
+//!
+//! One attitude step, four copies ([`StepPath`], [`Gyrostat::step_path`]):
+//! * `General`: RK4 with the inertia matrix (`rk4_with`) — any inertia, any
+//!   wheel layout, every torque term;
+//! * `Diagonal`: the same RK4 written out for a principal-axes inertia
+//!   (`rk4_diag`) — any wheel layout, every torque term;
+//! * `PrincipalScalar` and `PrincipalAvx2`: the fast path
+//!   (`dynamics/principal.rs`), which evaluates the gravity gradient and no
+//!   other torque.
+//!
+//! Which runs is decided by structure, not by a list of conditions:
+//! * the external torques are the fields of one type, [`TorqueModel`]
+//!   (`dynamics/torque.rs`): built from the configuration in one place,
+//!   evaluated for the general and diagonal paths in one place;
+//! * the fast path is built only from a `GravityGradientOnly` proof, which
+//!   only [`TorqueModel`]'s `gravity_gradient_only` makes, by matching every
+//!   field with no `..` and no `_` arm. A new torque term is a new field, and
+//!   the crate does not compile until that match (and the builder, the
+//!   evaluation, `needs_orbit`, `needs_env`) says what to do with it — so a
+//!   new term cannot silently reach a copy that ignores it;
+//! * the fast path also needs the inertia to be diagonal and the wheel
+//!   layout to be `ThreeOrthogonal` (`Principal::new`, the layout matched
+//!   exhaustively); the diagonal path needs the diagonal inertia only. Each
+//!   path hands a step that may reach a wheel's momentum limit to the
+//!   split loop ([`Gyrostat::step`] → `step_split`, general or diagonal RK4);
+//! * the surface torques need the mid-step environment, so a model with
+//!   them steps through [`Gyrostat::step_env`], which never takes the fast
+//!   path (and the world asks the model, `needs_env`, which step to call).
+//!
+//! Every copy computes the same state to rounding, and the two fast-path
+//! copies the same bits: `dynamics/equivalence_tests.rs` checks every path
+//! against `General` over random inertias (principal and rotated), wheels
+//! (three orthogonal, four in a pyramid), states, commands, chords and
+//! torque terms, within a stated rounding allowance (the paths are one
+//! discretisation, so their truncation errors cancel; the fast path's
+//! chord form of the gravity gradient is allowed for separately), and the
+//! wheel momenta and the AVX2 copy bit for bit. A test of the AVX2 copy on a
+//! CPU without AVX2 says `SKIPPED: no AVX2 on this CPU` on the terminal
+//! (and fails if `NADIR_REQUIRE_AVX2` is set).
+//!
+//! Unsafe code: only the AVX2 copy (intrinsics, and loads and stores
+//! through pointers to the state) and the calls that enter it, each behind
+//! the run-time AVX2 check made when the gyrostat is built.
+//!
 //! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
 //!   torque; a residual magnetic dipole `τ = m × B_b` in a non-tilted
 //!   dipole field (`B = B0 (R_E/r)³ [3 (m̂_E·r̂) r̂ − m̂_E]`, m̂_E = −ẑ_ECI,
@@ -66,8 +112,13 @@ use nadir_geometry::consts::{MU_EARTH_M3_S2, R_EARTH_M};
 use nadir_geometry::Quaternion;
 use nadir_interfaces::MAX_WHEELS;
 
+#[cfg(test)]
+mod equivalence_tests;
 mod principal;
+mod torque;
 use principal::Principal;
+use torque::GgInertia;
+pub use torque::TorqueModel;
 
 /// A bad parameter: names the field, the value and the allowed range.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -530,16 +581,32 @@ pub struct Gyrostat {
     n_wheels: usize,
     h_max: f64,
     tau_max: f64,
-    gravity_gradient: bool,
-    dist: Disturbances,
-    dist_on: bool,
+    /// Every external torque term (the one place they are defined).
+    torques: TorqueModel,
     /// Wheel spin axes are the body axes (`A = I`): `A h = h` exactly.
     axes_identity: bool,
     /// `(I_z − I_y, I_x − I_z, I_y − I_x)` (used with a diagonal inertia).
     i_diff: Vec3,
-    /// The fast path applies (`principal`): principal
-    /// axes inertia, wheels on the body axes, no disturbances.
+    /// The fast path (`principal`), built only from the torque model's
+    /// proof that it has no term but the gravity gradient, for a
+    /// principal-axes inertia with the three wheels on the body axes.
     principal: Option<Principal>,
+}
+
+/// Which copy of the attitude step a [`Gyrostat`] takes (the step contract
+/// of the module docs). All give the same state to rounding
+/// (`dynamics/equivalence_tests.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepPath {
+    /// RK4 with the inertia matrix: any inertia, any wheels, every torque.
+    General,
+    /// RK4 written out for a principal-axes inertia: any wheels, every torque.
+    Diagonal,
+    /// The principal fast path's scalar copy: principal-axes inertia, the
+    /// three wheels on the body axes, no torque but the gravity gradient.
+    PrincipalScalar,
+    /// Its AVX2 copy (the same bits as the scalar copy).
+    PrincipalAvx2,
 }
 
 impl Gyrostat {
@@ -564,6 +631,7 @@ impl Gyrostat {
         } else {
             None
         };
+        let torques = TorqueModel::from_config(cfg);
         Ok(Gyrostat {
             i,
             i_inv,
@@ -572,34 +640,49 @@ impl Gyrostat {
             n_wheels: cfg.wheels.n_wheels(),
             h_max: cfg.wheels.h_max_nms,
             tau_max: cfg.wheels.tau_max_nm,
-            gravity_gradient: cfg.gravity_gradient,
-            dist: cfg.disturbances,
-            dist_on: cfg.disturbances.any(),
+            torques,
             axes_identity: cfg.wheels.layout == WheelLayout::ThreeOrthogonal,
             i_diff: Vec3::new(
                 cfg.inertia.zz - cfg.inertia.yy,
                 cfg.inertia.xx - cfg.inertia.zz,
                 cfg.inertia.yy - cfg.inertia.xx,
             ),
-            principal: match diag {
-                Some((_, dinv))
-                    if cfg.wheels.layout == WheelLayout::ThreeOrthogonal
-                        && !cfg.disturbances.any() =>
-                {
-                    Some(Principal {
-                        j: [dinv.x, dinv.y, dinv.z],
-                        d: [
-                            cfg.inertia.zz - cfg.inertia.yy,
-                            cfg.inertia.xx - cfg.inertia.zz,
-                            cfg.inertia.yy - cfg.inertia.xx,
-                        ],
-                        gg: cfg.gravity_gradient,
-                        avx2: Principal::avx2_available(),
-                    })
-                }
-                _ => None,
-            },
+            principal: torques
+                .gravity_gradient_only()
+                .and_then(|only_gg| Principal::new(&cfg.inertia, &cfg.wheels, only_gg)),
         })
+    }
+    /// The external torque terms.
+    pub fn torques(&self) -> &TorqueModel {
+        &self.torques
+    }
+    /// The copy of the attitude step that [`Self::step`] takes
+    /// ([`Self::step_env`] never takes the principal fast path).
+    pub fn step_path(&self) -> StepPath {
+        match (&self.principal, &self.diag) {
+            (Some(p), _) if p.avx2 => StepPath::PrincipalAvx2,
+            (Some(_), _) => StepPath::PrincipalScalar,
+            (None, Some(_)) => StepPath::Diagonal,
+            (None, None) => StepPath::General,
+        }
+    }
+    /// Take at most the path `most` (in the order of [`StepPath`]: general,
+    /// diagonal, principal scalar, principal AVX2) from now on, and return
+    /// the path taken: `General` drops the diagonal form (its RK4 and its
+    /// gravity gradient) as well as the fast path. A gyrostat never takes a
+    /// more specialised path than the one it was built with. For tests.
+    #[cfg(test)]
+    pub(crate) fn restrict_path(&mut self, most: StepPath) -> StepPath {
+        match most {
+            StepPath::General => {
+                self.principal = None;
+                self.diag = None;
+            }
+            StepPath::Diagonal => self.principal = None,
+            StepPath::PrincipalScalar => self.set_vector_path(false),
+            StepPath::PrincipalAvx2 => {}
+        }
+        self.step_path()
     }
     /// Whether the attitude step takes its AVX2 copy (x86-64 CPUs with AVX2,
     /// fast path only; the same bits as the scalar copy).
@@ -683,8 +766,9 @@ impl Gyrostat {
         }
     }
 
-    /// External torque (gravity gradient + disturbances) at the mid-point of
-    /// the sub-step `[f0, f1]` (fractions of the full step of length `dt`).
+    /// External torque (every term of [`TorqueModel`]) at the mid-point of
+    /// the sub-step at the fraction `f_mid` of the step, for the attitude at
+    /// its start predicted over `half_sub_dt` (half the sub-step, s).
     #[inline(always)]
     fn external_torque(
         &self,
@@ -694,108 +778,18 @@ impl Gyrostat {
         f_mid: f64,
         half_sub_dt: f64,
     ) -> Vec3 {
-        let mut tau = Vec3::zeros();
-        if let (true, Some(ctx)) = (self.gravity_gradient, ctx) {
-            tau += self.gravity_gradient_part(st, ctx, f_mid, half_sub_dt);
-        }
-        if self.dist_on {
-            self.add_disturbances(&mut tau, st, ctx, env, f_mid, half_sub_dt);
-        }
-        tau
+        self.torques
+            .evaluate(self.gg_inertia(), st, ctx, env, f_mid, half_sub_dt)
     }
 
-    /// The gravity-gradient torque at the fraction `f_mid` of the step and
-    /// the attitude predicted to the sub-step mid-point, body axes, N m.
+    /// The inertia as the gravity gradient reads it (the diagonal form with
+    /// a diagonal inertia).
     #[inline(always)]
-    fn gravity_gradient_part(
-        &self,
-        st: &AttitudeState,
-        ctx: &OrbitContext,
-        f_mid: f64,
-        half_sub_dt: f64,
-    ) -> Vec3 {
-        let w = &st.omega_body_wrt_eci_rad_s;
-        let (nadir0, nadir1) = (ctx.nadir0_eci(), ctx.nadir1_eci());
-        let n_eci = nadir0 + (nadir1 - nadir0) * f_mid;
-        let n0 = st.q_body_from_eci * n_eci;
-        // First-order prediction of the body attitude at the sub-step mid-point.
-        let n = n0 - w.cross(&n0) * half_sub_dt;
-        match &self.diag {
-            // n × (I n) for I = diag(I_x, I_y, I_z): ((I_z − I_y) n_y n_z, cyclic).
-            Some(_) => {
-                let k = self.i_diff * ctx.gg_k_s2();
-                Vec3::new(k.x * (n.y * n.z), k.y * (n.z * n.x), k.z * (n.x * n.y))
-            }
-            None => n.cross(&(self.i * n)) * ctx.gg_k_s2(),
+    fn gg_inertia(&self) -> GgInertia<'_> {
+        GgInertia {
+            i: &self.i,
+            principal_diff: self.diag.as_ref().map(|_| &self.i_diff),
         }
-    }
-
-    /// Add the disturbance torques to `tau`, in this order: the constant
-    /// torque, and with an orbit context the residual dipole and (with `env`)
-    /// the drag and solar pressure, at the fraction `f_mid` of the step and the
-    /// attitude predicted to its mid-point.
-    #[inline(always)]
-    fn add_disturbances(
-        &self,
-        tau: &mut Vec3,
-        st: &AttitudeState,
-        ctx: Option<&OrbitContext>,
-        env: Option<&DisturbanceEnv>,
-        f_mid: f64,
-        half_sub_dt: f64,
-    ) {
-        *tau += Vec3::from(self.dist.constant_body_torque_nm);
-        let Some(ctx) = ctx else {
-            return;
-        };
-        let m = Vec3::from(self.dist.residual_dipole_body_am2);
-        if m != Vec3::zeros() {
-            // The field at the mid-step position, in the mid-step body axes
-            // predicted to first order (as the gravity gradient's nadir).
-            let w = &st.omega_body_wrt_eci_rad_s;
-            let b0 = st.q_body_from_eci * dipole_field_eci_t(&ctx.r_mid_eci_m());
-            let b_body = b0 - w.cross(&b0) * half_sub_dt;
-            *tau += m.cross(&b_body);
-        }
-        if let (true, Some(env)) = (self.dist.needs_env(), env) {
-            *tau += self.surface_torque(st, ctx, env, f_mid, half_sub_dt);
-        }
-    }
-
-    /// Aerodynamic and solar-pressure torque ([`crate::disturbances`]) at the
-    /// fraction `f_mid` of the step, body axes, N m: position from the chord,
-    /// velocity and Sun from `env` (mid-step), the directions rotated to the
-    /// body by the attitude predicted to first order (`x_b = x_b0 − ½Δt ω × x_b0`).
-    #[inline(never)]
-    fn surface_torque(
-        &self,
-        st: &AttitudeState,
-        ctx: &OrbitContext,
-        env: &DisturbanceEnv,
-        f_mid: f64,
-        half_sub_dt: f64,
-    ) -> Vec3 {
-        use crate::disturbances as d;
-        let w = &st.omega_body_wrt_eci_rad_s;
-        let to_body = |x: &Vec3| {
-            let b0 = st.q_body_from_eci * x;
-            b0 - w.cross(&b0) * half_sub_dt
-        };
-        let r = ctx.r0_eci_m + (ctx.r1_eci_m - ctx.r0_eci_m) * f_mid;
-        let plates = self.dist.plates();
-        let mut tau = Vec3::zeros();
-        if self.dist.aerodynamic {
-            let h = crate::frames::geodetic_height_m(&r);
-            let rho = d::exponential_density_kg_m3(h);
-            let v_rel = to_body(&d::velocity_wrt_atmosphere_eci(&r, &env.v_eci_m_s));
-            tau += d::aero_torque_body(plates, rho, self.dist.drag_coefficient, &v_rel);
-        }
-        if self.dist.solar_pressure && env.sun_visible_fraction > 0.0 {
-            let (s, dist) = d::sun_from_spacecraft_eci(&env.sun_dir_eci, env.sun_dist_m, &r);
-            let p = d::solar_pressure_pa(dist, env.sun_visible_fraction);
-            tau += d::srp_torque_body(plates, p, &to_body(&s));
-        }
-        tau
     }
 
     /// [`Self::external_torque_body`] in two parts: the gravity gradient and
@@ -808,14 +802,8 @@ impl Gyrostat {
         ctx: Option<&OrbitContext>,
         env: Option<&DisturbanceEnv>,
     ) -> (Vec3, Vec3) {
-        let (mut gg, mut dist) = (Vec3::zeros(), Vec3::zeros());
-        if let (true, Some(c)) = (self.gravity_gradient, ctx) {
-            gg += self.gravity_gradient_part(st, c, 0.5, 0.0);
-        }
-        if self.dist_on {
-            self.add_disturbances(&mut dist, st, ctx, env, 0.5, 0.0);
-        }
-        (gg, dist)
+        self.torques
+            .evaluate_parts(self.gg_inertia(), st, ctx, env, 0.5, 0.0)
     }
 
     /// The external torque (gravity gradient and every disturbance that is
@@ -1152,6 +1140,25 @@ fn half_angle_cos_sinc(phi2: f64) -> (f64, f64) {
     }
 }
 
+/// For a test of the AVX2 copy: whether this CPU can run it. If it cannot,
+/// the test says so where it is seen — straight on the process's standard
+/// error, which the test harness does not capture (it captures `println!`
+/// and `eprintln!` of a passing test) — and fails when the environment
+/// variable `NADIR_REQUIRE_AVX2` is set (for machines known to have AVX2).
+#[cfg(test)]
+pub(crate) fn avx2_or_report_skip(test: &str) -> bool {
+    if Principal::avx2_available() {
+        return true;
+    }
+    let msg = format!("SKIPPED: no AVX2 on this CPU: {test} (only the scalar copy ran)\n");
+    let _ = std::io::Write::write_all(&mut std::io::stderr(), msg.as_bytes());
+    assert!(
+        std::env::var_os("NADIR_REQUIRE_AVX2").is_none(),
+        "NADIR_REQUIRE_AVX2 is set: {msg}"
+    );
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1269,59 +1276,62 @@ mod tests {
         );
     }
 
-    /// The fast path (`principal`) against the generic path
-    /// (the same gyrostat with the fast path switched off) on a tumbling
-    /// body with gravity gradient, stored wheel momentum and torques, over
-    /// 1 000 steps: equal to rounding (the summation order differs).
+    /// The fast path (`principal`) against the diagonal and the general
+    /// paths (the same gyrostat restricted to them) on a tumbling body with
+    /// gravity gradient, stored wheel momentum and torques, over 1 000
+    /// steps: equal to rounding (the summation order differs; one step at a
+    /// time over random configurations: `equivalence_tests.rs`).
     #[test]
     fn principal_fast_path_matches_generic() {
         let fast = Gyrostat::new(&SpacecraftConfig::table1()).unwrap();
         assert!(fast.principal.is_some());
-        let mut generic = fast.clone();
-        generic.principal = None;
-        let st0 = AttitudeState {
-            q_body_from_eci: Quat::from_scaled_axis(Vec3::new(0.3, -0.2, 0.1)),
-            omega_body_wrt_eci_rad_s: Vec3::new(0.01, -0.02, 0.015),
-            wheel_h_nms: [1.0, -2.0, 0.5, 0.0],
-        };
-        let (mut a, mut b) = (st0, st0);
-        let (mut ia, mut ib) = (Vec3::zeros(), Vec3::zeros());
-        let cmd = [0.01, -0.02, 0.03, 0.0];
-        for k in 0..1000 {
-            let ang = k as f64 * 1e-3;
-            let r0 = Vec3::new(ang.cos(), ang.sin(), 0.1) * 7.0e6;
-            let r1 = Vec3::new((ang + 1e-3).cos(), (ang + 1e-3).sin(), 0.1) * 7.0e6;
-            let ctx = OrbitContext::from_positions(&r0, &r1);
-            ia += fast.step(&mut a, 0.032768, &cmd, Some(&ctx));
-            ib += generic.step(&mut b, 0.032768, &cmd, Some(&ctx));
+        for path in [StepPath::Diagonal, StepPath::General] {
+            let mut generic = fast.clone();
+            assert_eq!(generic.restrict_path(path), path);
+            let st0 = AttitudeState {
+                q_body_from_eci: Quat::from_scaled_axis(Vec3::new(0.3, -0.2, 0.1)),
+                omega_body_wrt_eci_rad_s: Vec3::new(0.01, -0.02, 0.015),
+                wheel_h_nms: [1.0, -2.0, 0.5, 0.0],
+            };
+            let (mut a, mut b) = (st0, st0);
+            let (mut ia, mut ib) = (Vec3::zeros(), Vec3::zeros());
+            let cmd = [0.01, -0.02, 0.03, 0.0];
+            for k in 0..1000 {
+                let ang = k as f64 * 1e-3;
+                let r0 = Vec3::new(ang.cos(), ang.sin(), 0.1) * 7.0e6;
+                let r1 = Vec3::new((ang + 1e-3).cos(), (ang + 1e-3).sin(), 0.1) * 7.0e6;
+                let ctx = OrbitContext::from_positions(&r0, &r1);
+                ia += fast.step(&mut a, 0.032768, &cmd, Some(&ctx));
+                ib += generic.step(&mut b, 0.032768, &cmd, Some(&ctx));
+            }
+            let dw = (a.omega_body_wrt_eci_rad_s - b.omega_body_wrt_eci_rad_s).norm();
+            let dq = (a.q_body_from_eci.into_inner() - b.q_body_from_eci.into_inner()).norm();
+            let di = (ia - ib).norm();
+            assert!(
+                dw < 1e-15 && dq < 1e-13 && di < 1e-13,
+                "{path:?}: {dw:e} {dq:e} {di:e}"
+            );
+            for k in 0..3 {
+                assert!((a.wheel_h_nms[k] - b.wheel_h_nms[k]).abs() < 1e-13);
+            }
+            assert!(a.omega_body_wrt_eci_rad_s != st0.omega_body_wrt_eci_rad_s);
         }
-        let dw = (a.omega_body_wrt_eci_rad_s - b.omega_body_wrt_eci_rad_s).norm();
-        let dq = (a.q_body_from_eci.into_inner() - b.q_body_from_eci.into_inner()).norm();
-        let di = (ia - ib).norm();
-        assert!(
-            dw < 1e-15 && dq < 1e-13 && di < 1e-13,
-            "{dw:e} {dq:e} {di:e}"
-        );
-        for k in 0..3 {
-            assert!((a.wheel_h_nms[k] - b.wheel_h_nms[k]).abs() < 1e-13);
-        }
-        assert!(a.omega_body_wrt_eci_rad_s != st0.omega_body_wrt_eci_rad_s);
     }
 
     /// The AVX2 copy of the fast path against the scalar copy, bit for bit:
     /// 20 000 random states, wheel momenta, commands (some past the torque
     /// limit, some non-finite, some splitting the step at a momentum limit),
     /// orbit chords and step lengths, each stepped once by both, plus a
-    /// 5 000-step run of each. On a CPU without AVX2 there is only one copy
-    /// and the test says so.
+    /// 5 000-step run of each. On a CPU without AVX2 there is only one copy:
+    /// the test says so on the terminal ([`avx2_or_report_skip`]).
     #[test]
     fn avx2_path_matches_scalar_bit_for_bit() {
         let mut vector = Gyrostat::new(&SpacecraftConfig::table1()).unwrap();
         vector.set_vector_path(true);
-        if !vector.vector_path() {
-            println!("no AVX2 on this CPU: only the scalar copy exists here");
+        if !avx2_or_report_skip("avx2_path_matches_scalar_bit_for_bit") {
             return;
         }
+        assert!(vector.vector_path());
         let mut scalar = vector.clone();
         scalar.set_vector_path(false);
         assert!(!scalar.vector_path());

@@ -250,7 +250,10 @@ impl World {
         };
         let (jd_w, jd_f) = time::jd_utc_split(&cfg.epoch);
         let sun = SunTrack::new(time::jd_tt(&cfg.epoch));
-        let need_ctx = cfg.spacecraft.gravity_gradient || cfg.spacecraft.disturbances.any();
+        // What the step needs is the torque model's to say (the one place
+        // the torque terms are defined).
+        let need_ctx = dyn_.torques().needs_orbit();
+        let need_env = dyn_.torques().needs_env();
         let snap = TruthSnapshot {
             t_ns: 0,
             r_eci_m: r0,
@@ -274,7 +277,7 @@ impl World {
             dyn_,
             att,
             need_ctx,
-            need_env: cfg.spacecraft.disturbances.needs_env(),
+            need_env,
             shadow: cfg.eclipse_model,
             sun,
             inv_r: 1.0 / r0.norm(),
@@ -591,10 +594,6 @@ mod tests {
         assert!(s1.gmst_rad != s0.gmst_rad && s1.sun_dir_eci != s0.sun_dir_eci);
     }
 
-    /// The world with the AVX2 attitude step (`advance_to`'s AVX2 copy)
-    /// against the scalar world, bit for bit, over 20 000 gyro steps of the
-    /// Table 1 world with a tumbling start and wheel commands that change
-    /// every step. Without AVX2 both are the scalar world.
     /// The orbit evaluated one step ahead (`OrbitAhead`) is the orbit a
     /// fresh track gives at the same time, to the bit, whether the next step
     /// uses it (fixed steps) or not (steps that change length at the 250 ms
@@ -633,14 +632,23 @@ mod tests {
         assert!(used > 15_000, "look-ahead used at {used} of 30000 events");
     }
 
+    /// The world with the AVX2 attitude step (`advance_to`'s AVX2 copy)
+    /// against the scalar world, bit for bit, over 20 000 gyro steps of the
+    /// Table 1 world with a tumbling start and wheel commands that change
+    /// every step. Without AVX2 there is only the scalar world, and the test
+    /// says so on the terminal.
     #[test]
     fn vector_and_scalar_worlds_agree_bit_for_bit() {
+        if !crate::dynamics::avx2_or_report_skip("vector_and_scalar_worlds_agree_bit_for_bit") {
+            return;
+        }
         let mut cfg = WorldConfig::table1();
         cfg.initial_rate_body_wrt_orbit_rad_s = Vec3::new(0.02, -0.01, 0.005);
         let mut a = World::new(&cfg).unwrap();
         let mut b = World::new(&cfg).unwrap();
         a.set_vector_path(true);
         b.set_vector_path(false);
+        assert!(a.dynamics().vector_path() && !b.dynamics().vector_path());
         for k in 1..=20_000i64 {
             let ph = k as f64 * 1e-3;
             let cmd = WheelCommand {

@@ -2,9 +2,11 @@
 //!
 //! [`super::Gyrostat::step`] for the default spacecraft (principal-axes
 //! inertia `I = diag(I_x, I_y, I_z)`, the three wheels on the body axes so
-//! `A = I₃`, no disturbances): the equations of the generic path (midpoint
-//! gravity gradient, RK4 on ω, Magnus on q; see the parent module) written
-//! out, in two copies that give the same bits:
+//! `A = I₃`, no torque but the gravity gradient — the torque model's
+//! `GravityGradientOnly` proof, without which [`Principal::new`] cannot be
+//! called; see the parent module's step contract): the equations of the
+//! generic path (midpoint gravity gradient, RK4 on ω, Magnus on q; see the
+//! parent module) written out, in two copies that give the same bits:
 //! * [`step_scalar`]: plain `f64` scalars (every target);
 //! * `avx2::step_body` (x86-64 CPUs with AVX2, detected at run time): the
 //!   same operations with x, y, z in lanes 0–2 of one 256-bit register.
@@ -87,7 +89,9 @@
 //! `finish_step`) computes the same quantities in another order; the two
 //! agree to rounding (`super::tests::principal_fast_path_matches_generic`).
 
-use super::{half_angle_cos_sinc, AttitudeState, Gyrostat, OrbitContext};
+use super::torque::GravityGradientOnly;
+use super::{half_angle_cos_sinc, AttitudeState, Gyrostat, Inertia, OrbitContext};
+use super::{WheelConfig, WheelLayout};
 use crate::{Quat, Vec3};
 use nadir_geometry::consts::MU_EARTH_M3_S2;
 use nadir_geometry::Quaternion;
@@ -100,13 +104,45 @@ pub(super) struct Principal {
     pub(super) j: [f64; 3],
     /// `I_z − I_y, I_x − I_z, I_y − I_x`.
     pub(super) d: [f64; 3],
-    /// Gravity-gradient torque on.
-    pub(super) gg: bool,
+    /// The torque model's proof that it has no term but the gravity
+    /// gradient: the only external torque this path evaluates.
+    pub(super) torques: GravityGradientOnly,
     /// Take the AVX2 copy (the CPU has AVX2, and it is not switched off).
     pub(super) avx2: bool,
 }
 
 impl Principal {
+    /// The fast path's constants, for a principal-axes inertia with the
+    /// three wheels on the body axes (else `None`); `torques` is the torque
+    /// model's proof that it has no term but the gravity gradient
+    /// ([`super::TorqueModel`]), without which the path cannot be built.
+    pub(super) fn new(
+        inertia: &Inertia,
+        wheels: &WheelConfig,
+        torques: GravityGradientOnly,
+    ) -> Option<Principal> {
+        match wheels.layout {
+            WheelLayout::ThreeOrthogonal => {}
+            WheelLayout::Pyramid4 { .. } => return None,
+        }
+        let Inertia {
+            xx,
+            yy,
+            zz,
+            xy,
+            xz,
+            yz,
+        } = *inertia;
+        if xy != 0.0 || xz != 0.0 || yz != 0.0 {
+            return None;
+        }
+        Some(Principal {
+            j: [1.0 / xx, 1.0 / yy, 1.0 / zz],
+            d: [zz - yy, xx - zz, yy - xx],
+            torques,
+            avx2: Principal::avx2_available(),
+        })
+    }
     /// The CPU this runs on can take the AVX2 copy.
     pub(super) fn avx2_available() -> bool {
         #[cfg(target_arch = "x86_64")]
@@ -226,7 +262,7 @@ pub(super) fn step_scalar(
     // A = (c∘d k)∘(p_yzx(n)∘p_zxy(n)) − c∘τ_w (no gravity gradient: 0 − c∘τ_w).
     let ctw = (c0 * tau_w[0], c1 * tau_w[1], c2 * tau_w[2]);
     let mut a = (0.0 - ctw.0, 0.0 - ctw.1, 0.0 - ctw.2);
-    if let (true, Some(cx)) = (p.gg, ctx) {
+    if let (true, Some(cx)) = (p.torques.gravity_gradient(), ctx) {
         let vx = cx.r0_eci_m.x + cx.r1_eci_m.x;
         let vy = cx.r0_eci_m.y + cx.r1_eci_m.y;
         let vz = cx.r0_eci_m.z + cx.r1_eci_m.z;
@@ -511,7 +547,7 @@ pub(super) mod avx2 {
         let c = mul!(_mm256_set_pd(0.0, p.j[2], p.j[1], p.j[0]), vhh);
         let ctw = mul!(c, tw);
         let mut a = sub!(_mm256_setzero_pd(), ctw);
-        if let (true, Some(cx)) = (p.gg, ctx) {
+        if let (true, Some(cx)) = (p.torques.gravity_gradient(), ctx) {
             let v = add!(load_foreign(&cx.r0_eci_m), load_foreign(&cx.r1_eci_m));
             let v2 = add!(v, v);
             let u = cross!(q_yzx, q_zxy, v2);
