@@ -88,7 +88,9 @@
 //!
 //! Unsafe code: only the AVX2 copy (intrinsics, and loads and stores
 //! through pointers to the state) and the calls that enter it, each behind
-//! the run-time AVX2 check made when the gyrostat is built.
+//! the run-time AVX2 check made when the gyrostat is built; every `unsafe`
+//! block states why it is sound (`#![deny(unsafe_op_in_unsafe_fn,
+//! clippy::undocumented_unsafe_blocks)]` on the crate).
 //!
 //! * Disturbances ([`Disturbances`], all off by default): a constant body-frame
 //!   torque; a residual magnetic dipole `τ = m × B_b` in a non-tilted

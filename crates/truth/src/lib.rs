@@ -24,6 +24,8 @@
 //! **Architecture invariant:** this crate may know everything about the world,
 //! and must never be a dependency of `nadir-fsw`.
 
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
+
 pub mod disturbances;
 pub mod dynamics;
 pub mod eclipse;
