@@ -374,10 +374,7 @@ fn sin_cos_small(x: f64) -> (f64, f64) {
 fn atan2_small(y: f64, x: f64) -> f64 {
     if x > 0.0 && y < 0.05 * x {
         let t = y / x;
-        let t2 = t * t;
-        t * (1.0
-            - t2 * (1.0 / 3.0
-                - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0))))))
+        t * nadir_geometry::series::atan_over_x::<6>(t * t)
     } else {
         atan2(y, x)
     }

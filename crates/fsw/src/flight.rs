@@ -24,12 +24,13 @@ use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
 use crate::rotations::{
-    attitude_angles, attitude_angles_series, q_body_from_orbit_from_angles, qmul, qmul_conj,
-    qrotate, quat_from_rotvec_geometry,
+    attitude_angles, attitude_angles_series, q_body_from_orbit_from_angles,
+    quat_from_rotvec_geometry,
 };
 use crate::telemetry::{Mode, OrbitSource, Telemetry};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
-use nadir_geometry::{consts, skew, Mat3, Quat, Vec3};
+use nadir_geometry::series::atan_over_x;
+use nadir_geometry::{consts, qmul, qmul_conj, qrotate, skew, Mat3, Quat, Vec3};
 use nadir_interfaces::{EarthSensorOutput, FswInputs, GyroPacket, WheelCommand, WheelTach};
 
 /// Sun-sensor mounting known to the flight software.
@@ -801,7 +802,7 @@ fn uniform_du_fast(r: &Vec3, v: &Vec3, cos_a: f64, sin_a: f64) -> Option<f64> {
     }
     let z = sn / cs;
     let z2 = z * z;
-    Some(z * (1.0 - z2 * (1.0 / 3.0 - z2 * (1.0 / 5.0 - z2 * (1.0 / 7.0 - z2 * (1.0 / 9.0))))))
+    Some(z * atan_over_x::<5>(z2))
 }
 
 /// `quat_from_rotvec((0, du, 0)) ⊗ q` with the zero products left out (each component has two

@@ -1,8 +1,10 @@
-//! Small rotations with the geometry crate's series carried further: the flight software's
-//! per-cycle rotations (gyro increments, the orbit frame over ≤ 1.5 s, the attitude w.r.t. the
-//! orbit frame) are 1e-5..1e-2 rad, where the geometry crate switches to atan2 / sin / cos
-//! above 1e-3 rad. Equal to the geometry functions to round-off (test:
-//! `extended_series_match_geometry`).
+//! Small rotations with the geometry crate's short series carried further: the flight
+//! software's per-cycle rotations (gyro increments, the orbit frame over ≤ 1.5 s, the attitude
+//! w.r.t. the orbit frame) are 1e-5..1e-2 rad, where `nadir_geometry::rotvec` and
+//! `quat_from_rotvec` switch to atan2 / sin / cos above 1e-3 rad. Equal to the geometry
+//! functions to round-off (test: `extended_series_match_geometry`). The `atan(x)/x` series is
+//! [`nadir_geometry::series::atan_over_x`]; the quaternion products are the geometry crate's
+//! ([`nadir_geometry::qmul`] …).
 
 use nadir_geometry::{Quat, Vec3};
 
@@ -38,7 +40,7 @@ pub(crate) fn attitude_angles_series(q_body_from_orbit: &Quat) -> Option<Vec3> {
         let x2 = n2 / w2;
         // One series for every x (no short form below 2 mrad: the compiler evaluated both and
         // selected, so the short form cost ~8 instructions per call instead of saving 4).
-        let f = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0))));
+        let f = nadir_geometry::series::atan_over_x::<5>(x2);
         Some(v * (-2.0 * f / q.w))
     } else {
         None
@@ -87,54 +89,6 @@ pub(crate) fn quat_from_rotvec(v: &Vec3) -> Quat {
     } else {
         nadir_geometry::quat_from_rotvec(v)
     }
-}
-
-/// `a ⊗ b`: nalgebra's `UnitQuaternion` product term by term in its order (bit-identical, test
-/// `quaternion_ops_match_nalgebra`), written out so that it is always inlined (the flight
-/// software's per-cycle path has several; as calls they cost the argument copies).
-#[inline(always)]
-pub(crate) fn qmul(a: &Quat, b: &Quat) -> Quat {
-    let (a0, a1, a2, a3) = (a.i, a.j, a.k, a.w);
-    let (b0, b1, b2, b3) = (b.i, b.j, b.k, b.w);
-    Quat::new_unchecked(nalgebra::Quaternion::new(
-        a3 * b3 - a0 * b0 - a1 * b1 - a2 * b2,
-        a3 * b0 + a0 * b3 + a1 * b2 - a2 * b1,
-        a3 * b1 - a0 * b2 + a1 * b3 + a2 * b0,
-        a3 * b2 + a0 * b1 - a1 * b0 + a2 * b3,
-    ))
-}
-
-/// `a ⊗ b⁻¹` (`b` unit: `b⁻¹` is the conjugate) as [`qmul`] with the conjugate folded in
-/// (`x · (−y) = −(x · y)`, `p − (−q) = p + q` and `−p + q = q − p` exactly, the sums kept in
-/// nalgebra's order: bit-identical to
-/// `a * b.inverse()`, test `quaternion_ops_match_nalgebra`).
-#[inline(always)]
-pub(crate) fn qmul_conj(a: &Quat, b: &Quat) -> Quat {
-    let (a0, a1, a2, a3) = (a.i, a.j, a.k, a.w);
-    let (b0, b1, b2, b3) = (b.i, b.j, b.k, b.w);
-    Quat::new_unchecked(nalgebra::Quaternion::new(
-        a3 * b3 + a0 * b0 + a1 * b1 + a2 * b2,
-        a0 * b3 - a3 * b0 - a1 * b2 + a2 * b1,
-        a0 * b2 - a3 * b1 + a1 * b3 - a2 * b0,
-        -(a3 * b2) - a0 * b1 + a1 * b0 + a2 * b3,
-    ))
-}
-
-/// `q v` (rotation of a vector): nalgebra's `t = 2 (q_v × v)`, `v' = w t + q_v × t + v`, in its
-/// order (bit-identical, test `quaternion_ops_match_nalgebra`), always inlined.
-#[inline(always)]
-pub(crate) fn qrotate(q: &Quat, v: &Vec3) -> Vec3 {
-    let (qx, qy, qz, w) = (q.i, q.j, q.k, q.w);
-    let t = Vec3::new(
-        (qy * v.z - qz * v.y) * 2.0,
-        (qz * v.x - qx * v.z) * 2.0,
-        (qx * v.y - qy * v.x) * 2.0,
-    );
-    Vec3::new(
-        t.x * w + (qy * t.z - qz * t.y) + v.x,
-        t.y * w + (qz * t.x - qx * t.z) + v.y,
-        t.z * w + (qx * t.y - qy * t.x) + v.z,
-    )
 }
 
 /// [`nadir_geometry::quat_from_rotvec`] (the gyro increment's rotation; its series below 1 mrad,
@@ -189,21 +143,13 @@ mod tests {
     }
 
     #[test]
-    fn quaternion_ops_match_nalgebra() {
-        // xorshift draws: quaternions near identity and far from it, vectors of all sizes.
+    fn inlined_geometry_rotation_matches_geometry() {
+        // xorshift draws: vectors of all sizes around the 1 mrad switch-over.
         let mut r = crate::test_rng::uniform(0x9e37_79b9_7f4a_7c15u64);
         let bits = |q: &Quat| q.into_inner().coords.map(f64::to_bits);
         for k in 0..20_000 {
             let scale = [1e-6, 1e-3, 0.3, 3.0][k % 4];
-            let a = nadir_geometry::quat_from_rotvec(&Vec3::new(r(), r(), r()));
-            let b = nadir_geometry::quat_from_rotvec(&(Vec3::new(r(), r(), r()) * scale));
             let v = Vec3::new(r(), r(), r()) * [1e-9, 1e-3, 1.0, 7e6][k % 4];
-            assert_eq!(bits(&qmul(&a, &b)), bits(&(a * b)));
-            assert_eq!(bits(&qmul(&b, &a)), bits(&(b * a)));
-            assert_eq!(bits(&qmul_conj(&a, &b)), bits(&(a * b.inverse())));
-            assert_eq!(bits(&qmul_conj(&b, &a)), bits(&(b * a.inverse())));
-            assert_eq!(qrotate(&a, &v).map(f64::to_bits), (a * v).map(f64::to_bits));
-            assert_eq!(qrotate(&b, &v).map(f64::to_bits), (b * v).map(f64::to_bits));
             let w = v * (1e-3 / 7e6) * scale;
             for u in [v, w, -w, Vec3::zeros()] {
                 assert_eq!(

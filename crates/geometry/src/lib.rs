@@ -1,9 +1,24 @@
 //! # nadir-geometry
 //!
 //! Pure math shared by the truth world and the flight software: the one
-//! quaternion convention, small-angle attitude helpers and physical constants.
-//! No physics models, no I/O, no RNG, no allocation; `#![no_std]` without the
-//! `std` feature.
+//! quaternion convention, the rotation and small-angle helpers and physical
+//! constants. No physics models, no I/O, no RNG, no allocation; `#![no_std]`
+//! without the `std` feature.
+//!
+//! * [`series`] — the Taylor series of the small-angle rotations (half-angle
+//!   cosine and sinc, `atan(x)/x`, `tan(u)/u`), with the range of every
+//!   truncation;
+//! * [`small_angle`] — rotation vector ↔ quaternion ↔ Gibbs vector without
+//!   trigonometric calls up to 0.1 rad;
+//! * [`qmul`], [`qmul_conj`], [`qrotate`] — quaternion products written out
+//!   (nalgebra's bits, always inlined);
+//! * [`quat_from_rotvec`], [`rotvec`] (short series below 1 mrad), attitude
+//!   angles, the LVLH frame, `skew`, [`sin_cos_taylor`], constants.
+//!
+//! The flight software's *onboard models* (GMST, Sun ephemeris, J2 rate) are
+//! deliberately not here: they are written again in `nadir-fsw`, apart from
+//! the truth world's, so that sharing code cannot hide a modelling error.
+//! Only pure math is shared.
 //!
 //! ## The quaternion convention (stated once, here)
 //!
@@ -37,6 +52,11 @@
 
 pub use nalgebra;
 pub use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+
+mod quat_ops;
+pub mod series;
+pub mod small_angle;
+pub use quat_ops::{qmul, qmul_conj, qrotate};
 
 /// 3-vector of `f64`.
 pub type Vec3 = Vector3<f64>;

@@ -16,7 +16,9 @@
 //! * [`world`] — [`world::World`]: orbit + attitude + environment advanced on
 //!   integer time, producing a [`TruthSnapshot`].
 //! * [`rng`] — one named, seeded random stream per noise source.
-//! * [`small_angle`] — trig-free rotation vector ↔ quaternion up to 0.1 rad.
+//! * [`small_angle`] — trig-free rotation vector ↔ quaternion ↔ Gibbs vector
+//!   up to 0.1 rad: [`nadir_geometry::small_angle`], the workspace's shared
+//!   small-angle library, re-exported under its old path.
 //! * [`sensors`] — gyro, earth sensor, digital sun sensor and SPS receiver
 //!   models: the only code that reads truth and writes bus messages
 //!   ([`nadir_interfaces`]).
@@ -33,7 +35,7 @@ pub mod frames;
 pub mod orbit;
 pub mod rng;
 pub mod sensors;
-pub mod small_angle;
+pub use nadir_geometry::small_angle;
 pub mod sun;
 pub mod time;
 pub mod world;
