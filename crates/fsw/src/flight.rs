@@ -23,14 +23,11 @@ use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
-use crate::rotations::{
-    attitude_angles, attitude_angles_series, q_body_from_orbit_from_angles,
-    quat_from_rotvec_geometry,
-};
 use crate::telemetry::{Mode, OrbitSource, Telemetry};
 use crate::{sun_ephemeris, FswConfigError, FswOutputs, FswParams};
 use nadir_geometry::series::atan_over_x;
-use nadir_geometry::{consts, qmul, qmul_conj, qrotate, skew, Mat3, Quat, Vec3};
+use nadir_geometry::{attitude_angles, attitude_angles_series, q_body_from_orbit_from_angles};
+use nadir_geometry::{consts, qmul, qmul_conj, qrotate, quat_from_rotvec, skew, Mat3, Quat, Vec3};
 use nadir_interfaces::{EarthSensorOutput, FswInputs, GyroPacket, WheelCommand, WheelTach};
 
 /// Sun-sensor mounting known to the flight software.
@@ -180,8 +177,9 @@ impl FlightSoftware {
     /// changed that the general path does not rewrite in the same cycle):
     /// initialised, orbit-rate compensation on, the orbit frame from the per-cycle fast path
     /// (the SPS frame, not after an SPS outage), no covariance propagation due, no mode switch,
-    /// and every rotation within its series (gyro increment < 1 mrad, attitudes w.r.t. the
-    /// orbit frame and the frame's rotation since the fix < 0.02 rad), so that the cycle makes
+    /// and every rotation within its series (the gyro increment, the attitudes w.r.t. the
+    /// orbit frame and the frame's rotation since the fix < 0.1 rad,
+    /// [`nadir_geometry::small_angle`]), so that the cycle makes
     /// no call (a call on a cold branch made the compiler spill every live register on the hot
     /// one). Then the cycle is: the orbit frame from the fix cache, the gyro increment and the
     /// attitude propagation, the attitude and rate w.r.t. the orbit frame, control, telemetry
@@ -278,13 +276,13 @@ impl FlightSoftware {
     fn gyro_cycle(&mut self, pkt: &GyroPacket) -> Vec3 {
         let (inc, dtheta, omega_b) = self.gyro_increment(pkt);
         if self.initialised {
-            let dq = quat_from_rotvec_geometry(&-dtheta);
+            let dq = quat_from_rotvec(&-dtheta);
             self.q_body_from_eci = qmul(&dq, &self.q_body_from_eci);
             if self.mode == Mode::DirectSensor {
                 let dq_direct = if self.params.control.direct_mode_uses_filter_drift {
                     dq
                 } else {
-                    quat_from_rotvec_geometry(&-inc)
+                    quat_from_rotvec(&-inc)
                 };
                 self.q_body_from_eci_direct = qmul(&dq_direct, &self.q_body_from_eci_direct);
             }
@@ -806,12 +804,12 @@ fn uniform_du_fast(r: &Vec3, v: &Vec3, cos_a: f64, sin_a: f64) -> Option<f64> {
 }
 
 /// `quat_from_rotvec((0, du, 0)) ⊗ q` with the zero products left out (each component has two
-/// non-zero terms, and adding an exact zero is exact). The rotation is the flight software's
-/// series form ([`crate::rotations::quat_from_rotvec`], equal to the geometry crate's to
-/// round-off; it has no sin/cos up to 0.02 rad). Test: `rotate_about_y_matches_product`.
+/// non-zero terms, and adding an exact zero is exact). The rotation is the geometry crate's
+/// series form ([`nadir_geometry::quat_from_rotvec`]: no sin/cos up to 0.1 rad). Test:
+/// `rotate_about_y_matches_product`.
 #[inline(always)]
 fn rotate_about_y(du: f64, q: &Quat) -> Quat {
-    let qy = crate::rotations::quat_from_rotvec(&Vec3::new(0.0, du, 0.0));
+    let qy = quat_from_rotvec(&Vec3::new(0.0, du, 0.0));
     let (c, b) = (qy.w, qy.j);
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     Quat::new_unchecked(nalgebra::Quaternion::new(
@@ -1013,9 +1011,9 @@ mod tests {
         let q = quat_from_rotvec(&Vec3::new(0.3, -1.1, 2.0));
         for du in [0.0, 1e-7, -4e-4, 2e-3, -0.019, 0.05, 1.5] {
             let a = rotate_about_y(du, &q);
-            let b = crate::rotations::quat_from_rotvec(&Vec3::new(0.0, du, 0.0)) * q;
+            let b = quat_from_rotvec(&Vec3::new(0.0, du, 0.0)) * q;
             assert_eq!(a.into_inner().coords, b.into_inner().coords, "du {du}");
-            let g = nadir_geometry::quat_from_rotvec(&Vec3::new(0.0, du, 0.0)) * q;
+            let g = Quat::from_scaled_axis(Vec3::new(0.0, du, 0.0)) * q;
             assert!((a.into_inner().coords - g.into_inner().coords).abs().max() < 1e-15);
         }
     }

@@ -25,7 +25,6 @@ pub mod earth_sensor;
 pub mod gyro;
 pub mod kf;
 pub mod orbit_frame;
-mod rotations;
 pub mod sidereal;
 pub mod sun_ephemeris;
 pub mod telemetry;

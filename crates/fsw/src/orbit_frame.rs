@@ -290,7 +290,7 @@ fn fast_path_frame(fix: &Rv, c: &FixCache, t_ns: i64) -> Option<(f64, Quat)> {
     let t = fast_path_age(fix, t_ns)?;
     let q = match fast_path_frame_series(c, t) {
         Some(q) => q,
-        None => crate::rotations::quat_from_rotvec(&(-c.w0 * t)) * c.q0,
+        None => quat_from_rotvec(&(-c.w0 * t)) * c.q0,
     };
     Some((t, q))
 }
@@ -313,20 +313,15 @@ fn fast_path_age(fix: &Rv, t_ns: i64) -> Option<f64> {
     })
 }
 
-/// The fast path's frame at age `t` by the half-angle series (rotation ≤ 0.02 rad), `None`
-/// beyond.
+/// The fast path's frame at age `t` by the half-angle series
+/// ([`nadir_geometry::small_angle::half_angle_series`], rotation ≤ 0.1 rad), `None` beyond.
 #[inline(always)]
 fn fast_path_frame_series(c: &FixCache, t: f64) -> Option<Quat> {
     let th2 = c.w0_sq * (t * t);
-    let th_max = crate::rotations::SERIES_MAX_ANGLE_RAD;
-    if th2 < th_max * th_max {
-        let (ch, sh) = crate::rotations::half_angle_series(th2);
-        Some(Quat::new_unchecked(
-            c.q0.into_inner() * ch + c.q1 * (sh * t),
-        ))
-    } else {
-        None
-    }
+    let (ch, sh) = nadir_geometry::small_angle::half_angle_series(th2)?;
+    Some(Quat::new_unchecked(
+        c.q0.into_inner() * ch + c.q1 * (sh * t),
+    ))
 }
 
 /// Reference for the SPS-denied propagation.
@@ -659,8 +654,8 @@ impl OrbitFrame {
     /// source is then [`OrbitSource::Sps`]); the same values as [`OrbitFrame::evaluate_with`]
     /// (same code). For the flight software's quiet cycle, which needs nothing else.
     #[inline(always)]
-    /// `None` also where the frame's rotation since the fix is beyond its series (> 0.02 rad,
-    /// never within [`FAST_PATH_MAX_AGE_S`] for an orbit period above 470 s): no call.
+    /// `None` also where the frame's rotation since the fix is beyond its series (> 0.1 rad,
+    /// never within [`FAST_PATH_MAX_AGE_S`] for an orbit period above 95 s): no call.
     pub fn fast_frame(&self, t_ns: i64) -> Option<(Quat, Vec3)> {
         let (fix, c) = (self.fix.as_ref()?, self.cache.as_ref()?);
         let t = fast_path_age(fix, t_ns)?;

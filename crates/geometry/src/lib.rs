@@ -6,14 +6,14 @@
 //! without the `std` feature.
 //!
 //! * [`series`] — the Taylor series of the small-angle rotations (half-angle
-//!   cosine and sinc, `atan(x)/x`, `tan(u)/u`), with the range of every
-//!   truncation;
+//!   cosine and sinc, `atan(x)/x`, `tan(u)/u`), one formulation each, with the
+//!   range of every truncation;
 //! * [`small_angle`] — rotation vector ↔ quaternion ↔ Gibbs vector without
-//!   trigonometric calls up to 0.1 rad;
+//!   trigonometric calls up to 0.1 rad (the workspace's only such
+//!   conversions; [`rotvec`], [`quat_from_rotvec`] are re-exported here);
 //! * [`qmul`], [`qmul_conj`], [`qrotate`] — quaternion products written out
 //!   (nalgebra's bits, always inlined);
-//! * [`quat_from_rotvec`], [`rotvec`] (short series below 1 mrad), attitude
-//!   angles, the LVLH frame, `skew`, [`sin_cos_taylor`], constants.
+//! * attitude angles, the LVLH frame, `skew`, [`sin_cos_taylor`], constants.
 //!
 //! The flight software's *onboard models* (GMST, Sun ephemeris, J2 rate) are
 //! deliberately not here: they are written again in `nadir-fsw`, apart from
@@ -57,6 +57,7 @@ mod quat_ops;
 pub mod series;
 pub mod small_angle;
 pub use quat_ops::{qmul, qmul_conj, qrotate};
+pub use small_angle::{quat_from_rotvec, quat_from_rotvec_series, rotvec, rotvec_series};
 
 /// 3-vector of `f64`.
 pub type Vec3 = Vector3<f64>;
@@ -91,58 +92,6 @@ pub mod consts {
     pub const NS_PER_S: i64 = 1_000_000_000;
 }
 
-/// Below this rotation angle (rad) [`quat_from_rotvec`] and [`rotvec`] use their Taylor
-/// series, whose first neglected terms (θ⁶/46080 and x⁶/7) are below 2e-19 relative: exact in
-/// double precision, and free of trigonometric calls on the per-cycle path.
-pub const SMALL_ANGLE_RAD: f64 = 1e-3;
-
-/// Quaternion from a rotation vector (axis × angle, rad): the rotation by
-/// `|v|` about `v̂` (`UnitQuaternion::from_scaled_axis`).
-#[inline]
-pub fn quat_from_rotvec(v: &Vec3) -> Quat {
-    match quat_from_rotvec_series(v) {
-        Some(q) => q,
-        None => Quat::from_scaled_axis(*v),
-    }
-}
-
-/// [`quat_from_rotvec`] below [`SMALL_ANGLE_RAD`] (its series), `None` beyond: for callers
-/// that take their own path there (no call on the hot one).
-#[inline(always)]
-pub fn quat_from_rotvec_series(v: &Vec3) -> Option<Quat> {
-    let t2 = v.norm_squared();
-    if t2 < SMALL_ANGLE_RAD * SMALL_ANGLE_RAD {
-        // cos(θ/2) = 1 − θ²/8 + θ⁴/384, sin(θ/2)/θ = 1/2 − θ²/48 + θ⁴/3840.
-        let w = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
-        let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
-        Some(Quat::new_unchecked(Quaternion::new(
-            w,
-            s * v.x,
-            s * v.y,
-            s * v.z,
-        )))
-    } else {
-        None
-    }
-}
-
-/// Rotation vector of `q` (axis × angle, rad), with the angle in [0, π]
-/// (the `w ≥ 0` representative).
-#[inline]
-pub fn rotvec(q: &Quat) -> Vec3 {
-    let q = canonical(q);
-    let v = Vec3::new(q.i, q.j, q.k);
-    let n2 = v.norm_squared();
-    // |v| = sin(θ/2) < SMALL_ANGLE/2 ⇒ x = |v|/w small: θ v̂ = 2 atan(x)/x · v/w,
-    // atan(x)/x = 1 − x²/3 + x⁴/5.
-    if n2 < 0.25 * SMALL_ANGLE_RAD * SMALL_ANGLE_RAD && q.w > 0.0 {
-        let x2 = n2 / (q.w * q.w);
-        v * (2.0 / q.w * (1.0 - x2 / 3.0 + x2 * x2 / 5.0))
-    } else {
-        q.scaled_axis()
-    }
-}
-
 /// `q` with `w ≥ 0` (the same rotation).
 #[inline]
 pub fn canonical(q: &Quat) -> Quat {
@@ -162,14 +111,21 @@ pub fn quat_wxyz(q: &Quat) -> [f64; 4] {
 
 /// Roll, pitch, yaw (rad) of the body w.r.t. the orbit frame:
 /// `rotvec(q_orbit_from_body)`, see the crate docs.
-#[inline]
+#[inline(always)]
 pub fn attitude_angles(q_body_from_orbit: &Quat) -> Vec3 {
     rotvec(&q_body_from_orbit.inverse())
 }
 
+/// [`attitude_angles`] by the series of [`rotvec_series`] (angle below
+/// 0.1 rad), `None` beyond: for callers that take their own path there.
+#[inline(always)]
+pub fn attitude_angles_series(q_body_from_orbit: &Quat) -> Option<Vec3> {
+    rotvec_series(&q_body_from_orbit.inverse())
+}
+
 /// `q_body_from_orbit` for the given roll, pitch, yaw (rad); the inverse of
 /// [`attitude_angles`].
-#[inline]
+#[inline(always)]
 pub fn q_body_from_orbit_from_angles(angles_rad: &Vec3) -> Quat {
     quat_from_rotvec(angles_rad).inverse()
 }
@@ -257,8 +213,11 @@ mod tests {
 
     #[test]
     fn small_angle_series_match_exact_forms() {
-        // Second formulation: nalgebra's trigonometric from_scaled_axis / scaled_axis.
-        for &th in &[0.0, 1e-12, 3e-5, 2e-4, 9.9e-4, 1.01e-3, 0.3] {
+        // Second formulation: nalgebra's trigonometric from_scaled_axis / scaled_axis,
+        // across both switch-overs (2 mrad, 0.1 rad).
+        for &th in &[
+            0.0, 1e-12, 3e-5, 2e-4, 9.9e-4, 1.01e-3, 1.99e-3, 2.01e-3, 0.0999, 0.1001, 0.3,
+        ] {
             let v = Vec3::new(0.6, -0.48, 0.64) * th;
             let q = quat_from_rotvec(&v);
             let qe = Quat::from_scaled_axis(v);
@@ -274,6 +233,26 @@ mod tests {
                 "rotvec θ = {th}: {r:?} vs {re:?}"
             );
         }
+    }
+
+    /// The series form of the attitude angles is the full form's value, to
+    /// the bit, wherever it answers (the flight software's quiet cycle and
+    /// general path rely on it), for either sign of the quaternion.
+    #[test]
+    fn attitude_angles_series_is_attitude_angles() {
+        let mut answered = 0;
+        for k in 0..=300 {
+            let th = 1e-9 * 10f64.powf(k as f64 * 0.03);
+            let v = Vec3::new(0.6, -0.48, 0.64) * th;
+            let q = q_body_from_orbit_from_angles(&v);
+            for qq in [q, Quat::new_unchecked(-q.into_inner())] {
+                if let Some(a) = attitude_angles_series(&qq) {
+                    assert_eq!(a, attitude_angles(&qq), "θ = {th}");
+                    answered += 1;
+                }
+            }
+        }
+        assert!(answered > 400, "{answered}");
     }
 
     #[test]

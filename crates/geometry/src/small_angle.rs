@@ -7,9 +7,10 @@
 //! vectors at every cycle. The library conversions (`scaled_axis`,
 //! `from_scaled_axis`) call `atan2` and `sin_cos` (~130 instructions each);
 //! these use the series of [`crate::series`] up to
-//! [`SERIES_MAX_ANGLE_RAD`] = 0.1 rad (5.7°) and fall back to the crate's
-//! [`crate::rotvec`] and [`crate::quat_from_rotvec`] beyond (out of line, on
-//! a cold path), which have short series of their own below 1 mrad.
+//! [`SERIES_MAX_ANGLE_RAD`] = 0.1 rad (5.7°) and fall back to the library
+//! beyond (out of line, on a cold path). They are the workspace's only
+//! rotation-vector conversions: [`crate::rotvec`], [`crate::quat_from_rotvec`]
+//! and [`crate::attitude_angles`] are these.
 //!
 //! * [`rotvec`]: `θ v̂ = 2 atan(x)/x · v/w` with `x = |v|/|w| = tan(θ/2)`, for
 //!   `x² < 2.5e-3`, by [`series::atan_over_x`] with 7 terms (first neglected
@@ -17,8 +18,10 @@
 //!   result is the rotation vector of the `w ≥ 0` representative (angle in
 //!   [0, π]) for either sign, without a branch.
 //! * [`quat_from_rotvec`]: `q = (cos(θ/2), sin(θ/2)/θ · v)`, by
-//!   [`series::half_angle_cos_sinc`] with 5 terms up to 0.1 rad (first
-//!   neglected `y⁵/10! ≤ 2.7e-20`, `y = θ²/4`).
+//!   [`half_angle_series`]: [`series::half_angle_cos_sinc`] with 3 terms below
+//!   θ = 2 mrad (every gyro increment and the orbit frame's rotation over
+//!   the flight software's 1.5 s fast path; first neglected `y³/6! ≤ 1.4e-21`,
+//!   `y = θ²/4`), 5 terms up to 0.1 rad (`y⁵/10! ≤ 2.7e-20`).
 //! * Gibbs vectors `g = v/w = tan(θ/2) n̂` (for the per-cycle metrics, which
 //!   compose two rotations without a square root): [`gibbs_from_rotvec`]
 //!   (`g = ½ tan(u)/u · φ`, `u = θ/2`, [`series::half_tan_over_x`], 6 terms),
@@ -35,24 +38,76 @@
 //! without).
 
 use crate::series::{self, atan_over_x, half_tan_over_x};
-use crate::{Quat, Quaternion, Vec3};
+use crate::{canonical, Quat, Quaternion, Vec3};
 use nalgebra::ComplexField;
 
 /// Largest rotation angle handled by the series, rad.
 pub const SERIES_MAX_ANGLE_RAD: f64 = 0.1;
 
-/// Quaternion of the rotation by `|v|` about `v̂`; same value as
-/// [`crate::quat_from_rotvec`] (to rounding), which it calls beyond
-/// [`SERIES_MAX_ANGLE_RAD`].
+/// Below this angle (rad) the half-angle and Gibbs series keep three terms.
+pub const SHORT_SERIES_MAX_ANGLE_RAD: f64 = 2e-3;
+
+/// `(cos(θ/2), sin(θ/2)/θ)` from `θ²` by their series: three terms below
+/// [`SHORT_SERIES_MAX_ANGLE_RAD`], five up to [`SERIES_MAX_ANGLE_RAD`];
+/// `None` beyond (and for NaN).
+#[inline(always)]
+pub fn half_angle_series(theta_sq: f64) -> Option<(f64, f64)> {
+    if theta_sq < SHORT_SERIES_MAX_ANGLE_RAD * SHORT_SERIES_MAX_ANGLE_RAD {
+        Some(series::half_angle_cos_sinc::<3>(theta_sq))
+    } else if theta_sq <= SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
+        Some(series::half_angle_cos_sinc::<5>(theta_sq))
+    } else {
+        None
+    }
+}
+
+/// `(cos(θ/2), sin(θ/2)/θ)` from `θ²`: [`half_angle_series`], `sin_cos`
+/// beyond its range.
+#[inline(always)]
+pub fn half_angle_cos_sinc(theta_sq: f64) -> (f64, f64) {
+    match half_angle_series(theta_sq) {
+        Some(cs) => cs,
+        None => half_angle_trig(theta_sq),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn half_angle_trig(theta_sq: f64) -> (f64, f64) {
+    let th = ComplexField::sqrt(theta_sq);
+    let (sn, cs) = ComplexField::sin_cos(0.5 * th);
+    (cs, sn / th)
+}
+
+/// Quaternion of the rotation by `|v|` about `v̂` (`UnitQuaternion::from_scaled_axis`)
+/// by [`half_angle_series`] up to [`SERIES_MAX_ANGLE_RAD`], `None` beyond: for
+/// callers that take their own path there (no call on the hot one).
+#[inline(always)]
+pub fn quat_from_rotvec_series(v: &Vec3) -> Option<Quat> {
+    let t2 = v.x * v.x + v.y * v.y + v.z * v.z;
+    let (c, s) = half_angle_series(t2)?;
+    Some(Quat::new_unchecked(Quaternion::new(
+        c,
+        s * v.x,
+        s * v.y,
+        s * v.z,
+    )))
+}
+
+/// Quaternion of the rotation by `|v|` about `v̂`: [`quat_from_rotvec_series`],
+/// `from_scaled_axis` beyond its range.
 #[inline(always)]
 pub fn quat_from_rotvec(v: &Vec3) -> Quat {
-    let t2 = v.x * v.x + v.y * v.y + v.z * v.z;
-    if t2 <= SERIES_MAX_ANGLE_RAD * SERIES_MAX_ANGLE_RAD {
-        let (c, s) = series::half_angle_cos_sinc::<5>(t2);
-        Quat::new_unchecked(Quaternion::new(c, s * v.x, s * v.y, s * v.z))
-    } else {
-        crate::quat_from_rotvec(v)
+    match quat_from_rotvec_series(v) {
+        Some(q) => q,
+        None => quat_from_rotvec_trig(v),
     }
+}
+
+#[cold]
+#[inline(never)]
+fn quat_from_rotvec_trig(v: &Vec3) -> Quat {
+    Quat::from_scaled_axis(*v)
 }
 
 /// Rotation vector (axis × angle, rad, angle in [0, π], the `w ≥ 0`
@@ -74,14 +129,20 @@ pub fn rotvec_series(q: &Quat) -> Option<Vec3> {
 }
 
 /// Rotation vector (axis × angle, rad, angle in [0, π]) of `q`:
-/// [`rotvec_series`], [`crate::rotvec`] beyond its range (same value to
-/// rounding).
+/// [`rotvec_series`], `scaled_axis` of the `w ≥ 0` representative beyond its
+/// range.
 #[inline(always)]
 pub fn rotvec(q: &Quat) -> Vec3 {
     match rotvec_series(q) {
         Some(r) => r,
-        None => crate::rotvec(q),
+        None => rotvec_trig(q),
     }
+}
+
+#[cold]
+#[inline(never)]
+fn rotvec_trig(q: &Quat) -> Vec3 {
+    canonical(q).scaled_axis()
 }
 
 /// Gibbs vector `g = tan(θ/2) n̂` (the quaternion's `v/w`, the same for
@@ -111,7 +172,7 @@ pub fn gibbs_from_rotvec(phi: &Vec3) -> Vec3 {
 #[cold]
 #[inline(never)]
 fn gibbs_from_rotvec_slow(phi: &Vec3) -> Vec3 {
-    let q = crate::quat_from_rotvec(phi);
+    let q = quat_from_rotvec(phi);
     Vec3::new(q.i, q.j, q.k) / q.w
 }
 
@@ -252,6 +313,9 @@ mod tests {
             assert!(diff <= 3e-16, "ang {ang}: {a:?} vs {b:?}");
             // Unit norm to round-off.
             assert!((a.into_inner().norm() - 1.0).abs() < 3e-16);
+            let (c, s) = half_angle_cos_sinc(ang * ang);
+            let (sn, cs) = (0.5 * ang).sin_cos();
+            assert!((c - cs).abs() <= 2.3e-16 && (s * ang - sn).abs() <= 2.3e-16 * sn.max(1e-300));
         }
     }
 
@@ -299,7 +363,7 @@ mod tests {
     fn series_forms_match_the_tested_forms() {
         for (ang, v) in cases().filter(|(a, _)| *a <= SERIES_MAX_ANGLE_RAD) {
             let g = gibbs_from_rotvec(&v);
-            if ang <= 2e-3 {
+            if ang <= SHORT_SERIES_MAX_ANGLE_RAD {
                 assert_eq!(gibbs_from_rotvec_series3(&v), g);
                 assert_eq!(rotvec_from_gibbs_series3(&g), rotvec_from_gibbs(&g));
             }

@@ -111,6 +111,7 @@
 pub use crate::disturbances::{DisturbanceEnv, Plate, MAX_PLATES};
 use crate::{Mat3, Quat, Vec3};
 use nadir_geometry::consts::{MU_EARTH_M3_S2, R_EARTH_M};
+use nadir_geometry::small_angle::half_angle_cos_sinc;
 use nadir_geometry::Quaternion;
 use nadir_interfaces::MAX_WHEELS;
 
@@ -1072,8 +1073,9 @@ impl Gyrostat {
     ///
     /// Normalisation: `q0` is scaled by the first-order correction
     /// `(3 − |q0|²)/2` (|q0|² − 1 is O(1e-16): exact to O(1e-32) without a
-    /// sqrt) before the product; `|exp(−½Θ)| = 1` to < 2e-17 (the Taylor
-    /// truncation below), so `|q1| = 1` to rounding and the next step's
+    /// sqrt) before the product; `|exp(−½Θ)| = 1` to rounding (the half-angle
+    /// terms from `nadir_geometry::small_angle::half_angle_cos_sinc`, whose
+    /// series truncation is < 3e-20 up to 0.1 rad), so `|q1| = 1` to rounding and the next step's
     /// correction removes that (no accumulation). Off the dependency chain,
     /// unlike a correction after the product.
     #[inline(always)]
@@ -1122,23 +1124,6 @@ impl Gyrostat {
             *hw += t * h;
         }
         int_w
-    }
-}
-
-/// `(cos(φ/2), sin(φ/2)/φ)` from `φ²` (the Magnus rotation's half-angle
-/// terms): Taylor series below `φ² = 1e-4` (truncation < φ⁶/46080 ≈ 2e-17),
-/// `sin_cos` above.
-#[inline(always)]
-fn half_angle_cos_sinc(phi2: f64) -> (f64, f64) {
-    if phi2 < 1e-4 {
-        (
-            1.0 - phi2 * 0.125 + phi2 * phi2 * (1.0 / 384.0),
-            0.5 - phi2 * (1.0 / 48.0) + phi2 * phi2 * (1.0 / 3840.0),
-        )
-    } else {
-        let phi = phi2.sqrt();
-        let (sn, cs) = (0.5 * phi).sin_cos();
-        (cs, sn / phi)
     }
 }
 

@@ -17,7 +17,7 @@
 //!   integer time, producing a [`TruthSnapshot`].
 //! * [`rng`] — one named, seeded random stream per noise source.
 //! * [`small_angle`] — trig-free rotation vector ↔ quaternion ↔ Gibbs vector
-//!   up to 0.1 rad: [`nadir_geometry::small_angle`], the workspace's shared
+//!   up to 0.1 rad: [`nadir_geometry::small_angle`], the workspace's one
 //!   small-angle library, re-exported under its old path.
 //! * [`sensors`] — gyro, earth sensor, digital sun sensor and SPS receiver
 //!   models: the only code that reads truth and writes bus messages

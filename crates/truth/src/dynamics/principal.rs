@@ -204,11 +204,14 @@ fn gg_k(c: &OrbitContext) -> f64 {
 }
 
 /// `(c', s')` of the quaternion update from `|Θ|²` and ν
-/// ([`renormalisation`]): below
-/// `φ² = 1e-4` the series of [`half_angle_cos_sinc`] with ν folded into its
-/// coefficients (`c' = (ν − φ² ν/8) + φ⁴ ν/384`,
-/// `s' = (ν/2 − φ² ν/48) + φ⁴ ν/3840`), so that ν is off the chain from φ²;
-/// above it `sin_cos`.
+/// ([`renormalisation`]): below `φ² = 1e-4` the three-term half-angle series
+/// (`nadir_geometry::series::half_angle_cos_sinc`, `N = 3`) written in powers
+/// of `φ²` so that ν folds into its coefficients
+/// (`c' = (ν − φ² ν/8) + φ⁴ ν/384`, `s' = (ν/2 − φ² ν/48) + φ⁴ ν/3840`) and
+/// is off the chain from φ² — the fast path's own arithmetic, lane for lane
+/// in both copies (truncation < 2e-17 there); above it the library's
+/// [`half_angle_cos_sinc`] (the five-term series up to 0.1 rad, `sin_cos`
+/// beyond) times ν.
 #[inline(always)]
 fn rotation_terms(phi2: f64, cn: f64) -> (f64, f64) {
     if phi2 < 1e-4 {
