@@ -260,7 +260,7 @@ fn invalid_conical_parameters_name_the_field() {
     c.cone_half_angle_rad = 95.0 * RAD_PER_DEG;
     assert_eq!(
         ConicalEarthSensor::new(c, &s).unwrap_err().field,
-        "earth_sensor.cone_half_angle_deg"
+        "earth_sensor.conical.cone_half_angle_deg"
     );
     let mut c = base;
     c.period_ns = 0;
@@ -275,26 +275,26 @@ fn invalid_conical_parameters_name_the_field() {
     c.crossing_noise_rad = f64::NAN;
     assert_eq!(
         c.validate().unwrap_err().field,
-        "earth_sensor.crossing_noise_deg"
+        "earth_sensor.conical.crossing_noise_deg"
     );
     let mut c = base;
     c.phase_quantum_rad = -1.0;
     assert_eq!(
         c.validate().unwrap_err().field,
-        "earth_sensor.phase_quantum_deg"
+        "earth_sensor.conical.phase_quantum_deg"
     );
     let mut c = base;
     c.heads[1].crossing_bias_rad[0] = 1.0;
     assert_eq!(
         c.validate().unwrap_err().field,
-        "earth_sensor.heads[1].crossing_bias_deg"
+        "(conical model) heads[1].crossing_bias_deg"
     );
     let mut c = base;
     c.heads[0].q_head_from_body =
         Quat::new_unchecked(nadir_geometry::Quaternion::new(2.0, 0.0, 0.0, 0.0));
     assert_eq!(
         c.validate().unwrap_err().field,
-        "earth_sensor.heads[0].q_head_from_body"
+        "(conical model) heads[0].q_head_from_body"
     );
     let mut c = base;
     c.horizon.height_m = 1e6;
