@@ -2,6 +2,11 @@
 //! runner, the CSV writer, the figures and `docs/outputs.md`), events,
 //! `summary.json`, and the atomic output directory.
 //!
+//! The CSV files are written by [`CsvRowWriter`] and [`EventCsvWriter`], a
+//! row / an event at a time; the stored-data writers
+//! [`TimeSeries::write_csv`] and [`write_events_csv`] are the same writers
+//! over a slice, so a streamed file and a stored one are the same bytes.
+//!
 //! The output directory is written as a temporary sibling
 //! (`.<name>.partial-<pid>`) and renamed into place only when every file has
 //! been written, so a failed run leaves no output directory behind.
@@ -354,41 +359,78 @@ impl TimeSeries {
     }
 
     /// Write the CSV (header + rows; shortest round-trip float formatting,
-    /// [`write_f64`]). Each row is formatted into one reused line buffer and
-    /// handed to `w` in one `write_all` (no allocation per row or value).
+    /// [`write_f64`]) through a [`CsvRowWriter`], the one row formatter of
+    /// both this and the streamed `timeseries.csv`.
     pub fn write_csv<W: Write>(&self, w: &mut W) -> std::io::Result<()> {
-        let cols: Vec<usize> = (0..N_COLS).filter(|&i| self.written(i)).collect();
-        let header: Vec<&str> = cols.iter().map(|&i| COLUMNS[i].name).collect();
-        writeln!(w, "{}", header.join(","))?;
-        let mut line: Vec<u8> = Vec::with_capacity(cols.len() * F64_BUF + 1);
-        let mut num = [0u8; F64_BUF];
-        let mut tbuf = [0u8; 32];
+        let mut csv = CsvRowWriter::new(w, self.n_wheels)?;
         for r in &self.rows {
-            line.clear();
-            for (k, &i) in cols.iter().enumerate() {
-                if k > 0 {
-                    line.push(b',');
-                }
-                let v = r[i];
-                if is_int_col(i) && v.is_finite() {
-                    let x = v as i64;
-                    if x < 0 {
-                        line.push(b'-');
-                    }
-                    let n = fmt_u64(x.unsigned_abs(), &mut tbuf);
-                    line.extend_from_slice(&tbuf[..n]);
-                } else if i == Col::T as usize && v.is_finite() {
-                    let n = fmt_time_ns((v * 1e9).round() as i64, &mut tbuf);
-                    line.extend_from_slice(&tbuf[..n]);
-                } else {
-                    let n = fmt_f64(v, &mut num);
-                    line.extend_from_slice(&num[..n]);
-                }
-            }
-            line.push(b'\n');
-            w.write_all(&line)?;
+            csv.write_row(r)?;
         }
         Ok(())
+    }
+}
+
+/// Writes `timeseries.csv` a row at a time: the header when created, then
+/// one line per [`Self::write_row`]. Each row is formatted into one reused
+/// line buffer and handed to the writer in one `write_all` (no allocation
+/// per row or value). [`TimeSeries::write_csv`] is this writer over the
+/// stored rows, so the streamed and the stored file are the same bytes.
+#[derive(Debug)]
+pub struct CsvRowWriter<W: Write> {
+    w: W,
+    /// The columns written (the wheel columns of the wheels that exist).
+    cols: Vec<usize>,
+    line: Vec<u8>,
+}
+
+impl<W: Write> CsvRowWriter<W> {
+    /// Write the header for a run with `n_wheels` wheels.
+    pub fn new(mut w: W, n_wheels: usize) -> std::io::Result<Self> {
+        let probe = TimeSeries {
+            rows: Vec::new(),
+            n_wheels,
+        };
+        let cols: Vec<usize> = (0..N_COLS).filter(|&i| probe.written(i)).collect();
+        let header: Vec<&str> = cols.iter().map(|&i| COLUMNS[i].name).collect();
+        writeln!(w, "{}", header.join(","))?;
+        let line = Vec::with_capacity(cols.len() * (F64_BUF + 1) + 1);
+        Ok(CsvRowWriter { w, cols, line })
+    }
+
+    /// Write one row: integers for `mode` and `eclipse`, `t_s` exact to
+    /// the nanosecond, every other value by [`fmt_f64`].
+    pub fn write_row(&mut self, r: &Row) -> std::io::Result<()> {
+        let line = &mut self.line;
+        line.clear();
+        let mut num = [0u8; F64_BUF];
+        let mut tbuf = [0u8; 32];
+        for (k, &i) in self.cols.iter().enumerate() {
+            if k > 0 {
+                line.push(b',');
+            }
+            let v = r[i];
+            if is_int_col(i) && v.is_finite() {
+                let x = v as i64;
+                if x < 0 {
+                    line.push(b'-');
+                }
+                let n = fmt_u64(x.unsigned_abs(), &mut tbuf);
+                line.extend_from_slice(&tbuf[..n]);
+            } else if i == Col::T as usize && v.is_finite() {
+                let n = fmt_time_ns((v * 1e9).round() as i64, &mut tbuf);
+                line.extend_from_slice(&tbuf[..n]);
+            } else {
+                let n = fmt_f64(v, &mut num);
+                line.extend_from_slice(&num[..n]);
+            }
+        }
+        line.push(b'\n');
+        self.w.write_all(line)
+    }
+
+    /// Flush the writer.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.w.flush()
     }
 }
 
@@ -444,16 +486,42 @@ pub struct Event {
     pub value: f64,
 }
 
-/// Write `events.csv`.
+/// Write `events.csv` (through an [`EventCsvWriter`]).
 pub fn write_events_csv<W: Write>(events: &[Event], w: &mut W) -> std::io::Result<()> {
-    writeln!(w, "t_s,event,value")?;
+    let mut csv = EventCsvWriter::new(w)?;
     for e in events {
-        write_time_ns(w, e.t_ns)?;
-        write!(w, ",{},", e.kind.name())?;
-        write_f64(w, e.value)?;
-        w.write_all(b"\n")?;
+        csv.write_event(e)?;
     }
     Ok(())
+}
+
+/// Writes `events.csv` an event at a time: the header when created, then
+/// `t_s,event,value` per event ([`write_events_csv`] is this writer over a
+/// slice, so the streamed and the stored file are the same bytes).
+#[derive(Debug)]
+pub struct EventCsvWriter<W: Write> {
+    w: W,
+}
+
+impl<W: Write> EventCsvWriter<W> {
+    /// Write the header.
+    pub fn new(mut w: W) -> std::io::Result<Self> {
+        writeln!(w, "t_s,event,value")?;
+        Ok(EventCsvWriter { w })
+    }
+
+    /// Write one event.
+    pub fn write_event(&mut self, e: &Event) -> std::io::Result<()> {
+        write_time_ns(&mut self.w, e.t_ns)?;
+        write!(self.w, ",{},", e.kind.name())?;
+        write_f64(&mut self.w, e.value)?;
+        self.w.write_all(b"\n")
+    }
+
+    /// Flush the writer.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
 }
 
 /// An output directory written atomically: files go to a temporary sibling,
