@@ -6,6 +6,8 @@
 //! row / an event at a time; the stored-data writers
 //! [`TimeSeries::write_csv`] and [`write_events_csv`] are the same writers
 //! over a slice, so a streamed file and a stored one are the same bytes.
+//! [`sink`] has the [`RecordSink`] the runner streams into (collect, tee,
+//! background thread).
 //!
 //! The output directory is written as a temporary sibling
 //! (`.<name>.partial-<pid>`) and renamed into place only when every file has
@@ -17,6 +19,12 @@
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+pub mod sink;
+pub use sink::{
+    create_stream, BackgroundSink, NamedFile, RecordSink, Recorded, Tee, BLOCKS, BLOCK_EVENTS,
+    BLOCK_ROWS,
+};
 
 /// One time-series column: name (with its unit), unit, description.
 #[derive(Clone, Copy, Debug)]
@@ -329,7 +337,7 @@ fn fmt_u64(mut v: u64, out: &mut [u8]) -> usize {
     n
 }
 
-/// Preallocated, decimated time series.
+/// Time-series rows in memory (a [`Recorded`] run, or the figures' decimated copy).
 #[derive(Clone, Debug, Default)]
 pub struct TimeSeries {
     /// Rows in time order.

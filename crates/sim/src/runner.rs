@@ -70,16 +70,28 @@
 //! [`MetricSet::PointingOnly`] (the no-orbit-rate-compensation comparison
 //! run, [`run_metrics`]) accumulates the pointing error and the counters only.
 //!
-//! No allocation per step: the time series is preallocated; the event list
-//! grows amortised (rare events). No large copies per step: the snapshot is
-//! read by reference, and the cycle's telemetry (~650 bytes) is copied out
-//! only when a log row or the end of the run will read it.
+//! ## Rows and events
+//! Each time-series row and each event goes to a [`RecordSink`] as it is
+//! produced ([`run_to`]; one dynamic call per row, every `output.interval_s`
+//! of simulated time, and per event — about 3,400 in the default run —
+//! nothing per cycle beyond the test for a sink), so the runner holds no
+//! time series: what a run keeps in memory is the sink's business. A sink's
+//! write error ends the run with [`RunError::Write`]. [`run`] with `record`
+//! collects into a [`Recorded`] sink and returns the rows and events in the
+//! [`RunResult`]; without a sink, no row is formed and no event detected.
+//!
+//! No allocation per step (the sinks of the app copy a row into a
+//! preallocated block; [`Recorded`] is preallocated, its event list grows
+//! amortised). No large copies per step: the snapshot is read by reference,
+//! and the cycle's telemetry (~650 bytes) is copied out only when a log row
+//! or the end of the run will read it.
 //!
 //! Verified by `crates/sim/tests/end_to_end.rs` (short scenario metric
-//! bounds, determinism).
+//! bounds, determinism) and `crates/sim/tests/streaming.rs` (streamed rows
+//! and events the same as recorded ones, a failing sink ends the run).
 
 use crate::metrics::{nees6, Axes3, AxesView, ChiSquareStat, LaneMoments, Lanes, Moments};
-use crate::output::{Col, Event, EventKind, Row, TimeSeries, N_COLS};
+use crate::output::{Col, Event, EventKind, RecordSink, Recorded, Row, TimeSeries, N_COLS};
 use crate::scenario::Scenario;
 use crate::DEG;
 use nadir_fsw::{FlightSoftware, Mode, OrbitSource, Telemetry};
@@ -102,7 +114,7 @@ use std::time::Instant;
 /// NEES is evaluated every this many flight-software cycles.
 pub const NEES_DECIMATION: u64 = 8;
 
-/// Runner errors (construction only; the loop itself cannot fail).
+/// Runner errors: construction, cancellation, a sink's write error.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// A model rejected its configuration (should have been caught by the scenario).
@@ -111,6 +123,9 @@ pub enum RunError {
     /// The progress callback asked the run to stop (an interrupt).
     #[error("run cancelled")]
     Cancelled,
+    /// The record sink failed (a streamed output file could not be written).
+    #[error("writing the outputs: {0}")]
+    Write(#[source] std::io::Error),
 }
 
 /// What a progress callback returns: `Continue(())` to go on, `Break(())`
@@ -378,10 +393,15 @@ pub const LANE_DRIFT: usize = 9;
 pub struct RunResult {
     /// Metrics.
     pub metrics: RunMetrics,
-    /// Time series (empty when not recorded).
+    /// Time series (empty unless recorded by [`run`] / [`run_observed`]
+    /// with `record`).
     pub timeseries: TimeSeries,
-    /// Events.
+    /// Events (likewise).
     pub events: Vec<Event>,
+    /// Time-series rows produced (recorded or streamed; 0 without a sink).
+    pub n_rows: usize,
+    /// Events produced (likewise).
+    pub n_events: usize,
     /// Wall time of the simulation loop, s.
     pub wall_time_s: f64,
     /// Final telemetry.
@@ -791,15 +811,53 @@ fn estimation_error_cold(snap: &TruthSnapshot, att_est_rad: &[f64; 3]) -> Vec3 {
     estimation_error(snap, att_est_rad)
 }
 
-/// Run a scenario. `record` keeps the time series and events; `progress` is
-/// called now and then with the simulation time reached (ns), and may stop
-/// the run ([`Flow`]).
+/// Run a scenario. `record` keeps the time series and events in the
+/// result (a [`Recorded`] sink; [`run_to`] streams them instead);
+/// `progress` is called now and then with the simulation time reached
+/// (ns), and may stop the run ([`Flow`]).
 pub fn run(
     scn: &Scenario,
     record: bool,
     progress: &mut dyn FnMut(i64) -> Flow,
 ) -> Result<RunResult, RunError> {
-    run_inner(scn, record, MetricSet::Full, progress, None)
+    run_recorded(scn, record, progress, None)
+}
+
+/// [`run`], handing every time-series row and event to `sink` as it is
+/// produced (one call per row, every `output.interval_s`, and per event);
+/// the result's `timeseries` and `events` stay empty, `n_rows` and
+/// `n_events` count what was handed over. A sink error ends the run with
+/// [`RunError::Write`]. The caller finishes the sink
+/// ([`RecordSink::finish`]).
+pub fn run_to(
+    scn: &Scenario,
+    sink: &mut dyn RecordSink,
+    progress: &mut dyn FnMut(i64) -> Flow,
+) -> Result<RunResult, RunError> {
+    run_inner(scn, Some(sink), MetricSet::Full, progress, None)
+}
+
+/// The rows a run of `scn` logs: t = 0, Δ, 2Δ, … ≤ duration.
+pub fn expected_rows(scn: &Scenario) -> usize {
+    (scn.duration_ns / scn.output_interval_ns + 1) as usize
+}
+
+/// [`run_inner`] into a [`Recorded`] sink when `record` (its rows and
+/// events moved into the result), else without a sink.
+fn run_recorded(
+    scn: &Scenario,
+    record: bool,
+    progress: &mut dyn FnMut(i64) -> Flow,
+    bus_observer: Option<&mut BusObserver<'_>>,
+) -> Result<RunResult, RunError> {
+    if !record {
+        return run_inner(scn, None, MetricSet::Full, progress, bus_observer);
+    }
+    let mut rec = Recorded::with_capacity(expected_rows(scn) + 1, 16_384, scn.wheels.count);
+    let mut r = run_inner(scn, Some(&mut rec), MetricSet::Full, progress, bus_observer)?;
+    r.timeseries = rec.timeseries;
+    r.events = rec.events;
+    Ok(r)
 }
 
 /// [`run`] accumulating only `set` (no time series or events): the
@@ -809,7 +867,7 @@ pub fn run_metrics(
     set: MetricSet,
     progress: &mut dyn FnMut(i64) -> Flow,
 ) -> Result<RunResult, RunError> {
-    run_inner(scn, false, set, progress, None)
+    run_inner(scn, None, set, progress, None)
 }
 
 /// [`run`], calling `bus_observer` with every flight-software cycle's inputs (exactly the bus
@@ -821,7 +879,7 @@ pub fn run_observed(
     progress: &mut dyn FnMut(i64) -> Flow,
     bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
 ) -> Result<RunResult, RunError> {
-    run_inner(scn, record, MetricSet::Full, progress, Some(bus_observer))
+    run_recorded(scn, record, progress, Some(bus_observer))
 }
 
 /// What [`run_observed`] calls with every cycle's inputs and outputs.
@@ -831,7 +889,7 @@ type BusObserver<'a> = dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs) + 'a;
 /// call per cycle).
 fn run_inner(
     scn: &Scenario,
-    record: bool,
+    mut sink: Option<&mut dyn RecordSink>,
     set: MetricSet,
     progress: &mut dyn FnMut(i64) -> Flow,
     mut bus_observer: Option<&mut BusObserver<'_>>,
@@ -868,13 +926,7 @@ fn run_inner(
     let (mut next_gyro, mut next_es, mut next_dss, mut next_sps, mut next_log) =
         (0i64, 0i64, 0i64, 0i64, 0i64);
 
-    let n_rows = if record {
-        (end / p_log + 2) as usize
-    } else {
-        0
-    };
-    let mut ts = TimeSeries::with_capacity(n_rows, scn.wheels.count);
-    let mut events: Vec<Event> = Vec::with_capacity(if record { 16_384 } else { 0 });
+    let mut n_rows = 0usize;
     // The DSS is fused as a yaw measurement (1 dof) by default, or as two angles (2 dof).
     let mut m = RunMetrics::new(if scn.fsw.filter.dss_yaw_only { 1 } else { 2 }, set);
 
@@ -902,14 +954,7 @@ fn run_inner(
     // per cycle otherwise).
     let mut last_tel = nadir_fsw::FswOutputs::default().telemetry;
     let mut last_es: Option<EarthSensorOutput> = None;
-    let mut prev_eclipse = world.snapshot_ref().in_eclipse();
-    let mut prev_outage = false;
-    // The SPS outage edges in ns, sorted, with an `i64::MAX` sentinel;
-    // `next_edge` indexes the first one not yet passed.
-    let mut outage_edges: Vec<i64> = sps.outage_edges_ns().chain([i64::MAX]).collect();
-    outage_edges.sort_unstable();
-    let mut next_edge = 0usize;
-    let mut prev_mode = Mode::DirectSensor;
+    let mut ev = EventDetector::new(world.snapshot_ref().in_eclipse(), &sps);
     let mut have_tel = false;
 
     // The earliest of the groups other than the gyro (the events that read
@@ -929,19 +974,9 @@ fn run_inner(
             world.update_environment();
         }
         let snap = world.snapshot_ref();
-        if env_due && record {
-            let ecl = snap.in_eclipse();
-            if ecl != prev_eclipse {
-                events.push(Event {
-                    t_ns: t,
-                    kind: if ecl {
-                        EventKind::EclipseEntry
-                    } else {
-                        EventKind::EclipseExit
-                    },
-                    value: snap.sun_visible_fraction,
-                });
-                prev_eclipse = ecl;
+        if env_due {
+            if let Some(s) = sink.as_deref_mut() {
+                ev.eclipse(s, t, snap)?;
             }
         }
 
@@ -1013,50 +1048,8 @@ fn run_inner(
                     m.accumulate(snap, tel, gyro.true_drift_rate_body_rad_s(), omega0);
                 }
 
-                if record {
-                    let mut ev = |kind: EventKind, value: f64| {
-                        events.push(Event {
-                            t_ns: t,
-                            kind,
-                            value,
-                        })
-                    };
-                    if tel.mode != prev_mode {
-                        ev(EventKind::ModeChange, tel.mode.code() as f64);
-                        prev_mode = tel.mode;
-                    }
-                    if tel.dss_updated {
-                        ev(EventKind::DssUpdate, tel.dss_nis);
-                    }
-                    if tel.es_gated {
-                        ev(EventKind::EsGated, tel.es_nis);
-                    }
-                    if tel.dss_gated {
-                        ev(EventKind::DssGated, tel.dss_nis);
-                    }
-                    if tel.covariance_reset {
-                        ev(EventKind::CovarianceReset, f64::NAN);
-                    }
-                    // The outage state changes only at an edge: tested at
-                    // the first cycle at or after each.
-                    if t >= outage_edges[next_edge] {
-                        let outage = sps.in_outage(t);
-                        if outage != prev_outage {
-                            ev(
-                                if outage {
-                                    EventKind::SpsOutageStart
-                                } else {
-                                    EventKind::SpsOutageEnd
-                                },
-                                f64::NAN,
-                            );
-                            prev_outage = outage;
-                        }
-                        while outage_edges[next_edge] <= t {
-                            next_edge += 1;
-                        }
-                    }
-                    debug_assert_eq!(sps.in_outage(t), prev_outage, "outage edge missed");
+                if let Some(s) = sink.as_deref_mut() {
+                    ev.cycle(s, t, tel, &sps)?;
                 }
                 if k_gyro & 0x3fff == 0 && progress(t).is_break() {
                     return Err(RunError::Cancelled);
@@ -1067,7 +1060,7 @@ fn run_inner(
         }
 
         if t == next_log {
-            if record {
+            if let Some(s) = sink.as_deref_mut() {
                 let (lat, lon) = world.geodetic_lat_lon_rad();
                 let torques = world.external_torque_parts_body_nm();
                 let snap = world.snapshot_ref();
@@ -1082,9 +1075,8 @@ fn run_inner(
                     (lat, lon),
                     torques,
                 );
-                if ts.rows.len() < ts.rows.capacity() {
-                    ts.rows.push(row);
-                }
+                s.row(&row).map_err(RunError::Write)?;
+                n_rows += 1;
             }
             next_log += p_log;
         }
@@ -1104,11 +1096,121 @@ fn run_inner(
     m.dss_gated = tel.n_dss_gated;
     Ok(RunResult {
         metrics: m,
-        timeseries: ts,
-        events,
+        timeseries: TimeSeries::default(),
+        events: Vec::new(),
+        n_rows,
+        n_events: ev.n_events,
         wall_time_s,
         final_telemetry: tel,
     })
+}
+
+/// The events' state between cycles: the previous eclipse state, mode and
+/// SPS outage state, the outage edges, and the events emitted.
+struct EventDetector {
+    prev_eclipse: bool,
+    prev_mode: Mode,
+    prev_outage: bool,
+    /// The SPS outage edges in ns, sorted, with an `i64::MAX` sentinel;
+    /// `next_edge` indexes the first one not yet passed.
+    outage_edges: Vec<i64>,
+    next_edge: usize,
+    n_events: usize,
+}
+
+impl EventDetector {
+    fn new(in_eclipse: bool, sps: &Sps) -> Self {
+        let mut outage_edges: Vec<i64> = sps.outage_edges_ns().chain([i64::MAX]).collect();
+        outage_edges.sort_unstable();
+        EventDetector {
+            prev_eclipse: in_eclipse,
+            prev_mode: Mode::DirectSensor,
+            prev_outage: false,
+            outage_edges,
+            next_edge: 0,
+            n_events: 0,
+        }
+    }
+
+    fn emit(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t_ns: i64,
+        kind: EventKind,
+        value: f64,
+    ) -> Result<(), RunError> {
+        self.n_events += 1;
+        sink.event(&Event { t_ns, kind, value })
+            .map_err(RunError::Write)
+    }
+
+    /// Eclipse entry / exit, at an environment update.
+    #[inline(always)]
+    fn eclipse(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t: i64,
+        snap: &TruthSnapshot,
+    ) -> Result<(), RunError> {
+        let ecl = snap.in_eclipse();
+        if ecl == self.prev_eclipse {
+            return Ok(());
+        }
+        self.prev_eclipse = ecl;
+        let kind = if ecl {
+            EventKind::EclipseEntry
+        } else {
+            EventKind::EclipseExit
+        };
+        self.emit(sink, t, kind, snap.sun_visible_fraction)
+    }
+
+    /// The events of one flight-software cycle, from its telemetry and the
+    /// SPS outage schedule.
+    #[inline(always)]
+    fn cycle(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t: i64,
+        tel: &Telemetry,
+        sps: &Sps,
+    ) -> Result<(), RunError> {
+        if tel.mode != self.prev_mode {
+            self.emit(sink, t, EventKind::ModeChange, tel.mode.code() as f64)?;
+            self.prev_mode = tel.mode;
+        }
+        if tel.dss_updated {
+            self.emit(sink, t, EventKind::DssUpdate, tel.dss_nis)?;
+        }
+        if tel.es_gated {
+            self.emit(sink, t, EventKind::EsGated, tel.es_nis)?;
+        }
+        if tel.dss_gated {
+            self.emit(sink, t, EventKind::DssGated, tel.dss_nis)?;
+        }
+        if tel.covariance_reset {
+            self.emit(sink, t, EventKind::CovarianceReset, f64::NAN)?;
+        }
+        // The outage state changes only at an edge: tested at the first
+        // cycle at or after each.
+        if t >= self.outage_edges[self.next_edge] {
+            let outage = sps.in_outage(t);
+            if outage != self.prev_outage {
+                let kind = if outage {
+                    EventKind::SpsOutageStart
+                } else {
+                    EventKind::SpsOutageEnd
+                };
+                self.emit(sink, t, kind, f64::NAN)?;
+                self.prev_outage = outage;
+            }
+            while self.outage_edges[self.next_edge] <= t {
+                self.next_edge += 1;
+            }
+        }
+        debug_assert_eq!(sps.in_outage(t), self.prev_outage, "outage edge missed");
+        Ok(())
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

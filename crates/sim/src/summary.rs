@@ -307,8 +307,8 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
             dss_updates: m.dss_updates,
             dss_gated: m.dss_gated,
             covariance_resets: m.covariance_resets,
-            timeseries_rows: a.timeseries.rows.len(),
-            events: a.events.len(),
+            timeseries_rows: a.n_rows,
+            events: a.n_events,
         },
         claims,
     }

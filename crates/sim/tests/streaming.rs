@@ -1,0 +1,188 @@
+//! Streamed outputs: the rows and events a run hands to a sink, written as
+//! they come, are the same bytes as the stored writers give for the same
+//! run (oracle: `TimeSeries::write_csv` / `write_events_csv` over a
+//! recorded run); a sink's write error ends the run with an error, directly
+//! or through the background writer thread.
+
+use nadir_sim::output::{
+    write_events_csv, BackgroundSink, CsvRowWriter, Event, EventCsvWriter, RecordSink, Row, Tee,
+    BLOCK_ROWS,
+};
+use nadir_sim::runner::{self, RunError};
+use nadir_sim::scenario::{self, Scenario};
+use std::io::{self, Write};
+use std::sync::{Arc, Mutex};
+
+/// Half an orbit (306 rows, more than a block), filter in the loop at 1000 s.
+fn half_orbit() -> Scenario {
+    scn(&[
+        "duration.orbits=0.5",
+        "output.steady_state_start_s=1500",
+        "control.filter_in_loop_after_s=1000",
+    ])
+}
+
+fn scn(sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    scenario::build(None, &sets).expect("valid")
+}
+
+/// A writer into shared bytes (so a sink moved to a thread can be read back).
+#[derive(Clone, Default)]
+struct Shared(Arc<Mutex<Vec<u8>>>);
+
+impl Write for Shared {
+    fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(b);
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Shared {
+    fn bytes(&self) -> Vec<u8> {
+        self.0.lock().unwrap().clone()
+    }
+}
+
+/// The recorded run's CSV bytes (the stored writers).
+fn stored(scn: &Scenario) -> (Vec<u8>, Vec<u8>, usize, usize) {
+    let a = runner::run(scn, true, &mut runner::quiet).unwrap();
+    let (mut ts, mut ev) = (Vec::new(), Vec::new());
+    a.timeseries.write_csv(&mut ts).unwrap();
+    write_events_csv(&a.events, &mut ev).unwrap();
+    assert_eq!(
+        (a.n_rows, a.n_events),
+        (a.timeseries.rows.len(), a.events.len())
+    );
+    (ts, ev, a.n_rows, a.n_events)
+}
+
+#[test]
+fn streamed_csv_is_byte_identical_to_the_stored_writers() {
+    let scn = half_orbit();
+    let (ts_want, ev_want, n_rows, n_events) = stored(&scn);
+    assert!(
+        n_rows > BLOCK_ROWS && n_events > 10,
+        "{n_rows} rows, {n_events} events"
+    );
+
+    // Directly in the loop.
+    let (ts, ev) = (Shared::default(), Shared::default());
+    let mut sink = Tee(
+        CsvRowWriter::new(ts.clone(), scn.wheels.count).unwrap(),
+        EventCsvWriter::new(ev.clone()).unwrap(),
+    );
+    let a = runner::run_to(&scn, &mut sink, &mut runner::quiet).unwrap();
+    sink.finish().unwrap();
+    assert!(a.timeseries.rows.is_empty() && a.events.is_empty());
+    assert_eq!((a.n_rows, a.n_events), (n_rows, n_events));
+    assert!(ts.bytes() == ts_want, "timeseries.csv differs");
+    assert!(ev.bytes() == ev_want, "events.csv differs");
+
+    // Through the writer thread.
+    let (ts, ev) = (Shared::default(), Shared::default());
+    let mut bg = BackgroundSink::spawn(Box::new(Tee(
+        CsvRowWriter::new(ts.clone(), scn.wheels.count).unwrap(),
+        EventCsvWriter::new(ev.clone()).unwrap(),
+    )))
+    .unwrap();
+    runner::run_to(&scn, &mut bg, &mut runner::quiet).unwrap();
+    bg.finish().unwrap();
+    assert!(ts.bytes() == ts_want, "timeseries.csv differs (thread)");
+    assert!(ev.bytes() == ev_want, "events.csv differs (thread)");
+}
+
+/// Fails every row from the `n`-th on.
+struct FailAt {
+    n: usize,
+    seen: usize,
+}
+
+impl RecordSink for FailAt {
+    fn row(&mut self, _: &Row) -> io::Result<()> {
+        self.seen += 1;
+        if self.seen >= self.n {
+            return Err(io::Error::other("disk full (test)"));
+        }
+        Ok(())
+    }
+    fn event(&mut self, _: &Event) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_sink_error_ends_the_run_with_an_error() {
+    let scn = half_orbit();
+    let mut sink = FailAt { n: 100, seen: 0 };
+    let mut last_t = 0;
+    let r = runner::run_to(&scn, &mut sink, &mut |t| {
+        last_t = t;
+        runner::Flow::Continue(())
+    });
+    match r {
+        Err(RunError::Write(e)) => assert!(e.to_string().contains("disk full"), "{e}"),
+        other => panic!("expected a write error, got {other:?}"),
+    }
+    // It stopped at row 100 (t = 990 s), not at the end.
+    assert_eq!(sink.seen, 100);
+    assert!(last_t < scn.duration_ns, "the run went on to {last_t}");
+}
+
+/// A writer that fails once `limit` bytes have been written.
+struct Limited {
+    left: usize,
+}
+
+impl Write for Limited {
+    fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+        if b.len() > self.left {
+            return Err(io::Error::other("no space left (test)"));
+        }
+        self.left -= b.len();
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_write_error_on_the_writer_thread_reaches_the_caller() {
+    // One orbit: 610 rows, so blocks go out at rows 256 and 512; the
+    // writer fails in the first one. The error comes back from the run (at
+    // the next block) or, if the thread had not yet stopped, from finish.
+    let scn = scn(&[
+        "duration.orbits=1",
+        "output.steady_state_start_s=3000",
+        "control.filter_in_loop_after_s=1000",
+    ]);
+    let w = Limited { left: 50_000 };
+    let mut bg = BackgroundSink::spawn(Box::new(CsvRowWriter::new(w, 3).unwrap())).unwrap();
+    let e = match runner::run_to(&scn, &mut bg, &mut runner::quiet) {
+        Err(RunError::Write(e)) => e,
+        Ok(_) => bg.finish().expect_err("finish must report the error"),
+        Err(other) => panic!("{other:?}"),
+    };
+    assert!(e.to_string().contains("no space left"), "{e}");
+    // And once more: the sink stays failed, no panic.
+    assert!(bg.finish().is_err());
+}
+
+#[test]
+fn a_dropped_background_sink_stops_its_thread_without_finishing() {
+    let out = Shared::default();
+    let mut bg =
+        BackgroundSink::spawn(Box::new(CsvRowWriter::new(out.clone(), 3).unwrap())).unwrap();
+    let row: Row = [1.0; nadir_sim::output::N_COLS];
+    for _ in 0..(2 * BLOCK_ROWS + 10) {
+        bg.row(&row).unwrap();
+    }
+    drop(bg);
+    // The header and the blocks sent (two full ones at most), not the last partial one.
+    let lines = out.bytes().iter().filter(|&&c| c == b'\n').count();
+    assert!(lines <= 1 + 2 * BLOCK_ROWS, "{lines} lines");
+}
