@@ -2,7 +2,8 @@
 //! requires, spelled exactly; docs/outputs.md documents every column; time
 //! and float formatting.
 
-use nadir_sim::output::{write_f64, write_time_ns, TimeSeries, COLUMNS, N_COLS};
+use nadir_sim::output::{write_f64, write_time_ns, RecordSink, TimeSeries, COLUMNS, N_COLS};
+use nadir_sim::parquet::ParquetStreamWriter;
 
 const REQUIRED: &[&str] = &[
     "t_s",
@@ -153,24 +154,213 @@ fn parquet_structure() {
     assert!(b.windows(8).any(|w| w == needle));
 }
 
-/// Independent oracle: pyarrow reads the file back (run with `--ignored`;
-/// needs `python3 -c "import pyarrow"`).
+/// A Thrift compact-protocol value (enough to read a Parquet footer back).
+#[derive(Debug)]
+enum Thrift {
+    Int(i64),
+    Bin(Vec<u8>),
+    List(Vec<Thrift>),
+    Struct(Vec<(i16, Thrift)>),
+}
+
+impl Thrift {
+    fn field(&self, id: i16) -> &Thrift {
+        match self {
+            Thrift::Struct(f) => &f.iter().find(|(i, _)| *i == id).expect("field").1,
+            _ => panic!("not a struct"),
+        }
+    }
+    fn int(&self) -> i64 {
+        match self {
+            Thrift::Int(v) => *v,
+            _ => panic!("not an integer"),
+        }
+    }
+    fn bin(&self) -> &[u8] {
+        match self {
+            Thrift::Bin(v) => v,
+            _ => panic!("not binary"),
+        }
+    }
+    fn list(&self) -> &[Thrift] {
+        match self {
+            Thrift::List(v) => v,
+            _ => panic!("not a list"),
+        }
+    }
+}
+
+/// An independent compact-protocol reader (the Thrift specification's
+/// compact protocol: varints, zigzag integers, field-id deltas, list headers).
+struct Reader<'a> {
+    b: &'a [u8],
+    i: usize,
+}
+
+impl Reader<'_> {
+    fn byte(&mut self) -> u8 {
+        self.i += 1;
+        self.b[self.i - 1]
+    }
+    fn varint(&mut self) -> u64 {
+        let (mut v, mut shift) = (0u64, 0);
+        loop {
+            let b = self.byte();
+            v |= ((b & 0x7f) as u64) << shift;
+            if b & 0x80 == 0 {
+                return v;
+            }
+            shift += 7;
+        }
+    }
+    fn zigzag(&mut self) -> i64 {
+        let v = self.varint();
+        (v >> 1) as i64 ^ -((v & 1) as i64)
+    }
+    fn value(&mut self, ty: u8) -> Thrift {
+        match ty {
+            1 => Thrift::Int(1),
+            2 => Thrift::Int(0),
+            3 => Thrift::Int(self.byte() as i8 as i64),
+            4..=6 => Thrift::Int(self.zigzag()),
+            8 => {
+                let n = self.varint() as usize;
+                self.i += n;
+                Thrift::Bin(self.b[self.i - n..self.i].to_vec())
+            }
+            9 => {
+                let h = self.byte();
+                let n = if h >> 4 == 15 {
+                    self.varint() as usize
+                } else {
+                    (h >> 4) as usize
+                };
+                Thrift::List((0..n).map(|_| self.value(h & 15)).collect())
+            }
+            12 => self.strukt(),
+            _ => panic!("type {ty}"),
+        }
+    }
+    fn strukt(&mut self) -> Thrift {
+        let (mut fields, mut last) = (Vec::new(), 0i16);
+        loop {
+            let h = self.byte();
+            if h == 0 {
+                return Thrift::Struct(fields);
+            }
+            let id = if h >> 4 == 0 {
+                self.zigzag() as i16
+            } else {
+                last + (h >> 4) as i16
+            };
+            last = id;
+            fields.push((id, self.value(h & 15)));
+        }
+    }
+}
+
+/// The footer (`FileMetaData`) of a Parquet file, checking the magic and length.
+fn footer(b: &[u8]) -> Thrift {
+    assert_eq!(&b[..4], b"PAR1");
+    assert_eq!(&b[b.len() - 4..], b"PAR1");
+    let n = u32::from_le_bytes(b[b.len() - 8..b.len() - 4].try_into().unwrap()) as usize;
+    let start = b.len() - 8 - n;
+    let mut r = Reader {
+        b: &b[start..b.len() - 8],
+        i: 0,
+    };
+    let m = r.strukt();
+    assert_eq!(r.i, n, "footer length");
+    m
+}
+
+fn long_series(n: usize) -> TimeSeries {
+    let mut rows = Vec::with_capacity(n);
+    for k in 0..n {
+        let mut r = [0.0; N_COLS];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = (k * N_COLS + i) as f64 * 0.37 - 3.0;
+        }
+        r[nadir_sim::output::Col::T as usize] = k as f64 * 10.0;
+        r[nadir_sim::output::Col::MODE as usize] = (k % 2) as f64;
+        r[nadir_sim::output::Col::ECLIPSE as usize] = ((k / 7) % 2) as f64;
+        r[nadir_sim::output::Col::NEES as usize] = if k % 3 == 0 { f64::NAN } else { 1.5 };
+        rows.push(r);
+    }
+    TimeSeries { rows, n_wheels: 3 }
+}
+
+/// The streamed writer's footer lists every row group: 20,000 rows in
+/// groups of 8,192 are three groups (8,192, 8,192, 3,616) whose row counts
+/// sum to the file's; every column chunk's page starts where its metadata
+/// says, and the values of each group's `t_s` page are that group's rows.
 #[test]
-#[ignore = "needs python3 with pyarrow"]
-fn val_pyarrow_reads_parquet() {
-    let ts = small_series();
-    let dir = std::env::temp_dir().join(format!("nadir-pq-{}", std::process::id()));
+fn parquet_row_groups() {
+    let ts = long_series(20_000);
+    let mut p = ParquetStreamWriter::new(Vec::new(), 3).unwrap();
+    for r in &ts.rows {
+        p.write_row(r).unwrap();
+    }
+    assert_eq!(p.row_groups(), 2, "two full groups written before finish");
+    p.finish().unwrap();
+    let b = p.into_inner();
+    let m = footer(&b);
+    assert_eq!(m.field(3).int(), 20_000);
+    let groups = m.field(4).list();
+    let counts: Vec<i64> = groups.iter().map(|g| g.field(3).int()).collect();
+    assert_eq!(counts, [8192, 8192, 3616]);
+    let cols: Vec<usize> = (0..N_COLS).filter(|&i| ts.written(i)).collect();
+    let n_cols = cols.len();
+    let schema = m.field(2).list();
+    assert_eq!(schema.len(), n_cols + 1, "root + one leaf per column");
+    for (leaf, &c) in schema[1..].iter().zip(&cols) {
+        assert_eq!(leaf.field(4).bin(), COLUMNS[c].name.as_bytes());
+    }
+    let mut first_row = 0usize;
+    for g in groups {
+        let chunks = g.field(1).list();
+        assert_eq!(chunks.len(), n_cols);
+        let mut sum = 0;
+        for ch in chunks {
+            let meta = ch.field(3);
+            assert_eq!(meta.field(5).int(), g.field(3).int(), "num_values");
+            assert_eq!(meta.field(9).int(), ch.field(2).int(), "page offset");
+            sum += meta.field(7).int();
+        }
+        assert_eq!(g.field(2).int(), sum, "total_byte_size");
+        // t_s is the first column: its page header, then the values.
+        let off = chunks[0].field(3).field(9).int() as usize;
+        let mut r = Reader { b: &b[off..], i: 0 };
+        let header = r.strukt();
+        let n = g.field(3).int() as usize;
+        assert_eq!(header.field(5).field(1).int() as usize, n);
+        let data = &b[off + r.i..off + r.i + 8 * n];
+        for (k, v) in data.chunks(8).enumerate() {
+            let t = f64::from_le_bytes(v.try_into().unwrap());
+            assert_eq!(t, ((first_row + k) * 10) as f64);
+        }
+        first_row += n;
+    }
+    // Stored rows give the same file.
+    let mut whole = Vec::new();
+    nadir_sim::parquet::write_parquet(&ts, &mut whole).unwrap();
+    assert!(whole == b);
+}
+
+/// pyarrow reads `pq` back and every value equals the CSV's.
+fn pyarrow_matches_csv(ts: &TimeSeries, pq_bytes: Vec<u8>, name: &str, groups: usize) {
+    let dir = std::env::temp_dir().join(format!("nadir-pq-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (pq, csv) = (dir.join("t.parquet"), dir.join("t.csv"));
-    let mut b = Vec::new();
-    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
-    std::fs::write(&pq, b).unwrap();
+    std::fs::write(&pq, pq_bytes).unwrap();
     let mut c = Vec::new();
     ts.write_csv(&mut c).unwrap();
     std::fs::write(&csv, c).unwrap();
     let script = r#"
 import sys, csv, math, pyarrow.parquet as pq
-t = pq.read_table(sys.argv[1]); rows = list(csv.reader(open(sys.argv[2]))); hdr = rows[0]
+f = pq.ParquetFile(sys.argv[1])
+assert f.metadata.num_row_groups == int(sys.argv[3]), f.metadata.num_row_groups
+t = f.read(); rows = list(csv.reader(open(sys.argv[2]))); hdr = rows[0]
 assert hdr == t.column_names, (hdr, t.column_names)
 assert t.num_rows == len(rows) - 1
 for j, name in enumerate(hdr):
@@ -185,10 +375,40 @@ print("ok")
         .arg(script)
         .arg(&pq)
         .arg(&csv)
+        .arg(groups.to_string())
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Independent oracle: pyarrow reads the file back (run with `--ignored`;
+/// needs `python3 -c "import pyarrow"`).
+#[test]
+#[ignore = "needs python3 with pyarrow"]
+fn val_pyarrow_reads_parquet() {
+    let ts = small_series();
+    let mut b = Vec::new();
+    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
+    pyarrow_matches_csv(&ts, b, "small", 1);
+}
+
+/// The same for a multi-row-group file (20,000 rows in groups of 8,192,
+/// and 2,500 rows in groups of 1,000).
+#[test]
+#[ignore = "needs python3 with pyarrow"]
+fn val_pyarrow_reads_row_groups() {
+    let ts = long_series(20_000);
+    let mut b = Vec::new();
+    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
+    pyarrow_matches_csv(&ts, b, "long", 3);
+    let ts = long_series(2_500);
+    let mut p = ParquetStreamWriter::with_rows_per_group(Vec::new(), 3, 1000).unwrap();
+    for r in &ts.rows {
+        p.write_row(r).unwrap();
+    }
+    p.finish().unwrap();
+    pyarrow_matches_csv(&ts, p.into_inner(), "short-groups", 3);
 }
 
 /// The previous formatting through `core::fmt` (the oracle for `write_f64`).
