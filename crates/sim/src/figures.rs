@@ -5,14 +5,31 @@
 //! Each figure is a stack of panels (one per axis or quantity) sharing the
 //! time axis; titles read "Paper Fig. N — …", axes carry units. Text uses
 //! DejaVu Sans embedded from `assets/fonts/` (registered with plotters'
-//! `register_font`, no system font library). The data are the decimated
-//! time-series rows (`output.interval_s`), so short spikes between rows are
-//! not drawn; the metrics in `summary.json` use every flight-software cycle.
+//! `register_font`, no system font library). The data are the time-series
+//! rows (`output.interval_s`), so short spikes between rows are not drawn;
+//! the metrics in `summary.json` use every flight-software cycle.
 //!
-//! Verified by the end-to-end tests (files exist, non-empty PNG signature)
-//! and by eye (PNG viewed during development).
+//! ## Decimation
+//! The figures are drawn from a [`Decimated`] copy of the rows, filled as
+//! the run streams them, so their memory does not grow with the run's
+//! duration: with `n` = the rows the run will log (`duration / interval + 1`),
+//! every k-th row is kept (rows 0, k, 2k, …), k = ⌈n / [`MAX_FIGURE_ROWS`]⌉,
+//! so at most 20,000 rows (~11.7 MB) are held. The default 15-orbit run
+//! logs 9,122 rows: k = 1, every row, the same figures as from the whole
+//! series. 150 orbits: k = 5 (a row every 50 s), 18,243 rows. Were more rows
+//! to come than announced, k doubles and the kept rows are thinned to every
+//! other one (the bound holds whatever the count). The kept rows are point
+//! samples like the others (no min/max envelope), so a peak lasting less
+//! than k rows may be missed; the CSV/Parquet file has every row.
+//!
+//! Verified by the unit tests below (k = 1 for the default run's count,
+//! bounded rows for a long run and for more rows than announced), by
+//! `crates/sim/tests/streaming.rs` (figures from the decimated copy of a
+//! short run equal those from the recorded series), by the end-to-end tests
+//! (files exist, non-empty PNG signature) and by eye (PNG viewed during
+//! development).
 
-use crate::output::{Col, TimeSeries};
+use crate::output::{Col, RecordSink, Row, TimeSeries};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -246,6 +263,82 @@ pub fn render_svg(f: &Figure, dir: &Path) -> Result<(), String> {
     let svg = dir.join(format!("{}.svg", f.stem));
     draw(SVGBackend::new(&svg, size(f)).into_drawing_area(), f)
         .map_err(|e| format!("{}: {e}", svg.display()))
+}
+
+/// The figures keep at most this many rows ([`Decimated`]).
+pub const MAX_FIGURE_ROWS: usize = 20_000;
+
+/// The rows the figures are drawn from: every k-th row of the run, at most
+/// `max_rows` of them (module doc, "Decimation"), in storage allocated up
+/// front. A [`RecordSink`] (events ignored).
+#[derive(Clone, Debug)]
+pub struct Decimated {
+    ts: TimeSeries,
+    /// k: rows 0, k, 2k, … are kept.
+    stride: usize,
+    /// Rows offered so far.
+    seen: usize,
+    /// Rows held at most.
+    cap: usize,
+}
+
+impl Decimated {
+    /// For a run that will log `expected_rows` rows, at most
+    /// [`MAX_FIGURE_ROWS`] kept.
+    pub fn new(expected_rows: usize, n_wheels: usize) -> Self {
+        Self::with_max_rows(expected_rows, n_wheels, MAX_FIGURE_ROWS)
+    }
+
+    /// The same with at most `max_rows` (≥ 2) rows kept.
+    pub fn with_max_rows(expected_rows: usize, n_wheels: usize, max_rows: usize) -> Self {
+        let max_rows = max_rows.max(2);
+        let stride = expected_rows.div_ceil(max_rows).max(1);
+        let cap = expected_rows.div_ceil(stride).clamp(2, max_rows);
+        Decimated {
+            ts: TimeSeries::with_capacity(cap, n_wheels),
+            stride,
+            seen: 0,
+            cap,
+        }
+    }
+
+    /// The current k.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The kept rows.
+    pub fn timeseries(&self) -> &TimeSeries {
+        &self.ts
+    }
+
+    /// The kept rows, by value.
+    pub fn into_timeseries(self) -> TimeSeries {
+        self.ts
+    }
+
+    /// Full and another row due: keep every other row, double k.
+    fn thin(&mut self) {
+        let mut j = 0;
+        self.ts.rows.retain(|_| {
+            j += 1;
+            j % 2 == 1
+        });
+        self.stride *= 2;
+    }
+}
+
+impl RecordSink for Decimated {
+    fn row(&mut self, row: &Row) -> std::io::Result<()> {
+        if self.seen.is_multiple_of(self.stride) && self.ts.rows.len() == self.cap {
+            self.thin();
+        }
+        if self.seen.is_multiple_of(self.stride) {
+            self.ts.rows.push(*row);
+        }
+        self.seen += 1;
+        Ok(())
+    }
 }
 
 /// Context numbers the figures need.
@@ -535,6 +628,70 @@ mod tests {
             t.rows.push(r);
         }
         t
+    }
+
+    fn offer(d: &mut Decimated, n: usize) {
+        let mut r: Row = [0.0; N_COLS];
+        for k in 0..n {
+            r[Col::T as usize] = k as f64 * 10.0;
+            d.row(&r).unwrap();
+        }
+    }
+
+    fn times(d: &Decimated) -> Vec<usize> {
+        let t = Col::T as usize;
+        d.timeseries()
+            .rows
+            .iter()
+            .map(|r| (r[t] / 10.0) as usize)
+            .collect()
+    }
+
+    /// The default 15-orbit run's 9,122 rows are all kept (k = 1).
+    #[test]
+    fn decimation_keeps_every_row_of_the_default_run() {
+        let mut d = Decimated::new(9_122, 3);
+        assert_eq!(d.stride(), 1);
+        offer(&mut d, 9_122);
+        assert_eq!(times(&d), (0..9_122).collect::<Vec<_>>());
+        let mut d = Decimated::new(MAX_FIGURE_ROWS, 3);
+        offer(&mut d, MAX_FIGURE_ROWS);
+        assert_eq!(
+            (d.stride(), d.timeseries().rows.len()),
+            (1, MAX_FIGURE_ROWS)
+        );
+    }
+
+    /// 150 orbits (91,214 rows): every 5th row, 18,243 of them, in storage
+    /// allocated up front.
+    #[test]
+    fn decimation_bounds_a_long_run() {
+        let mut d = Decimated::new(91_214, 3);
+        assert_eq!(d.stride(), 5);
+        let cap = d.timeseries().rows.capacity();
+        offer(&mut d, 91_214);
+        let t = times(&d);
+        assert_eq!(t.len(), 18_243);
+        assert!(t.iter().enumerate().all(|(j, &k)| k == 5 * j));
+        assert_eq!(d.timeseries().rows.capacity(), cap, "no reallocation");
+        assert!(cap <= MAX_FIGURE_ROWS);
+    }
+
+    /// More rows than announced: still at most the bound, every k-th row.
+    #[test]
+    fn decimation_stays_bounded_beyond_the_announced_count() {
+        let mut d = Decimated::with_max_rows(1_000, 3, 100);
+        assert_eq!(d.stride(), 10);
+        offer(&mut d, 25_000);
+        let t = times(&d);
+        assert!(t.len() <= 100, "{} rows", t.len());
+        let k = d.stride();
+        assert!(k >= 250, "k = {k}");
+        assert!(
+            t.iter().enumerate().all(|(j, &i)| i == k * j),
+            "k = {k}: {t:?}"
+        );
+        assert!(t.len() >= 50);
     }
 
     #[test]

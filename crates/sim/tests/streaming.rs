@@ -2,8 +2,10 @@
 //! they come, are the same bytes as the stored writers give for the same
 //! run (oracle: `TimeSeries::write_csv` / `write_events_csv` over a
 //! recorded run); a sink's write error ends the run with an error, directly
-//! or through the background writer thread.
+//! or through the background writer thread; the figures' decimated copy
+//! keeps every row of the default run and gives the same figures.
 
+use nadir_sim::figures::{paper_figures, Decimated, FigureContext, MAX_FIGURE_ROWS};
 use nadir_sim::output::{
     write_events_csv, BackgroundSink, CsvRowWriter, Event, EventCsvWriter, RecordSink, Row, Tee,
     BLOCK_ROWS,
@@ -185,4 +187,37 @@ fn a_dropped_background_sink_stops_its_thread_without_finishing() {
     // The header and the blocks sent (two full ones at most), not the last partial one.
     let lines = out.bytes().iter().filter(|&&c| c == b'\n').count();
     assert!(lines <= 1 + 2 * BLOCK_ROWS, "{lines} lines");
+}
+
+/// The default 15-orbit run logs 9,122 rows: the figures' copy keeps all.
+#[test]
+fn the_default_run_is_not_decimated() {
+    let scn = scn(&[]);
+    assert_eq!(runner::expected_rows(&scn), 9_122);
+    assert_eq!(Decimated::new(runner::expected_rows(&scn), 3).stride(), 1);
+    let long = self::scn(&["duration.orbits=150"]);
+    assert_eq!(runner::expected_rows(&long), 91_214);
+    let d = Decimated::new(runner::expected_rows(&long), 3);
+    assert_eq!(d.stride(), 5);
+    assert!(d.timeseries().rows.capacity() <= MAX_FIGURE_ROWS);
+}
+
+/// Figures drawn from the streamed, decimated copy (k = 1) are those drawn
+/// from the recorded series, point for point.
+#[test]
+fn figures_from_the_decimated_copy_equal_those_from_the_recorded_series() {
+    let scn = half_orbit();
+    let ctx = FigureContext {
+        steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+        filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
+        omega0_rad_s: scn.orbit.omega0_rad_s(),
+    };
+    let a = runner::run(&scn, true, &mut runner::quiet).unwrap();
+    let mut d = Decimated::new(runner::expected_rows(&scn), scn.wheels.count);
+    runner::run_to(&scn, &mut d, &mut runner::quiet).unwrap();
+    assert_eq!(d.stride(), 1);
+    assert_eq!(d.timeseries().rows.len(), a.timeseries.rows.len());
+    let want = format!("{:?}", paper_figures(&a.timeseries, &ctx));
+    let got = format!("{:?}", paper_figures(d.timeseries(), &ctx));
+    assert!(got == want, "figures differ");
 }
