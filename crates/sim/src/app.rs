@@ -1,10 +1,17 @@
 //! `nadir run` as a library call: run a validated scenario (and, on a second
-//! thread, its twin without orbit-rate compensation), then write every
-//! output into a temporary sibling of the output directory and rename it
-//! into place.
+//! thread, its twin without orbit-rate compensation), writing every output
+//! into a temporary sibling of the output directory, renamed into place at
+//! the end. The time series and the events stream to their files while the
+//! run goes (a writer thread, [`crate::output::BackgroundSink`]); the
+//! figures are drawn from a decimated copy ([`figures::Decimated`]), so the
+//! memory does not grow with the run's duration.
 
 use crate::figures::{self, FigureContext};
-use crate::output::{write_events_csv, OutputDir, OutputError};
+use crate::output::{
+    create_stream, BackgroundSink, CsvRowWriter, EventCsvWriter, OutputDir, OutputError,
+    RecordSink, Tee,
+};
+use crate::parquet::ParquetStreamWriter;
 use crate::runner::{self, MetricSet, RunError, RunResult};
 use crate::scenario::Scenario;
 use crate::summary::{summarize, Summary};
@@ -73,9 +80,10 @@ pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
 /// Run the scenario and write all outputs.
 ///
 /// Order (2 cores in mind): the comparison run (no time series) starts on a
-/// second thread; as soon as the main run is done, its outputs that do not
-/// need the comparison start — the PNG figures on a third thread, the time
-/// series, events and SVG figures on this one — overlapping the rest of the
+/// second thread; the main run streams its rows and events to the writer
+/// thread ([`open_streams`]) and to the figures' decimated copy; as soon as
+/// it is done, the files are finished and the figures start — the PNGs on a
+/// third thread, the SVGs on this one — overlapping the rest of the
 /// comparison run; `summary.json` and `report.html` follow when both runs
 /// are in. One PNG bitmap (~5 MB) is alive at a time, as before.
 pub fn run_and_write(
@@ -101,24 +109,26 @@ pub fn run_and_write(
             h.join()
                 .unwrap_or_else(|_| Err(RunError::Config("comparison run panicked".into())))
         };
-        let a = match runner::run(scn, true, progress) {
-            Ok(a) => a,
-            Err(e) => {
-                // The comparison run is joined by the scope; its result is moot.
-                return Err(e.into());
-            }
-        };
+        // On an error the comparison run is joined by the scope; its result is moot.
+        let mut files = open_streams(dir, opts.format, scn.wheels.count)?;
+        let mut fig_rows = opts
+            .figures
+            .then(|| figures::Decimated::new(runner::expected_rows(scn), scn.wheels.count));
+        let a = runner::run_to(scn, &mut Tee(&mut files, &mut fig_rows), progress)?;
         let t_write = Instant::now();
+        files.finish().map_err(RunError::Write)?;
+        drop(files);
 
-        let figs = if opts.figures {
-            let ctx = FigureContext {
-                steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
-                filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
-                omega0_rad_s: scn.orbit.omega0_rad_s(),
-            };
-            figures::paper_figures(&a.timeseries, &ctx)
-        } else {
-            Vec::new()
+        let figs = match fig_rows {
+            Some(rows) => {
+                let ctx = FigureContext {
+                    steady_state_start_s: scn.steady_state_start_ns as f64 * 1e-9,
+                    filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
+                    omega0_rad_s: scn.orbit.omega0_rad_s(),
+                };
+                figures::paper_figures(rows.timeseries(), &ctx)
+            }
+            None => Vec::new(),
         };
         let figs = std::sync::Arc::new(figs);
         let figs_png_thread = std::sync::Arc::clone(&figs);
@@ -138,13 +148,6 @@ pub fn run_and_write(
             Ok(out)
         });
         let here = (|| -> Result<(), AppError> {
-            match opts.format {
-                Format::Csv => dir.write_with("timeseries.csv", |w| a.timeseries.write_csv(w))?,
-                Format::Parquet => dir.write_with("timeseries.parquet", |w| {
-                    crate::parquet::write_parquet(&a.timeseries, w)
-                })?,
-            }
-            dir.write_with("events.csv", |w| write_events_csv(&a.events, w))?;
             for f in figs.iter() {
                 figures::render_svg(f, fig_dir).map_err(AppError::Figure)?;
             }
@@ -176,6 +179,27 @@ pub fn run_and_write(
         out_dir,
         write_time_s: t_write.elapsed().as_secs_f64(),
     })
+}
+
+/// Open `timeseries.csv` (or `.parquet`) and `events.csv` in `dir` and
+/// start the writer thread that streams a run's rows and events into them.
+fn open_streams(
+    dir: &OutputDir,
+    format: Format,
+    n_wheels: usize,
+) -> Result<BackgroundSink, AppError> {
+    let io = |e: std::io::Error| AppError::Run(RunError::Write(e));
+    let events = EventCsvWriter::new(create_stream(&dir.path("events.csv"))?).map_err(io)?;
+    let series: Box<dyn RecordSink + Send> = match format {
+        Format::Csv => Box::new(
+            CsvRowWriter::new(create_stream(&dir.path("timeseries.csv"))?, n_wheels).map_err(io)?,
+        ),
+        Format::Parquet => Box::new(
+            ParquetStreamWriter::new(create_stream(&dir.path("timeseries.parquet"))?, n_wheels)
+                .map_err(io)?,
+        ),
+    };
+    BackgroundSink::spawn(Box::new(Tee(series, events))).map_err(io)
 }
 
 /// Convenience: the directory a run would write to, resolved against the

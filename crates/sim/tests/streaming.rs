@@ -5,6 +5,7 @@
 //! or through the background writer thread; the figures' decimated copy
 //! keeps every row of the default run and gives the same figures.
 
+use nadir_sim::app::{self, AppError, Format, RunOptions};
 use nadir_sim::figures::{paper_figures, Decimated, FigureContext, MAX_FIGURE_ROWS};
 use nadir_sim::output::{
     write_events_csv, BackgroundSink, CsvRowWriter, Event, EventCsvWriter, RecordSink, Row, Tee,
@@ -220,4 +221,86 @@ fn figures_from_the_decimated_copy_equal_those_from_the_recorded_series() {
     let want = format!("{:?}", paper_figures(&a.timeseries, &ctx));
     let got = format!("{:?}", paper_figures(d.timeseries(), &ctx));
     assert!(got == want, "figures differ");
+}
+
+fn tmp_out(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("nadir-stream-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn app_run(scn: &Scenario, name: &str, format: Format) -> std::path::PathBuf {
+    let opts = RunOptions {
+        out_dir: tmp_out(name),
+        format,
+        compare_no_compensation: false,
+        figures: false,
+    };
+    let r = app::run_and_write(scn, &opts, &mut runner::quiet).unwrap();
+    assert_eq!(
+        r.summary.counters.timeseries_rows,
+        runner::expected_rows(scn)
+    );
+    r.out_dir
+}
+
+/// `nadir run`'s streamed files are the stored writers' bytes for the same
+/// run: `timeseries.csv` and `events.csv`, and `timeseries.parquet`.
+#[test]
+fn app_streams_the_same_bytes_as_the_stored_writers() {
+    let scn = half_orbit();
+    let (ts_want, ev_want, _, n_events) = stored(&scn);
+    let out = app_run(&scn, "csv", Format::Csv);
+    assert!(std::fs::read(out.join("timeseries.csv")).unwrap() == ts_want);
+    assert!(std::fs::read(out.join("events.csv")).unwrap() == ev_want);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["counters"]["events"], n_events);
+    let _ = std::fs::remove_dir_all(&out);
+
+    let a = runner::run(&scn, true, &mut runner::quiet).unwrap();
+    let mut pq_want = Vec::new();
+    nadir_sim::parquet::write_parquet(&a.timeseries, &mut pq_want).unwrap();
+    let out = app_run(&scn, "parquet", Format::Parquet);
+    assert!(std::fs::read(out.join("timeseries.parquet")).unwrap() == pq_want);
+    assert!(std::fs::read(out.join("events.csv")).unwrap() == ev_want);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A cancelled run stops its writer thread and leaves no output directory.
+#[test]
+fn a_cancelled_app_run_leaves_nothing() {
+    let scn = half_orbit();
+    let out_dir = tmp_out("cancel");
+    let opts = RunOptions {
+        out_dir: out_dir.clone(),
+        format: Format::Csv,
+        compare_no_compensation: true,
+        figures: true,
+    };
+    let mut calls = 0;
+    let mut progress = |_t: i64| {
+        calls += 1;
+        if calls > 2 {
+            runner::Flow::Break(())
+        } else {
+            runner::Flow::Continue(())
+        }
+    };
+    match app::run_and_write(&scn, &opts, &mut progress) {
+        Err(AppError::Run(RunError::Cancelled)) => {}
+        other => panic!("expected a cancellation, got {other:?}"),
+    }
+    assert!(!out_dir.exists());
+    let parent = out_dir.parent().unwrap();
+    let name = out_dir.file_name().unwrap().to_string_lossy().into_owned();
+    let partial = std::fs::read_dir(parent)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .any(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with(&format!(".{name}.partial"))
+        });
+    assert!(!partial, "partial directory left");
 }
