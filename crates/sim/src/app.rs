@@ -81,7 +81,7 @@ pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
 ///
 /// Order (2 cores in mind): the comparison run (no time series) starts on a
 /// second thread; the main run streams its rows and events to the writer
-/// thread ([`open_streams`]) and to the figures' decimated copy; as soon as
+/// thread (`open_streams`) and to the figures' decimated copy; as soon as
 /// it is done, the files are finished and the figures start — the PNGs on a
 /// third thread, the SVGs on this one — overlapping the rest of the
 /// comparison run; `summary.json` and `report.html` follow when both runs

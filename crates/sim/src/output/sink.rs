@@ -7,7 +7,9 @@
 //!   that want the data);
 //! * [`CsvRowWriter`] and [`EventCsvWriter`] stream `timeseries.csv` and
 //!   `events.csv` (the same bytes as [`TimeSeries::write_csv`] and
-//!   [`super::write_events_csv`], which are these writers over stored data);
+//!   [`super::write_events_csv`], which are these writers over stored data),
+//!   [`crate::parquet::ParquetStreamWriter`] Parquet a row group at a time,
+//!   [`crate::figures::Decimated`] keeps the figures' bounded copy;
 //! * [`Tee`] hands everything to two sinks, `Option<S>` to one or none;
 //! * [`BackgroundSink`] runs a sink on its own thread, fed in fixed blocks of
 //!   rows and events, so the formatting and the file writes stay out of the
