@@ -2,14 +2,14 @@
 //! thread, its twin without orbit-rate compensation), writing every output
 //! into a temporary sibling of the output directory, renamed into place at
 //! the end. The time series and the events stream to their files while the
-//! run goes (a writer thread, [`crate::output::BackgroundSink`]); the
-//! figures are drawn from a decimated copy ([`figures::Decimated`]), so the
-//! memory does not grow with the run's duration.
+//! run goes (`open_streams`, written in the loop's thread, timed apart from
+//! the loop); the figures are drawn from a decimated copy
+//! ([`figures::Decimated`]), so the memory does not grow with the run's
+//! duration.
 
 use crate::figures::{self, FigureContext};
 use crate::output::{
-    create_stream, BackgroundSink, CsvRowWriter, EventCsvWriter, OutputDir, OutputError,
-    RecordSink, Tee,
+    create_stream, CsvRowWriter, EventCsvWriter, OutputDir, OutputError, RecordSink, Tee,
 };
 use crate::parquet::ParquetStreamWriter;
 use crate::runner::{self, MetricSet, RunError, RunResult};
@@ -61,9 +61,11 @@ pub struct RunReport {
     pub summary: Summary,
     /// Final output directory.
     pub out_dir: PathBuf,
-    /// Wall time from the end of the main run's loop to the last output
-    /// written (CSV, JSON, figures, report; overlaps the end of the
-    /// comparison run, which `summary.json` waits for), s.
+    /// Wall time writing outputs: the time series and events streamed
+    /// during the loop (`RunResult::sink_time_s`), plus the time from the
+    /// end of the main run's loop to the last output written (JSON,
+    /// figures, report; overlaps the end of the comparison run, which
+    /// `summary.json` waits for), s.
     pub write_time_s: f64,
 }
 
@@ -80,9 +82,9 @@ pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
 /// Run the scenario and write all outputs.
 ///
 /// Order (2 cores in mind): the comparison run (no time series) starts on a
-/// second thread; the main run streams its rows and events to the writer
-/// thread (`open_streams`) and to the figures' decimated copy; as soon as
-/// it is done, the files are finished and the figures start — the PNGs on a
+/// second thread; the main run streams its rows and events to their files
+/// (`open_streams`) and to the figures' decimated copy; as soon as it is
+/// done, the files are finished and the figures start — the PNGs on a
 /// third thread, the SVGs on this one — overlapping the rest of the
 /// comparison run; `summary.json` and `report.html` follow when both runs
 /// are in. One PNG bitmap (~5 MB) is alive at a time, as before.
@@ -96,7 +98,7 @@ pub fn run_and_write(
     let fig_dir = out.path("figures");
     let (dir, fig_dir) = (&out, &fig_dir);
 
-    let (summary, t_write) = std::thread::scope(|s| -> Result<_, AppError> {
+    let (summary, t_write, streamed_s) = std::thread::scope(|s| -> Result<_, AppError> {
         let twin = opts.compare_no_compensation.then(|| {
             let mut scn_b = scn.clone();
             scn_b.control.orbit_rate_compensation = false;
@@ -171,26 +173,26 @@ pub fn run_and_write(
                 crate::report::render(&summary, &figs_png).as_bytes(),
             )?;
         }
-        Ok((summary, t_write))
+        Ok((summary, t_write, a.sink_time_s))
     })?;
     let out_dir = out.commit()?;
     Ok(RunReport {
         summary,
         out_dir,
-        write_time_s: t_write.elapsed().as_secs_f64(),
+        write_time_s: t_write.elapsed().as_secs_f64() + streamed_s,
     })
 }
 
-/// Open `timeseries.csv` (or `.parquet`) and `events.csv` in `dir` and
-/// start the writer thread that streams a run's rows and events into them.
+/// Open `timeseries.csv` (or `.parquet`) and `events.csv` in `dir`: the
+/// sink a run's rows and events stream into.
 fn open_streams(
     dir: &OutputDir,
     format: Format,
     n_wheels: usize,
-) -> Result<BackgroundSink, AppError> {
+) -> Result<Box<dyn RecordSink>, AppError> {
     let io = |e: std::io::Error| AppError::Run(RunError::Write(e));
     let events = EventCsvWriter::new(create_stream(&dir.path("events.csv"))?).map_err(io)?;
-    let series: Box<dyn RecordSink + Send> = match format {
+    let series: Box<dyn RecordSink> = match format {
         Format::Csv => Box::new(
             CsvRowWriter::new(create_stream(&dir.path("timeseries.csv"))?, n_wheels).map_err(io)?,
         ),
@@ -199,7 +201,7 @@ fn open_streams(
                 .map_err(io)?,
         ),
     };
-    BackgroundSink::spawn(Box::new(Tee(series, events))).map_err(io)
+    Ok(Box::new(Tee(series, events)))
 }
 
 /// Convenience: the directory a run would write to, resolved against the

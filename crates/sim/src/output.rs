@@ -7,7 +7,7 @@
 //! [`TimeSeries::write_csv`] and [`write_events_csv`] are the same writers
 //! over a slice, so a streamed file and a stored one are the same bytes.
 //! [`sink`] has the [`RecordSink`] the runner streams into (collect, tee,
-//! background thread).
+//! files).
 //!
 //! The output directory is written as a temporary sibling
 //! (`.<name>.partial-<pid>`) and renamed into place only when every file has
@@ -21,10 +21,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub mod sink;
-pub use sink::{
-    create_stream, BackgroundSink, NamedFile, RecordSink, Recorded, Tee, BLOCKS, BLOCK_EVENTS,
-    BLOCK_ROWS,
-};
+pub use sink::{create_stream, NamedFile, RecordSink, Recorded, Tee, STREAM_BUF};
 
 /// One time-series column: name (with its unit), unit, description.
 #[derive(Clone, Copy, Debug)]

@@ -75,14 +75,16 @@
 //! produced ([`run_to`]; one dynamic call per row, every `output.interval_s`
 //! of simulated time, and per event — about 3,400 in the default run —
 //! nothing per cycle beyond the test for a sink), so the runner holds no
-//! time series: what a run keeps in memory is the sink's business. A sink's
-//! write error ends the run with [`RunError::Write`]. [`run`] with `record`
+//! time series: what a run keeps in memory is the sink's business. The
+//! sink's calls are timed (two clock reads each) and left out of the loop's
+//! wall time (`RunResult::wall_time_s`, `sink_time_s`): writing the outputs
+//! is not simulating, and was done after the loop before they were
+//! streamed. A sink's write error ends the run with [`RunError::Write`]. [`run`] with `record`
 //! collects into a [`Recorded`] sink and returns the rows and events in the
 //! [`RunResult`]; without a sink, no row is formed and no event detected.
 //!
-//! No allocation per step (the sinks of the app copy a row into a
-//! preallocated block; [`Recorded`] is preallocated, its event list grows
-//! amortised). No large copies per step: the snapshot is read by reference,
+//! No allocation per step (the app's file sinks format into reused
+//! buffers; [`Recorded`] is preallocated, its event list grows amortised). No large copies per step: the snapshot is read by reference,
 //! and the cycle's telemetry (~650 bytes) is copied out only when a log row
 //! or the end of the run will read it.
 //!
@@ -109,7 +111,7 @@ use nadir_truth::sensors::sun_sensor::SunSensor;
 use nadir_truth::small_angle;
 use nadir_truth::world::World;
 use nadir_truth::{OrbitRelative, TruthSnapshot};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// NEES is evaluated every this many flight-software cycles.
 pub const NEES_DECIMATION: u64 = 8;
@@ -402,8 +404,12 @@ pub struct RunResult {
     pub n_rows: usize,
     /// Events produced (likewise).
     pub n_events: usize,
-    /// Wall time of the simulation loop, s.
+    /// Wall time of the simulation loop, s, without the time spent in the
+    /// sink (`sink_time_s`: formatting and writing streamed outputs, which
+    /// used to be written after the loop).
     pub wall_time_s: f64,
+    /// Wall time spent in the sink's calls during the loop, s.
+    pub sink_time_s: f64,
     /// Final telemetry.
     pub final_telemetry: Telemetry,
 }
@@ -927,6 +933,7 @@ fn run_inner(
         (0i64, 0i64, 0i64, 0i64, 0i64);
 
     let mut n_rows = 0usize;
+    let mut row_time = Duration::ZERO;
     // The DSS is fused as a yaw measurement (1 dof) by default, or as two angles (2 dof).
     let mut m = RunMetrics::new(if scn.fsw.filter.dss_yaw_only { 1 } else { 2 }, set);
 
@@ -1075,7 +1082,10 @@ fn run_inner(
                     (lat, lon),
                     torques,
                 );
-                s.row(&row).map_err(RunError::Write)?;
+                let t0 = Instant::now();
+                let r = s.row(&row);
+                row_time += t0.elapsed();
+                r.map_err(RunError::Write)?;
                 n_rows += 1;
             }
             next_log += p_log;
@@ -1084,7 +1094,8 @@ fn run_inner(
             next_env = next_es.min(next_dss).min(next_sps).min(next_log);
         }
     }
-    let wall_time_s = t_wall.elapsed().as_secs_f64();
+    let sink_time = row_time + ev.sink_time;
+    let wall_time_s = t_wall.elapsed().saturating_sub(sink_time).as_secs_f64();
     if progress(end).is_break() {
         return Err(RunError::Cancelled);
     }
@@ -1101,6 +1112,7 @@ fn run_inner(
         n_rows,
         n_events: ev.n_events,
         wall_time_s,
+        sink_time_s: sink_time.as_secs_f64(),
         final_telemetry: tel,
     })
 }
@@ -1116,6 +1128,8 @@ struct EventDetector {
     outage_edges: Vec<i64>,
     next_edge: usize,
     n_events: usize,
+    /// Time spent in the sink's `event`.
+    sink_time: Duration,
 }
 
 impl EventDetector {
@@ -1129,6 +1143,7 @@ impl EventDetector {
             outage_edges,
             next_edge: 0,
             n_events: 0,
+            sink_time: Duration::ZERO,
         }
     }
 
@@ -1140,8 +1155,10 @@ impl EventDetector {
         value: f64,
     ) -> Result<(), RunError> {
         self.n_events += 1;
-        sink.event(&Event { t_ns, kind, value })
-            .map_err(RunError::Write)
+        let t0 = Instant::now();
+        let r = sink.event(&Event { t_ns, kind, value });
+        self.sink_time += t0.elapsed();
+        r.map_err(RunError::Write)
     }
 
     /// Eclipse entry / exit, at an environment update.

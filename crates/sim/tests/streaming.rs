@@ -1,22 +1,21 @@
 //! Streamed outputs: the rows and events a run hands to a sink, written as
 //! they come, are the same bytes as the stored writers give for the same
 //! run (oracle: `TimeSeries::write_csv` / `write_events_csv` over a
-//! recorded run); a sink's write error ends the run with an error, directly
-//! or through the background writer thread; the figures' decimated copy
-//! keeps every row of the default run and gives the same figures.
+//! recorded run); a sink's write error ends the run with an error (a sink
+//! that fails, a writer that fails, `/dev/full`); the figures' decimated
+//! copy keeps every row of the default run and gives the same figures.
 
 use nadir_sim::app::{self, AppError, Format, RunOptions};
 use nadir_sim::figures::{paper_figures, Decimated, FigureContext, MAX_FIGURE_ROWS};
 use nadir_sim::output::{
-    write_events_csv, BackgroundSink, CsvRowWriter, Event, EventCsvWriter, RecordSink, Row, Tee,
-    BLOCK_ROWS,
+    create_stream, write_events_csv, CsvRowWriter, Event, EventCsvWriter, RecordSink, Row, Tee,
 };
 use nadir_sim::runner::{self, RunError};
 use nadir_sim::scenario::{self, Scenario};
 use std::io::{self, Write};
 use std::sync::{Arc, Mutex};
 
-/// Half an orbit (306 rows, more than a block), filter in the loop at 1000 s.
+/// Half an orbit (306 rows, ~400 kB of CSV), filter in the loop at 1000 s.
 fn half_orbit() -> Scenario {
     scn(&[
         "duration.orbits=0.5",
@@ -68,7 +67,7 @@ fn streamed_csv_is_byte_identical_to_the_stored_writers() {
     let scn = half_orbit();
     let (ts_want, ev_want, n_rows, n_events) = stored(&scn);
     assert!(
-        n_rows > BLOCK_ROWS && n_events > 10,
+        n_rows > 300 && n_events > 10,
         "{n_rows} rows, {n_events} events"
     );
 
@@ -84,18 +83,7 @@ fn streamed_csv_is_byte_identical_to_the_stored_writers() {
     assert_eq!((a.n_rows, a.n_events), (n_rows, n_events));
     assert!(ts.bytes() == ts_want, "timeseries.csv differs");
     assert!(ev.bytes() == ev_want, "events.csv differs");
-
-    // Through the writer thread.
-    let (ts, ev) = (Shared::default(), Shared::default());
-    let mut bg = BackgroundSink::spawn(Box::new(Tee(
-        CsvRowWriter::new(ts.clone(), scn.wheels.count).unwrap(),
-        EventCsvWriter::new(ev.clone()).unwrap(),
-    )))
-    .unwrap();
-    runner::run_to(&scn, &mut bg, &mut runner::quiet).unwrap();
-    bg.finish().unwrap();
-    assert!(ts.bytes() == ts_want, "timeseries.csv differs (thread)");
-    assert!(ev.bytes() == ev_want, "events.csv differs (thread)");
+    assert!(a.sink_time_s > 0.0 && a.wall_time_s > a.sink_time_s);
 }
 
 /// Fails every row from the `n`-th on.
@@ -154,40 +142,41 @@ impl Write for Limited {
 }
 
 #[test]
-fn a_write_error_on_the_writer_thread_reaches_the_caller() {
-    // One orbit: 610 rows, so blocks go out at rows 256 and 512; the
-    // writer fails in the first one. The error comes back from the run (at
-    // the next block) or, if the thread had not yet stopped, from finish.
-    let scn = scn(&[
-        "duration.orbits=1",
-        "output.steady_state_start_s=3000",
-        "control.filter_in_loop_after_s=1000",
-    ]);
+fn a_write_error_ends_the_run_at_that_row() {
+    // The CSV of the first ~38 rows fits in 50 kB; the next write fails.
+    let scn = half_orbit();
     let w = Limited { left: 50_000 };
-    let mut bg = BackgroundSink::spawn(Box::new(CsvRowWriter::new(w, 3).unwrap())).unwrap();
-    let e = match runner::run_to(&scn, &mut bg, &mut runner::quiet) {
-        Err(RunError::Write(e)) => e,
-        Ok(_) => bg.finish().expect_err("finish must report the error"),
-        Err(other) => panic!("{other:?}"),
+    let mut csv = CsvRowWriter::new(w, 3).unwrap();
+    let mut last_t = 0;
+    let mut progress = |t: i64| {
+        last_t = t;
+        runner::Flow::Continue(())
     };
-    assert!(e.to_string().contains("no space left"), "{e}");
-    // And once more: the sink stays failed, no panic.
-    assert!(bg.finish().is_err());
+    match runner::run_to(&scn, &mut csv, &mut progress) {
+        Err(RunError::Write(e)) => assert!(e.to_string().contains("no space left"), "{e}"),
+        other => panic!("expected a write error, got {other:?}"),
+    }
+    assert!(last_t < scn.duration_ns, "the run went on to {last_t}");
 }
 
+/// A full disk: the error names the file.
+#[cfg(target_os = "linux")]
 #[test]
-fn a_dropped_background_sink_stops_its_thread_without_finishing() {
-    let out = Shared::default();
-    let mut bg =
-        BackgroundSink::spawn(Box::new(CsvRowWriter::new(out.clone(), 3).unwrap())).unwrap();
-    let row: Row = [1.0; nadir_sim::output::N_COLS];
-    for _ in 0..(2 * BLOCK_ROWS + 10) {
-        bg.row(&row).unwrap();
-    }
-    drop(bg);
-    // The header and the blocks sent (two full ones at most), not the last partial one.
-    let lines = out.bytes().iter().filter(|&&c| c == b'\n').count();
-    assert!(lines <= 1 + 2 * BLOCK_ROWS, "{lines} lines");
+fn a_full_disk_ends_the_run_with_an_error_naming_the_file() {
+    let scn = half_orbit();
+    let path = std::path::Path::new("/dev/full");
+    let mut csv = CsvRowWriter::new(create_stream(path).unwrap(), 3).unwrap();
+    let e = match runner::run_to(&scn, &mut csv, &mut runner::quiet) {
+        Err(RunError::Write(e)) => e,
+        // The last rows may still sit in the buffer: then the flush fails.
+        Ok(_) => csv.finish().expect_err("writing /dev/full must fail"),
+        Err(other) => panic!("{other:?}"),
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("/dev/full") && e.kind() == io::ErrorKind::StorageFull,
+        "{msg}"
+    );
 }
 
 /// The default 15-orbit run logs 9,122 rows: the figures' copy keeps all.
@@ -267,7 +256,7 @@ fn app_streams_the_same_bytes_as_the_stored_writers() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// A cancelled run stops its writer thread and leaves no output directory.
+/// A cancelled run leaves no output directory.
 #[test]
 fn a_cancelled_app_run_leaves_nothing() {
     let scn = half_orbit();

@@ -11,30 +11,31 @@
 //!   [`crate::parquet::ParquetStreamWriter`] Parquet a row group at a time,
 //!   [`crate::figures::Decimated`] keeps the figures' bounded copy;
 //! * [`Tee`] hands everything to two sinks, `Option<S>` to one or none;
-//! * [`BackgroundSink`] runs a sink on its own thread, fed in fixed blocks of
-//!   rows and events, so the formatting and the file writes stay out of the
-//!   simulation loop;
 //! * [`create_stream`] opens a buffered file whose write errors name it.
+//!
+//! The sinks run in the loop's thread, a call per row (every
+//! `output.interval_s`) and per event; the runner times those calls apart
+//! (`RunResult::sink_time_s`) and leaves them out of the loop's wall time.
+//! (A writer thread fed in blocks was tried: on this project's 2-vCPU
+//! machine work on the second vCPU slows the loop, and it made the loop
+//! 3.6 % slower; `benchmarks/results/2026-12-24-memory.md`.)
 //!
 //! Invariants: rows reach a sink in time order and events in time order;
 //! a sink's error ends the run (`runner::RunError::Write`), it never panics;
 //! [`RecordSink::finish`] is called once, by the sink's owner, after the
 //! run (never by the runner), and a sink dropped without it writes no
 //! trailer (a cancelled run's files are incomplete and removed with the
-//! temporary output directory). Memory: [`BackgroundSink`] holds
-//! [`BLOCKS`] blocks of [`BLOCK_ROWS`] rows and [`BLOCK_EVENTS`] events,
-//! allocated when it is created; nothing grows with the run's duration
+//! temporary output directory). Memory: a streamed file holds its
+//! [`STREAM_BUF`]-byte buffer; nothing grows with the run's duration
 //! except in [`Recorded`].
 //!
 //! Verified by `crates/sim/tests/streaming.rs` (streamed files byte-identical
-//! to the stored writers, a failing sink ends the run with an error, blocks
-//! and thread under a write error).
+//! to the stored writers, a failing sink or a failing file ends the run with
+//! an error).
 
 use super::{CsvRowWriter, Event, EventCsvWriter, OutputError, Row, TimeSeries};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
-use std::thread::JoinHandle;
 
 /// Receives a run's rows and events as they are produced.
 pub trait RecordSink {
@@ -203,177 +204,4 @@ pub fn create_stream(path: &Path) -> Result<BufWriter<NamedFile>, OutputError> {
             path: path.to_path_buf(),
         },
     ))
-}
-
-/// Rows per block handed to a [`BackgroundSink`]'s thread (43 simulated
-/// minutes at the default 10 s rows).
-pub const BLOCK_ROWS: usize = 256;
-/// Events per block.
-pub const BLOCK_EVENTS: usize = 1024;
-/// Blocks of a [`BackgroundSink`]: one being filled, the others queued or
-/// being written (when all are out, the loop waits for the writer).
-pub const BLOCKS: usize = 3;
-
-/// Rows and events on their way to the writer thread.
-struct Block {
-    rows: Vec<Row>,
-    events: Vec<Event>,
-}
-
-impl Block {
-    fn new() -> Self {
-        Block {
-            rows: Vec::with_capacity(BLOCK_ROWS),
-            events: Vec::with_capacity(BLOCK_EVENTS),
-        }
-    }
-    fn is_full(&self) -> bool {
-        self.rows.len() >= BLOCK_ROWS || self.events.len() >= BLOCK_EVENTS
-    }
-}
-
-enum Msg {
-    Block(Block),
-    Finish,
-}
-
-/// A sink run on its own thread. The loop side copies each row and event
-/// into the current block (no allocation, no formatting); a full block goes
-/// to the thread, which hands its rows, then its events, to the inner sink
-/// and returns the emptied block. The inner sink sees the rows in order and
-/// the events in order (the interleaving of rows with events is not kept).
-/// An error of the inner sink stops the thread; the next full block (or
-/// [`RecordSink::finish`]) returns that error. Dropping it unfinished stops
-/// the thread without finishing the inner sink.
-pub struct BackgroundSink {
-    block: Block,
-    to_writer: Option<SyncSender<Msg>>,
-    free: Receiver<Block>,
-    thread: Option<JoinHandle<io::Result<()>>>,
-}
-
-impl std::fmt::Debug for BackgroundSink {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("BackgroundSink")
-            .field("rows_pending", &self.block.rows.len())
-            .field("events_pending", &self.block.events.len())
-            .finish()
-    }
-}
-
-impl BackgroundSink {
-    /// Start the writer thread for `inner`, allocating the [`BLOCKS`] blocks.
-    pub fn spawn(inner: Box<dyn RecordSink + Send>) -> io::Result<Self> {
-        let (to_writer, from_loop) = sync_channel::<Msg>(BLOCKS);
-        let (to_loop, free) = sync_channel::<Block>(BLOCKS);
-        for _ in 1..BLOCKS {
-            // Cannot fail: the receiver is alive and there is room.
-            let _ = to_loop.send(Block::new());
-        }
-        let thread = std::thread::Builder::new()
-            .name("nadir-writer".into())
-            .spawn(move || write_blocks(inner, from_loop, to_loop))?;
-        Ok(BackgroundSink {
-            block: Block::new(),
-            to_writer: Some(to_writer),
-            free,
-            thread: Some(thread),
-        })
-    }
-
-    /// Hand the current block to the thread and take an empty one.
-    fn send_block(&mut self) -> io::Result<()> {
-        let fresh = match self.free.recv() {
-            Ok(b) => b,
-            Err(_) => return Err(self.stopped()),
-        };
-        let full = std::mem::replace(&mut self.block, fresh);
-        self.send(Msg::Block(full))
-    }
-
-    fn send(&mut self, m: Msg) -> io::Result<()> {
-        let sent = self.to_writer.as_ref().map(|tx| tx.send(m).is_ok());
-        if sent == Some(true) {
-            Ok(())
-        } else {
-            Err(self.stopped())
-        }
-    }
-
-    /// The thread has stopped early: its error.
-    fn stopped(&mut self) -> io::Error {
-        self.to_writer = None;
-        match self.thread.take().map(JoinHandle::join) {
-            Some(Ok(Err(e))) => e,
-            Some(Ok(Ok(()))) | None => io::Error::other("the output writer has stopped"),
-            Some(Err(_)) => io::Error::other("the output writer panicked"),
-        }
-    }
-}
-
-/// The writer thread: every block into `inner`, then `finish` when asked.
-fn write_blocks(
-    mut inner: Box<dyn RecordSink + Send>,
-    from_loop: Receiver<Msg>,
-    to_loop: SyncSender<Block>,
-) -> io::Result<()> {
-    for m in from_loop {
-        let mut b = match m {
-            Msg::Block(b) => b,
-            Msg::Finish => return inner.finish(),
-        };
-        for r in &b.rows {
-            inner.row(r)?;
-        }
-        for e in &b.events {
-            inner.event(e)?;
-        }
-        b.rows.clear();
-        b.events.clear();
-        // The loop side may be gone (dropped unfinished): nothing to return to.
-        let _ = to_loop.send(b);
-    }
-    Ok(())
-}
-
-impl RecordSink for BackgroundSink {
-    #[inline]
-    fn row(&mut self, row: &Row) -> io::Result<()> {
-        self.block.rows.push(*row);
-        if self.block.is_full() {
-            self.send_block()?;
-        }
-        Ok(())
-    }
-    #[inline]
-    fn event(&mut self, event: &Event) -> io::Result<()> {
-        self.block.events.push(*event);
-        if self.block.is_full() {
-            self.send_block()?;
-        }
-        Ok(())
-    }
-    /// Send the last block, let the inner sink finish, join the thread.
-    fn finish(&mut self) -> io::Result<()> {
-        if !self.block.rows.is_empty() || !self.block.events.is_empty() {
-            self.send_block()?;
-        }
-        self.send(Msg::Finish)?;
-        self.to_writer = None;
-        match self.thread.take().map(JoinHandle::join) {
-            Some(Ok(r)) => r,
-            Some(Err(_)) => Err(io::Error::other("the output writer panicked")),
-            None => Err(io::Error::other("the output writer has stopped")),
-        }
-    }
-}
-
-impl Drop for BackgroundSink {
-    fn drop(&mut self) {
-        // Closing the channel stops the thread after its current block.
-        self.to_writer = None;
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
 }
