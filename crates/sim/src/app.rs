@@ -1,11 +1,17 @@
 //! `nadir run` as a library call: run a validated scenario (and, on a second
-//! thread, its twin without orbit-rate compensation), then write every
-//! output through an [`OutputDir`] (staged files renamed into place at the
-//! end, a manifest of what nadir wrote; see [`crate::outdir`]).
+//! thread, its twin without orbit-rate compensation), writing every output
+//! through an [`OutputDir`] (staged files renamed into place at the end, a
+//! manifest of what nadir wrote; see [`crate::outdir`]). The time series
+//! and the events stream to their staged files while the run goes
+//! (`open_streams`, written in the loop's thread, timed apart from the
+//! loop); the figures are drawn from a decimated copy
+//! ([`figures::Decimated`]), so the memory does not grow with the run's
+//! duration.
 
 use crate::figures::{self, FigureContext};
 use crate::outdir::{OpenOptions, OutputDir, OutputError};
-use crate::output::write_events_csv;
+use crate::output::{create_stream_named, CsvRowWriter, EventCsvWriter, RecordSink, Tee};
+use crate::parquet::ParquetStreamWriter;
 use crate::runner::{self, MetricSet, RunError, RunResult};
 use crate::scenario::Scenario;
 use crate::summary::{summarize, Summary};
@@ -71,9 +77,11 @@ pub struct RunReport {
     /// What the output folder's checks cleaned up or noticed (stale lock,
     /// temporary files of an interrupted run, changed files left in place).
     pub notes: Vec<String>,
-    /// Wall time from the end of the main run's loop to the last output
-    /// written (CSV, JSON, figures, report; overlaps the end of the
-    /// comparison run, which `summary.json` waits for), s.
+    /// Wall time writing outputs: the time series and events streamed
+    /// during the loop (`RunResult::sink_time_s`), plus the time from the
+    /// end of the main run's loop to the last output written (JSON,
+    /// figures, report; overlaps the end of the comparison run, which
+    /// `summary.json` waits for), s.
     pub write_time_s: f64,
 }
 
@@ -123,9 +131,10 @@ pub fn open_output(opts: &RunOptions) -> Result<OutputDir, OutputError> {
 /// nothing of this run is left in the folder).
 ///
 /// Order (2 cores in mind): the comparison run (no time series) starts on a
-/// second thread; as soon as the main run is done, its outputs that do not
-/// need the comparison start — the PNG figures on a third thread, the time
-/// series, events and SVG figures on this one — overlapping the rest of the
+/// second thread; the main run streams its rows and events to their files
+/// (`open_streams`) and to the figures' decimated copy; as soon as it is
+/// done, the files are finished and the figures start — the PNGs on a
+/// third thread, the SVGs on this one — overlapping the rest of the
 /// comparison run; `summary.json` and `report.html` follow when both runs
 /// are in. One PNG bitmap (~5 MB) is alive at a time, as before.
 pub fn run_and_write(
@@ -144,7 +153,7 @@ pub fn run_and_write(
     let out = open_output(opts).map_err(AppError::Folder)?;
     let dir = &out;
 
-    let (summary, t_write) = std::thread::scope(|s| -> Result<_, AppError> {
+    let (summary, t_write, streamed_s) = std::thread::scope(|s| -> Result<_, AppError> {
         let twin = opts.compare_no_compensation.then(|| {
             let mut scn_b = scn.clone();
             scn_b.control.orbit_rate_compensation = false;
@@ -161,24 +170,29 @@ pub fn run_and_write(
             progress(t);
             flow(stop)
         };
-        let a = match runner::run(scn, true, &mut main_progress) {
-            Ok(a) => a,
-            Err(e) => {
-                // The comparison run is joined by the scope; its result is moot.
-                return Err(e.into());
-            }
-        };
+        // On an error the comparison run is joined by the scope; its result is moot.
+        let mut files = open_streams(dir, opts.format, scn.wheels.count)?;
+        let mut fig_rows = opts
+            .figures
+            .then(|| figures::Decimated::new(runner::expected_rows(scn), scn.wheels.count));
+        let a = runner::run_to(scn, &mut Tee(&mut files, &mut fig_rows), &mut main_progress)?;
         let t_write = Instant::now();
+        files.finish().map_err(RunError::Write)?;
+        drop(files);
+        for rel in stream_files(opts.format) {
+            dir.finish_staged(rel);
+        }
 
-        let figs = if opts.figures {
-            let ctx = FigureContext {
-                steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
-                filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
-                omega0_rad_s: scn.orbit.omega0_rad_s(),
-            };
-            figures::paper_figures(&a.timeseries, &ctx)
-        } else {
-            Vec::new()
+        let figs = match fig_rows {
+            Some(rows) => {
+                let ctx = FigureContext {
+                    steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
+                    filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
+                    omega0_rad_s: scn.orbit.omega0_rad_s(),
+                };
+                figures::paper_figures(rows.timeseries(), &ctx)
+            }
+            None => Vec::new(),
         };
         let figs = std::sync::Arc::new(figs);
         let figs_png_thread = std::sync::Arc::clone(&figs);
@@ -198,13 +212,6 @@ pub fn run_and_write(
             Ok(out)
         });
         let here = (|| -> Result<(), AppError> {
-            match opts.format {
-                Format::Csv => dir.write_with("timeseries.csv", |w| a.timeseries.write_csv(w))?,
-                Format::Parquet => dir.write_with("timeseries.parquet", |w| {
-                    crate::parquet::write_parquet(&a.timeseries, w)
-                })?,
-            }
-            dir.write_with("events.csv", |w| write_events_csv(&a.events, w))?;
             for f in figs.iter() {
                 let rel = format!("figures/{}.svg", f.stem);
                 dir.write_path(&rel, |p| figures::render_svg(f, p))?;
@@ -229,7 +236,7 @@ pub fn run_and_write(
                 crate::report::render(&summary, &figs_png).as_bytes(),
             )?;
         }
-        Ok((summary, t_write))
+        Ok((summary, t_write, a.sink_time_s))
     })?;
     if stop() {
         return Err(RunError::Cancelled.into()); // dropping `out` removes the staged files
@@ -239,6 +246,38 @@ pub fn run_and_write(
         summary,
         out_dir,
         notes,
-        write_time_s: t_write.elapsed().as_secs_f64(),
+        write_time_s: t_write.elapsed().as_secs_f64() + streamed_s,
     })
+}
+
+/// The files a run streams during its loop.
+fn stream_files(format: Format) -> [&'static str; 2] {
+    match format {
+        Format::Csv => ["timeseries.csv", "events.csv"],
+        Format::Parquet => ["timeseries.parquet", "events.csv"],
+    }
+}
+
+/// Stage `timeseries.csv` (or `.parquet`) and `events.csv` in `dir`: the
+/// sink a run's rows and events stream into.
+fn open_streams(
+    dir: &OutputDir,
+    format: Format,
+    n_wheels: usize,
+) -> Result<Box<dyn RecordSink>, AppError> {
+    let io = |e: std::io::Error| AppError::Run(RunError::Write(e));
+    let stream = |rel: &str| -> Result<_, AppError> {
+        let tmp = dir.stage(rel)?;
+        Ok(create_stream_named(&tmp, &dir.root().join(rel))?)
+    };
+    let events = EventCsvWriter::new(stream("events.csv")?).map_err(io)?;
+    let series: Box<dyn RecordSink> = match format {
+        Format::Csv => {
+            Box::new(CsvRowWriter::new(stream("timeseries.csv")?, n_wheels).map_err(io)?)
+        }
+        Format::Parquet => {
+            Box::new(ParquetStreamWriter::new(stream("timeseries.parquet")?, n_wheels).map_err(io)?)
+        }
+    };
+    Ok(Box::new(Tee(series, events)))
 }

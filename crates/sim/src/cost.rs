@@ -20,7 +20,7 @@
 //! available). A Monte Carlo divides the total by its worker threads.
 //!
 //! Memory is bounded by design (the time series is streamed to disk, the
-//! figures keep a decimated copy): a base of 40 MB plus 8 MB per
+//! figures keep a decimated copy): a base of 18 MB plus 2 MB per
 //! concurrent run plus the figure copy. Disk is the time series (CSV about
 //! 1.3 kB a row, Parquet 8 bytes a value) plus 3 MB of figures and report.
 //!
@@ -56,9 +56,9 @@ const C_ENV_S: f64 = 0.5e-6;
 /// Seconds per time-series row.
 const C_ROW_S: f64 = 2e-6;
 /// Base memory of the process, bytes.
-const MEM_BASE: f64 = 40e6;
+const MEM_BASE: f64 = 18e6;
 /// Memory per concurrent run (metric histograms, models), bytes.
-const MEM_PER_RUN: f64 = 8e6;
+const MEM_PER_RUN: f64 = 2e6;
 /// Rows kept for the figures at most (see `figures`).
 pub const FIGURE_ROWS_MAX: u64 = 20_000;
 /// Bytes per figure row kept in memory.

@@ -314,6 +314,22 @@ impl OutputDir {
         file.finish()
     }
 
+    /// Stage a file that the caller writes itself at the returned temporary
+    /// path (which keeps the file's extension), for example a stream written
+    /// during a run; [`OutputDir::finish_staged`] marks it complete.
+    pub fn stage(&self, rel: &str) -> Result<PathBuf, OutputError> {
+        let file = self.create(rel)?;
+        Ok(file.path.clone())
+    }
+
+    /// Mark a file staged with [`OutputDir::stage`] as completely written.
+    pub fn finish_staged(&self, rel: &str) {
+        let mut st = self.lock_state();
+        if st.staged.contains_key(rel) {
+            st.finished.insert(rel.to_string());
+        }
+    }
+
     /// Stage a file that `f` writes itself, given its temporary path (which
     /// keeps the file's extension, for writers that go by it). Returns that
     /// path, valid until [`OutputDir::commit`].
@@ -322,14 +338,12 @@ impl OutputDir {
         rel: &str,
         f: impl FnOnce(&Path) -> Result<(), E>,
     ) -> Result<PathBuf, OutputError> {
-        let file = self.create(rel)?;
-        let tmp = file.path.clone();
-        drop(file);
+        let tmp = self.stage(rel)?;
         f(&tmp).map_err(|e| OutputError::Io {
             path: self.root.join(rel).display().to_string(),
             message: e.to_string(),
         })?;
-        self.lock_state().finished.insert(rel.to_string());
+        self.finish_staged(rel);
         Ok(tmp)
     }
 
