@@ -232,6 +232,9 @@ pub struct OutputDir {
 
 static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// Buffer of a staged file's writer, bytes.
+const STAGED_BUF: usize = 64 << 10;
+
 impl OutputDir {
     /// Create the folder if needed, take its lock, clean stale temporary
     /// files and check that everything in it is nadir's (or `force`).
@@ -318,8 +321,7 @@ impl OutputDir {
     /// path (which keeps the file's extension), for example a stream written
     /// during a run; [`OutputDir::finish_staged`] marks it complete.
     pub fn stage(&self, rel: &str) -> Result<PathBuf, OutputError> {
-        let file = self.create(rel)?;
-        Ok(file.path.clone())
+        Ok(self.stage_file(rel)?.0)
     }
 
     /// Mark a file staged with [`OutputDir::stage`] as completely written.
@@ -350,6 +352,17 @@ impl OutputDir {
     /// Open a staged file for writing; [`StagedFile::finish`] marks it
     /// complete (a file not finished fails the commit).
     pub fn create(&self, rel: &str) -> Result<StagedFile<'_>, OutputError> {
+        let (path, file) = self.stage_file(rel)?;
+        Ok(StagedFile {
+            dir: self,
+            rel: rel.to_string(),
+            path,
+            w: BufWriter::with_capacity(STAGED_BUF, file),
+        })
+    }
+
+    /// Create the temporary file of `rel` and register it as staged.
+    fn stage_file(&self, rel: &str) -> Result<(PathBuf, fs::File), OutputError> {
         self.check_writable(rel)?;
         let target = self.root.join(rel);
         self.ensure_parent(rel)?;
@@ -360,12 +373,7 @@ impl OutputDir {
             let _ = fs::remove_file(old);
         }
         st.finished.remove(rel);
-        Ok(StagedFile {
-            dir: self,
-            rel: rel.to_string(),
-            path: tmp,
-            w: BufWriter::with_capacity(1 << 20, file),
-        })
+        Ok((tmp, file))
     }
 
     /// Open a journal: a file written in place, appended to durably
