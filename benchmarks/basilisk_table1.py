@@ -54,7 +54,7 @@ from Basilisk.simulation import (
 from Basilisk.utilities import SimulationBaseClass, macros, orbitalMotion, simIncludeRW
 from Basilisk.utilities import RigidBodyKinematics as rbk
 
-# ---- Table 1 / SPEC §2 parameters (SI) -------------------------------------------------------
+# ---- Table 1 / docs/model.md#table-1 parameters (SI) -------------------------------------------------------
 MU_EARTH_M3_S2 = 398600.4418e9
 R_EARTH_M = 6378.137e3
 J2_EARTH = 1.08262668e-3

@@ -2,7 +2,7 @@
 
 Run with the benchmarks virtual environment (Basilisk is installed there, not in the validation one):
 
-    /work/main/benchmarks/.venv/bin/python validation/scripts/gen_facets_basilisk.py
+    benchmarks/.venv/bin/python validation/scripts/gen_facets_basilisk.py
 
 Writes `data/facets_basilisk.json` and `checks/facets_basilisk.json`. Deterministic (numpy seed 20261213).
 

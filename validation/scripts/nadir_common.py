@@ -1,4 +1,4 @@
-"""Shared constants and helpers for the nadir validation oracles (SPEC.md conventions, SI units)."""
+"""Shared constants and helpers for the nadir validation oracles (docs/model.md conventions, SI units)."""
 import math
 import os
 import sys
@@ -12,7 +12,7 @@ J2 = 1.08262668e-3
 OMEGA_E_RAD_S = 7.292115e-5
 R_SUN_M = 6.957e8
 
-# Table 1 (osculating, ECI/GCRF axes), SPEC.md section 2
+# Table 1 (osculating, ECI/GCRF axes), docs/model.md#table-1
 A_M = 7204.0861827e3
 ECC = 0.0022043
 INC_DEG = 98.6839699

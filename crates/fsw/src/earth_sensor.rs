@@ -68,7 +68,7 @@
 //! rejection logic beyond the per-head `valid` flag.
 //!
 //! ## References
-//! domain.md §1.1–§1.2; Wertz (ed.) 1978 §7.1; Alex & Shrivastava, IEEE TAES
+//! docs/model.md#conical-earth-sensor; Wertz (ed.) 1978 §7.1; Alex & Shrivastava, IEEE TAES
 //! 25(3):373–379, 1989; paper §2.2, §2.5.
 //!
 //! ## Verified by

@@ -1,6 +1,6 @@
 //! # Orbit frame from SPS (paper §2.6)
 //!
-//! Onboard orbit reference frame (CCSDS LVLH, SPEC §1) and its angular
+//! Onboard orbit reference frame (CCSDS LVLH, docs/model.md#conventions) and its angular
 //! velocity w.r.t. ECI, from SPS (GNSS) fixes, with extrapolation between
 //! fixes and the SPS-denied fallback.
 //!
@@ -15,7 +15,7 @@
 //!
 //! ECEF → ECI with the onboard GMST θ ([`crate::sidereal::gmst82_at_rad`] at
 //! the fix time tag, UT1 = UTC, no polar motion, precession/nutation
-//! neglected — SPEC §1):
+//! neglected — docs/model.md#conventions):
 //!
 //! ```text
 //! r_eci = R3(−θ) r_ecef,   v_eci = R3(−θ) (v_ecef + ω_E × r_ecef),   ω_E = 7.292115e-5 rad/s
@@ -355,7 +355,7 @@ pub fn eci_from_ecef_matrix(gmst_rad: f64) -> Mat3 {
     Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
-/// ECEF → ECI (SPEC §1): returns `(r_eci_m, v_eci_m_s)`.
+/// ECEF → ECI (docs/model.md#conventions): returns `(r_eci_m, v_eci_m_s)`.
 #[inline]
 pub fn ecef_to_eci(gmst_rad: f64, r_ecef_m: &Vec3, v_ecef_m_s: &Vec3) -> (Vec3, Vec3) {
     let c = eci_from_ecef_matrix(gmst_rad);

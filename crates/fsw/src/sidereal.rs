@@ -6,7 +6,7 @@
 //! the flight software independently of the truth side's time/frames code.
 //!
 //! **Inputs:** UT1 Julian date split in two parts (any split; e.g. whole
-//! day + fraction). Onboard UT1 = UTC (SPEC §1: |UT1 − UTC| < 0.9 s, i.e.
+//! day + fraction). Onboard UT1 = UTC (docs/model.md#conventions: |UT1 − UTC| < 0.9 s, i.e.
 //! < 0.004° about the pole — accepted and documented).
 //! **Output:** GMST in rad, in [0, 2π).
 //!
@@ -27,7 +27,7 @@
 //!
 //! ## Limitations
 //! * Mean sidereal time: no equation of the equinoxes (≤ 1.1 s ≈ 0.005°),
-//!   consistent with SPEC §1 (ECI = GCRF axes with precession/nutation
+//!   consistent with docs/model.md#conventions (ECI = GCRF axes with precession/nutation
 //!   neglected).
 //!
 //! **Verified by** `val_erfa_onboard_gmst82` (ERFA-generated table

@@ -1,6 +1,6 @@
 //! # Onboard low-precision Sun ephemeris (flight copy)
 //!
-//! Unit vector Earth → Sun in ECI (GCRF/J2000 mean-equator axes, SPEC §1),
+//! Unit vector Earth → Sun in ECI (GCRF/J2000 mean-equator axes, docs/model.md#conventions),
 //! for predicting the digital-sun-sensor measurement. Written for the flight
 //! software independently of the truth side's ephemeris.
 //!

@@ -201,7 +201,7 @@ fn val_two_heads_cancel_a_common_mode_horizon_error() {
 #[test]
 fn val_closed_form_width_derivative() {
     // ∂(Ω/2)/∂η = (sin γ cos η cos(Ω/2) − cos γ sin η) / (sin γ sin η sin(Ω/2))
-    // (domain.md §1.1) vs a finite difference of nadir_angle_from_width.
+    // (docs/model.md#conical-earth-sensor) vs a finite difference of nadir_angle_from_width.
     let (g, rho) = (45.0 * RAD_PER_DEG, 62.0 * RAD_PER_DEG);
     for eta_deg in [80.0, 90.0, 95.0] {
         let eta: f64 = eta_deg * RAD_PER_DEG;

@@ -23,7 +23,7 @@ use std::f64::consts::PI;
 
 // ---------------------------------------------------------------- helpers
 
-/// Table 1 osculating elements (SPEC §2).
+/// Table 1 osculating elements (docs/model.md#table-1).
 #[derive(Clone, Copy)]
 struct Elements {
     a: f64,
@@ -1104,7 +1104,7 @@ fn sps_denied_one_orbit() {
         ry_on / RAD_PER_DEG
     );
     assert!(worst_cf < 1e-11);
-    // Pitch excursion ≈ 2e = 0.25 deg (SPEC §1 / domain.md §5) peak-to-mean; the
+    // Pitch excursion ≈ 2e = 0.25 deg (docs/model.md#orbit-facts) peak-to-mean; the
     // error starts at 0 so its max is up to ~2× that.
     assert!(
         max_pitch > 0.1 * RAD_PER_DEG && max_pitch < 0.6 * RAD_PER_DEG,

@@ -38,14 +38,14 @@
 //!
 //! ## Attitude angles (roll, pitch, yaw)
 //!
-//! SPEC §1 defines the angles as small rotation-vector components and fixes
+//! docs/model.md#conventions defines the angles as small rotation-vector components and fixes
 //! their sign through the linearised kinematics `θ' = ω_by + ω0` (nominal pitch
 //! body rate −ω0). Those kinematics hold for the rotation that carries the
 //! orbit axes onto the body axes, i.e. the rotation vector of
 //! `q_orbit_from_body` (= −rotation vector of `q_body_from_orbit` under the
 //! coordinate-map convention above). nadir therefore defines
 //! `[roll, pitch, yaw] = rotvec(q_orbit_from_body)`; see [`attitude_angles`].
-//! A body turned by +φ about the roll axis has roll = +φ. All SPEC §4 metrics
+//! A body turned by +φ about the roll axis has roll = +φ. All metrics (docs/model.md#metrics)
 //! are magnitudes, so only consistency matters; this choice is consistent with
 //! the kinematics the filter uses.
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -68,13 +68,13 @@ pub type Quat = UnitQuaternion<f64>;
 
 /// Physical constants (SI). Shared on purpose: they are facts, not models.
 pub mod consts {
-    /// Earth gravitational parameter μ, m³/s² (SPEC §3: 398600.4418 km³/s²).
+    /// Earth gravitational parameter μ, m³/s² (docs/model.md#truth-models: 398600.4418 km³/s²).
     pub const MU_EARTH_M3_S2: f64 = 3.986_004_418e14;
-    /// Earth equatorial radius (WGS-84 / SPEC §3), m.
+    /// Earth equatorial radius (WGS-84 / docs/model.md#truth-models), m.
     pub const R_EARTH_M: f64 = 6_378_137.0;
-    /// Second zonal harmonic J2 (SPEC §3).
+    /// Second zonal harmonic J2 (docs/model.md#truth-models).
     pub const J2_EARTH: f64 = 1.082_626_68e-3;
-    /// Earth rotation rate ω_E, rad/s (SPEC §1).
+    /// Earth rotation rate ω_E, rad/s (docs/model.md#conventions).
     pub const OMEGA_EARTH_RAD_S: f64 = 7.292_115e-5;
     /// WGS-84 flattening.
     pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
@@ -150,7 +150,7 @@ pub fn skew(a: &Vec3) -> Mat3 {
     Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
-/// `q_orbit_from_eci` for the CCSDS LVLH frame of SPEC §1:
+/// `q_orbit_from_eci` for the CCSDS LVLH frame of docs/model.md#conventions:
 /// z = −r̂, y = −(r×v)/‖r×v‖, x = y × z. Returns `None` for degenerate r, v.
 pub fn q_orbit_from_eci(r_eci_m: &Vec3, v_eci_m_s: &Vec3) -> Option<Quat> {
     let rn = r_eci_m.norm();

@@ -3,7 +3,7 @@
 //! The only code that holds the truth world and the flight software together.
 //!
 //! * [`scenario`] — scenario files (TOML, datasheet units) → validated SI [`scenario::Scenario`].
-//! * [`metrics`] — streaming RMS / max / p99.73 accumulators and NEES/NIS statistics (SPEC §4).
+//! * [`metrics`] — streaming RMS / max / p99.73 accumulators and NEES/NIS statistics (docs/model.md#metrics).
 //! * [`output`] — time-series columns, events, `summary.json`, CSV writers.
 //! * [`outdir`] — output folders that never lose a user's file: manifest, lock, staged files.
 //! * [`figures`] — the paper's Figures 5–11 from our data (PNG + SVG, embedded font).

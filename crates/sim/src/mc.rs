@@ -223,7 +223,7 @@ fn check_out_dir(p: &Path) -> Result<(), McError> {
 /// Per-axis values (roll x, pitch y, yaw z).
 pub type Axes = [f64; 3];
 
-/// The per-run p99.73 of |·| of every SPEC §4 metric, steady state.
+/// The per-run p99.73 of |·| of every metric (docs/model.md#metrics), steady state.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct P9973 {
     /// Estimation error, deg.

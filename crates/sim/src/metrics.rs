@@ -1,4 +1,4 @@
-//! Streaming metrics (SPEC §4): RMS, max |·| and the 99.73rd percentile of
+//! Streaming metrics (docs/model.md#metrics): RMS, max |·| and the 99.73rd percentile of
 //! |·| ("3σ") per axis, accumulated at every flight-software cycle of the
 //! steady-state window without storing the samples; filter consistency
 //! (NEES, NIS) against χ² bounds.
@@ -49,7 +49,7 @@ const N_OCT: usize = (EXP_MAX - EXP_MIN) as usize;
 /// Number of histogram bins.
 pub const N_BINS: usize = N_OCT * SUB;
 
-/// The percentile quoted as "3σ" (SPEC §4).
+/// The percentile quoted as "3σ" (docs/model.md#metrics).
 pub const P9973: f64 = 0.9973;
 
 /// Streaming statistics of one scalar: [`Moments`] (count, mean, RMS, max |·|) plus min |·|

@@ -35,7 +35,7 @@
 //! events and logs. The wheel tachometer is ideal (truth momenta), a
 //! documented simplification.
 //!
-//! ## Metrics (SPEC §4), every flight-software cycle with t ≥ steady-state start
+//! ## Metrics (docs/model.md#metrics), every flight-software cycle with t ≥ steady-state start
 //! The truth w.r.t. the true orbit frame (the Gibbs vector of
 //! `q_body_from_orbit`, roll/pitch/yaw, body rate w.r.t. the orbit frame,
 //! `h/r²`) comes from the rotation-matrix method of
@@ -189,7 +189,7 @@ pub struct RunMetrics {
 /// Which metrics a run accumulates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MetricSet {
-    /// Every SPEC §4 metric.
+    /// Every metric (docs/model.md#metrics).
     Full,
     /// The pointing error only (and the cycle counters): what the
     /// no-orbit-rate-compensation comparison run's claim reads. The other
@@ -256,7 +256,7 @@ impl RunMetrics {
     }
 
     /// Accumulate the metrics of one steady-state flight-software cycle
-    /// (module doc, SPEC §4) from the truth snapshot, the cycle's telemetry
+    /// (module doc, docs/model.md#metrics) from the truth snapshot, the cycle's telemetry
     /// and the true total gyro drift: stores the cycle's inputs of the
     /// truth-side metrics and pushes the rest (NIS, SPS ω0E pair); every
     /// [`TRUTH_BATCH`]-th cycle, [`Self::flush_batch`]. Inlined into the

@@ -1,5 +1,5 @@
 //! `summary.json`: the scenario, the seed, the wall time, every metric of
-//! SPEC §4, the filter-consistency statistics and the paper's claims table.
+//! docs/model.md#metrics, the filter-consistency statistics and the paper's claims table.
 //!
 //! Claims and their pass rules (each per axis where it has axes):
 //! * estimation error p99.73 < 0.02°;

@@ -161,7 +161,7 @@ pub struct Inertia {
 }
 
 impl Inertia {
-    /// Table 1 (SPEC §2): I_xx = 1419 (roll), I_yy = 1025 (pitch), I_zz = 1920 (yaw), principal.
+    /// Table 1 (docs/model.md#table-1): I_xx = 1419 (roll), I_yy = 1025 (pitch), I_zz = 1920 (yaw), principal.
     pub fn table1() -> Inertia {
         Inertia {
             xx: 1419.0,

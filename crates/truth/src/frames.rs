@@ -1,7 +1,7 @@
 //! # Frames: ECI, ECEF, geodetic, orbit-frame rate
 //!
 //! * `eci`: Earth-centred inertial with GCRF/J2000 axes. **Precession and
-//!   nutation are neglected** in the ECI↔ECEF rotation (SPEC §1): ECEF is
+//!   nutation are neglected** in the ECI↔ECEF rotation (docs/model.md#conventions): ECEF is
 //!   obtained from ECI by a single rotation about z by GMST. Over a one-day run
 //!   this makes "ECEF" differ from ITRF by the accumulated precession since
 //!   J2000 (~0.03° in 2002) — consistent inside nadir, which is all that matters
@@ -17,10 +17,10 @@
 //!   [`WGS84_F`]): fixed-point iteration `φ ← atan2(z + e² N(φ) sin φ, p)` to
 //!   convergence (|Δφ| < 1e-14 rad), exact to rounding; height from the
 //!   numerically stable form `h = p cos φ + z sin φ − a²/N`.
-//! * Orbit-frame angular velocity (CCSDS LVLH, SPEC §1):
+//! * Orbit-frame angular velocity (CCSDS LVLH, docs/model.md#conventions):
 //!   [`omega_orbit_wrt_eci_in_orbit`].
 //! * References: ERFA `gmst82.c`; Vallado, *Fundamentals of Astrodynamics*,
-//!   §3.7 (ECEF↔geodetic); SPEC §1.
+//!   §3.7 (ECEF↔geodetic); docs/model.md#conventions.
 //! * Tests: `tests/val_world.rs::val_erfa_gmst82` (1e-9 rad vs ERFA), unit tests
 //!   here (ECEF round trips, v transform vs finite differences of r, geodetic
 //!   round trip against the closed-form forward map).
@@ -35,7 +35,7 @@ const DAYSEC: f64 = 86_400.0;
 const DS2R: f64 = TAU / DAYSEC;
 
 /// Angular velocity of the CCSDS LVLH frame w.r.t. ECI in orbit components,
-/// rad/s: ω = (0, −h/r², −r·a_h/h), a_h = a·ĥ (SPEC §1, from ḣ = r × a).
+/// rad/s: ω = (0, −h/r², −r·a_h/h), a_h = a·ĥ (docs/model.md#conventions, from ḣ = r × a).
 pub fn omega_orbit_wrt_eci_in_orbit(r_eci_m: &Vec3, v_eci_m_s: &Vec3, a_eci_m_s2: &Vec3) -> Vec3 {
     let r = r_eci_m.norm();
     let h_vec = r_eci_m.cross(v_eci_m_s);

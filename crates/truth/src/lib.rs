@@ -184,7 +184,7 @@ impl TruthSnapshot {
     }
     /// [`OrbitRelative`] at this instant.
     ///
-    /// Method: the orbit axes `x, y, z` (SPEC §1: `z = −r̂`, `y = −ĥ` with
+    /// Method: the orbit axes `x, y, z` (docs/model.md#conventions: `z = −r̂`, `y = −ĥ` with
     /// `h = r × v`, `x = y × z`) are the columns of `C_eci_from_orbit`, so
     /// the columns of `M = C_body_from_orbit` are `C(q_body_from_eci)` times
     /// them: `M e_z = −(C r)/|r|`, `M e_y = −(C h)/|h|` and, a rotation
@@ -198,7 +198,7 @@ impl TruthSnapshot {
     /// q_orbit_from_eci⁻¹`. The angles are `rotvec(q_orbit_from_body) =
     /// −2 atan(|g|)/|g| · g` ([`small_angle::rotvec_from_gibbs`], the series
     /// of [`small_angle::rotvec`]) and `ω_b/o = ω_b/eci − M ω_o/eci` with
-    /// `ω_o/eci = (0, −h/r², −r a_h/h)`, `a_h = a·ĥ` (SPEC §1,
+    /// `ω_o/eci = (0, −h/r², −r a_h/h)`, `a_h = a·ĥ` (docs/model.md#conventions,
     /// [`frames::omega_orbit_wrt_eci_in_orbit`]). Same quantities as the
     /// step-by-step helpers to rounding (unit test
     /// `orbit_relative_matches_quaternion_products`).
@@ -266,7 +266,7 @@ impl TruthSnapshot {
     }
     /// Angular velocity of the true orbit frame w.r.t. ECI, orbit components,
     /// rad/s: (0, −h/r², −r·a_h/h) with a_h the gravitational acceleration
-    /// along the orbit normal (SPEC §1).
+    /// along the orbit normal (docs/model.md#conventions).
     pub fn omega_orbit_wrt_eci_in_orbit_rad_s(&self) -> Vec3 {
         frames::omega_orbit_wrt_eci_in_orbit(&self.r_eci_m, &self.v_eci_m_s, &self.a_grav_eci_m_s2)
     }

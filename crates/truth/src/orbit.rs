@@ -10,7 +10,7 @@
 //!   - Two-body `a = −μ r / r³`; J2 (Vallado eq. 8-30):
 //!     `a_xy = −μ r_xy/r³ [1 + 3/2 J2 (R/r)² (1 − 5 z²/r²)]`,
 //!     `a_z = −μ z/r³ [1 + 3/2 J2 (R/r)² (3 − 5 z²/r²)]`, with μ, R_E, J2 from
-//!     [`nadir_geometry::consts`] (SPEC §3).
+//!     [`nadir_geometry::consts`] (docs/model.md#truth-models).
 //!   - Propagation: classical fixed-step RK4 on the state (r, v) with step
 //!     `h` = [`DEFAULT_ORBIT_STEP_NS`] (1 s). Global error of RK4 on a near-circular
 //!     orbit ≈ T ω⁵ h⁴ r / 120 ≈ 1e-5 m over 15 orbits at h = 1 s (measured
@@ -21,7 +21,7 @@
 //!     This keeps the orbit integration off the fast (32.768 ms) attitude step:
 //!     one RK4 step per simulated second, one polynomial evaluation per event.
 //! * Assumptions: point-mass + J2 Earth only; no drag, no third bodies, no
-//!   higher zonals (SPEC §3 makes them optional; they are not implemented).
+//!   higher zonals (docs/model.md#orbit makes them optional; they are not implemented).
 //! * References: Vallado, *Fundamentals of Astrodynamics and Applications*, 4th ed.
 //! * Tests: `tests/val_world.rs::{val_scipy_initial_state, val_scipy_j2_orbit,
 //!   val_scipy_two_body_orbit}`; unit tests here (energy/angular momentum
@@ -67,7 +67,7 @@ pub struct Elements {
 }
 
 impl Elements {
-    /// The paper's Table 1 elements as read by SPEC §2.
+    /// The paper's Table 1 elements as docs/model.md#table-1 reads them.
     pub fn table1() -> Elements {
         let d = nadir_geometry::consts::RAD_PER_DEG;
         Elements {
@@ -140,7 +140,7 @@ impl Elements {
         ea
     }
 
-    /// Cartesian ECI state `(r_m, v_m_s)` (two-body osculating, μ of SPEC §3).
+    /// Cartesian ECI state `(r_m, v_m_s)` (two-body osculating, μ of docs/model.md#truth-models).
     /// Validates first.
     pub fn to_state(&self) -> Result<(Vec3, Vec3), OrbitError> {
         self.validate()?;

@@ -10,7 +10,7 @@
 //!   second inside a run is handled by hifitime when converting back to UTC);
 //!   `JD(UTC) = JD(0 h UTC of the civil date) + seconds_of_day / 86400`;
 //!   `JD(TT)` from hifitime (TT = TAI + 32.184 s).
-//! * Assumptions: UT1 = UTC (SPEC §1). On a leap-second day the UTC day fraction
+//! * Assumptions: UT1 = UTC (docs/model.md#conventions). On a leap-second day the UTC day fraction
 //!   is computed with 86 400 s (the 61st second maps past 1.0; harmless for the
 //!   UT1 = UTC approximation, which is itself good only to 0.9 s).
 //! * References: hifitime 4 documentation; Meeus, *Astronomical Algorithms*,

@@ -15,7 +15,7 @@
 //!     apparent direction;
 //!   - eclipse: [`crate::eclipse`] with early-outs;
 //!   - GMST: IAU-82 evaluated at `UT1 = UTC(epoch) + t` (continuous; a leap
-//!     second inside a run does not make the Earth jump — within the SPEC's
+//!     second inside a run does not make the Earth jump — within the documented
 //!     UT1 = UTC approximation).
 //! * Core and environment: `advance_to` computes the core of the snapshot
 //!   (r, v, gravitational acceleration, attitude, rate, wheel momenta — what
@@ -44,7 +44,7 @@
 //!   cost ≈ 240 at every event).
 //!   Wall time: benches/truth_step.rs.
 //! * Initial attitude: `q_body_from_eci = q_body_from_orbit(angles) ⊗ q_orbit_from_eci(r0, v0)`;
-//!   initial rate `ω_b/eci = ω_b/o + C_bo ω_o/eci` with the orbit-frame rate of SPEC §1.
+//!   initial rate `ω_b/eci = ω_b/o + C_bo ω_o/eci` with the orbit-frame rate of docs/model.md#conventions.
 //! * Tests: `tests/val_world.rs` (world end to end vs the orbit propagator,
 //!   rates and frames), `tests/val_dynamics.rs`, benchmark `benches/truth_step.rs`.
 
@@ -86,7 +86,7 @@ pub struct WorldConfig {
 }
 
 impl WorldConfig {
-    /// The paper's Table 1 scenario as SPEC §2 reads it: epoch
+    /// The paper's Table 1 scenario as docs/model.md#table-1 reads it: epoch
     /// 2002-01-01T03:50:00 UTC, J2, Table-1 spacecraft with gravity gradient,
     /// nadir attitude at rest in the orbit frame, idle wheels, conical shadow.
     pub fn table1() -> WorldConfig {

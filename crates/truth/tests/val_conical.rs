@@ -5,7 +5,7 @@
 //! (spherical trigonometry, not the solver's vector projection), a brute-force
 //! ray–ellipsoid tangency search (dense phase scan of the numerically
 //! minimised implicit function along each ray + bisection), and for the
-//! systematic errors the physics estimates of domain.md §1.2 and the paper's
+//! systematic errors the physics estimates of docs/model.md#horizon and the paper's
 //! Table 1 amplitudes (compared and reported, see the printed table with
 //! `--nocapture`).
 
@@ -595,7 +595,7 @@ fn val_table1_orbit_systematic_harmonics() {
     // --- Structure asserted (thresholds from the physics, see the report) ---
     // Oblateness gives a 2ω0 pitch term (fore/aft horizon asymmetry) on either
     // design; ≈ 0.2° for the geodetic flattening, ≈ 0.3° with SeaWiFS's
-    // effective 1/167 (domain.md §1.2 scale: ±0.18° for Δρ, × ~1.25–1.7 chord gain).
+    // effective 1/167 (docs/model.md#horizon scale: ±0.18° for Δρ, × ~1.25–1.7 chord gain).
     assert!(
         r2_off.amp[1][1] > 0.15 && r2_off.amp[1][1] < 0.6,
         "2-head pitch 2ω0 {}",
@@ -697,7 +697,7 @@ fn val_table1_orbit_systematic_harmonics() {
 fn val_processed_noise_matches_linearised_prediction() {
     // Crossing noise σ_φ (+ quantisation q/√12) through the processing: the
     // linearised prediction from the closed-form derivative
-    // ∂(Ω/2)/∂η = −cos γ / (sin γ sin(Ω/2)) at η = 90° (domain.md §1.1):
+    // ∂(Ω/2)/∂η = −cos γ / (sin γ sin(Ω/2)) at η = 90° (docs/model.md#conical-earth-sensor):
     // σ_roll = σ_φ / (2 |∂(Ω/2)/∂η|), σ_pitch = σ_φ / 2.
     let cfg = ConicalEarthSensorConfig::default_two_head();
     let mut es = ConicalEarthSensor::new(cfg, &RngStreams::new(21)).unwrap();

@@ -51,7 +51,7 @@ fn val_dss_paper_mount_with_world_first_orbit() {
     );
     assert!(
         (t_south - 1522).abs() <= 3,
-        "first south-pole passage ~1522 s (SPEC §2)"
+        "first south-pole passage ~1522 s (docs/model.md#table-1)"
     );
     assert_eq!(count, last - first + 1, "one contiguous window");
     assert!((180..=300).contains(&count), "a few minutes: {count} s");

@@ -121,7 +121,7 @@ fn val_closed_form_gravity_gradient_small_pitch() {
 #[test]
 fn val_closed_form_pitch_libration_period() {
     // GG-stable pitch (I_xx > I_zz) on a circular two-body orbit: small pitch
-    // librations at Ω = ω0 √(3 (I_xx − I_zz)/I_yy), SPEC axes (x roll, y pitch, z yaw).
+    // librations at Ω = ω0 √(3 (I_xx − I_zz)/I_yy), nadir axes (x roll, y pitch, z yaw).
     let inertia = Inertia {
         xx: 1920.0,
         yy: 1025.0,
@@ -221,7 +221,7 @@ fn val_closed_form_world_initial_frames_and_south_pole() {
     assert!(
         (s2.omega_body_wrt_orbit_rad_s() - cfg2.initial_rate_body_wrt_orbit_rad_s).norm() < 1e-16
     );
-    // SPEC §2: first south-pole passage ~1522 s; min latitude ≈ −(180° − i) geodetic-ish.
+    // docs/model.md#table-1: first south-pole passage ~1522 s; min latitude ≈ −(180° − i) geodetic-ish.
     let cmd = WheelCommand::default();
     let (mut lat_min, mut t_min) = (0.0f64, 0.0);
     for k in 1..=3000i64 {

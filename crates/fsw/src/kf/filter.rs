@@ -33,7 +33,7 @@ pub struct FilterParams {
     pub es_reject_reset_count: u32,
     /// Same for consecutive gated DSS samples.
     pub dss_reject_reset_count: u32,
-    /// Fuse the DSS as a yaw measurement only (the paper's `Z1 = ψ`, SPEC §3) rather than as a
+    /// Fuse the DSS as a yaw measurement only (the paper's `Z1 = ψ`, docs/model.md#truth-models) rather than as a
     /// two-angle vector measurement of the whole attitude.
     pub dss_yaw_only: bool,
     /// Smallest cos ε (Sun elevation ε above the roll–pitch plane) for a yaw measurement.

@@ -10,7 +10,7 @@
 //! | `ES_ROLL` | φ_E, φ̇_E | rad, rad/s | ES roll systematic error, oscillator at 2ω0 (paper eq. 5) |
 //! | `ES_PITCH` | θ_E, θ̇_E | rad, rad/s | ES pitch systematic error, oscillator at 2ω0 |
 //!
-//! ## Continuous model (nadir axes: x roll, y pitch, z yaw; SPEC §1)
+//! ## Continuous model (nadir axes: x roll, y pitch, z yaw; docs/model.md#conventions)
 //!
 //! The attitude α = (φ, θ, ψ) obeys φ' = ω_bx + ω0 ψ, θ' = ω_by + ω0 + ω0E, ψ' = ω_bz − ω_z − ω0 φ
 //! (the paper's eq. 1–2 with its axes renamed). The gyro gives ω_b + b + η, so the error

@@ -2,7 +2,7 @@
 //!
 //! Each scan head sweeps its boresight on a cone of half-angle γ about its
 //! scan axis, once per revolution (4 Hz: one chord pair per revolution per
-//! head, SPEC §2). The detector fires where the boresight ray crosses the
+//! head, docs/model.md#table-1). The detector fires where the boresight ray crosses the
 //! effective CO₂ horizon ([`super::horizon`]): an oblate, seasonally shifted
 //! ellipsoid. The head reports the Earth chord **width** (out − in phase) and
 //! the **mid-chord phase** w.r.t. its reference pulse
@@ -74,7 +74,7 @@
 //!
 //! Optional horizon "weather" (the stochastic part of the horizon height,
 //! which GSFC flight experience puts on a par with the climatological one,
-//! domain.md §1.2): each crossing `j` sees the ellipsoid raised by
+//! docs/model.md#horizon): each crossing `j` sees the ellipsoid raised by
 //! `Δh_j` (A + Δh, B + Δh), a first-order Gauss–Markov process
 //! `Δh_{k+1} = e^{−T/τ} Δh_k + √(1 − e^{−2T/τ}) σ_w N` (stationary start),
 //! streams `earth_sensor/head<i>/{in,out}/weather`; off by default (σ_w = 0).
@@ -134,7 +134,7 @@
 //! the crossing biases.
 //!
 //! ## References
-//! domain.md §1.1–§1.3; Wertz (ed.) 1978 §4.2 and §7.1; SeaWiFS
+//! docs/model.md#conical-earth-sensor; Wertz (ed.) 1978 §4.2 and §7.1; SeaWiFS
 //! `libswfnav/earth.f` (koscHeo/seadas_kosc); Alex & Shrivastava, IEEE TAES
 //! 25(3) 1989 (systematic errors and their onboard correction).
 //!

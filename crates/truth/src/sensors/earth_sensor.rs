@@ -35,10 +35,10 @@
 //! ## Limitations
 //! No scan geometry, no altitude dependence, no Sun/Moon interference other
 //! than the scheduled glitch list; the systematic error is injected, not
-//! emergent (that is the conical-scan model's job, SPEC §3).
+//! emergent (that is the conical-scan model's job, docs/model.md#truth-models).
 //!
 //! ## References
-//! Paper §2.2, Table 1, eq. (5); SPEC §2–§3; domain.md §1.2 (why 2ω0 / 1ω0).
+//! Paper §2.2, Table 1, eq. (5); docs/model.md#table-1; docs/model.md#horizon (why 2ω0 / 1ω0).
 //!
 //! ## Verified by
 //! `tests/val_sensors.rs`: `val_es_noise_std_and_2w0_least_squares`,

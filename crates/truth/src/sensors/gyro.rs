@@ -37,10 +37,10 @@
 //!    `S = [[s1, kU1, kU2], [kL1, s2, kU3], [kL2, kL3, s3]]` (scale factors
 //!    s, misalignments k, dimensionless/rad).
 //! 3. Drift: `+ b_fixed Δt` plus the random drift:
-//!    * [`GyroRandomDrift::White`] (the paper's reading, SPEC §2): white rate
+//!    * [`GyroRandomDrift::White`] (the paper's reading, docs/model.md#table-1): white rate
 //!      noise, `+ σ N Δt` with σ per sample (Table 1: 0.15 deg/h 3σ ⇒
 //!      σ = 0.05 deg/h on each 32.768 ms sample).
-//!    * [`GyroRandomDrift::Farrenkopf`] (domain.md §3, Markley & Crassidis
+//!    * [`GyroRandomDrift::Farrenkopf`] (docs/model.md#gyro, Markley & Crassidis
 //!      2014 p. 147): `β_k = β_{k−1} + σ_u √Δt N_u`,
 //!      rate error `½(β_k + β_{k−1}) + √(σ_v²/Δt + σ_u²Δt/12) N_v`,
 //!      optionally plus a first-order Gauss–Markov bias
@@ -68,7 +68,7 @@
 //! noise beyond quantisation.
 //!
 //! ## References
-//! Paper Table 1; SPEC §2–§3; domain.md §3 (Farrenkopf model, NASA 42
+//! Paper Table 1; docs/model.md#table-1; docs/model.md#gyro (Farrenkopf model, NASA 42
 //! `GyroModel` accumulated-angle quantisation, Markley & Crassidis S matrix).
 //!
 //! ## Verified by

@@ -16,7 +16,7 @@
 //! ```
 //!
 //! The surface is axisymmetric about the pole, so it is the same in ECI and
-//! ECEF (precession/nutation are neglected, SPEC §1): no sidereal angle needed.
+//! ECEF (precession/nutation are neglected, docs/model.md#conventions): no sidereal angle needed.
 //!
 //! ## Presets
 //! * [`HorizonConfig::spherical`]: sphere of radius `R_E + h` (f = 0, no
@@ -28,7 +28,7 @@
 //! * [`HorizonConfig::seawifs`] (the conical-sensor default): the empirical,
 //!   flight-calibrated SeaWiFS/OrbView-2 horizon model (`earth.f` of the
 //!   SeaWiFS navigation library, F. Patt 1998–2001, summarised in
-//!   domain.md §1.2): f = 1/185 − s/640, A shifted by −4.5 km · s and the
+//!   docs/model.md#horizon): f = 1/185 − s/640, A shifted by −4.5 km · s and the
 //!   centre shifted by +11.5 km · s along the polar axis. nadir applies it on
 //!   top of a nominal equatorial horizon height h0 = 40 km (SeaWiFS folds the
 //!   absolute level into per-head crossing biases, which nadir keeps separate).
@@ -57,7 +57,7 @@
 //! Wertz (ed.), *Spacecraft Attitude Determination and Control* (1978) §4.2
 //! (oblate horizon, eqs. 4-23/4-24); SeaWiFS navigation code `libswfnav/earth.f`
 //! (repository koscHeo/seadas_kosc); Bandeen, Conrath & Hanel, J. Atmos. Sci.
-//! 20(2), 1963 (CO₂ horizon); domain.md §1.2.
+//! 20(2), 1963 (CO₂ horizon); docs/model.md#horizon.
 //!
 //! ## Verified by
 //! Unit tests below (presets' semi-axes, validation) and

@@ -8,7 +8,7 @@
 //!   measurement epoch. The runner must deliver the message
 //!   [`Sps::latency_ns`] later (the fix is still tagged with its epoch).
 //!
-//! ## Equations (SPEC §1; UT1 = UTC, no polar motion, precession/nutation neglected)
+//! ## Equations (docs/model.md#conventions; UT1 = UTC, no polar motion, precession/nutation neglected)
 //! `R3(θ) = [[cos θ, sin θ, 0], [−sin θ, cos θ, 0], [0, 0, 1]]`,
 //! `r_ecef = R3(GMST) r_eci`, `v_ecef = R3(GMST) v_eci − ω_E × r_ecef`
 //! (ω_E = 7.292115e-5 rad/s about +z), then
@@ -104,7 +104,7 @@ impl SpsConfig {
     }
 }
 
-/// ECI → ECEF (SPEC §1), re-exported from [`crate::frames`]:
+/// ECI → ECEF (docs/model.md#conventions), re-exported from [`crate::frames`]:
 /// `r_ecef = R3(gmst) r_eci`, `v_ecef = R3(gmst) v_eci − ω_E × r_ecef`.
 pub use crate::frames::eci_to_ecef;
 

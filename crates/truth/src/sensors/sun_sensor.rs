@@ -10,7 +10,7 @@
 //! Sun unit vector from the spacecraft, ECI: `ŝ = normalise(û☉ d☉ − r)`;
 //! sensor axes: `s = q_sensor_from_body · q_body_from_eci · ŝ`;
 //! `alpha = atan2(s_x, s_z)`, `beta = atan2(s_y, s_z)` (NASA 42 `FssModel`
-//! pattern, domain.md §2); measured angle
+//! pattern, docs/model.md#sun-sensor); measured angle
 //! `round((angle + σ N) / LSB) · LSB` with N from `sun_sensor/alpha`,
 //! `sun_sensor/beta` (drawn on every sample).
 //! Validity: `valid = false` in eclipse (umbra or penumbra,
@@ -27,7 +27,7 @@
 //! (x roll ≈ velocity, y = −orbit normal, z nadir) is
 //! `(−0.8453, −0.4199, −0.3303)`: azimuth in the roll–pitch plane
 //! `atan2(s_y, s_x) = −153.6°`, elevation above that plane (away from the
-//! Earth) `asin(−s_z) = 19.3°` (SPEC §2 quotes ~19°); beta angle 24.8°.
+//! Earth) `asin(−s_z) = 19.3°` (docs/model.md#orbit-facts quotes ~19°); beta angle 24.8°.
 //! 300 s before/after the pole the Sun elevation is 34.9° / 3.3°: the Sun
 //! sweeps through the orbit frame about the pitch axis at
 //! `ω0 cos β ≈ 0.0537 °/s`, along `ŷ × ŝ`.
@@ -50,7 +50,7 @@
 //! per-axis bias/scale (add when needed), penumbra treated as invalid.
 //!
 //! ## References
-//! Paper §2.3 and Table 1; SPEC §2–§3; domain.md §2.
+//! Paper §2.3 and Table 1; docs/model.md#table-1; docs/model.md#sun-sensor.
 //!
 //! ## Verified by
 //! `tests/val_sensors.rs`: `val_closed_form_dss_angles`,
