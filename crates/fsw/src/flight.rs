@@ -398,24 +398,77 @@ impl FlightSoftware {
         };
     }
 
-    /// Every cycle that is not [`FlightSoftware::step_quiet`]'s.
+    /// Every cycle that is not [`FlightSoftware::step_quiet`]'s: the orbit
+    /// frame, the gyro, the latest earth-sensor sample, initialisation, the
+    /// filter's measurement updates and the attitude correction, then the
+    /// mode and the control, each a stage below (inlined: one function in
+    /// the binary, as before).
     #[inline(never)]
     fn step_general(&mut self, inputs: &FswInputs) -> &FswOutputs {
         let t_ns = inputs.t_ns;
         // Outputs are written in place and returned by reference (no per-cycle copy).
-        let tel = &mut self.out.telemetry;
-        begin_cycle(tel, t_ns);
-        let comp = self.params.control.orbit_rate_compensation;
+        begin_cycle(&mut self.out.telemetry, t_ns);
+        // 1–2. SPS and the orbit frame.
+        let (orb, omega_o, denied) = self.orbit_frame_stage(inputs);
+        let q_oi = orb.q_orbit_from_eci;
+        // 3. Gyro.
+        let mut omega_b = Vec3::zeros();
+        if let Some(pkt) = inputs.gyro.as_ref() {
+            omega_b = self.gyro_cycle(pkt);
+        }
+        let es_new = self.earth_sensor_stage(inputs, t_ns, &orb);
+        if !self.initialised && !self.try_initialise(&orb, es_new) {
+            self.out.telemetry.wheel_torque_cmd_nm = [0.0; 4];
+            self.out.wheel_command = WheelCommand::default();
+            return &self.out;
+        }
+        // 4. Measurements.
+        let dss_new = inputs
+            .sun_sensor
+            .filter(|s| s.valid && s.alpha_rad.is_finite() && s.beta_rad.is_finite());
+        let have_meas = es_new.is_some() || dss_new.is_some();
+        let cov_changed = have_meas || self.filter.covariance_due();
+        if cov_changed {
+            self.out.telemetry.covariance_reset |= self.filter.propagate_covariance(denied);
+        }
+        // The filter attitude w.r.t. the orbit frame before this cycle's updates, once computed
+        // (the updates change the filter state only, not `q_body_from_eci`, until the attitude
+        // reset below).
+        let att_before_update = es_new.map(|(r, p)| self.earth_sensor_update(r, p, &q_oi));
+        if let Some(s) = dss_new {
+            self.sun_sensor_update(&s, t_ns, &orb);
+        }
+        if cov_changed {
+            self.omega0e_and_attitude_reset(t_ns, &q_oi, att_before_update);
+        }
+        // 5. Modes and control.
+        let t_s = t_ns as f64 * 1e-9;
+        let new_mode = self.switch_mode(t_s, &q_oi);
+        self.control_and_telemetry(
+            t_s,
+            new_mode,
+            &q_oi,
+            &omega_o,
+            &omega_b,
+            inputs.wheels.as_ref(),
+            cov_changed,
+        );
+        &self.out
+    }
 
-        // 1. SPS.
+    /// SPS fix intake and the orbit frame at this cycle: the frame state,
+    /// the orbit-frame rate the attitude is propagated with, and whether the
+    /// flight software is SPS-denied.
+    #[inline(always)]
+    fn orbit_frame_stage(&mut self, inputs: &FswInputs) -> (OrbitFrameState, Vec3, bool) {
+        let t_ns = inputs.t_ns;
+        let comp = self.params.control.orbit_rate_compensation;
         if let Some(fix) = inputs.sps.as_ref() {
             if fix.valid {
-                let st = self.orbit.ingest_fix(fix);
-                let _ = st;
+                let _ = self.orbit.ingest_fix(fix);
                 self.have_fix = true;
             }
         }
-        // 2. Orbit frame.
         let omega0e_for_frame = if comp {
             self.filter.omega0e_rad_s()
         } else {
@@ -447,25 +500,34 @@ impl FlightSoftware {
                 }
             }
         }
-        let denied =
-            self.params.control.orbit_rate_compensation && orb.source == OrbitSource::Denied;
+        let denied = comp && orb.source == OrbitSource::Denied;
+        let tel = &mut self.out.telemetry;
         tel.orbit_source = orb.source;
         if orb.source == OrbitSource::Sps {
-            tel.sps_orbit_rate_rad_s = [
-                orb.omega_orbit_wrt_eci_in_orbit_rad_s.x,
-                orb.omega_orbit_wrt_eci_in_orbit_rad_s.y,
-                orb.omega_orbit_wrt_eci_in_orbit_rad_s.z,
-            ];
+            let w = &orb.omega_orbit_wrt_eci_in_orbit_rad_s;
+            tel.sps_orbit_rate_rad_s = [w.x, w.y, w.z];
         }
+        self.reanchor_after_denial(&orb);
+        let omega_o = if comp {
+            orb.omega_orbit_wrt_eci_in_orbit_rad_s
+        } else {
+            Vec3::new(0.0, -self.params.filter.omega0_rad_s, 0.0)
+        };
+        (orb, omega_o, denied)
+    }
+
+    /// When SPS is back after a denial, the frame jumps from the denied
+    /// propagation to the SPS frame. The attitude w.r.t. the orbit frame was
+    /// kept right by the ES (roll, pitch) and the gyrocompassing (yaw)
+    /// relative to the frame in use, so keep it continuous and re-anchor the
+    /// inertial attitude on the new frame (no spurious slew).
+    #[inline(always)]
+    fn reanchor_after_denial(&mut self, orb: &OrbitFrameState) {
         let q_oi = orb.q_orbit_from_eci;
         if self.initialised
             && self.last_source == OrbitSource::Denied
             && orb.source == OrbitSource::Sps
         {
-            // SPS is back: the frame jumps from the denied propagation to the SPS frame. The
-            // attitude w.r.t. the orbit frame was kept right by the ES (roll, pitch) and the
-            // gyrocompassing (yaw) relative to the frame in use, so keep it continuous and
-            // re-anchor the inertial attitude on the new frame (no spurious slew).
             let q_bo = self.q_body_from_eci * self.last_q_oi.inverse();
             self.q_body_from_eci = q_bo * q_oi;
             let q_bo_d = self.q_body_from_eci_direct * self.last_q_oi.inverse();
@@ -473,64 +535,33 @@ impl FlightSoftware {
         }
         self.last_source = orb.source;
         self.last_q_oi = q_oi;
-        let omega_o = if comp {
-            orb.omega_orbit_wrt_eci_in_orbit_rad_s
-        } else {
-            Vec3::new(0.0, -self.params.filter.omega0_rad_s, 0.0)
-        };
+    }
 
-        // 3. Gyro.
-        let mut omega_b = Vec3::zeros();
-        if let Some(pkt) = inputs.gyro.as_ref() {
-            omega_b = self.gyro_cycle(pkt);
-        }
-        let tel = &mut self.out.telemetry;
-
-        // Latest ES sample.
-        let mut es_new: Option<(f64, f64)> = None;
-        match inputs.earth_sensor.as_ref() {
+    /// The cycle's earth-sensor roll and pitch, if a sample arrived that is
+    /// a measurement (valid, finite, within [`ES_MAX_ANGLE_RAD`]): the
+    /// parametric sensor's angles, or the conical sensor's chords processed
+    /// with the SPS altitude and the ground-predicted corrections.
+    #[inline(always)]
+    fn earth_sensor_stage(
+        &mut self,
+        inputs: &FswInputs,
+        t_ns: i64,
+        orb: &OrbitFrameState,
+    ) -> Option<(f64, f64)> {
+        let es_new = match inputs.earth_sensor.as_ref() {
             Some(EarthSensorOutput::Angles(a))
                 if a.valid && a.roll_rad.is_finite() && a.pitch_rad.is_finite() =>
             {
-                es_new = Some((a.roll_rad, a.pitch_rad));
+                Some((a.roll_rad, a.pitch_rad))
             }
             Some(EarthSensorOutput::Chords(c)) => {
-                // Chord widths and phases → roll, pitch (altitude from SPS, 2-head difference,
-                // ground-predicted systematic corrections), then the filter as usual.
-                let nav = if orb.source != OrbitSource::None {
-                    // sin δ☉ for the seasonal correction terms, from the onboard ephemeris every
-                    // 60 s (δ☉ moves < 0.3 mdeg in that time; the ephemeris costs ~3.7k
-                    // instructions, too much for every 4 Hz sample).
-                    let stale = self
-                        .sun_dec_cache
-                        .is_none_or(|(t0, _)| t_ns.abs_diff(t0) >= 60_000_000_000);
-                    if stale {
-                        let jd0 = self.params.epoch_jd_utc;
-                        let jd_tt = jd0.0
-                            + (jd0.1
-                                + (t_ns as f64 * 1e-9 + self.params.tt_minus_utc_s) / 86_400.0);
-                        self.sun_dec_cache = Some((t_ns, sun_ephemeris::sun_dir_eci(jd_tt).z));
-                    }
-                    let sin_dec = self.sun_dec_cache.map_or(0.0, |(_, s)| s);
-                    Some(EsNavContext {
-                        r_eci_m: orb.r_eci_m,
-                        v_eci_m_s: orb.v_eci_m_s,
-                        sin_sun_dec: sin_dec,
-                    })
-                } else {
-                    None
-                };
-                if let Some((r, p)) =
-                    chords_to_roll_pitch(c, nav.as_ref(), &self.params.earth_sensor)
-                {
-                    if r.is_finite() && p.is_finite() {
-                        es_new = Some((r, p));
-                    }
-                }
+                let nav = self.es_nav_context(t_ns, orb);
+                chords_to_roll_pitch(c, nav.as_ref(), &self.params.earth_sensor)
+                    .filter(|(r, p)| r.is_finite() && p.is_finite())
             }
             // No sample, or an invalid or non-finite one.
-            _ => {}
-        }
+            _ => None,
+        };
         // Nor one beyond [`ES_MAX_ANGLE_RAD`]: not a measurement of the Earth's direction (and a
         // huge finite angle made the attitude quaternion NaN, for good, when it initialised the
         // attitude or reset the direct-mode one; found by fuzz target fsw_bus).
@@ -540,151 +571,178 @@ impl FlightSoftware {
         if es_new.is_some() {
             self.last_es = es_new;
         }
+        es_new
+    }
 
-        // Initialisation: needs an orbit frame and an ES sample; yaw starts at 0.
-        if !self.initialised {
-            if orb.source != OrbitSource::None {
-                if let Some((r, p)) = es_new {
-                    let q_bo = q_body_from_orbit_from_angles(&Vec3::new(r, p, 0.0));
-                    self.q_body_from_eci = q_bo * q_oi;
-                    self.q_body_from_eci_direct = self.q_body_from_eci;
-                    self.initialised = true;
-                }
-            }
-            if !self.initialised {
-                tel.wheel_torque_cmd_nm = [0.0; 4];
-                self.out.wheel_command = WheelCommand::default();
-                return &self.out;
+    /// The navigation context of the conical sensor's chord processing
+    /// (none without an orbit frame). sin δ☉ for the seasonal correction
+    /// terms comes from the onboard ephemeris every 60 s (δ☉ moves < 0.3 mdeg
+    /// in that time; the ephemeris costs ~3.7k instructions, too much for
+    /// every 4 Hz sample).
+    #[inline(always)]
+    fn es_nav_context(&mut self, t_ns: i64, orb: &OrbitFrameState) -> Option<EsNavContext> {
+        if orb.source == OrbitSource::None {
+            return None;
+        }
+        let stale = self
+            .sun_dec_cache
+            .is_none_or(|(t0, _)| t_ns.abs_diff(t0) >= 60_000_000_000);
+        if stale {
+            let jd0 = self.params.epoch_jd_utc;
+            let jd_tt =
+                jd0.0 + (jd0.1 + (t_ns as f64 * 1e-9 + self.params.tt_minus_utc_s) / 86_400.0);
+            self.sun_dec_cache = Some((t_ns, sun_ephemeris::sun_dir_eci(jd_tt).z));
+        }
+        let sin_dec = self.sun_dec_cache.map_or(0.0, |(_, s)| s);
+        Some(EsNavContext {
+            r_eci_m: orb.r_eci_m,
+            v_eci_m_s: orb.v_eci_m_s,
+            sin_sun_dec: sin_dec,
+        })
+    }
+
+    /// Initialisation: needs an orbit frame and an ES sample; yaw starts at
+    /// 0. Returns whether the flight software is initialised.
+    #[inline(always)]
+    fn try_initialise(&mut self, orb: &OrbitFrameState, es_new: Option<(f64, f64)>) -> bool {
+        if orb.source != OrbitSource::None {
+            if let Some((r, p)) = es_new {
+                let q_bo = q_body_from_orbit_from_angles(&Vec3::new(r, p, 0.0));
+                self.q_body_from_eci = q_bo * orb.q_orbit_from_eci;
+                self.q_body_from_eci_direct = self.q_body_from_eci;
+                self.initialised = true;
             }
         }
+        self.initialised
+    }
 
-        // 4. Measurements.
-        let dss_new = inputs
-            .sun_sensor
-            .filter(|s| s.valid && s.alpha_rad.is_finite() && s.beta_rad.is_finite());
-        let have_meas = es_new.is_some() || dss_new.is_some();
-        let cov_changed = have_meas || self.filter.covariance_due();
-        if cov_changed {
-            tel.covariance_reset |= self.filter.propagate_covariance(denied);
+    /// The filter's earth-sensor update (and, in direct mode, roll and pitch
+    /// from the sensor, yaw kept). Returns the filter attitude w.r.t. the
+    /// orbit frame before the update.
+    #[inline(always)]
+    fn earth_sensor_update(&mut self, r: f64, p: f64, q_oi: &Quat) -> Vec3 {
+        let att = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
+        let u = self.filter.update_earth_sensor(r, p, [att.x, att.y, att.z]);
+        let tel = &mut self.out.telemetry;
+        tel.es_innovation_rad = u.innovation;
+        tel.es_nis = u.nis;
+        if u.accepted {
+            tel.es_updated = true;
+            tel.n_es_updates += 1;
+        } else {
+            tel.es_gated = true;
+            tel.n_es_gated += 1;
         }
-        // The filter attitude w.r.t. the orbit frame before this cycle's updates, once computed
-        // (the updates change the filter state only, not `q_body_from_eci`, until the attitude
-        // reset below).
-        let mut att_before_update: Option<Vec3> = None;
-        if let Some((r, p)) = es_new {
-            let att = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
-            att_before_update = Some(att);
-            let u = self.filter.update_earth_sensor(r, p, [att.x, att.y, att.z]);
-            tel.es_innovation_rad = u.innovation;
-            tel.es_nis = u.nis;
-            if u.accepted {
-                tel.es_updated = true;
-                tel.n_es_updates += 1;
+        // Direct mode: roll and pitch from the ES, yaw kept (not needed once the filter
+        // is in the loop: the handover offset is frozen at the switch).
+        if self.mode == Mode::DirectSensor {
+            let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+            self.q_body_from_eci_direct =
+                q_body_from_orbit_from_angles(&Vec3::new(r, p, att_d.z)) * *q_oi;
+        }
+        att
+    }
+
+    /// The filter's sun-sensor update (yaw only, the paper's `Z1 = ψ`, or
+    /// both angles), and the direct-mode yaw from the Sun azimuth.
+    #[inline(always)]
+    fn sun_sensor_update(
+        &mut self,
+        s: &nadir_interfaces::SunSensorAngles,
+        t_ns: i64,
+        orb: &OrbitFrameState,
+    ) {
+        let Some(sun_o) = sun_in_orbit(&self.params, t_ns, orb) else {
+            return;
+        };
+        let q_oi = orb.q_orbit_from_eci;
+        let q_bo = self.q_body_from_eci * q_oi.inverse();
+        let s_sens = Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
+        let s_bm = self.q_sensor_from_body.inverse() * s_sens;
+        let mut fused: Option<(f64, bool)> = None;
+        if self.params.filter.dss_yaw_only {
+            // Yaw measurement (paper: Z1 = ψ): the Sun azimuth in the body roll–pitch
+            // plane, predicted from the estimated attitude vs measured.
+            let s_bp = q_bo * sun_o;
+            let hp = crate::sqrt(s_bp.x * s_bp.x + s_bp.y * s_bp.y);
+            let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
+            let cmin = self.params.filter.dss_min_cos_elevation;
+            if hp > cmin && hm > cmin {
+                let dpsi = wrap_pi(libm::atan2(s_bp.y, s_bp.x) - libm::atan2(s_bm.y, s_bm.x));
+                let sigma = self.params.filter.dss_noise_rad / hm;
+                let (_, nis, ok) = self.filter.update_yaw(dpsi, sigma);
+                fused = Some((nis, ok));
+            }
+        } else if let Some((z_nom, h_att)) = dss_prediction(&q_bo, &sun_o, &self.q_sensor_from_body)
+        {
+            let u = self
+                .filter
+                .update_sun_sensor([s.alpha_rad, s.beta_rad], z_nom, h_att);
+            fused = Some((u.nis, u.accepted));
+        }
+        if let Some((nis, ok)) = fused {
+            let tel = &mut self.out.telemetry;
+            tel.dss_nis = nis;
+            if ok {
+                tel.dss_updated = true;
+                tel.n_dss_updates += 1;
             } else {
-                tel.es_gated = true;
-                tel.n_es_gated += 1;
-            }
-            // Direct mode: roll and pitch from the ES, yaw kept (not needed once the filter
-            // is in the loop: the handover offset is frozen at the switch).
-            if self.mode == Mode::DirectSensor {
-                let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
-                self.q_body_from_eci_direct =
-                    q_body_from_orbit_from_angles(&Vec3::new(r, p, att_d.z)) * q_oi;
+                tel.dss_gated = true;
+                tel.n_dss_gated += 1;
             }
         }
-        if let Some(s) = dss_new {
-            if let Some(sun_o) = sun_in_orbit(&self.params, t_ns, &orb) {
-                let q_bo = self.q_body_from_eci * q_oi.inverse();
-                let s_sens =
-                    Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
-                let s_bm = self.q_sensor_from_body.inverse() * s_sens;
-                let mut fused: Option<(f64, bool)> = None;
-                if self.params.filter.dss_yaw_only {
-                    // Yaw measurement (paper: Z1 = ψ): the Sun azimuth in the body roll–pitch
-                    // plane, predicted from the estimated attitude vs measured.
-                    let s_bp = q_bo * sun_o;
-                    let hp = crate::sqrt(s_bp.x * s_bp.x + s_bp.y * s_bp.y);
-                    let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
-                    let cmin = self.params.filter.dss_min_cos_elevation;
-                    if hp > cmin && hm > cmin {
-                        let dpsi =
-                            wrap_pi(libm::atan2(s_bp.y, s_bp.x) - libm::atan2(s_bm.y, s_bm.x));
-                        let sigma = self.params.filter.dss_noise_rad / hm;
-                        let (_, nis, ok) = self.filter.update_yaw(dpsi, sigma);
-                        fused = Some((nis, ok));
-                    }
-                } else if let Some((z_nom, h_att)) =
-                    dss_prediction(&q_bo, &sun_o, &self.q_sensor_from_body)
-                {
-                    let u = self
-                        .filter
-                        .update_sun_sensor([s.alpha_rad, s.beta_rad], z_nom, h_att);
-                    fused = Some((u.nis, u.accepted));
-                }
-                if let Some((nis, ok)) = fused {
-                    tel.dss_nis = nis;
-                    if ok {
-                        tel.dss_updated = true;
-                        tel.n_dss_updates += 1;
-                    } else {
-                        tel.dss_gated = true;
-                        tel.n_dss_gated += 1;
-                    }
-                }
-                // Direct mode: yaw from the sun azimuth in the body roll–pitch plane.
-                let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
-                let q_bo0 = q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, 0.0));
-                let s_b0 = q_bo0 * sun_o;
-                let h0 = crate::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
-                let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
-                if h0 > 0.3 && hm > 0.3 {
-                    let yaw = wrap_pi(libm::atan2(s_b0.y, s_b0.x) - libm::atan2(s_bm.y, s_bm.x));
-                    self.q_body_from_eci_direct =
-                        q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, yaw)) * q_oi;
-                }
-            }
-        }
-        if cov_changed {
-            if let Some((w, t_fix)) = self.pending_omega0e.take() {
-                // Saturating: time tags arrive as they are (any order, any value).
-                let age_s = t_ns.saturating_sub(t_fix) as f64 * 1e-9;
-                self.filter
-                    .update_omega0e(w + self.filter.x()[idx::OMEGA0E.start + 1] * age_s);
-            }
-        }
-        // The attitude error state is non-zero only after an update, i.e. on a cycle whose
-        // covariance changed (the filter is not writable from outside).
-        if cov_changed {
-            let corr = self.filter.take_attitude_correction();
-            if corr.iter().any(|v| *v != 0.0) {
-                let att0 = att_before_update
-                    .unwrap_or_else(|| attitude_angles(&(self.q_body_from_eci * q_oi.inverse())));
-                let att = att0 + Vec3::from(corr);
-                self.q_body_from_eci = q_body_from_orbit_from_angles(&att) * q_oi;
-            }
-        }
+        self.direct_mode_yaw(&sun_o, &s_bm, &q_oi);
+    }
 
-        // 5. Modes and control.
-        let t_s = t_ns as f64 * 1e-9;
+    /// Direct mode: yaw from the Sun azimuth in the body roll–pitch plane.
+    #[inline(always)]
+    fn direct_mode_yaw(&mut self, sun_o: &Vec3, s_bm: &Vec3, q_oi: &Quat) {
+        let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+        let q_bo0 = q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, 0.0));
+        let s_b0 = q_bo0 * *sun_o;
+        let h0 = crate::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
+        let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
+        if h0 > 0.3 && hm > 0.3 {
+            let yaw = wrap_pi(libm::atan2(s_b0.y, s_b0.x) - libm::atan2(s_bm.y, s_bm.x));
+            self.q_body_from_eci_direct =
+                q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, yaw)) * *q_oi;
+        }
+    }
+
+    /// On a cycle whose covariance changed: the pending SPS ω0E
+    /// pseudo-measurement, then the attitude reset from the filter's error
+    /// state (non-zero only after an update; the filter is not writable from
+    /// outside).
+    #[inline(always)]
+    fn omega0e_and_attitude_reset(&mut self, t_ns: i64, q_oi: &Quat, att_before: Option<Vec3>) {
+        if let Some((w, t_fix)) = self.pending_omega0e.take() {
+            // Saturating: time tags arrive as they are (any order, any value).
+            let age_s = t_ns.saturating_sub(t_fix) as f64 * 1e-9;
+            self.filter
+                .update_omega0e(w + self.filter.x()[idx::OMEGA0E.start + 1] * age_s);
+        }
+        let corr = self.filter.take_attitude_correction();
+        if corr.iter().any(|v| *v != 0.0) {
+            let att0 = att_before
+                .unwrap_or_else(|| attitude_angles(&(self.q_body_from_eci * q_oi.inverse())));
+            let att = att0 + Vec3::from(corr);
+            self.q_body_from_eci = q_body_from_orbit_from_angles(&att) * *q_oi;
+        }
+    }
+
+    /// The mode at `t_s`; at the switch to the filter, the difference
+    /// between the two attitudes is frozen, to be faded out so the pointing
+    /// error decays monotonically from its pre-switch value.
+    #[inline(always)]
+    fn switch_mode(&mut self, t_s: f64, q_oi: &Quat) -> Mode {
         let new_mode = self.mode_at(t_s);
         if new_mode == Mode::FilterInLoop && self.mode == Mode::DirectSensor {
-            // Freeze the difference between the two attitudes at the switch; it is faded out
-            // so the pointing error decays monotonically from its pre-switch value.
             let att_f0 = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
             let att_d0 = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
             self.handover_offset = att_d0 - att_f0;
         }
         self.mode = new_mode;
-        self.control_and_telemetry(
-            t_s,
-            new_mode,
-            &q_oi,
-            &omega_o,
-            &omega_b,
-            inputs.wheels.as_ref(),
-            cov_changed,
-        );
-        &self.out
+        new_mode
     }
 }
 
