@@ -19,8 +19,8 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use nadir_sim::app::{self, Format, RunOptions};
-use nadir_sim::cost::{self, Guard, Shape};
 use nadir_sim::mc::{self, McError, McOptions};
+use nadir_sim::run::cost::{self, Guard, Shape};
 use nadir_sim::scenario::{self, Scenario};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -514,7 +514,7 @@ fn mc_main(
             return interrupt.exit(&format!(
                 "the finished runs are recorded in {}; continue with --resume",
                 opts.out_dir
-                    .join(nadir_sim::campaign::RECORDS_FILE)
+                    .join(nadir_sim::mc::campaign::RECORDS_FILE)
                     .display()
             ))
         }

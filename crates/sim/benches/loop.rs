@@ -7,7 +7,7 @@
 //! 185 575 flight-software cycles of 32.768 ms.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use nadir_sim::{runner, scenario};
+use nadir_sim::{run as runner, scenario};
 use std::hint::black_box;
 
 fn one_orbit(c: &mut Criterion) {

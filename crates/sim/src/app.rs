@@ -1,20 +1,20 @@
 //! `nadir run` as a library call: run a validated scenario (and, on a second
 //! thread, its twin without orbit-rate compensation), writing every output
 //! through an [`OutputDir`] (staged files renamed into place at the end, a
-//! manifest of what nadir wrote; see [`crate::outdir`]). The time series
+//! manifest of what nadir wrote; see [`crate::outputs::outdir`]). The time series
 //! and the events stream to their staged files while the run goes
 //! (`open_streams`, written in the loop's thread, timed apart from the
 //! loop); the figures are drawn from a decimated copy
 //! ([`figures::Decimated`]), so the memory does not grow with the run's
 //! duration.
 
-use crate::figures::{self, FigureContext};
-use crate::outdir::{OpenOptions, OutputDir, OutputError};
-use crate::output::{create_stream_named, CsvRowWriter, EventCsvWriter, RecordSink, Tee};
-use crate::parquet::ParquetStreamWriter;
-use crate::runner::{self, MetricSet, RunError, RunResult};
+use crate::metrics::summary::{summarize, Summary};
+use crate::outputs::figures::{self, FigureContext};
+use crate::outputs::outdir::{OpenOptions, OutputDir, OutputError};
+use crate::outputs::parquet::ParquetStreamWriter;
+use crate::outputs::{create_stream_named, CsvRowWriter, EventCsvWriter, RecordSink, Tee};
+use crate::run::{self as runner, MetricSet, RunError, RunResult};
 use crate::scenario::Scenario;
-use crate::summary::{summarize, Summary};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -23,7 +23,7 @@ use std::time::Instant;
 pub enum Format {
     /// CSV (built in).
     Csv,
-    /// Apache Parquet (uncompressed, PLAIN; [`crate::parquet`]).
+    /// Apache Parquet (uncompressed, PLAIN; [`crate::outputs::parquet`]).
     Parquet,
 }
 
@@ -233,7 +233,7 @@ pub fn run_and_write(
         if opts.figures {
             dir.write(
                 "report.html",
-                crate::report::render(&summary, &figs_png).as_bytes(),
+                crate::outputs::report::render(&summary, &figs_png).as_bytes(),
             )?;
         }
         Ok((summary, t_write, a.sink_time_s))

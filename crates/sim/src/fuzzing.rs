@@ -7,7 +7,7 @@
 //! * [`fsw_bus`]: arbitrary bus packets through [`nadir_fsw::FlightSoftware::step`] cycles,
 //!   from a fresh and from warmed-up flight software.
 
-use crate::runner;
+use crate::run as runner;
 use crate::scenario::{self, Scenario};
 use nadir_fsw::{FlightSoftware, FswOutputs};
 use nadir_interfaces::{

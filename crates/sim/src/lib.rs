@@ -1,36 +1,37 @@
 //! # nadir-sim — the scenario runner
 //!
-//! The only code that holds the truth world and the flight software together.
+//! The only code that holds the truth world and the flight software
+//! together. Its folders are the stages of a run, in order:
 //!
-//! * [`scenario`] — scenario files (TOML, datasheet units) → validated SI [`scenario::Scenario`].
-//! * [`metrics`] — streaming RMS / max / p99.73 accumulators and NEES/NIS statistics (docs/model.md#metrics).
-//! * [`output`] — time-series columns, events, `summary.json`, CSV writers.
-//! * [`outdir`] — output folders that never lose a user's file: manifest, lock, staged files.
-//! * [`figures`] — the paper's Figures 5–11 from our data (PNG + SVG, embedded font).
-//! * [`parquet`] — a minimal Parquet writer for the time series (`--format parquet`).
-//! * [`report`] — a self-contained `report.html`.
-//! * [`cost`] — what a run will cost (events, time, memory, disk) and the guard that stops an outsized one.
-//! * [`campaign`] — the Monte Carlo's durable per-run records (`mc_records.jsonl`), for `--resume`.
-//! * [`mc`] — `nadir mc`: a Monte Carlo over seeds, statistics across runs, the Monte Carlo NEES/NIS χ² test.
+//! 1. [`scenario`] — scenario files (TOML, datasheet units) → a validated SI
+//!    [`scenario::Scenario`], section by section.
+//! 2. [`run`] — the event scheduler that runs the truth world, the sensors
+//!    and the flight software on integer time ([`run::run_to`]), and what a
+//!    run will cost before it starts ([`run::cost`]).
+//! 3. [`metrics`] — streaming RMS / max / p99.73 accumulators, NEES/NIS, the
+//!    per-cycle metrics of a run ([`metrics::cycle`]) and `summary.json`
+//!    with the claims table ([`metrics::summary`]); definitions in
+//!    `docs/model.md#metrics`.
+//! 4. [`outputs`] — the time-series table and its CSV/Parquet writers
+//!    streamed from the run, the figures, `report.html`, and the output
+//!    folder that never loses a user's file ([`outputs::outdir`]).
+//! 5. [`mc`] — `nadir mc`: a Monte Carlo over seeds, statistics across runs,
+//!    the Monte Carlo NEES/NIS χ² test, and the durable per-run records
+//!    ([`mc::campaign`]) that `--resume` continues from.
+//!
+//! [`app`] is `nadir run` as a library call: stages 1–4 for one scenario.
 //!
 //! **Architecture invariant:** the flight software is handed bus messages only
 //! (`nadir_interfaces`); truth is read here for metrics and logs only.
 
 pub mod app;
-pub mod campaign;
-pub mod cost;
-pub mod figures;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod mc;
 pub mod metrics;
-pub mod outdir;
-pub mod output;
-pub mod parquet;
-pub mod report;
-pub mod runner;
+pub mod outputs;
+pub mod run;
 pub mod scenario;
-pub mod summary;
 
 /// Degrees per radian (output scaling).
 pub const DEG: f64 = nadir_geometry::consts::DEG_PER_RAD;

@@ -5,11 +5,11 @@
 //! estimate fails the 0.02° claim — the systematic errors come from the geometry, not from an
 //! injected sinusoid.
 
-use nadir_sim::runner;
+use nadir_sim::metrics::summary::summarize;
+use nadir_sim::run as runner;
 use nadir_sim::scenario;
-use nadir_sim::summary::summarize;
 
-fn run(extra: &[&str]) -> nadir_sim::summary::Summary {
+fn run(extra: &[&str]) -> nadir_sim::metrics::summary::Summary {
     let mut sets: Vec<String> = [
         "earth_sensor.model=conical",
         "duration.orbits=3",

@@ -1,8 +1,8 @@
-//! The cost estimate and its guard (crates/sim/src/cost.rs). Oracle: the
+//! The cost estimate and its guard (crates/sim/src/run/cost.rs). Oracle: the
 //! event counts in closed form (duration / period) and the guard's limits;
 //! the calibration against measured loop times is in docs/performance.md.
 
-use nadir_sim::cost::{self, Guard, Shape};
+use nadir_sim::run::cost::{self, Guard, Shape};
 use nadir_sim::scenario;
 
 fn run_shape() -> Shape {

@@ -4,9 +4,9 @@
 //! bounds on the ES NIS. Determinism: same seed ⇒ identical metrics and
 //! time-series bytes; another seed ⇒ different bytes.
 
-use nadir_sim::runner;
+use nadir_sim::metrics::summary::summarize;
+use nadir_sim::run as runner;
 use nadir_sim::scenario::{self, Scenario};
-use nadir_sim::summary::summarize;
 
 fn short(extra: &[&str]) -> Scenario {
     let key = |s: &str| s.split('=').next().unwrap_or_default().to_string();
@@ -82,7 +82,7 @@ fn e2e_three_orbits_meets_the_paper_claims() {
     assert!(a
         .events
         .iter()
-        .any(|e| e.kind == nadir_sim::output::EventKind::ModeChange));
+        .any(|e| e.kind == nadir_sim::outputs::EventKind::ModeChange));
 }
 
 fn csv_bytes(r: &runner::RunResult) -> Vec<u8> {
@@ -200,8 +200,8 @@ fn sps_outage_events_match_the_per_cycle_state() {
         .events
         .iter()
         .filter_map(|e| match e.kind {
-            nadir_sim::output::EventKind::SpsOutageStart => Some((e.t_ns, true)),
-            nadir_sim::output::EventKind::SpsOutageEnd => Some((e.t_ns, false)),
+            nadir_sim::outputs::EventKind::SpsOutageStart => Some((e.t_ns, true)),
+            nadir_sim::outputs::EventKind::SpsOutageEnd => Some((e.t_ns, false)),
             _ => None,
         })
         .collect();

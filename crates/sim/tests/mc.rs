@@ -6,9 +6,9 @@
 //! χ² quantiles computed with mpmath (oracle: the incomplete gamma function).
 
 use nadir_sim::mc::{self, McOptions, McRun};
-use nadir_sim::runner;
+use nadir_sim::metrics::summary::summarize;
+use nadir_sim::run as runner;
 use nadir_sim::scenario::{self, Scenario};
-use nadir_sim::summary::summarize;
 
 const SETS: [&str; 3] = [
     "duration.orbits=0.3",

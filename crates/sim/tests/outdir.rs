@@ -1,8 +1,8 @@
-//! Output folders never lose a user's file (crates/sim/src/outdir.rs).
+//! Output folders never lose a user's file (crates/sim/src/outputs/outdir.rs).
 //! Oracle: the file system before and after — every file nadir did not
 //! write is still there, byte for byte.
 
-use nadir_sim::outdir::{OpenOptions, OutputDir, OutputError, LOCK_FILE, MANIFEST_FILE};
+use nadir_sim::outputs::outdir::{OpenOptions, OutputDir, OutputError, LOCK_FILE, MANIFEST_FILE};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -2,8 +2,8 @@
 //! requires, spelled exactly; docs/outputs.md documents every column; time
 //! and float formatting.
 
-use nadir_sim::output::{write_f64, write_time_ns, RecordSink, TimeSeries, COLUMNS, N_COLS};
-use nadir_sim::parquet::ParquetStreamWriter;
+use nadir_sim::outputs::parquet::ParquetStreamWriter;
+use nadir_sim::outputs::{write_f64, write_time_ns, RecordSink, TimeSeries, COLUMNS, N_COLS};
 
 const REQUIRED: &[&str] = &[
     "t_s",
@@ -127,10 +127,10 @@ fn small_series() -> TimeSeries {
         for (i, v) in r.iter_mut().enumerate() {
             *v = (k * N_COLS + i) as f64 * 0.37 - 3.0;
         }
-        r[nadir_sim::output::Col::T as usize] = k as f64 * 10.0;
-        r[nadir_sim::output::Col::MODE as usize] = (k % 2) as f64;
-        r[nadir_sim::output::Col::ECLIPSE as usize] = 1.0;
-        r[nadir_sim::output::Col::NEES as usize] = f64::NAN;
+        r[nadir_sim::outputs::Col::T as usize] = k as f64 * 10.0;
+        r[nadir_sim::outputs::Col::MODE as usize] = (k % 2) as f64;
+        r[nadir_sim::outputs::Col::ECLIPSE as usize] = 1.0;
+        r[nadir_sim::outputs::Col::NEES as usize] = f64::NAN;
         rows.push(r);
     }
     TimeSeries { rows, n_wheels: 3 }
@@ -140,7 +140,7 @@ fn small_series() -> TimeSeries {
 fn parquet_structure() {
     let ts = small_series();
     let mut b = Vec::new();
-    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
+    nadir_sim::outputs::parquet::write_parquet(&ts, &mut b).unwrap();
     assert_eq!(&b[..4], b"PAR1");
     assert_eq!(&b[b.len() - 4..], b"PAR1");
     let footer = u32::from_le_bytes(b[b.len() - 8..b.len() - 4].try_into().unwrap()) as usize;
@@ -281,10 +281,10 @@ fn long_series(n: usize) -> TimeSeries {
         for (i, v) in r.iter_mut().enumerate() {
             *v = (k * N_COLS + i) as f64 * 0.37 - 3.0;
         }
-        r[nadir_sim::output::Col::T as usize] = k as f64 * 10.0;
-        r[nadir_sim::output::Col::MODE as usize] = (k % 2) as f64;
-        r[nadir_sim::output::Col::ECLIPSE as usize] = ((k / 7) % 2) as f64;
-        r[nadir_sim::output::Col::NEES as usize] = if k % 3 == 0 { f64::NAN } else { 1.5 };
+        r[nadir_sim::outputs::Col::T as usize] = k as f64 * 10.0;
+        r[nadir_sim::outputs::Col::MODE as usize] = (k % 2) as f64;
+        r[nadir_sim::outputs::Col::ECLIPSE as usize] = ((k / 7) % 2) as f64;
+        r[nadir_sim::outputs::Col::NEES as usize] = if k % 3 == 0 { f64::NAN } else { 1.5 };
         rows.push(r);
     }
     TimeSeries { rows, n_wheels: 3 }
@@ -343,7 +343,7 @@ fn parquet_row_groups() {
     }
     // Stored rows give the same file.
     let mut whole = Vec::new();
-    nadir_sim::parquet::write_parquet(&ts, &mut whole).unwrap();
+    nadir_sim::outputs::parquet::write_parquet(&ts, &mut whole).unwrap();
     assert!(whole == b);
 }
 
@@ -389,7 +389,7 @@ print("ok")
 fn val_pyarrow_reads_parquet() {
     let ts = small_series();
     let mut b = Vec::new();
-    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
+    nadir_sim::outputs::parquet::write_parquet(&ts, &mut b).unwrap();
     pyarrow_matches_csv(&ts, b, "small", 1);
 }
 
@@ -400,7 +400,7 @@ fn val_pyarrow_reads_parquet() {
 fn val_pyarrow_reads_row_groups() {
     let ts = long_series(20_000);
     let mut b = Vec::new();
-    nadir_sim::parquet::write_parquet(&ts, &mut b).unwrap();
+    nadir_sim::outputs::parquet::write_parquet(&ts, &mut b).unwrap();
     pyarrow_matches_csv(&ts, b, "long", 3);
     let ts = long_series(2_500);
     let mut p = ParquetStreamWriter::with_rows_per_group(Vec::new(), 3, 1000).unwrap();

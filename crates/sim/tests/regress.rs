@@ -16,9 +16,9 @@
 //! change in the last bits of a series (below 1e-9 relative) does not move
 //! the record unless a value sits at a rounding edge.
 
-use nadir_sim::runner;
+use nadir_sim::metrics::summary::summarize;
+use nadir_sim::run as runner;
 use nadir_sim::scenario;
-use nadir_sim::summary::summarize;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 

@@ -6,7 +6,7 @@
 
 use nadir_fsw::{FlightSoftware, FswOutputs};
 use nadir_interfaces::FswInputs;
-use nadir_sim::runner;
+use nadir_sim::run as runner;
 use nadir_sim::scenario;
 
 /// Bit pattern of every field of the outputs (`Debug` prints f64 in round-trip form; NaN

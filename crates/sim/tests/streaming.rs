@@ -6,11 +6,11 @@
 //! copy keeps every row of the default run and gives the same figures.
 
 use nadir_sim::app::{self, AppError, Format, RunOptions};
-use nadir_sim::figures::{paper_figures, Decimated, FigureContext, MAX_FIGURE_ROWS};
-use nadir_sim::output::{
+use nadir_sim::outputs::figures::{paper_figures, Decimated, FigureContext, MAX_FIGURE_ROWS};
+use nadir_sim::outputs::{
     create_stream, write_events_csv, CsvRowWriter, Event, EventCsvWriter, RecordSink, Row, Tee,
 };
-use nadir_sim::runner::{self, RunError};
+use nadir_sim::run::{self as runner, RunError};
 use nadir_sim::scenario::{self, Scenario};
 use std::io::{self, Write};
 use std::sync::{Arc, Mutex};
@@ -250,7 +250,7 @@ fn app_streams_the_same_bytes_as_the_stored_writers() {
 
     let a = runner::run(&scn, true, &mut runner::quiet).unwrap();
     let mut pq_want = Vec::new();
-    nadir_sim::parquet::write_parquet(&a.timeseries, &mut pq_want).unwrap();
+    nadir_sim::outputs::parquet::write_parquet(&a.timeseries, &mut pq_want).unwrap();
     let out = app_run(&scn, "parquet", Format::Parquet);
     assert!(std::fs::read(out.join("timeseries.parquet")).unwrap() == pq_want);
     assert!(std::fs::read(out.join("events.csv")).unwrap() == ev_want);
@@ -296,7 +296,7 @@ fn a_cancelled_app_run_leaves_nothing() {
         .any(|e| {
             e.file_name()
                 .to_string_lossy()
-                .starts_with(nadir_sim::outdir::TMP_PREFIX)
+                .starts_with(nadir_sim::outputs::outdir::TMP_PREFIX)
         });
     assert!(!tmp, "temporary file left");
 }

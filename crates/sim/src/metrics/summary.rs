@@ -14,7 +14,7 @@
 //!   RMS(ω̂0E − ω0E,SPS) / RMS(ω0E,SPS) over the steady state; passes below 0.2.
 
 use crate::metrics::{AxesStats, ChiSquareSummary};
-use crate::runner::RunResult;
+use crate::run::RunResult;
 use crate::scenario::Scenario;
 use crate::DEG;
 use nadir_geometry::consts::S_PER_H;

@@ -11,7 +11,7 @@
 //!   table's texts.
 //!
 //! Each record is appended and flushed to disk (`sync_data`) as its run
-//! finishes ([`crate::outdir::Journal`]), so a campaign killed at any point
+//! finishes ([`crate::outputs::outdir::Journal`]), so a campaign killed at any point
 //! keeps every finished run; a partial last line (a kill during a write)
 //! is ignored when read and cut when the journal is reopened.
 //!

@@ -36,6 +36,9 @@
 //! Verified by `crates/sim/tests/metrics.rs` against a brute-force sort of
 //! synthetic data (RMS exact to 1e-12, p99.73 to 0.1 %).
 
+pub mod cycle;
+pub mod summary;
+
 use serde::Serialize;
 
 /// Mantissa bits per octave.
@@ -976,7 +979,7 @@ pub struct ChiSquareSummary {
 /// `½(P_ij + P_ji)`), the forward substitution `L y = e` folded into it,
 /// `ε = |y|²`. `None` when P is not positive definite (a pivot ≤ 0 or NaN),
 /// as `nalgebra::Cholesky` would report. ~250 instructions (it runs every
-/// [`crate::runner::NEES_DECIMATION`]-th cycle); the same value as the
+/// [`crate::run::NEES_DECIMATION`]-th cycle); the same value as the
 /// nalgebra factorisation to rounding (unit test `nees6_matches_nalgebra`).
 pub fn nees6(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {
     let mut l = [[0.0f64; 6]; 6];

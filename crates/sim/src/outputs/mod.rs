@@ -1,6 +1,6 @@
 //! Run outputs: the time-series column table (one definition, used by the
 //! runner, the CSV writer, the figures and `docs/outputs.md`), events and
-//! their CSV writers. The output folder itself is [`crate::outdir`].
+//! their CSV writers. The output folder itself is [`crate::outputs::outdir`].
 //!
 //! The CSV files are written by [`CsvRowWriter`] and [`EventCsvWriter`], a
 //! row / an event at a time; the stored-data writers
@@ -15,6 +15,10 @@
 use serde::Serialize;
 use std::io::Write;
 
+pub mod figures;
+pub mod outdir;
+pub mod parquet;
+pub mod report;
 pub mod sink;
 pub use sink::{
     create_stream, create_stream_named, NamedFile, RecordSink, Recorded, Tee, STREAM_BUF,

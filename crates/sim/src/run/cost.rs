@@ -62,7 +62,7 @@ const MEM_PER_RUN: f64 = 2e6;
 /// Rows kept for the figures at most (see `figures`).
 pub const FIGURE_ROWS_MAX: u64 = 20_000;
 /// Bytes per figure row kept in memory.
-const MEM_PER_FIGURE_ROW: f64 = 8.0 * crate::output::N_COLS as f64;
+const MEM_PER_FIGURE_ROW: f64 = 8.0 * crate::outputs::N_COLS as f64;
 /// CSV bytes per time-series row.
 const CSV_ROW_BYTES: f64 = 1300.0;
 /// Figures and report, bytes.

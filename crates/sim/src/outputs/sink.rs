@@ -8,8 +8,8 @@
 //! * [`CsvRowWriter`] and [`EventCsvWriter`] stream `timeseries.csv` and
 //!   `events.csv` (the same bytes as [`TimeSeries::write_csv`] and
 //!   [`super::write_events_csv`], which are these writers over stored data),
-//!   [`crate::parquet::ParquetStreamWriter`] Parquet a row group at a time,
-//!   [`crate::figures::Decimated`] keeps the figures' bounded copy;
+//!   [`crate::outputs::parquet::ParquetStreamWriter`] Parquet a row group at a time,
+//!   [`crate::outputs::figures::Decimated`] keeps the figures' bounded copy;
 //! * [`Tee`] hands everything to two sinks, `Option<S>` to one or none;
 //! * [`create_stream`] opens a buffered file whose write errors name it.
 //!
@@ -34,7 +34,7 @@
 //! an error).
 
 use super::{CsvRowWriter, Event, EventCsvWriter, Row, TimeSeries};
-use crate::outdir::OutputError;
+use crate::outputs::outdir::OutputError;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 

@@ -6,7 +6,7 @@
 //! (`REQUIRED INT32`); each row group holds one column chunk per column, each
 //! chunk one uncompressed PLAIN-encoded data page (format v1). Metadata in
 //! the Thrift compact protocol; the footer, written by
-//! [`ParquetStreamWriter::finish`](crate::output::RecordSink::finish),
+//! [`ParquetStreamWriter::finish`](crate::outputs::RecordSink::finish),
 //! lists every row group (its column chunks' offsets and sizes, its row
 //! count) and the total row count.
 //!
@@ -35,7 +35,7 @@
 //! `val_pyarrow_reads_row_groups` (ignored by default), which read the files
 //! back with an independent implementation and compare every value.
 
-use crate::output::{Col, RecordSink, Row, TimeSeries, COLUMNS, N_COLS};
+use crate::outputs::{Col, RecordSink, Row, TimeSeries, COLUMNS, N_COLS};
 use std::io::{self, Write};
 
 // Thrift compact-protocol type ids.

@@ -33,13 +33,13 @@
 //! (files exist, non-empty PNG signature) and by eye (PNG viewed during
 //! development).
 
-use crate::output::{Col, RecordSink, Row, TimeSeries};
+use crate::outputs::{Col, RecordSink, Row, TimeSeries};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
-static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 const FONT: &str = "sans-serif";
 
@@ -645,7 +645,7 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::{Row, N_COLS};
+    use crate::outputs::{Row, N_COLS};
 
     fn panel(ys: &[f64], claim: f64) -> Panel {
         Panel {

@@ -39,12 +39,14 @@
 //! into a temporary sibling directory and renamed into place; nothing is
 //! created before every run has succeeded.
 
-use crate::campaign::{self, CampaignKey, ClaimTexts, RunRecord, RECORDS_FILE};
-use crate::outdir::{OpenOptions, OutputDir, OutputError};
-use crate::output::write_f64;
-use crate::runner::{self, Flow, RunError};
+pub mod campaign;
+
+use crate::metrics::summary::{summarize, ScenarioInfo, Summary};
+use crate::outputs::outdir::{OpenOptions, OutputDir, OutputError};
+use crate::outputs::write_f64;
+use crate::run::{self as runner, Flow, RunError};
 use crate::scenario::Scenario;
-use crate::summary::{summarize, ScenarioInfo, Summary};
+use campaign::{CampaignKey, ClaimTexts, RunRecord, RECORDS_FILE};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -115,7 +117,7 @@ pub enum McError {
     /// The output folder cannot be written into (bad input: nothing was run).
     #[error(transparent)]
     Folder(OutputError),
-    /// Writing an output failed (see [`crate::outdir`]).
+    /// Writing an output failed (see [`crate::outputs::outdir`]).
     #[error(transparent)]
     Output(#[from] OutputError),
     /// The folder holds an interrupted campaign and neither `--resume` nor

@@ -2,8 +2,8 @@
 //! embedded as base64 PNG) with the claims table, the metrics, the filter
 //! consistency and the paper's Figures 5–11.
 
+use crate::metrics::summary::Summary;
 use crate::metrics::{AxesStats, ChiSquareSummary};
-use crate::summary::Summary;
 use base64::Engine;
 use std::fmt::Write;
 

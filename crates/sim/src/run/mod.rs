@@ -1,0 +1,751 @@
+//! The scenario runner: an event scheduler on integer nanoseconds that holds
+//! the truth world, the sensor models and the flight software together.
+//!
+//! ## Loop
+//! Rate groups (period, ns): gyro = flight-software cycle, earth sensor, sun
+//! sensor, SPS, time-series logging. The k-th event of a group is at
+//! `k · period` exactly (no accumulated rounding). The next event time is
+//! the minimum over the groups; at each event time, in this order:
+//! 1. `world.advance_to(t, &latched_command)` (orbit, attitude, wheels); at
+//!    an earth-sensor, sun-sensor, SPS or log event also
+//!    `world.update_environment()` (Sun, eclipse, GMST — not needed by the
+//!    gyro or the per-cycle metrics, so not computed at pure gyro ticks) and
+//!    the eclipse entry/exit check; snapshot;
+//! 2. each due sensor samples the snapshot and enqueues its bus message with
+//!    `deliver_at = t + latency` (SPS latency from the scenario; others 0);
+//! 3. at a gyro tick: the gyro packet for the interval ending at t (from
+//!    the world's `∫ω dt` since the previous tick,
+//!    `World::take_rate_integral`) and every
+//!    message delivered by t (the latest of each kind; `None` when none
+//!    arrived since the previous cycle) plus the wheel tachometers go to
+//!    `FlightSoftware::step`; the wheel command is latched (zero-order hold)
+//!    until the next cycle; the metrics of that cycle are accumulated;
+//! 4. at a log tick a time-series row is recorded (after the cycle when both
+//!    fall on the same instant).
+//!
+//! The first gyro tick (t = 0) only latches the gyro's reference attitude;
+//! the first flight-software cycle is at one gyro period.
+//!
+//! Eclipse entry/exit events are detected at the environment updates, i.e.
+//! with the resolution of the fastest of those groups (the 250 ms earth
+//! sensor by default), not at every 32.768 ms cycle; an event carries the
+//! time of the first update that sees the new state.
+//!
+//! The flight software sees bus messages only; truth is read for metrics,
+//! events and logs. The wheel tachometer is ideal (truth momenta), a
+//! documented simplification.
+//!
+//! ## Metrics
+//! Every flight-software cycle of the steady-state window is accumulated
+//! into [`crate::metrics::cycle::RunMetrics`] (its module doc gives the
+//! definitions and the batching).
+//!
+//! ## Rows and events
+//! Each time-series row and each event goes to a [`RecordSink`] as it is
+//! produced ([`run_to`]; one dynamic call per row, every `output.interval_s`
+//! of simulated time, and per event — about 3,400 in the default run —
+//! nothing per cycle beyond the test for a sink), so the runner holds no
+//! time series: what a run keeps in memory is the sink's business. The
+//! sink's calls are timed (two clock reads each) and left out of the loop's
+//! wall time (`RunResult::wall_time_s`, `sink_time_s`): writing the outputs
+//! is not simulating, and was done after the loop before they were
+//! streamed. A sink's write error ends the run with [`RunError::Write`]. [`run`] with `record`
+//! collects into a [`Recorded`] sink and returns the rows and events in the
+//! [`RunResult`]; without a sink, no row is formed and no event detected.
+//!
+//! No allocation per step (the app's file sinks format into reused
+//! buffers; [`Recorded`] is preallocated, its event list grows amortised). No large copies per step: the snapshot is read by reference,
+//! and the cycle's telemetry (~650 bytes) is copied out only when a log row
+//! or the end of the run will read it.
+//!
+//! Verified by `crates/sim/tests/end_to_end.rs` (short scenario metric
+//! bounds, determinism) and `crates/sim/tests/streaming.rs` (streamed rows
+//! and events the same as recorded ones, a failing sink ends the run).
+
+pub mod cost;
+
+use crate::metrics::cycle::estimation_error;
+pub use crate::metrics::cycle::{MetricSet, RunMetrics};
+use crate::metrics::nees6;
+use crate::outputs::{Col, Event, EventKind, RecordSink, Recorded, Row, TimeSeries, N_COLS};
+use crate::scenario::Scenario;
+use crate::DEG;
+use nadir_fsw::{FlightSoftware, Mode, OrbitSource, Telemetry};
+use nadir_geometry::consts::S_PER_H;
+use nadir_geometry::Vec3;
+use nadir_interfaces::{
+    EarthSensorOutput, FswInputs, SpsFix, SunSensorAngles, WheelCommand, WheelTach,
+};
+use nadir_truth::rng::RngStreams;
+use nadir_truth::sensors::conical::ConicalEarthSensor;
+use nadir_truth::sensors::earth_sensor::{EarthSensor, EarthSensorModel, ParametricEarthSensor};
+use nadir_truth::sensors::gyro::Gyro;
+use nadir_truth::sensors::sps::Sps;
+use nadir_truth::sensors::sun_sensor::SunSensor;
+use nadir_truth::world::World;
+use nadir_truth::TruthSnapshot;
+use std::time::{Duration, Instant};
+
+/// Runner errors: construction, cancellation, a sink's write error.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A model rejected its configuration (should have been caught by the scenario).
+    #[error("model configuration rejected: {0}")]
+    Config(String),
+    /// The progress callback asked the run to stop (an interrupt).
+    #[error("run cancelled")]
+    Cancelled,
+    /// The record sink failed (a streamed output file could not be written).
+    #[error("writing the outputs: {0}")]
+    Write(#[source] std::io::Error),
+}
+
+/// What a progress callback returns: `Continue(())` to go on, `Break(())`
+/// to stop the run (it then returns [`RunError::Cancelled`]). The callback
+/// is called every 16 384 flight-software cycles (about 9 simulated
+/// minutes) and once at the end, so a stop request is seen within
+/// milliseconds of wall time.
+pub type Flow = std::ops::ControlFlow<()>;
+
+/// A progress callback that reports nothing and never stops the run.
+pub fn quiet(_t_ns: i64) -> Flow {
+    Flow::Continue(())
+}
+
+/// What a run produces.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// Metrics.
+    pub metrics: RunMetrics,
+    /// Time series (empty unless recorded by [`run`] / [`run_observed`]
+    /// with `record`).
+    pub timeseries: TimeSeries,
+    /// Events (likewise).
+    pub events: Vec<Event>,
+    /// Time-series rows produced (recorded or streamed; 0 without a sink).
+    pub n_rows: usize,
+    /// Events produced (likewise).
+    pub n_events: usize,
+    /// Wall time of the simulation loop, s, without the time spent in the
+    /// sink (`sink_time_s`: formatting and writing streamed outputs, which
+    /// used to be written after the loop).
+    pub wall_time_s: f64,
+    /// Wall time spent in the sink's calls during the loop, s.
+    pub sink_time_s: f64,
+    /// Final telemetry.
+    pub final_telemetry: Telemetry,
+}
+
+/// A message waiting for delivery (fixed capacity, no allocation).
+struct Pending<T: Copy, const N: usize> {
+    buf: [(i64, T); N],
+    len: usize,
+}
+
+impl<T: Copy + Default, const N: usize> Pending<T, N> {
+    fn new() -> Self {
+        Pending {
+            buf: [(0, T::default()); N],
+            len: 0,
+        }
+    }
+    fn push(&mut self, deliver_at: i64, m: T) {
+        if self.len == N {
+            // Oldest is dropped (cannot happen with latency < one period · N).
+            self.buf.copy_within(1.., 0);
+            self.len -= 1;
+        }
+        self.buf[self.len] = (deliver_at, m);
+        self.len += 1;
+    }
+    /// [`Self::take_delivered`] into `out`, converted by `f` (`None` when
+    /// nothing was delivered); an empty queue costs one test and a
+    /// discriminant store.
+    #[inline(always)]
+    fn take_delivered_into<U>(&mut self, t: i64, out: &mut Option<U>, f: impl FnOnce(T) -> U) {
+        if self.len == 0 {
+            *out = None;
+            return;
+        }
+        *out = self.take_delivered(t).map(f);
+    }
+    /// The earliest delivery time queued (`i64::MAX` when empty).
+    fn earliest(&self) -> i64 {
+        self.buf[..self.len]
+            .iter()
+            .fold(i64::MAX, |m, &(d, _)| m.min(d))
+    }
+    /// The latest message delivered by `t` (older delivered ones are discarded).
+    fn take_delivered(&mut self, t: i64) -> Option<T> {
+        let mut latest = None;
+        let mut keep = 0;
+        for i in 0..self.len {
+            let (d, m) = self.buf[i];
+            if d <= t {
+                latest = Some(m);
+            } else {
+                self.buf[keep] = (d, m);
+                keep += 1;
+            }
+        }
+        self.len = keep;
+        latest
+    }
+}
+
+#[derive(Clone, Copy)]
+struct EsMsg(EarthSensorOutput);
+impl Default for EsMsg {
+    fn default() -> Self {
+        EsMsg(EarthSensorOutput::Angles(Default::default()))
+    }
+}
+
+/// Truth pitch orbit-rate variation h/r² − ω0, rad/s (log rows; the per-cycle
+/// metrics take `h/r²` from [`TruthSnapshot::orbit_relative`]).
+fn orbit_rate_var_true(s: &TruthSnapshot, omega0: f64) -> f64 {
+    let r = s.r_eci_m.norm();
+    s.r_eci_m.cross(&s.v_eci_m_s).norm() / (r * r) - omega0
+}
+
+/// Run a scenario. `record` keeps the time series and events in the
+/// result (a [`Recorded`] sink; [`run_to`] streams them instead);
+/// `progress` is called now and then with the simulation time reached
+/// (ns), and may stop the run ([`Flow`]).
+pub fn run(
+    scn: &Scenario,
+    record: bool,
+    progress: &mut dyn FnMut(i64) -> Flow,
+) -> Result<RunResult, RunError> {
+    run_recorded(scn, record, progress, None)
+}
+
+/// [`run`], handing every time-series row and event to `sink` as it is
+/// produced (one call per row, every `output.interval_s`, and per event);
+/// the result's `timeseries` and `events` stay empty, `n_rows` and
+/// `n_events` count what was handed over. A sink error ends the run with
+/// [`RunError::Write`]. The caller finishes the sink
+/// ([`RecordSink::finish`]).
+pub fn run_to(
+    scn: &Scenario,
+    sink: &mut dyn RecordSink,
+    progress: &mut dyn FnMut(i64) -> Flow,
+) -> Result<RunResult, RunError> {
+    run_inner(scn, Some(sink), MetricSet::Full, progress, None)
+}
+
+/// The rows a run of `scn` logs: t = 0, Δ, 2Δ, … ≤ duration.
+pub fn expected_rows(scn: &Scenario) -> usize {
+    (scn.duration_ns / scn.output_interval_ns + 1) as usize
+}
+
+/// [`run_inner`] into a [`Recorded`] sink when `record` (its rows and
+/// events moved into the result), else without a sink.
+fn run_recorded(
+    scn: &Scenario,
+    record: bool,
+    progress: &mut dyn FnMut(i64) -> Flow,
+    bus_observer: Option<&mut BusObserver<'_>>,
+) -> Result<RunResult, RunError> {
+    if !record {
+        return run_inner(scn, None, MetricSet::Full, progress, bus_observer);
+    }
+    let mut rec = Recorded::with_capacity(expected_rows(scn) + 1, 16_384, scn.wheels.count);
+    let mut r = run_inner(scn, Some(&mut rec), MetricSet::Full, progress, bus_observer)?;
+    r.timeseries = rec.timeseries;
+    r.events = rec.events;
+    Ok(r)
+}
+
+/// [`run`] accumulating only `set` (no time series or events): the
+/// no-orbit-rate-compensation comparison run uses [`MetricSet::PointingOnly`].
+pub fn run_metrics(
+    scn: &Scenario,
+    set: MetricSet,
+    progress: &mut dyn FnMut(i64) -> Flow,
+) -> Result<RunResult, RunError> {
+    run_inner(scn, None, set, progress, None)
+}
+
+/// [`run`], calling `bus_observer` with every flight-software cycle's inputs (exactly the bus
+/// messages the flight software was given) and outputs. Used by the replay test
+/// (`crates/sim/tests/replay.rs`) to prove the flight software needs nothing but the bus.
+pub fn run_observed(
+    scn: &Scenario,
+    record: bool,
+    progress: &mut dyn FnMut(i64) -> Flow,
+    bus_observer: &mut dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs),
+) -> Result<RunResult, RunError> {
+    run_recorded(scn, record, progress, Some(bus_observer))
+}
+
+/// What [`run_observed`] calls with every cycle's inputs and outputs.
+type BusObserver<'a> = dyn FnMut(&FswInputs, &nadir_fsw::FswOutputs) + 'a;
+
+/// The run loop; `bus_observer` `None` for the runs nothing observes (no
+/// call per cycle).
+fn run_inner(
+    scn: &Scenario,
+    mut sink: Option<&mut dyn RecordSink>,
+    set: MetricSet,
+    progress: &mut dyn FnMut(i64) -> Flow,
+    mut bus_observer: Option<&mut BusObserver<'_>>,
+) -> Result<RunResult, RunError> {
+    let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
+    let mut world = World::new(&scn.world).map_err(|e| cfg_err(&e))?;
+    let streams = RngStreams::new(scn.seed);
+    let mut gyro = Gyro::new(scn.gyro, &streams).map_err(|e| cfg_err(&e))?;
+    let mut es = match &scn.conical_earth_sensor {
+        Some(c) => {
+            EarthSensor::Conical(ConicalEarthSensor::new(*c, &streams).map_err(|e| cfg_err(&e))?)
+        }
+        None => EarthSensor::Parametric(
+            ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams)
+                .map_err(|e| cfg_err(&e))?,
+        ),
+    };
+    let mut dss = SunSensor::new(scn.sun_sensor, &streams).map_err(|e| cfg_err(&e))?;
+    let mut sps = Sps::new(scn.sps.clone(), &streams).map_err(|e| cfg_err(&e))?;
+    let mut fsw = FlightSoftware::new(scn.fsw).map_err(|e| cfg_err(&e))?;
+
+    let omega0 = scn.orbit.omega0_rad_s();
+    let end = scn.duration_ns;
+    let ss_start = scn.steady_state_start_ns;
+    let p_gyro = scn.gyro.period_ns;
+    let p_es = es.period_ns();
+    let p_dss = scn.sun_sensor.period_ns;
+    let p_sps = scn.sps.period_ns;
+    let p_log = scn.output_interval_ns;
+    let sps_latency = scn.sps.latency_ns;
+    // The next event time of each group (k · period, advanced by one period
+    // per event: exact in integers) and the gyro tick count.
+    let mut k_gyro = 0i64;
+    let (mut next_gyro, mut next_es, mut next_dss, mut next_sps, mut next_log) =
+        (0i64, 0i64, 0i64, 0i64, 0i64);
+
+    let mut n_rows = 0usize;
+    let mut row_time = Duration::ZERO;
+    // The DSS is fused as a yaw measurement (1 dof) by default, or as two angles (2 dof).
+    let mut m = RunMetrics::new(if scn.fsw.filter.dss_yaw_only { 1 } else { 2 }, set);
+
+    let mut q_es: Pending<EsMsg, 4> = Pending::new();
+    let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
+    let mut q_sps: Pending<SpsFix, 64> = Pending::new();
+    // The earliest delivery time over the three queues (`i64::MAX` when
+    // all are empty), and whether `inputs` may hold a message (to be reset
+    // to `None` at the next cycle).
+    let mut next_delivery = i64::MAX;
+    let mut inputs_have_msgs = false;
+    let mut cmd = WheelCommand::default();
+    // The cycle's bus inputs, updated field by field in place (no
+    // per-cycle construction and copy of the whole struct).
+    let mut inputs = FswInputs {
+        t_ns: 0,
+        gyro: None,
+        earth_sensor: None,
+        sun_sensor: None,
+        sps: None,
+        wheels: None,
+    };
+    // Telemetry of the latest cycle, copied out of the cycle's outputs only
+    // when a log row or the end of the run will read it (a ~650-byte copy
+    // per cycle otherwise).
+    let mut last_tel = nadir_fsw::FswOutputs::default().telemetry;
+    let mut last_es: Option<EarthSensorOutput> = None;
+    let mut ev = EventDetector::new(world.snapshot_ref().in_eclipse(), &sps);
+    let mut have_tel = false;
+
+    // The earliest of the groups other than the gyro (the events that read
+    // the environment), recomputed only after such an event.
+    let mut next_env = 0i64;
+
+    let t_wall = Instant::now();
+    loop {
+        let t = next_gyro.min(next_env);
+        if t > end {
+            break;
+        }
+        world.advance_to(t, &cmd);
+        // The environment (Sun, eclipse, GMST) only where something reads it.
+        let env_due = t == next_env;
+        if env_due {
+            world.update_environment();
+        }
+        let snap = world.snapshot_ref();
+        if env_due {
+            if let Some(s) = sink.as_deref_mut() {
+                ev.eclipse(s, t, snap)?;
+            }
+        }
+
+        if env_due {
+            if t == next_es {
+                let msg = es.sample(snap);
+                q_es.push(t, EsMsg(msg));
+                next_delivery = next_delivery.min(t);
+                next_es += p_es;
+            }
+            if t == next_dss {
+                q_dss.push(t, dss.sample(snap));
+                next_delivery = next_delivery.min(t);
+                next_dss += p_dss;
+            }
+            if t == next_sps {
+                q_sps.push(t + sps_latency, sps.sample(snap));
+                next_delivery = next_delivery.min(t + sps_latency);
+                next_sps += p_sps;
+            }
+        }
+
+        if t == next_gyro {
+            // The gyro's true increment: ∫ω dt since the previous gyro tick
+            // (taken at t = 0 too, to start the integral there).
+            let dtheta_true = world.take_rate_integral();
+            let snap = world.snapshot_ref();
+            if k_gyro == 0 {
+                gyro.reset(snap);
+            } else {
+                inputs.t_ns = t;
+                inputs.gyro = Some(gyro.sample_rate_integral(snap, &dtheta_true));
+                // The queues only when a message is due (the same inputs:
+                // before `next_delivery` every queue delivers nothing).
+                if t >= next_delivery {
+                    q_es.take_delivered_into(t, &mut inputs.earth_sensor, |e| e.0);
+                    if inputs.earth_sensor.is_some() {
+                        last_es = inputs.earth_sensor;
+                    }
+                    q_dss.take_delivered_into(t, &mut inputs.sun_sensor, |m| m);
+                    q_sps.take_delivered_into(t, &mut inputs.sps, |m| m);
+                    next_delivery = q_es.earliest().min(q_dss.earliest()).min(q_sps.earliest());
+                    inputs_have_msgs = true;
+                } else if inputs_have_msgs {
+                    (inputs.earth_sensor, inputs.sun_sensor, inputs.sps) = (None, None, None);
+                    inputs_have_msgs = false;
+                }
+                inputs.wheels = Some(WheelTach {
+                    t_ns: t,
+                    h_nms: snap.wheel_h_nms,
+                });
+                let out = fsw.step(&inputs);
+                if let Some(obs) = bus_observer.as_deref_mut() {
+                    obs(&inputs, out);
+                }
+                cmd = out.wheel_command;
+                let tel = &out.telemetry;
+                let next_cycle = next_gyro + p_gyro;
+                if next_cycle > next_log || next_cycle > end {
+                    last_tel = *tel;
+                }
+                have_tel = true;
+                m.n_cycles += 1;
+                if tel.covariance_reset {
+                    m.covariance_resets += 1;
+                }
+
+                if t >= ss_start {
+                    m.accumulate(snap, tel, gyro.true_drift_rate_body_rad_s(), omega0);
+                }
+
+                if let Some(s) = sink.as_deref_mut() {
+                    ev.cycle(s, t, tel, &sps)?;
+                }
+                if k_gyro & 0x3fff == 0 && progress(t).is_break() {
+                    return Err(RunError::Cancelled);
+                }
+            }
+            k_gyro += 1;
+            next_gyro += p_gyro;
+        }
+
+        if t == next_log {
+            if let Some(s) = sink.as_deref_mut() {
+                let (lat, lon) = world.geodetic_lat_lon_rad();
+                let torques = world.external_torque_parts_body_nm();
+                let snap = world.snapshot_ref();
+                let row = fill_row(
+                    snap,
+                    &last_tel,
+                    have_tel,
+                    last_es.as_ref(),
+                    &es,
+                    &gyro,
+                    omega0,
+                    (lat, lon),
+                    torques,
+                );
+                let t0 = Instant::now();
+                let r = s.row(&row);
+                row_time += t0.elapsed();
+                r.map_err(RunError::Write)?;
+                n_rows += 1;
+            }
+            next_log += p_log;
+        }
+        if env_due {
+            next_env = next_es.min(next_dss).min(next_sps).min(next_log);
+        }
+    }
+    let sink_time = row_time + ev.sink_time;
+    let wall_time_s = t_wall.elapsed().saturating_sub(sink_time).as_secs_f64();
+    if progress(end).is_break() {
+        return Err(RunError::Cancelled);
+    }
+    m.finish();
+    let tel = last_tel;
+    m.es_updates = tel.n_es_updates;
+    m.es_gated = tel.n_es_gated;
+    m.dss_updates = tel.n_dss_updates;
+    m.dss_gated = tel.n_dss_gated;
+    Ok(RunResult {
+        metrics: m,
+        timeseries: TimeSeries::default(),
+        events: Vec::new(),
+        n_rows,
+        n_events: ev.n_events,
+        wall_time_s,
+        sink_time_s: sink_time.as_secs_f64(),
+        final_telemetry: tel,
+    })
+}
+
+/// The events' state between cycles: the previous eclipse state, mode and
+/// SPS outage state, the outage edges, and the events emitted.
+struct EventDetector {
+    prev_eclipse: bool,
+    prev_mode: Mode,
+    prev_outage: bool,
+    /// The SPS outage edges in ns, sorted, with an `i64::MAX` sentinel;
+    /// `next_edge` indexes the first one not yet passed.
+    outage_edges: Vec<i64>,
+    next_edge: usize,
+    n_events: usize,
+    /// Time spent in the sink's `event`.
+    sink_time: Duration,
+}
+
+impl EventDetector {
+    fn new(in_eclipse: bool, sps: &Sps) -> Self {
+        let mut outage_edges: Vec<i64> = sps.outage_edges_ns().chain([i64::MAX]).collect();
+        outage_edges.sort_unstable();
+        EventDetector {
+            prev_eclipse: in_eclipse,
+            prev_mode: Mode::DirectSensor,
+            prev_outage: false,
+            outage_edges,
+            next_edge: 0,
+            n_events: 0,
+            sink_time: Duration::ZERO,
+        }
+    }
+
+    fn emit(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t_ns: i64,
+        kind: EventKind,
+        value: f64,
+    ) -> Result<(), RunError> {
+        self.n_events += 1;
+        let t0 = Instant::now();
+        let r = sink.event(&Event { t_ns, kind, value });
+        self.sink_time += t0.elapsed();
+        r.map_err(RunError::Write)
+    }
+
+    /// Eclipse entry / exit, at an environment update.
+    #[inline(always)]
+    fn eclipse(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t: i64,
+        snap: &TruthSnapshot,
+    ) -> Result<(), RunError> {
+        let ecl = snap.in_eclipse();
+        if ecl == self.prev_eclipse {
+            return Ok(());
+        }
+        self.prev_eclipse = ecl;
+        let kind = if ecl {
+            EventKind::EclipseEntry
+        } else {
+            EventKind::EclipseExit
+        };
+        self.emit(sink, t, kind, snap.sun_visible_fraction)
+    }
+
+    /// The events of one flight-software cycle, from its telemetry and the
+    /// SPS outage schedule.
+    #[inline(always)]
+    fn cycle(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t: i64,
+        tel: &Telemetry,
+        sps: &Sps,
+    ) -> Result<(), RunError> {
+        if tel.mode != self.prev_mode {
+            self.emit(sink, t, EventKind::ModeChange, tel.mode.code() as f64)?;
+            self.prev_mode = tel.mode;
+        }
+        if tel.dss_updated {
+            self.emit(sink, t, EventKind::DssUpdate, tel.dss_nis)?;
+        }
+        if tel.es_gated {
+            self.emit(sink, t, EventKind::EsGated, tel.es_nis)?;
+        }
+        if tel.dss_gated {
+            self.emit(sink, t, EventKind::DssGated, tel.dss_nis)?;
+        }
+        if tel.covariance_reset {
+            self.emit(sink, t, EventKind::CovarianceReset, f64::NAN)?;
+        }
+        // The outage state changes only at an edge: tested at the first
+        // cycle at or after each.
+        if t >= self.outage_edges[self.next_edge] {
+            let outage = sps.in_outage(t);
+            if outage != self.prev_outage {
+                let kind = if outage {
+                    EventKind::SpsOutageStart
+                } else {
+                    EventKind::SpsOutageEnd
+                };
+                self.emit(sink, t, kind, f64::NAN)?;
+                self.prev_outage = outage;
+            }
+            while self.outage_edges[self.next_edge] <= t {
+                self.next_edge += 1;
+            }
+        }
+        debug_assert_eq!(sps.in_outage(t), self.prev_outage, "outage edge missed");
+        Ok(())
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fill_row(
+    snap: &TruthSnapshot,
+    tel: &Telemetry,
+    have_tel: bool,
+    last_es: Option<&EarthSensorOutput>,
+    es: &EarthSensor,
+    gyro: &Gyro,
+    omega0: f64,
+    (lat, lon): (f64, f64),
+    (tau_gg, tau_dist): (Vec3, Vec3),
+) -> Row {
+    let mut r: Row = [f64::NAN; N_COLS];
+    let mut set = |c: Col, v: f64| r[c as usize] = v;
+    for (c, v) in [
+        (Col::TAU_GG_X, tau_gg.x),
+        (Col::TAU_GG_Y, tau_gg.y),
+        (Col::TAU_GG_Z, tau_gg.z),
+        (Col::TAU_DIST_X, tau_dist.x),
+        (Col::TAU_DIST_Y, tau_dist.y),
+        (Col::TAU_DIST_Z, tau_dist.z),
+    ] {
+        set(c, v);
+    }
+    let dph = DEG * S_PER_H;
+    set(Col::T, snap.t_ns as f64 / 1e9);
+    set(Col::MODE, tel.mode.code() as f64);
+    set(Col::R_X, snap.r_eci_m.x);
+    set(Col::R_Y, snap.r_eci_m.y);
+    set(Col::R_Z, snap.r_eci_m.z);
+    set(Col::V_X, snap.v_eci_m_s.x);
+    set(Col::V_Y, snap.v_eci_m_s.y);
+    set(Col::V_Z, snap.v_eci_m_s.z);
+    set(Col::SUN_X, snap.sun_dir_eci.x);
+    set(Col::SUN_Y, snap.sun_dir_eci.y);
+    set(Col::SUN_Z, snap.sun_dir_eci.z);
+    set(Col::ECLIPSE, if snap.in_eclipse() { 1.0 } else { 0.0 });
+    set(Col::LAT, lat * DEG);
+    set(Col::LON, lon * DEG);
+    let att = snap.attitude_angles_rad();
+    set(Col::ROLL_TRUE, att.x * DEG);
+    set(Col::PITCH_TRUE, att.y * DEG);
+    set(Col::YAW_TRUE, att.z * DEG);
+    let rate = snap.omega_body_wrt_orbit_rad_s();
+    set(Col::RATE_X, rate.x * DEG);
+    set(Col::RATE_Y, rate.y * DEG);
+    set(Col::RATE_Z, rate.z * DEG);
+    let true_drift = gyro.true_drift_rate_body_rad_s();
+    set(Col::DRIFT_TRUE_X, true_drift.x * dph);
+    set(Col::DRIFT_TRUE_Y, true_drift.y * dph);
+    set(Col::DRIFT_TRUE_Z, true_drift.z * dph);
+    let sys = es.systematic_error_rad(snap.t_ns);
+    set(Col::ES_ROLL_SYS_TRUE, sys[0] * DEG);
+    set(Col::ES_PITCH_SYS_TRUE, sys[1] * DEG);
+    if let Some(EarthSensorOutput::Angles(a)) = last_es {
+        if a.valid {
+            set(Col::ES_ROLL_MEAS, a.roll_rad * DEG);
+            set(Col::ES_PITCH_MEAS, a.pitch_rad * DEG);
+        }
+    }
+    set(Col::OR_VAR_TRUE, orbit_rate_var_true(snap, omega0));
+    for (k, c) in [
+        Col::WHEEL_H_X,
+        Col::WHEEL_H_Y,
+        Col::WHEEL_H_Z,
+        Col::WHEEL_H_S,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if k < snap.n_wheels {
+            set(c, snap.wheel_h_nms[k]);
+        }
+    }
+    if have_tel {
+        set(Col::ROLL_EST, tel.att_est_rad[0] * DEG);
+        set(Col::PITCH_EST, tel.att_est_rad[1] * DEG);
+        set(Col::YAW_EST, tel.att_est_rad[2] * DEG);
+        let e = estimation_error(snap, &tel.att_est_rad);
+        set(Col::ROLL_ERR, e.x * DEG);
+        set(Col::PITCH_ERR, e.y * DEG);
+        set(Col::YAW_ERR, e.z * DEG);
+        let d = Vec3::from(tel.drift_est_rad_s);
+        set(Col::DRIFT_EST_X, d.x * dph);
+        set(Col::DRIFT_EST_Y, d.y * dph);
+        set(Col::DRIFT_EST_Z, d.z * dph);
+        let res = d - true_drift;
+        set(Col::DRIFT_RES_X, res.x * dph);
+        set(Col::DRIFT_RES_Y, res.y * dph);
+        set(Col::DRIFT_RES_Z, res.z * dph);
+        set(Col::ES_ROLL_SYS_EST, tel.es_sys_est_rad[0] * DEG);
+        set(Col::ES_PITCH_SYS_EST, tel.es_sys_est_rad[1] * DEG);
+        set(Col::OR_VAR_EST, tel.omega0e_est_rad_s);
+        if tel.orbit_source != OrbitSource::None {
+            set(Col::SPS_OR_X, tel.sps_orbit_rate_rad_s[0]);
+            set(Col::SPS_OR_Y, tel.sps_orbit_rate_rad_s[1]);
+            set(Col::SPS_OR_Z, tel.sps_orbit_rate_rad_s[2]);
+            if tel.orbit_source == OrbitSource::Sps {
+                set(Col::OR_VAR_SPS, -tel.sps_orbit_rate_rad_s[1] - omega0);
+            }
+        }
+        if let Some(v) = nees6(&[e.x, e.y, e.z, res.x, res.y, res.z], &tel.cov_att_drift) {
+            set(Col::NEES, v);
+        }
+        set(Col::ES_NIS, tel.es_nis);
+        set(Col::DSS_NIS, tel.dss_nis);
+        let s = &tel.sigma;
+        let scale = [DEG, DEG, DEG, dph, dph, dph, 1.0, 1.0, DEG, DEG, DEG, DEG];
+        let cols = [
+            Col::SIG_ROLL,
+            Col::SIG_PITCH,
+            Col::SIG_YAW,
+            Col::SIG_DRIFT_X,
+            Col::SIG_DRIFT_Y,
+            Col::SIG_DRIFT_Z,
+            Col::SIG_W0E,
+            Col::SIG_W0E_DOT,
+            Col::SIG_ES_ROLL,
+            Col::SIG_ES_ROLL_DOT,
+            Col::SIG_ES_PITCH,
+            Col::SIG_ES_PITCH_DOT,
+        ];
+        for i in 0..12 {
+            set(cols[i], s[i] * scale[i]);
+        }
+    }
+    r
+}
