@@ -285,6 +285,14 @@ impl RunMetrics {
 
     /// Push the cycles still pending (end of the run; the statistics read
     /// by the accessors are complete only after it).
+    /// The flight software's update and gate counters, from the run's last telemetry.
+    pub(crate) fn take_counters(&mut self, tel: &Telemetry) {
+        self.es_updates = tel.n_es_updates;
+        self.es_gated = tel.n_es_gated;
+        self.dss_updates = tel.n_dss_updates;
+        self.dss_gated = tel.n_dss_gated;
+    }
+
     pub(crate) fn finish(&mut self) {
         if self.batch.len > 0 {
             self.flush_batch();

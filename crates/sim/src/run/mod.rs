@@ -291,198 +291,94 @@ fn run_inner(
     progress: &mut dyn FnMut(i64) -> Flow,
     mut bus_observer: Option<&mut BusObserver<'_>>,
 ) -> Result<RunResult, RunError> {
-    let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
-    let mut world = World::new(&scn.world).map_err(|e| cfg_err(&e))?;
-    let streams = RngStreams::new(scn.seed);
-    let mut gyro = Gyro::new(scn.gyro, &streams).map_err(|e| cfg_err(&e))?;
-    let mut es = match &scn.conical_earth_sensor {
-        Some(c) => {
-            EarthSensor::Conical(ConicalEarthSensor::new(*c, &streams).map_err(|e| cfg_err(&e))?)
-        }
-        None => EarthSensor::Parametric(
-            ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams)
-                .map_err(|e| cfg_err(&e))?,
-        ),
-    };
-    let mut dss = SunSensor::new(scn.sun_sensor, &streams).map_err(|e| cfg_err(&e))?;
-    let mut sps = Sps::new(scn.sps.clone(), &streams).map_err(|e| cfg_err(&e))?;
-    let mut fsw = FlightSoftware::new(scn.fsw).map_err(|e| cfg_err(&e))?;
-
+    let mut md = Models::new(scn)?;
     let omega0 = scn.orbit.omega0_rad_s();
-    let end = scn.duration_ns;
-    let ss_start = scn.steady_state_start_ns;
-    let p_gyro = scn.gyro.period_ns;
-    let p_es = es.period_ns();
-    let p_dss = scn.sun_sensor.period_ns;
-    let p_sps = scn.sps.period_ns;
-    let p_log = scn.output_interval_ns;
-    let sps_latency = scn.sps.latency_ns;
-    // The next event time of each group (k · period, advanced by one period
-    // per event: exact in integers) and the gyro tick count.
-    let mut k_gyro = 0i64;
-    let (mut next_gyro, mut next_es, mut next_dss, mut next_sps, mut next_log) =
-        (0i64, 0i64, 0i64, 0i64, 0i64);
-
-    let mut n_rows = 0usize;
-    let mut row_time = Duration::ZERO;
+    let (end, ss_start) = (scn.duration_ns, scn.steady_state_start_ns);
+    let mut clock = Schedule::new(scn, md.es.period_ns());
+    let mut bus = BusQueues::new();
+    let (mut n_rows, mut row_time) = (0usize, Duration::ZERO);
     // The DSS is fused as a yaw measurement (1 dof) by default, or as two angles (2 dof).
     let mut m = RunMetrics::new(if scn.fsw.filter.dss_yaw_only { 1 } else { 2 }, set);
-
-    let mut q_es: Pending<EsMsg, 4> = Pending::new();
-    let mut q_dss: Pending<SunSensorAngles, 4> = Pending::new();
-    let mut q_sps: Pending<SpsFix, 64> = Pending::new();
-    // The earliest delivery time over the three queues (`i64::MAX` when
-    // all are empty), and whether `inputs` may hold a message (to be reset
-    // to `None` at the next cycle).
-    let mut next_delivery = i64::MAX;
-    let mut inputs_have_msgs = false;
     let mut cmd = WheelCommand::default();
-    // The cycle's bus inputs, updated field by field in place (no
-    // per-cycle construction and copy of the whole struct).
-    let mut inputs = FswInputs {
-        t_ns: 0,
-        gyro: None,
-        earth_sensor: None,
-        sun_sensor: None,
-        sps: None,
-        wheels: None,
-    };
     // Telemetry of the latest cycle, copied out of the cycle's outputs only
     // when a log row or the end of the run will read it (a ~650-byte copy
     // per cycle otherwise).
     let mut last_tel = nadir_fsw::FswOutputs::default().telemetry;
-    let mut last_es: Option<EarthSensorOutput> = None;
-    let mut ev = EventDetector::new(world.snapshot_ref().in_eclipse(), &sps);
+    let mut ev = EventDetector::new(md.world.snapshot_ref().in_eclipse(), &md.sps);
     let mut have_tel = false;
-
-    // The earliest of the groups other than the gyro (the events that read
-    // the environment), recomputed only after such an event.
-    let mut next_env = 0i64;
 
     let t_wall = Instant::now();
     loop {
-        let t = next_gyro.min(next_env);
+        let t = clock.next_gyro.min(clock.next_env);
         if t > end {
             break;
         }
-        world.advance_to(t, &cmd);
+        md.world.advance_to(t, &cmd);
         // The environment (Sun, eclipse, GMST) only where something reads it.
-        let env_due = t == next_env;
+        let env_due = t == clock.next_env;
         if env_due {
-            world.update_environment();
-        }
-        let snap = world.snapshot_ref();
-        if env_due {
+            md.world.update_environment();
             if let Some(s) = sink.as_deref_mut() {
-                ev.eclipse(s, t, snap)?;
+                ev.eclipse(s, t, md.world.snapshot_ref())?;
             }
+            bus.sample_sensors(&mut md, &mut clock, t);
         }
 
-        if env_due {
-            if t == next_es {
-                let msg = es.sample(snap);
-                q_es.push(t, EsMsg(msg));
-                next_delivery = next_delivery.min(t);
-                next_es += p_es;
-            }
-            if t == next_dss {
-                q_dss.push(t, dss.sample(snap));
-                next_delivery = next_delivery.min(t);
-                next_dss += p_dss;
-            }
-            if t == next_sps {
-                q_sps.push(t + sps_latency, sps.sample(snap));
-                next_delivery = next_delivery.min(t + sps_latency);
-                next_sps += p_sps;
-            }
-        }
-
-        if t == next_gyro {
+        if t == clock.next_gyro {
             // The gyro's true increment: ∫ω dt since the previous gyro tick
             // (taken at t = 0 too, to start the integral there).
-            let dtheta_true = world.take_rate_integral();
-            let snap = world.snapshot_ref();
-            if k_gyro == 0 {
-                gyro.reset(snap);
+            let dtheta_true = md.world.take_rate_integral();
+            let snap = md.world.snapshot_ref();
+            if clock.k_gyro == 0 {
+                md.gyro.reset(snap);
             } else {
-                inputs.t_ns = t;
-                inputs.gyro = Some(gyro.sample_rate_integral(snap, &dtheta_true));
-                // The queues only when a message is due (the same inputs:
-                // before `next_delivery` every queue delivers nothing).
-                if t >= next_delivery {
-                    q_es.take_delivered_into(t, &mut inputs.earth_sensor, |e| e.0);
-                    if inputs.earth_sensor.is_some() {
-                        last_es = inputs.earth_sensor;
-                    }
-                    q_dss.take_delivered_into(t, &mut inputs.sun_sensor, |m| m);
-                    q_sps.take_delivered_into(t, &mut inputs.sps, |m| m);
-                    next_delivery = q_es.earliest().min(q_dss.earliest()).min(q_sps.earliest());
-                    inputs_have_msgs = true;
-                } else if inputs_have_msgs {
-                    (inputs.earth_sensor, inputs.sun_sensor, inputs.sps) = (None, None, None);
-                    inputs_have_msgs = false;
-                }
-                inputs.wheels = Some(WheelTach {
+                bus.inputs.t_ns = t;
+                bus.inputs.gyro = Some(md.gyro.sample_rate_integral(snap, &dtheta_true));
+                bus.deliver(t);
+                bus.inputs.wheels = Some(WheelTach {
                     t_ns: t,
                     h_nms: snap.wheel_h_nms,
                 });
-                let out = fsw.step(&inputs);
+                let out = md.fsw.step(&bus.inputs);
                 if let Some(obs) = bus_observer.as_deref_mut() {
-                    obs(&inputs, out);
+                    obs(&bus.inputs, out);
                 }
                 cmd = out.wheel_command;
                 let tel = &out.telemetry;
-                let next_cycle = next_gyro + p_gyro;
-                if next_cycle > next_log || next_cycle > end {
+                let next_cycle = clock.next_gyro + clock.p_gyro;
+                if next_cycle > clock.next_log || next_cycle > end {
                     last_tel = *tel;
                 }
                 have_tel = true;
                 m.n_cycles += 1;
-                if tel.covariance_reset {
-                    m.covariance_resets += 1;
-                }
-
+                m.covariance_resets += tel.covariance_reset as u64;
                 if t >= ss_start {
-                    m.accumulate(snap, tel, gyro.true_drift_rate_body_rad_s(), omega0);
+                    m.accumulate(snap, tel, md.gyro.true_drift_rate_body_rad_s(), omega0);
                 }
-
                 if let Some(s) = sink.as_deref_mut() {
-                    ev.cycle(s, t, tel, &sps)?;
+                    ev.cycle(s, t, tel, &md.sps)?;
                 }
-                if k_gyro & 0x3fff == 0 && progress(t).is_break() {
+                if clock.k_gyro & 0x3fff == 0 && progress(t).is_break() {
                     return Err(RunError::Cancelled);
                 }
             }
-            k_gyro += 1;
-            next_gyro += p_gyro;
+            clock.k_gyro += 1;
+            clock.next_gyro += clock.p_gyro;
         }
 
-        if t == next_log {
+        if t == clock.next_log {
             if let Some(s) = sink.as_deref_mut() {
-                let (lat, lon) = world.geodetic_lat_lon_rad();
-                let torques = world.external_torque_parts_body_nm();
-                let snap = world.snapshot_ref();
-                let row = fill_row(
-                    snap,
-                    &last_tel,
-                    have_tel,
-                    last_es.as_ref(),
-                    &es,
-                    &gyro,
-                    omega0,
-                    (lat, lon),
-                    torques,
-                );
+                let row = log_row(&mut md, &last_tel, have_tel, bus.last_es.as_ref(), omega0);
                 let t0 = Instant::now();
                 let r = s.row(&row);
                 row_time += t0.elapsed();
                 r.map_err(RunError::Write)?;
                 n_rows += 1;
             }
-            next_log += p_log;
+            clock.next_log += clock.p_log;
         }
         if env_due {
-            next_env = next_es.min(next_dss).min(next_sps).min(next_log);
+            clock.next_env = clock.next_non_gyro();
         }
     }
     let sink_time = row_time + ev.sink_time;
@@ -491,11 +387,7 @@ fn run_inner(
         return Err(RunError::Cancelled);
     }
     m.finish();
-    let tel = last_tel;
-    m.es_updates = tel.n_es_updates;
-    m.es_gated = tel.n_es_gated;
-    m.dss_updates = tel.n_dss_updates;
-    m.dss_gated = tel.n_dss_gated;
+    m.take_counters(&last_tel);
     Ok(RunResult {
         metrics: m,
         timeseries: TimeSeries::default(),
@@ -504,8 +396,206 @@ fn run_inner(
         n_events: ev.n_events,
         wall_time_s,
         sink_time_s: sink_time.as_secs_f64(),
-        final_telemetry: tel,
+        final_telemetry: last_tel,
     })
+}
+
+/// The truth world, the sensor models and the flight software of a run.
+struct Models {
+    world: World,
+    gyro: Gyro,
+    es: EarthSensor,
+    dss: SunSensor,
+    sps: Sps,
+    fsw: FlightSoftware,
+}
+
+impl Models {
+    /// Build every model from the scenario, each noise source drawing from
+    /// its own stream named under the master seed.
+    fn new(scn: &Scenario) -> Result<Models, RunError> {
+        let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
+        let streams = RngStreams::new(scn.seed);
+        let es = match &scn.conical_earth_sensor {
+            Some(c) => EarthSensor::Conical(
+                ConicalEarthSensor::new(*c, &streams).map_err(|e| cfg_err(&e))?,
+            ),
+            None => EarthSensor::Parametric(
+                ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams)
+                    .map_err(|e| cfg_err(&e))?,
+            ),
+        };
+        Ok(Models {
+            world: World::new(&scn.world).map_err(|e| cfg_err(&e))?,
+            gyro: Gyro::new(scn.gyro, &streams).map_err(|e| cfg_err(&e))?,
+            es,
+            dss: SunSensor::new(scn.sun_sensor, &streams).map_err(|e| cfg_err(&e))?,
+            sps: Sps::new(scn.sps.clone(), &streams).map_err(|e| cfg_err(&e))?,
+            fsw: FlightSoftware::new(scn.fsw).map_err(|e| cfg_err(&e))?,
+        })
+    }
+}
+
+/// The rate groups: the next event time of each (`k · period`, advanced by
+/// one period per event: exact in integers) and the gyro tick count.
+struct Schedule {
+    k_gyro: i64,
+    p_gyro: i64,
+    p_es: i64,
+    p_dss: i64,
+    p_sps: i64,
+    p_log: i64,
+    sps_latency: i64,
+    next_gyro: i64,
+    next_es: i64,
+    next_dss: i64,
+    next_sps: i64,
+    next_log: i64,
+    /// The earliest of the groups other than the gyro (the events that read
+    /// the environment), recomputed only after such an event.
+    next_env: i64,
+}
+
+impl Schedule {
+    fn new(scn: &Scenario, p_es: i64) -> Schedule {
+        Schedule {
+            k_gyro: 0,
+            p_gyro: scn.gyro.period_ns,
+            p_es,
+            p_dss: scn.sun_sensor.period_ns,
+            p_sps: scn.sps.period_ns,
+            p_log: scn.output_interval_ns,
+            sps_latency: scn.sps.latency_ns,
+            next_gyro: 0,
+            next_es: 0,
+            next_dss: 0,
+            next_sps: 0,
+            next_log: 0,
+            next_env: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn next_non_gyro(&self) -> i64 {
+        self.next_es
+            .min(self.next_dss)
+            .min(self.next_sps)
+            .min(self.next_log)
+    }
+}
+
+/// The sensors' messages on their way to the flight software, and the
+/// cycle's bus inputs, updated field by field in place (no per-cycle
+/// construction and copy of the whole struct).
+struct BusQueues {
+    q_es: Pending<EsMsg, 4>,
+    q_dss: Pending<SunSensorAngles, 4>,
+    q_sps: Pending<SpsFix, 64>,
+    /// The earliest delivery time over the three queues (`i64::MAX` when
+    /// all are empty).
+    next_delivery: i64,
+    /// Whether `inputs` may hold a message (to be reset to `None` at the
+    /// next cycle).
+    inputs_have_msgs: bool,
+    inputs: FswInputs,
+    /// The latest earth-sensor message delivered (for the log rows).
+    last_es: Option<EarthSensorOutput>,
+}
+
+impl BusQueues {
+    fn new() -> BusQueues {
+        BusQueues {
+            q_es: Pending::new(),
+            q_dss: Pending::new(),
+            q_sps: Pending::new(),
+            next_delivery: i64::MAX,
+            inputs_have_msgs: false,
+            inputs: FswInputs {
+                t_ns: 0,
+                gyro: None,
+                earth_sensor: None,
+                sun_sensor: None,
+                sps: None,
+                wheels: None,
+            },
+            last_es: None,
+        }
+    }
+
+    /// Each sensor due at `t` samples the world's snapshot and enqueues its
+    /// message with `deliver_at = t + latency` (SPS latency from the
+    /// scenario; others 0).
+    #[inline(always)]
+    fn sample_sensors(&mut self, md: &mut Models, c: &mut Schedule, t: i64) {
+        let snap = md.world.snapshot_ref();
+        if t == c.next_es {
+            self.q_es.push(t, EsMsg(md.es.sample(snap)));
+            self.next_delivery = self.next_delivery.min(t);
+            c.next_es += c.p_es;
+        }
+        if t == c.next_dss {
+            self.q_dss.push(t, md.dss.sample(snap));
+            self.next_delivery = self.next_delivery.min(t);
+            c.next_dss += c.p_dss;
+        }
+        if t == c.next_sps {
+            self.q_sps.push(t + c.sps_latency, md.sps.sample(snap));
+            self.next_delivery = self.next_delivery.min(t + c.sps_latency);
+            c.next_sps += c.p_sps;
+        }
+    }
+
+    /// Every message delivered by `t` into the cycle's inputs (the latest of
+    /// each kind; `None` when none arrived since the previous cycle). The
+    /// queues are read only when a message is due (the same inputs: before
+    /// `next_delivery` every queue delivers nothing).
+    #[inline(always)]
+    fn deliver(&mut self, t: i64) {
+        let inp = &mut self.inputs;
+        if t >= self.next_delivery {
+            self.q_es
+                .take_delivered_into(t, &mut inp.earth_sensor, |e| e.0);
+            if inp.earth_sensor.is_some() {
+                self.last_es = inp.earth_sensor;
+            }
+            self.q_dss
+                .take_delivered_into(t, &mut inp.sun_sensor, |m| m);
+            self.q_sps.take_delivered_into(t, &mut inp.sps, |m| m);
+            self.next_delivery = self
+                .q_es
+                .earliest()
+                .min(self.q_dss.earliest())
+                .min(self.q_sps.earliest());
+            self.inputs_have_msgs = true;
+        } else if self.inputs_have_msgs {
+            (inp.earth_sensor, inp.sun_sensor, inp.sps) = (None, None, None);
+            self.inputs_have_msgs = false;
+        }
+    }
+}
+
+/// The time-series row at a log tick (after the cycle when both fall on
+/// the same instant).
+fn log_row(
+    md: &mut Models,
+    tel: &Telemetry,
+    have_tel: bool,
+    last_es: Option<&EarthSensorOutput>,
+    omega0: f64,
+) -> Row {
+    let (lat, lon) = md.world.geodetic_lat_lon_rad();
+    let torques = md.world.external_torque_parts_body_nm();
+    fill_row(
+        md.world.snapshot_ref(),
+        tel,
+        have_tel,
+        last_es,
+        &md.es,
+        &md.gyro,
+        omega0,
+        (lat, lon),
+        torques,
+    )
 }
 
 /// The events' state between cycles: the previous eclipse state, mode and
