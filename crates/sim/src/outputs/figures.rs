@@ -409,15 +409,36 @@ fn band(v: f64, label: &str) -> Vec<(f64, String)> {
 
 /// The paper's Figures 5–11 from the time series.
 pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
-    let x_label = "time since epoch (s)".to_string();
-    let ss = ctx.steady_state_start_s;
-    let fil = ctx.filter_in_loop_after_s;
-    let axes = ["roll", "pitch", "yaw"];
-    let xyz = ["x (roll)", "y (pitch)", "z (yaw)"];
-    let mut out = Vec::new();
+    let mut out = vec![
+        fig05(ts, ctx),
+        fig06(ts),
+        fig07(ts, ctx),
+        fig08(ts, ctx),
+        fig09(ts, ctx),
+        fig10(ts, ctx),
+        fig11(ts, ctx),
+    ];
+    out.extend(fig_torques(ts));
+    out
+}
 
-    // Fig. 5: attitude and drift estimates vs truth.
-    let mut p5 = Vec::new();
+const X_LABEL: &str = "time since epoch (s)";
+const AXES: [&str; 3] = ["roll", "pitch", "yaw"];
+const XYZ: [&str; 3] = ["x (roll)", "y (pitch)", "z (yaw)"];
+
+/// A figure of one column.
+fn figure(stem: &str, title: String, panels: Vec<Panel>) -> Figure {
+    Figure {
+        stem: stem.into(),
+        title,
+        x_label: X_LABEL.into(),
+        panels,
+        columns: 1,
+    }
+}
+
+/// Fig. 5: attitude and drift estimates vs truth.
+fn fig05(ts: &TimeSeries, ctx: &FigureContext) -> Figure {
     let att = [
         (Col::ROLL_TRUE, Col::ROLL_EST),
         (Col::PITCH_TRUE, Col::PITCH_EST),
@@ -428,17 +449,18 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
         (Col::DRIFT_TRUE_Y, Col::DRIFT_EST_Y),
         (Col::DRIFT_TRUE_Z, Col::DRIFT_EST_Z),
     ];
+    let mut panels = Vec::new();
     for i in 0..3 {
-        p5.push(Panel {
-            y_label: format!("{} (deg)", axes[i]),
+        panels.push(Panel {
+            y_label: format!("{} (deg)", AXES[i]),
             series: vec![
                 series(ts, att[i].0, 0.0, 1.0, 0.0, "true", 0),
                 series(ts, att[i].1, 0.0, 1.0, 0.0, "estimate", 1),
             ],
             hlines: vec![],
         });
-        p5.push(Panel {
-            y_label: format!("drift {} (deg/h)", xyz[i]),
+        panels.push(Panel {
+            y_label: format!("drift {} (deg/h)", XYZ[i]),
             series: vec![
                 series(ts, dr[i].0, 0.0, 1.0, 0.0, "true", 0),
                 series(ts, dr[i].1, 0.0, 1.0, 0.0, "estimate", 1),
@@ -446,76 +468,66 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
             hlines: vec![],
         });
     }
-    out.push(Figure {
-        stem: "fig05_attitude_drift".into(),
-        title: format!("Paper Fig. 5 — attitude and gyro-drift estimates vs truth (filter in loop from {fil:.0} s)"),
-        x_label: x_label.clone(),
-        panels: p5,
+    let fil = ctx.filter_in_loop_after_s;
+    Figure {
         columns: 2,
-    });
+        ..figure(
+            "fig05_attitude_drift",
+            format!("Paper Fig. 5 — attitude and gyro-drift estimates vs truth (filter in loop from {fil:.0} s)"),
+            panels,
+        )
+    }
+}
 
-    // Fig. 6: ω0E and ES systematic errors.
-    out.push(Figure {
-        stem: "fig06_orbit_rate_es_systematic".into(),
-        title: "Paper Fig. 6 — pitch orbit-rate variation ω0E and earth-sensor systematic errors"
-            .into(),
-        x_label: x_label.clone(),
-        panels: vec![
+/// Fig. 6: ω0E and the earth sensor's systematic errors.
+fn fig06(ts: &TimeSeries) -> Figure {
+    let d = crate::DEG;
+    let pair = |label: &str, t: Col, e: Col| Panel {
+        y_label: label.into(),
+        series: vec![
+            series(ts, t, 0.0, 1.0, 0.0, "true", 0),
+            series(ts, e, 0.0, 1.0, 0.0, "estimate", 1),
+        ],
+        hlines: vec![],
+    };
+    figure(
+        "fig06_orbit_rate_es_systematic",
+        "Paper Fig. 6 — pitch orbit-rate variation ω0E and earth-sensor systematic errors".into(),
+        vec![
             Panel {
                 y_label: "ω0E (deg/s)".into(),
                 series: vec![
-                    series(
-                        ts,
-                        Col::OR_VAR_TRUE,
-                        0.0,
-                        crate::DEG,
-                        0.0,
-                        "true h/r² − ω0",
-                        0,
-                    ),
-                    series(ts, Col::OR_VAR_SPS, 0.0, crate::DEG, 0.0, "from SPS", 2),
-                    series(
-                        ts,
-                        Col::OR_VAR_EST,
-                        0.0,
-                        crate::DEG,
-                        0.0,
-                        "filter estimate",
-                        1,
-                    ),
+                    series(ts, Col::OR_VAR_TRUE, 0.0, d, 0.0, "true h/r² − ω0", 0),
+                    series(ts, Col::OR_VAR_SPS, 0.0, d, 0.0, "from SPS", 2),
+                    series(ts, Col::OR_VAR_EST, 0.0, d, 0.0, "filter estimate", 1),
                 ],
                 hlines: vec![],
             },
-            Panel {
-                y_label: "ES roll systematic (deg)".into(),
-                series: vec![
-                    series(ts, Col::ES_ROLL_SYS_TRUE, 0.0, 1.0, 0.0, "true", 0),
-                    series(ts, Col::ES_ROLL_SYS_EST, 0.0, 1.0, 0.0, "estimate", 1),
-                ],
-                hlines: vec![],
-            },
-            Panel {
-                y_label: "ES pitch systematic (deg)".into(),
-                series: vec![
-                    series(ts, Col::ES_PITCH_SYS_TRUE, 0.0, 1.0, 0.0, "true", 0),
-                    series(ts, Col::ES_PITCH_SYS_EST, 0.0, 1.0, 0.0, "estimate", 1),
-                ],
-                hlines: vec![],
-            },
+            pair(
+                "ES roll systematic (deg)",
+                Col::ES_ROLL_SYS_TRUE,
+                Col::ES_ROLL_SYS_EST,
+            ),
+            pair(
+                "ES pitch systematic (deg)",
+                Col::ES_PITCH_SYS_TRUE,
+                Col::ES_PITCH_SYS_EST,
+            ),
         ],
-        columns: 1,
-    });
+    )
+}
 
-    // Fig. 7: steady-state estimation error.
+/// Fig. 7: the steady-state estimation error and the filter's ±3σ.
+fn fig07(ts: &TimeSeries, ctx: &FigureContext) -> Figure {
+    let ss = ctx.steady_state_start_s;
     let err = [Col::ROLL_ERR, Col::PITCH_ERR, Col::YAW_ERR];
     let sig = [Col::SIG_ROLL, Col::SIG_PITCH, Col::SIG_YAW];
-    out.push(Figure {
-        stem: "fig07_estimation_error".into(),
-        title: "Paper Fig. 7 — steady-state attitude estimation error (estimate − truth)".into(),
-        x_label: x_label.clone(),
-        panels: (0..3)
+    figure(
+        "fig07_estimation_error",
+        "Paper Fig. 7 — steady-state attitude estimation error (estimate − truth)".into(),
+        (0..3)
             .map(|i| Panel {
-                y_label: format!("{} error (deg)", axes[i]),
+                y_label: format!("{} error (deg)", AXES[i]),
                 series: vec![
                     series(ts, err[i], ss, 1.0, 0.0, "error", 0),
                     series(ts, sig[i], ss, 3.0, 0.0, "filter ±3σ", 3),
@@ -524,122 +536,122 @@ pub fn paper_figures(ts: &TimeSeries, ctx: &FigureContext) -> Vec<Figure> {
                 hlines: band(0.02, "±0.02° claim"),
             })
             .collect(),
-        columns: 1,
-    });
+    )
+}
 
-    // Fig. 8: residual drift.
+/// Fig. 8: the residual drift.
+fn fig08(ts: &TimeSeries, ctx: &FigureContext) -> Figure {
     let res = [Col::DRIFT_RES_X, Col::DRIFT_RES_Y, Col::DRIFT_RES_Z];
-    out.push(Figure {
-        stem: "fig08_residual_drift".into(),
-        title: "Paper Fig. 8 — residual gyro drift (estimate − truth), steady state".into(),
-        x_label: x_label.clone(),
-        panels: (0..3)
+    let ss = ctx.steady_state_start_s;
+    figure(
+        "fig08_residual_drift",
+        "Paper Fig. 8 — residual gyro drift (estimate − truth), steady state".into(),
+        (0..3)
             .map(|i| Panel {
-                y_label: format!("residual drift {} (deg/h)", xyz[i]),
+                y_label: format!("residual drift {} (deg/h)", XYZ[i]),
                 series: vec![series(ts, res[i], ss, 1.0, 0.0, "residual drift", 0)],
                 hlines: band(0.05, "±0.05 deg/h claim"),
             })
             .collect(),
-        columns: 1,
-    });
+    )
+}
 
-    // Fig. 9: orbit-rate components from SPS.
-    let w0_deg = ctx.omega0_rad_s * crate::DEG;
-    out.push(Figure {
-        stem: "fig09_sps_orbit_rate".into(),
-        title: "Paper Fig. 9 — orbit-rate variations along the orbit axes derived from SPS".into(),
-        x_label: x_label.clone(),
-        panels: vec![
-            Panel {
-                y_label: "ω_x (deg/s)".into(),
-                series: vec![series(ts, Col::SPS_OR_X, 0.0, crate::DEG, 0.0, "SPS", 0)],
-                hlines: vec![],
-            },
+/// Fig. 9: the orbit-rate components from SPS.
+fn fig09(ts: &TimeSeries, ctx: &FigureContext) -> Figure {
+    let d = crate::DEG;
+    let w0_deg = ctx.omega0_rad_s * d;
+    let one = |label: &str, c: Col| Panel {
+        y_label: label.into(),
+        series: vec![series(ts, c, 0.0, d, 0.0, "SPS", 0)],
+        hlines: vec![],
+    };
+    figure(
+        "fig09_sps_orbit_rate",
+        "Paper Fig. 9 — orbit-rate variations along the orbit axes derived from SPS".into(),
+        vec![
+            one("ω_x (deg/s)", Col::SPS_OR_X),
             Panel {
                 y_label: "−ω_y − ω0 (deg/s)".into(),
                 series: vec![
-                    series(ts, Col::SPS_OR_Y, 0.0, -crate::DEG, -w0_deg, "SPS", 0),
-                    series(ts, Col::OR_VAR_TRUE, 0.0, crate::DEG, 0.0, "truth", 1),
+                    series(ts, Col::SPS_OR_Y, 0.0, -d, -w0_deg, "SPS", 0),
+                    series(ts, Col::OR_VAR_TRUE, 0.0, d, 0.0, "truth", 1),
                 ],
                 hlines: vec![],
             },
-            Panel {
-                y_label: "ω_z (deg/s)".into(),
-                series: vec![series(ts, Col::SPS_OR_Z, 0.0, crate::DEG, 0.0, "SPS", 0)],
-                hlines: vec![],
-            },
+            one("ω_z (deg/s)", Col::SPS_OR_Z),
         ],
-        columns: 1,
-    });
+    )
+}
 
-    // Fig. 10: pointing error with the filter in the loop.
+/// Fig. 10: the pointing error with the filter in the loop.
+fn fig10(ts: &TimeSeries, ctx: &FigureContext) -> Figure {
+    let (ss, fil) = (ctx.steady_state_start_s, ctx.filter_in_loop_after_s);
     let tru = [Col::ROLL_TRUE, Col::PITCH_TRUE, Col::YAW_TRUE];
-    out.push(Figure {
-        stem: "fig10_pointing_error".into(),
-        title: format!("Paper Fig. 10 — pointing error w.r.t. the true orbit frame, filter in the loop since {fil:.0} s (t ≥ {ss:.0} s)"),
-        x_label: x_label.clone(),
-        panels: (0..3)
+    figure(
+        "fig10_pointing_error",
+        format!("Paper Fig. 10 — pointing error w.r.t. the true orbit frame, filter in the loop since {fil:.0} s (t ≥ {ss:.0} s)"),
+        (0..3)
             .map(|i| Panel {
-                y_label: format!("{} (deg)", axes[i]),
+                y_label: format!("{} (deg)", AXES[i]),
                 series: vec![series(ts, tru[i], ss, 1.0, 0.0, "pointing error", 0)],
                 hlines: band(0.02, "±0.02°"),
             })
             .collect(),
-        columns: 1,
-    });
+    )
+}
 
-    // Fig. 11: drift rate.
+/// Fig. 11: the drift rate.
+fn fig11(ts: &TimeSeries, ctx: &FigureContext) -> Figure {
+    let (ss, fil) = (ctx.steady_state_start_s, ctx.filter_in_loop_after_s);
     let rate = [Col::RATE_X, Col::RATE_Y, Col::RATE_Z];
-    out.push(Figure {
-        stem: "fig11_drift_rate".into(),
-        title: format!("Paper Fig. 11 — body drift rate w.r.t. the orbit frame, filter in the loop since {fil:.0} s (t ≥ {ss:.0} s)"),
-        x_label,
-        panels: (0..3)
+    figure(
+        "fig11_drift_rate",
+        format!("Paper Fig. 11 — body drift rate w.r.t. the orbit frame, filter in the loop since {fil:.0} s (t ≥ {ss:.0} s)"),
+        (0..3)
             .map(|i| Panel {
-                y_label: format!("rate {} (deg/s)", xyz[i]),
+                y_label: format!("rate {} (deg/s)", XYZ[i]),
                 series: vec![series(ts, rate[i], ss, 1.0, 0.0, "drift rate", 0)],
                 hlines: band(5e-5, "±5e-5 deg/s claim"),
             })
             .collect(),
-        columns: 1,
-    });
+    )
+}
 
-    // Beyond the paper: the external torques and the wheel momenta, drawn only
-    // when a disturbance torque is on (the paper's scenario has none).
+/// Beyond the paper: the external torques and the wheel momenta, drawn only
+/// when a disturbance torque is on (the paper's scenario has none).
+fn fig_torques(ts: &TimeSeries) -> Option<Figure> {
     let dist = [Col::TAU_DIST_X, Col::TAU_DIST_Y, Col::TAU_DIST_Z];
     let any_dist = ts
         .rows
         .iter()
         .any(|r| dist.iter().any(|c| r[*c as usize] != 0.0));
-    if any_dist {
-        let gg = [Col::TAU_GG_X, Col::TAU_GG_Y, Col::TAU_GG_Z];
-        let wheels = [Col::WHEEL_H_X, Col::WHEEL_H_Y, Col::WHEEL_H_Z];
-        let mut panels: Vec<Panel> = (0..3)
-            .map(|i| Panel {
-                y_label: format!("torque {} (N m)", xyz[i]),
-                series: vec![
-                    series(ts, gg[i], 0.0, 1.0, 0.0, "gravity gradient", 0),
-                    series(ts, dist[i], 0.0, 1.0, 0.0, "disturbances", 1),
-                ],
-                hlines: vec![],
-            })
-            .collect();
-        panels.push(Panel {
-            y_label: "wheel momentum (N m s)".into(),
-            series: (0..3)
-                .map(|i| series(ts, wheels[i], 0.0, 1.0, 0.0, xyz[i], i))
-                .collect(),
-            hlines: vec![],
-        });
-        out.push(Figure {
-            stem: "fig_torques".into(),
-            title: "nadir — true external torques on the body (body axes) and wheel momenta".into(),
-            x_label: "time since epoch (s)".into(),
-            panels,
-            columns: 1,
-        });
+    if !any_dist {
+        return None;
     }
-    out
+    let gg = [Col::TAU_GG_X, Col::TAU_GG_Y, Col::TAU_GG_Z];
+    let wheels = [Col::WHEEL_H_X, Col::WHEEL_H_Y, Col::WHEEL_H_Z];
+    let mut panels: Vec<Panel> = (0..3)
+        .map(|i| Panel {
+            y_label: format!("torque {} (N m)", XYZ[i]),
+            series: vec![
+                series(ts, gg[i], 0.0, 1.0, 0.0, "gravity gradient", 0),
+                series(ts, dist[i], 0.0, 1.0, 0.0, "disturbances", 1),
+            ],
+            hlines: vec![],
+        })
+        .collect();
+    panels.push(Panel {
+        y_label: "wheel momentum (N m s)".into(),
+        series: (0..3)
+            .map(|i| series(ts, wheels[i], 0.0, 1.0, 0.0, XYZ[i], i))
+            .collect(),
+        hlines: vec![],
+    });
+    Some(figure(
+        "fig_torques",
+        "nadir — true external torques on the body (body axes) and wheel momenta".into(),
+        panels,
+    ))
 }
 
 #[cfg(test)]
