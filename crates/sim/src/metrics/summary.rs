@@ -217,6 +217,36 @@ fn from(auto: bool) -> &'static str {
 /// Build the summary of a run (and of its no-compensation twin, if made).
 pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summary {
     let metrics = metrics_out(a);
+    let m = &a.metrics;
+    let no_comp = b.map(|b| no_compensation(b, &metrics));
+    let omega0e = omega0e_out(a);
+    let mut claims = axis_claims(&metrics);
+    claims.push(degradation_claim(no_comp.as_ref()));
+    claims.push(omega0e_claim(&omega0e));
+    Summary {
+        nadir_version: env!("CARGO_PKG_VERSION"),
+        scenario: ScenarioInfo::of(scn),
+        seed: scn.seed,
+        duration_s: scn.duration_s(),
+        duration_orbits: scn.duration_s() / scn.orbit.nodal_period_s,
+        steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
+        windows: windows(scn),
+        wall_time_s: a.wall_time_s,
+        metrics,
+        consistency: ConsistencyOut {
+            nees_att_drift: m.nees.summary(),
+            es_nis: m.es_nis.summary(),
+            dss_nis: m.dss_nis.summary(),
+        },
+        omega0e,
+        no_orbit_rate_compensation: no_comp,
+        counters: counters(a),
+        claims,
+    }
+}
+
+/// The per-axis claims of the paper's §4 (p99.73 of |·|, steady state).
+fn axis_claims(metrics: &MetricsOut) -> Vec<Claim> {
     let mut claims = Vec::new();
     let mut per_axis =
         |name: &str, stats: &AxesStats, paper: &str, unit: &str, ok: &dyn Fn(f64) -> bool| {
@@ -232,55 +262,60 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
                 });
             }
         };
+    let m = metrics;
     per_axis(
         "estimation error",
-        &metrics.estimation_error_deg,
+        &m.estimation_error_deg,
         "< 0.02",
         "deg",
         &|v| v < 0.02,
     );
     per_axis(
         "residual drift",
-        &metrics.residual_drift_deg_h,
+        &m.residual_drift_deg_h,
         "< 0.05",
         "deg/h",
         &|v| v < 0.05,
     );
     per_axis(
         "pointing error, filter in the loop",
-        &metrics.pointing_error_deg,
+        &m.pointing_error_deg,
         "0.01 to 0.02",
         "deg",
         &|v| v <= 0.02,
     );
-    per_axis(
-        "drift rate",
-        &metrics.drift_rate_deg_s,
-        "< 5e-5",
-        "deg/s",
-        &|v| v < 5e-5,
-    );
-
-    let no_comp = b.map(|b| {
-        let pe = b.metrics.pointing().stats(DEG, "deg");
-        let inc = [
-            pe.roll_x.p9973_abs - metrics.pointing_error_deg.roll_x.p9973_abs,
-            pe.pitch_y.p9973_abs - metrics.pointing_error_deg.pitch_y.p9973_abs,
-            pe.yaw_z.p9973_abs - metrics.pointing_error_deg.yaw_z.p9973_abs,
-        ];
-        NoCompensationOut {
-            pointing_error_deg: pe,
-            p9973_increase_deg: inc,
-            wall_time_s: b.wall_time_s,
-        }
+    per_axis("drift rate", &m.drift_rate_deg_s, "< 5e-5", "deg/s", &|v| {
+        v < 5e-5
     });
-    let worst_inc = no_comp.as_ref().map(|n| {
+    claims
+}
+
+/// The run without orbit-rate compensation, against the nominal run.
+fn no_compensation(b: &RunResult, metrics: &MetricsOut) -> NoCompensationOut {
+    let pe = b.metrics.pointing().stats(DEG, "deg");
+    let nominal = &metrics.pointing_error_deg;
+    let inc = [
+        pe.roll_x.p9973_abs - nominal.roll_x.p9973_abs,
+        pe.pitch_y.p9973_abs - nominal.pitch_y.p9973_abs,
+        pe.yaw_z.p9973_abs - nominal.yaw_z.p9973_abs,
+    ];
+    NoCompensationOut {
+        pointing_error_deg: pe,
+        p9973_increase_deg: inc,
+        wall_time_s: b.wall_time_s,
+    }
+}
+
+/// The paper's ~0.2° pointing degradation without orbit-rate compensation
+/// (not evaluated without the comparison run).
+fn degradation_claim(no_comp: Option<&NoCompensationOut>) -> Claim {
+    let worst_inc = no_comp.map(|n| {
         n.p9973_increase_deg
             .iter()
             .cloned()
             .fold(f64::NAN, f64::max)
     });
-    claims.push(Claim {
+    Claim {
         claim: "pointing degradation without orbit-rate compensation (largest per-axis p99.73 increase)".into(),
         paper_value: "~0.2".into(),
         nadir_value: worst_inc.unwrap_or(f64::NAN),
@@ -288,18 +323,25 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         statistic: "p99.73(no compensation) − p99.73(nominal); pass within a factor 2 (0.1 ..= 0.4)".into(),
         pass: worst_inc.is_some_and(|v| (0.1..=0.4).contains(&v)),
         evaluated: worst_inc.is_some(),
-    });
+    }
+}
 
+/// ω0E against the SPS-derived and the true pitch orbit-rate variation.
+fn omega0e_out(a: &RunResult) -> Omega0eOut {
     let m = &a.metrics;
-    let omega0e = Omega0eOut {
+    Omega0eOut {
         rms_sps_variation_rad_s: m.omega0e_sps().rms(),
         max_sps_variation_rad_s: m.omega0e_sps().max_abs(),
         rms_est_minus_sps_rad_s: m.omega0e_minus_sps().rms(),
         rms_truth_variation_rad_s: m.omega0e_truth().rms(),
         rms_est_minus_truth_rad_s: m.omega0e_minus_truth().rms(),
-    };
+    }
+}
+
+/// The paper's Figs. 6 and 9: the filter's ω0E matches the SPS-derived variation.
+fn omega0e_claim(omega0e: &Omega0eOut) -> Claim {
     let ratio = omega0e.rms_est_minus_sps_rad_s / omega0e.rms_sps_variation_rad_s;
-    claims.push(Claim {
+    Claim {
         claim: "filter ω0E matches the SPS-derived pitch orbit-rate variation".into(),
         paper_value: "matches (Figs. 6 and 9)".into(),
         nadir_value: ratio,
@@ -307,41 +349,31 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         statistic: "RMS(ω̂0E − ω0E,SPS) / RMS(ω0E,SPS), steady state; pass < 0.2".into(),
         pass: ratio.is_finite() && ratio < 0.2,
         evaluated: ratio.is_finite(),
-    });
+    }
+}
 
-    Summary {
-        nadir_version: env!("CARGO_PKG_VERSION"),
-        scenario: ScenarioInfo::of(scn),
-        seed: scn.seed,
-        duration_s: scn.duration_s(),
-        duration_orbits: scn.duration_s() / scn.orbit.nodal_period_s,
+/// The duration-dependent times used.
+fn windows(scn: &Scenario) -> Windows {
+    Windows {
         steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
-        windows: Windows {
-            steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
-            steady_state_start_from: from(scn.auto_times.steady_state_start),
-            filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
-            filter_in_loop_after_from: from(scn.auto_times.filter_in_loop_after),
-        },
-        wall_time_s: a.wall_time_s,
-        metrics,
-        consistency: ConsistencyOut {
-            nees_att_drift: m.nees.summary(),
-            es_nis: m.es_nis.summary(),
-            dss_nis: m.dss_nis.summary(),
-        },
-        omega0e,
-        no_orbit_rate_compensation: no_comp,
-        counters: CountersOut {
-            fsw_cycles: m.n_cycles,
-            fsw_cycles_steady_state: m.n_cycles_steady,
-            es_updates: m.es_updates,
-            es_gated: m.es_gated,
-            dss_updates: m.dss_updates,
-            dss_gated: m.dss_gated,
-            covariance_resets: m.covariance_resets,
-            timeseries_rows: a.n_rows,
-            events: a.n_events,
-        },
-        claims,
+        steady_state_start_from: from(scn.auto_times.steady_state_start),
+        filter_in_loop_after_s: scn.control.filter_in_loop_after_s,
+        filter_in_loop_after_from: from(scn.auto_times.filter_in_loop_after),
+    }
+}
+
+/// The run's counters.
+fn counters(a: &RunResult) -> CountersOut {
+    let m = &a.metrics;
+    CountersOut {
+        fsw_cycles: m.n_cycles,
+        fsw_cycles_steady_state: m.n_cycles_steady,
+        es_updates: m.es_updates,
+        es_gated: m.es_gated,
+        dss_updates: m.dss_updates,
+        dss_gated: m.dss_gated,
+        covariance_resets: m.covariance_resets,
+        timeseries_rows: a.n_rows,
+        events: a.n_events,
     }
 }
