@@ -724,6 +724,38 @@ fn fill_row(
     (tau_gg, tau_dist): (Vec3, Vec3),
 ) -> Row {
     let mut r: Row = [f64::NAN; N_COLS];
+    r[Col::MODE as usize] = tel.mode.code() as f64;
+    let true_drift = gyro.true_drift_rate_body_rad_s();
+    fill_truth(
+        &mut r,
+        snap,
+        last_es,
+        es,
+        true_drift,
+        omega0,
+        (lat, lon),
+        (tau_gg, tau_dist),
+    );
+    if have_tel {
+        fill_telemetry(&mut r, snap, tel, true_drift, omega0);
+    }
+    r
+}
+
+/// The truth side of a row: orbit, Sun, eclipse, sub-satellite point, the
+/// true attitude, rate and drift, the earth sensor's truth and output,
+/// wheel momenta and torques.
+#[allow(clippy::too_many_arguments)]
+fn fill_truth(
+    r: &mut Row,
+    snap: &TruthSnapshot,
+    last_es: Option<&EarthSensorOutput>,
+    es: &EarthSensor,
+    true_drift: Vec3,
+    omega0: f64,
+    (lat, lon): (f64, f64),
+    (tau_gg, tau_dist): (Vec3, Vec3),
+) {
     let mut set = |c: Col, v: f64| r[c as usize] = v;
     for (c, v) in [
         (Col::TAU_GG_X, tau_gg.x),
@@ -737,7 +769,6 @@ fn fill_row(
     }
     let dph = DEG * S_PER_H;
     set(Col::T, snap.t_ns as f64 / 1e9);
-    set(Col::MODE, tel.mode.code() as f64);
     set(Col::R_X, snap.r_eci_m.x);
     set(Col::R_Y, snap.r_eci_m.y);
     set(Col::R_Z, snap.r_eci_m.z);
@@ -758,7 +789,6 @@ fn fill_row(
     set(Col::RATE_X, rate.x * DEG);
     set(Col::RATE_Y, rate.y * DEG);
     set(Col::RATE_Z, rate.z * DEG);
-    let true_drift = gyro.true_drift_rate_body_rad_s();
     set(Col::DRIFT_TRUE_X, true_drift.x * dph);
     set(Col::DRIFT_TRUE_Y, true_drift.y * dph);
     set(Col::DRIFT_TRUE_Z, true_drift.z * dph);
@@ -785,7 +815,20 @@ fn fill_row(
             set(c, snap.wheel_h_nms[k]);
         }
     }
-    if have_tel {
+}
+
+/// The flight software's side of a row: estimates and their errors, the
+/// filter's consistency and 1σ, the SPS orbit rate.
+fn fill_telemetry(
+    r: &mut Row,
+    snap: &TruthSnapshot,
+    tel: &Telemetry,
+    true_drift: Vec3,
+    omega0: f64,
+) {
+    let mut set = |c: Col, v: f64| r[c as usize] = v;
+    let dph = DEG * S_PER_H;
+    {
         set(Col::ROLL_EST, tel.att_est_rad[0] * DEG);
         set(Col::PITCH_EST, tel.att_est_rad[1] * DEG);
         set(Col::YAW_EST, tel.att_est_rad[2] * DEG);
@@ -837,5 +880,4 @@ fn fill_row(
             set(cols[i], s[i] * scale[i]);
         }
     }
-    r
 }
