@@ -55,9 +55,6 @@ pub enum AppError {
     /// Model construction.
     #[error(transparent)]
     Run(#[from] RunError),
-    /// Figure rendering.
-    #[error("figure: {0}")]
-    Figure(String),
 }
 
 impl AppError {
@@ -88,9 +85,7 @@ pub struct RunReport {
 /// Check the options before anything is run or created.
 pub fn check_options(opts: &RunOptions) -> Result<(), OutputError> {
     if opts.out_dir.as_os_str().is_empty() {
-        return Err(OutputError::Unsupported(
-            "--out must name a directory".into(),
-        ));
+        return Err(OutputError::EmptyPath);
     }
     Ok(())
 }
@@ -164,7 +159,7 @@ pub fn run_and_write(
         });
         let join_twin = |h: std::thread::ScopedJoinHandle<'_, Result<RunResult, RunError>>| {
             h.join()
-                .unwrap_or_else(|_| Err(RunError::Config("comparison run panicked".into())))
+                .unwrap_or(Err(RunError::Panicked("the comparison run")))
         };
         let mut main_progress = |t| {
             progress(t);
@@ -221,7 +216,7 @@ pub fn run_and_write(
         let b = twin.map(join_twin);
         let figs_png = png
             .join()
-            .unwrap_or_else(|_| Err(AppError::Figure("figure thread panicked".into())));
+            .unwrap_or(Err(AppError::Run(RunError::Panicked("the figure thread"))));
         here?;
         let figs_png = figs_png?;
         let b = b.transpose()?;

@@ -277,6 +277,19 @@ pub fn record_line(r: &RunRecord) -> Vec<u8> {
     serde_json::to_vec(&Line::Run(Box::new(r.clone()))).unwrap_or_default()
 }
 
+/// The records could not be read: the file, the line (1-based, when one
+/// is at fault) and what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot read the campaign records `{path}`{}: {message}", line.map_or(String::new(), |n| format!(" line {n}")))]
+pub struct RecordsError {
+    /// The journal.
+    pub path: String,
+    /// The line at fault.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
 /// A journal read back.
 #[derive(Debug, Default)]
 pub struct Journal {
@@ -290,8 +303,13 @@ pub struct Journal {
 
 /// Read a journal; a partial last line is ignored, any other bad line is an
 /// error naming the file and line.
-pub fn read(path: &Path) -> Result<Journal, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn read(path: &Path) -> Result<Journal, RecordsError> {
+    let err = |line: Option<usize>, message: String| RecordsError {
+        path: path.display().to_string(),
+        line,
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| err(None, e.to_string()))?;
     let complete_lines = match text.rfind('\n') {
         Some(i) => &text[..=i],
         None => "",
@@ -301,21 +319,12 @@ pub fn read(path: &Path) -> Result<Journal, String> {
         if line.trim().is_empty() {
             continue;
         }
-        let parsed: Line = serde_json::from_str(line).map_err(|e| {
-            format!(
-                "{} line {}: not a nadir record ({e})",
-                path.display(),
-                n + 1
-            )
-        })?;
+        let parsed: Line = serde_json::from_str(line)
+            .map_err(|e| err(Some(n + 1), format!("not a nadir record ({e})")))?;
         match parsed {
             Line::Campaign(k) if n == 0 => j.key = Some(k),
             Line::Campaign(_) => {
-                return Err(format!(
-                    "{} line {}: a second campaign header",
-                    path.display(),
-                    n + 1
-                ))
+                return Err(err(Some(n + 1), "a second campaign header".into()));
             }
             Line::Run(r) => {
                 let run = r.run;

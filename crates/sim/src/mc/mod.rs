@@ -144,8 +144,8 @@ pub enum McError {
         difference: String,
     },
     /// The records could not be read.
-    #[error("cannot read the campaign records: {0}")]
-    Records(String),
+    #[error(transparent)]
+    Records(#[from] campaign::RecordsError),
     /// Stopped by the `stop` callback (an interrupt); finished runs are recorded.
     #[error("Monte Carlo cancelled")]
     Cancelled,
@@ -893,7 +893,7 @@ fn collect_runs(
             return Err(McError::Run {
                 run: i,
                 seed,
-                source: RunError::Config("run did not complete (its worker panicked)".into()),
+                source: RunError::Panicked("its worker thread"),
             });
         };
         runs.push(rec.to_run());
@@ -1020,8 +1020,12 @@ fn aggregate(
 
 /// Write `mc_summary.json` and `mc_runs.csv` (staged; in place at commit).
 fn write_outputs(s: &McSummary, dir: &OutputDir) -> Result<(), McError> {
-    let json = serde_json::to_string_pretty(s)
-        .map_err(|e| McError::Output(OutputError::Unsupported(format!("{SUMMARY_FILE}: {e}"))))?;
+    let json = serde_json::to_string_pretty(s).map_err(|e| {
+        McError::Output(OutputError::Io {
+            path: SUMMARY_FILE.into(),
+            message: e.to_string(),
+        })
+    })?;
     dir.write(SUMMARY_FILE, json.as_bytes())?;
     dir.write_with(RUNS_FILE, |w| write_runs_csv(s, w))?;
     Ok(())
@@ -1172,7 +1176,7 @@ fn records_to_resume(
         return Ok(BTreeMap::new());
     }
     let path = dir.root().join(RECORDS_FILE);
-    let j = campaign::read(&path).map_err(McError::Records)?;
+    let j = campaign::read(&path)?;
     let dir_name = dir.root().display().to_string();
     if !opts.resume {
         let interrupted = dir.previous().is_some_and(|m| !m.complete);
@@ -1185,9 +1189,13 @@ fn records_to_resume(
         }
         return Ok(BTreeMap::new());
     }
-    let recorded = j
-        .key
-        .ok_or_else(|| McError::Records(format!("{}: no campaign header", path.display())))?;
+    let recorded = j.key.ok_or_else(|| {
+        McError::Records(campaign::RecordsError {
+            path: path.display().to_string(),
+            line: Some(1),
+            message: "no campaign header".into(),
+        })
+    })?;
     if let Some(difference) = key.difference(&recorded) {
         return Err(McError::Resume {
             dir: dir_name,

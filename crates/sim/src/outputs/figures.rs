@@ -50,6 +50,33 @@ fn register_font() {
     });
 }
 
+/// A figure could not be drawn or written: the file (when known) and the
+/// drawing backend's message.
+#[derive(Debug, thiserror::Error)]
+#[error("figure{}: {message}", path.as_ref().map_or(String::new(), |p| format!(" `{p}`")))]
+pub struct FigureError {
+    /// The file being written.
+    pub path: Option<String>,
+    /// What failed.
+    pub message: String,
+}
+
+impl FigureError {
+    fn draw(e: impl std::fmt::Display) -> FigureError {
+        FigureError {
+            path: None,
+            message: e.to_string(),
+        }
+    }
+
+    fn at(self, path: &Path) -> FigureError {
+        FigureError {
+            path: Some(path.display().to_string()),
+            ..self
+        }
+    }
+}
+
 /// One line on a panel.
 #[derive(Clone, Debug)]
 pub struct Series {
@@ -141,14 +168,14 @@ fn draw_panel<DB: DrawingBackend>(
     p: &Panel,
     x: (f64, f64),
     x_label: &str,
-) -> Result<(), String> {
+) -> Result<(), FigureError> {
     let (ylo, yhi) = y_range(p);
     let mut chart = ChartBuilder::on(area)
         .margin(8)
         .x_label_area_size(38)
         .y_label_area_size(78)
         .build_cartesian_2d(x.0..x.1, ylo..yhi)
-        .map_err(|e| e.to_string())?;
+        .map_err(FigureError::draw)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
@@ -159,7 +186,7 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_formatter(&|v| format!("{v:.0}"))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(FigureError::draw)?;
     let grey = RGBColor(120, 120, 120);
     for (v, label) in &p.hlines {
         let v = *v;
@@ -168,7 +195,7 @@ fn draw_panel<DB: DrawingBackend>(
             if !label.is_empty() {
                 chart
                     .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(|e| e.to_string())?
+                    .map_err(FigureError::draw)?
                     .label(format!("{label}: beyond this axis"))
                     .legend(move |(a, b)| {
                         PathElement::new(vec![(a, b), (a + 18, b)], grey.mix(0.4))
@@ -183,7 +210,7 @@ fn draw_panel<DB: DrawingBackend>(
                 4,
                 grey.stroke_width(1),
             ))
-            .map_err(|e| e.to_string())?;
+            .map_err(FigureError::draw)?;
         if !label.is_empty() {
             anno.label(label.as_str())
                 .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 18, b)], grey));
@@ -196,7 +223,7 @@ fn draw_panel<DB: DrawingBackend>(
                 s.points.iter().copied().filter(|(_, y)| y.is_finite()),
                 c.stroke_width(1),
             ))
-            .map_err(|e| e.to_string())?;
+            .map_err(FigureError::draw)?;
         if !s.label.is_empty() {
             anno.label(s.label.as_str()).legend(move |(a, b)| {
                 PathElement::new(vec![(a, b), (a + 18, b)], c.stroke_width(2))
@@ -210,7 +237,7 @@ fn draw_panel<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(FigureError::draw)?;
     Ok(())
 }
 
@@ -238,11 +265,11 @@ fn format_tick(v: f64, span: f64) -> String {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), FigureError> {
+    root.fill(&WHITE).map_err(FigureError::draw)?;
     let area = root
         .titled(&f.title, (FONT, 20))
-        .map_err(|e| e.to_string())?;
+        .map_err(FigureError::draw)?;
     let cols = f.columns.max(1);
     let rows = f.panels.len().div_ceil(cols);
     let cells = area.split_evenly((rows, cols));
@@ -262,7 +289,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<
     for (cell, p) in cells.iter().zip(&f.panels) {
         draw_panel(cell, p, (x0, x1), &f.x_label)?;
     }
-    root.present().map_err(|e| e.to_string())?;
+    root.present().map_err(FigureError::draw)?;
     Ok(())
 }
 
@@ -274,24 +301,22 @@ fn size(f: &Figure) -> (u32, u32) {
 }
 
 /// Render `f` to `<dir>/<stem>.png` and `<dir>/<stem>.svg`.
-pub fn render(f: &Figure, dir: &Path) -> Result<(), String> {
+pub fn render(f: &Figure, dir: &Path) -> Result<(), FigureError> {
     render_png(f, &dir.join(format!("{}.png", f.stem)))?;
     render_svg(f, &dir.join(format!("{}.svg", f.stem)))
 }
 
 /// Render `f` as a PNG file at `path` (its name must end in `.png`; one
 /// RGB bitmap of the figure's size, ~5 MB, alive only during the call).
-pub fn render_png(f: &Figure, path: &Path) -> Result<(), String> {
+pub fn render_png(f: &Figure, path: &Path) -> Result<(), FigureError> {
     register_font();
-    draw(BitMapBackend::new(path, size(f)).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", path.display()))
+    draw(BitMapBackend::new(path, size(f)).into_drawing_area(), f).map_err(|e| e.at(path))
 }
 
 /// Render `f` as an SVG file at `path`.
-pub fn render_svg(f: &Figure, path: &Path) -> Result<(), String> {
+pub fn render_svg(f: &Figure, path: &Path) -> Result<(), FigureError> {
     register_font();
-    draw(SVGBackend::new(path, size(f)).into_drawing_area(), f)
-        .map_err(|e| format!("{}: {e}", path.display()))
+    draw(SVGBackend::new(path, size(f)).into_drawing_area(), f).map_err(|e| e.at(path))
 }
 
 /// The figures keep at most this many rows ([`Decimated`]).

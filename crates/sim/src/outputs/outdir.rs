@@ -113,9 +113,9 @@ pub enum OutputError {
         /// OS message.
         message: String,
     },
-    /// An option or format problem.
-    #[error("{0}")]
-    Unsupported(String),
+    /// `--out ""`.
+    #[error("--out must name a directory")]
+    EmptyPath,
 }
 
 fn io_err(p: &Path, e: io::Error) -> OutputError {
@@ -240,9 +240,7 @@ impl OutputDir {
     /// files and check that everything in it is nadir's (or `force`).
     pub fn open(root: &Path, opts: OpenOptions<'_>) -> Result<OutputDir, OutputError> {
         if root.as_os_str().is_empty() {
-            return Err(OutputError::Unsupported(
-                "--out must name a directory".into(),
-            ));
+            return Err(OutputError::EmptyPath);
         }
         let created = create_folders(root)?;
         let mut dir = OutputDir {

@@ -89,9 +89,19 @@ use std::time::{Duration, Instant};
 /// Runner errors: construction, cancellation, a sink's write error.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// A model rejected its configuration (should have been caught by the scenario).
-    #[error("model configuration rejected: {0}")]
-    Config(String),
+    /// The truth world rejected its configuration (the scenario's checks
+    /// should have caught it).
+    #[error("truth world configuration rejected: {0}")]
+    World(#[from] nadir_truth::world::WorldError),
+    /// A sensor model rejected its configuration.
+    #[error("sensor configuration rejected: {0}")]
+    Sensor(#[from] nadir_truth::sensors::gyro::SensorConfigError),
+    /// The flight software rejected its parameters.
+    #[error("flight-software parameters rejected: {0}")]
+    FlightSoftware(#[from] nadir_fsw::FswConfigError),
+    /// A run on another thread panicked (a bug; the message names the run).
+    #[error("{0} panicked")]
+    Panicked(&'static str),
     /// The progress callback asked the run to stop (an interrupt).
     #[error("run cancelled")]
     Cancelled,
@@ -414,24 +424,21 @@ impl Models {
     /// Build every model from the scenario, each noise source drawing from
     /// its own stream named under the master seed.
     fn new(scn: &Scenario) -> Result<Models, RunError> {
-        let cfg_err = |e: &dyn std::fmt::Display| RunError::Config(e.to_string());
         let streams = RngStreams::new(scn.seed);
         let es = match &scn.conical_earth_sensor {
-            Some(c) => EarthSensor::Conical(
-                ConicalEarthSensor::new(*c, &streams).map_err(|e| cfg_err(&e))?,
-            ),
-            None => EarthSensor::Parametric(
-                ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams)
-                    .map_err(|e| cfg_err(&e))?,
-            ),
+            Some(c) => EarthSensor::Conical(ConicalEarthSensor::new(*c, &streams)?),
+            None => EarthSensor::Parametric(ParametricEarthSensor::new(
+                scn.earth_sensor.clone(),
+                &streams,
+            )?),
         };
         Ok(Models {
-            world: World::new(&scn.world).map_err(|e| cfg_err(&e))?,
-            gyro: Gyro::new(scn.gyro, &streams).map_err(|e| cfg_err(&e))?,
+            world: World::new(&scn.world)?,
+            gyro: Gyro::new(scn.gyro, &streams)?,
             es,
-            dss: SunSensor::new(scn.sun_sensor, &streams).map_err(|e| cfg_err(&e))?,
-            sps: Sps::new(scn.sps.clone(), &streams).map_err(|e| cfg_err(&e))?,
-            fsw: FlightSoftware::new(scn.fsw).map_err(|e| cfg_err(&e))?,
+            dss: SunSensor::new(scn.sun_sensor, &streams)?,
+            sps: Sps::new(scn.sps.clone(), &streams)?,
+            fsw: FlightSoftware::new(scn.fsw)?,
         })
     }
 }
