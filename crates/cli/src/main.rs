@@ -21,6 +21,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use nadir_sim::app::{self, Format, RunOptions};
 use nadir_sim::mc::{self, McError, McOptions};
 use nadir_sim::run::cost::{self, Guard, Shape};
+use nadir_sim::run::ground;
 use nadir_sim::scenario::{self, Scenario};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -363,7 +364,8 @@ fn run_main(
     interrupt: &Interrupt,
 ) -> ExitCode {
     // Validate everything before anything is run or created.
-    let scn = match scenario::load(path.as_deref(), set) {
+    // The scenario, and the ground stage's uplink (a bad input if it cannot be made).
+    let scn = match scenario::load(path.as_deref(), set).and_then(|s| ground::prepare(&s)) {
         Ok(s) => s,
         Err(e) => return fail(&e, EXIT_BAD_INPUT),
     };
@@ -479,7 +481,8 @@ fn mc_main(
     yes: bool,
     interrupt: &Interrupt,
 ) -> ExitCode {
-    let scn = match scenario::load(path.as_deref(), set) {
+    // The scenario, and the ground stage's uplink (a bad input if it cannot be made).
+    let scn = match scenario::load(path.as_deref(), set).and_then(|s| ground::prepare(&s)) {
         Ok(s) => s,
         Err(e) => return fail(&e, EXIT_BAD_INPUT),
     };

@@ -48,7 +48,8 @@ fn refused(o: &Output, needles: &[&str]) {
     }
 }
 
-/// Every file under `d` (relative path → bytes), folders as empty entries.
+/// Every file under `d` (relative path → bytes), folders as empty entries;
+/// the lock file's text (its holder's process id) is left out.
 fn tree(d: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
     let mut stack = vec![d.to_path_buf()];
@@ -58,6 +59,8 @@ fn tree(d: &Path) -> BTreeMap<String, Vec<u8>> {
             if e.file_type().unwrap().is_dir() {
                 out.insert(format!("{rel}/"), Vec::new());
                 stack.push(e.path());
+            } else if rel.ends_with(".nadir.lock") {
+                out.insert(rel, Vec::new());
             } else {
                 out.insert(rel, std::fs::read(e.path()).unwrap());
             }
@@ -304,7 +307,9 @@ fn repro_parallel_runs_into_one_folder_are_refused_not_mixed() {
         serde_json::from_slice(&std::fs::read(d.join("o/summary.json")).unwrap()).unwrap();
     let seed = s["seed"].as_u64().unwrap() as usize;
     assert!(winners.contains(&seed), "seed {seed}, winners {winners:?}");
-    assert!(!d.join("o/.nadir.lock").exists());
+    // Every writer has ended: nobody holds the lock.
+    let f = std::fs::File::open(d.join("o/.nadir.lock")).unwrap();
+    f.try_lock().expect("the lock is free");
     let _ = std::fs::remove_dir_all(&d);
 }
 

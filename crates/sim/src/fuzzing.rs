@@ -240,7 +240,9 @@ fn build_bases() -> Vec<Base> {
             .chain(extra.iter())
             .map(|s| s.to_string())
             .collect();
-        let scn = scenario::build(None, &sets).expect("fuzz base scenario");
+        let scn =
+            crate::run::ground::prepare(&scenario::build(None, &sets).expect("fuzz base scenario"))
+                .expect("fuzz base ground stage");
         let mut bus: Vec<FswInputs> = Vec::new();
         runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
             bus.push(*inp)

@@ -196,6 +196,7 @@ fn mc_writes_both_files_and_rejects_bad_options() {
     assert_eq!(
         names,
         [
+            ".nadir.lock",
             "mc_records.jsonl",
             "mc_runs.csv",
             "mc_summary.json",
@@ -228,6 +229,7 @@ fn mc_writes_both_files_and_rejects_bad_options() {
     let e = mc::run_and_write(&scn, &o, &|_| {}, &go).unwrap_err();
     assert!(matches!(e, mc::McError::Folder(_)), "{e}");
     assert!(e.to_string().contains("precious.txt"), "{e}");
+    // Refused: nothing written (not even the lock file).
     assert_eq!(std::fs::read_dir(&bad).unwrap().count(), 1);
     // With --force it writes beside it, and a second run still keeps it.
     o.runs = 1;

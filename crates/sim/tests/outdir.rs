@@ -111,7 +111,10 @@ fn a_nadir_folder_is_replaced_file_by_file() {
     write_run(&out, false, false);
     let t = tree(&out);
     let names: Vec<&str> = t.keys().map(String::as_str).collect();
-    assert_eq!(names, [MANIFEST_FILE, "summary.json", "timeseries.csv"]);
+    assert_eq!(
+        names,
+        [LOCK_FILE, MANIFEST_FILE, "summary.json", "timeseries.csv"]
+    );
     let m: serde_json::Value = serde_json::from_slice(&t[MANIFEST_FILE]).unwrap();
     assert_eq!(m["complete"], true);
     assert_eq!(m["files"].as_object().unwrap().len(), 2);
@@ -150,7 +153,7 @@ fn a_failed_write_keeps_the_previous_results_and_leaves_no_temporaries() {
 }
 
 #[test]
-fn a_second_writer_is_refused_and_a_stale_lock_or_temporary_is_cleaned() {
+fn a_second_writer_is_refused_and_a_dead_writers_lock_or_temporary_is_no_obstacle() {
     let d = scratch("lock");
     let out = d.join("out");
     let first = OutputDir::open(&out, opts(false)).unwrap();
@@ -159,18 +162,25 @@ fn a_second_writer_is_refused_and_a_stale_lock_or_temporary_is_cleaned() {
     assert!(e.to_string().contains("another nadir process"), "{e}");
     first.write("summary.json", b"{}").unwrap();
     first.commit().unwrap();
-    assert!(!out.join(LOCK_FILE).exists());
-    // A killed process's lock (a pid that does not run) and temporary file.
+    // Released: the OS lock went with the value; the file stays.
+    let f = std::fs::File::open(out.join(LOCK_FILE)).unwrap();
+    f.try_lock().expect("released");
+    drop(f);
+    // A killed process's lock file (its OS lock died with it) and temporary file.
     std::fs::write(out.join(LOCK_FILE), "4294967295\n").unwrap();
     std::fs::write(out.join(".nadir-tmp-4294967295-0-summary.json"), b"half").unwrap();
     let notes = write_run(&out, false, false);
-    assert!(notes.iter().any(|n| n.contains("stale lock")), "{notes:?}");
+    let pid = std::fs::read_to_string(out.join(LOCK_FILE)).unwrap();
+    assert_eq!(pid.trim(), std::process::id().to_string());
     assert!(
         notes.iter().any(|n| n.contains("temporary file")),
         "{notes:?}"
     );
     let names: Vec<String> = tree(&out).into_keys().collect();
-    assert_eq!(names, [MANIFEST_FILE, "summary.json", "timeseries.csv"]);
+    assert_eq!(
+        names,
+        [LOCK_FILE, MANIFEST_FILE, "summary.json", "timeseries.csv"]
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -24,7 +24,10 @@ fn digest(o: &FswOutputs) -> u64 {
 
 fn replay_case(sets: &[&str]) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let scn = scenario::build(None, &sets).expect("valid scenario");
+    // The ground stage first: the flight software is replayed with what it uplinked.
+    let scn =
+        nadir_sim::run::ground::prepare(&scenario::build(None, &sets).expect("valid scenario"))
+            .expect("ground stage");
     let mut bus: Vec<FswInputs> = Vec::new();
     let mut digests: Vec<u64> = Vec::new();
     runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, out| {
@@ -90,6 +93,7 @@ fn quiet_cycles_match_general_path() {
         .collect();
         let toml = "[sps]\noutages_s = [[1500.0, 1700.0]]\n";
         let scn = scenario::build(Some((toml, "test.toml")), &sets).expect("valid scenario");
+        let scn = nadir_sim::run::ground::prepare(&scn).expect("ground stage");
         let mut bus: Vec<FswInputs> = Vec::new();
         runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
             bus.push(*inp)

@@ -180,6 +180,10 @@ fn every_shipped_scenario_file_is_valid() {
 #[test]
 fn conical_model_builds_matching_flight_processing() {
     let s = build("[earth_sensor]\nmodel = \"conical\"\n", &[]).unwrap();
+    // Validation leaves the corrections to the run's ground stage.
+    assert!(!s.fsw.earth_sensor.apply_corrections);
+    let s = nadir_sim::run::ground::prepare(&s).unwrap();
+    assert_eq!(s.ground, nadir_sim::scenario::GroundCorrections::Uplinked);
     let c = s.conical_earth_sensor.expect("conical config");
     assert_eq!(c.n_heads, 2);
     assert_eq!(s.fsw.earth_sensor.n_heads, 2);
@@ -206,6 +210,7 @@ fn conical_model_builds_matching_flight_processing() {
         "[earth_sensor]\nmodel = \"conical\"\n[earth_sensor.conical]\nfilter_estimates_2w0 = false\n",
         &[],
     )
+    .and_then(|s| nadir_sim::run::ground::prepare(&s))
     .unwrap();
     let k2 = all.fsw.earth_sensor.corrections[1].cos[2]
         .hypot(all.fsw.earth_sensor.corrections[1].sin[2]);
@@ -458,7 +463,10 @@ fn errors_name_the_key_the_user_wrote() {
     ];
     for (sets, key, needles) in cases {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        let e = scenario::build(None, &sets).expect_err(&format!("{sets:?} should fail"));
+        // Validation, then the run's ground stage (which may refuse too).
+        let e = scenario::build(None, &sets)
+            .and_then(|s| nadir_sim::run::ground::prepare(&s))
+            .expect_err(&format!("{sets:?} should fail"));
         let msg = e.to_string();
         assert_eq!(e.key(), Some(*key), "{sets:?}: {msg}");
         let bare: String = key.split('[').next().unwrap().to_string();

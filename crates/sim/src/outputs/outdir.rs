@@ -30,12 +30,13 @@
 //!   Carlo's per-run records). The manifest lists it (`complete: false`)
 //!   before its first byte is written, so an interrupted campaign's records
 //!   stay nadir's and can be resumed.
-//! * **A lock** (`.nadir.lock`, created exclusively, holding the process
-//!   id) refuses a second writer ([`OutputError::Locked`]). A lock whose
-//!   process no longer runs (Linux: no `/proc/<pid>`) is stale: it is
-//!   replaced and reported in [`OutputDir::notes`]. Temporary files left by
-//!   a killed process are removed when the folder is next opened (they are
-//!   nadir's by name) and reported the same way.
+//! * **A lock**: an exclusive OS file lock (`flock`) on `.nadir.lock`,
+//!   whose text is the holder's process id, refuses a second writer
+//!   ([`OutputError::Locked`]). The OS releases it when the process ends,
+//!   however it ends, so no lock is ever stale; the file itself stays in
+//!   the folder. Temporary files left by a killed process are removed when
+//!   the folder is next opened (they are nadir's by name) and reported in
+//!   [`OutputDir::notes`].
 //! * **Nothing half-made on failure.** Folders created by [`OutputDir::open`]
 //!   (the output folder and any missing parents) are removed again if the
 //!   command ends without committing and they are empty.
@@ -227,7 +228,11 @@ pub struct OutputDir {
     notes: Vec<String>,
     state: Mutex<State>,
     committed: bool,
-    holds_lock: bool,
+    /// The folder's lock, held while this value lives ([`acquire_lock`]).
+    lock: Option<fs::File>,
+    /// Whether this command created the lock file (removed again if the
+    /// command leaves nothing in the folder).
+    created_lock_file: bool,
 }
 
 static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -251,11 +256,13 @@ impl OutputDir {
             notes: Vec::new(),
             state: Mutex::new(State::default()),
             committed: false,
-            holds_lock: false,
+            lock: None,
+            created_lock_file: false,
         };
         // From here on, Drop removes what was created if anything fails.
-        dir.notes.extend(acquire_lock(root)?);
-        dir.holds_lock = true;
+        let (lock, created_lock_file) = acquire_lock(root)?;
+        dir.lock = Some(lock);
+        dir.created_lock_file = created_lock_file;
         dir.previous = Manifest::read(root);
         dir.clean_stale_temporaries();
         dir.check_contents(opts.force)?;
@@ -270,7 +277,7 @@ impl OutputDir {
         &self.root
     }
 
-    /// What `open` cleaned up or noticed (stale lock, stale temporary files).
+    /// What `open` cleaned up or noticed (stale temporary files).
     pub fn notes(&self) -> &[String] {
         &self.notes
     }
@@ -432,10 +439,9 @@ impl OutputDir {
         Ok((self.root.clone(), std::mem::take(&mut self.notes)))
     }
 
+    /// Release the lock (closing the file releases it).
     fn release(&mut self) {
-        if std::mem::take(&mut self.holds_lock) {
-            let _ = fs::remove_file(self.root.join(LOCK_FILE));
-        }
+        self.lock = None;
     }
 
     fn lock_state(&self) -> std::sync::MutexGuard<'_, State> {
@@ -632,6 +638,11 @@ impl Drop for OutputDir {
         for d in dirs_created.iter().rev() {
             let _ = fs::remove_dir(self.root.join(d));
         }
+        if !manifest_written && self.created_lock_file && self.lock.is_some() {
+            // Nothing of this command stays, its lock file included (a
+            // process that opened it meanwhile sees it gone and retries).
+            let _ = fs::remove_file(self.root.join(LOCK_FILE));
+        }
         self.release();
         if !manifest_written {
             for d in &self.created {
@@ -746,67 +757,55 @@ fn create_folders(root: &Path) -> Result<Vec<PathBuf>, OutputError> {
     Ok(missing)
 }
 
-/// Take the folder's lock; returns notes (a stale lock replaced).
-fn acquire_lock(root: &Path) -> Result<Vec<String>, OutputError> {
+/// Take the folder's lock: an exclusive OS file lock (`flock`) on
+/// `.nadir.lock`, which the OS releases when the process ends however it
+/// ends, so a killed run never leaves a stale lock. The file holds the
+/// holder's process id, for the message a second writer gets. It stays in
+/// the folder (deleting it could let a second process lock a file no
+/// longer in the folder).
+fn acquire_lock(root: &Path) -> Result<(fs::File, bool), OutputError> {
     let lock = root.join(LOCK_FILE);
-    let mut notes = Vec::new();
-    for _ in 0..2 {
-        match fs::OpenOptions::new()
+    loop {
+        let existed = fs::symlink_metadata(&lock).is_ok();
+        let mut f = fs::OpenOptions::new()
+            .read(true)
             .write(true)
-            .create_new(true)
+            .create(true)
+            .truncate(false)
             .open(&lock)
-        {
-            Ok(mut f) => {
-                let _ = writeln!(f, "{}", std::process::id());
-                return Ok(notes);
+            .map_err(|e| io_err(&lock, e))?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(fs::TryLockError::WouldBlock) => {
+                let pid = fs::read_to_string(&lock).unwrap_or_default();
+                let pid = pid.trim();
+                return Err(OutputError::Locked {
+                    dir: root.display().to_string(),
+                    pid: if pid.is_empty() { "unknown" } else { pid }.to_string(),
+                    lock: lock.display().to_string(),
+                });
             }
-            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
-                let pid = read_lock_pid(&lock);
-                if process_alive(&pid) {
-                    return Err(OutputError::Locked {
-                        dir: root.display().to_string(),
-                        pid,
-                        lock: lock.display().to_string(),
-                    });
-                }
-                fs::remove_file(&lock).map_err(|e| io_err(&lock, e))?;
-                notes.push(format!(
-                    "removed the stale lock `{}` of a nadir process that no longer runs (pid {pid})",
-                    lock.display()
-                ));
-            }
-            Err(e) => return Err(io_err(&lock, e)),
+            Err(fs::TryLockError::Error(e)) => return Err(io_err(&lock, e)),
         }
+        // Locked — but the file may have been removed (by a run that made
+        // and then gave up this folder) between our open and our lock: then
+        // the lock is on a file no longer in the folder, and we start again.
+        if !same_file(&f, &lock) {
+            continue;
+        }
+        f.set_len(0)
+            .and_then(|_| writeln!(f, "{}", std::process::id()))
+            .and_then(|_| f.flush())
+            .map_err(|e| io_err(&lock, e))?;
+        return Ok((f, !existed));
     }
-    Err(OutputError::Locked {
-        dir: root.display().to_string(),
-        pid: "unknown".into(),
-        lock: lock.display().to_string(),
-    })
 }
 
-/// The process id in a lock file; an empty lock is read again after a
-/// moment (its writer may be between creating and writing it).
-fn read_lock_pid(lock: &Path) -> String {
-    for _ in 0..2 {
-        let pid = fs::read_to_string(lock).unwrap_or_default();
-        if !pid.trim().is_empty() {
-            return pid.trim().to_string();
-        }
-        std::thread::sleep(std::time::Duration::from_millis(100));
+/// Whether the open file `f` is the file at `path` (same device and inode).
+fn same_file(f: &fs::File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (f.metadata(), fs::symlink_metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
     }
-    String::new()
-}
-
-/// Whether a process id (as written in a lock) runs. Without `/proc`
-/// (not Linux) every lock counts as held.
-fn process_alive(pid: &str) -> bool {
-    let Ok(n) = pid.parse::<u32>() else {
-        return false; // an unreadable lock is stale
-    };
-    let proc_root = Path::new("/proc");
-    if !proc_root.join("self").exists() {
-        return true;
-    }
-    proc_root.join(n.to_string()).exists()
 }

@@ -63,6 +63,7 @@
 //! and events the same as recorded ones, a failing sink ends the run).
 
 pub mod cost;
+pub mod ground;
 
 use crate::metrics::cycle::estimation_error;
 pub use crate::metrics::cycle::{MetricSet, RunMetrics};
@@ -99,6 +100,9 @@ pub enum RunError {
     /// The flight software rejected its parameters.
     #[error("flight-software parameters rejected: {0}")]
     FlightSoftware(#[from] nadir_fsw::FswConfigError),
+    /// The ground segment could not make its prediction ([`ground`]).
+    #[error(transparent)]
+    Ground(#[from] crate::scenario::ScenarioError),
     /// A run on another thread panicked (a bug; the message names the run).
     #[error("{0} panicked")]
     Panicked(&'static str),
@@ -301,6 +305,14 @@ fn run_inner(
     progress: &mut dyn FnMut(i64) -> Flow,
     mut bus_observer: Option<&mut BusObserver<'_>>,
 ) -> Result<RunResult, RunError> {
+    // The ground stage, unless the caller ran it ([`ground::prepare`]).
+    let prepared;
+    let scn = if scn.ground == crate::scenario::GroundCorrections::Uplinked {
+        scn
+    } else {
+        prepared = ground::prepare(scn)?;
+        &prepared
+    };
     let mut md = Models::new(scn)?;
     let omega0 = scn.orbit.omega0_rad_s();
     let (end, ss_start) = (scn.duration_ns, scn.steady_state_start_ns);

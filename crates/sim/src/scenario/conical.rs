@@ -1,10 +1,11 @@
 //! `[earth_sensor.conical]`: the physical conical-scan earth sensor (truth
 //! model) and the flight processing that matches it (the heads' mounts and
-//! reference phases, the nominal horizon height and orbit radius), plus the
-//! ground segment's prediction of its systematic error, uplinked as
-//! correction coefficients ([`ground_fit`]).
+//! reference phases, the nominal horizon height and orbit radius). The
+//! ground segment's prediction of its systematic error is not made here but
+//! by the run's ground stage ([`crate::run::ground`]), from
+//! [`super::GroundCorrections`].
 
-use super::error::{check, check_pos, clip, range_err, sensor_err, ScenarioError};
+use super::error::{check, check_pos, range_err, sensor_err, ScenarioError};
 use super::file::{EarthSensorFile, HorizonModelKind};
 use super::time::s_to_ns;
 use super::OrbitSi;
@@ -12,7 +13,6 @@ use nadir_fsw::FswParams;
 use nadir_geometry::consts::RAD_PER_DEG;
 use nadir_truth::sensors::conical::ConicalEarthSensorConfig;
 use nadir_truth::sensors::horizon::HorizonConfig;
-use nadir_truth::world::{World, WorldConfig};
 
 /// The conical sensor's truth configuration from `[earth_sensor.conical]`.
 fn config(
@@ -57,13 +57,12 @@ fn config(
 }
 
 /// When `earth_sensor.model = "conical"`: the truth configuration, with the
-/// flight software's processing set to match it (and, with
-/// `ground_corrections`, the ground's predicted corrections uplinked).
+/// flight software's processing set to match it (corrections off until the
+/// ground stage uplinks them).
 pub(crate) fn conical(
     es: &EarthSensorFile,
     es_rate_hz: f64,
     orbit: &OrbitSi,
-    world: &WorldConfig,
     fsw: &mut FswParams,
 ) -> Result<ConicalEarthSensorConfig, ScenarioError> {
     let c = &es.conical;
@@ -78,68 +77,6 @@ pub(crate) fn conical(
     p.nominal_horizon_height_m = c.horizon_height_km * 1e3;
     p.nominal_orbit_radius_m = orbit.a_m;
     p.apply_corrections = false;
-    if c.ground_corrections {
-        let fits = ground_fit(world, &cfg, &p, orbit.nodal_period_s).map_err(|e| {
-            range_err(
-                "earth_sensor.conical.cone_half_angle_deg",
-                c.cone_half_angle_deg,
-                &format!(
-                    "a cone whose scan crosses the Earth's horizon on this orbit, so the \
-                     ground can predict the systematic error ({}); or set \
-                     earth_sensor.conical.ground_corrections = false",
-                    clip(&e)
-                ),
-            )
-        })?;
-        for (corr, fit) in p.corrections.iter_mut().zip(fits.iter()) {
-            corr.cos = fit.cos;
-            corr.sin = fit.sin;
-            corr.cos_per_sin_dec = fit.cos_per_sin_dec;
-            corr.sin_per_sin_dec = fit.sin_per_sin_dec;
-            if c.filter_estimates_2w0 {
-                *corr = corr.without_harmonic(2);
-            }
-        }
-        p.apply_corrections = true;
-    }
     fsw.earth_sensor = p;
     Ok(cfg)
-}
-
-/// The ground segment's prediction of the conical sensor's systematic error
-/// (truth `ground_predict_corrections` over one nodal period of the
-/// scenario's orbit, sampled every 30 s, Sun declination at the epoch),
-/// processed by the flight algorithm with its corrections off.
-pub(crate) fn ground_fit(
-    world: &WorldConfig,
-    cfg: &ConicalEarthSensorConfig,
-    p: &nadir_fsw::earth_sensor::ConicalProcessingParams,
-    period_s: f64,
-) -> Result<[nadir_truth::sensors::conical::GroundHarmonicFit; 2], String> {
-    let mut w = World::new(world).map_err(|e| e.to_string())?;
-    let sin_dec = w.snapshot().sun_dir_eci.z;
-    let n = (period_s / 30.0).ceil() as i64;
-    let mut states = Vec::with_capacity(n as usize + 1);
-    let cmd = nadir_interfaces::WheelCommand::default();
-    for k in 0..=n {
-        w.advance_to(k * 30_000_000_000, &cmd);
-        let sn = w.snapshot();
-        states.push((sn.r_eci_m, sn.v_eci_m_s));
-    }
-    let mut p_off = *p;
-    p_off.apply_corrections = false;
-    nadir_truth::sensors::conical::ground_predict_corrections(
-        cfg,
-        &states,
-        sin_dec,
-        |ch, r, v, s| {
-            let nav = nadir_fsw::earth_sensor::EsNavContext {
-                r_eci_m: *r,
-                v_eci_m_s: *v,
-                sin_sun_dec: s,
-            };
-            nadir_fsw::earth_sensor::chords_to_roll_pitch(ch, Some(&nav), &p_off)
-        },
-    )
-    .map_err(|e| format!("{}; {} valid samples", e.allowed, e.value))
 }

@@ -39,6 +39,7 @@ mod sensors;
 mod spacecraft;
 mod time;
 
+pub(crate) use error::range_err;
 pub use error::{clip, short_number, ScenarioError, CLIP_FIELD_CHARS, CLIP_QUOTED_CHARS};
 pub use file::*;
 pub use parse::{apply_override, merge, parse_toml, type_table, MAX_SCENARIO_BYTES};
@@ -56,6 +57,35 @@ use nadir_truth::sensors::sps::SpsConfig;
 use nadir_truth::sensors::sun_sensor::DssConfig;
 use nadir_truth::world::WorldConfig;
 use std::path::Path;
+
+/// What the ground segment predicts and uplinks before a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GroundCorrections {
+    /// Nothing to predict (the parametric sensor), or the corrections
+    /// are off (`earth_sensor.conical.ground_corrections = false`).
+    None,
+    /// The conical sensor's systematic error over one orbit, uplinked as
+    /// correction coefficients; without its 2ω0 harmonic when the filter
+    /// estimates that (`earth_sensor.conical.filter_estimates_2w0`).
+    Conical {
+        /// Leave the 2ω0 harmonic to the filter.
+        filter_estimates_2w0: bool,
+    },
+    /// The ground stage has run: the flight software's parameters hold what
+    /// it uplinked.
+    Uplinked,
+}
+
+impl GroundCorrections {
+    fn of(es: &EarthSensorFile) -> GroundCorrections {
+        match (es.model, es.conical.ground_corrections) {
+            (EarthSensorModelKind::Conical, true) => GroundCorrections::Conical {
+                filter_estimates_2w0: es.conical.filter_estimates_2w0,
+            },
+            _ => GroundCorrections::None,
+        }
+    }
+}
 
 /// The paper's scenario (Table 1 as `docs/model.md#table-1` reads it), embedded.
 pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper.toml");
@@ -157,6 +187,9 @@ pub struct Scenario {
     pub earth_sensor: EarthSensorConfig,
     /// Earth sensor, conical-scan model (when selected).
     pub conical_earth_sensor: Option<ConicalEarthSensorConfig>,
+    /// What the ground segment predicts and uplinks before the run (the
+    /// run's ground stage, [`crate::run::ground`]).
+    pub ground: GroundCorrections,
     /// Sun sensor (truth model).
     pub sun_sensor: DssConfig,
     /// SPS receiver (truth model).
@@ -220,13 +253,7 @@ impl Scenario {
         let conical_earth_sensor = match f.earth_sensor.model {
             EarthSensorModelKind::Conical => {
                 let rate = sensors::es_rate_hz(&f.earth_sensor, &gyro)?;
-                Some(conical::conical(
-                    &f.earth_sensor,
-                    rate,
-                    &orbit,
-                    &world,
-                    &mut fsw,
-                )?)
+                Some(conical::conical(&f.earth_sensor, rate, &orbit, &mut fsw)?)
             }
             EarthSensorModelKind::Parametric => None,
         };
@@ -247,6 +274,7 @@ impl Scenario {
             earth_sensor_model: f.earth_sensor.model,
             earth_sensor,
             conical_earth_sensor,
+            ground: GroundCorrections::of(&f.earth_sensor),
             sun_sensor,
             sps,
             control,
