@@ -31,34 +31,49 @@ fn e2e_three_orbits_meets_the_paper_claims() {
     let m = &s.metrics;
     eprintln!("{}", serde_json::to_string_pretty(&s.metrics).unwrap());
     eprintln!("{}", serde_json::to_string_pretty(&s.consistency).unwrap());
-    for (i, st) in m.estimation_error_deg.axes().iter().enumerate() {
-        assert!(
-            st.p9973_abs < 0.02,
-            "estimation error axis {i}: {} deg",
-            st.p9973_abs
-        );
+    // The paper's claims, and bounds at 1.5× this run's measured p99.73
+    // (2026-12-24: estimation error 8.9e-4 / 1.22e-3 / 3.37e-3 deg, residual
+    // drift 0.0103 / 0.00153 / 0.00235 deg/h, pointing 8.6e-4 / 1.19e-3 /
+    // 3.04e-3 deg, drift rate 4.4e-6 / 3.7e-6 / 1.16e-5 deg/s), so that a
+    // regression that keeps the claims but loses half the margin fails; the
+    // regression record (tests/regress.rs) pins them to five digits.
+    let check = |what: &str, stats: &nadir_sim::metrics::AxesStats, claim: f64, bound: [f64; 3]| {
+        for (i, st) in stats.axes().iter().enumerate() {
+            let v = st.p9973_abs;
+            assert!(v <= claim, "{what} axis {i}: {v} over the paper's {claim}");
+            assert!(
+                v < bound[i],
+                "{what} axis {i}: {v} over 1.5× the measured {}",
+                bound[i] / 1.5
+            );
+        }
+    };
+    check(
+        "estimation error",
+        &m.estimation_error_deg,
+        0.02,
+        [1.33e-3, 1.83e-3, 5.05e-3],
+    );
+    check(
+        "residual drift",
+        &m.residual_drift_deg_h,
+        0.05,
+        [0.0154, 2.30e-3, 3.53e-3],
+    );
+    check(
+        "pointing error",
+        &m.pointing_error_deg,
+        0.02,
+        [1.29e-3, 1.79e-3, 4.56e-3],
+    );
+    check(
+        "drift rate",
+        &m.drift_rate_deg_s,
+        5e-5,
+        [6.6e-6, 5.6e-6, 1.74e-5],
+    );
+    for st in m.estimation_error_deg.axes() {
         assert!(st.n > 250_000, "steady-state samples {}", st.n);
-    }
-    for (i, st) in m.residual_drift_deg_h.axes().iter().enumerate() {
-        assert!(
-            st.p9973_abs < 0.05,
-            "residual drift axis {i}: {} deg/h",
-            st.p9973_abs
-        );
-    }
-    for (i, st) in m.pointing_error_deg.axes().iter().enumerate() {
-        assert!(
-            st.p9973_abs <= 0.02,
-            "pointing axis {i}: {} deg",
-            st.p9973_abs
-        );
-    }
-    for (i, st) in m.drift_rate_deg_s.axes().iter().enumerate() {
-        assert!(
-            st.p9973_abs < 5e-5,
-            "drift rate axis {i}: {} deg/s",
-            st.p9973_abs
-        );
     }
     // ES NIS: a consistent filter has mean 2 and ~95 % inside the bounds.
     let nis = &s.consistency.es_nis;
