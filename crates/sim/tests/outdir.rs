@@ -190,7 +190,7 @@ fn a_journal_marks_the_folder_incomplete_until_commit() {
     let out = d.join("out");
     {
         let dir = OutputDir::open(&out, opts(false)).unwrap();
-        let mut j = dir.journal("records.jsonl", true).unwrap();
+        let mut j = dir.journal("records.jsonl", true, "{\"a\"").unwrap();
         j.append(b"{\"a\": 1}").unwrap();
         // Killed here.
     }
@@ -202,7 +202,7 @@ fn a_journal_marks_the_folder_incomplete_until_commit() {
     // record is there to resume.
     let dir = OutputDir::open(&out, opts(false)).unwrap();
     assert!(dir.owns("records.jsonl"));
-    let mut j = dir.journal("records.jsonl", false).unwrap();
+    let mut j = dir.journal("records.jsonl", false, "{\"a\"").unwrap();
     j.append(b"{\"a\": 2}").unwrap();
     drop(j);
     dir.commit().unwrap();
@@ -239,5 +239,186 @@ fn a_file_given_as_the_folder_is_refused() {
     let e = OutputDir::open(&d.join("f"), opts(false)).unwrap_err();
     assert!(matches!(e, OutputError::NotADirectory(_)), "{e}");
     assert_eq!(std::fs::read(d.join("f")).unwrap(), b"x");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+// The adversarial review's findings (a fresh-clone user trying to lose
+// files), each now a test.
+
+fn mkfifo(p: &Path) {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(p)
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(ok, "mkfifo {}", p.display());
+}
+
+#[test]
+fn an_interrupted_journal_does_not_make_the_users_edits_nadirs() {
+    // F1: a finished run, the user edits its report, a campaign starts
+    // in the folder (--force) and is killed; resuming must not delete or
+    // overwrite the edited file, and nadir must not count it as its own.
+    let d = scratch("f1");
+    let out = d.join("out");
+    write_run(&out, false, true);
+    std::fs::write(out.join("summary.json"), b"my own analysis").unwrap();
+    let around = OpenOptions {
+        will_write: &[],
+        ..opts(true)
+    };
+    {
+        let dir = OutputDir::open(&out, around).unwrap();
+        let mut j = dir.journal("records.jsonl", true, "{\"a\"").unwrap();
+        j.append(b"{\"a\": 1}").unwrap();
+        // Killed here: the manifest says complete = false.
+    }
+    let e = OutputDir::open(&out, opts(false)).unwrap_err();
+    assert!(e.to_string().contains("summary.json"), "{e}");
+    // With --force it writes around it: never over it, never removes it.
+    let dir = OutputDir::open(&out, around).unwrap();
+    assert!(dir.write("summary.json", b"{}").is_err());
+    let mut j = dir.journal("records.jsonl", false, "{\"a\"").unwrap();
+    j.append(b"{\"a\": 2}").unwrap();
+    drop(j);
+    dir.commit().unwrap();
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        b"my own analysis"
+    );
+    // F1b: a file of the user's at a name an interrupted manifest listed.
+    let out = d.join("out2");
+    write_run(&out, false, true);
+    {
+        let dir = OutputDir::open(&out, around).unwrap();
+        dir.journal("records.jsonl", true, "{\"a\"").unwrap();
+    }
+    std::fs::write(out.join("figures/fig05.png"), b"my figure").unwrap();
+    let e = OutputDir::open(&out, opts(false)).unwrap_err();
+    assert!(e.to_string().contains("fig05.png"), "{e}");
+    let dir = OutputDir::open(&out, opts(true)).unwrap();
+    assert!(dir.write("figures/fig05.png", b"png").is_err());
+    drop(dir);
+    assert_eq!(
+        std::fs::read(out.join("figures/fig05.png")).unwrap(),
+        b"my figure"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_manifest_that_lists_paths_outside_the_folder_is_not_nadirs() {
+    // F2: a hand-edited manifest naming ../ and absolute paths.
+    let d = scratch("f2");
+    let out = d.join("out");
+    write_run(&out, false, false);
+    let victim = d.join("victim");
+    std::fs::create_dir_all(&victim).unwrap();
+    std::fs::write(victim.join("outside.txt"), b"keep").unwrap();
+    std::fs::write(victim.join("abs.txt"), b"keep").unwrap();
+    let mp = out.join(MANIFEST_FILE);
+    let mut m: serde_json::Value = serde_json::from_slice(&std::fs::read(&mp).unwrap()).unwrap();
+    let files = m["files"].as_object_mut().unwrap();
+    files.insert("../victim/outside.txt".into(), serde_json::Value::Null);
+    files.insert(
+        victim.join("abs.txt").display().to_string(),
+        serde_json::Value::Null,
+    );
+    m["complete"] = false.into();
+    std::fs::write(&mp, serde_json::to_vec(&m).unwrap()).unwrap();
+    for force in [false, true] {
+        let e = OutputDir::open(&out, opts(force)).unwrap_err();
+        assert!(e.to_string().contains(MANIFEST_FILE), "{e}");
+    }
+    assert_eq!(std::fs::read(victim.join("outside.txt")).unwrap(), b"keep");
+    assert_eq!(std::fs::read(victim.join("abs.txt")).unwrap(), b"keep");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn pipes_links_and_folders_at_nadirs_names_are_refused_at_once() {
+    // F3, F4, F5b: a FIFO or a folder at the manifest's name, a link or a
+    // FIFO at the lock's: refused promptly, nothing blocks, nothing changes.
+    let d = scratch("f3");
+    let t0 = std::time::Instant::now();
+    let a = d.join("a");
+    std::fs::create_dir_all(&a).unwrap();
+    mkfifo(&a.join(MANIFEST_FILE));
+    assert!(OutputDir::open(&a, opts(true)).is_err());
+    let b = d.join("b");
+    std::fs::create_dir_all(b.join(MANIFEST_FILE)).unwrap();
+    assert!(OutputDir::open(&b, opts(true)).is_err());
+    let c = d.join("c");
+    std::fs::create_dir_all(&c).unwrap();
+    std::fs::write(d.join("mine.txt"), vec![b'x'; 200_000]).unwrap();
+    std::os::unix::fs::symlink(d.join("mine.txt"), c.join(LOCK_FILE)).unwrap();
+    let e = OutputDir::open(&c, opts(true)).unwrap_err();
+    assert!(e.to_string().len() < 400, "short: {}", e.to_string().len());
+    assert_eq!(std::fs::read(d.join("mine.txt")).unwrap().len(), 200_000);
+    let f = d.join("f");
+    std::fs::create_dir_all(&f).unwrap();
+    mkfifo(&f.join(LOCK_FILE));
+    assert!(OutputDir::open(&f, opts(true)).is_err());
+    assert!(
+        t0.elapsed() < std::time::Duration::from_secs(5),
+        "nothing blocked"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn the_users_files_at_nadirs_names_are_never_replaced() {
+    // F5: a nadir-manifest.json or .nadir.lock of the user's own.
+    let d = scratch("f5");
+    let a = d.join("a");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join(MANIFEST_FILE), b"{\"my\": \"notes\"}").unwrap();
+    assert!(OutputDir::open(&a, opts(true)).is_err());
+    assert_eq!(
+        std::fs::read(a.join(MANIFEST_FILE)).unwrap(),
+        b"{\"my\": \"notes\"}"
+    );
+    let b = d.join("b");
+    std::fs::create_dir_all(&b).unwrap();
+    std::fs::write(b.join(LOCK_FILE), b"do not delete me").unwrap();
+    assert!(OutputDir::open(&b, opts(true)).is_err());
+    assert_eq!(
+        std::fs::read(b.join(LOCK_FILE)).unwrap(),
+        b"do not delete me"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn only_nadirs_own_temporary_names_are_cleaned_and_only_when_writable() {
+    // F6: a refused folder keeps everything; a user's file that merely
+    // starts like nadir's temporaries is the user's.
+    let d = scratch("f6");
+    let a = d.join("a");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::write(a.join(".nadir-tmp-draft.txt"), b"mine").unwrap();
+    std::fs::write(a.join(".nadir-tmp-77-0-summary.json"), b"nadir's").unwrap();
+    std::fs::write(a.join("thesis.tex"), b"mine").unwrap();
+    let before = tree(&a);
+    assert!(OutputDir::open(&a, opts(false)).is_err());
+    assert_eq!(tree(&a), before);
+    // With --force: nadir's temporary goes, the look-alike stays.
+    write_run(&a, true, false);
+    assert!(a.join(".nadir-tmp-draft.txt").is_file());
+    assert!(!a.join(".nadir-tmp-77-0-summary.json").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn nadir_never_writes_through_a_link_inside_the_folder() {
+    // A `figures` link to a folder of the user's.
+    let d = scratch("link");
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::create_dir_all(d.join("mine")).unwrap();
+    std::os::unix::fs::symlink(d.join("mine"), out.join("figures")).unwrap();
+    let dir = OutputDir::open(&out, opts(true)).unwrap();
+    assert!(dir.write("figures/fig05.png", b"png").is_err());
+    drop(dir);
+    assert_eq!(std::fs::read_dir(d.join("mine")).unwrap().count(), 0);
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -31,6 +31,9 @@ use std::path::Path;
 
 /// The journal's file name.
 pub const RECORDS_FILE: &str = "mc_records.jsonl";
+/// How every journal begins (its header line's first bytes): how the output
+/// folder knows a journal in it is nadir's.
+pub const JOURNAL_MAGIC: &str = "{\"campaign\":{\"format\":\"nadir-mc-records/1\"";
 const FORMAT: &str = "nadir-mc-records/1";
 
 /// An f64 that keeps NaN and infinities through JSON.

@@ -1137,7 +1137,7 @@ pub fn run_and_write(
     let done = records_to_resume(&dir, opts, &key)?;
     let resumed_runs = done.len();
     let fresh = !(opts.resume && dir.owns(RECORDS_FILE));
-    let mut journal = dir.journal(RECORDS_FILE, fresh)?;
+    let mut journal = dir.journal(RECORDS_FILE, fresh, campaign::JOURNAL_MAGIC)?;
     if fresh {
         journal.append(&campaign::header_line(&key))?;
     }

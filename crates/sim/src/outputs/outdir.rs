@@ -51,7 +51,7 @@
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
@@ -170,24 +170,94 @@ pub struct Manifest {
     pub files: BTreeMap<String, Option<Stamp>>,
     /// Subfolders nadir created.
     pub dirs: BTreeSet<String>,
+    /// Journals ([`OutputDir::journal`]): relative path → the text their
+    /// first line begins with (how a journal, whose size and time change as
+    /// it grows, is known to be nadir's).
+    #[serde(default)]
+    pub journals: BTreeMap<String, String>,
 }
 
-impl Manifest {
-    fn read(root: &Path) -> Option<Manifest> {
-        let text = fs::read_to_string(root.join(MANIFEST_FILE)).ok()?;
-        let m: Manifest = serde_json::from_str(&text).ok()?;
-        (m.format == MANIFEST_FORMAT).then_some(m)
-    }
+/// What is at `nadir-manifest.json`.
+#[derive(Clone, Debug)]
+enum Found {
+    /// Nothing.
+    Absent,
+    /// A manifest nadir wrote.
+    Ours(Manifest),
+    /// Something else: not a regular file, too large, not a manifest, or
+    /// one that lists a path outside the folder. It is the user's.
+    Foreign,
+}
 
-    /// Whether `rel` is nadir's: listed, and unchanged since (or listed by
-    /// an incomplete manifest, whose stamps are not final).
-    fn owns(&self, root: &Path, rel: &str) -> bool {
-        match self.files.get(rel) {
-            None => false,
-            Some(None) => true,
-            Some(Some(s)) => !self.complete || Stamp::of(&root.join(rel)) == Some(*s),
+/// The largest manifest read, bytes.
+const MANIFEST_MAX_BYTES: u64 = 16 << 20;
+
+impl Manifest {
+    fn read(root: &Path) -> Found {
+        let p = root.join(MANIFEST_FILE);
+        let Ok(meta) = fs::symlink_metadata(&p) else {
+            return Found::Absent;
+        };
+        if !meta.is_file() || meta.len() > MANIFEST_MAX_BYTES {
+            return Found::Foreign;
+        }
+        let parsed = fs::read_to_string(&p)
+            .ok()
+            .and_then(|text| serde_json::from_str::<Manifest>(&text).ok());
+        match parsed {
+            Some(m) if m.format == MANIFEST_FORMAT && m.paths_inside() => Found::Ours(m),
+            _ => Found::Foreign,
         }
     }
+
+    /// Every path it lists is inside the folder: relative, with no `..`,
+    /// `.` or empty component.
+    fn paths_inside(&self) -> bool {
+        let inside = |rel: &String| {
+            !rel.is_empty()
+                && !rel.starts_with('/')
+                && rel
+                    .split('/')
+                    .all(|c| !c.is_empty() && c != "." && c != "..")
+        };
+        self.files.keys().all(inside)
+            && self.dirs.iter().all(inside)
+            && self.journals.keys().all(inside)
+    }
+
+    /// Whether `rel` is nadir's: a regular file (never a link) that is
+    /// listed, and unchanged since if its size and time were recorded; a
+    /// journal when it begins as nadir's journals do; a file listed without
+    /// a stamp (a commit interrupted while renaming) only when the manifest
+    /// says it is incomplete.
+    fn owns(&self, root: &Path, rel: &str) -> bool {
+        let p = root.join(rel);
+        match self.files.get(rel) {
+            None => false,
+            Some(Some(s)) => Stamp::of(&p) == Some(*s),
+            Some(None) => match self.journals.get(rel) {
+                Some(magic) => begins_with(&p, magic.as_bytes()),
+                None => !self.complete && fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()),
+            },
+        }
+    }
+}
+
+/// Whether the regular file at `p` begins with `magic` (an empty file
+/// counts: a journal whose first line was never written).
+fn begins_with(p: &Path, magic: &[u8]) -> bool {
+    use std::io::Read;
+    if !fs::symlink_metadata(p).is_ok_and(|m| m.is_file()) {
+        return false;
+    }
+    let Ok(f) = fs::File::open(p) else {
+        return false;
+    };
+    let mut head = Vec::with_capacity(magic.len());
+    if f.take(magic.len() as u64).read_to_end(&mut head).is_err() {
+        return false;
+    }
+    head.is_empty() || head == magic
 }
 
 /// Options of [`OutputDir::open`].
@@ -209,8 +279,8 @@ struct State {
     staged: BTreeMap<String, PathBuf>,
     /// Staged files whose writing finished.
     finished: BTreeSet<String>,
-    /// Journals opened (written in place).
-    journals: BTreeSet<String>,
+    /// Journals opened (written in place), with the text they begin with.
+    journals: BTreeMap<String, String>,
     /// Subfolders created by this command.
     dirs_created: BTreeSet<String>,
     /// Whether this command has written the manifest (a journal did).
@@ -224,6 +294,8 @@ pub struct OutputDir {
     /// Folders created by `open` (deepest first), removed if empty on failure.
     created: Vec<PathBuf>,
     previous: Option<Manifest>,
+    /// `nadir-manifest.json` exists and is not a manifest of nadir's.
+    manifest_foreign: bool,
     command: &'static str,
     notes: Vec<String>,
     state: Mutex<State>,
@@ -252,6 +324,7 @@ impl OutputDir {
             root: root.to_path_buf(),
             created,
             previous: None,
+            manifest_foreign: false,
             command: opts.command,
             notes: Vec::new(),
             state: Mutex::new(State::default()),
@@ -263,12 +336,22 @@ impl OutputDir {
         let (lock, created_lock_file) = acquire_lock(root)?;
         dir.lock = Some(lock);
         dir.created_lock_file = created_lock_file;
-        dir.previous = Manifest::read(root);
-        dir.clean_stale_temporaries();
+        match Manifest::read(root) {
+            Found::Absent => {}
+            Found::Ours(m) => dir.previous = Some(m),
+            Found::Foreign => dir.manifest_foreign = true,
+        }
+        if dir.manifest_foreign {
+            // Never written over, even with --force.
+            return Err(OutputError::WouldOverwrite {
+                path: root.join(MANIFEST_FILE).display().to_string(),
+            });
+        }
         dir.check_contents(opts.force)?;
         for rel in opts.will_write {
             dir.check_writable(rel)?;
         }
+        dir.clean_stale_temporaries();
         Ok(dir)
     }
 
@@ -385,12 +468,12 @@ impl OutputDir {
     /// ([`Journal::append`]), listed in the manifest before its first byte.
     /// `truncate` starts it empty; otherwise it is opened for appending
     /// (resuming), after cutting a partial last line.
-    pub fn journal(&self, rel: &str, truncate: bool) -> Result<Journal, OutputError> {
+    pub fn journal(&self, rel: &str, truncate: bool, magic: &str) -> Result<Journal, OutputError> {
         self.check_writable(rel)?;
         self.ensure_parent(rel)?;
         {
             let mut st = self.lock_state();
-            st.journals.insert(rel.to_string());
+            st.journals.insert(rel.to_string(), magic.to_string());
             st.manifest_written = true;
         }
         self.write_manifest(false, &self.in_progress_files())?;
@@ -419,7 +502,10 @@ impl OutputDir {
                     message: "not completely written".into(),
                 });
             }
-            (st.staged.clone(), st.journals.clone())
+            (
+                st.staged.clone(),
+                st.journals.keys().cloned().collect::<BTreeSet<_>>(),
+            )
         };
         self.write_manifest(false, &self.in_progress_files())?;
         for (rel, tmp) in &staged {
@@ -457,7 +543,7 @@ impl OutputDir {
             .map(|m| m.files.clone())
             .unwrap_or_default();
         let st = self.lock_state();
-        for rel in st.staged.keys().chain(st.journals.iter()) {
+        for rel in st.staged.keys().chain(st.journals.keys()) {
             files.insert(rel.clone(), None);
         }
         files
@@ -476,6 +562,14 @@ impl OutputDir {
         dirs.retain(|d| {
             self.root.join(d).is_dir() && files.keys().any(|f| f.starts_with(&format!("{d}/")))
         });
+        // Journals listed: the previous ones still listed, and this command's.
+        let mut journals: BTreeMap<String, String> = self
+            .previous
+            .as_ref()
+            .map(|m| m.journals.clone())
+            .unwrap_or_default();
+        journals.extend(self.lock_state().journals.clone());
+        journals.retain(|rel, _| files.contains_key(rel));
         let m = Manifest {
             format: MANIFEST_FORMAT.into(),
             written_by: concat!("nadir ", env!("CARGO_PKG_VERSION")).into(),
@@ -483,6 +577,7 @@ impl OutputDir {
             complete,
             files: files.clone(),
             dirs,
+            journals,
         };
         let text = serde_json::to_string_pretty(&m).unwrap_or_default();
         let target = self.root.join(MANIFEST_FILE);
@@ -525,6 +620,21 @@ impl OutputDir {
         let Some((parent, _)) = rel.rsplit_once('/') else {
             return Ok(());
         };
+        // Every folder on the way must be a real folder: nadir never writes
+        // through a symbolic link inside the output folder.
+        let mut p = self.root.clone();
+        for c in parent.split('/') {
+            p.push(c);
+            match fs::symlink_metadata(&p) {
+                Ok(m) if m.is_dir() => {}
+                Ok(_) => {
+                    return Err(OutputError::WouldOverwrite {
+                        path: p.display().to_string(),
+                    })
+                }
+                Err(_) => break,
+            }
+        }
         let p = self.root.join(parent);
         if p.is_dir() {
             return Ok(());
@@ -547,7 +657,7 @@ impl OutputDir {
             };
             for e in rd.flatten() {
                 let name = e.file_name().to_string_lossy().into_owned();
-                let tmp = name.starts_with(TMP_PREFIX) && e.file_type().is_ok_and(|t| t.is_file());
+                let tmp = is_tmp_name(&name) && e.file_type().is_ok_and(|t| t.is_file());
                 if tmp && fs::remove_file(e.path()).is_ok() {
                     self.notes.push(format!(
                         "removed `{}`, a temporary file left by an interrupted nadir run",
@@ -603,7 +713,11 @@ impl OutputDir {
             } else {
                 format!("{rel_dir}/{name}")
             };
-            if rel_dir.is_empty() && (name == MANIFEST_FILE || name == LOCK_FILE) {
+            // The manifest (checked when read), the lock (checked when
+            // taken) and nadir's own temporary files (removed once the
+            // folder is known to be writable).
+            let own_tmp = is_tmp_name(&name) && !is_dir;
+            if own_tmp || (rel_dir.is_empty() && (name == MANIFEST_FILE || name == LOCK_FILE)) {
                 continue;
             }
             let ours_dir = self
@@ -727,6 +841,18 @@ fn cut_partial_line(p: &Path) -> io::Result<()> {
         .set_len(keep as u64)
 }
 
+/// Whether `name` is one of nadir's temporary names,
+/// `.nadir-tmp-<pid>-<n>-<file>` (digits for pid and n).
+fn is_tmp_name(name: &str) -> bool {
+    let Some(rest) = name.strip_prefix(TMP_PREFIX) else {
+        return false;
+    };
+    let mut parts = rest.splitn(3, '-');
+    let digits =
+        |s: Option<&str>| s.is_some_and(|s| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()));
+    digits(parts.next()) && digits(parts.next()) && parts.next().is_some_and(|f| !f.is_empty())
+}
+
 /// A temporary name beside `target`.
 fn tmp_path(target: &Path) -> PathBuf {
     let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -764,24 +890,32 @@ fn create_folders(root: &Path) -> Result<Vec<PathBuf>, OutputError> {
 /// the folder (deleting it could let a second process lock a file no
 /// longer in the folder).
 fn acquire_lock(root: &Path) -> Result<(fs::File, bool), OutputError> {
+    use std::os::unix::fs::OpenOptionsExt;
     let lock = root.join(LOCK_FILE);
+    let not_ours = || OutputError::WouldOverwrite {
+        path: lock.display().to_string(),
+    };
     loop {
-        let existed = fs::symlink_metadata(&lock).is_ok();
+        let existed = match fs::symlink_metadata(&lock) {
+            Ok(m) if m.is_file() => true,
+            Ok(_) => return Err(not_ours()), // a link, a pipe, a folder: the user's
+            Err(_) => false,
+        };
+        // Never through a link, never blocking on a pipe put there meanwhile.
         let mut f = fs::OpenOptions::new()
             .read(true)
             .write(true)
             .create(true)
             .truncate(false)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
             .open(&lock)
             .map_err(|e| io_err(&lock, e))?;
         match f.try_lock() {
             Ok(()) => {}
             Err(fs::TryLockError::WouldBlock) => {
-                let pid = fs::read_to_string(&lock).unwrap_or_default();
-                let pid = pid.trim();
                 return Err(OutputError::Locked {
                     dir: root.display().to_string(),
-                    pid: if pid.is_empty() { "unknown" } else { pid }.to_string(),
+                    pid: read_pid(&mut f).unwrap_or_else(|| "unknown".into()),
                     lock: lock.display().to_string(),
                 });
             }
@@ -793,12 +927,30 @@ fn acquire_lock(root: &Path) -> Result<(fs::File, bool), OutputError> {
         if !same_file(&f, &lock) {
             continue;
         }
+        // A lock file holds a process id and nothing else; any other text
+        // means the file is the user's, and is left as it is.
+        if existed && read_pid(&mut f).is_none() && f.metadata().is_ok_and(|m| m.len() > 0) {
+            return Err(not_ours());
+        }
         f.set_len(0)
+            .and_then(|_| f.seek(io::SeekFrom::Start(0)))
             .and_then(|_| writeln!(f, "{}", std::process::id()))
             .and_then(|_| f.flush())
             .map_err(|e| io_err(&lock, e))?;
         return Ok((f, !existed));
     }
+}
+
+/// The process id a lock file holds (its first 24 bytes, digits and
+/// whitespace only), if that is what it holds.
+fn read_pid(f: &mut fs::File) -> Option<String> {
+    use std::io::Read;
+    let mut buf = [0u8; 24];
+    f.seek(io::SeekFrom::Start(0)).ok()?;
+    let n = f.read(&mut buf).ok()?;
+    let text = std::str::from_utf8(&buf[..n]).ok()?.trim();
+    (!text.is_empty() && n < buf.len() && text.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| text.to_string())
 }
 
 /// Whether the open file `f` is the file at `path` (same device and inode).
