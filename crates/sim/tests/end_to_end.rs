@@ -238,3 +238,38 @@ fn sps_outage_events_match_the_per_cycle_state() {
     assert_eq!(want.len(), 4, "{want:?}");
     assert_eq!(got, want);
 }
+
+/// Ideal sensors fly at least as well as noisy ones (the faults issue's
+/// reproduction: with the filter tuned to the truth, zero-noise sensors had
+/// every earth-sensor update gated and the spacecraft tumbled to 124–148°).
+#[test]
+fn ideal_sensors_fly_at_least_as_well_as_noisy_ones() {
+    let ideal = [
+        "earth_sensor.noise_deg_3sigma=0",
+        "earth_sensor.roll.amp_2w0_deg=0",
+        "earth_sensor.pitch.amp_2w0_deg=0",
+        "sun_sensor.noise_deg_3sigma=0",
+    ];
+    let a = runner::run(&short(&ideal), false, &mut runner::quiet).unwrap();
+    let b = runner::run(&short(&[]), false, &mut runner::quiet).unwrap();
+    let (sa, sb) = (
+        summarize(&short(&ideal), &a, None),
+        summarize(&short(&[]), &b, None),
+    );
+    assert_eq!(sa.counters.es_gated, 0, "{:?}", sa.counters);
+    for (i, (x, y)) in sa
+        .metrics
+        .pointing_error_deg
+        .axes()
+        .iter()
+        .zip(sb.metrics.pointing_error_deg.axes())
+        .enumerate()
+    {
+        assert!(
+            x.p9973_abs <= 1.2 * y.p9973_abs,
+            "axis {i}: ideal {} vs noisy {} deg",
+            x.p9973_abs,
+            y.p9973_abs
+        );
+    }
+}

@@ -477,3 +477,50 @@ fn errors_name_the_key_the_user_wrote() {
         assert!(msg.len() < 400, "{sets:?}: short: {msg}");
     }
 }
+
+/// What the flight software is told is separate from the truth: changing
+/// the truth (an ideal sensor, another inertia, a moved sun sensor) leaves
+/// the flight software's parameters as [knowledge] says.
+#[test]
+fn the_flight_software_knows_only_the_knowledge_section() {
+    let nominal = scenario::build(None, &[]).unwrap();
+    let changed = scenario::build(
+        None,
+        &[
+            "earth_sensor.noise_deg_3sigma=0".into(),
+            "sun_sensor.noise_deg_3sigma=0".into(),
+            "sun_sensor.lsb_deg=0".into(),
+            "sun_sensor.boresight_azimuth_deg=-150".into(),
+            "spacecraft.inertia_kg_m2=[1500, 1000, 1900]".into(),
+        ],
+    )
+    .unwrap();
+    let (a, b) = (&nominal.fsw, &changed.fsw);
+    assert_eq!(a.filter.es_noise_rad, b.filter.es_noise_rad);
+    assert_eq!(a.filter.dss_noise_rad, b.filter.dss_noise_rad);
+    assert_eq!(a.control.inertia_kg_m2, b.control.inertia_kg_m2);
+    assert_eq!(
+        a.sun_sensor.q_sensor_from_body_wxyz,
+        b.sun_sensor.q_sensor_from_body_wxyz
+    );
+    // … while the truth did change.
+    assert_ne!(
+        nominal.sun_sensor.noise_sigma_rad,
+        changed.sun_sensor.noise_sigma_rad
+    );
+    assert_ne!(
+        nominal.world.spacecraft.inertia.xx,
+        changed.world.spacecraft.inertia.xx
+    );
+    // [knowledge] is what moves the flight software.
+    let told = scenario::build(
+        None,
+        &[
+            "knowledge.earth_sensor_noise_deg_3sigma=0.3".into(),
+            "knowledge.inertia_kg_m2=[1500, 1000, 1900]".into(),
+        ],
+    )
+    .unwrap();
+    assert!((told.fsw.filter.es_noise_rad / a.filter.es_noise_rad - 2.5).abs() < 1e-12);
+    assert_eq!(told.fsw.control.inertia_kg_m2, [1500.0, 1000.0, 1900.0]);
+}

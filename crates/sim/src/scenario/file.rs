@@ -36,6 +36,8 @@ pub struct ScenarioFile {
     pub sps: SpsFile,
     /// `[uplink]`.
     pub uplink: UplinkFile,
+    /// `[knowledge]`.
+    pub knowledge: KnowledgeFile,
     /// `[filter]`.
     pub filter: FilterFile,
     /// `[control]`.
@@ -390,6 +392,25 @@ pub struct SpsFile {
     pub outages_s: Vec<[f64; 2]>,
 }
 
+/// `[knowledge]`: what the flight software is told about the hardware —
+/// its design (nominal) values, never the truth sections' as-built ones.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KnowledgeFile {
+    /// Inertia the controller assumes (roll x, pitch y, yaw z), kg m².
+    pub inertia_kg_m2: [f64; 3],
+    /// Earth-sensor noise of the datasheet, 3σ per axis, deg.
+    pub earth_sensor_noise_deg_3sigma: f64,
+    /// Sun-sensor noise of the datasheet, 3σ per angle, deg.
+    pub sun_sensor_noise_deg_3sigma: f64,
+    /// Sun-sensor quantisation step of the datasheet, deg.
+    pub sun_sensor_lsb_deg: f64,
+    /// Sun-sensor boresight azimuth the flight software assumes, deg.
+    pub sun_sensor_boresight_azimuth_deg: f64,
+    /// Sun-sensor boresight elevation the flight software assumes, deg.
+    pub sun_sensor_boresight_elevation_deg: f64,
+}
+
 /// `[uplink]`: ground-calibrated gyro corrections the flight software applies.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -401,8 +422,8 @@ pub struct UplinkFile {
 }
 
 /// `[filter]`: Kalman-filter tuning; a key left out keeps the flight
-/// software's Table 1 default (measurement noises default to the sensor
-/// sections' values).
+/// software's Table 1 default (measurement noises default to the
+/// `[knowledge]` section's datasheet values).
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilterFile {

@@ -4,19 +4,25 @@
 //! inertia, wheels, `[uplink]` calibration), then `[control]` and `[filter]`
 //! tuning. Validated by building a flight software once.
 //!
-//! Today the filter's measurement noises default to the truth sensors'
-//! sections (a key of `[filter]` overrides them); `docs/model.md#knowledge-vs-truth`
-//! says where this is going.
+//! **What the flight software knows is separate from the truth.** Its
+//! inertia, the sun sensor's mount and the sensors' noise come from
+//! `[knowledge]` — the design values it is told — never from the truth
+//! sections, which hold the as-built world: an ideal or a dispersed truth
+//! sensor does not retune the filter (`docs/model.md#knowledge-vs-truth`).
+//! What it shares with the truth is only what is not an error source: the
+//! orbit's nodal period (the ground's orbit determination), the gyro's
+//! sync interval and count (its clock and its telemetry format) and the
+//! wheels' layout and limits.
 
 use super::error::{check, check_arr, check_pos, ScenarioError};
-use super::file::{ControlFile, FilterFile, UplinkFile};
+use super::file::{ControlFile, FilterFile, KnowledgeFile, UplinkFile};
 use super::time::{split_jd_utc, tt_minus_utc_s};
-use super::{ControlSi, OrbitSi, SpacecraftSi, WheelsSi};
+use super::{ControlSi, OrbitSi, WheelsSi};
 use nadir_fsw::FswParams;
 use nadir_geometry::consts::{RAD_PER_DEG, S_PER_H};
 use nadir_truth::dynamics::WheelConfig;
 use nadir_truth::sensors::gyro::GyroConfig;
-use nadir_truth::sensors::sun_sensor::DssConfig;
+use nadir_truth::sensors::sun_sensor::mount_from_boresight;
 
 /// What the flight software's parameters are built from.
 pub(crate) struct FswParts<'a> {
@@ -25,9 +31,7 @@ pub(crate) struct FswParts<'a> {
     pub gyro: &'a GyroConfig,
     /// `gyro.period_ms` in seconds, as the user's number (not via ns).
     pub gyro_period_s: f64,
-    pub es_noise_rad: f64,
-    pub sun_sensor: &'a DssConfig,
-    pub spacecraft: &'a SpacecraftSi,
+    pub knowledge: &'a KnowledgeFile,
     pub wheels: &'a WheelsSi,
     pub wheel_config: &'a WheelConfig,
     pub control: &'a ControlSi,
@@ -47,11 +51,11 @@ pub(crate) fn fsw_params(p: &FswParts<'_>) -> Result<FswParams, ScenarioError> {
     fsw.gyro.count_rad = p.gyro.quantization_rad;
     fsw.gyro.interval_s = p.gyro_period_s;
     uplink(&mut fsw, p.uplink)?;
-    fsw.sun_sensor.q_sensor_from_body_wxyz =
-        nadir_geometry::quat_wxyz(&p.sun_sensor.q_sensor_from_body);
+    let k = knowledge(p.knowledge)?;
+    fsw.sun_sensor.q_sensor_from_body_wxyz = nadir_geometry::quat_wxyz(&k.dss_mount);
     fsw.control.filter_in_loop_after_s = p.control.filter_in_loop_after_s;
     fsw.control.orbit_rate_compensation = p.control.orbit_rate_compensation;
-    fsw.control.inertia_kg_m2 = p.spacecraft.inertia_kg_m2;
+    fsw.control.inertia_kg_m2 = k.inertia_kg_m2;
     fsw.control.n_wheels = p.wheels.count;
     fsw.control.wheel_torque_max_nm = p.wheels.torque_max_nm;
     fsw.control.wheel_h_max_nms = p.wheels.h_max_nms;
@@ -59,8 +63,59 @@ pub(crate) fn fsw_params(p: &FswParts<'_>) -> Result<FswParams, ScenarioError> {
         fsw.control.wheel_axes_body[k] = [a.x, a.y, a.z];
     }
     control_tuning(&mut fsw, p.control_file)?;
-    filter_tuning(&mut fsw, p.filter_file, p.es_noise_rad, p.sun_sensor)?;
+    filter_tuning(&mut fsw, p.filter_file, &k)?;
     Ok(fsw)
+}
+
+/// `[knowledge]` in SI.
+struct Knowledge {
+    inertia_kg_m2: [f64; 3],
+    es_noise_rad: f64,
+    dss_noise_rad: f64,
+    dss_lsb_rad: f64,
+    dss_mount: nadir_geometry::Quat,
+}
+
+/// Validate `[knowledge]`.
+fn knowledge(k: &KnowledgeFile) -> Result<Knowledge, ScenarioError> {
+    let key = |f: &str| format!("knowledge.{f}");
+    let rad = |v: f64| v * RAD_PER_DEG;
+    let az = check(
+        &key("sun_sensor_boresight_azimuth_deg"),
+        k.sun_sensor_boresight_azimuth_deg,
+        -360.0,
+        360.0,
+    )?;
+    let el = check(
+        &key("sun_sensor_boresight_elevation_deg"),
+        k.sun_sensor_boresight_elevation_deg,
+        -89.0,
+        89.0,
+    )?;
+    let es = check(
+        &key("earth_sensor_noise_deg_3sigma"),
+        k.earth_sensor_noise_deg_3sigma,
+        0.0,
+        5.0,
+    )?;
+    let dss = check(
+        &key("sun_sensor_noise_deg_3sigma"),
+        k.sun_sensor_noise_deg_3sigma,
+        0.0,
+        5.0,
+    )?;
+    Ok(Knowledge {
+        inertia_kg_m2: check_arr(&key("inertia_kg_m2"), &k.inertia_kg_m2, 1e-3, 1e7)?,
+        es_noise_rad: es / 3.0 * RAD_PER_DEG,
+        dss_noise_rad: dss / 3.0 * RAD_PER_DEG,
+        dss_lsb_rad: rad(check(
+            &key("sun_sensor_lsb_deg"),
+            k.sun_sensor_lsb_deg,
+            0.0,
+            1.0,
+        )?),
+        dss_mount: mount_from_boresight(rad(az), rad(el)),
+    })
 }
 
 /// `[uplink]`: the ground's gyro calibration.
@@ -101,24 +156,17 @@ fn control_tuning(fsw: &mut FswParams, c: &ControlFile) -> Result<(), ScenarioEr
 
 /// `[filter]`: measurement noises (default: the sensor sections', floored
 /// at 1e-6°), gates, process noises.
-fn filter_tuning(
-    fsw: &mut FswParams,
-    fl: &FilterFile,
-    es_noise_rad: f64,
-    dss: &DssConfig,
-) -> Result<(), ScenarioError> {
+fn filter_tuning(fsw: &mut FswParams, fl: &FilterFile, k: &Knowledge) -> Result<(), ScenarioError> {
     let floor = 1e-6 * RAD_PER_DEG;
     fsw.filter.es_noise_rad = match fl.es_noise_deg_3sigma {
         Some(v) => check_pos("filter.es_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
-        None => es_noise_rad.max(floor),
+        None => k.es_noise_rad.max(floor),
     };
     fsw.filter.dss_noise_rad = match fl.dss_noise_deg_3sigma {
         Some(v) => check_pos("filter.dss_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
         None => {
-            let q = dss.lsb_rad;
-            (dss.noise_sigma_rad.powi(2) + q * q / 12.0)
-                .sqrt()
-                .max(floor)
+            let q = k.dss_lsb_rad;
+            (k.dss_noise_rad.powi(2) + q * q / 12.0).sqrt().max(floor)
         }
     };
     let f = &mut fsw.filter;
