@@ -138,6 +138,14 @@ enum ScenarioCmd {
     },
 }
 
+/// A line on stderr; a write error (a closed pipe) is ignored, never a
+/// panic: the outputs and the exit status are what matter.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 /// Exit status for bad input.
 const EXIT_BAD_INPUT: u8 = 2;
 /// Exit status when writing failed.
@@ -200,13 +208,13 @@ fn main() -> ExitCode {
 
 /// Print one error line and return `code`.
 fn fail(e: &dyn std::fmt::Display, code: u8) -> ExitCode {
-    eprintln!("error: {e}");
+    say!("error: {e}");
     ExitCode::from(code)
 }
 
 fn print_notes(notes: &[String]) {
     for n in notes {
-        eprintln!("note: {n}");
+        say!("note: {n}");
     }
 }
 
@@ -256,7 +264,7 @@ impl Interrupt {
         } else {
             ("SIGINT", 130)
         };
-        eprintln!("nadir: interrupted by {name}; {kept}");
+        say!("nadir: interrupted by {name}; {kept}");
         ExitCode::from(code)
     }
 }
@@ -329,7 +337,7 @@ impl Progress {
         } else {
             String::new()
         };
-        eprintln!(
+        say!(
             "nadir: {:.0} % ({pos} of {} {}), {} elapsed{left}",
             100.0 * frac,
             self.total,
@@ -345,7 +353,7 @@ fn guard(scn: &Scenario, shape: Shape, yes: bool) -> Result<(), ExitCode> {
     match Guard::default().check(&est) {
         Ok(()) => Ok(()),
         Err(_) if yes => {
-            eprintln!("nadir: estimated cost {est}; running it (--yes)");
+            say!("nadir: estimated cost {est}; running it (--yes)");
             Ok(())
         }
         Err(e) => Err(fail(&e, EXIT_BAD_INPUT)),

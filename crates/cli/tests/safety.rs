@@ -410,3 +410,34 @@ fn repro_an_interrupted_mc_resumes_to_the_uninterrupted_summary() {
     assert_eq!(numbers("cut"), numbers("whole"));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_closed_output_pipe_is_no_panic() {
+    // `nadir run … 2>&1 | head -1`: stdout and stderr closed after the first line.
+    let d = scratch("pipe");
+    let mut child = bin()
+        .current_dir(&d)
+        .args([
+            "run",
+            "--out",
+            "o",
+            "--no-figures",
+            "--no-compare",
+            "--set",
+            "duration.orbits=3",
+        ])
+        .env("NADIR_PROGRESS_S", "0")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "no panic (101)");
+    assert!(
+        d.join("o/summary.json").is_file(),
+        "the run's outputs are written"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
