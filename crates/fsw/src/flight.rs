@@ -82,6 +82,8 @@ pub struct FlightSoftware {
     last_q_oi: Quat,
     /// (time, sin δ☉) of the last onboard Sun evaluation for the conical ES corrections.
     sun_dec_cache: Option<(i64, f64)>,
+    /// When the filter last fused the sun sensor (once-per-orbit fusion).
+    last_dss_pass_ns: Option<i64>,
     /// `filter_in_loop_after_s + handover_blend_s + 1 s`: from then on the handover fade is 0.
     blend_done_s: f64,
 }
@@ -132,6 +134,7 @@ impl FlightSoftware {
             last_source: OrbitSource::None,
             last_q_oi: Quat::identity(),
             sun_dec_cache: None,
+            last_dss_pass_ns: None,
             blend_done_s: params.control.filter_in_loop_after_s
                 + params.control.handover_blend_s
                 + 1.0,
@@ -660,7 +663,9 @@ impl FlightSoftware {
         let s_sens = Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
         let s_bm = self.q_sensor_from_body.inverse() * s_sens;
         let mut fused: Option<(f64, bool)> = None;
-        if self.params.filter.dss_yaw_only {
+        if !self.dss_pass_due(t_ns, orb) {
+            // Not this orbit's pass: the sample serves the direct-mode yaw only.
+        } else if self.params.filter.dss_yaw_only {
             // Yaw measurement (paper: Z1 = ψ): the Sun azimuth in the body roll–pitch
             // plane, predicted from the estimated attitude vs measured.
             let s_bp = q_bo * sun_o;
@@ -681,6 +686,9 @@ impl FlightSoftware {
             fused = Some((u.nis, u.accepted));
         }
         if let Some((nis, ok)) = fused {
+            if ok {
+                self.last_dss_pass_ns = Some(t_ns);
+            }
             let tel = &mut self.out.telemetry;
             tel.dss_nis = nis;
             if ok {
@@ -692,6 +700,27 @@ impl FlightSoftware {
             }
         }
         self.direct_mode_yaw(&sun_o, &s_bm, &q_oi);
+    }
+
+    /// Whether the filter may fuse a sun-sensor sample now: always, or, once
+    /// per orbit ([`crate::kf::FilterParams::dss_once_per_orbit`]), when the
+    /// argument of latitude is within the pass window after the south pole
+    /// (u = −90°) and no sample was fused in the last half orbit.
+    #[inline(always)]
+    fn dss_pass_due(&self, t_ns: i64, orb: &OrbitFrameState) -> bool {
+        let f = &self.params.filter;
+        if !f.dss_once_per_orbit {
+            return true;
+        }
+        let Some(u) = argument_of_latitude(&orb.r_eci_m, &orb.v_eci_m_s) else {
+            return false;
+        };
+        let past_pole = u + core::f64::consts::FRAC_PI_2;
+        let half_orbit_ns = (core::f64::consts::PI / f.omega0_rad_s * 1e9) as i64;
+        (0.0..f.dss_pass_window_rad).contains(&past_pole)
+            && self
+                .last_dss_pass_ns
+                .is_none_or(|t0| t_ns.saturating_sub(t0) >= half_orbit_ns)
     }
 
     /// Direct mode: yaw from the Sun azimuth in the body roll–pitch plane.

@@ -21,6 +21,8 @@ fn half_orbit() -> Scenario {
         "duration.orbits=0.5",
         "output.steady_state_start_s=1500",
         "control.filter_in_loop_after_s=1000",
+        // Every sun-sensor sample fused: a sun-sensor update event each (events to stream).
+        "filter.dss_updates=\"every_sample\"",
     ])
 }
 

@@ -38,6 +38,15 @@ pub struct FilterParams {
     pub dss_yaw_only: bool,
     /// Smallest cos ε (Sun elevation ε above the roll–pitch plane) for a yaw measurement.
     pub dss_min_cos_elevation: f64,
+    /// Fuse the DSS once per orbit, at the south-pole crossing (the paper's
+    /// Table 1: "DSS update interval: once in orbit (at South Pole)"): the
+    /// first accepted sample with the argument of latitude within
+    /// [`FilterParams::dss_pass_window_rad`] after −90°, and none again for
+    /// half an orbit. `false`: every valid sample.
+    pub dss_once_per_orbit: bool,
+    /// How far past the south pole (in argument of latitude) the pass's
+    /// sample may be, rad.
+    pub dss_pass_window_rad: f64,
 }
 
 impl FilterParams {
@@ -81,6 +90,8 @@ impl FilterParams {
             dss_reject_reset_count: 20,
             dss_yaw_only: true,
             dss_min_cos_elevation: 0.3,
+            dss_once_per_orbit: true,
+            dss_pass_window_rad: 30.0 * deg,
         }
     }
 
@@ -125,6 +136,13 @@ impl FilterParams {
             pos("filter.p0_sigma", s)?;
         }
         pos("filter.max_propagation_s", self.max_propagation_s)?;
+        if !(self.dss_pass_window_rad > 0.0 && self.dss_pass_window_rad <= core::f64::consts::PI) {
+            return Err(FswConfigError {
+                field: "filter.dss_pass_window_rad",
+                value: self.dss_pass_window_rad,
+                allowed: "(0, π]",
+            });
+        }
         if !(self.dss_min_cos_elevation > 0.0 && self.dss_min_cos_elevation < 1.0) {
             return Err(FswConfigError {
                 field: "filter.dss_min_cos_elevation",

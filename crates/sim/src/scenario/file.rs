@@ -445,6 +445,18 @@ pub struct FilterFile {
     pub q_omega0e_rad2_s5: Option<f64>,
     /// Process noise driving the ES systematic-error rates, (rad/s)²/s.
     pub q_es_sys_rad2_s3: Option<f64>,
+    /// When the filter fuses the sun sensor.
+    pub dss_updates: Option<DssUpdates>,
+}
+
+/// When the filter fuses the sun sensor.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DssUpdates {
+    /// Once per orbit, at the south-pole crossing (the paper's Table 1).
+    OncePerOrbit,
+    /// Every valid sample in the sensor's field of view.
+    EverySample,
 }
 
 /// `[control]`.

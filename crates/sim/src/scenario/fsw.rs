@@ -15,7 +15,7 @@
 //! wheels' layout and limits.
 
 use super::error::{check, check_arr, check_pos, ScenarioError};
-use super::file::{ControlFile, FilterFile, KnowledgeFile, UplinkFile};
+use super::file::{ControlFile, DssUpdates, FilterFile, KnowledgeFile, UplinkFile};
 use super::time::{split_jd_utc, tt_minus_utc_s};
 use super::{ControlSi, OrbitSi, WheelsSi};
 use nadir_fsw::FswParams;
@@ -170,6 +170,9 @@ fn filter_tuning(fsw: &mut FswParams, fl: &FilterFile, k: &Knowledge) -> Result<
         }
     };
     let f = &mut fsw.filter;
+    if let Some(u) = fl.dss_updates {
+        f.dss_once_per_orbit = u == DssUpdates::OncePerOrbit;
+    }
     if let Some(v) = fl.gate_es_nis {
         f.gate_es_nis = check_pos("filter.gate_es_nis", v, 0.0, 1.0e6)?;
     }
