@@ -23,13 +23,13 @@ pub struct BudgetArgs {
 
 /// Validate, estimate the cost, run, write, print the table.
 pub fn budget_main(
-    path: Option<PathBuf>,
+    path: Vec<PathBuf>,
     set: &[String],
     a: BudgetArgs,
     yes: bool,
     interrupt: &Interrupt,
 ) -> ExitCode {
-    let scn = match load_prepared(path.as_deref(), set) {
+    let scn = match load_prepared(&path, set) {
         Ok(s) => s,
         Err(code) => return code,
     };

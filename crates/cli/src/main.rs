@@ -1,8 +1,8 @@
 //! `nadir` — run the paper's scenario (or another) and show scenarios.
 //!
-//! * `nadir run [SCENARIO.toml] [--out DIR] [--set KEY=VALUE]... [--format csv|parquet]`
-//! * `nadir mc [SCENARIO.toml] [--runs N] [--jobs J] [--seed-base S] [--set KEY=VALUE]... [--out DIR] [--compare] [--resume]`
-//! * `nadir scenario show [SCENARIO.toml] [--set KEY=VALUE]...`
+//! * `nadir run [SCENARIO.toml...] [--out DIR] [--set KEY=VALUE]... [--format csv|parquet]`
+//! * `nadir mc [SCENARIO.toml...] [--runs N] [--jobs J] [--seed-base S] [--set KEY=VALUE]... [--out DIR] [--compare] [--resume]`
+//! * `nadir scenario show [SCENARIO.toml...] [--set KEY=VALUE]...`
 //!
 //! Exit status: 0 when the command completed (whatever the claims say),
 //! 2 for bad input (a scenario key, an option, an output folder nadir may
@@ -54,8 +54,9 @@ enum Cmd {
     /// Run a scenario (default: the paper's, scenarios/paper.toml) and write summary.json,
     /// timeseries.csv, events.csv, figures/ and report.html.
     Run {
-        /// Scenario file (TOML, merged over the paper's defaults).
-        scenario: Option<PathBuf>,
+        /// Scenario files (TOML), each merged over the paper's defaults and the files before
+        /// it (a later file's key wins; e.g. a flight-software option file over a scenario).
+        scenario: Vec<PathBuf>,
         /// Output directory. nadir replaces only the files it wrote there itself
         /// (listed in its nadir-manifest.json) and refuses a folder holding others.
         #[arg(long, default_value = "nadir-out")]
@@ -84,8 +85,9 @@ enum Cmd {
     /// `nadir run --set seed=<seed>`); writes mc_summary.json, mc_runs.csv and the per-run
     /// records mc_records.jsonl.
     Mc {
-        /// Scenario file (TOML, merged over the paper's defaults).
-        scenario: Option<PathBuf>,
+        /// Scenario files (TOML), each merged over the paper's defaults and the files before
+        /// it (a later file's key wins; e.g. a flight-software option file over a scenario).
+        scenario: Vec<PathBuf>,
         /// Number of runs.
         #[arg(
             long,
@@ -125,8 +127,9 @@ enum Cmd {
     /// group at nominal, one per group with only it on, and one with all on; writes
     /// budget.json and budget.csv (AKE, APE, RPE, PDE per group and axis).
     Budget {
-        /// Scenario file (TOML, merged over the paper's defaults).
-        scenario: Option<PathBuf>,
+        /// Scenario files (TOML), each merged over the paper's defaults and the files before
+        /// it (a later file's key wins; e.g. a flight-software option file over a scenario).
+        scenario: Vec<PathBuf>,
         /// Runs per variant (nominal and each group that changes anything).
         #[arg(
             long,
@@ -169,8 +172,8 @@ enum Cmd {
 enum ScenarioCmd {
     /// Print the built-in paper scenario, or the effective scenario of a file with overrides.
     Show {
-        /// Scenario file (merged over the paper's defaults).
-        scenario: Option<PathBuf>,
+        /// Scenario files (merged in order over the paper's defaults).
+        scenario: Vec<PathBuf>,
         /// Override a key by its dotted path.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -278,12 +281,12 @@ fn print_notes(notes: &[String]) {
     }
 }
 
-fn scenario_show(path: Option<PathBuf>, set: &[String]) -> ExitCode {
-    if path.is_none() && set.is_empty() {
+fn scenario_show(path: Vec<PathBuf>, set: &[String]) -> ExitCode {
+    if path.is_empty() && set.is_empty() {
         let _ = write!(std::io::stdout().lock(), "{}", scenario::PAPER_TOML);
         return ExitCode::SUCCESS;
     }
-    match scenario::load(path.as_deref(), set) {
+    match scenario::load_layers(&path, set) {
         Ok(s) => {
             let _ = write!(std::io::stdout().lock(), "{}", s.effective_toml);
             ExitCode::SUCCESS
@@ -422,8 +425,8 @@ fn guard(scn: &Scenario, shape: Shape, yes: bool) -> Result<(), ExitCode> {
 
 /// The scenario, and the ground stage's uplink: a bad input (exit 2) if
 /// either cannot be made.
-fn load_prepared(path: Option<&std::path::Path>, set: &[String]) -> Result<Scenario, ExitCode> {
-    scenario::load(path, set)
+fn load_prepared(path: &[PathBuf], set: &[String]) -> Result<Scenario, ExitCode> {
+    scenario::load_layers(path, set)
         .and_then(|s| ground::prepare(&s))
         .map_err(|e| fail(&e, EXIT_BAD_INPUT))
 }
@@ -433,14 +436,14 @@ fn cores() -> u64 {
 }
 
 fn run_main(
-    path: Option<PathBuf>,
+    path: Vec<PathBuf>,
     set: &[String],
     opts: &RunOptions,
     yes: bool,
     interrupt: &Interrupt,
 ) -> ExitCode {
     // Validate everything before anything is run or created.
-    let scn = match load_prepared(path.as_deref(), set) {
+    let scn = match load_prepared(&path, set) {
         Ok(s) => s,
         Err(code) => return code,
     };
@@ -568,13 +571,13 @@ fn mc_options(a: McArgs, scn: &Scenario) -> Result<McOptions, McError> {
 
 /// `nadir mc`: validate everything (scenario, options, output directory), run, write, print the table.
 fn mc_main(
-    path: Option<PathBuf>,
+    path: Vec<PathBuf>,
     set: &[String],
     args: McArgs,
     yes: bool,
     interrupt: &Interrupt,
 ) -> ExitCode {
-    let scn = match load_prepared(path.as_deref(), set) {
+    let scn = match load_prepared(&path, set) {
         Ok(s) => s,
         Err(code) => return code,
     };

@@ -154,6 +154,50 @@ fn scenario_show_prints_the_paper_scenario() {
     assert!(String::from_utf8(o.stdout).unwrap().contains("seed = 5"));
 }
 
+/// Scenario files merge in order: a later file's key wins, the earlier file's other keys stay,
+/// and `--set` comes last.
+#[test]
+fn scenario_files_merge_in_order() {
+    let d = tmp("layers");
+    std::fs::write(
+        d.join("a.toml"),
+        "seed = 11\n[filter]\ngate_es_nis = 30.0\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("b.toml"), "[filter]\ngate_es_nis = 40.0\n").unwrap();
+    let show = |args: &[&str]| {
+        let o = bin().current_dir(&d).args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let ab = show(&["scenario", "show", "a.toml", "b.toml"]);
+    assert!(
+        ab.contains("seed = 11") && ab.contains("gate_es_nis = 40.0"),
+        "{ab}"
+    );
+    let ba = show(&["scenario", "show", "b.toml", "a.toml"]);
+    assert!(ba.contains("gate_es_nis = 30.0"), "{ba}");
+    let set = show(&[
+        "scenario",
+        "show",
+        "a.toml",
+        "b.toml",
+        "--set",
+        "filter.gate_es_nis=50",
+    ]);
+    assert!(set.contains("gate_es_nis = 50"), "{set}");
+    // A bad key in the second file is named with that file.
+    std::fs::write(d.join("c.toml"), "[filter]\nes_gm_sigma_deg = -1.0\n").unwrap();
+    let o = bin()
+        .current_dir(&d)
+        .args(["scenario", "show", "a.toml", "c.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("filter.es_gm_sigma_deg"));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 #[test]
 fn short_run_writes_every_output() {
     let d = tmp("short");

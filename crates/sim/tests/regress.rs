@@ -22,19 +22,23 @@ use nadir_sim::scenario;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// The example scenarios (`None`: the embedded paper scenario).
-const SCENARIOS: [(&str, Option<&str>); 8] = [
-    ("paper", None),
-    ("short", Some("short.toml")),
-    ("conical_earth_sensor", Some("conical_earth_sensor.toml")),
-    ("disturbances", Some("disturbances.toml")),
-    ("farrenkopf_gyro", Some("farrenkopf_gyro.toml")),
-    ("sps_outage", Some("sps_outage.toml")),
+/// The example scenarios, each as its files merged in order (none: the embedded paper scenario).
+const SCENARIOS: [(&str, &[&str]); 9] = [
+    ("paper", &[]),
+    ("short", &["short.toml"]),
+    ("conical_earth_sensor", &["conical_earth_sensor.toml"]),
+    ("disturbances", &["disturbances.toml"]),
+    ("farrenkopf_gyro", &["farrenkopf_gyro.toml"]),
+    ("sps_outage", &["sps_outage.toml"]),
     (
         "no_orbit_rate_compensation",
-        Some("no_orbit_rate_compensation.toml"),
+        &["no_orbit_rate_compensation.toml"],
     ),
-    ("realistic", Some("realistic.toml")),
+    ("realistic", &["realistic.toml"]),
+    (
+        "realistic_fsw_augmented",
+        &["realistic.toml", "fsw_augmented.toml"],
+    ),
 ];
 
 fn repo() -> PathBuf {
@@ -53,9 +57,12 @@ fn sig5(v: &Value) -> String {
 }
 
 /// The record's lines for one scenario.
-fn lines(name: &str, file: Option<&str>) -> Vec<String> {
-    let path = file.map(|f| repo().join("scenarios").join(f));
-    let scn = scenario::load(path.as_deref(), &[]).expect("example scenario is valid");
+fn lines(name: &str, files: &[&str]) -> Vec<String> {
+    let paths: Vec<PathBuf> = files
+        .iter()
+        .map(|f| repo().join("scenarios").join(f))
+        .collect();
+    let scn = scenario::load_layers(&paths, &[]).expect("example scenario is valid");
     let a = runner::run(&scn, false, &mut runner::quiet).expect("runs");
     let s = serde_json::to_value(summarize(&scn, &a, None)).unwrap();
     let mut out = Vec::new();
@@ -101,7 +108,7 @@ fn regress_example_scenarios() {
     let got: Vec<String> = std::thread::scope(|sc| {
         let hs: Vec<_> = SCENARIOS
             .iter()
-            .map(|(n, f)| sc.spawn(move || lines(n, *f)))
+            .map(|(n, f)| sc.spawn(move || lines(n, f)))
             .collect();
         hs.into_iter()
             .flat_map(|h| h.join().expect("scenario run"))

@@ -2,6 +2,7 @@
 //! fusion steps. Control (validity, gating) sits with each update here;
 //! the math is in [`super::linear`] and [`super::model`].
 
+use super::augment::{ext, Augment, AugmentParams, Row};
 use super::linear::{nis2, update_scalar, update_scalar_sparse, update_two_scalars_sparse};
 use super::model::{oscillator_step, propagate, NoiseCache, ProcessNoise};
 use super::{idx, Mat12, Vec12};
@@ -47,6 +48,9 @@ pub struct FilterParams {
     /// How far past the south pole (in argument of latitude) the pass's
     /// sample may be, rad.
     pub dss_pass_window_rad: f64,
+    /// The augmented states beyond the paper's 12 (all off in the paper's filter;
+    /// [`super::augment`]).
+    pub aug: AugmentParams,
 }
 
 impl FilterParams {
@@ -92,6 +96,7 @@ impl FilterParams {
             dss_min_cos_elevation: 0.3,
             dss_once_per_orbit: true,
             dss_pass_window_rad: 30.0 * deg,
+            aug: AugmentParams::default(),
         }
     }
 
@@ -150,7 +155,7 @@ impl FilterParams {
                 allowed: "(0, 1)",
             });
         }
-        Ok(())
+        self.aug.validate()
     }
 }
 
@@ -205,6 +210,8 @@ pub struct AttitudeFilter {
     es_rejects: u32,
     dss_rejects: u32,
     reopened: u32,
+    /// The augmented states, when any option is on (boxed nowhere: fixed size).
+    aug: Option<Augment>,
 }
 
 impl AttitudeFilter {
@@ -227,7 +234,16 @@ impl AttitudeFilter {
             es_rejects: 0,
             dss_rejects: 0,
             reopened: 0,
+            aug: params
+                .aug
+                .any()
+                .then(|| Augment::new(params.aug, params.omega0_rad_s)),
         }
+    }
+
+    /// The augmented states, when any option is on.
+    pub fn augment(&self) -> Option<&Augment> {
+        self.aug.as_ref()
     }
 
     /// Parameters.
@@ -307,6 +323,9 @@ impl AttitudeFilter {
             &self.params.noise,
         );
         propagate(phi, sps_denied, &mut self.p, q);
+        if let Some(a) = self.aug.as_mut() {
+            a.propagate(phi, sps_denied);
+        }
         self.repair()
     }
 
@@ -330,7 +349,10 @@ impl AttitudeFilter {
                 dmin[l] = if v < dmin[l] { v } else { dmin[l] };
             }
         }
-        let ok = zero[0] + zero[1] == 0.0 && dmin[0] > 0.0 && dmin[1] > 0.0;
+        let ok = zero[0] + zero[1] == 0.0
+            && dmin[0] > 0.0
+            && dmin[1] > 0.0
+            && self.aug.as_ref().is_none_or(Augment::healthy);
         if !ok {
             self.reset();
         }
@@ -398,8 +420,34 @@ impl AttitudeFilter {
         }
     }
 
-    /// ES roll/pitch update: `z = α̂ + δα + (φ_E, θ_E) + v`.
+    /// ES roll/pitch update: `z = α̂ + δα + (φ_E, θ_E) + v` (plus the augmented ES states when
+    /// they are on, [`super::augment`]), gated on its NIS.
     pub fn update_earth_sensor(
+        &mut self,
+        roll_rad: f64,
+        pitch_rad: f64,
+        att_nominal_rad: [f64; 3],
+    ) -> Update2 {
+        let u = if self.aug.is_some() {
+            self.es_update_augmented([roll_rad, pitch_rad], att_nominal_rad)
+        } else {
+            self.es_update_paper(roll_rad, pitch_rad, att_nominal_rad)
+        };
+        if u.accepted {
+            self.es_rejects = 0;
+        } else {
+            self.es_rejects += 1;
+            let n = self.params.es_reject_reset_count;
+            if n > 0 && self.es_rejects >= n {
+                self.reopen_attitude();
+                self.es_rejects = 0;
+            }
+        }
+        u
+    }
+
+    /// The paper filter's ES update.
+    fn es_update_paper(
         &mut self,
         roll_rad: f64,
         pitch_rad: f64,
@@ -426,7 +474,7 @@ impl AttitudeFilter {
                 p[(a1, a1)] + 2.0 * p[(a1, b1)] + p[(b1, b1)] + r,
             ],
         ];
-        let u = match nis2(nu, s) {
+        match nis2(nu, s) {
             Some(nis) if nis <= self.params.gate_es_nis && nu.iter().all(|v| v.is_finite()) => {
                 let [ok0, ok1] = update_two_scalars_sparse(
                     &mut self.x,
@@ -455,18 +503,73 @@ impl AttitudeFilter {
                 nis: f64::NAN,
                 accepted: false,
             },
-        };
-        if u.accepted {
-            self.es_rejects = 0;
-        } else {
-            self.es_rejects += 1;
-            let n = self.params.es_reject_reset_count;
-            if n > 0 && self.es_rejects >= n {
-                self.reopen_attitude();
-                self.es_rejects = 0;
-            }
         }
-        u
+    }
+
+    /// The ES update with the augmented states: rows `φ + φ_E + g_φ + h_φ + β_φ` and pitch
+    /// likewise, gated on the joint NIS, then two sequential Schmidt–Kalman updates.
+    fn es_update_augmented(&mut self, z: [f64; 2], att_nominal_rad: [f64; 3]) -> Update2 {
+        let row = |a: usize, b: usize, g: usize, h: usize, bias: usize| Row {
+            base: ([a, b], [1.0, 1.0]),
+            ext: ([g, h, bias], [1.0, 1.0, 1.0]),
+        };
+        let rows = [
+            row(
+                idx::ATT.start,
+                idx::ES_ROLL.start,
+                ext::GM_ROLL,
+                ext::H1_ROLL,
+                ext::ES_BIAS_ROLL,
+            ),
+            row(
+                idx::ATT.start + 1,
+                idx::ES_PITCH.start,
+                ext::GM_PITCH,
+                ext::H1_PITCH,
+                ext::ES_BIAS_PITCH,
+            ),
+        ];
+        let r = self.params.es_noise_rad * self.params.es_noise_rad;
+        let dz = [z[0] - att_nominal_rad[0], z[1] - att_nominal_rad[1]];
+        self.update2_augmented(rows, dz, r, self.params.gate_es_nis)
+    }
+
+    /// A gated two-row update of the joint state (the augmented filter's [`Self::update2`]).
+    fn update2_augmented<const M: usize, const L: usize>(
+        &mut self,
+        rows: [Row<M, L>; 2],
+        dz: [f64; 2],
+        r: f64,
+        gate: f64,
+    ) -> Update2 {
+        let Some(a) = self.aug.as_mut() else {
+            return Update2::default();
+        };
+        let u = [a.ph(&self.p, &rows[0]), a.ph(&self.p, &rows[1])];
+        let nu = [
+            dz[0] - a.predict(&self.x, &rows[0]),
+            dz[1] - a.predict(&self.x, &rows[1]),
+        ];
+        let s01 = Augment::dot(&rows[0], &u[1].base, &u[1].ext);
+        let s = [
+            [Augment::dot(&rows[0], &u[0].base, &u[0].ext) + r, s01],
+            [s01, Augment::dot(&rows[1], &u[1].base, &u[1].ext) + r],
+        ];
+        let nis = nis2(nu, s).unwrap_or(f64::NAN);
+        let pass = nis <= gate && nu.iter().all(|v| v.is_finite());
+        let accepted = pass
+            && a.update(&mut self.x, &mut self.p, &rows[0], dz[0], r)
+                .is_some()
+            && a.update(&mut self.x, &mut self.p, &rows[1], dz[1], r)
+                .is_some();
+        if pass {
+            self.repair();
+        }
+        Update2 {
+            innovation: nu,
+            nis,
+            accepted,
+        }
     }
 
     /// DSS yaw update: `δψ_meas = δψ + v` with the measured yaw offset `dpsi_rad` (predicted
@@ -474,6 +577,11 @@ impl AttitudeFilter {
     /// (σ_DSS / cos ε). Returns (innovation, NIS, accepted).
     pub fn update_yaw(&mut self, dpsi_rad: f64, sigma_rad: f64) -> (f64, f64, bool) {
         let r = sigma_rad * sigma_rad;
+        if self.aug.is_some() {
+            let out = self.yaw_update_augmented(dpsi_rad, r);
+            self.count_dss(out.2);
+            return out;
+        }
         let nu = dpsi_rad - self.x[idx::ATT.start + 2];
         let s = self.p[(2, 2)] + r;
         let nis = nu * nu / s;
@@ -490,6 +598,28 @@ impl AttitudeFilter {
             )
             .is_some();
         self.count_dss(ok);
+        (nu, nis, ok)
+    }
+
+    /// The yaw update with the augmented states: `ψ + β_ψ` (β_ψ a consider state).
+    fn yaw_update_augmented(&mut self, dpsi_rad: f64, r: f64) -> (f64, f64, bool) {
+        let Some(a) = self.aug.as_mut() else {
+            return (f64::NAN, f64::NAN, false);
+        };
+        let row = Row {
+            base: ([idx::ATT.start + 2], [1.0]),
+            ext: ([ext::DSS_BIAS], [1.0]),
+        };
+        let u = a.ph(&self.p, &row);
+        let nu = dpsi_rad - a.predict(&self.x, &row);
+        let nis = nu * nu / (Augment::dot(&row, &u.base, &u.ext) + r);
+        let ok = nis.is_finite()
+            && nis <= self.params.gate_dss_nis
+            && a.update(&mut self.x, &mut self.p, &row, dpsi_rad, r)
+                .is_some();
+        if ok {
+            self.repair();
+        }
         (nu, nis, ok)
     }
 
@@ -515,6 +645,9 @@ impl AttitudeFilter {
             }
             self.p[(i, i)] = self.params.p0_sigma[i] * self.params.p0_sigma[i];
         }
+        if let Some(a) = self.aug.as_mut() {
+            a.decorrelate_attitude();
+        }
         self.reopened += 1;
     }
 
@@ -539,7 +672,16 @@ impl AttitudeFilter {
         }
         let r = self.params.dss_noise_rad * self.params.dss_noise_rad;
         let gate = self.params.gate_dss_nis;
-        let u = self.update2(z, z_nom, h, [r, r], gate);
+        let u = if self.aug.is_some() {
+            // Two angles on the attitude only (the yaw bias is the yaw-only measurement's).
+            let rows = h_att.map(|ha| Row {
+                base: ([0, 1, 2], ha),
+                ext: ([], []),
+            });
+            self.update2_augmented(rows, [z[0] - z_nom[0], z[1] - z_nom[1]], r, gate)
+        } else {
+            self.update2(z, z_nom, h, [r, r], gate)
+        };
         self.count_dss(u.accepted);
         u
     }
@@ -550,6 +692,17 @@ impl AttitudeFilter {
             return false;
         }
         let r = self.params.sps_omega0e_noise_rad_s * self.params.sps_omega0e_noise_rad_s;
+        if let Some(a) = self.aug.as_mut() {
+            let row = Row {
+                base: ([idx::OMEGA0E.start], [1.0]),
+                ext: ([], []),
+            };
+            let ok = a
+                .update(&mut self.x, &mut self.p, &row, omega0e_sps_rad_s, r)
+                .is_some();
+            self.repair();
+            return ok;
+        }
         let ok = update_scalar_sparse(
             &mut self.x,
             &mut self.p,

@@ -49,14 +49,22 @@
 //! update). Each sensor's sample is gated on its NIS (χ², 2 dof) before fusion, and the NIS is
 //! published. Test: `val_filterpy_linear_kf` (the generic update against filterpy to 1e-9).
 //!
+//! ## Options beyond the paper
+//!
+//! [`augment`] appends optional error states (earth-sensor Gauss–Markov and 1ω0 terms) and
+//! Schmidt consider states (earth- and sun-sensor biases), each off by default; with every option
+//! off this filter is the paper's 12 states on their own code path.
+//!
 //! References: the paper §3; Markley & Crassidis 2014 ch. 6 (error-state attitude, Joseph form);
 //! Bar-Shalom et al. 2001 §5.4 (NIS/NEES); Van Loan 1978 (discretisation).
 
+pub mod augment;
 pub mod filter;
 pub mod linear;
 pub mod model;
 pub mod observability;
 
+pub use augment::AugmentParams;
 pub use filter::{AttitudeFilter, FilterParams};
 
 /// State layout, declared once. Angles rad, rates rad/s.

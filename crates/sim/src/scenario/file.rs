@@ -490,6 +490,18 @@ pub struct FilterFile {
     pub q_es_sys_rad2_s3: Option<f64>,
     /// When the filter fuses the sun sensor.
     pub dss_updates: Option<DssUpdates>,
+    /// Augmented ES Gauss–Markov states: stationary 1σ, deg (0 = off).
+    pub es_gm_sigma_deg: Option<f64>,
+    /// Their correlation time, s.
+    pub es_gm_tau_s: Option<f64>,
+    /// Augmented ES 1ω0 states: initial amplitude 1σ, deg (0 = off).
+    pub es_1w0_sigma_deg: Option<f64>,
+    /// Process noise driving the 1ω0 rates, (rad/s)²/s.
+    pub q_es_1w0_rad2_s3: Option<f64>,
+    /// ES roll and pitch bias consider states, 1σ, deg (0 = off).
+    pub es_bias_consider_sigma_deg: Option<[f64; 2]>,
+    /// Sun-sensor yaw bias consider state, 1σ, deg (0 = off).
+    pub dss_bias_consider_sigma_deg: Option<f64>,
 }
 
 /// When the filter fuses the sun sensor.

@@ -241,6 +241,45 @@ fn filter_tuning(fsw: &mut FswParams, fl: &FilterFile, k: &Knowledge) -> Result<
     if let Some(v) = fl.q_es_sys_rad2_s3 {
         f.noise.es_sys = check("filter.q_es_sys_rad2_s3", v, 0.0, 1.0)?;
     }
+    augmented_states(&mut f.aug, fl, f.noise.es_sys)
+}
+
+/// `[filter]`'s augmented-state options (docs/model.md#kf-augmented). The 1ω0 process noise
+/// defaults to the 2ω0 states' divided by 4: the same amplitude random walk in angle
+/// (`d E[A²]/dt = q / Ω²`).
+fn augmented_states(
+    a: &mut nadir_fsw::kf::AugmentParams,
+    fl: &FilterFile,
+    q_es_sys: f64,
+) -> Result<(), ScenarioError> {
+    let deg = |k: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
+        v.map_or(Ok(0.0), |v| Ok(check(k, v, 0.0, 10.0)? * RAD_PER_DEG))
+    };
+    a.es_gm_sigma_rad = deg("filter.es_gm_sigma_deg", fl.es_gm_sigma_deg)?;
+    a.es_gm_tau_s = match fl.es_gm_tau_s {
+        Some(v) => check_pos("filter.es_gm_tau_s", v, 0.0, 1.0e7)?,
+        None if a.es_gm_sigma_rad > 0.0 => {
+            return Err(ScenarioError::Range {
+                key: "filter.es_gm_tau_s".into(),
+                value: "(missing)".into(),
+                allowed: "> 0 and <= 1e7 s, required when filter.es_gm_sigma_deg > 0".into(),
+            })
+        }
+        None => 0.0,
+    };
+    a.es_1w0_sigma_rad = deg("filter.es_1w0_sigma_deg", fl.es_1w0_sigma_deg)?;
+    a.es_1w0_q = match fl.q_es_1w0_rad2_s3 {
+        Some(v) => check("filter.q_es_1w0_rad2_s3", v, 0.0, 1.0)?,
+        None => q_es_sys / 4.0,
+    };
+    if let Some(v) = fl.es_bias_consider_sigma_deg {
+        let v = check_arr("filter.es_bias_consider_sigma_deg", &v, 0.0, 10.0)?;
+        a.es_bias_consider_sigma_rad = v.map(|x| x * RAD_PER_DEG);
+    }
+    a.dss_bias_consider_sigma_rad = deg(
+        "filter.dss_bias_consider_sigma_deg",
+        fl.dss_bias_consider_sigma_deg,
+    )?;
     Ok(())
 }
 

@@ -387,14 +387,29 @@ pub fn build(
     user_text: Option<(&str, &str)>,
     overrides: &[String],
 ) -> Result<Scenario, ScenarioError> {
+    build_layers(user_text.as_slice(), overrides)
+}
+
+/// Build a scenario from user TOML layers `(text, name)`, each merged over the
+/// paper's defaults and the layers before it (so a later file's key wins), then
+/// the `--set` overrides.
+pub fn build_layers(
+    layers: &[(&str, &str)],
+    overrides: &[String],
+) -> Result<Scenario, ScenarioError> {
     let mut root = parse_toml(PAPER_TOML, "built-in paper.toml")?;
-    let source_name = match user_text {
-        Some((text, name)) => {
-            let user = parse_toml(text, name)?;
-            merge(&mut root, user);
-            name.to_string()
-        }
-        None => "paper (built-in scenarios/paper.toml)".to_string(),
+    for (text, name) in layers {
+        let user = parse_toml(text, name)?;
+        merge(&mut root, user);
+    }
+    let source_name = if layers.is_empty() {
+        "paper (built-in scenarios/paper.toml)".to_string()
+    } else {
+        layers
+            .iter()
+            .map(|(_, n)| *n)
+            .collect::<Vec<_>>()
+            .join(" + ")
     };
     parse::check_override_keys(overrides)?;
     for o in overrides {
@@ -418,11 +433,23 @@ pub fn from_table(mut root: toml::Table, source_name: &str) -> Result<Scenario, 
 /// Read a scenario file (or the built-in paper scenario when `path` is `None`)
 /// and apply overrides.
 pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
-    match path {
-        None => build(None, overrides),
-        Some(p) => {
-            let text = parse::read_limited(p)?;
-            build(Some((&text, &p.display().to_string())), overrides)
-        }
+    load_layers(path.as_slice(), overrides)
+}
+
+/// Read scenario files merged in order over the built-in paper scenario (a
+/// later file's key wins; none: the paper scenario) and apply overrides.
+pub fn load_layers<P: AsRef<Path>>(
+    paths: &[P],
+    overrides: &[String],
+) -> Result<Scenario, ScenarioError> {
+    let mut texts = Vec::with_capacity(paths.len());
+    for p in paths {
+        let p = p.as_ref();
+        texts.push((parse::read_limited(p)?, p.display().to_string()));
     }
+    let layers: Vec<(&str, &str)> = texts
+        .iter()
+        .map(|(t, n)| (t.as_str(), n.as_str()))
+        .collect();
+    build_layers(&layers, overrides)
 }
