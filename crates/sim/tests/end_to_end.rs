@@ -285,6 +285,55 @@ fn ideal_sensors_fly_at_least_as_well_as_noisy_ones() {
     }
 }
 
+/// A sensor the flight software is told is noise-free (its `[knowledge]` noise 0, the truth's
+/// noise 0 too) is tuned at the floor (docs/model.md#knowledge-vs-truth): the filter keeps
+/// fusing, no sample is gated, and it flies at least as well as with the datasheet's noise. Below
+/// the floor it used to gate every earth-sensor sample and tumble; an explicit filter noise
+/// below the floor is refused by name.
+#[test]
+fn a_sensor_told_to_be_noise_free_is_tuned_at_the_floor() {
+    let ideal = [
+        "earth_sensor.noise_deg_3sigma=0",
+        "earth_sensor.roll.amp_2w0_deg=0",
+        "earth_sensor.pitch.amp_2w0_deg=0",
+        "sun_sensor.noise_deg_3sigma=0",
+        "knowledge.earth_sensor_noise_deg_3sigma=0",
+        "knowledge.sun_sensor_noise_deg_3sigma=0",
+        "knowledge.sun_sensor_lsb_deg=0",
+        "sun_sensor.lsb_deg=0",
+    ];
+    let scn = short(&ideal);
+    let floor = 0.001f64.to_radians();
+    assert!((scn.fsw.filter.es_noise_rad / floor - 1.0).abs() < 1e-12);
+    assert!((scn.fsw.filter.dss_noise_rad / floor - 1.0).abs() < 1e-12);
+    let a = runner::run(&scn, false, &mut runner::quiet).unwrap();
+    let b = runner::run(&short(&[]), false, &mut runner::quiet).unwrap();
+    let (sa, sb) = (summarize(&scn, &a, None), summarize(&short(&[]), &b, None));
+    assert_eq!(sa.counters.es_gated, 0, "{:?}", sa.counters);
+    for (i, (x, y)) in sa
+        .metrics
+        .estimation_error_deg
+        .axes()
+        .iter()
+        .zip(sb.metrics.estimation_error_deg.axes())
+        .enumerate()
+    {
+        assert!(
+            x.p9973_abs <= 1.2 * y.p9973_abs,
+            "axis {i}: told noise-free {} vs datasheet {} deg",
+            x.p9973_abs,
+            y.p9973_abs
+        );
+    }
+    for key in ["filter.es_noise_deg_3sigma", "filter.dss_noise_deg_3sigma"] {
+        let e = nadir_sim::scenario::build(None, &[format!("{key}=0.001")]).unwrap_err();
+        assert!(
+            e.to_string().contains(key) && e.to_string().contains("0.003"),
+            "{e}"
+        );
+    }
+}
+
 /// The sun sensor is fused once per orbit, at the south-pole crossing (the
 /// paper's Table 1), or on request at every valid sample of its window.
 #[test]

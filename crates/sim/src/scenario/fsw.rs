@@ -201,19 +201,49 @@ fn control_tuning(fsw: &mut FswParams, c: &ControlFile) -> Result<(), ScenarioEr
     Ok(())
 }
 
-/// `[filter]`: measurement noises (default: the sensor sections', floored
-/// at 1e-6°), gates, process noises.
+/// The smallest earth-sensor noise the filter may assume, 1σ: 0.001° (0.003° 3σ). Far below
+/// any horizon sensor (the CO₂ horizon's height varies by kilometres, 0.0175°/km on this
+/// orbit) and above the flight software's own model resolution, so a sensor told to be
+/// noise-free does not lock the filter out (3e-4° 3σ does: every sample gated, the spacecraft
+/// tumbles; docs/model.md#knowledge-vs-truth).
+pub const ES_NOISE_FLOOR_DEG_3SIGMA: f64 = 0.003;
+/// The smallest sun-sensor noise the filter may assume, 3σ, deg: the same floor.
+pub const DSS_NOISE_FLOOR_DEG_3SIGMA: f64 = 0.003;
+
+/// `[filter]`: measurement noises (default: the `[knowledge]` datasheet values, raised to the
+/// floors above; an explicit key below its floor is refused), gates, process noises.
 fn filter_tuning(fsw: &mut FswParams, fl: &FilterFile, k: &Knowledge) -> Result<(), ScenarioError> {
-    let floor = 1e-6 * RAD_PER_DEG;
+    let (es_floor, dss_floor) = (
+        ES_NOISE_FLOOR_DEG_3SIGMA / 3.0 * RAD_PER_DEG,
+        DSS_NOISE_FLOOR_DEG_3SIGMA / 3.0 * RAD_PER_DEG,
+    );
     fsw.filter.es_noise_rad = match fl.es_noise_deg_3sigma {
-        Some(v) => check_pos("filter.es_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
-        None => k.es_noise_rad.max(floor),
+        Some(v) => {
+            check(
+                "filter.es_noise_deg_3sigma",
+                v,
+                ES_NOISE_FLOOR_DEG_3SIGMA,
+                10.0,
+            )? / 3.0
+                * RAD_PER_DEG
+        }
+        None => k.es_noise_rad.max(es_floor),
     };
     fsw.filter.dss_noise_rad = match fl.dss_noise_deg_3sigma {
-        Some(v) => check_pos("filter.dss_noise_deg_3sigma", v, 0.0, 10.0)? / 3.0 * RAD_PER_DEG,
+        Some(v) => {
+            check(
+                "filter.dss_noise_deg_3sigma",
+                v,
+                DSS_NOISE_FLOOR_DEG_3SIGMA,
+                10.0,
+            )? / 3.0
+                * RAD_PER_DEG
+        }
         None => {
             let q = k.dss_lsb_rad;
-            (k.dss_noise_rad.powi(2) + q * q / 12.0).sqrt().max(floor)
+            (k.dss_noise_rad.powi(2) + q * q / 12.0)
+                .sqrt()
+                .max(dss_floor)
         }
     };
     let f = &mut fsw.filter;
