@@ -499,6 +499,23 @@ fn print_run_report(report: &app::RunReport) {
         report.out_dir.display(),
         report.write_time_s
     );
+    let nees = &s.consistency.nees_att_drift;
+    let v = nees.verdict;
+    if v.evaluated && !v.consistent {
+        let kind = if v.sigma_scale > 1.0 {
+            "over-confident: its error is larger than it claims"
+        } else {
+            "conservative: its error is smaller than it claims"
+        };
+        let _ = writeln!(
+            so,
+            "filter INCONSISTENT ({kind}): mean NEES {} against {} dof, σ off by ×{:.2}; \
+             the claims below rest on it (docs/model.md#consistency)",
+            fmt_num(nees.mean),
+            nees.dof,
+            v.sigma_scale
+        );
+    }
     let _ = writeln!(
         so,
         "claims: {n_pass} of {n_eval} evaluated pass ({} skipped)",
@@ -514,6 +531,7 @@ fn print_run_report(report: &app::RunReport) {
             c.unit,
             c.paper_value,
             match (c.discrepancy, c.better_than_paper_factor) {
+                _ if !c.evaluated => c.note.as_ref().map_or(String::new(), |n| format!(" — {n}")),
                 (true, Some(f)) =>
                     format!(" — {f:.0}x better than the paper: a discrepancy to explain"),
                 _ => String::new(),

@@ -353,3 +353,61 @@ fn the_sun_sensor_is_fused_once_per_orbit_as_the_paper_says() {
         every.metrics.dss_updates
     );
 }
+
+fn summary_of(sets: &[&str]) -> nadir_sim::metrics::summary::Summary {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let scn = nadir_sim::scenario::build(None, &sets).unwrap();
+    let a = runner::run(&scn, false, &mut runner::quiet).unwrap();
+    summarize(&scn, &a, None)
+}
+
+/// The paper's default run (15 orbits, mean NEES 7.2 against 6: time-correlated, not
+/// inconsistent) is not flagged; a filter told an earth-sensor noise of 0.01° 3σ with the truth
+/// at the same (mean NEES 49: its σ under-states its error ~2.9×) is, and its claims say so.
+#[test]
+fn single_run_consistency_verdict_flags_the_overconfident_filter_only() {
+    let d = summary_of(&[]);
+    let v = d.consistency.nees_att_drift.verdict;
+    assert!(v.evaluated && v.consistent, "default run {v:?}");
+    assert!(d.claims.iter().all(|c| c.note.is_none()), "no caveat");
+    let bad = summary_of(&[
+        "earth_sensor.noise_deg_3sigma=0.01",
+        "knowledge.earth_sensor_noise_deg_3sigma=0.01",
+    ]);
+    let v = bad.consistency.nees_att_drift.verdict;
+    assert!(v.evaluated && !v.consistent && v.sigma_scale > 2.0, "{v:?}");
+    let c = &bad.claims[0];
+    assert!(
+        c.evaluated
+            && c.note
+                .as_deref()
+                .is_some_and(|n| n.contains("over-confident"))
+    );
+}
+
+/// "Pointing error, filter in the loop" is not evaluated when the filter never entered the loop
+/// (it was, and failed, before), and says why.
+#[test]
+fn pointing_claims_need_the_filter_in_the_loop() {
+    let s = summary_of(&["duration.orbits=2", "control.filter_in_loop_after_s=1e9"]);
+    assert_eq!(s.counters.fsw_cycles_steady_state_filter_in_loop, 0);
+    let pointing: Vec<_> = s
+        .claims
+        .iter()
+        .filter(|c| c.claim.starts_with("pointing error, filter in the loop"))
+        .collect();
+    assert_eq!(pointing.len(), 3);
+    for c in pointing {
+        assert!(!c.evaluated && !c.pass && c.verdict() == "skipped", "{c:?}");
+        assert!(c.note.as_deref().unwrap().contains("in the loop for 0 of"));
+    }
+    let ok = summary_of(&["duration.orbits=2"]);
+    assert_eq!(
+        ok.counters.fsw_cycles_steady_state_filter_in_loop,
+        ok.counters.fsw_cycles_steady_state
+    );
+    assert!(ok
+        .claims
+        .iter()
+        .all(|c| c.evaluated || c.claim.starts_with("pointing degradation")));
+}

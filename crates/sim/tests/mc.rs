@@ -12,7 +12,7 @@ use nadir_sim::scenario::{self, Scenario};
 
 const SETS: [&str; 3] = [
     "duration.orbits=0.3",
-    "output.steady_state_start_s=0",
+    "output.steady_state_start_s=1200",
     "control.filter_in_loop_after_s=1000",
 ];
 

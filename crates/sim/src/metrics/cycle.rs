@@ -74,6 +74,8 @@ pub struct RunMetrics {
     pub n_cycles: u64,
     /// Cycles in the steady-state window.
     pub n_cycles_steady: u64,
+    /// Of those, the cycles with the filter in the control loop.
+    pub n_cycles_steady_filter_in_loop: u64,
     /// ES updates applied / gated, DSS updates applied / gated (final telemetry counters).
     pub es_updates: u32,
     /// ES samples gated.
@@ -116,6 +118,7 @@ impl RunMetrics {
             omega0e_truth_pair: LaneMoments::new(),
             n_cycles: 0,
             n_cycles_steady: 0,
+            n_cycles_steady_filter_in_loop: 0,
             es_updates: 0,
             es_gated: 0,
             dss_updates: 0,
@@ -185,6 +188,8 @@ impl RunMetrics {
         omega0: f64,
     ) {
         self.n_cycles_steady += 1;
+        self.n_cycles_steady_filter_in_loop +=
+            u64::from(tel.mode == nadir_fsw::telemetry::Mode::FilterInLoop);
         if self.set == MetricSet::PointingOnly {
             // Batched as well: the inputs now, the pointing at the flush.
             let b = &mut *self.batch;

@@ -878,6 +878,139 @@ pub fn chi2_95(dof: usize) -> (f64, f64) {
     }
 }
 
+/// Chunks kept by [`BatchMeans`].
+const BATCH_CHUNKS: usize = 64;
+/// Batches of the single-run consistency test ([`Verdict`]).
+pub const VERDICT_BATCHES: usize = 8;
+/// Student's t, 97.5 % quantile, 7 degrees of freedom (`VERDICT_BATCHES − 1`): 2.3646
+/// (scipy.stats.t.ppf(0.975, 7) = 2.364624).
+const T_975_7: f64 = 2.364624;
+/// A filter whose σ is off by more than this factor (either way) is practically inconsistent:
+/// its mean NEES is outside [dof / 1.5², 1.5² dof].
+pub const VERDICT_SIGMA_FACTOR: f64 = 1.5;
+
+/// Streaming batch means of a time-correlated series in fixed memory: sums over chunks of
+/// `len` samples; when the 64 chunks are full, neighbours merge and `len` doubles. So the
+/// whole run is covered by at most 64 equal chunks, whatever its length, without allocation.
+#[derive(Clone, Copy, Debug)]
+pub struct BatchMeans {
+    sums: [f64; BATCH_CHUNKS],
+    filled: usize,
+    len: u64,
+    cur_sum: f64,
+    cur_n: u64,
+}
+
+impl Default for BatchMeans {
+    fn default() -> Self {
+        BatchMeans {
+            sums: [0.0; BATCH_CHUNKS],
+            filled: 0,
+            len: 1,
+            cur_sum: 0.0,
+            cur_n: 0,
+        }
+    }
+}
+
+impl BatchMeans {
+    /// Add one sample.
+    #[inline]
+    pub fn push(&mut self, v: f64) {
+        self.cur_sum += v;
+        self.cur_n += 1;
+        if self.cur_n == self.len {
+            self.close_chunk();
+        }
+    }
+
+    #[cold]
+    fn close_chunk(&mut self) {
+        self.sums[self.filled] = self.cur_sum;
+        self.filled += 1;
+        (self.cur_sum, self.cur_n) = (0.0, 0);
+        if self.filled == BATCH_CHUNKS {
+            for i in 0..BATCH_CHUNKS / 2 {
+                self.sums[i] = self.sums[2 * i] + self.sums[2 * i + 1];
+            }
+            self.filled = BATCH_CHUNKS / 2;
+            self.len *= 2;
+        }
+    }
+
+    /// The means of `b` equal consecutive batches of the completed chunks (a remainder of
+    /// fewer than `b` chunks, and the open chunk, left out); `None` with fewer than `b` chunks.
+    pub fn batches(&self, b: usize) -> Option<Vec<f64>> {
+        let per = self.filled / b.max(1);
+        if b == 0 || per == 0 {
+            return None;
+        }
+        let n = (per as u64 * self.len) as f64;
+        Some(
+            (0..b)
+                .map(|k| self.sums[k * per..(k + 1) * per].iter().sum::<f64>() / n)
+                .collect(),
+        )
+    }
+}
+
+/// The single-run consistency verdict of a NEES or NIS series (docs/model.md#consistency).
+///
+/// The series is strongly time-correlated, so its samples are not independent and the
+/// per-sample χ² bounds say little about its mean. The run is cut into
+/// [`VERDICT_BATCHES`] equal batches; the batch means are close to independent when a batch is
+/// much longer than the correlation time. The filter is **inconsistent** when both:
+/// - the mean differs from the dof significantly: |t| > t₀.₉₇₅(7) with
+///   t = (ȳ − dof) / (s_b / √8), s_b the spread of the batch means;
+/// - and practically: the σ scale √(ȳ / dof) is off by more than [`VERDICT_SIGMA_FACTOR`].
+///
+/// Correlation longer than a batch (an error that persists for the whole run) is not seen by
+/// the batches; the Monte Carlo's ensemble NEES is the test for that.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Verdict {
+    /// Whether the test could be made (at least 8 chunks of samples).
+    pub evaluated: bool,
+    /// `false` when the filter is inconsistent by the rule above.
+    pub consistent: bool,
+    /// √(mean / dof): the factor by which the filter's σ under-states (> 1) or over-states
+    /// (< 1) its error.
+    pub sigma_scale: f64,
+    /// The batch-means t statistic.
+    pub t: f64,
+    /// Batches used.
+    pub batches: usize,
+}
+
+impl Verdict {
+    fn of(b: &BatchMeans, dof: usize, mean: f64) -> Verdict {
+        let sigma_scale = (mean / dof as f64).sqrt();
+        let Some(y) = b.batches(VERDICT_BATCHES) else {
+            return Verdict {
+                evaluated: false,
+                consistent: true,
+                sigma_scale,
+                t: f64::NAN,
+                batches: 0,
+            };
+        };
+        let k = y.len() as f64;
+        let ybar = y.iter().sum::<f64>() / k;
+        let sd = (y.iter().map(|v| (v - ybar).powi(2)).sum::<f64>() / (k - 1.0)).sqrt();
+        let t = (ybar - dof as f64) / (sd / k.sqrt());
+        // A NaN t (every batch equal) counts as significant.
+        let significant = t.is_nan() || t.abs() > T_975_7;
+        let f = VERDICT_SIGMA_FACTOR;
+        let practical = !(1.0 / f..=f).contains(&sigma_scale);
+        Verdict {
+            evaluated: true,
+            consistent: !(significant && practical),
+            sigma_scale,
+            t,
+            batches: y.len(),
+        }
+    }
+}
+
 /// Streaming consistency statistic (NEES or NIS) against the 95 % χ² interval.
 #[derive(Clone, Copy, Debug)]
 pub struct ChiSquareStat {
@@ -889,6 +1022,7 @@ pub struct ChiSquareStat {
     n_above: u64,
     sum: f64,
     n_invalid: u64,
+    batches: BatchMeans,
 }
 
 impl ChiSquareStat {
@@ -904,6 +1038,7 @@ impl ChiSquareStat {
             n_above: 0,
             sum: 0.0,
             n_invalid: 0,
+            batches: BatchMeans::default(),
         }
     }
     /// Add one value; non-finite or negative values are counted as invalid.
@@ -915,6 +1050,7 @@ impl ChiSquareStat {
         }
         self.n += 1;
         self.sum += v;
+        self.batches.push(v);
         if v >= self.lo && v <= self.hi {
             self.n_inside += 1;
         } else if v > self.hi {
@@ -928,10 +1064,12 @@ impl ChiSquareStat {
     /// Output form.
     pub fn summary(&self) -> ChiSquareSummary {
         let n = self.n as f64;
+        let mean = if self.n > 0 { self.sum / n } else { f64::NAN };
         ChiSquareSummary {
             dof: self.dof,
             n: self.n,
-            mean: if self.n > 0 { self.sum / n } else { f64::NAN },
+            mean,
+            verdict: Verdict::of(&self.batches, self.dof, mean),
             expected_mean: self.dof as f64,
             bound_lo: self.lo,
             bound_hi: self.hi,
@@ -960,6 +1098,8 @@ pub struct ChiSquareSummary {
     pub n: u64,
     /// Mean value.
     pub mean: f64,
+    /// The single-run verdict on the mean, accounting for the time correlation.
+    pub verdict: Verdict,
     /// Expected mean (= dof) for a consistent filter.
     pub expected_mean: f64,
     /// χ²(0.025).
@@ -1063,6 +1203,34 @@ mod tests {
     /// triangular solve (the previous implementation), on random SPD
     /// matrices of widely spread scales (rad² and (rad/s)² blocks) and
     /// asymmetric input; non-positive-definite input gives `None` for both.
+    #[test]
+    fn batch_means_in_fixed_memory_equal_the_direct_batch_means() {
+        for n in [7usize, 64, 65, 200, 1000, 12_345] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| ((i * 37) % 101) as f64 + 0.25 * i as f64)
+                .collect();
+            let mut b = BatchMeans::default();
+            x.iter().for_each(|v| b.push(*v));
+            match b.batches(VERDICT_BATCHES) {
+                None => assert!(n < 64, "n = {n}"),
+                Some(y) => {
+                    // The chunks cover the first filled·len samples; batch k is its k-th eighth.
+                    let per = b.filled / VERDICT_BATCHES;
+                    let m = per * b.len as usize;
+                    for (k, yk) in y.iter().enumerate() {
+                        let direct = x[k * m..(k + 1) * m].iter().sum::<f64>() / m as f64;
+                        assert!((yk - direct).abs() < 1e-9 * direct.abs(), "n={n} k={k}");
+                    }
+                    assert!(
+                        8 * m <= n && n - 8 * m < n / 2 + 64,
+                        "coverage n={n} used {}",
+                        8 * m
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn nees6_matches_nalgebra() {
         fn oracle(e: &[f64; 6], p: &[[f64; 6]; 6]) -> Option<f64> {

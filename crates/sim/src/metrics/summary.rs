@@ -144,6 +144,9 @@ pub struct Claim {
     /// More than [`DISCREPANCY_FACTOR`] times better than the paper's value:
     /// a discrepancy worth explaining (an idealised world?), not only a pass.
     pub discrepancy: bool,
+    /// Why the claim was not evaluated, or what its verdict rests on (an inconsistent
+    /// filter); `None` when nothing is to be said.
+    pub note: Option<String>,
 }
 
 /// A result this many times better than the paper's bound is flagged.
@@ -169,6 +172,41 @@ impl Claim {
     }
 }
 
+/// The claims that rest on the filter in the loop are not evaluated unless it was in the loop
+/// for the whole steady-state window; every claim that rests on the filter's estimate notes an
+/// inconsistent filter (docs/model.md#consistency).
+fn qualify_claims(claims: &mut [Claim], m: &crate::run::RunMetrics, nees: &ChiSquareSummary) {
+    let in_loop = m.n_cycles_steady_filter_in_loop;
+    let whole = in_loop == m.n_cycles_steady && in_loop > 0;
+    let v = nees.verdict;
+    let caveat = (v.evaluated && !v.consistent).then(|| {
+        let kind = if v.sigma_scale > 1.0 {
+            "over-confident"
+        } else {
+            "conservative"
+        };
+        format!(
+            "the filter is inconsistent ({kind}): mean NEES {:.3} against {} dof, its σ off by ×{:.2}",
+            nees.mean, nees.dof, v.sigma_scale
+        )
+    });
+    for c in claims
+        .iter_mut()
+        .filter(|c| !c.claim.starts_with("pointing degradation"))
+    {
+        if c.claim.starts_with("pointing error, filter in the loop") && !whole {
+            c.evaluated = false;
+            c.pass = false;
+            c.note = Some(format!(
+                "not evaluated: the filter was in the loop for {in_loop} of the window's {} cycles",
+                m.n_cycles_steady
+            ));
+        } else if c.note.is_none() {
+            c.note.clone_from(&caveat);
+        }
+    }
+}
+
 /// Counters of the run.
 #[derive(Clone, Debug, Serialize)]
 pub struct CountersOut {
@@ -176,6 +214,8 @@ pub struct CountersOut {
     pub fsw_cycles: u64,
     /// Cycles in the steady-state window.
     pub fsw_cycles_steady_state: u64,
+    /// Of those, cycles with the filter in the control loop.
+    pub fsw_cycles_steady_state_filter_in_loop: u64,
     /// ES updates applied.
     pub es_updates: u32,
     /// ES samples gated.
@@ -282,6 +322,8 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
     let mut claims = axis_claims(&metrics);
     claims.push(degradation_claim(no_comp.as_ref()));
     claims.push(omega0e_claim(&omega0e));
+    let nees = m.nees.summary();
+    qualify_claims(&mut claims, m, &nees);
     Summary {
         nadir_version: env!("CARGO_PKG_VERSION"),
         scenario: ScenarioInfo::of(scn),
@@ -293,7 +335,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         wall_time_s: a.wall_time_s,
         metrics,
         consistency: ConsistencyOut {
-            nees_att_drift: m.nees.summary(),
+            nees_att_drift: nees,
             es_nis: m.es_nis.summary(),
             dss_nis: m.dss_nis.summary(),
         },
@@ -323,6 +365,7 @@ fn axis_claims(metrics: &MetricsOut) -> Vec<Claim> {
                     evaluated: true,
                     better_than_paper_factor: factor,
                     discrepancy,
+                    note: None,
                 });
             }
         };
@@ -397,6 +440,7 @@ fn degradation_claim(no_comp: Option<&NoCompensationOut>) -> Claim {
         evaluated: worst_inc.is_some(),
         better_than_paper_factor: None,
         discrepancy: false,
+        note: None,
     }
 }
 
@@ -425,6 +469,7 @@ fn omega0e_claim(omega0e: &Omega0eOut) -> Claim {
         evaluated: ratio.is_finite(),
         better_than_paper_factor: None,
         discrepancy: false,
+        note: None,
     }
 }
 
@@ -444,6 +489,7 @@ fn counters(a: &RunResult) -> CountersOut {
     CountersOut {
         fsw_cycles: m.n_cycles,
         fsw_cycles_steady_state: m.n_cycles_steady,
+        fsw_cycles_steady_state_filter_in_loop: m.n_cycles_steady_filter_in_loop,
         es_updates: m.es_updates,
         es_gated: m.es_gated,
         dss_updates: m.dss_updates,
