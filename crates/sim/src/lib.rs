@@ -20,6 +20,8 @@
 //!    ([`mc::campaign`]) that `--resume` continues from.
 //!
 //! [`app`] is `nadir run` as a library call: stages 1–4 for one scenario.
+//! [`stats`] holds the confidence intervals that [`mc`] and [`budget`]
+//! report (Student-t, order statistics, Clopper–Pearson, bootstrap).
 //!
 //! **Architecture invariant:** the flight software is handed bus messages only
 //! (`nadir_interfaces`); truth is read here for metrics and logs only.
@@ -33,6 +35,7 @@ pub mod metrics;
 pub mod outputs;
 pub mod run;
 pub mod scenario;
+pub mod stats;
 
 /// Degrees per radian (output scaling).
 pub const DEG: f64 = nadir_geometry::consts::DEG_PER_RAD;

@@ -1,13 +1,12 @@
 //! The budget's statistics: mixed (time × runs) mean and σ with a bootstrap
 //! interval over runs, and the ensemble's order-statistic interval of a
-//! 99.73 % quantile (docs/model.md#budget).
+//! 99.73 % quantile (docs/model.md#budget); the bootstrap and the order
+//! statistics are the shared ones of [`crate::stats`].
 
 use super::RunIndex;
+use crate::stats;
 use nadir_truth::rng::RngStreams;
 use serde::Serialize;
-
-/// Bootstrap resamples.
-pub const BOOTSTRAP: usize = 1000;
 
 /// The statistics of one index on one axis over a variant's runs, deg.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -67,23 +66,16 @@ pub fn mixed(runs: &[RunIndex], seed: u64, tag: &str) -> Mixed {
         .collect();
     let (mean, sigma) = pooled(&ok);
     let index = mean.abs() + 3.0 * sigma;
-    let ci = (ok.len() >= 3).then(|| {
+    let ci = if ok.len() >= 3 {
         let mut s = RngStreams::new(seed).stream(&format!("budget/bootstrap/{tag}"));
-        let mut v: Vec<f64> = (0..BOOTSTRAP)
-            .map(|_| {
-                let pick: Vec<&RunIndex> = (0..ok.len())
-                    .map(|_| ok[((s.uniform() * ok.len() as f64) as usize).min(ok.len() - 1)])
-                    .collect();
-                let (m, sd) = pooled(&pick);
-                m.abs() + 3.0 * sd
-            })
-            .collect();
-        v.sort_by(f64::total_cmp);
-        [
-            v[(0.025 * BOOTSTRAP as f64) as usize],
-            v[(0.975 * BOOTSTRAP as f64) as usize - 1],
-        ]
-    });
+        let runs: Vec<RunIndex> = ok.iter().map(|r| **r).collect();
+        stats::bootstrap_ci95(&runs, &mut s, |pick| {
+            let (m, sd) = pooled(pick);
+            m.abs() + 3.0 * sd
+        })
+    } else {
+        None
+    };
     let mut p: Vec<f64> = ok
         .iter()
         .map(|r| r.p9973)
@@ -102,41 +94,10 @@ pub fn mixed(runs: &[RunIndex], seed: u64, tag: &str) -> Mixed {
 }
 
 /// Distribution-free one-sided 95 % confidence bounds [x_(l), x_(u)] of the
-/// 0.9973 quantile from sorted samples: l the largest rank with P(B ≤ l − 1)
-/// ≤ 0.05, u the smallest with P(B ≤ u − 1) ≥ 0.95, B ~ Bin(N, 0.9973)
-/// (P(q ≤ x_(u)) ≥ 0.95 and P(q ≥ x_(l)) ≥ 0.95). A bound is `None` where no
-/// such rank exists among N: the upper one needs 1 − 0.9973^N ≥ 0.95, N ≥
-/// 1109, and is then the maximum (Wilks).
+/// 0.9973 quantile from sorted samples ([`crate::stats::order_bounds`]): the
+/// upper one needs N ≥ 1109 runs and is then the maximum (Wilks).
 pub fn order_ci_9973(sorted: &[f64]) -> Option<[Option<f64>; 2]> {
-    let n = sorted.len();
-    if n == 0 {
-        return None;
-    }
-    let p = super::PROBABILITY;
-    // cdf[k] = P(B ≤ k), from the pmf in logs (stable for large N).
-    let ln_pmf =
-        |k: usize| -> f64 { ln_choose(n, k) + k as f64 * p.ln() + (n - k) as f64 * (1.0 - p).ln() };
-    let mut cdf = Vec::with_capacity(n + 1);
-    let mut acc = 0.0;
-    for k in 0..=n {
-        acc += ln_pmf(k).exp();
-        cdf.push(acc.min(1.0));
-    }
-    // Rank r (1-based) ↔ P(B ≤ r − 1) = cdf[r − 1].
-    let lo = (1..=n)
-        .rev()
-        .find(|&r| cdf[r - 1] <= 0.05)
-        .map(|r| sorted[r - 1]);
-    let hi = (1..=n).find(|&r| cdf[r - 1] >= 0.95).map(|r| sorted[r - 1]);
-    Some([lo, hi])
-}
-
-fn ln_choose(n: usize, k: usize) -> f64 {
-    ln_factorial(n) - ln_factorial(k) - ln_factorial(n - k)
-}
-
-fn ln_factorial(n: usize) -> f64 {
-    (1..=n).map(|i| (i as f64).ln()).sum()
+    stats::order_bounds(sorted, super::PROBABILITY, stats::CONFIDENCE)
 }
 
 #[cfg(test)]
@@ -144,7 +105,8 @@ mod tests {
     use super::*;
 
     /// Wilks: the maximum of N runs bounds the 99.73 % quantile at 95 %
-    /// confidence once 1 − 0.9973^N ≥ 0.95, i.e. N ≥ 1109.
+    /// confidence once 1 − 0.9973^N ≥ 0.95, i.e. N ≥ 1109 (the budget's
+    /// wrapper of the shared order statistics).
     #[test]
     fn wilks_upper_end_appears_at_1109_runs() {
         let x = |n: usize| (0..n).map(|i| i as f64).collect::<Vec<_>>();
