@@ -17,6 +17,7 @@
 //! second signal exits at once.
 
 mod budget_cmd;
+mod mc_report;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -616,85 +617,13 @@ fn mc_main(
         Err(e) => return fail(&e, EXIT_BAD_INPUT),
     };
     print_notes(&report.notes);
-    print_mc_report(&report);
+    mc_report::print(&report);
     ExitCode::SUCCESS
 }
 
-fn print_mc_report(report: &mc::McReport) {
-    let s = &report.summary;
-    let mut so = std::io::stdout().lock();
-    let resumed = if report.resumed_runs > 0 {
-        format!(" ({} taken from the records)", report.resumed_runs)
-    } else {
-        String::new()
-    };
-    let _ = writeln!(
-        so,
-        "nadir mc: {} runs{resumed} of {:.0} s (seeds {} ..= {}) on {} threads in {:.1} s; outputs in {}",
-        s.runs,
-        s.duration_s,
-        s.seeds.first().copied().unwrap_or(0),
-        s.seeds.last().copied().unwrap_or(0),
-        s.timing.jobs,
-        s.timing.wall_time_s,
-        report.out_dir.display()
-    );
-    let labels: Vec<String> = s.claims.iter().map(|c| mc::claim_label(&c.claim)).collect();
-    let w = labels.iter().map(|l| l.chars().count()).max().unwrap_or(5);
-    let _ = writeln!(
-        so,
-        "  {:<w$}  {:>7}  {:>10}  {:>10}  {:<24}  paper",
-        "claim", "pass", "mean", "p95", "worst run (seed): value"
-    );
-    for (c, name) in s.claims.iter().zip(&labels) {
-        let pass = if c.runs_evaluated == 0 {
-            "skipped".to_string()
-        } else {
-            format!("{}/{}", c.runs_pass, c.runs_evaluated)
-        };
-        let worst = match (c.worst_run, c.worst_seed) {
-            (Some(r), Some(sd)) => format!("{r} ({sd}): {}", fmt_num(c.worst_value)),
-            _ => "-".into(),
-        };
-        let _ = writeln!(
-            so,
-            "  {name:<w$}  {pass:>7}  {:>10}  {:>10}  {worst:<24}  {} {}",
-            fmt_num(c.value.mean),
-            fmt_num(c.value.p95),
-            c.paper_value,
-            c.unit
-        );
-    }
-    for (name, t) in [
-        ("NEES attitude+drift", &s.consistency.nees_att_drift),
-        ("ES NIS", &s.consistency.es_nis),
-    ] {
-        let _ = writeln!(
-            so,
-            "{name} ({} dof): mean over {} runs {} (expected {}; 95 % bounds on the mean {} .. {}); M·mean = {} vs χ²({}) [{}, {}]: {}",
-            t.dof,
-            t.runs_used,
-            fmt_num(t.mean_over_runs),
-            t.dof,
-            fmt_num(t.mean_bound_lo),
-            fmt_num(t.mean_bound_hi),
-            fmt_num(t.statistic),
-            t.chi2_dof,
-            fmt_num(t.bound_lo),
-            fmt_num(t.bound_hi),
-            t.verdict
-        );
-        if let Some(p) = &t.pooled {
-            let _ = writeln!(
-                so,
-                "  pooled over all {} samples: mean {:.5} vs [{:.5}, {:.5}]: {}",
-                p.n_samples, p.mean, p.mean_bound_lo, p.mean_bound_hi, p.verdict
-            );
-        }
-    }
-}
-
-fn fmt_num(v: f64) -> String {
+/// A number in the terminal tables: 4 decimals, or 4 significant digits in
+/// exponent form outside 1e-3 .. 1e4; `n/a` when not finite.
+pub(crate) fn fmt_num(v: f64) -> String {
     let a = v.abs();
     if !v.is_finite() {
         "n/a".into()

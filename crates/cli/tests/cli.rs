@@ -258,3 +258,58 @@ fn one_and_three_orbit_runs_succeed_with_windows_from_the_duration() {
         let _ = std::fs::remove_dir_all(&d);
     }
 }
+
+/// `nadir mc`'s table gives each claim's pass fraction with its
+/// Clopper–Pearson interval and each mean ± its Student-t half-width, names
+/// the methods, and states Wilks' 1109 runs when there are fewer; the
+/// numbers are those of mc_summary.json.
+#[test]
+fn mc_table_shows_the_intervals_and_the_wilks_run_count() {
+    let d = tmp("mcci");
+    let o = bin()
+        .current_dir(&d)
+        .args([
+            "mc",
+            "--runs",
+            "3",
+            "--jobs",
+            "1",
+            "--out",
+            "m",
+            "--set",
+            "duration.orbits=0.3",
+            "--set",
+            "output.steady_state_start_s=0",
+            "--set",
+            "control.filter_in_loop_after_s=1000",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    for s in [
+        "95 % CI",
+        "mean ± 95 %",
+        "Clopper–Pearson",
+        "Student-t",
+        "Wilks:",
+        "1109 runs",
+    ] {
+        assert!(out.contains(s), "{s} missing in:\n{out}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("m/mc_summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["confidence"]["runs_for_wilks_9973_95"], 1109);
+    let c = &json["claims"][0];
+    let ci = c["pass_fraction_ci95"].as_array().unwrap();
+    let shown = format!(
+        "[{:.3}, {:.3}]",
+        ci[0].as_f64().unwrap(),
+        ci[1].as_f64().unwrap()
+    );
+    assert!(out.contains(&shown), "{shown} missing in:\n{out}");
+    assert!(c["value"]["mean_ci95"].is_array() && c["value"]["p95_ci95"].is_null());
+    assert!(c["value"]["ci_note"].as_str().unwrap().contains("59"));
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -4,11 +4,14 @@
 //! single `runner::run` of the scenario built with `--set seed=<seed>`
 //! (oracle: `nadir run`'s own path). The Wilson–Hilferty χ² bounds against
 //! χ² quantiles computed with mpmath (oracle: the incomplete gamma function).
+//! Every statistic's 95 % interval is the shared one of `nadir_sim::stats`
+//! (itself checked against scipy in `val_stats.rs`).
 
 use nadir_sim::mc::{self, McOptions, McRun};
 use nadir_sim::metrics::summary::summarize;
 use nadir_sim::run as runner;
 use nadir_sim::scenario::{self, Scenario};
+use nadir_sim::stats;
 
 const SETS: [&str; 3] = [
     "duration.orbits=0.3",
@@ -132,6 +135,27 @@ fn mc_is_independent_of_threads_and_equals_single_runs() {
     assert_eq!(st.max, v.iter().cloned().fold(f64::MIN, f64::max));
     assert!(st.p95 <= st.max && st.p95 >= st.mean.min(st.max));
 
+    // Each statistic carries its 95 % interval: Student-t around the mean;
+    // 4 runs are too few for the interval of p95 (59) and for an upper
+    // bound of the 99.73 % quantile (1109, Wilks), and the note says so.
+    let [lo, hi] = st.ci.mean_ci95.unwrap();
+    assert!(lo < st.mean && st.mean < hi);
+    assert_eq!(st.ci.mean_ci95, stats::mean_ci(&v, 0.95));
+    assert_eq!(st.ci.p95_ci95, None);
+    assert!(st.ci.q9973_bounds95.unwrap()[1].is_none());
+    let note = st.ci.ci_note.as_deref().unwrap();
+    assert!(note.contains("59") && note.contains("1109"), "{note}");
+    assert!((st.ci.max_bounds_quantile95.unwrap() - 0.05f64.powf(0.25)).abs() < 1e-12);
+    assert_eq!(one.confidence.runs_for_wilks_9973_95, 1109);
+    assert!(one.confidence.statement.contains("1109"));
+    for c in one.claims.iter().filter(|c| c.runs_evaluated > 0) {
+        let ci = stats::clopper_pearson(c.runs_pass as u64, 4, 0.95);
+        assert_eq!(c.pass_fraction_ci95, ci, "{}", c.id);
+        let [lo, hi] = ci.unwrap();
+        assert!(lo <= c.pass_fraction && c.pass_fraction <= hi);
+        assert!(c.pass_fraction_lower95.unwrap() >= lo);
+    }
+
     // The Monte Carlo NEES test uses M = 4 runs, M·n = 24 dof.
     let t = &one.consistency.nees_att_drift;
     assert_eq!((t.dof, t.runs_used, t.chi2_dof), (6, 4, 24));
@@ -146,6 +170,79 @@ fn mc_is_independent_of_threads_and_equals_single_runs() {
     assert_eq!(pooled.n_samples, n);
     assert!(pooled.mean_bound_lo < 2.0 && pooled.mean_bound_hi > 2.0);
     assert!(pooled.mean_bound_hi - pooled.mean_bound_lo < 0.1);
+    // ε̄ and the pooled mean with their intervals (Student-t; bootstrap over runs).
+    let [lo, hi] = t.mean_over_runs_ci95.unwrap();
+    assert!(lo < t.mean_over_runs && t.mean_over_runs < hi);
+    let [lo, hi] = pooled.mean_ci95.unwrap();
+    assert!(
+        lo <= pooled.mean && pooled.mean <= hi,
+        "{lo} {} {hi}",
+        pooled.mean
+    );
+}
+
+/// Every object key of `v`, depth first.
+fn keys(v: &serde_json::Value, out: &mut std::collections::BTreeSet<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                out.insert(k.clone());
+                keys(x, out);
+            }
+        }
+        serde_json::Value::Array(a) => a.iter().for_each(|x| keys(x, out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn docs_outputs_md_documents_every_mc_summary_key() {
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/outputs.md"
+    ))
+    .unwrap();
+    let mut o = opts(1, 1);
+    o.runs = 3;
+    let s = mc::run_mc(&tiny(&[]), &o, &|_| {}).unwrap();
+    let mut all = std::collections::BTreeSet::new();
+    keys(&serde_json::to_value(&s).unwrap(), &mut all);
+    // A key is documented as `key`, or as a part of a dotted `a.key.b`.
+    let documented = |k: &str| {
+        let (pre, post) = (["`", "."], ["`", ".", "["]);
+        pre.iter()
+            .any(|a| post.iter().any(|b| doc.contains(&format!("{a}{k}{b}"))))
+    };
+    let missing: Vec<&String> = all.iter().filter(|k| !documented(k)).collect();
+    assert!(missing.is_empty(), "docs/outputs.md lacks {missing:?}");
+}
+
+#[test]
+fn mc_intervals_come_from_the_shared_statistics() {
+    // 1200 values: enough for every interval; the maximum is then a 95 %
+    // upper bound of the 99.73 % quantile, and nothing is missing.
+    let v: Vec<f64> = (0..1200).map(|i| ((i * 7919) % 1200) as f64).collect();
+    let o = mc::OverRuns::of(v.iter().copied());
+    let mut sorted = v.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert_eq!(o.ci.p95_ci95, stats::order_interval(&sorted, 0.95, 0.95));
+    assert!(o.ci.p95_ci95.is_some());
+    let b = o.ci.q9973_bounds95.unwrap();
+    assert_eq!(b, stats::order_bounds(&sorted, 0.9973, 0.95).unwrap());
+    assert!(b[0].unwrap() <= b[1].unwrap() && b[1].unwrap() <= o.max);
+    assert_eq!(o.ci.ci_note, None);
+    // Non-finite values are left out of every interval, as of the statistics.
+    let few = mc::OverRuns::of([1.0, f64::NAN]);
+    assert_eq!((few.n, few.ci.mean_ci95), (1, None));
+    assert!(few.ci.ci_note.unwrap().contains("2 runs"));
+    // Every run passing: the one-sided 95 % lower bound is 0.05^(1/n), the
+    // Wilks level, and reaches 0.9973 at 1109 runs.
+    let (ci, lower) = mc::confidence::pass_fraction_ci(20, 20);
+    assert_eq!(ci.unwrap()[1], 1.0);
+    assert!((lower.unwrap() - 0.05f64.powf(1.0 / 20.0)).abs() < 1e-12);
+    assert!(mc::confidence::pass_fraction_ci(1109, 1109).1.unwrap() >= 0.9973);
+    assert!(mc::confidence::pass_fraction_ci(1108, 1108).1.unwrap() < 0.9973);
+    assert_eq!(mc::confidence::pass_fraction_ci(0, 0), (None, None));
 }
 
 #[test]

@@ -17,6 +17,12 @@
 //! interpolation between order statistics, numpy's default) of the per-run
 //! p99.73. Per claim: the fraction of evaluated runs that pass and the worst
 //! run (a failing run first, then the largest value).
+//! Each of these statistics carries its 95 % confidence interval
+//! ([`confidence`], computed by [`crate::stats`]; docs/model.md#confidence-intervals):
+//! Student-t for the means, distribution-free order statistics for the
+//! quantiles over runs (none for the 95th percentile below 59 runs, no upper
+//! bound of the 99.73 % quantile below 1109: Wilks), Clopper–Pearson for the
+//! pass fractions, a bootstrap over runs for the pooled NIS mean.
 //!
 //! **Monte Carlo consistency test** (Bar-Shalom, Li, Kirubarajan, *Estimation
 //! with Applications to Tracking and Navigation*, §5.4.2): with ε̄ the mean
@@ -40,6 +46,7 @@
 //! created before every run has succeeded.
 
 pub mod campaign;
+pub mod confidence;
 
 use crate::metrics::summary::{summarize, ScenarioInfo, Summary};
 use crate::outputs::outdir::{OpenOptions, OutputDir, OutputError};
@@ -47,6 +54,7 @@ use crate::outputs::write_f64;
 use crate::run::{self as runner, Flow, RunError};
 use crate::scenario::Scenario;
 use campaign::{CampaignKey, ClaimTexts, RunRecord, RECORDS_FILE};
+use confidence::{McConfidence, RunsCi};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -394,8 +402,9 @@ pub fn claim_id(name: &str) -> String {
 }
 
 /// Mean, max and 95th percentile over runs of one per-run value (non-finite
-/// values excluded; `null` when none is finite).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// values excluded; `null` when none is finite), each with its 95 %
+/// confidence interval ([`RunsCi`], beside them in the JSON).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct OverRuns {
     /// Runs with a finite value.
     pub n: usize,
@@ -405,6 +414,9 @@ pub struct OverRuns {
     pub max: f64,
     /// 95th percentile (linear interpolation between order statistics).
     pub p95: f64,
+    /// The confidence intervals of these statistics.
+    #[serde(flatten)]
+    pub ci: RunsCi,
 }
 
 impl OverRuns {
@@ -413,19 +425,22 @@ impl OverRuns {
         let mut x: Vec<f64> = v.into_iter().filter(|x| x.is_finite()).collect();
         x.sort_by(f64::total_cmp);
         let n = x.len();
+        let ci = RunsCi::of(&x);
         if n == 0 {
             return OverRuns {
                 n,
                 mean: f64::NAN,
                 max: f64::NAN,
                 p95: f64::NAN,
+                ci,
             };
         }
         OverRuns {
             n,
             mean: x.iter().sum::<f64>() / n as f64,
             max: x[n - 1],
-            p95: percentile_sorted(&x, 0.95),
+            p95: percentile_sorted(&x, confidence::P95),
+            ci,
         }
     }
 }
@@ -497,6 +512,11 @@ pub struct ClaimOverRuns {
     pub runs_pass: usize,
     /// `runs_pass / runs_evaluated` (`null` when never evaluated).
     pub pass_fraction: f64,
+    /// Its Clopper–Pearson 95 % interval (`null` when never evaluated).
+    pub pass_fraction_ci95: Option<[f64; 2]>,
+    /// Its one-sided 95 % lower bound (Clopper–Pearson): the claim holds in
+    /// at least this fraction of cases at 95 % confidence.
+    pub pass_fraction_lower95: Option<f64>,
     /// "pass" (every evaluated run passes), "FAIL" (some run fails) or "skipped".
     pub verdict: &'static str,
     /// The value over the evaluated runs.
@@ -520,6 +540,8 @@ pub struct McChi2 {
     pub per_run_mean: Vec<f64>,
     /// ε̄: mean over the runs used of the per-run time averages (expected n).
     pub mean_over_runs: f64,
+    /// Student-t 95 % interval of ε̄ over the runs (`null` below 2 runs).
+    pub mean_over_runs_ci95: Option<[f64; 2]>,
     /// M·ε̄, to compare with χ²(M·n).
     pub statistic: f64,
     /// M·n.
@@ -551,6 +573,9 @@ pub struct PooledChi2 {
     pub n_samples: u64,
     /// Their mean (expected n).
     pub mean: f64,
+    /// Percentile-bootstrap 95 % interval of `mean` over whole runs
+    /// ([`PooledChi2::with_bootstrap_ci`]; `null` below 3 runs).
+    pub mean_ci95: Option<[f64; 2]>,
     /// N·n.
     pub chi2_dof: f64,
     /// χ²_0.025(N·n) / N.
@@ -594,11 +619,21 @@ impl PooledChi2 {
         PooledChi2 {
             n_samples: n,
             mean,
+            mean_ci95: None,
             chi2_dof: k,
             mean_bound_lo: lo,
             mean_bound_hi: hi,
             verdict: chi2_verdict(mean, lo, hi),
         }
+    }
+}
+
+impl PooledChi2 {
+    /// With the bootstrap interval of its mean over `runs` (the same pairs
+    /// as [`PooledChi2::of`]), from the stream `mc/bootstrap/<name>` of `seed`.
+    pub fn with_bootstrap_ci(mut self, runs: &[(f64, u64)], seed: u64, name: &str) -> PooledChi2 {
+        self.mean_ci95 = confidence::pooled_mean_ci(runs, seed, name);
+        self
     }
 }
 
@@ -625,6 +660,7 @@ impl McChi2 {
             runs_used: m,
             per_run_mean: per_run,
             mean_over_runs: mean,
+            mean_over_runs_ci95: crate::stats::mean_ci(&used, crate::stats::CONFIDENCE),
             statistic: stat,
             chi2_dof: k,
             bound_lo: lo,
@@ -678,6 +714,9 @@ pub struct McSummary {
     pub duration_s: f64,
     /// Steady-state window start, s.
     pub steady_state_start_s: f64,
+    /// How the 95 % intervals beside the statistics are computed, and what
+    /// these runs can state (Wilks).
+    pub confidence: McConfidence,
     /// Per claim across runs.
     pub claims: Vec<ClaimOverRuns>,
     /// Per metric and axis: statistics over runs of the per-run p99.73.
@@ -942,6 +981,84 @@ fn collect_runs(
     Ok((runs, texts))
 }
 
+/// Claim `k` across runs, with the texts (name, paper value, unit,
+/// statistic) of run 0's claims table; every run has the same rows in the
+/// same order.
+fn claim_over_runs(
+    k: usize,
+    t: (String, String, String, String),
+    runs: &[McRun],
+    seeds: &[u64],
+) -> ClaimOverRuns {
+    let mut n_eval = 0;
+    let mut n_pass = 0;
+    let mut vals = Vec::new();
+    // (failing, value, run) — the worst is the max of this key.
+    let mut worst: Option<(bool, f64, usize)> = None;
+    for r in runs {
+        let Some(c) = r.claims.get(k) else { continue };
+        if c.verdict == "skipped" {
+            continue;
+        }
+        n_eval += 1;
+        let fail = c.verdict == "FAIL";
+        if !fail {
+            n_pass += 1;
+        }
+        vals.push(c.value);
+        let v = if c.value.is_nan() {
+            f64::INFINITY
+        } else {
+            c.value
+        };
+        if worst.is_none_or(|(wf, wv, _)| (fail, v) > (wf, wv)) {
+            worst = Some((fail, v, r.run));
+        }
+    }
+    let verdict = if n_eval == 0 {
+        "skipped"
+    } else if n_pass == n_eval {
+        "pass"
+    } else {
+        "FAIL"
+    };
+    let (pass_fraction_ci95, pass_fraction_lower95) = confidence::pass_fraction_ci(n_pass, n_eval);
+    ClaimOverRuns {
+        id: claim_id(&t.0),
+        claim: t.0,
+        paper_value: t.1,
+        unit: t.2,
+        statistic: t.3,
+        runs_evaluated: n_eval,
+        runs_pass: n_pass,
+        pass_fraction: if n_eval > 0 {
+            n_pass as f64 / n_eval as f64
+        } else {
+            f64::NAN
+        },
+        pass_fraction_ci95,
+        pass_fraction_lower95,
+        verdict,
+        value: OverRuns::of(vals),
+        worst_run: worst.map(|w| w.2),
+        worst_seed: worst.map(|w| seeds[w.2]),
+        worst_value: worst.map_or(f64::NAN, |w| runs[w.2].claims[k].value),
+    }
+}
+
+/// The Monte Carlo NEES and ES NIS tests; the pooled NIS mean's bootstrap
+/// draws from the stream `mc/bootstrap/es_nis_pooled` of `seed_base`.
+fn consistency_over_runs(runs: &[McRun], seed_base: u64) -> McConsistency {
+    let es: Vec<(f64, u64)> = runs.iter().map(|r| (r.es_nis_mean, r.es_nis_n)).collect();
+    McConsistency {
+        nees_att_drift: McChi2::of(6, runs.iter().map(|r| r.nees_mean).collect()),
+        es_nis: McChi2 {
+            pooled: Some(PooledChi2::of(2, &es).with_bootstrap_ci(&es, seed_base, "es_nis_pooled")),
+            ..McChi2::of(2, runs.iter().map(|r| r.es_nis_mean).collect())
+        },
+    }
+}
+
 fn aggregate(
     scn: &Scenario,
     opts: &McOptions,
@@ -951,68 +1068,10 @@ fn aggregate(
     jobs: usize,
     wall_time_s: f64,
 ) -> McSummary {
-    // Claim texts (name, paper value, unit, statistic) from run 0's claims
-    // table; every run has the same rows in the same order.
     let claims = texts
         .into_iter()
         .enumerate()
-        .map(|(k, t)| {
-            let mut n_eval = 0;
-            let mut n_pass = 0;
-            let mut vals = Vec::new();
-            // (failing, value, run) — the worst is the max of this key.
-            let mut worst: Option<(bool, f64, usize)> = None;
-            for r in &runs {
-                let Some(c) = r.claims.get(k) else { continue };
-                if c.verdict == "skipped" {
-                    continue;
-                }
-                n_eval += 1;
-                let fail = c.verdict == "FAIL";
-                if !fail {
-                    n_pass += 1;
-                }
-                vals.push(c.value);
-                let v = if c.value.is_nan() {
-                    f64::INFINITY
-                } else {
-                    c.value
-                };
-                let better = match worst {
-                    None => true,
-                    Some((wf, wv, _)) => (fail, v) > (wf, wv),
-                };
-                if better {
-                    worst = Some((fail, v, r.run));
-                }
-            }
-            let verdict = if n_eval == 0 {
-                "skipped"
-            } else if n_pass == n_eval {
-                "pass"
-            } else {
-                "FAIL"
-            };
-            ClaimOverRuns {
-                id: claim_id(&t.0),
-                claim: t.0,
-                paper_value: t.1,
-                unit: t.2,
-                statistic: t.3,
-                runs_evaluated: n_eval,
-                runs_pass: n_pass,
-                pass_fraction: if n_eval > 0 {
-                    n_pass as f64 / n_eval as f64
-                } else {
-                    f64::NAN
-                },
-                verdict,
-                value: OverRuns::of(vals),
-                worst_run: worst.map(|w| w.2),
-                worst_seed: worst.map(|w| seeds[w.2]),
-                worst_value: worst.map_or(f64::NAN, |w| runs[w.2].claims[k].value),
-            }
-        })
+        .map(|(k, t)| claim_over_runs(k, t, &runs, &seeds))
         .collect();
     let across_runs = MetricsOverRuns {
         estimation_error_deg: axes_over_runs(&runs, "deg", |p| p.estimation_error_deg),
@@ -1020,19 +1079,7 @@ fn aggregate(
         pointing_error_deg: axes_over_runs(&runs, "deg", |p| p.pointing_error_deg),
         drift_rate_deg_s: axes_over_runs(&runs, "deg/s", |p| p.drift_rate_deg_s),
     };
-    let consistency = McConsistency {
-        nees_att_drift: McChi2::of(6, runs.iter().map(|r| r.nees_mean).collect()),
-        es_nis: McChi2 {
-            pooled: Some(PooledChi2::of(
-                2,
-                &runs
-                    .iter()
-                    .map(|r| (r.es_nis_mean, r.es_nis_n))
-                    .collect::<Vec<_>>(),
-            )),
-            ..McChi2::of(2, runs.iter().map(|r| r.es_nis_mean).collect())
-        },
-    };
+    let consistency = consistency_over_runs(&runs, opts.seed_base);
     let sum_run = runs.iter().map(|r| r.wall_time_s).sum();
     McSummary {
         nadir_version: env!("CARGO_PKG_VERSION"),
@@ -1043,6 +1090,7 @@ fn aggregate(
         compare_no_compensation: opts.compare_no_compensation,
         duration_s: scn.duration_s(),
         steady_state_start_s: scn.steady_state_start_ns as f64 / 1e9,
+        confidence: McConfidence::of(runs.len()),
         claims,
         across_runs,
         consistency,
