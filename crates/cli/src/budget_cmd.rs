@@ -6,6 +6,7 @@ use super::{
 };
 use nadir_sim::budget::{self, Budget, BudgetError, BudgetOptions, BudgetWriteError};
 use nadir_sim::mc;
+use nadir_sim::outputs::sig3;
 use nadir_sim::run::cost::Shape;
 use std::io::Write;
 use std::path::PathBuf;
@@ -96,7 +97,7 @@ fn print_table(b: &Budget, out: &std::path::Path) {
     let mut so = std::io::stdout().lock();
     let _ = writeln!(
         so,
-        "nadir budget: {} runs per group, {} all-sources runs, {} runs in {:.1} s; outputs in {}",
+        "nadir budget: {} runs per group, {} all-sources runs, {} runs in {:.1} s; outputs in {} (report.html: the table and the figure)",
         b.runs,
         b.headline_runs,
         b.runs_made,
@@ -108,30 +109,23 @@ fn print_table(b: &Budget, out: &std::path::Path) {
         "index at 99.73 % = |mean| + 3 sigma, mixed statistics (time x runs), deg:"
     );
     for ix in &b.indices {
-        for axis in ["roll_x", "pitch_y", "yaw_z"] {
-            let find = |v: &str| {
-                b.rows
-                    .iter()
-                    .find(|r| r.variant == v && r.index == ix.id && r.axis == axis)
-            };
-            let (Some(all), Some(sum)) = (find("all_sources"), find("sum_of_groups")) else {
+        for axis in budget::AXES {
+            let (Some(all), Some(sum)) = (
+                b.row("all_sources", &ix.id, axis),
+                b.row("sum_of_groups", &ix.id, axis),
+            ) else {
                 continue;
             };
             let ci = all.mixed.index_9973_ci95.map_or(String::new(), |c| {
                 format!(" [{}, {}]", sig3(c[0]), sig3(c[1]))
             });
-            let mut top: Vec<_> = b
-                .rows
+            let top: Vec<String> = b
+                .top_contributors(&ix.id, axis, 3)
                 .iter()
-                .filter(|r| r.index == ix.id && r.axis == axis)
-                .filter_map(|r| r.contribution.map(|c| (c[2], r.variant.as_str())))
-                .filter(|(c, _)| *c > 0.0)
-                .collect();
-            top.sort_by(|x, y| y.0.total_cmp(&x.0));
-            let top: Vec<String> = top
-                .iter()
-                .take(3)
-                .map(|(c, v)| format!("{v} {}", sig3(*c)))
+                .filter_map(|r| {
+                    r.contribution
+                        .map(|c| format!("{} {}", r.variant, sig3(c[2])))
+                })
                 .collect();
             let _ = writeln!(
                 so,
@@ -147,21 +141,5 @@ fn print_table(b: &Budget, out: &std::path::Path) {
                 }
             );
         }
-    }
-}
-
-/// Three significant digits, plain from 1e-3 up, else with an exponent.
-fn sig3(x: f64) -> String {
-    if !x.is_finite() {
-        return "-".into();
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    if x.abs() >= 1e-3 {
-        let d = (2 - x.abs().log10().floor() as i32).max(0) as usize;
-        format!("{x:.d$}")
-    } else {
-        format!("{x:.2e}")
     }
 }

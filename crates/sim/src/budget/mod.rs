@@ -29,7 +29,9 @@
 //!   `all_sources` variant, so that the user sees whether the sources add as
 //!   assumed.
 
+mod figure;
 pub mod groups;
+mod report;
 mod stats;
 
 use crate::metrics::summary::summarize;
@@ -41,14 +43,35 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-pub use stats::{mixed, order_ci_9973, Mixed};
+pub use stats::{contribution, contribution_ci95, mixed, order_ci_9973, Mixed};
 
 /// `budget.json`.
 pub const BUDGET_JSON: &str = "budget.json";
 /// `budget.csv`.
 pub const BUDGET_CSV: &str = "budget.csv";
+/// The budget's figure, PNG ([`figure`]).
+pub const BUDGET_FIGURE_PNG: &str = "figures/budget_ake_ape.png";
+/// The budget's figure, SVG.
+pub const BUDGET_FIGURE_SVG: &str = "figures/budget_ake_ape.svg";
+/// `report.html`.
+pub const BUDGET_REPORT: &str = "report.html";
 /// Probability level of every index.
 pub const PROBABILITY: f64 = 0.9973;
+
+pub use figure::figure;
+pub use report::render as render_report;
+
+/// The requirement an index is held to, deg: the paper's claims (AKE: the
+/// estimation error better than 0.02°, APE: the pointing error of the order
+/// of 0.01 to 0.02°); None for the other indices.
+pub fn requirement_deg(index: &str) -> Option<f64> {
+    use crate::metrics::summary::{ESTIMATION_ERROR_CLAIM_DEG, POINTING_ERROR_CLAIM_DEG};
+    match index {
+        "AKE" => Some(ESTIMATION_ERROR_CLAIM_DEG),
+        "APE" => Some(POINTING_ERROR_CLAIM_DEG),
+        _ => None,
+    }
+}
 
 /// One run's value of one index on one axis, deg.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -101,6 +124,9 @@ pub struct Row {
     /// This group's contribution over the nominal floor (groups only), deg:
     /// mean, σ, |mean| + 3σ.
     pub contribution: Option<[f64; 3]>,
+    /// 95 % paired bootstrap interval of the contribution's |mean| + 3σ
+    /// over runs (groups run 3 times or more), deg.
+    pub contribution_ci95: Option<[f64; 2]>,
 }
 
 /// What `nadir budget` computed.
@@ -132,6 +158,59 @@ pub struct Budget {
     pub wall_time_s: f64,
     /// Runs made in all.
     pub runs_made: usize,
+}
+
+/// The claims of [`requirement_deg`] in words: "the paper's 0.02° claim"
+/// when AKE and APE share it.
+pub(crate) fn claims_words() -> String {
+    match (requirement_deg("AKE"), requirement_deg("APE")) {
+        (Some(a), Some(p)) if a == p => format!("the paper's {a}° claim"),
+        (a, p) => format!(
+            "the paper's claims (AKE {}°, APE {}°)",
+            a.unwrap_or(f64::NAN),
+            p.unwrap_or(f64::NAN)
+        ),
+    }
+}
+
+impl Budget {
+    /// The row of `variant` (a variant id, or `sum_of_groups`), `index` and
+    /// `axis` (`roll_x`, `pitch_y`, `yaw_z`).
+    pub fn row(&self, variant: &str, index: &str, axis: &str) -> Option<&Row> {
+        self.rows
+            .iter()
+            .find(|r| r.variant == variant && r.index == index && r.axis == axis)
+    }
+
+    /// Every group's row of `index` and `axis`, the largest contribution
+    /// (|μ_g| + 3σ_g) first (an empty index last).
+    pub fn contributors(&self, index: &str, axis: &str) -> Vec<&Row> {
+        let key = |r: &Row| r.contribution.map_or(f64::NAN, |c| c[2]);
+        let mut v: Vec<&Row> = self
+            .rows
+            .iter()
+            .filter(|r| r.index == index && r.axis == axis && r.contribution.is_some())
+            .collect();
+        v.sort_by(|a, b| match (key(a).is_nan(), key(b).is_nan()) {
+            (false, false) => key(b).total_cmp(&key(a)),
+            (x, y) => x.cmp(&y),
+        });
+        v
+    }
+
+    /// The `n` largest contributions above 0 to `index` on `axis`.
+    pub fn top_contributors(&self, index: &str, axis: &str, n: usize) -> Vec<&Row> {
+        self.contributors(index, axis)
+            .into_iter()
+            .filter(|r| r.contribution.is_some_and(|c| c[2] > 0.0))
+            .take(n)
+            .collect()
+    }
+
+    /// The group of `id`.
+    pub fn group(&self, id: &str) -> Option<&GroupInfo> {
+        self.groups.iter().find(|g| g.id == id)
+    }
 }
 
 /// A group as `budget.json` lists it.
@@ -446,7 +525,8 @@ pub fn run_budget(
     })
 }
 
-const AXES: [&str; 3] = ["roll_x", "pitch_y", "yaw_z"];
+/// The axes of every index, as the rows name them.
+pub const AXES: [&str; 3] = ["roll_x", "pitch_y", "yaw_z"];
 
 fn rows(vars: &[Variant], results: &Results, indices: &[IndexInfo], seed: u64) -> Vec<Row> {
     let mut rows = Vec::new();
@@ -462,22 +542,26 @@ fn rows(vars: &[Variant], results: &Results, indices: &[IndexInfo], seed: u64) -
     for (ix, info) in indices.iter().enumerate() {
         for (a, axis) in AXES.iter().enumerate() {
             let tag = |v: &str| format!("{}/{}/{}", v, info.id, axis);
-            let floor = mixed(&per(0, ix, a), seed, &tag("nominal"));
+            let floor_runs = per(0, ix, a);
+            let floor = mixed(&floor_runs, seed, &tag("nominal"));
             let (mut sum_mean, mut sum_var) = (floor.mean, floor.sigma * floor.sigma);
             for (v, var) in vars.iter().enumerate() {
+                let runs = per(v, ix, a);
                 let m = if v == 0 {
                     floor.clone()
                 } else {
-                    mixed(&per(v, ix, a), seed, &tag(&var.id))
+                    mixed(&runs, seed, &tag(&var.id))
                 };
                 let is_group = v > 0 && v + 1 < vars.len();
-                let contribution = is_group.then(|| {
-                    let mu = m.mean - floor.mean;
-                    let var_g = (m.sigma * m.sigma - floor.sigma * floor.sigma).max(0.0);
+                let contrib =
+                    is_group.then(|| contribution((m.mean, m.sigma), (floor.mean, floor.sigma)));
+                if let Some([mu, sd, _]) = contrib {
                     sum_mean += mu;
-                    sum_var += var_g;
-                    [mu, var_g.sqrt(), mu.abs() + 3.0 * var_g.sqrt()]
-                });
+                    sum_var += sd * sd;
+                }
+                let contrib_ci = (is_group && !var.inactive)
+                    .then(|| contribution_ci95(&runs, &floor_runs, seed, &tag(&var.id)))
+                    .flatten();
                 if v + 1 == vars.len() {
                     rows.push(Row {
                         variant: "sum_of_groups".into(),
@@ -487,6 +571,7 @@ fn rows(vars: &[Variant], results: &Results, indices: &[IndexInfo], seed: u64) -
                         runs: 0,
                         mixed: Mixed::summed(sum_mean, sum_var.sqrt()),
                         contribution: None,
+                        contribution_ci95: None,
                     });
                 }
                 rows.push(Row {
@@ -496,7 +581,8 @@ fn rows(vars: &[Variant], results: &Results, indices: &[IndexInfo], seed: u64) -
                     axis,
                     runs: if var.inactive { 0 } else { var.runs },
                     mixed: m,
-                    contribution,
+                    contribution: contrib,
+                    contribution_ci95: contrib_ci,
                 });
             }
         }
@@ -510,7 +596,8 @@ pub fn write_csv<W: std::io::Write>(b: &Budget, w: &mut W) -> std::io::Result<()
         w,
         "variant,class,index,axis,runs,mean_deg,sigma_deg,index_9973_deg,index_9973_ci95_lo_deg,index_9973_ci95_hi_deg,\
          ensemble_p9973_mean_deg,ensemble_p9973_max_deg,ensemble_q9973_lower95_deg,ensemble_q9973_upper95_deg,\
-         contribution_mean_deg,contribution_sigma_deg,contribution_9973_deg"
+         contribution_mean_deg,contribution_sigma_deg,contribution_9973_deg,\
+         contribution_9973_ci95_lo_deg,contribution_9973_ci95_hi_deg"
     )?;
     let f = |x: f64| {
         if x.is_finite() {
@@ -525,7 +612,7 @@ pub fn write_csv<W: std::io::Write>(b: &Budget, w: &mut W) -> std::io::Result<()
         let c = r.contribution;
         writeln!(
             w,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.variant,
             r.class,
             r.index,
@@ -543,6 +630,8 @@ pub fn write_csv<W: std::io::Write>(b: &Budget, w: &mut W) -> std::io::Result<()
             o(c.map(|c| c[0])),
             o(c.map(|c| c[1])),
             o(c.map(|c| c[2])),
+            o(r.contribution_ci95.map(|c| c[0])),
+            o(r.contribution_ci95.map(|c| c[1])),
         )?;
     }
     Ok(())
@@ -559,8 +648,8 @@ pub struct BudgetReport {
     pub notes: Vec<String>,
 }
 
-/// Open the folder (before any run), run the budget, write `budget.json`
-/// and `budget.csv` (staged, in place at commit).
+/// Open the folder (before any run), run the budget, write `budget.json`,
+/// `budget.csv`, the figure and `report.html` (staged, in place at commit).
 pub fn run_and_write(
     scn: &Scenario,
     opts: &BudgetOptions,
@@ -575,7 +664,13 @@ pub fn run_and_write(
         OpenOptions {
             force,
             command: "budget",
-            will_write: &[BUDGET_JSON, BUDGET_CSV],
+            will_write: &[
+                BUDGET_JSON,
+                BUDGET_CSV,
+                BUDGET_FIGURE_PNG,
+                BUDGET_FIGURE_SVG,
+                BUDGET_REPORT,
+            ],
         },
     )
     .map_err(BudgetWriteError::Folder)?;
@@ -588,12 +683,29 @@ pub fn run_and_write(
     })?;
     dir.write(BUDGET_JSON, json.as_bytes())?;
     dir.write_with(BUDGET_CSV, |w| write_csv(&budget, w))?;
+    write_figure_and_report(&dir, &budget)?;
     let (out_dir, notes) = dir.commit()?;
     Ok(BudgetReport {
         budget,
         out_dir,
         notes,
     })
+}
+
+/// The figure (PNG, SVG) and `report.html`, which embeds the PNG.
+fn write_figure_and_report(
+    dir: &crate::outputs::outdir::OutputDir,
+    b: &Budget,
+) -> Result<(), crate::outputs::outdir::OutputError> {
+    use crate::outputs::figures::{render_png, render_svg};
+    let fig = figure(b);
+    let png = dir.write_path(BUDGET_FIGURE_PNG, |p| render_png(&fig, p))?;
+    let bytes = std::fs::read(&png).map_err(|e| crate::outputs::outdir::OutputError::Io {
+        path: png.display().to_string(),
+        message: e.to_string(),
+    })?;
+    dir.write_path(BUDGET_FIGURE_SVG, |p| render_svg(&fig, p))?;
+    dir.write(BUDGET_REPORT, render_report(b, &bytes).as_bytes())
 }
 
 /// Errors of [`run_and_write`].
@@ -608,4 +720,99 @@ pub enum BudgetWriteError {
     /// Writing failed.
     #[error(transparent)]
     Output(#[from] crate::outputs::outdir::OutputError),
+}
+
+/// A small hand-made budget for the figure's and the report's tests.
+#[cfg(test)]
+pub(crate) mod sample {
+    use super::*;
+
+    fn mixed(index: f64, ci: Option<[f64; 2]>) -> Mixed {
+        Mixed {
+            index_9973: index,
+            index_9973_ci95: ci,
+            ..Mixed::summed(0.0, index / 3.0)
+        }
+    }
+
+    fn row(variant: &str, index: &str, axis: &'static str, value: f64) -> Row {
+        Row {
+            variant: variant.into(),
+            class: "-".into(),
+            index: index.into(),
+            axis,
+            runs: 3,
+            mixed: mixed(value, Some([0.9 * value, 1.2 * value])),
+            contribution: None,
+            contribution_ci95: None,
+        }
+    }
+
+    /// Three groups run (`es_mount_bias` 0.012, `es_harmonics` 0.004,
+    /// `gyro_noise_drift` 0.0007 on every index and axis, each with an
+    /// interval), the rest not run; floor 0.003, sum 0.0135, all sources
+    /// 0.014 [0.0126, 0.0168]; `headline_runs` as given.
+    pub fn budget(headline_runs: usize) -> Budget {
+        let on = [
+            ("es_mount_bias", 0.012),
+            ("es_harmonics", 0.004),
+            ("gyro_noise_drift", 0.0007),
+        ];
+        let value = |id: &str| on.iter().find(|g| g.0 == id).map(|g| g.1);
+        let mut rows = Vec::new();
+        for index in ["AKE", "APE"] {
+            for axis in AXES {
+                rows.push(row("nominal", index, axis, 0.003));
+                for g in &groups::GROUPS {
+                    let c = value(g.id).unwrap_or(0.0);
+                    rows.push(Row {
+                        class: g.class.into(),
+                        runs: if value(g.id).is_some() { 3 } else { 0 },
+                        contribution: Some([c, 0.0, c]),
+                        contribution_ci95: value(g.id).map(|c| [0.8 * c, 1.3 * c]),
+                        ..row(g.id, index, axis, 0.003 + c)
+                    });
+                }
+                rows.push(Row {
+                    mixed: Mixed::summed(0.0135, 0.0),
+                    ..row("sum_of_groups", index, axis, 0.0)
+                });
+                rows.push(row("all_sources", index, axis, 0.014));
+            }
+        }
+        Budget {
+            nadir_version: "test",
+            scenario: ScenarioInfo {
+                source: "t.toml".into(),
+                fnv1a64: "0".into(),
+                toml: "seed = 1\n".into(),
+            },
+            runs: 3,
+            headline_runs,
+            seed_base: 1,
+            interpretation: "mixed",
+            probability: PROBABILITY,
+            indices: ["AKE", "APE"]
+                .map(|id| IndexInfo {
+                    id: id.into(),
+                    meaning: format!("{id} meaning"),
+                })
+                .to_vec(),
+            groups: groups::GROUPS
+                .iter()
+                .map(|g| GroupInfo {
+                    id: g.id,
+                    name: g.name,
+                    class: g.class,
+                    keys_differing: Vec::new(),
+                    dispersed: Vec::new(),
+                    run: value(g.id).is_some(),
+                })
+                .collect(),
+            ungrouped_dispersions: Vec::new(),
+            rows,
+            wall_time_s: 1.0,
+            runs_made: 3 * 4 + headline_runs,
+        }
+    }
 }

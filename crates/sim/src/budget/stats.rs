@@ -61,28 +61,12 @@ fn pooled(runs: &[&RunIndex]) -> (f64, f64) {
 /// The statistics of `runs` (finite ones only); `tag` names the bootstrap's
 /// stream of `seed`, so that the intervals are reproducible.
 pub fn mixed(runs: &[RunIndex], seed: u64, tag: &str) -> Mixed {
-    let ok: Vec<&RunIndex> = runs
-        .iter()
-        .filter(|r| r.n > 0 && r.mean.is_finite() && r.rms.is_finite())
-        .collect();
+    let ok: Vec<&RunIndex> = runs.iter().filter(|r| usable(r)).collect();
     let (mean, sigma) = pooled(&ok);
     let index = mean.abs() + 3.0 * sigma;
-    let ci = (ok.len() >= 3).then(|| {
-        let mut s = RngStreams::new(seed).stream(&format!("budget/bootstrap/{tag}"));
-        let mut v: Vec<f64> = (0..BOOTSTRAP)
-            .map(|_| {
-                let pick: Vec<&RunIndex> = (0..ok.len())
-                    .map(|_| ok[((s.uniform() * ok.len() as f64) as usize).min(ok.len() - 1)])
-                    .collect();
-                let (m, sd) = pooled(&pick);
-                m.abs() + 3.0 * sd
-            })
-            .collect();
-        v.sort_by(f64::total_cmp);
-        [
-            v[(0.025 * BOOTSTRAP as f64) as usize],
-            v[(0.975 * BOOTSTRAP as f64) as usize - 1],
-        ]
+    let ci = bootstrap_ci95(ok.len(), seed, &format!("budget/bootstrap/{tag}"), |pick| {
+        let (m, sd) = pooled(&pick.iter().map(|&i| ok[i]).collect::<Vec<_>>());
+        m.abs() + 3.0 * sd
     });
     let mut p: Vec<f64> = ok
         .iter()
@@ -99,6 +83,73 @@ pub fn mixed(runs: &[RunIndex], seed: u64, tag: &str) -> Mixed {
         ensemble_p9973_max: p.last().copied(),
         ensemble_q9973_bounds95: order_ci_9973(&p),
     }
+}
+
+/// Whether a run's index has samples and finite moments.
+fn usable(r: &RunIndex) -> bool {
+    r.n > 0 && r.mean.is_finite() && r.rms.is_finite()
+}
+
+/// The 95 % percentile interval of `stat` over [`BOOTSTRAP`] resamples of
+/// `n` runs (indices drawn with replacement from the stream `stream` of
+/// `seed`); None below 3 runs.
+fn bootstrap_ci95(
+    n: usize,
+    seed: u64,
+    stream: &str,
+    stat: impl Fn(&[usize]) -> f64,
+) -> Option<[f64; 2]> {
+    if n < 3 {
+        return None;
+    }
+    let mut s = RngStreams::new(seed).stream(stream);
+    let mut pick = vec![0; n];
+    let mut v: Vec<f64> = (0..BOOTSTRAP)
+        .map(|_| {
+            for p in pick.iter_mut() {
+                *p = ((s.uniform() * n as f64) as usize).min(n - 1);
+            }
+            stat(&pick)
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    Some([
+        v[(0.025 * BOOTSTRAP as f64) as usize],
+        v[(0.975 * BOOTSTRAP as f64) as usize - 1],
+    ])
+}
+
+/// A group's contribution over the nominal floor, from the two variants'
+/// (mean, σ): [μ_g, σ_g, |μ_g| + 3σ_g] with μ_g = μ − μ_floor and σ_g² =
+/// σ² − σ_floor² (0 when sampling makes it negative).
+pub fn contribution(group: (f64, f64), floor: (f64, f64)) -> [f64; 3] {
+    let mu = group.0 - floor.0;
+    let sd = (group.1 * group.1 - floor.1 * floor.1).max(0.0).sqrt();
+    [mu, sd, mu.abs() + 3.0 * sd]
+}
+
+/// The 95 % bootstrap interval of a group's contribution |μ_g| + 3σ_g:
+/// run i of the group and run i of the nominal variant fly the same seed
+/// (common random numbers), so they are resampled together, as pairs
+/// (stream `budget/bootstrap/contribution/<tag>` of `seed`). Pairs with an
+/// unusable side are dropped; None below 3 pairs.
+pub fn contribution_ci95(
+    group: &[RunIndex],
+    floor: &[RunIndex],
+    seed: u64,
+    tag: &str,
+) -> Option<[f64; 2]> {
+    let pairs: Vec<(&RunIndex, &RunIndex)> = group
+        .iter()
+        .zip(floor)
+        .filter(|(g, f)| usable(g) && usable(f))
+        .collect();
+    let stream = format!("budget/bootstrap/contribution/{tag}");
+    bootstrap_ci95(pairs.len(), seed, &stream, |pick| {
+        let g: Vec<&RunIndex> = pick.iter().map(|&i| pairs[i].0).collect();
+        let f: Vec<&RunIndex> = pick.iter().map(|&i| pairs[i].1).collect();
+        contribution(pooled(&g), pooled(&f))[2]
+    })
 }
 
 /// Distribution-free one-sided 95 % confidence bounds [x_(l), x_(u)] of the
@@ -176,5 +227,45 @@ mod tests {
         assert!((m.sigma - (10.0f64 - 4.0).sqrt()).abs() < 1e-12);
         assert!((m.index_9973 - (2.0 + 3.0 * 6f64.sqrt())).abs() < 1e-12);
         assert_eq!(m.ensemble_p9973_max, Some(9.0));
+    }
+
+    /// Pairs resampled together: a group that shifts every run's mean by
+    /// 0.05 and keeps its σ contributes exactly 0.05 in every resample, so
+    /// the interval is a point; resampled apart, the runs' spread would
+    /// widen it. Below 3 pairs there is none.
+    #[test]
+    fn the_contribution_interval_resamples_runs_in_pairs() {
+        let floor: Vec<RunIndex> = (0..8)
+            .map(|i| RunIndex {
+                n: 1000,
+                mean: 0.01 * i as f64,
+                rms: 0.02 + 0.01 * i as f64,
+                p9973: 0.0,
+            })
+            .collect();
+        let bias = 0.05;
+        let group: Vec<RunIndex> = floor
+            .iter()
+            .map(|f| RunIndex {
+                mean: f.mean + bias,
+                rms: (f.rms * f.rms - f.mean * f.mean + (f.mean + bias).powi(2)).sqrt(),
+                ..*f
+            })
+            .collect();
+        let point = contribution(pooled_of(&group), pooled_of(&floor));
+        assert!(
+            (point[0] - bias).abs() < 1e-12 && point[1] < 1e-6,
+            "{point:?}"
+        );
+        let [lo, hi] = contribution_ci95(&group, &floor, 7, "g/AKE/roll_x").unwrap();
+        assert!(
+            (lo - bias).abs() < 1e-6 && (hi - bias).abs() < 1e-6,
+            "[{lo}, {hi}]"
+        );
+        assert_eq!(contribution_ci95(&group[..2], &floor[..2], 7, "t"), None);
+    }
+
+    fn pooled_of(runs: &[RunIndex]) -> (f64, f64) {
+        pooled(&runs.iter().collect::<Vec<_>>())
     }
 }

@@ -146,6 +146,15 @@ pub struct Claim {
     pub discrepancy: bool,
 }
 
+/// The paper's estimation-error claim, per axis: better than 0.02° (§4,
+/// Fig. 7); the budget's AKE requirement.
+pub const ESTIMATION_ERROR_CLAIM_DEG: f64 = 0.02;
+
+/// The paper's pointing claim with the filter in the loop, per axis: "of the
+/// order of 0.01 to 0.02°" (§4, Fig. 10), taken at its upper end; the
+/// budget's APE requirement.
+pub const POINTING_ERROR_CLAIM_DEG: f64 = 0.02;
+
 /// A result this many times better than the paper's bound is flagged.
 pub const DISCREPANCY_FACTOR: f64 = 5.0;
 
@@ -332,7 +341,7 @@ fn axis_claims(metrics: &MetricsOut) -> Vec<Claim> {
         &m.estimation_error_deg,
         "< 0.02",
         "deg",
-        0.02,
+        ESTIMATION_ERROR_CLAIM_DEG,
         true,
     );
     per_axis(
@@ -348,7 +357,7 @@ fn axis_claims(metrics: &MetricsOut) -> Vec<Claim> {
         &m.pointing_error_deg,
         "0.01 to 0.02",
         "deg",
-        0.02,
+        POINTING_ERROR_CLAIM_DEG,
         false,
     );
     per_axis(

@@ -41,7 +41,9 @@ use std::sync::Once;
 
 static FONT_BYTES: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
-const FONT: &str = "sans-serif";
+/// The font family every figure's text uses (DejaVu Sans, registered by
+/// the render functions).
+pub(crate) const FONT: &str = "sans-serif";
 
 fn register_font() {
     REGISTER.call_once(|| {
@@ -62,7 +64,8 @@ pub struct FigureError {
 }
 
 impl FigureError {
-    fn draw(e: impl std::fmt::Display) -> FigureError {
+    /// A drawing backend's error.
+    pub(crate) fn draw(e: impl std::fmt::Display) -> FigureError {
         FigureError {
             path: None,
             message: e.to_string(),
@@ -114,13 +117,25 @@ pub struct Figure {
     pub columns: usize,
 }
 
-const PALETTE: [RGBColor; 5] = [
+/// The figures' colours: blue, red, green, orange, purple, grey, dark grey
+/// (a `color` index is taken modulo its length).
+pub(crate) const PALETTE: [RGBColor; 7] = [
     RGBColor(0x1f, 0x77, 0xb4),
     RGBColor(0xd6, 0x27, 0x28),
     RGBColor(0x2c, 0xa0, 0x2c),
     RGBColor(0xff, 0x7f, 0x0e),
     RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x9a, 0x9a, 0x9a),
+    RGBColor(0x40, 0x40, 0x40),
 ];
+
+/// Whether a reference line at `v` is drawn on an axis holding data within
+/// [lo, hi]: when it lies within twice the data's extent, so that a small
+/// signal is never flattened against a distant claim line (the line is then
+/// named in the legend instead).
+pub(crate) fn within_reach(v: f64, lo: f64, hi: f64) -> bool {
+    v.abs() <= 2.0 * lo.abs().max(hi.abs()).max(hi - lo)
+}
 
 fn y_range(p: &Panel) -> (f64, f64) {
     let mut lo = f64::INFINITY;
@@ -138,9 +153,9 @@ fn y_range(p: &Panel) -> (f64, f64) {
     // never flattened against a distant claim line (the line is then named
     // in the legend instead, see `draw_panel`).
     if lo.is_finite() && hi.is_finite() {
-        let reach = 2.0 * lo.abs().max(hi.abs()).max(hi - lo);
+        let (data_lo, data_hi) = (lo, hi);
         for (v, _) in &p.hlines {
-            if v.abs() <= reach {
+            if within_reach(*v, data_lo, data_hi) {
                 lo = lo.min(*v);
                 hi = hi.max(*v);
             }
@@ -241,7 +256,8 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-fn format_tick(v: f64, span: f64) -> String {
+/// A tick label on an axis spanning `span`.
+pub(crate) fn format_tick(v: f64, span: f64) -> String {
     if v.abs() < 1e-9 * span.abs().max(1e-300) {
         return "0".into();
     }
@@ -265,58 +281,100 @@ fn format_tick(v: f64, span: f64) -> String {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), FigureError> {
-    root.fill(&WHITE).map_err(FigureError::draw)?;
-    let area = root
-        .titled(&f.title, (FONT, 20))
-        .map_err(FigureError::draw)?;
-    let cols = f.columns.max(1);
-    let rows = f.panels.len().div_ceil(cols);
-    let cells = area.split_evenly((rows, cols));
-    let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in &f.panels {
-        for s in &p.series {
-            if let (Some(a), Some(b)) = (s.points.first(), s.points.last()) {
-                x0 = x0.min(a.0);
-                x1 = x1.max(b.0);
+/// What [`render`], [`render_png`] and [`render_svg`] draw: a figure of
+/// time-series panels ([`Figure`]) or of horizontal bars
+/// ([`crate::outputs::bars::BarFigure`]). One mechanism for every figure:
+/// the embedded font, a white page, the title, the panels, the backends.
+pub trait Drawing {
+    /// File stem (`fig05_attitude_drift`).
+    fn stem(&self) -> &str;
+    /// The title above the panels.
+    fn title(&self) -> &str;
+    /// Pixel size (width, height).
+    fn pixel_size(&self) -> (u32, u32);
+    /// Draw the panels into `area` (the page below the title).
+    fn draw_body<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), FigureError>;
+}
+
+impl Drawing for Figure {
+    fn stem(&self) -> &str {
+        &self.stem
+    }
+
+    fn title(&self) -> &str {
+        &self.title
+    }
+
+    fn pixel_size(&self) -> (u32, u32) {
+        let cols = self.columns.max(1) as u32;
+        let rows = self.panels.len().div_ceil(self.columns.max(1)) as u32;
+        (if cols > 1 { 1400 } else { 1100 }, 60 + 260 * rows)
+    }
+
+    fn draw_body<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), FigureError> {
+        let cols = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(cols);
+        let cells = area.split_evenly((rows, cols));
+        let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in &self.panels {
+            for s in &p.series {
+                if let (Some(a), Some(b)) = (s.points.first(), s.points.last()) {
+                    x0 = x0.min(a.0);
+                    x1 = x1.max(b.0);
+                }
             }
         }
+        if !(x0.is_finite() && x1 > x0) {
+            x0 = 0.0;
+            x1 = 1.0;
+        }
+        for (cell, p) in cells.iter().zip(&self.panels) {
+            draw_panel(cell, p, (x0, x1), &self.x_label)?;
+        }
+        Ok(())
     }
-    if !(x0.is_finite() && x1 > x0) {
-        x0 = 0.0;
-        x1 = 1.0;
-    }
-    for (cell, p) in cells.iter().zip(&f.panels) {
-        draw_panel(cell, p, (x0, x1), &f.x_label)?;
-    }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    f: &impl Drawing,
+) -> Result<(), FigureError> {
+    root.fill(&WHITE).map_err(FigureError::draw)?;
+    let area = root
+        .titled(f.title(), (FONT, 20))
+        .map_err(FigureError::draw)?;
+    f.draw_body(&area)?;
     root.present().map_err(FigureError::draw)?;
     Ok(())
 }
 
-/// Pixel size of a figure.
-fn size(f: &Figure) -> (u32, u32) {
-    let cols = f.columns.max(1) as u32;
-    let rows = f.panels.len().div_ceil(f.columns.max(1)) as u32;
-    (if cols > 1 { 1400 } else { 1100 }, 60 + 260 * rows)
-}
-
 /// Render `f` to `<dir>/<stem>.png` and `<dir>/<stem>.svg`.
-pub fn render(f: &Figure, dir: &Path) -> Result<(), FigureError> {
-    render_png(f, &dir.join(format!("{}.png", f.stem)))?;
-    render_svg(f, &dir.join(format!("{}.svg", f.stem)))
+pub fn render(f: &impl Drawing, dir: &Path) -> Result<(), FigureError> {
+    render_png(f, &dir.join(format!("{}.png", f.stem())))?;
+    render_svg(f, &dir.join(format!("{}.svg", f.stem())))
 }
 
 /// Render `f` as a PNG file at `path` (its name must end in `.png`; one
 /// RGB bitmap of the figure's size, ~5 MB, alive only during the call).
-pub fn render_png(f: &Figure, path: &Path) -> Result<(), FigureError> {
+pub fn render_png(f: &impl Drawing, path: &Path) -> Result<(), FigureError> {
     register_font();
-    draw(BitMapBackend::new(path, size(f)).into_drawing_area(), f).map_err(|e| e.at(path))
+    draw(
+        BitMapBackend::new(path, f.pixel_size()).into_drawing_area(),
+        f,
+    )
+    .map_err(|e| e.at(path))
 }
 
 /// Render `f` as an SVG file at `path`.
-pub fn render_svg(f: &Figure, path: &Path) -> Result<(), FigureError> {
+pub fn render_svg(f: &impl Drawing, path: &Path) -> Result<(), FigureError> {
     register_font();
-    draw(SVGBackend::new(path, size(f)).into_drawing_area(), f).map_err(|e| e.at(path))
+    draw(SVGBackend::new(path, f.pixel_size()).into_drawing_area(), f).map_err(|e| e.at(path))
 }
 
 /// The figures keep at most this many rows ([`Decimated`]).

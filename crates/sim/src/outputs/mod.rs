@@ -15,6 +15,7 @@
 use serde::Serialize;
 use std::io::Write;
 
+pub mod bars;
 pub mod figures;
 pub mod outdir;
 pub mod parquet;
@@ -23,6 +24,23 @@ pub mod sink;
 pub use sink::{
     create_stream, create_stream_named, NamedFile, RecordSink, Recorded, Tee, STREAM_BUF,
 };
+
+/// Three significant digits, plain from 1e-3 up, else with an exponent
+/// (the budget's terminal table and its figure's value labels).
+pub fn sig3(x: f64) -> String {
+    if !x.is_finite() {
+        return "-".into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    if x.abs() >= 1e-3 {
+        let d = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+        format!("{x:.d$}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
 
 /// One time-series column: name (with its unit), unit, description.
 #[derive(Clone, Copy, Debug)]

@@ -1,20 +1,27 @@
 //! `report.html`: one self-contained page (no external resources; figures
 //! embedded as base64 PNG) with the claims table, the metrics, the filter
 //! consistency and the paper's Figures 5–11.
+//!
+//! The page's head and style ([`page_head`]), its escaping ([`esc`]), its
+//! number format ([`num`]) and its embedded images ([`img`]) are also those
+//! of `nadir budget`'s report (`crate::budget`).
 
 use crate::metrics::summary::Summary;
 use crate::metrics::{AxesStats, ChiSquareSummary};
 use base64::Engine;
 use std::fmt::Write;
 
-fn esc(s: &str) -> String {
+/// `s` escaped for HTML text and attribute values.
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
-fn num(v: f64) -> String {
+/// The reports' number format: five decimals from 1e-3 to 1e5, else three
+/// with an exponent; "—" for a value that is not finite.
+pub fn num(v: f64) -> String {
     if !v.is_finite() {
         return "—".into();
     }
@@ -58,15 +65,11 @@ fn chi_row(out: &mut String, name: &str, c: &ChiSquareSummary) {
     );
 }
 
-/// Render the report. `figures` are (title, PNG bytes).
-pub fn render(s: &Summary, figures: &[(String, Vec<u8>)]) -> String {
-    let mut o = String::with_capacity(4 << 20);
-    let n_pass = s.claims.iter().filter(|c| c.pass).count();
-    let n_eval = s.claims.iter().filter(|c| c.evaluated).count();
-    let _ = write!(
-        o,
+/// The page up to and including `<body>`: charset, title, the style.
+pub(crate) fn page_head(title: &str) -> String {
+    format!(
         r#"<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>nadir report</title>
+<html lang="en"><head><meta charset="utf-8"><title>{}</title>
 <style>
 body {{ font-family: "DejaVu Sans", Verdana, sans-serif; margin: 2em auto; max-width: 1200px; color: #222; }}
 table {{ border-collapse: collapse; margin: 0.6em 0 1.4em; font-size: 0.9em; }}
@@ -77,12 +80,37 @@ td.pass {{ background: #dff3df; }} td.fail {{ background: #f8dcdc; }}
 img {{ max-width: 100%; border: 1px solid #ddd; margin: 0.4em 0 1.6em; }}
 code, pre {{ background: #f6f6f6; }} pre {{ padding: 0.8em; overflow-x: auto; font-size: 0.8em; }}
 </style></head><body>
-<h1>nadir — run report</h1>
+"#,
+        esc(title)
+    )
+}
+
+/// A figure: its title as a heading and the PNG embedded (base64).
+pub(crate) fn img(out: &mut String, title: &str, png: &[u8]) {
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let _ = writeln!(
+        out,
+        "<h3>{}</h3>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
+        esc(title),
+        esc(title),
+        b64.encode(png)
+    );
+}
+
+/// Render the report. `figures` are (title, PNG bytes).
+pub fn render(s: &Summary, figures: &[(String, Vec<u8>)]) -> String {
+    let mut o = String::with_capacity(4 << 20);
+    let n_pass = s.claims.iter().filter(|c| c.pass).count();
+    let n_eval = s.claims.iter().filter(|c| c.evaluated).count();
+    let _ = write!(
+        o,
+        r#"{}<h1>nadir — run report</h1>
 <p>Scenario <code>{}</code> (FNV-1a {}), seed {}, {:.1} s simulated ({:.2} orbits of the scenario), steady state from {:.0} s.
 Simulation loop wall time {:.3} s. nadir {}.</p>
 <h2>Claims ({} of {} evaluated pass)</h2>
 <table><tr><th>claim</th><th>paper</th><th>nadir</th><th>unit</th><th>statistic</th><th>pass</th></tr>
 "#,
+        page_head("nadir report"),
         esc(&s.scenario.source),
         s.scenario.fnv1a64,
         s.seed,
@@ -148,15 +176,8 @@ Simulation loop wall time {:.3} s. nadir {}.</p>
         c.fsw_cycles, c.fsw_cycles_steady_state, c.es_updates, c.es_gated, c.dss_updates, c.dss_gated, c.covariance_resets
     );
     o.push_str("<h2>Figures</h2>\n");
-    let b64 = base64::engine::general_purpose::STANDARD;
     for (title, png) in figures {
-        let _ = writeln!(
-            o,
-            "<h3>{}</h3>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
-            esc(title),
-            esc(title),
-            b64.encode(png)
-        );
+        img(&mut o, title, png);
     }
     let _ = write!(
         o,
