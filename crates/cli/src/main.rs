@@ -123,7 +123,8 @@ enum Cmd {
     },
     /// The pointing error budget (docs/model.md#budget): a Monte Carlo with every source
     /// group at nominal, one per group with only it on, and one with all on; writes
-    /// budget.json and budget.csv (AKE, APE, RPE, PDE per group and axis).
+    /// budget.json and budget.csv (AKE, APE, RPE, PDE per group and axis), a figure
+    /// (figures/budget_ake_ape.png, .svg) and report.html.
     Budget {
         /// Scenario file (TOML, merged over the paper's defaults).
         scenario: Option<PathBuf>,

@@ -27,7 +27,13 @@
 //!   σ²(nominal) (0 when sampling makes it negative). The sum by the
 //!   handbook's rule: means added, variances added, |μ| + 3σ, beside the
 //!   `all_sources` variant, so that the user sees whether the sources add as
-//!   assumed.
+//!   assumed. A contribution's 95 % interval resamples the group's runs and
+//!   the floor's in pairs (the same seed: [`contribution_ci95`]).
+//! - **Outputs**, all staged in one [`crate::outputs::outdir::OutputDir`] and
+//!   put in place at commit: `budget.json`, `budget.csv`, the figure
+//!   ([`figure`]: per axis a tornado of the groups' AKE and APE
+//!   contributions, drawn by [`crate::outputs::bars`]) and `report.html`
+//!   ([`render_report`], in the style of `nadir run`'s report).
 
 mod figure;
 pub mod groups;

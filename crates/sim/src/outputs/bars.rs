@@ -7,7 +7,7 @@
 //! interval, drawn as a whisker with end caps. A bar with a non-finite value
 //! draws nothing but its label (a gap, or an index without samples).
 //! Vertical reference lines (a claim) are drawn dashed when they lie within
-//! twice the bars' extent ([`figures::within_reach`], the rule of the
+//! twice the bars' extent (`figures::within_reach`, the rule of the
 //! time-series panels) and otherwise named in the panel ("…: beyond this
 //! axis"). One legend for the whole figure runs along its bottom.
 //!

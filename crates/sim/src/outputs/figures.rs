@@ -9,7 +9,10 @@
 //! in the legend ("±0.05 deg/h claim: beyond this axis"), so a signal far
 //! below its claim is still visible. Text uses
 //! DejaVu Sans embedded from `assets/fonts/` (registered with plotters'
-//! `register_font`, no system font library). The data are the time-series
+//! `register_font`, no system font library). Every figure is rendered
+//! through the [`Drawing`] trait ([`render`], [`render_png`],
+//! [`render_svg`]): these panels ([`Figure`]) and the horizontal bar charts
+//! of [`crate::outputs::bars`] (the budget's figure). The data are the time-series
 //! rows (`output.interval_s`), so short spikes between rows are not drawn;
 //! the metrics in `summary.json` use every flight-software cycle.
 //!

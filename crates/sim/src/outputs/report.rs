@@ -2,8 +2,8 @@
 //! embedded as base64 PNG) with the claims table, the metrics, the filter
 //! consistency and the paper's Figures 5–11.
 //!
-//! The page's head and style ([`page_head`]), its escaping ([`esc`]), its
-//! number format ([`num`]) and its embedded images ([`img`]) are also those
+//! The page's head and style (`page_head`), its escaping (`esc`), its
+//! number format ([`num`]) and its embedded images (`img`) are also those
 //! of `nadir budget`'s report (`crate::budget`).
 
 use crate::metrics::summary::Summary;
