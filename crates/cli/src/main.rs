@@ -126,7 +126,8 @@ enum Cmd {
     },
     /// The pointing error budget (docs/model.md#budget): a Monte Carlo with every source
     /// group at nominal, one per group with only it on, and one with all on; writes
-    /// budget.json and budget.csv (AKE, APE, RPE, PDE per group and axis).
+    /// budget.json and budget.csv (AKE, APE, RPE, PDE per group and axis), a figure
+    /// (figures/budget_ake_ape.png, .svg) and report.html.
     Budget {
         /// Scenario files (TOML), each merged over the paper's defaults and the files before
         /// it (a later file's key wins; e.g. a flight-software option file over a scenario).
