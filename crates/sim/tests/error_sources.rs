@@ -141,3 +141,59 @@ fn gyro_scale_factor_residual_keeps_the_residual_drift_at_its_floor() {
         );
     }
 }
+
+/// No closed form (the controller's gains scale with the inertia it is told, so a 5 % error
+/// moves the closed loop's bandwidth by about 2.5 %): an inertia known 5 % wrong must act
+/// (the pointing changes) and stay benign (its pointing p99.73 within 10 % of the baseline's).
+#[test]
+fn inertia_knowledge_error_acts_and_stays_benign() {
+    let m = run(&["spacecraft.inertia_kg_m2=[1490.0, 974.0, 2016.0]"]);
+    let b = baseline();
+    for i in 0..3 {
+        let (p, p0) = (m.pnt[i][1], b.pnt[i][1]);
+        eprintln!("inertia 5 %: pointing p99.73 axis {i}: {p} vs {p0} deg");
+        // The mean is exact; the p99.73 comes from a histogram and may not see so small a move.
+        assert!(
+            m.pnt[i][0] != b.pnt[i][0],
+            "axis {i}: the inertia error must act"
+        );
+        assert!((p / p0 - 1.0).abs() < 0.1, "axis {i}: {p} vs {p0}");
+    }
+}
+
+/// Closed form for the size: the tachometer quantum q of the wheel momentum adds at most q/2 of
+/// momentum error to what the controller reads; through the wheel-momentum feedback that is a
+/// torque error far below the gravity gradient, so a 0.002 N m s quantum must act and move the
+/// pointing p99.73 by less than 5 %.
+#[test]
+fn tachometer_quantum_acts_and_stays_benign() {
+    let m = run(&["wheels.tach_lsb_nms=0.002"]);
+    let b = baseline();
+    let mut moved = false;
+    for i in 0..3 {
+        let (p, p0) = (m.pnt[i][1], b.pnt[i][1]);
+        eprintln!("tach 0.002 N m s: pointing p99.73 axis {i}: {p} vs {p0} deg");
+        moved |= m.pnt[i][0] != b.pnt[i][0];
+        assert!((p / p0 - 1.0).abs() < 0.05, "axis {i}: {p} vs {p0}");
+    }
+    assert!(moved, "the quantum must act");
+}
+
+/// Closed form: an SPS position error δr across the orbit tilts the onboard orbit frame by
+/// about δr / r; 50 m per axis is 7e-6 rad = 4e-4° on this orbit, so the knowledge error,
+/// measured against the true orbit frame, moves by less than that (bound on the p99.73: 1e-3° for
+/// 50 m) — and does move.
+#[test]
+fn sps_position_noise_moves_knowledge_by_about_dr_over_r() {
+    let m = run(&["sps.position_noise_m=50"]);
+    let b = baseline();
+    let mut moved = false;
+    for i in 0..3 {
+        let d = (m.est[i][1] - b.est[i][1]).abs();
+        eprintln!("SPS 50 m: knowledge p99.73 axis {i} moves by {d} deg");
+        moved |= m.est[i][0] != b.est[i][0];
+        // 50 m / 7.1e6 m = 7e-6 rad = 4e-4°: a bound of 1e-3° on the p99.73.
+        assert!(d < 1e-3, "axis {i}: {d}");
+    }
+    assert!(moved);
+}
