@@ -138,6 +138,16 @@ pub struct FswConfigError {
 }
 
 impl FswConfigError {
+    /// `Ok` when `v` is finite and > 0.
+    pub fn positive(field: &'static str, v: f64) -> Result<(), FswConfigError> {
+        Self::require(v > 0.0 && v.is_finite(), field, v, "finite and > 0")
+    }
+
+    /// `Ok` when `v` is finite and >= 0.
+    pub fn non_negative(field: &'static str, v: f64) -> Result<(), FswConfigError> {
+        Self::require(v >= 0.0 && v.is_finite(), field, v, "finite and >= 0")
+    }
+
     /// `Ok` when `ok` holds, else the error naming `field`, `value` and the `allowed` range.
     pub fn require(
         ok: bool,

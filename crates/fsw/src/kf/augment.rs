@@ -120,17 +120,7 @@ impl AugmentParams {
 
     /// Check every parameter, naming the first bad one.
     pub fn validate(&self) -> Result<(), FswConfigError> {
-        let nonneg = |field: &'static str, v: f64| {
-            if v >= 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(FswConfigError {
-                    field,
-                    value: v,
-                    allowed: "finite and >= 0",
-                })
-            }
-        };
+        let nonneg = FswConfigError::non_negative;
         nonneg("filter.aug.es_gm_sigma_rad", self.es_gm_sigma_rad)?;
         nonneg("filter.aug.es_1w0_sigma_rad", self.es_1w0_sigma_rad)?;
         nonneg("filter.aug.es_1w0_q", self.es_1w0_q)?;

@@ -102,28 +102,8 @@ impl FilterParams {
 
     /// Check every parameter, naming the first bad one.
     pub fn validate(&self) -> Result<(), FswConfigError> {
-        fn pos(field: &'static str, v: f64) -> Result<(), FswConfigError> {
-            if v > 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(FswConfigError {
-                    field,
-                    value: v,
-                    allowed: "finite and > 0",
-                })
-            }
-        }
-        fn nonneg(field: &'static str, v: f64) -> Result<(), FswConfigError> {
-            if v >= 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(FswConfigError {
-                    field,
-                    value: v,
-                    allowed: "finite and >= 0",
-                })
-            }
-        }
+        let pos = FswConfigError::positive;
+        let nonneg = FswConfigError::non_negative;
         pos("filter.omega0_rad_s", self.omega0_rad_s)?;
         nonneg("filter.noise.att_rad2_s", self.noise.att_rad2_s)?;
         nonneg("filter.noise.drift_rad2_s3", self.noise.drift_rad2_s3)?;
