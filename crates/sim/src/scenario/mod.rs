@@ -264,7 +264,10 @@ impl Scenario {
                 let rate = sensors::es_rate_hz(&f.earth_sensor, &gyro)?;
                 Some(conical::conical(&f.earth_sensor, rate, &orbit, &mut fsw)?)
             }
-            EarthSensorModelKind::Parametric => None,
+            EarthSensorModelKind::Parametric => {
+                in_lock_range(&f.spacecraft.initial_attitude_deg, f.earth_sensor.lock_range_deg)?;
+                None
+            }
         };
         fsw::check_fsw(&fsw)?;
         Ok(Scenario {
@@ -379,6 +382,26 @@ impl Scenario {
     pub fn duration_s(&self) -> f64 {
         self.duration_ns as f64 / NS_PER_S as f64
     }
+}
+
+/// The flight software starts from the earth sensor (docs/model.md#modes) and has no
+/// acquisition mode yet: an initial roll or pitch outside the sensor's lock range would leave
+/// it blind, the filter never started and the spacecraft tumbling. Refused, naming the key.
+fn in_lock_range(att_deg: &[f64; 3], lock_deg: f64) -> Result<(), ScenarioError> {
+    for (i, a) in att_deg.iter().enumerate().take(2) {
+        if !(a.abs() < lock_deg) {
+            return Err(ScenarioError::Range {
+                key: format!("spacecraft.initial_attitude_deg[{i}]"),
+                value: format!("{a}"),
+                allowed: format!(
+                    "|roll|, |pitch| < earth_sensor.lock_range_deg = {} (the earth sensor must \
+                     see the Earth at the start: nadir has no acquisition mode yet)",
+                    lock_deg
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Build a scenario from an optional user TOML text (merged over the paper's
