@@ -503,7 +503,7 @@ fn print_run_report(report: &app::RunReport) {
     );
     let nees = &s.consistency.nees_att_drift;
     let v = nees.verdict;
-    if v.evaluated && !v.consistent {
+    if v.inconsistent() {
         let kind = if v.sigma_scale > 1.0 {
             "over-confident: its error is larger than it claims"
         } else {
@@ -513,6 +513,16 @@ fn print_run_report(report: &app::RunReport) {
             so,
             "filter INCONSISTENT ({kind}): mean NEES {} against {} dof, σ off by ×{:.2}; \
              the claims below rest on it (docs/model.md#consistency)",
+            fmt_num(nees.mean),
+            nees.dof,
+            v.sigma_scale
+        );
+    }
+    if v.undetermined() {
+        let _ = writeln!(
+            so,
+            "filter consistency undetermined: mean NEES {} against {} dof (σ off by ×{:.2}), \
+             but its batches disagree (docs/model.md#consistency); a Monte Carlo decides",
             fmt_num(nees.mean),
             nees.dof,
             v.sigma_scale

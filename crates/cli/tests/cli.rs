@@ -357,3 +357,32 @@ fn mc_table_shows_the_intervals_and_the_wilks_run_count() {
     assert!(c["value"]["ci_note"].as_str().unwrap().contains("59"));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A later file's dispersion of a key replaces the earlier one (not merged into a distribution
+/// that is neither).
+#[test]
+fn a_later_files_dispersion_replaces_the_earlier_one() {
+    let d = tmp("layer-disp");
+    std::fs::write(
+        d.join("a.toml"),
+        "[dispersions]\n\"earth_sensor.roll.bias_deg\" = { normal_3sigma = 0.03 }\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("b.toml"),
+        "[dispersions]\n\"earth_sensor.roll.bias_deg\" = { uniform = [0.0, 0.01] }\n",
+    )
+    .unwrap();
+    let o = bin()
+        .current_dir(&d)
+        .args(["scenario", "show", "a.toml", "b.toml"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.contains("uniform") && !text.contains("normal_3sigma"),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

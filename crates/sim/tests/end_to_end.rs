@@ -368,14 +368,17 @@ fn summary_of(sets: &[&str]) -> nadir_sim::metrics::summary::Summary {
 fn single_run_consistency_verdict_flags_the_overconfident_filter_only() {
     let d = summary_of(&[]);
     let v = d.consistency.nees_att_drift.verdict;
-    assert!(v.evaluated && v.consistent, "default run {v:?}");
+    assert!(
+        v.evaluated && v.consistent == Some(true),
+        "default run {v:?}"
+    );
     assert!(d.claims.iter().all(|c| c.note.is_none()), "no caveat");
     let bad = summary_of(&[
         "earth_sensor.noise_deg_3sigma=0.01",
         "knowledge.earth_sensor_noise_deg_3sigma=0.01",
     ]);
     let v = bad.consistency.nees_att_drift.verdict;
-    assert!(v.evaluated && !v.consistent && v.sigma_scale > 2.0, "{v:?}");
+    assert!(v.inconsistent() && v.sigma_scale > 2.0, "{v:?}");
     let c = &bad.claims[0];
     assert!(
         c.evaluated
@@ -419,14 +422,29 @@ fn pointing_claims_need_the_filter_in_the_loop() {
 #[test]
 fn an_initial_error_outside_the_lock_range_is_refused_and_an_unrecovered_one_flagged() {
     for (set, key) in [
-        ("spacecraft.initial_attitude_deg=[15, 0, 0]", "initial_attitude_deg[0]"),
-        ("spacecraft.initial_attitude_deg=[0, -10, 0]", "initial_attitude_deg[1]"),
+        (
+            "spacecraft.initial_attitude_deg=[15, 0, 0]",
+            "initial_attitude_deg[0]",
+        ),
+        (
+            "spacecraft.initial_attitude_deg=[0, -10, 0]",
+            "initial_attitude_deg[1]",
+        ),
     ] {
         let e = nadir_sim::scenario::build(None, &[set.to_string()]).unwrap_err();
-        assert!(e.to_string().contains(key) && e.to_string().contains("lock_range"), "{e}");
+        assert!(
+            e.to_string().contains(key) && e.to_string().contains("lock_range"),
+            "{e}"
+        );
     }
-    let s = summary_of(&["duration.orbits=4", "spacecraft.initial_attitude_deg=[0, 0, 10]"]);
+    let s = summary_of(&[
+        "duration.orbits=4",
+        "spacecraft.initial_attitude_deg=[0, 0, 10]",
+    ]);
     let v = s.consistency.nees_att_drift.verdict;
-    assert!(s.metrics.estimation_error_deg.axes()[2].p9973_abs > 1.0, "not recovered");
-    assert!(v.evaluated && !v.consistent && v.sigma_scale > 10.0, "{v:?}");
+    assert!(
+        s.metrics.estimation_error_deg.axes()[2].p9973_abs > 1.0,
+        "not recovered"
+    );
+    assert!(v.inconsistent() && v.sigma_scale > 10.0, "{v:?}");
 }

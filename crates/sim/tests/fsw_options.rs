@@ -132,6 +132,26 @@ fn consider_bias_states_keep_the_estimate_and_make_the_covariance_honest() {
 /// Bad option values are refused by name, before anything runs.
 #[test]
 fn bad_option_values_name_their_key() {
+    let with_gm = |tau: &str| {
+        let sets = [
+            "filter.es_gm_sigma_deg=0.02".to_string(),
+            format!("filter.es_gm_tau_s={tau}"),
+        ];
+        scenario::build(None, &sets)
+    };
+    assert!(with_gm("0.5")
+        .unwrap_err()
+        .to_string()
+        .contains("filter.es_gm_tau_s"));
+    assert!(with_gm("300").is_ok());
+    let sets = [
+        "filter.es_1w0_sigma_deg=0.03".to_string(),
+        "filter.q_es_1w0_rad2_s3=1e-12".into(),
+    ];
+    assert!(scenario::build(None, &sets)
+        .unwrap_err()
+        .to_string()
+        .contains("q_es_1w0"));
     for (set, key) in [
         ("filter.es_gm_sigma_deg=-0.01", "filter.es_gm_sigma_deg"),
         ("filter.es_gm_sigma_deg=0.02", "filter.es_gm_tau_s"),
@@ -141,9 +161,11 @@ fn bad_option_values_name_their_key() {
             "filter.es_bias_consider_sigma_deg[1]",
         ),
         (
-            "filter.dss_bias_consider_sigma_deg=11",
+            "filter.dss_bias_consider_sigma_deg=1.5",
             "filter.dss_bias_consider_sigma_deg",
         ),
+        ("filter.es_gm_tau_s=300", "filter.es_gm_tau_s"),
+        ("filter.q_es_1w0_rad2_s3=1e-20", "filter.q_es_1w0_rad2_s3"),
     ] {
         let e = scenario::build(None, &[set.to_string()]).expect_err(set);
         assert!(e.to_string().contains(key), "{set}: {e}");

@@ -660,7 +660,9 @@ impl McChi2 {
             runs_used: m,
             per_run_mean: per_run,
             mean_over_runs: mean,
-            mean_over_runs_ci95: crate::stats::mean_ci(&used, crate::stats::CONFIDENCE),
+            // NEES and NIS are non-negative: the Student-t interval is clipped at 0.
+            mean_over_runs_ci95: crate::stats::mean_ci(&used, crate::stats::CONFIDENCE)
+                .map(|[lo, hi]| [lo.max(0.0), hi]),
             statistic: stat,
             chi2_dof: k,
             bound_lo: lo,

@@ -954,60 +954,96 @@ impl BatchMeans {
     }
 }
 
+/// Fewest samples for a single-run verdict: 8 batches of 1,024 (NEES every 8th cycle: 36 min).
+pub const VERDICT_MIN_SAMPLES: u64 = (VERDICT_BATCHES as u64) * 1024;
+/// With 8 batches, at least this many on the same side beyond the practical band make the
+/// sign test significant (P(≥ 7 of 8) = 9/256 = 0.035 for a consistent filter, either side 0.07).
+const SIGN_TEST_MIN: usize = 7;
+
 /// The single-run consistency verdict of a NEES or NIS series (docs/model.md#consistency).
 ///
 /// The series is strongly time-correlated, so its samples are not independent and the
 /// per-sample χ² bounds say little about its mean. The run is cut into
 /// [`VERDICT_BATCHES`] equal batches; the batch means are close to independent when a batch is
-/// much longer than the correlation time. The filter is **inconsistent** when both:
-/// - the mean differs from the dof significantly: |t| > t₀.₉₇₅(7) with
-///   t = (ȳ − dof) / (s_b / √8), s_b the spread of the batch means;
-/// - and practically: the σ scale √(ȳ / dof) is off by more than [`VERDICT_SIGMA_FACTOR`].
+/// much longer than the correlation time. The filter is **inconsistent** when its σ scale
+/// √(ȳ / dof) is off by more than [`VERDICT_SIGMA_FACTOR`] (practically) and either:
+/// - the batch-means t test rejects, |t| > t₀.₉₇₅(7), t = (ȳ − dof) / (s_b / √8); or
+/// - the sign test does: at least 7 of the 8 batch means are beyond the same side of the
+///   practical band (a diverging or jumping NEES widens s_b so that t stays small; the signs
+///   do not).
 ///
-/// Correlation longer than a batch (an error that persists for the whole run) is not seen by
-/// the batches; the Monte Carlo's ensemble NEES is the test for that.
+/// Not evaluated below [`VERDICT_MIN_SAMPLES`] samples. Correlation longer than a batch (an
+/// error that persists for the whole run) is not seen by the batches; the Monte Carlo's
+/// ensemble NEES is the test for that.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct Verdict {
-    /// Whether the test could be made (at least 8 chunks of samples).
+    /// Whether the test could be made (at least [`VERDICT_MIN_SAMPLES`] samples).
     pub evaluated: bool,
-    /// `false` when the filter is inconsistent by the rule above.
-    pub consistent: bool,
+    /// `Some(false)` when the filter is inconsistent by the rule above, `Some(true)` when its σ
+    /// scale is within the practical band; `None` when not evaluated, or when the σ scale is off
+    /// but neither test rejects (the batches disagree: undetermined).
+    pub consistent: Option<bool>,
     /// √(mean / dof): the factor by which the filter's σ under-states (> 1) or over-states
     /// (< 1) its error.
     pub sigma_scale: f64,
     /// The batch-means t statistic.
     pub t: f64,
+    /// Batch means above / below the practical band [dof / 1.5², 1.5² dof].
+    pub batches_above_below: [usize; 2],
     /// Batches used.
     pub batches: usize,
 }
 
 impl Verdict {
-    fn of(b: &BatchMeans, dof: usize, mean: f64) -> Verdict {
+    /// True when evaluated and inconsistent.
+    pub fn inconsistent(&self) -> bool {
+        self.consistent == Some(false)
+    }
+
+    /// True when evaluated, practically off, and neither test rejects.
+    pub fn undetermined(&self) -> bool {
+        self.evaluated && self.consistent.is_none()
+    }
+
+    fn of(b: &BatchMeans, n: u64, dof: usize, mean: f64) -> Verdict {
         let sigma_scale = (mean / dof as f64).sqrt();
-        let Some(y) = b.batches(VERDICT_BATCHES) else {
-            return Verdict {
-                evaluated: false,
-                consistent: true,
-                sigma_scale,
-                t: f64::NAN,
-                batches: 0,
-            };
+        let mut v = Verdict {
+            evaluated: false,
+            consistent: None,
+            sigma_scale,
+            t: f64::NAN,
+            batches_above_below: [0, 0],
+            batches: 0,
+        };
+        let Some(y) = b
+            .batches(VERDICT_BATCHES)
+            .filter(|_| n >= VERDICT_MIN_SAMPLES)
+        else {
+            return v;
         };
         let k = y.len() as f64;
         let ybar = y.iter().sum::<f64>() / k;
         let sd = (y.iter().map(|v| (v - ybar).powi(2)).sum::<f64>() / (k - 1.0)).sqrt();
-        let t = (ybar - dof as f64) / (sd / k.sqrt());
+        v.t = (ybar - dof as f64) / (sd / k.sqrt());
+        let f2 = VERDICT_SIGMA_FACTOR * VERDICT_SIGMA_FACTOR;
+        let (hi, lo) = (dof as f64 * f2, dof as f64 / f2);
+        v.batches_above_below = [
+            y.iter().filter(|m| **m > hi).count(),
+            y.iter().filter(|m| **m < lo).count(),
+        ];
         // A NaN t (every batch equal) counts as significant.
-        let significant = t.is_nan() || t.abs() > T_975_7;
-        let f = VERDICT_SIGMA_FACTOR;
-        let practical = !(1.0 / f..=f).contains(&sigma_scale);
-        Verdict {
-            evaluated: true,
-            consistent: !(significant && practical),
-            sigma_scale,
-            t,
-            batches: y.len(),
-        }
+        let t_test = v.t.is_nan() || v.t.abs() > T_975_7;
+        let sign_test = v.batches_above_below.iter().any(|c| *c >= SIGN_TEST_MIN);
+        let practical = !(1.0 / VERDICT_SIGMA_FACTOR..=VERDICT_SIGMA_FACTOR).contains(&sigma_scale);
+        v.evaluated = true;
+        // Practically off but neither test rejects (the batches disagree): undetermined.
+        v.consistent = match (practical, t_test || sign_test) {
+            (false, _) => Some(true),
+            (true, true) => Some(false),
+            (true, false) => None,
+        };
+        v.batches = y.len();
+        v
     }
 }
 
@@ -1069,7 +1105,7 @@ impl ChiSquareStat {
             dof: self.dof,
             n: self.n,
             mean,
-            verdict: Verdict::of(&self.batches, self.dof, mean),
+            verdict: Verdict::of(&self.batches, self.n, self.dof, mean),
             expected_mean: self.dof as f64,
             bound_lo: self.lo,
             bound_hi: self.hi,

@@ -188,7 +188,7 @@ fn qualify_claims(claims: &mut [Claim], m: &crate::run::RunMetrics, nees: &ChiSq
     let in_loop = m.n_cycles_steady_filter_in_loop;
     let whole = in_loop == m.n_cycles_steady && in_loop > 0;
     let v = nees.verdict;
-    let caveat = (v.evaluated && !v.consistent).then(|| {
+    let caveat = v.inconsistent().then(|| {
         let kind = if v.sigma_scale > 1.0 {
             "over-confident"
         } else {

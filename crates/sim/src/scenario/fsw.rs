@@ -282,28 +282,35 @@ fn augmented_states(
     fl: &FilterFile,
     q_es_sys: f64,
 ) -> Result<(), ScenarioError> {
+    // Sizes up to 1°: beyond any earth- or sun-sensor error (and a larger one tells the filter
+    // its sensors are useless). The 1ω0 process noise up to 1e-16 (rad/s)²/s, an amplitude walk
+    // of 0.5°/√h; 1e-12 already makes the filter follow the noise.
     let deg = |k: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
-        v.map_or(Ok(0.0), |v| Ok(check(k, v, 0.0, 10.0)? * RAD_PER_DEG))
+        v.map_or(Ok(0.0), |v| Ok(check(k, v, 0.0, 1.0)? * RAD_PER_DEG))
     };
-    a.es_gm_sigma_rad = deg("filter.es_gm_sigma_deg", fl.es_gm_sigma_deg)?;
-    a.es_gm_tau_s = match fl.es_gm_tau_s {
-        Some(v) => check_pos("filter.es_gm_tau_s", v, 0.0, 1.0e7)?,
-        None if a.es_gm_sigma_rad > 0.0 => {
+    let (gm, tau) = ("filter.es_gm_sigma_deg", "filter.es_gm_tau_s");
+    a.es_gm_sigma_rad = deg(gm, fl.es_gm_sigma_deg)?;
+    a.es_gm_tau_s = match (fl.es_gm_tau_s, a.es_gm_sigma_rad > 0.0) {
+        (Some(v), true) => check(tau, v, 1.0, 1.0e7)?,
+        (Some(_), false) => return Err(needs(tau, gm)),
+        (None, true) => {
             return Err(ScenarioError::Range {
-                key: "filter.es_gm_tau_s".into(),
-                value: "(missing)".into(),
-                allowed: "> 0 and <= 1e7 s, required when filter.es_gm_sigma_deg > 0".into(),
+                key: tau.into(),
+                value: "not given".into(),
+                allowed: format!("1 ..= 1e7 s, required when {gm} > 0"),
             })
         }
-        None => 0.0,
+        (None, false) => 0.0,
     };
-    a.es_1w0_sigma_rad = deg("filter.es_1w0_sigma_deg", fl.es_1w0_sigma_deg)?;
-    a.es_1w0_q = match fl.q_es_1w0_rad2_s3 {
-        Some(v) => check("filter.q_es_1w0_rad2_s3", v, 0.0, 1.0)?,
-        None => q_es_sys / 4.0,
+    let (h1, q) = ("filter.es_1w0_sigma_deg", "filter.q_es_1w0_rad2_s3");
+    a.es_1w0_sigma_rad = deg(h1, fl.es_1w0_sigma_deg)?;
+    a.es_1w0_q = match (fl.q_es_1w0_rad2_s3, a.es_1w0_sigma_rad > 0.0) {
+        (Some(v), true) => check(q, v, 0.0, 1.0e-16)?,
+        (Some(_), false) => return Err(needs(q, h1)),
+        (None, _) => q_es_sys / 4.0,
     };
     if let Some(v) = fl.es_bias_consider_sigma_deg {
-        let v = check_arr("filter.es_bias_consider_sigma_deg", &v, 0.0, 10.0)?;
+        let v = check_arr("filter.es_bias_consider_sigma_deg", &v, 0.0, 1.0)?;
         a.es_bias_consider_sigma_rad = v.map(|x| x * RAD_PER_DEG);
     }
     a.dss_bias_consider_sigma_rad = deg(
@@ -311,6 +318,15 @@ fn augmented_states(
         fl.dss_bias_consider_sigma_deg,
     )?;
     Ok(())
+}
+
+/// `key` given without the option `owner` that it tunes.
+fn needs(key: &str, owner: &str) -> ScenarioError {
+    ScenarioError::Range {
+        key: key.into(),
+        value: "given".into(),
+        allowed: format!("only with {owner} > 0 (it tunes that option, which is off)"),
+    }
 }
 
 /// The scenario key a flight-software parameter is derived from, where

@@ -265,7 +265,10 @@ impl Scenario {
                 Some(conical::conical(&f.earth_sensor, rate, &orbit, &mut fsw)?)
             }
             EarthSensorModelKind::Parametric => {
-                in_lock_range(&f.spacecraft.initial_attitude_deg, f.earth_sensor.lock_range_deg)?;
+                in_lock_range(
+                    &f.spacecraft.initial_attitude_deg,
+                    f.earth_sensor.lock_range_deg,
+                )?;
                 None
             }
         };
@@ -389,7 +392,7 @@ impl Scenario {
 /// it blind, the filter never started and the spacecraft tumbling. Refused, naming the key.
 fn in_lock_range(att_deg: &[f64; 3], lock_deg: f64) -> Result<(), ScenarioError> {
     for (i, a) in att_deg.iter().enumerate().take(2) {
-        if !(a.abs() < lock_deg) {
+        if a.is_nan() || a.abs() >= lock_deg {
             return Err(ScenarioError::Range {
                 key: format!("spacecraft.initial_attitude_deg[{i}]"),
                 value: format!("{a}"),
@@ -413,6 +416,18 @@ pub fn build(
     build_layers(user_text.as_slice(), overrides)
 }
 
+/// A later layer's dispersion of a key replaces the earlier one whole (a deep merge would
+/// combine two distributions into one that is neither).
+fn replace_dispersions(root: &mut toml::Table, layer: &toml::Table) {
+    if let (Some(toml::Value::Table(r)), Some(toml::Value::Table(l))) =
+        (root.get_mut("dispersions"), layer.get("dispersions"))
+    {
+        for k in l.keys() {
+            r.remove(k);
+        }
+    }
+}
+
 /// Build a scenario from user TOML layers `(text, name)`, each merged over the
 /// paper's defaults and the layers before it (so a later file's key wins), then
 /// the `--set` overrides.
@@ -423,6 +438,7 @@ pub fn build_layers(
     let mut root = parse_toml(PAPER_TOML, "built-in paper.toml")?;
     for (text, name) in layers {
         let user = parse_toml(text, name)?;
+        replace_dispersions(&mut root, &user);
         merge(&mut root, user);
     }
     let source_name = if layers.is_empty() {
