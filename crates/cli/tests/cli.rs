@@ -194,7 +194,11 @@ fn scenario_files_merge_in_order() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("filter.es_gm_sigma_deg"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("filter.es_gm_sigma_deg") && err.contains("set in `c.toml`"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -60,6 +60,14 @@ pub enum ScenarioError {
         /// What was wrong.
         message: String,
     },
+    /// A key error, with the scenario file that set the key (when several were merged).
+    #[error("{inner} (set in `{}`)", clip(.file))]
+    InFile {
+        /// The file that set the key last.
+        file: String,
+        /// The error.
+        inner: Box<ScenarioError>,
+    },
 }
 
 /// Longest quoted value (between backticks or double quotes) or unquoted word (run without
@@ -140,6 +148,7 @@ impl ScenarioError {
     pub fn key(&self) -> Option<&str> {
         match self {
             ScenarioError::Type { key, .. } | ScenarioError::Range { key, .. } => Some(key),
+            ScenarioError::InFile { inner, .. } => inner.key(),
             _ => None,
         }
     }

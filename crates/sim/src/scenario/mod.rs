@@ -436,9 +436,11 @@ pub fn build_layers(
     overrides: &[String],
 ) -> Result<Scenario, ScenarioError> {
     let mut root = parse_toml(PAPER_TOML, "built-in paper.toml")?;
+    let mut tables = Vec::with_capacity(layers.len());
     for (text, name) in layers {
         let user = parse_toml(text, name)?;
         replace_dispersions(&mut root, &user);
+        tables.push((user.clone(), *name));
         merge(&mut root, user);
     }
     let source_name = if layers.is_empty() {
@@ -454,7 +456,42 @@ pub fn build_layers(
     for o in overrides {
         apply_override(&mut root, o)?;
     }
-    from_table(root, &source_name)
+    from_table(root, &source_name).map_err(|e| name_the_layer(e, &tables, overrides))
+}
+
+/// With several files, a key error names the file that set the key last (unless a `--set`
+/// did, which the message shows already).
+fn name_the_layer(
+    e: ScenarioError,
+    tables: &[(toml::Table, &str)],
+    overrides: &[String],
+) -> ScenarioError {
+    let Some(key) = e
+        .key()
+        .map(|k| k.split('[').next().unwrap_or(k).to_string())
+    else {
+        return e;
+    };
+    let by_set = overrides.iter().any(|o| {
+        o.split('=')
+            .next()
+            .is_some_and(|k| k.trim().split('[').next() == Some(&key))
+    });
+    let holds = |t: &toml::Table| {
+        let mut parts = key.split('.');
+        let mut cur = parts.next().and_then(|p| t.get(p));
+        for p in parts {
+            cur = cur.and_then(|v| v.as_table()).and_then(|t| t.get(p));
+        }
+        cur.is_some()
+    };
+    match tables.iter().rev().find(|(t, _)| holds(t)) {
+        Some((_, file)) if tables.len() > 1 && !by_set => ScenarioError::InFile {
+            file: file.to_string(),
+            inner: Box::new(e),
+        },
+        _ => e,
+    }
 }
 
 /// Build a scenario from a complete merged table (the paper's keys with
