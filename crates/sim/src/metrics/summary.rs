@@ -158,6 +158,11 @@ pub const ESTIMATION_ERROR_CLAIM_DEG: f64 = 0.02;
 /// budget's APE requirement.
 pub const POINTING_ERROR_CLAIM_DEG: f64 = 0.02;
 
+/// The claims that need the filter in the loop for the whole window (per axis: ", roll (x)" …).
+const POINTING_IN_LOOP_CLAIM: &str = "pointing error, filter in the loop";
+/// The orbit-rate compensation claim (made by its twin run, in or out of the loop).
+const DEGRADATION_CLAIM: &str = "pointing degradation without orbit-rate compensation";
+
 /// A result this many times better than the paper's bound is flagged.
 pub const DISCREPANCY_FACTOR: f64 = 5.0;
 
@@ -201,9 +206,9 @@ fn qualify_claims(claims: &mut [Claim], m: &crate::run::RunMetrics, nees: &ChiSq
     });
     for c in claims
         .iter_mut()
-        .filter(|c| !c.claim.starts_with("pointing degradation"))
+        .filter(|c| !c.claim.starts_with(DEGRADATION_CLAIM))
     {
-        if c.claim.starts_with("pointing error, filter in the loop") && !whole {
+        if c.claim.starts_with(POINTING_IN_LOOP_CLAIM) && !whole {
             c.evaluated = false;
             c.pass = false;
             c.note = Some(format!(
@@ -396,7 +401,7 @@ fn axis_claims(metrics: &MetricsOut) -> Vec<Claim> {
         true,
     );
     per_axis(
-        "pointing error, filter in the loop",
+        POINTING_IN_LOOP_CLAIM,
         &m.pointing_error_deg,
         "0.01 to 0.02",
         "deg",
@@ -440,11 +445,12 @@ fn degradation_claim(no_comp: Option<&NoCompensationOut>) -> Claim {
             .fold(f64::NAN, f64::max)
     });
     Claim {
-        claim: "pointing degradation without orbit-rate compensation (largest per-axis p99.73 increase)".into(),
+        claim: format!("{DEGRADATION_CLAIM} (largest per-axis p99.73 increase)"),
         paper_value: "~0.2".into(),
         nadir_value: worst_inc.unwrap_or(f64::NAN),
         unit: "deg".into(),
-        statistic: "p99.73(no compensation) − p99.73(nominal); pass within a factor 2 (0.1 ..= 0.4)".into(),
+        statistic:
+            "p99.73(no compensation) − p99.73(nominal); pass within a factor 2 (0.1 ..= 0.4)".into(),
         pass: worst_inc.is_some_and(|v| (0.1..=0.4).contains(&v)),
         evaluated: worst_inc.is_some(),
         better_than_paper_factor: None,

@@ -466,24 +466,21 @@ fn name_the_layer(
     tables: &[(toml::Table, &str)],
     overrides: &[String],
 ) -> ScenarioError {
-    let Some(key) = e
-        .key()
-        .map(|k| k.split('[').next().unwrap_or(k).to_string())
-    else {
+    let path = |k: &str| dispersions::parse_key(k).ok().map(|(p, _)| p);
+    let Some(key) = e.key().and_then(path) else {
         return e;
     };
-    let by_set = overrides.iter().any(|o| {
-        o.split('=')
-            .next()
-            .is_some_and(|k| k.trim().split('[').next() == Some(&key))
-    });
+    let by_set = overrides
+        .iter()
+        .any(|o| o.split_once('=').and_then(|(k, _)| path(k.trim())).as_ref() == Some(&key));
     let holds = |t: &toml::Table| {
-        let mut parts = key.split('.');
-        let mut cur = parts.next().and_then(|p| t.get(p));
-        for p in parts {
-            cur = cur.and_then(|v| v.as_table()).and_then(|t| t.get(p));
+        let mut cur: Option<&toml::Table> = Some(t);
+        let mut last = None;
+        for p in &key {
+            last = cur.and_then(|t| t.get(p));
+            cur = last.and_then(|v| v.as_table());
         }
-        cur.is_some()
+        last.is_some()
     };
     match tables.iter().rev().find(|(t, _)| holds(t)) {
         Some((_, file)) if tables.len() > 1 && !by_set => ScenarioError::InFile {
