@@ -1,7 +1,8 @@
 //! `nadir` — run the paper's scenario (or another) and show scenarios.
 //!
 //! * `nadir run [SCENARIO.toml...] [--out DIR] [--set KEY=VALUE]... [--format csv|parquet]`
-//! * `nadir mc [SCENARIO.toml...] [--runs N] [--jobs J] [--seed-base S] [--set KEY=VALUE]... [--out DIR] [--compare] [--resume]`
+//! * `nadir mc [SCENARIO.toml...] [--runs N] [--jobs J] [--seed-base S] [--set KEY=VALUE]... [--out DIR] [--compare] [--resume] [--shard K/N]`
+//! * `nadir merge DIR... --out DIR` (the shards of one campaign → its `mc_summary.json`)
 //! * `nadir scenario show [SCENARIO.toml...] [--set KEY=VALUE]...`
 //!
 //! Exit status: 0 when the command completed (whatever the claims say),
@@ -18,6 +19,7 @@
 
 mod budget_cmd;
 mod mc_report;
+mod shard_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -116,6 +118,11 @@ enum Cmd {
         /// scenario and options); only the missing runs are made.
         #[arg(long)]
         resume: bool,
+        /// Run only shard K of N (K = 0..N-1, as Slurm and Kubernetes array indices count):
+        /// the runs ⌊K·R/N⌋ .. ⌊(K+1)·R/N⌋ of the R-run campaign, with their own seeds; only
+        /// their records (mc_records.jsonl) are written. Combine the shards with `nadir merge`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
         /// Write into a folder that holds files nadir did not write (never deleted or
         /// overwritten), or start an interrupted campaign over.
         #[arg(long)]
@@ -123,6 +130,20 @@ enum Cmd {
         /// Run even if the cost estimate is over the guard (10 min, 4 GB of memory, 10 GB on disk).
         #[arg(long)]
         yes: bool,
+    },
+    /// Merge the shards of one Monte Carlo (`nadir mc --shard K/N` folders) into its
+    /// mc_summary.json and mc_runs.csv, the same as the unsharded campaign's apart from the
+    /// timing fields. Duplicate and missing runs are detected and named.
+    Merge {
+        /// The shards' output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory (nadir replaces only the files it wrote there itself).
+        #[arg(long, default_value = "nadir-mc")]
+        out: PathBuf,
+        /// Write into a folder that holds files nadir did not write (never deleted or overwritten).
+        #[arg(long)]
+        force: bool,
     },
     /// The pointing error budget (docs/model.md#budget): a Monte Carlo with every source
     /// group at nominal, one per group with only it on, and one with all on; writes
@@ -233,6 +254,7 @@ fn main() -> ExitCode {
             out,
             compare,
             resume,
+            shard,
             force,
             yes,
         } => {
@@ -243,10 +265,12 @@ fn main() -> ExitCode {
                 out,
                 compare,
                 resume,
+                shard,
                 force,
             };
             mc_main(scenario, &set, args, yes, &interrupt)
         }
+        Cmd::Merge { dirs, out, force } => shard_cmd::merge_main(dirs, out, force),
         Cmd::Budget {
             scenario,
             runs,
@@ -560,6 +584,7 @@ struct McArgs {
     out: PathBuf,
     compare: bool,
     resume: bool,
+    shard: Option<String>,
     force: bool,
 }
 
@@ -594,6 +619,11 @@ fn mc_options(a: McArgs, scn: &Scenario) -> Result<McOptions, McError> {
         out_dir: a.out,
         force: a.force,
         resume: a.resume,
+        shard: a
+            .shard
+            .as_deref()
+            .map(|t| mc::Shard::parse(t, runs))
+            .transpose()?,
     };
     mc::check_options(&opts)?;
     Ok(opts)
@@ -616,13 +646,16 @@ fn mc_main(
         Err(e) => return fail(&e, EXIT_BAD_INPUT),
     };
     let shape = Shape::campaign(
-        opts.runs as u64,
+        opts.shard.map_or(opts.runs, |s| s.range(opts.runs).len()) as u64,
         opts.jobs as u64,
         cores(),
         opts.compare_no_compensation,
     );
     if let Err(code) = guard(&scn, shape, yes) {
         return code;
+    }
+    if opts.shard.is_some() {
+        return shard_cmd::shard_main(&scn, &opts, interrupt);
     }
     let pb = Progress::new(
         opts.runs as u64,

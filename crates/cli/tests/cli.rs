@@ -390,3 +390,55 @@ fn a_later_files_dispersion_replaces_the_earlier_one() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `nadir mc --shard K/N` writes only its runs' records; `nadir merge`
+/// gives the unsharded campaign's table; a bad `--shard` and a missing
+/// shard are bad input (exit 2) naming the option and the runs.
+#[test]
+fn shards_merge_through_the_cli() {
+    let d = tmp("shards");
+    let mc = |extra: &[&str]| {
+        let mut c = bin();
+        c.current_dir(&d).args([
+            "mc",
+            "--runs",
+            "3",
+            "--jobs",
+            "1",
+            "--set",
+            "duration.orbits=0.2",
+            "--set",
+            "output.steady_state_start_s=0",
+            "--set",
+            "control.filter_in_loop_after_s=800",
+        ]);
+        c.args(extra).output().unwrap()
+    };
+    let o = mc(&["--shard", "3/2", "--out", "bad"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--shard") && err.contains("3/2"), "{err}");
+    assert!(!d.join("bad").exists());
+    for k in 0..2 {
+        let o = mc(&["--shard", &format!("{k}/2"), "--out", &format!("s{k}")]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(out.contains(&format!("shard {k}/2")), "{out}");
+    }
+    let o = bin()
+        .current_dir(&d)
+        .args(["merge", "s0", "--out", "m"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("runs 1..=2") && err.contains("shard 1/2"), "{err}");
+    let o = bin()
+        .current_dir(&d)
+        .args(["merge", "s0", "s1", "--out", "m"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("nadir merge: 2 folders"));
+    assert!(d.join("m/mc_summary.json").is_file() && d.join("m/mc_runs.csv").is_file());
+}

@@ -24,7 +24,8 @@
 //! Verified by `crates/sim/tests/mc.rs` (resume after an interruption gives
 //! the uninterrupted `mc_summary.json`; header mismatches are refused).
 
-use crate::mc::{McRun, RunClaim, P9973};
+use crate::mc::{McRun, RunClaim, Shard, P9973};
+use crate::metrics::summary::ScenarioInfo;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -90,19 +91,39 @@ pub struct CampaignKey {
     pub runs: usize,
     /// Whether each run has its no-compensation twin.
     pub compare_no_compensation: bool,
+    /// The shard whose runs this journal holds (`nadir mc --shard K/N`);
+    /// none: the whole campaign.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+    /// Where the scenario came from (its files), as `mc_summary.json` names it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario_source: Option<String>,
+    /// The effective scenario TOML whose hash is `scenario_fnv1a64`: what
+    /// `nadir merge` rebuilds the scenario from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario_toml: Option<String>,
 }
 
 impl CampaignKey {
-    /// The key of a campaign.
-    pub fn new(scenario_fnv1a64: &str, seed_base: u64, runs: usize, compare: bool) -> Self {
+    /// The key of a campaign of the scenario `info`.
+    pub fn new(info: &ScenarioInfo, seed_base: u64, runs: usize, compare: bool) -> Self {
         CampaignKey {
             format: FORMAT.into(),
             nadir_version: env!("CARGO_PKG_VERSION").into(),
-            scenario_fnv1a64: scenario_fnv1a64.into(),
+            scenario_fnv1a64: info.fnv1a64.clone(),
             seed_base,
             runs,
             compare_no_compensation: compare,
+            shard: None,
+            scenario_source: Some(info.source.clone()),
+            scenario_toml: Some(info.toml.clone()),
         }
+    }
+
+    /// The same campaign, restricted to `shard`.
+    pub fn with_shard(mut self, shard: Option<Shard>) -> Self {
+        self.shard = shard;
+        self
     }
 
     /// The first difference from `other`, in the words of the option to
@@ -146,6 +167,14 @@ impl CampaignKey {
                 } else {
                     "none"
                 }
+            ));
+        }
+        if self.shard != recorded.shard {
+            let name = |s: Option<Shard>| s.map_or("none".to_string(), |s| s.to_string());
+            return Some(format!(
+                "--shard {} (the records are of shard {})",
+                name(self.shard),
+                name(recorded.shard)
             ));
         }
         None

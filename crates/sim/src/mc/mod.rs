@@ -47,6 +47,7 @@
 
 pub mod campaign;
 pub mod confidence;
+pub mod shard;
 
 use crate::metrics::summary::{summarize, ScenarioInfo, Summary};
 use crate::outputs::outdir::{OpenOptions, OutputDir, OutputError};
@@ -56,6 +57,7 @@ use crate::scenario::Scenario;
 use campaign::{CampaignKey, ClaimTexts, RunRecord, RECORDS_FILE};
 use confidence::{McConfidence, RunsCi};
 use serde::Serialize;
+pub use shard::Shard;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -92,6 +94,9 @@ pub struct McOptions {
     /// Continue the campaign recorded in the folder's `mc_records.jsonl`
     /// (same scenario and options): only the runs it lacks are made.
     pub resume: bool,
+    /// Run only this shard's share of the run indices and write only their
+    /// records (`nadir mc --shard K/N`; merged by `nadir merge`).
+    pub shard: Option<Shard>,
 }
 
 impl McOptions {
@@ -105,6 +110,7 @@ impl McOptions {
             out_dir,
             force: false,
             resume: false,
+            shard: None,
         }
     }
 }
@@ -154,6 +160,10 @@ pub enum McError {
     /// The records could not be read.
     #[error(transparent)]
     Records(#[from] campaign::RecordsError),
+    /// `nadir merge` cannot make one campaign of the folders given (what is
+    /// wrong names the runs and the folders).
+    #[error("cannot merge: {0}")]
+    Merge(String),
     /// Stopped by the `stop` callback (an interrupt); finished runs are recorded.
     #[error("Monte Carlo cancelled")]
     Cancelled,
@@ -169,7 +179,7 @@ pub enum McError {
     },
 }
 
-fn opt_err(option: &str, value: impl std::fmt::Display, allowed: String) -> McError {
+pub(crate) fn opt_err(option: &str, value: impl std::fmt::Display, allowed: String) -> McError {
     McError::Option {
         option: option.to_string(),
         value: value.to_string(),
@@ -220,10 +230,22 @@ pub fn check_options(opts: &McOptions) -> Result<(), McError> {
             ),
         ));
     }
+    if let Some(sh) = opts.shard {
+        if sh.count == 0 || sh.count > opts.runs || sh.index >= sh.count {
+            return Err(opt_err(
+                "--shard",
+                sh,
+                format!(
+                    "K/N with N in 1 ..= {} (--runs) and K in 0 ..= N-1",
+                    opts.runs
+                ),
+            ));
+        }
+    }
     check_out_dir(&opts.out_dir)
 }
 
-fn check_out_dir(p: &Path) -> Result<(), McError> {
+pub(crate) fn check_out_dir(p: &Path) -> Result<(), McError> {
     if p.as_os_str().is_empty() {
         return Err(opt_err("--out", "\"\"", "a directory path".into()));
     }
@@ -893,9 +915,30 @@ pub fn run_campaign(
     io: CampaignIo<'_>,
 ) -> Result<McSummary, McError> {
     let t0 = Instant::now();
-    let n = opts.runs;
-    let seeds: Vec<u64> = (0..n as u64).map(|i| opts.seed_base + i).collect();
-    let todo: Vec<usize> = (0..n).filter(|i| !io.done.contains_key(i)).collect();
+    let seeds = seeds_of(opts);
+    let (records, jobs) = run_records(scn, opts, 0..opts.runs, io)?;
+    let (runs, texts) = collect_runs(&records, &seeds)?;
+    let wall = t0.elapsed().as_secs_f64();
+    Ok(aggregate(scn, opts, seeds, runs, texts, jobs, wall))
+}
+
+/// The seed of every run of the campaign (`seed_base + i`).
+pub(crate) fn seeds_of(opts: &McOptions) -> Vec<u64> {
+    (0..opts.runs as u64).map(|i| opts.seed_base + i).collect()
+}
+
+/// Run the runs of `indices` that `io.done` lacks on `opts.jobs` threads,
+/// handing each record to `io.record`; the records of `indices` (resumed
+/// ones included) by index, and the number of threads used. A shard's
+/// campaign is this over its share of the indices.
+pub fn run_records(
+    scn: &Scenario,
+    opts: &McOptions,
+    indices: std::ops::Range<usize>,
+    io: CampaignIo<'_>,
+) -> Result<(BTreeMap<usize, RunRecord>, usize), McError> {
+    let seeds = seeds_of(opts);
+    let todo: Vec<usize> = indices.filter(|i| !io.done.contains_key(i)).collect();
     let jobs = opts.jobs.clamp(1, todo.len().max(1));
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(io.done.len());
@@ -955,13 +998,11 @@ pub fn run_campaign(
     if (io.stop)() {
         return Err(McError::Cancelled);
     }
-    let (runs, texts) = collect_runs(&records, &seeds)?;
-    let wall = t0.elapsed().as_secs_f64();
-    Ok(aggregate(scn, opts, seeds, runs, texts, jobs, wall))
+    Ok((records, jobs))
 }
 
 /// Every run 0..n from the records, in index order, and run 0's claim texts.
-fn collect_runs(
+pub(crate) fn collect_runs(
     records: &BTreeMap<usize, RunRecord>,
     seeds: &[u64],
 ) -> Result<(Vec<McRun>, ClaimTexts), McError> {
@@ -1061,7 +1102,7 @@ fn consistency_over_runs(runs: &[McRun], seed_base: u64) -> McConsistency {
     }
 }
 
-fn aggregate(
+pub(crate) fn aggregate(
     scn: &Scenario,
     opts: &McOptions,
     seeds: Vec<u64>,
@@ -1107,7 +1148,7 @@ fn aggregate(
 }
 
 /// Write `mc_summary.json` and `mc_runs.csv` (staged; in place at commit).
-fn write_outputs(s: &McSummary, dir: &OutputDir) -> Result<(), McError> {
+pub(crate) fn write_outputs(s: &McSummary, dir: &OutputDir) -> Result<(), McError> {
     let json = serde_json::to_string_pretty(s).map_err(|e| {
         McError::Output(OutputError::Io {
             path: SUMMARY_FILE.into(),
@@ -1199,55 +1240,87 @@ pub struct McReport {
 /// Check, run and write: open the folder, read the records to resume (or
 /// refuse an interrupted campaign), journal every finished run, then
 /// write the summary and the table. `stop` is polled during the runs.
+/// With `opts.shard`, see [`shard::run_shard_and_write`] instead.
 pub fn run_and_write(
     scn: &Scenario,
     opts: &McOptions,
     progress: &(dyn Fn(usize) + Sync),
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<McReport, McError> {
+    let mut c = open_campaign(scn, opts, &[SUMMARY_FILE, RUNS_FILE, RECORDS_FILE])?;
+    let done = std::mem::take(&mut c.done);
+    let resumed_runs = done.len();
+    let summary = {
+        let record = |r: &RunRecord| c.append(r);
+        let io = CampaignIo {
+            done,
+            record: &record,
+            progress,
+            stop,
+        };
+        run_campaign(scn, opts, io)?
+    };
+    drop(c.journal);
+    write_outputs(&summary, &c.dir)?;
+    let (out_dir, notes) = c.dir.commit()?;
+    Ok(McReport {
+        summary,
+        out_dir,
+        resumed_runs,
+        notes,
+    })
+}
+
+/// A campaign's output folder, open: its journal (header written when
+/// fresh) and the records it resumes from.
+pub(crate) struct OpenCampaign {
+    pub(crate) dir: OutputDir,
+    pub(crate) done: BTreeMap<usize, RunRecord>,
+    pub(crate) journal: Mutex<crate::outputs::outdir::Journal>,
+}
+
+impl OpenCampaign {
+    /// Append a finished run's record to the journal (flushed to disk).
+    pub(crate) fn append(&self, r: &RunRecord) -> Result<(), McError> {
+        let mut j = self.journal.lock().unwrap_or_else(|p| p.into_inner());
+        Ok(j.append(&campaign::record_line(r))?)
+    }
+}
+
+/// Check the options, open the folder for `will_write`, read the records to
+/// resume (or refuse an interrupted campaign) and open the journal.
+pub(crate) fn open_campaign(
+    scn: &Scenario,
+    opts: &McOptions,
+    will_write: &[&str],
+) -> Result<OpenCampaign, McError> {
     check_options(opts)?;
     let dir = OutputDir::open(
         &opts.out_dir,
         OpenOptions {
             force: opts.force,
             command: "mc",
-            will_write: &[SUMMARY_FILE, RUNS_FILE, RECORDS_FILE],
+            will_write,
         },
     )
     .map_err(McError::Folder)?;
     let key = CampaignKey::new(
-        &ScenarioInfo::of(scn).fnv1a64,
+        &ScenarioInfo::of(scn),
         opts.seed_base,
         opts.runs,
         opts.compare_no_compensation,
-    );
+    )
+    .with_shard(opts.shard);
     let done = records_to_resume(&dir, opts, &key)?;
-    let resumed_runs = done.len();
     let fresh = !(opts.resume && dir.owns(RECORDS_FILE));
     let mut journal = dir.journal(RECORDS_FILE, fresh, campaign::JOURNAL_MAGIC)?;
     if fresh {
         journal.append(&campaign::header_line(&key))?;
     }
-    let journal = Mutex::new(journal);
-    let record = |r: &RunRecord| -> Result<(), McError> {
-        let mut j = journal.lock().unwrap_or_else(|p| p.into_inner());
-        Ok(j.append(&campaign::record_line(r))?)
-    };
-    let io = CampaignIo {
+    Ok(OpenCampaign {
+        dir,
         done,
-        record: &record,
-        progress,
-        stop,
-    };
-    let summary = run_campaign(scn, opts, io)?;
-    drop(journal);
-    write_outputs(&summary, &dir)?;
-    let (out_dir, notes) = dir.commit()?;
-    Ok(McReport {
-        summary,
-        out_dir,
-        resumed_runs,
-        notes,
+        journal: Mutex::new(journal),
     })
 }
 
