@@ -432,7 +432,10 @@ fn shards_merge_through_the_cli() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("runs 1..=2") && err.contains("shard 1/2"), "{err}");
+    assert!(
+        err.contains("runs 1..=2") && err.contains("shard 1/2"),
+        "{err}"
+    );
     let o = bin()
         .current_dir(&d)
         .args(["merge", "s0", "s1", "--out", "m"])

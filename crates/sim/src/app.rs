@@ -150,9 +150,7 @@ pub fn run_and_write(
 
     let (summary, t_write, streamed_s) = std::thread::scope(|s| -> Result<_, AppError> {
         let twin = opts.compare_no_compensation.then(|| {
-            let mut scn_b = scn.clone();
-            scn_b.control.orbit_rate_compensation = false;
-            scn_b.fsw.control.orbit_rate_compensation = false;
+            let scn_b = scn.without_orbit_rate_compensation();
             s.spawn(move || {
                 runner::run_metrics(&scn_b, MetricSet::PointingOnly, &mut |_| flow(stop))
             })
@@ -249,6 +247,40 @@ pub fn run_and_write(
         out_dir,
         notes,
         write_time_s: t_write.elapsed().as_secs_f64() + streamed_s,
+    })
+}
+
+/// `nadir run` without files (the Python package's `nadir.run()`): the
+/// run with its time series and events kept in memory
+/// ([`RunResult::timeseries`], [`RunResult::events`]) and, with `compare`,
+/// its twin without orbit-rate compensation on a second thread, summarised
+/// as `summary.json` is. `stop` is polled during both runs.
+pub fn run_in_memory(
+    scn: &Scenario,
+    compare: bool,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<(Summary, RunResult), RunError> {
+    let flow = || {
+        if stop() {
+            runner::Flow::Break(())
+        } else {
+            runner::Flow::Continue(())
+        }
+    };
+    std::thread::scope(|s| {
+        let twin = compare.then(|| {
+            let scn_b = scn.without_orbit_rate_compensation();
+            s.spawn(move || runner::run_metrics(&scn_b, MetricSet::PointingOnly, &mut |_| flow()))
+        });
+        let a = runner::run(scn, true, &mut |_| flow());
+        let b = twin
+            .map(|h| {
+                h.join()
+                    .unwrap_or(Err(RunError::Panicked("the comparison run")))
+            })
+            .transpose();
+        let (a, b) = (a?, b?);
+        Ok((summarize(scn, &a, b.as_ref()), a))
     })
 }
 

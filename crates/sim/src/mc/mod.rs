@@ -845,9 +845,7 @@ fn run_one_texts(
     };
     let a = runner::run(&scn, false, &mut progress)?;
     let b = if compare {
-        let mut scn_b = scn.clone();
-        scn_b.control.orbit_rate_compensation = false;
-        scn_b.fsw.control.orbit_rate_compensation = false;
+        let scn_b = scn.without_orbit_rate_compensation();
         // Only its pointing error is read (the degradation claim).
         Some(runner::run_metrics(
             &scn_b,

@@ -44,7 +44,7 @@ pub mod dispersions;
 pub use dispersions::Dispersions;
 pub use error::{clip, short_number, ScenarioError, CLIP_FIELD_CHARS, CLIP_QUOTED_CHARS};
 pub use file::*;
-pub use parse::{apply_override, merge, parse_toml, type_table, MAX_SCENARIO_BYTES};
+pub use parse::{apply_override, merge, parse_toml, read_limited, type_table, MAX_SCENARIO_BYTES};
 pub use time::{
     auto_times, split_jd_utc, tt_minus_utc_s, AutoTimes, PAPER_DURATION_S, PAPER_FILTER_IN_LOOP_S,
     PAPER_STEADY_STATE_S,
@@ -381,7 +381,17 @@ impl Scenario {
         )
     }
 
-    /// Duration, s.
+    /// The same scenario flown with the earlier scheme (no orbit-rate
+    /// compensation, in the truth's control description and in the flight
+    /// software's parameters): the twin of the degradation claim.
+    pub fn without_orbit_rate_compensation(&self) -> Scenario {
+        let mut s = self.clone();
+        s.control.orbit_rate_compensation = false;
+        s.fsw.control.orbit_rate_compensation = false;
+        s
+    }
+
+    /// Simulated duration, s.
     pub fn duration_s(&self) -> f64 {
         self.duration_ns as f64 / NS_PER_S as f64
     }

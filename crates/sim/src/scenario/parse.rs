@@ -149,7 +149,8 @@ fn open_regular(p: &Path) -> Result<std::fs::File, String> {
     Err(format!("{what}; a scenario must be a regular TOML file"))
 }
 
-pub(crate) fn read_limited(p: &Path) -> Result<String, ScenarioError> {
+/// Read a scenario file, refusing one over [`MAX_SCENARIO_BYTES`] or not a regular file.
+pub fn read_limited(p: &Path) -> Result<String, ScenarioError> {
     use std::io::Read;
     let io = |message: String| ScenarioError::Io {
         path: p.display().to_string(),
