@@ -1,0 +1,7 @@
+#!/bin/bash
+# Submit the array and the merge that waits for it:  RUNS=400 SHARDS=4 examples/slurm/submit.sh
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+SHARDS=${SHARDS:-4}
+array=$(sbatch --parsable --array=0-$((SHARDS - 1)) "$here/mc_array.sbatch")
+sbatch --dependency=afterok:"${array%%;*}" "$here/merge.sbatch"
