@@ -11,14 +11,12 @@ use std::io::Write;
 /// are on disk.
 pub fn print(report: &mc::McReport) {
     let s = &report.summary;
-    let mut so = std::io::stdout().lock();
     let resumed = if report.resumed_runs > 0 {
         format!(" ({} taken from the records)", report.resumed_runs)
     } else {
         String::new()
     };
-    let _ = writeln!(
-        so,
+    let head = format!(
         "nadir mc: {} runs{resumed} of {:.0} s (seeds {} ..= {}) on {} threads in {:.1} s; outputs in {}",
         s.runs,
         s.duration_s,
@@ -28,6 +26,14 @@ pub fn print(report: &mc::McReport) {
         s.timing.wall_time_s,
         report.out_dir.display()
     );
+    print_headed(report, &head);
+}
+
+/// The report under the first line `head`.
+pub fn print_headed(report: &mc::McReport, head: &str) {
+    let s = &report.summary;
+    let mut so = std::io::stdout().lock();
+    let _ = writeln!(so, "{head}");
     claims_table(&mut so, s);
     intervals_footer(&mut so, s);
     consistency(&mut so, s);

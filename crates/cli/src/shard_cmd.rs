@@ -75,12 +75,19 @@ pub fn merge_main(dirs: Vec<PathBuf>, out: PathBuf, force: bool) -> ExitCode {
     match shard::merge_and_write(&opts) {
         Ok(report) => {
             print_notes(&report.notes);
-            let _ = writeln!(
-                std::io::stdout().lock(),
-                "nadir merge: {} folders",
-                opts.dirs.len()
+            let s = &report.summary;
+            let head = format!(
+                "nadir merge: {} runs of {:.0} s (seeds {} ..= {}) from {} folders in {:.2} s; \
+                 outputs in {}",
+                s.runs,
+                s.duration_s,
+                s.seeds.first().copied().unwrap_or(0),
+                s.seeds.last().copied().unwrap_or(0),
+                opts.dirs.len(),
+                s.timing.wall_time_s,
+                report.out_dir.display()
             );
-            crate::mc_report::print(&report);
+            crate::mc_report::print_headed(&report, &head);
             ExitCode::SUCCESS
         }
         Err(e) => fail(&e, exit_code(&e)),

@@ -442,6 +442,6 @@ fn shards_merge_through_the_cli() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("nadir merge: 2 folders"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("from 2 folders"));
     assert!(d.join("m/mc_summary.json").is_file() && d.join("m/mc_runs.csv").is_file());
 }
