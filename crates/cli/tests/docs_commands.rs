@@ -82,6 +82,36 @@ fn split_args(s: &str) -> Vec<String> {
     out
 }
 
+/// Runs of a shortened campaign: 2, or N for `--shard K/N` (a shard needs N ≤ runs).
+fn short_runs(args: &[String]) -> usize {
+    let n = args
+        .iter()
+        .skip_while(|a| *a != "--shard")
+        .nth(1)
+        .and_then(|s| s.split_once('/'))
+        .and_then(|(_, n)| n.parse::<usize>().ok());
+    n.unwrap_or(2).max(2)
+}
+
+/// `nadir merge DIR...` needs its shards: run shard k of N into the k-th folder.
+fn make_shards(args: &[String], dir: &Path) {
+    let inputs: Vec<&String> = args[1..]
+        .iter()
+        .take_while(|a| !a.starts_with("--"))
+        .collect();
+    for (k, d) in inputs.iter().enumerate() {
+        let shard = format!("{k}/{}", inputs.len());
+        let runs = inputs.len().max(2).to_string();
+        let o = Command::new(env!("CARGO_BIN_EXE_nadir"))
+            .current_dir(dir)
+            .args(["mc", "--runs", &runs, "--shard", &shard, "--out", d])
+            .args(["--set", "duration.orbits=0.3"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+}
+
 /// The command shortened for a test, with its outputs kept in its folder.
 fn shortened(args: &[String]) -> Vec<String> {
     let sub = args.first().map(String::as_str).unwrap_or("");
@@ -94,7 +124,7 @@ fn shortened(args: &[String]) -> Vec<String> {
             }
             "--runs" if sub == "mc" || sub == "budget" => {
                 it.next();
-                out.extend(["--runs".into(), "2".into()]);
+                out.extend(["--runs".into(), short_runs(args).to_string()]);
             }
             "--out" => {
                 let dir = it.next().cloned().unwrap_or_default();
@@ -131,6 +161,9 @@ fn every_command_in_the_readme_and_docs_succeeds() {
             std::fs::create_dir_all(&dir).unwrap();
             std::os::unix::fs::symlink(repo().join("scenarios"), dir.join("scenarios")).unwrap();
             let run = shortened(&args);
+            if run.first().is_some_and(|s| s == "merge") {
+                make_shards(&run, &dir);
+            }
             let o = Command::new(env!("CARGO_BIN_EXE_nadir"))
                 .current_dir(&dir)
                 .args(&run)
