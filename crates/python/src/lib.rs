@@ -13,8 +13,11 @@
 //!   for), `nadir.RunFailed` (a `RuntimeError`: exit 1) or
 //!   `nadir.Cancelled` (a `KeyboardInterrupt`: the run saw Ctrl-C), each
 //!   with the CLI's message.
-//! * The GIL is released while anything runs (`Python::detach`); the runs
-//!   poll for Ctrl-C a few times a second.
+//! * The GIL is released while anything runs (`Python::detach`): the work
+//!   goes on a worker thread while the calling thread runs Python's signal
+//!   handlers every 50 ms, so Ctrl-C stops a run as SIGINT stops the CLI's
+//!   (a Monte Carlo keeps its finished runs' records) and raises
+//!   `KeyboardInterrupt`.
 
 use nadir_sim::app::{self, Format, RunOptions};
 use nadir_sim::budget::{self as nbudget, BudgetError, BudgetOptions, BudgetWriteError};
@@ -29,8 +32,8 @@ use pyo3::exceptions::{PyException, PyKeyboardInterrupt, PyRuntimeError, PyValue
 use pyo3::prelude::*;
 use pyo3::types::PyByteArray;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 create_exception!(_nadir, NadirError, PyException, "Every error nadir raises.");
 
@@ -76,43 +79,37 @@ fn to_py(py: Python<'_>, f: Failure) -> PyErr {
     }
 }
 
-/// Polls for Ctrl-C (at most every 200 ms) from inside a run.
-struct SignalPoll {
-    last: Mutex<Instant>,
-    raised: Mutex<Option<PyErr>>,
-}
-
-impl SignalPoll {
-    fn new() -> SignalPoll {
-        SignalPoll {
-            last: Mutex::new(Instant::now()),
-            raised: Mutex::new(None),
-        }
-    }
-    fn stop(&self) -> bool {
-        let mut raised = self.raised.lock().unwrap_or_else(|p| p.into_inner());
-        if raised.is_some() {
-            return true;
-        }
-        {
-            let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
-            if last.elapsed() < Duration::from_millis(200) {
-                return false;
+/// Run `f` on a worker thread with the GIL released, while this thread
+/// runs Python's signal handlers every 50 ms (only the main thread can):
+/// when one raises (Ctrl-C: `KeyboardInterrupt`), `f`'s `stop` turns true,
+/// the run stops as the CLI's does on SIGINT, and that exception is raised.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce(&(dyn Fn() -> bool + Sync)) -> Result<T, Failure> + Send,
+) -> Result<T, Failure> {
+    let stop = AtomicBool::new(false);
+    let (result, raised) = py.detach(|| {
+        std::thread::scope(|s| {
+            let h = s.spawn(|| f(&|| stop.load(Ordering::Relaxed)));
+            let mut raised = None;
+            while !h.is_finished() {
+                std::thread::sleep(Duration::from_millis(50));
+                if raised.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        stop.store(true, Ordering::Relaxed);
+                        raised = Some(e);
+                    }
+                }
             }
-            *last = Instant::now();
-        }
-        if let Err(e) = Python::attach(|py| py.check_signals()) {
-            *raised = Some(e);
-            return true;
-        }
-        false
-    }
-    /// The failure of a cancelled run: the Python exception if a signal handler raised one.
-    fn cancelled(&self, what: &str) -> Failure {
-        match self.raised.lock().unwrap_or_else(|p| p.into_inner()).take() {
-            Some(e) => Failure::Python(e),
-            None => Failure::Cancelled(what.into()),
-        }
+            let r = h
+                .join()
+                .unwrap_or_else(|_| Err(Failure::Failed("the run panicked".into())));
+            (r, raised)
+        })
+    });
+    match raised {
+        Some(e) => Err(Failure::Python(e)),
+        None => result,
     }
 }
 
@@ -212,8 +209,7 @@ fn run<'py>(
     compare: bool,
     yes: bool,
 ) -> PyResult<RunOut<'py>> {
-    let poll = SignalPoll::new();
-    let result = py.detach(|| -> Result<_, Failure> {
+    let result = interruptible(py, |stop| {
         let scn = load(&layers, &overrides)?;
         let shape = Shape {
             runs: 1,
@@ -225,9 +221,9 @@ fn run<'py>(
             figures: false,
         };
         guard(&scn, shape, yes)?;
-        match app::run_in_memory(&scn, compare, &|| poll.stop()) {
+        match app::run_in_memory(&scn, compare, stop) {
             Ok(r) => Ok(r),
-            Err(RunError::Cancelled) => Err(poll.cancelled("the run was interrupted")),
+            Err(RunError::Cancelled) => Err(Failure::Cancelled("the run was interrupted".into())),
             Err(e) => Err(Failure::failed(e)),
         }
     });
@@ -273,50 +269,49 @@ fn run_to_folder(
     force: bool,
     yes: bool,
 ) -> PyResult<(String, String, Vec<String>)> {
-    let poll = SignalPoll::new();
-    let result =
-        py.detach(|| -> Result<_, Failure> {
-            let scn = load(&layers, &overrides)?;
-            let opts = RunOptions {
-                out_dir: out,
-                format: if parquet {
-                    Format::Parquet
-                } else {
-                    Format::Csv
-                },
-                compare_no_compensation: compare,
-                figures,
-                force,
-            };
-            app::check_options(&opts).map_err(Failure::input)?;
-            let shape = Shape {
-                runs: 1,
-                jobs: 1,
-                cores: cores(),
-                twin: compare,
-                timeseries: true,
-                parquet,
-                figures,
-            };
-            guard(&scn, shape, yes)?;
-            match app::run_and_write(&scn, &opts, &mut |_| {}, &|| poll.stop()) {
-                Ok(r) => Ok(r),
-                Err(e) if e.is_cancelled() => Err(poll
-                    .cancelled("nothing of this run was written; the output folder is as it was")),
-                Err(e @ app::AppError::Folder(_)) => Err(Failure::input(e)),
-                Err(e) => Err(Failure::failed(e)),
-            }
-        });
+    let result = interruptible(py, |stop| {
+        let scn = load(&layers, &overrides)?;
+        let opts = RunOptions {
+            out_dir: out,
+            format: if parquet {
+                Format::Parquet
+            } else {
+                Format::Csv
+            },
+            compare_no_compensation: compare,
+            figures,
+            force,
+        };
+        app::check_options(&opts).map_err(Failure::input)?;
+        let shape = Shape {
+            runs: 1,
+            jobs: 1,
+            cores: cores(),
+            twin: compare,
+            timeseries: true,
+            parquet,
+            figures,
+        };
+        guard(&scn, shape, yes)?;
+        match app::run_and_write(&scn, &opts, &mut |_| {}, stop) {
+            Ok(r) => Ok(r),
+            Err(e) if e.is_cancelled() => Err(Failure::Cancelled(
+                "nothing of this run was written; the output folder is as it was".into(),
+            )),
+            Err(e @ app::AppError::Folder(_)) => Err(Failure::input(e)),
+            Err(e) => Err(Failure::failed(e)),
+        }
+    });
     let r = result.map_err(|f| to_py(py, f))?;
     let json = serde_json::to_string(&r.summary).map_err(|e| to_py(py, Failure::failed(e)))?;
     Ok((json, r.out_dir.display().to_string(), r.notes))
 }
 
 /// How the CLI exits for a Monte Carlo error.
-fn mc_failure(e: McError, poll: &SignalPoll) -> Failure {
+fn mc_failure(e: McError) -> Failure {
     match e {
         McError::Cancelled => {
-            poll.cancelled("the finished runs are recorded; continue with resume=True")
+            Failure::Cancelled("the finished runs are recorded; continue with resume=True".into())
         }
         e @ (McError::Run { .. } | McError::Output(_) | McError::Records(_)) => Failure::failed(e),
         e => Failure::input(e),
@@ -366,8 +361,7 @@ fn mc(
     force: bool,
     yes: bool,
 ) -> PyResult<String> {
-    let poll = SignalPoll::new();
-    let result = py.detach(|| -> Result<String, Failure> {
+    let result = interruptible(py, |stop| {
         let scn = load(&layers, &overrides)?;
         let (runs, jobs, seed_base) = counts(&scn, runs, jobs, seed_base)?;
         let in_memory = out.is_none();
@@ -395,11 +389,9 @@ fn mc(
             Shape::campaign(n as u64, jobs as u64, cores(), compare),
             yes,
         )?;
-        let stop = || poll.stop();
         let json = |v: &dyn erased::Json| v.json().map_err(Failure::failed);
         if opts.shard.is_some() {
-            let r = shard::run_shard_and_write(&scn, &opts, &|_| {}, &stop)
-                .map_err(|e| mc_failure(e, &poll))?;
+            let r = shard::run_shard_and_write(&scn, &opts, &|_| {}, stop).map_err(mc_failure)?;
             let report = serde_json::json!({
                 "shard": [r.shard.index, r.shard.count],
                 "runs": [r.runs.start, r.runs.end],
@@ -411,11 +403,10 @@ fn mc(
             return Ok(report.to_string());
         }
         if in_memory {
-            let s = nmc::run_mc(&scn, &opts, &|_| {}).map_err(|e| mc_failure(e, &poll))?;
+            let s = nmc::run_mc(&scn, &opts, &|_| {}).map_err(mc_failure)?;
             return json(&s);
         }
-        let r =
-            nmc::run_and_write(&scn, &opts, &|_| {}, &stop).map_err(|e| mc_failure(e, &poll))?;
+        let r = nmc::run_and_write(&scn, &opts, &|_| {}, stop).map_err(mc_failure)?;
         json(&r.summary)
     });
     result.map_err(|f| to_py(py, f))
@@ -443,14 +434,13 @@ fn merge(
     out: PathBuf,
     force: bool,
 ) -> PyResult<(String, Vec<String>)> {
-    let poll = SignalPoll::new();
-    let result = py.detach(|| -> Result<_, Failure> {
+    let result = interruptible(py, |_| {
         let opts = MergeOptions {
             dirs,
             out_dir: out,
             force,
         };
-        let r = shard::merge_and_write(&opts).map_err(|e| mc_failure(e, &poll))?;
+        let r = shard::merge_and_write(&opts).map_err(mc_failure)?;
         let json = serde_json::to_string(&r.summary).map_err(Failure::failed)?;
         Ok((json, r.notes))
     });
@@ -474,8 +464,7 @@ fn budget(
     force: bool,
     yes: bool,
 ) -> PyResult<String> {
-    let poll = SignalPoll::new();
-    let result = py.detach(|| -> Result<String, Failure> {
+    let result = interruptible(py, |stop| {
         let scn = load(&layers, &overrides)?;
         let (runs, jobs, seed_base) = counts(&scn, runs, jobs, seed_base)?;
         let headline_runs = match headline_runs {
@@ -495,15 +484,16 @@ fn budget(
             Shape::campaign(planned as u64, jobs as u64, cores(), false),
             yes,
         )?;
-        let stop = || poll.stop();
         let failure = |e: BudgetError| match e {
-            BudgetError::Cancelled => poll.cancelled("nothing of the budget was written"),
+            BudgetError::Cancelled => {
+                Failure::Cancelled("nothing of the budget was written".into())
+            }
             e @ BudgetError::Variant { .. } => Failure::input(e),
             e => Failure::failed(e),
         };
         let b = match out {
-            None => nbudget::run_budget(&scn, &opts, &|_| {}, &stop).map_err(failure)?,
-            Some(dir) => match nbudget::run_and_write(&scn, &opts, &dir, force, &|_| {}, &stop) {
+            None => nbudget::run_budget(&scn, &opts, &|_| {}, stop).map_err(failure)?,
+            Some(dir) => match nbudget::run_and_write(&scn, &opts, &dir, force, &|_| {}, stop) {
                 Ok(r) => r.budget,
                 Err(BudgetWriteError::Budget(e)) => return Err(failure(e)),
                 Err(e @ BudgetWriteError::Folder(_)) => return Err(Failure::input(e)),

@@ -127,3 +127,19 @@ def test_budget_returns_the_budget_json(tmp_path):
                       "control.filter_in_loop_after_s": 1200}, runs=2, jobs=2)
     assert b["runs"] == 2
     assert any(r["variant"] == "all_sources" for r in b["rows"])
+
+
+def test_ctrl_c_stops_a_campaign_which_resumes(tmp_path):
+    import signal
+    over = {"duration.orbits": 2.0}
+    threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    t = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        nadir.mc(overrides=over, runs=40, jobs=2, out=tmp_path / "c")
+    assert time.perf_counter() - t < 5.0
+    assert not (tmp_path / "c" / "mc_summary.json").exists()
+    done = sum(1 for _ in open(tmp_path / "c" / "mc_records.jsonl")) - 1
+    assert 0 <= done < 40
+    resumed = nadir.mc(overrides=over, runs=40, jobs=2, out=tmp_path / "c", resume=True)
+    whole = nadir.mc(overrides=over, runs=40, jobs=2)
+    assert without_timing(resumed) == without_timing(whole)

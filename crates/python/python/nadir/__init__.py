@@ -17,10 +17,11 @@ paths (merged in order, as the CLI's several files), or a dict such as
 
 Every error is a :class:`NadirError` carrying the CLI's message:
 :class:`InputError` (also a ``ValueError``: the CLI's exit status 2) for a bad
-key, option or output folder; :class:`RunFailed` (a ``RuntimeError``: exit 1);
-:class:`Cancelled` (a ``KeyboardInterrupt``) when Ctrl-C stopped a run.
-The GIL is released while a run goes, so threads (and Dask's threaded
-workers) run in parallel.
+key, option or output folder; :class:`RunFailed` (a ``RuntimeError``: exit 1).
+Ctrl-C stops a run as SIGINT stops the CLI's (nothing half-written; a Monte
+Carlo keeps its finished runs' records for ``resume=True``) and raises
+``KeyboardInterrupt``. The GIL is released while a run goes, so threads (and
+Dask's threaded workers) run in parallel.
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ class RunFailed(NadirError, RuntimeError):
 
 
 class Cancelled(NadirError, KeyboardInterrupt):
-    """Ctrl-C stopped the run; a Monte Carlo keeps its finished runs' records."""
+    """A run stopped without a Python exception pending (Ctrl-C raises
+    ``KeyboardInterrupt`` itself); a Monte Carlo keeps its finished runs' records."""
 
 
 from . import scenario  # noqa: E402  (needs the exceptions above)
