@@ -3,7 +3,7 @@
 #
 #   docker build -f examples/k8s/Dockerfile -t <registry>/nadir:0.1.0 .   # and push it
 #   kubectl apply -f examples/k8s/mc-indexed-job.yaml
-#   kubectl wait --for=condition=complete job/nadir-mc --timeout=2h
+#   kubectl wait --for=condition=complete job/nadir-mc --timeout=2h   # (a failed Job: condition=failed)
 #   kubectl apply -f examples/k8s/merge-job.yaml
 #
 # Pod K runs shard K of 4 (JOB_COMPLETION_INDEX, 0-based) into /campaign/shard-K on a

@@ -1,7 +1,8 @@
 #!/bin/bash
 # Runs the Slurm scripts' bodies on this machine, as Slurm would, without Slurm:
-# each array index with SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT set, one task
-# killed and rerun, then the merge; the merged mc_summary.json must equal the
+# each array index with SLURM_ARRAY_TASK_ID set, one task rerun alone as
+# `sbatch --array=1` would (SLURM_ARRAY_TASK_COUNT=1: N still comes from SHARDS),
+# then the merge; the merged mc_summary.json must equal the
 # unsharded campaign's apart from its timing fields. (What this cannot test:
 # sbatch's parsing of the #SBATCH lines, the scheduler, a shared file system.)
 #   NADIR=target/release/nadir examples/slurm/test_local.sh [RUNS] [SHARDS]
@@ -9,7 +10,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 export NADIR=${NADIR:-nadir}
 export RUNS=${1:-8}
-SHARDS=${2:-4}
+export SHARDS=${2:-4}
 export SETS="duration.orbits=0.3 output.steady_state_start_s=1200 control.filter_in_loop_after_s=1000"
 work=$(mktemp -d)
 export OUT=$work/campaign
@@ -18,8 +19,8 @@ for ((k = 0; k < SHARDS; k++)); do
   SLURM_ARRAY_TASK_ID=$k SLURM_ARRAY_TASK_COUNT=$SHARDS SLURM_CPUS_PER_TASK=1 \
     bash "$here/mc_array.sbatch" >/dev/null
 done
-# A requeued task reruns into its folder: it resumes, and the merge is unchanged.
-SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=$SHARDS bash "$here/mc_array.sbatch" >/dev/null
+# One task rerun alone into its folder: it resumes, and the merge is unchanged.
+SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=1 bash "$here/mc_array.sbatch" >/dev/null
 bash "$here/merge.sbatch" >/dev/null
 set_args=()
 for s in $SETS; do set_args+=(--set "$s"); done

@@ -108,9 +108,10 @@ enum Cmd {
         /// Override a scenario key by its dotted path (applies to every run).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Output directory (nadir replaces only the files it wrote there itself).
-        #[arg(long, default_value = "nadir-mc")]
-        out: PathBuf,
+        /// Output directory (default nadir-mc; required with --shard: one folder per shard).
+        /// nadir replaces only the files it wrote there itself.
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Also run every seed without orbit-rate compensation (evaluates that claim; twice the time).
         #[arg(long)]
         compare: bool,
@@ -138,8 +139,9 @@ enum Cmd {
         /// The shards' output folders.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Output directory (nadir replaces only the files it wrote there itself).
-        #[arg(long, default_value = "nadir-mc")]
+        /// Output directory (required: a merge never writes into a default folder that
+        /// may hold a campaign). nadir replaces only the files it wrote there itself.
+        #[arg(long)]
         out: PathBuf,
         /// Write into a folder that holds files nadir did not write (never deleted or overwritten).
         #[arg(long)]
@@ -581,12 +583,15 @@ struct McArgs {
     runs: String,
     jobs: Option<String>,
     seed_base: Option<String>,
-    out: PathBuf,
+    out: Option<PathBuf>,
     compare: bool,
     resume: bool,
     shard: Option<String>,
     force: bool,
 }
+
+/// `nadir mc`'s default output folder.
+const MC_DEFAULT_OUT: &str = "nadir-mc";
 
 /// A campaign's `--runs`, `--jobs` (default: the cores) and `--seed-base`
 /// (default: the scenario's seed), as `nadir mc` and `nadir budget` take them.
@@ -616,7 +621,10 @@ fn mc_options(a: McArgs, scn: &Scenario) -> Result<McOptions, McError> {
         jobs,
         seed_base,
         compare_no_compensation: a.compare,
-        out_dir: a.out,
+        out_dir: a
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(MC_DEFAULT_OUT)),
         force: a.force,
         resume: a.resume,
         shard: a
@@ -625,6 +633,13 @@ fn mc_options(a: McArgs, scn: &Scenario) -> Result<McOptions, McError> {
             .map(|t| mc::Shard::parse(t, runs))
             .transpose()?,
     };
+    if opts.shard.is_some() && a.out.is_none() {
+        return Err(McError::Option {
+            option: "--shard".into(),
+            value: a.shard.unwrap_or_default(),
+            allowed: "K/N with --out DIR: one output folder per shard".into(),
+        });
+    }
     mc::check_options(&opts)?;
     Ok(opts)
 }

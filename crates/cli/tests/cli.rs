@@ -414,6 +414,19 @@ fn shards_merge_through_the_cli() {
         ]);
         c.args(extra).output().unwrap()
     };
+    // A shard needs its own folder, and a merge its --out: neither falls back on nadir-mc/.
+    let o = mc(&["--shard", "0/2"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--shard") && err.contains("--out"), "{err}");
+    assert!(!d.join("nadir-mc").exists());
+    let o = bin()
+        .current_dir(&d)
+        .args(["merge", "s0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--out"));
     let o = mc(&["--shard", "3/2", "--out", "bad"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");

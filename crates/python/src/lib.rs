@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-create_exception!(_nadir, NadirError, PyException, "Every error nadir raises.");
+create_exception!(nadir, NadirError, PyException, "Every error nadir raises.");
 
 /// What went wrong, as the CLI would exit.
 enum Failure {
@@ -403,7 +403,13 @@ fn mc(
             return Ok(report.to_string());
         }
         if in_memory {
-            let s = nmc::run_mc(&scn, &opts, &|_| {}).map_err(mc_failure)?;
+            let io = nmc::CampaignIo {
+                done: Default::default(),
+                record: &|_| Ok(()),
+                progress: &|_| {},
+                stop,
+            };
+            let s = nmc::run_campaign(&scn, &opts, io).map_err(mc_failure)?;
             return json(&s);
         }
         let r = nmc::run_and_write(&scn, &opts, &|_| {}, stop).map_err(mc_failure)?;

@@ -43,7 +43,7 @@ def test_run_returns_summary_and_dataframes_equal_to_the_written_files(tmp_path)
     assert isinstance(ts, pd.DataFrame) and len(ts) > 100
     assert ts["t_s"].is_monotonic_increasing
     assert "wheel_h_s_nms" not in ts  # a column not written with three wheels
-    assert set(r.events["kind"]).issuperset({"mode_change"})
+    assert set(r.events["event"]).issuperset({"mode_change"})
     w = nadir.run(overrides=SHORT, seed=3, out=tmp_path / "o", figures=False)
     assert without_timing(w.summary) == without_timing(r.summary)
     csv = pd.read_csv(tmp_path / "o" / "timeseries.csv")
@@ -76,7 +76,7 @@ def test_errors_name_the_key_and_match_the_cli():
     with pytest.raises(nadir.InputError, match="runs"):
         nadir.mc(runs=0)
     with pytest.raises(nadir.InputError, match="--shard"):
-        nadir.mc(runs=2, shard=(2, 2), out="unused-shard-folder")
+        nadir.mc(runs=2, shard=(1, 3), out="unused-shard-folder")  # N > runs: nadir's own check
     assert not os.path.exists("unused-shard-folder")
     binary = os.environ.get("NADIR_BIN")
     if binary:
@@ -143,3 +143,27 @@ def test_ctrl_c_stops_a_campaign_which_resumes(tmp_path):
     resumed = nadir.mc(overrides=over, runs=40, jobs=2, out=tmp_path / "c", resume=True)
     whole = nadir.mc(overrides=over, runs=40, jobs=2)
     assert without_timing(resumed) == without_timing(whole)
+
+
+def test_numpy_values_and_loose_arguments():
+    S = {"duration.orbits": np.float64(0.3), "output.steady_state_start_s": np.int64(1200),
+         "control.filter_in_loop_after_s": 1000, "control.orbit_rate_compensation": np.bool_(True)}
+    r = nadir.run(None, S, seed=np.int64(5), compare=False)
+    assert r.summary["seed"] == 5 and list(r.events.columns) == ["t_s", "event", "value"]
+    assert nadir.mc(None, S, runs=np.int64(2))["runs"] == 2
+    for bad in [(1.7, 2), (0, 2, 5), "0/2", (-1, 2), (2, 2)]:
+        with pytest.raises(nadir.InputError, match="shard"):
+            nadir.mc(None, S, runs=2, shard=bad, out="unused")
+    with pytest.raises(nadir.InputError, match="no folders"):
+        nadir.merge([], "unused")
+    with pytest.raises(nadir.InputError, match="holds no campaign records"):
+        nadir.merge("not-a-folder", "unused")  # one path, not a list of characters
+    assert not os.path.exists("unused")
+
+
+def test_a_result_read_from_a_folder_has_the_in_memory_columns_and_dtypes(tmp_path):
+    a = nadir.run(overrides=SHORT, compare=False)
+    b = nadir.run(overrides=SHORT, compare=False, out=tmp_path / "o", figures=False)
+    assert list(b.events.columns) == list(a.events.columns)
+    assert (b.timeseries.dtypes == a.timeseries.dtypes).all()
+    pd.testing.assert_frame_equal(a.timeseries, b.timeseries)

@@ -27,8 +27,9 @@ Dask's threaded workers) run in parallel.
 from __future__ import annotations
 
 import json
+import numbers
 import os
-from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+from typing import Any, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 from . import _nadir
 from ._nadir import NadirError
@@ -59,7 +60,7 @@ class Result:
     """One run: ``summary`` (``summary.json`` as a dict), ``timeseries`` (a
     pandas DataFrame: one row per output tick, the columns of
     ``timeseries.csv`` with their units in their names), ``events`` (a
-    DataFrame of ``t_s``, ``kind``, ``value``), ``wall_time_s`` (the
+    DataFrame of ``t_s``, ``event``, ``value``, as ``events.csv``), ``wall_time_s`` (the
     simulation loop's wall time) and, for a run written to a folder,
     ``out_dir``."""
 
@@ -80,16 +81,21 @@ class Result:
         if self._timeseries is None and self.out_dir is not None:
             import pandas as pd
             csv = os.path.join(self.out_dir, "timeseries.csv")
-            self._timeseries = (pd.read_csv(csv) if os.path.exists(csv)
-                                else pd.read_parquet(os.path.join(self.out_dir, "timeseries.parquet")))
+            ts = (pd.read_csv(csv) if os.path.exists(csv)
+                  else pd.read_parquet(os.path.join(self.out_dir, "timeseries.parquet")))
+            self._timeseries = _dtypes(ts)
         return self._timeseries
 
     @property
     def events(self):
-        """The events as a pandas DataFrame (``t_s``, ``kind``, ``value``)."""
+        """The events as a pandas DataFrame: ``t_s``, ``event`` (categorical), ``value``
+        (the columns of ``events.csv``)."""
         if self._events is None and self.out_dir is not None:
             import pandas as pd
-            self._events = pd.read_csv(os.path.join(self.out_dir, "events.csv"))
+            ev = pd.read_csv(os.path.join(self.out_dir, "events.csv"))
+            ev["event"] = pd.Categorical(ev["event"])
+            ev["value"] = ev["value"].astype("float64")
+            self._events = ev
         return self._events
 
     @property
@@ -113,15 +119,23 @@ def _frames(buf, n_rows: int, names: Sequence[str], written: Sequence[bool], eve
     keep = [i for i, w in enumerate(written) if w]
     cols = [names[i] for i in keep]
     data = arr if len(keep) == len(names) else arr[:, keep]
-    ts = pd.DataFrame(data, columns=cols, copy=False)
-    for c in ("mode", "eclipse"):
-        if c in ts:
-            ts[c] = ts[c].astype(np.int8)
+    ts = _dtypes(pd.DataFrame(data, columns=cols, copy=False))
     t, kind, value = events
     ev = pd.DataFrame({"t_s": np.asarray(t, dtype=np.float64),
-                       "kind": pd.Categorical(kind),
+                       "event": pd.Categorical(kind),
                        "value": np.asarray(value, dtype=np.float64)})
     return ts, ev
+
+
+def _dtypes(ts):
+    """One set of dtypes whatever the source: float64, and int8 for the
+    integer columns ``mode`` and ``eclipse``."""
+    import numpy as np
+    for c in ts.columns:
+        want = np.int8 if c in ("mode", "eclipse") else np.float64
+        if ts[c].dtype != want:
+            ts[c] = ts[c].astype(want)
+    return ts
 
 
 def run(scenario: ScenarioLike = None, overrides: Optional[Mapping[str, Any]] = None,
@@ -152,7 +166,7 @@ def run(scenario: ScenarioLike = None, overrides: Optional[Mapping[str, Any]] = 
 def mc(scenario: ScenarioLike = None, overrides: Optional[Mapping[str, Any]] = None, *,
        runs: int = 20, jobs: Optional[int] = None, seed_base: Optional[int] = None,
        compare: bool = False, out: Union[None, str, "os.PathLike[str]"] = None,
-       resume: bool = False, shard: Optional[tuple] = None, force: bool = False,
+       resume: bool = False, shard: Optional[Sequence[int]] = None, force: bool = False,
        yes: bool = False) -> dict:
     """A Monte Carlo over seeds (``nadir mc``): run ``i`` uses seed
     ``seed_base + i`` (default: the scenario's seed) and the scenario's
@@ -164,10 +178,10 @@ def mc(scenario: ScenarioLike = None, overrides: Optional[Mapping[str, Any]] = N
     (K = 0 .. N-1) into ``out`` and returns the shard's report; combine the
     shards with :func:`merge`. Without ``out`` the campaign runs in memory.
     """
-    sh = None if shard is None else (int(shard[0]), int(shard[1]))
+    sh = _shard(shard)
     text = _nadir.mc(_layers(scenario), _overrides(overrides, None), runs=_count("runs", runs),
                      jobs=None if jobs is None else _count("jobs", jobs),
-                     seed_base=None if seed_base is None else _count("seed_base", seed_base),
+                     seed_base=None if seed_base is None else _count("seed_base", seed_base, 0),
                      compare=compare, out=None if out is None else os.fspath(out),
                      resume=resume, shard=sh, force=force, yes=yes)
     return json.loads(text)
@@ -179,6 +193,8 @@ def merge(dirs: Iterable[Union[str, "os.PathLike[str]"]], out: Union[str, "os.Pa
     ``mc_summary.json`` and ``mc_runs.csv`` into ``out`` — the unsharded
     campaign's, apart from the timing fields — and returns the summary.
     Duplicate, missing and foreign runs raise :class:`InputError` naming them."""
+    if isinstance(dirs, (str, bytes, os.PathLike)):
+        dirs = [dirs]
     text, notes = _nadir.merge([os.fspath(d) for d in dirs], os.fspath(out), force=force)
     s = json.loads(text)
     s["merge_notes"] = notes
@@ -196,16 +212,35 @@ def budget(scenario: ScenarioLike = None, overrides: Optional[Mapping[str, Any]]
     text = _nadir.budget(_layers(scenario), _overrides(overrides, None), runs=_count("runs", runs),
                          headline_runs=None if headline_runs is None else _count("headline_runs", headline_runs),
                          jobs=None if jobs is None else _count("jobs", jobs),
-                         seed_base=None if seed_base is None else _count("seed_base", seed_base),
+                         seed_base=None if seed_base is None else _count("seed_base", seed_base, 0),
                          out=None if out is None else os.fspath(out), force=force, yes=yes)
     return json.loads(text)
 
 
-def _count(name: str, v: Any) -> int:
-    """A non-negative integer option, or InputError naming it."""
-    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-        raise InputError(f"option `{name}` = {v!r} is out of range (allowed: a non-negative integer)")
-    return v
+def _count(name: str, v: Any, lo: int = 1) -> int:
+    """An integer option ≥ ``lo`` (numpy integers too), or InputError naming it;
+    the upper bounds are checked by nadir itself."""
+    v = getattr(v, "tolist", lambda: v)() if not isinstance(v, (str, bytes)) else v
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < lo:
+        raise InputError(f"option `{name}` = {v!r} is out of range (allowed: an integer ≥ {lo})")
+    return int(v)
+
+
+def _shard(shard: Any) -> Optional[Tuple[int, int]]:
+    """``(K, N)`` with 0 ≤ K < N, or InputError naming ``shard``."""
+    if shard is None:
+        return None
+    bad = InputError(f"option `shard` = {shard!r} is out of range (allowed: a pair (K, N) of integers "
+                     "with N ≥ 1 and K in 0 ..= N-1)")
+    if isinstance(shard, (str, bytes)) or not isinstance(shard, Sequence) or len(shard) != 2:
+        raise bad
+    try:
+        k, n = (_count("shard", x, 0) for x in shard)
+    except InputError:
+        raise bad from None
+    if n < 1 or k >= n:
+        raise bad
+    return k, n
 
 
 __all__ = ["run", "mc", "merge", "budget", "scenario", "Result", "NadirError", "InputError",

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import os
 from typing import Any, List, Mapping, Optional, Tuple, Union
 
@@ -45,13 +46,23 @@ def _layers(scenario: Any) -> List[Tuple[str, str]]:
     return [("path", os.fspath(scenario))]
 
 
+def _plain(v: Any) -> Any:
+    """numpy scalars and arrays as Python values (``np.float64`` → float,
+    ``np.bool_`` → bool, an array → a list)."""
+    if hasattr(v, "tolist") and not isinstance(v, (str, bytes)):
+        return v.tolist()
+    return v
+
+
 def _value(key: str, v: Any) -> str:
     """A Python value as the TOML literal of ``--set KEY=VALUE``."""
+    v = _plain(v)
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        v = float(v)
         if not math.isfinite(v):
             from . import InputError
             raise InputError(f"scenario key `{key}` = {v!r} is not a finite number")

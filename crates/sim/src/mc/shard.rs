@@ -363,10 +363,8 @@ fn check_out_not_input(opts: &MergeOptions) -> Result<(), McError> {
 pub fn merge_and_write(opts: &MergeOptions) -> Result<McReport, McError> {
     let t0 = Instant::now();
     if opts.dirs.is_empty() {
-        return Err(opt_err(
-            "DIR",
-            "none",
-            "one or more campaign folders".into(),
+        return Err(merge_err(
+            "no folders given: name the shards' output folders".into(),
         ));
     }
     super::check_out_dir(&opts.out_dir)?;
