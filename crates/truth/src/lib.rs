@@ -33,6 +33,7 @@ pub mod disturbances;
 pub mod dynamics;
 pub mod eclipse;
 pub mod frames;
+pub mod moon;
 pub mod orbit;
 pub mod rng;
 pub mod sensors;

@@ -314,3 +314,35 @@ fn val_skyfield_eclipse_events() {
     assert!(max_dt < 1.0, "eclipse event off by {max_dt} s");
     assert_eq!(inconsistent, 0);
 }
+
+/// The Moon (`nadir_truth::moon`, Montenbruck & Gill's low-precision series)
+/// against astropy's built-in ephemeris (ERFA moon98, Meeus ch. 47; GCRS,
+/// apparent), 657 instants 2000–2027 (`validation/data/moon_astropy_builtin.csv`).
+/// Tolerances from the theory's stated accuracy (a few arcminutes, ~500 km):
+/// direction 0.3°, distance 1 %.
+#[test]
+fn val_astropy_moon_ephemeris() {
+    use nadir_truth::moon;
+    let (h, rows) = read_csv("moon_astropy_builtin.csv");
+    let c = |n: &str| col(&h, n);
+    let (ijd, ix, iy, iz) = (c("jd_tt"), c("x_m"), c("y_m"), c("z_m"));
+    let (mut e_dir, mut e_dist, mut sum2) = (0.0f64, 0.0f64, 0.0f64);
+    for row in &rows {
+        let p = moon::moon_position_eci_m(f(row, ijd));
+        let q = Vec3::new(f(row, ix), f(row, iy), f(row, iz));
+        let a = p.cross(&q).norm().atan2(p.dot(&q)) * DEG;
+        e_dir = e_dir.max(a);
+        sum2 += a * a;
+        e_dist = e_dist.max((p.norm() - q.norm()).abs() / q.norm());
+    }
+    // The nadir time chain gives the oracle's JD(TT) for the first row (the paper's epoch).
+    let jd0 = time::jd_tt(&epoch());
+    assert!((jd0 - f(&rows[0], ijd)).abs() * 86_400.0 < 1e-3);
+    let rms = (sum2 / rows.len() as f64).sqrt();
+    println!(
+        "val_astropy_moon_ephemeris ({} rows): direction max {e_dir:.4}° rms {rms:.4}°, distance max {:.3} %",
+        rows.len(),
+        e_dist * 100.0
+    );
+    assert!(e_dir < 0.3 && e_dist < 0.01);
+}
