@@ -8,6 +8,8 @@
 //!   geodetic latitude/longitude (WGS-84).
 //! * [`orbit`] — classical elements, two-body and J2 numerical propagation.
 //! * [`sun`] — analytic Sun ephemeris and distance.
+//! * [`moon`] — analytic low-precision Moon ephemeris (for the earth
+//!   sensor's Moon intrusion only).
 //! * [`eclipse`] — cylindrical and conical Earth shadow.
 //! * [`disturbances`] — aerodynamic and solar-pressure torques on flat plates
 //!   (exponential atmosphere), off by default.
@@ -21,7 +23,11 @@
 //!   small-angle library, re-exported under its old path.
 //! * [`sensors`] — gyro, earth sensor, digital sun sensor and SPS receiver
 //!   models: the only code that reads truth and writes bus messages
-//!   ([`nadir_interfaces`]).
+//!   ([`nadir_interfaces`]); `sensors::intrusion` the Sun and Moon in the
+//!   earth sensor's scan.
+//! * [`faults`] — scheduled hardware faults (a failed earth-sensor head, the
+//!   sun sensor absent, a failed wheel), applied to the bus messages and the
+//!   wheel torque.
 //!
 //! **Architecture invariant:** this crate may know everything about the world,
 //! and must never be a dependency of `nadir-fsw`.
@@ -32,6 +38,7 @@ pub mod actuators;
 pub mod disturbances;
 pub mod dynamics;
 pub mod eclipse;
+pub mod faults;
 pub mod frames;
 pub mod moon;
 pub mod orbit;

@@ -174,7 +174,11 @@ mod tests {
         let ecl = Vec3::new(p.x, ce * p.y + se * p.z, -se * p.y + ce * p.z);
         let lam = ecl.y.atan2(ecl.x) / DEG;
         let beta = (ecl.z / ecl.norm()).asin() / DEG;
-        assert!((ecl.norm() * 1e-3 - 368_409.7).abs() < 600.0, "{}", ecl.norm());
+        assert!(
+            (ecl.norm() * 1e-3 - 368_409.7).abs() < 600.0,
+            "{}",
+            ecl.norm()
+        );
         assert!((beta + 3.229_126).abs() < 0.05, "{beta}");
         assert!((lam - (133.162_655 + 0.107)).abs() < 0.05, "{lam}");
     }

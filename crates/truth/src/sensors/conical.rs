@@ -129,7 +129,8 @@
 //! ## Limitations
 //! Crossings are solved on the snapshot geometry (no scan-time smear: the
 //! ~0.07 s between in and out crossings moves nadir by ≈ 0.004° at orbit rate;
-//! not modelled); no Sun/Moon interference; no detector FOV/radiance-profile
+//! not modelled); Sun/Moon interference only through [`super::intrusion`]
+//! (off by default); no detector FOV/radiance-profile
 //! convolution (the triggering surface stands for it); no temperature drift of
 //! the crossing biases.
 //!
@@ -157,6 +158,9 @@
 use super::earth_sensor::EarthSensorModel;
 use super::gyro::{ensure, SensorConfigError};
 use super::horizon::{HorizonConfig, HorizonEllipsoid, UnitSpaceMap};
+use super::intrusion::{
+    head_intrusion, spurious_crossings, BodySeen, HeadIntrusion, Intruders, IntrusionResponse,
+};
 use crate::rng::{RngStreams, Stream};
 use crate::{Mat3, Quat, TruthSnapshot, Vec3};
 use nadir_geometry::consts::{DEG_PER_RAD, RAD_PER_DEG};
@@ -815,6 +819,10 @@ pub struct ConicalEarthSensor {
     last_t_ns: i64,
     /// Mount and time-tag errors of the whole sensor (docs/model.md#error-sources).
     view: super::SensorView,
+    /// Sun/Moon intrusion ([`super::intrusion`]); `None`: off (not evaluated).
+    intrusion: Option<Intruders>,
+    /// The body in each head's strip at the last sample (intrusion on).
+    last_intrusion: [Option<HeadIntrusion>; 2],
 }
 
 impl ConicalEarthSensor {
@@ -842,7 +850,21 @@ impl ConicalEarthSensor {
             last_snap: None,
             last_t_ns: i64::MIN,
             view: super::SensorView::identity(),
+            intrusion: None,
+            last_intrusion: [None; 2],
         })
+    }
+
+    /// The sensor with Sun/Moon intrusion modelled ([`super::intrusion`]).
+    pub fn with_intrusion(mut self, intrusion: Intruders) -> Self {
+        self.intrusion = intrusion.config().enabled().then_some(intrusion);
+        self
+    }
+
+    /// The body in each head's strip at the last sample (`None` when none,
+    /// or intrusion off).
+    pub fn last_intrusion(&self) -> [Option<HeadIntrusion>; 2] {
+        self.last_intrusion
     }
 
     /// The sensor with a true mount error and time-tag error
@@ -929,6 +951,7 @@ impl ConicalEarthSensor {
             n_heads: self.cfg.n_heads,
         };
         let nh = self.cfg.n_heads as usize;
+        let bodies = self.intrusion.as_mut().map(|x| x.bodies(snap));
         for i in 0..2 {
             if i >= nh {
                 self.last_crossings[i] = None;
@@ -988,6 +1011,10 @@ impl ConicalEarthSensor {
                 sol.map(|x| (x.phi[0], x.phi[1]))
             };
             self.last_crossings[i] = c;
+            let (c, forced_invalid) = match &bodies {
+                Some(b) => self.intrude(i, &g, b, c),
+                None => (c, false),
+            };
             let n_in = self.noise[i][0].normal();
             let n_out = self.noise[i][1].normal();
             if let Some((pin, pout)) = c {
@@ -1007,13 +1034,39 @@ impl ConicalEarthSensor {
                 out.heads[i] = ScanChord {
                     width_rad: width,
                     mid_phase_rad: 0.5 * (rel_in_q + rel_out),
-                    valid: width > 0.0,
+                    valid: width > 0.0 && !forced_invalid,
                 };
             }
         }
         self.last_snap = Some(*snap);
         self.last_t_ns = snap.t_ns;
         out
+    }
+
+    /// Head `i`'s crossings as the intruding body leaves them, and whether
+    /// the head is flagged invalid ([`super::intrusion`]).
+    #[cold]
+    fn intrude(
+        &mut self,
+        i: usize,
+        g: &ScanGeometry,
+        bodies: &[Option<BodySeen>; 2],
+        c: Option<(f64, f64)>,
+    ) -> (Option<(f64, f64)>, bool) {
+        let hi = head_intrusion(g, bodies);
+        self.last_intrusion[i] = hi;
+        match (hi, c) {
+            (Some(h), _) if h.response == IntrusionResponse::Invalidate => (c, true),
+            (Some(h), Some(pc)) => (
+                Some(spurious_crossings(
+                    pc,
+                    &h,
+                    self.cfg.heads[i].reference_phase_rad,
+                )),
+                false,
+            ),
+            _ => (c, false),
+        }
     }
 }
 

@@ -53,8 +53,9 @@
 //! period 250 ms.
 //!
 //! ## Limitations
-//! No scan geometry, no altitude dependence, no Sun/Moon interference other
-//! than the scheduled glitch list; the systematic error is injected, not
+//! No scan geometry (the Sun/Moon intrusion of [`super::intrusion`] is
+//! tested on the default conical scanner's strips and adds a fixed error or
+//! invalidates), no altitude dependence; the systematic error is injected, not
 //! emergent (that is the conical-scan model's job, docs/model.md#truth-models).
 //!
 //! ## References
@@ -65,7 +66,11 @@
 //! `val_es_lock_range_and_glitch`, `determinism_*`,
 //! `invalid_parameters_are_rejected_naming_the_field`; `tests/sensors_no_alloc.rs`.
 
+use super::conical::ConicalEarthSensorConfig;
 use super::gyro::{ensure, ensure_rate, SensorConfigError};
+use super::intrusion::{
+    head_intrusion, HeadIntrusion, Intruders, IntrusionConfig, IntrusionResponse,
+};
 use crate::rng::{names, RngStreams, Stream};
 use crate::TruthSnapshot;
 use nadir_geometry::consts::{DEG_PER_RAD, RAD_PER_DEG};
@@ -133,6 +138,8 @@ pub struct EarthSensorConfig {
     /// Time-tag error, s: the sample is of the world this long before its
     /// tag (key `earth_sensor.time_tag_error_ms`; both models).
     pub time_tag_error_s: f64,
+    /// Sun/Moon intrusion (keys `earth_sensor.intrusion.*`; both models; off by default).
+    pub intrusion: IntrusionConfig,
 }
 
 /// Largest |time-tag error| of any sensor, s (±100 ms).
@@ -163,6 +170,7 @@ impl EarthSensorConfig {
             glitches: Vec::new(),
             mount_error_rad: [0.0; 3],
             time_tag_error_s: 0.0,
+            intrusion: IntrusionConfig::default(),
         }
     }
 
@@ -291,6 +299,7 @@ impl EarthSensorConfig {
             l * DEG_PER_RAD,
             "> 0 and ≤ 90 deg",
         )?;
+        self.intrusion.validate()?;
         for g in &self.glitches {
             ensure(
                 g.t_start_s.is_finite(),
@@ -352,6 +361,10 @@ pub struct ParametricEarthSensor {
     /// A sample has been taken (the coloured error's first sample is its
     /// stationary start).
     sampled: bool,
+    /// Sun/Moon intrusion on the default conical scanner's strips; `None`: off.
+    intrusion: Option<(Intruders, ConicalEarthSensorConfig)>,
+    /// The body in either strip at the last sample (intrusion on).
+    last_intrusion: Option<HeadIntrusion>,
 }
 
 impl ParametricEarthSensor {
@@ -404,6 +417,8 @@ impl ParametricEarthSensor {
             coloured_coef,
             coloured_streams,
             sampled: false,
+            intrusion: None,
+            last_intrusion: None,
             cfg,
         };
         for i in 0..2 {
@@ -421,6 +436,41 @@ impl ParametricEarthSensor {
     /// The configuration.
     pub fn config(&self) -> &EarthSensorConfig {
         &self.cfg
+    }
+
+    /// The sensor with Sun/Moon intrusion modelled on the strips of the
+    /// default two-head conical scanner ([`super::intrusion`], parametric equivalent).
+    pub fn with_intrusion(mut self, intrusion: Intruders) -> Self {
+        self.intrusion = intrusion
+            .config()
+            .enabled()
+            .then(|| (intrusion, ConicalEarthSensorConfig::default_two_head()));
+        self
+    }
+
+    /// The body in either strip at the last sample (`None`: none, or off).
+    pub fn last_intrusion(&self) -> Option<HeadIntrusion> {
+        self.last_intrusion
+    }
+
+    /// The intrusion's (roll, pitch) error and invalidity at `snap` (the
+    /// sensor's view of it).
+    #[cold]
+    fn intrude(&mut self, snap: &TruthSnapshot) -> ([f64; 2], bool) {
+        let Some((intr, scanner)) = self.intrusion.as_mut() else {
+            return ([0.0; 2], false);
+        };
+        let bodies = intr.bodies(snap);
+        let hit = (0..2).find_map(|i| {
+            let g = super::conical::scan_geometry(scanner, i, &snap.q_body_from_eci);
+            head_intrusion(&g, &bodies)
+        });
+        self.last_intrusion = hit;
+        match hit {
+            Some(h) if h.response == IntrusionResponse::Invalidate => ([0.0; 2], true),
+            Some(_) => (intr.config().parametric_error_rad, false),
+            None => ([0.0; 2], false),
+        }
     }
 
     /// ω0 used for the harmonics, rad/s.
@@ -513,7 +563,14 @@ impl ParametricEarthSensor {
         } else {
             self.view.view(snap).orbit_relative().attitude_angles_rad
         };
-        let (err, glitch_invalid) = self.error_at(snap.t_ns);
+        let (mut err, mut glitch_invalid) = self.error_at(snap.t_ns);
+        if self.intrusion.is_some() {
+            let seen = self.view.view(snap);
+            let (e, inv) = self.intrude(&seen);
+            err[0] += e[0];
+            err[1] += e[1];
+            glitch_invalid |= inv;
+        }
         let n_roll = self.noise[0].normal();
         let n_pitch = self.noise[1].normal();
         let lock =

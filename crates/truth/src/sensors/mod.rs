@@ -13,6 +13,7 @@ pub mod sun_sensor;
 
 pub mod conical;
 pub mod horizon;
+pub mod intrusion;
 
 use crate::{Quat, TruthSnapshot, Vec3};
 use nadir_geometry::consts::OMEGA_EARTH_RAD_S;
