@@ -261,38 +261,53 @@ impl Intruders {
     pub fn bodies(&mut self, snap: &TruthSnapshot) -> [Option<BodySeen>; 2] {
         debug_assert!(snap.env_is_current(), "intrusion: environment stale");
         let r = snap.r_eci_m;
-        let c = self.cfg;
-        let seen = |body, p: Vec3, radius: f64, excl: f64, response| {
-            let d = p.norm();
-            let u = p / d;
-            (!occulted(&r, &u, self.r_h_m)).then(|| BodySeen {
-                body,
-                dir_eci: u,
-                strip_half_width_rad: c.detector_fov_half_angle_rad + (radius / d).asin() + excl,
-                response,
-            })
-        };
-        let sun = if c.sun {
-            let p = snap.sun_dir_eci * snap.sun_dist_m - r;
-            seen(Body::Sun, p, R_SUN_M, c.sun_exclusion_rad, c.sun_response)
-        } else {
-            None
-        };
-        let moon = match self.moon.as_mut() {
-            Some(m) => {
-                let p = m.eval(snap.t_ns) - r;
-                seen(
-                    Body::Moon,
-                    p,
-                    R_MOON_M,
-                    c.moon_exclusion_rad,
-                    c.moon_response,
-                )
-            }
-            None => None,
-        };
-        [sun, moon]
+        let sun = self.cfg.sun.then(|| snap.sun_dir_eci * snap.sun_dist_m);
+        let moon = self.moon.as_mut().map(|m| m.eval(snap.t_ns));
+        bodies_seen(&self.cfg, &r, sun, moon, self.r_h_m)
     }
+}
+
+/// The bodies at geocentric positions `sun_m`, `moon_m` (ECI, m; `None`:
+/// not modelled) as seen from the spacecraft at `r_eci_m`: `[Sun, Moon]`,
+/// `None` when not modelled or behind the horizon sphere of radius `r_h_m`.
+pub fn bodies_seen(
+    cfg: &IntrusionConfig,
+    r_eci_m: &Vec3,
+    sun_m: Option<Vec3>,
+    moon_m: Option<Vec3>,
+    r_h_m: f64,
+) -> [Option<BodySeen>; 2] {
+    let seen = |body, p: Vec3, radius: f64, excl: f64, response| {
+        let p = p - r_eci_m;
+        let d = p.norm();
+        let u = p / d;
+        (!occulted(r_eci_m, &u, r_h_m)).then(|| BodySeen {
+            body,
+            dir_eci: u,
+            strip_half_width_rad: cfg.detector_fov_half_angle_rad + (radius / d).asin() + excl,
+            response,
+        })
+    };
+    [
+        sun_m.and_then(|p| {
+            seen(
+                Body::Sun,
+                p,
+                R_SUN_M,
+                cfg.sun_exclusion_rad,
+                cfg.sun_response,
+            )
+        }),
+        moon_m.and_then(|p| {
+            seen(
+                Body::Moon,
+                p,
+                R_MOON_M,
+                cfg.moon_exclusion_rad,
+                cfg.moon_response,
+            )
+        }),
+    ]
 }
 
 /// The first of `bodies` (Sun before Moon) in the strip of head `g`.
