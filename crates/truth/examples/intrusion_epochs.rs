@@ -49,7 +49,9 @@ fn main() {
         t += step_ns;
     }
     let e0 = time::parse_epoch_utc("2002-01-01T03:50:00Z").unwrap();
-    println!("day  epoch (UTC)          body  head  windows  first_start_s  first_duration_s  total_s");
+    println!(
+        "day  epoch (UTC)          body  head  windows  first_start_s  first_duration_s  total_s"
+    );
     for d in 0..days {
         let ep = time::epoch_at(&e0, d * 86_400_000_000_000);
         let jd0 = time::jd_tt(&ep);
@@ -63,9 +65,9 @@ fn main() {
             for (k, seen) in b.iter().enumerate() {
                 for (h, a) in acc[k].iter_mut().enumerate() {
                     let g = scan_geometry(&scanner, h, &q);
-                    let inside = seen
-                        .as_ref()
-                        .is_some_and(|s| in_strip(&g, &s.dir_eci, s.strip_half_width_rad).is_some());
+                    let inside = seen.as_ref().is_some_and(|s| {
+                        in_strip(&g, &s.dir_eci, s.strip_half_width_rad).is_some()
+                    });
                     close_or_open(a, inside, t);
                 }
             }

@@ -77,14 +77,17 @@ use crate::outputs::{Col, Event, EventKind, RecordSink, Recorded, Row, TimeSerie
 use crate::scenario::Scenario;
 use crate::DEG;
 use nadir_fsw::{FlightSoftware, Mode, OrbitSource, Telemetry};
+use nadir_geometry::consts::R_EARTH_M;
 use nadir_geometry::consts::S_PER_H;
 use nadir_geometry::Vec3;
 use nadir_interfaces::{EarthSensorOutput, FswInputs, SpsFix, SunSensorAngles, WheelCommand};
 use nadir_truth::actuators::WheelDrive;
+use nadir_truth::faults::Faults;
 use nadir_truth::rng::RngStreams;
 use nadir_truth::sensors::conical::ConicalEarthSensor;
 use nadir_truth::sensors::earth_sensor::{EarthSensor, EarthSensorModel, ParametricEarthSensor};
 use nadir_truth::sensors::gyro::Gyro;
+use nadir_truth::sensors::intrusion::Intruders;
 use nadir_truth::sensors::sps::Sps;
 use nadir_truth::sensors::sun_sensor::SunSensor;
 use nadir_truth::world::World;
@@ -344,7 +347,7 @@ fn run_inner(
         if t > end {
             break;
         }
-        md.world.advance_to(t, &md.drive.applied(&cmd));
+        md.world.advance_to(t, &md.applied_torque(t, &cmd));
         // The environment (Sun, eclipse, GMST) only where something reads it.
         let env_due = t == clock.next_env;
         if env_due {
@@ -442,6 +445,8 @@ struct Models {
     drive: WheelDrive,
     /// Every gyro error that acts as drift (the residual-drift metric's truth).
     drift: ActingDrift,
+    /// The `[faults]` injector (`None`: no fault configured, no call).
+    faults: Option<Faults>,
 }
 
 impl Models {
@@ -449,14 +454,33 @@ impl Models {
     /// its own stream named under the master seed.
     fn new(scn: &Scenario) -> Result<Models, RunError> {
         let streams = RngStreams::new(scn.seed);
+        let intrusion = scn.earth_sensor.intrusion;
+        let jd_tt0 = nadir_truth::time::jd_tt(&scn.world.epoch);
         let es = match &scn.conical_earth_sensor {
-            Some(c) => EarthSensor::Conical(
-                ConicalEarthSensor::new(*c, &streams)?.with_view(scn.earth_sensor.view()),
-            ),
-            None => EarthSensor::Parametric(ParametricEarthSensor::new(
-                scn.earth_sensor.clone(),
-                &streams,
-            )?),
+            Some(c) => {
+                let es = ConicalEarthSensor::new(*c, &streams)?.with_view(scn.earth_sensor.view());
+                EarthSensor::Conical(if intrusion.enabled() {
+                    es.with_intrusion(Intruders::new(
+                        intrusion,
+                        jd_tt0,
+                        R_EARTH_M + c.horizon.height_m,
+                    )?)
+                } else {
+                    es
+                })
+            }
+            None => {
+                let es = ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams)?;
+                EarthSensor::Parametric(if intrusion.enabled() {
+                    es.with_intrusion(Intruders::new(
+                        intrusion,
+                        jd_tt0,
+                        R_EARTH_M + PARAMETRIC_HORIZON_HEIGHT_M,
+                    )?)
+                } else {
+                    es
+                })
+            }
         };
         Ok(Models {
             world: World::new(&scn.world)?,
@@ -467,9 +491,25 @@ impl Models {
             fsw: FlightSoftware::new(scn.fsw)?,
             drive: WheelDrive::new(&scn.wheels.drive),
             drift: ActingDrift::new(&scn.gyro, &scn.fsw.gyro),
+            faults: (!scn.faults.is_empty()).then(|| Faults::new(scn.faults)),
         })
     }
+
+    /// The torque the wheels apply over the step ending at `t`: the
+    /// command through the drive's errors and any wheel fault.
+    #[inline(always)]
+    fn applied_torque(&self, t: i64, cmd: &WheelCommand) -> WheelCommand {
+        let a = self.drive.applied(cmd);
+        match &self.faults {
+            None => a,
+            Some(f) => f.wheel_torque(t, a),
+        }
+    }
 }
+
+/// Horizon height of the parametric sensor's occultation test for the
+/// Sun/Moon intrusion (the default conical sensor's h0), m.
+const PARAMETRIC_HORIZON_HEIGHT_M: f64 = 40_000.0;
 
 /// The rate groups: the next event time of each (`k · period`, advanced by
 /// one period per event: exact in integers) and the gyro tick count.
@@ -564,13 +604,24 @@ impl BusQueues {
     fn sample_sensors(&mut self, md: &mut Models, c: &mut Schedule, t: i64) {
         let snap = md.world.snapshot_ref();
         if t == c.next_es {
-            self.q_es.push(t, EsMsg(md.es.sample(snap)));
+            let m = md.es.sample(snap);
+            let m = match md.faults.as_mut() {
+                None => m,
+                Some(f) => f.earth_sensor(m),
+            };
+            self.q_es.push(t, EsMsg(m));
             self.next_delivery = self.next_delivery.min(t);
             c.next_es += c.p_es;
         }
         if t == c.next_dss {
-            self.q_dss.push(t, md.dss.sample(snap));
-            self.next_delivery = self.next_delivery.min(t);
+            let m = md.dss.sample(snap);
+            if let Some(m) = match &md.faults {
+                None => Some(m),
+                Some(f) => f.sun_sensor(m),
+            } {
+                self.q_dss.push(t, m);
+                self.next_delivery = self.next_delivery.min(t);
+            }
             c.next_dss += c.p_dss;
         }
         if t == c.next_sps {

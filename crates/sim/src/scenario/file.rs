@@ -44,6 +44,128 @@ pub struct ScenarioFile {
     pub control: ControlFile,
     /// `[budget]`.
     pub budget: BudgetFile,
+    /// `[faults]` (optional; absent: no fault injected).
+    #[serde(default)]
+    pub faults: FaultsFile,
+}
+
+/// `[faults]`: truth-side hardware faults, each optional (docs/model.md#faults).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultsFile {
+    /// `[faults.es_head_failed]`.
+    pub es_head_failed: Option<EsHeadFailedFile>,
+    /// `[faults.dss_absent]`.
+    pub dss_absent: Option<DssAbsentFile>,
+    /// `[faults.wheel_failed]`.
+    pub wheel_failed: Option<WheelFailedFile>,
+}
+
+/// How an earth-sensor head fails.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EsHeadFailureKind {
+    /// Invalid from `t_s`.
+    Dead,
+    /// Repeats its last chord, flagged valid.
+    Stuck,
+}
+
+/// `[faults.es_head_failed]`: one conical-sensor head failed from `t_s`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EsHeadFailedFile {
+    /// Head index (0 or 1, below `earth_sensor.conical.n_heads`).
+    pub head: u32,
+    /// Failure time, s from the scenario start.
+    pub t_s: f64,
+    /// `"dead"` or `"stuck"`.
+    pub mode: EsHeadFailureKind,
+}
+
+/// `[faults.dss_absent]`: the sun sensor off the bus over [t_s, t_s + duration_s).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DssAbsentFile {
+    /// Start, s from the scenario start.
+    pub t_s: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+}
+
+/// How a wheel fails.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WheelFailureKind {
+    /// No motor torque (the momentum stays where it was: no bearing friction in the truth).
+    ZeroTorque,
+}
+
+/// `[faults.wheel_failed]`: one reaction wheel failed from `t_s`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelFailedFile {
+    /// Wheel index (below `wheels.count`).
+    pub wheel: u32,
+    /// Failure time, s from the scenario start.
+    pub t_s: f64,
+    /// `"zero_torque"`.
+    pub mode: WheelFailureKind,
+}
+
+/// What an earth-sensor head does with a body in its strip.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntrusionResponseKind {
+    /// The head is flagged invalid.
+    Invalidate,
+    /// The body is taken for Earth (the chord extends to its pulse).
+    SpuriousCrossing,
+}
+
+/// `[earth_sensor.intrusion]`: Sun and Moon in the scan (optional; absent: off).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntrusionFile {
+    /// Model the Sun.
+    pub sun: bool,
+    /// Model the Moon.
+    pub moon: bool,
+    /// Response to the Sun.
+    pub sun_response: IntrusionResponseKind,
+    /// Response to the Moon.
+    pub moon_response: IntrusionResponseKind,
+    /// Detector field-of-view half-angle, deg.
+    pub detector_fov_half_angle_deg: f64,
+    /// Sun exclusion (blooming) margin, deg.
+    pub sun_exclusion_deg: f64,
+    /// Moon exclusion margin, deg.
+    pub moon_exclusion_deg: f64,
+    /// Parametric model: (roll, pitch) error under a spurious crossing, deg.
+    pub parametric_error_deg: [f64; 2],
+}
+
+impl Default for IntrusionFile {
+    /// The truth model's defaults (`nadir_truth::sensors::intrusion`), in degrees.
+    fn default() -> Self {
+        use nadir_geometry::consts::DEG_PER_RAD;
+        use nadir_truth::sensors::intrusion::{IntrusionConfig, IntrusionResponse};
+        let d = IntrusionConfig::default();
+        let kind = |r| match r {
+            IntrusionResponse::Invalidate => IntrusionResponseKind::Invalidate,
+            IntrusionResponse::SpuriousCrossing => IntrusionResponseKind::SpuriousCrossing,
+        };
+        Self {
+            sun: d.sun,
+            moon: d.moon,
+            sun_response: kind(d.sun_response),
+            moon_response: kind(d.moon_response),
+            detector_fov_half_angle_deg: d.detector_fov_half_angle_rad * DEG_PER_RAD,
+            sun_exclusion_deg: d.sun_exclusion_rad * DEG_PER_RAD,
+            moon_exclusion_deg: d.moon_exclusion_rad * DEG_PER_RAD,
+            parametric_error_deg: d.parametric_error_rad.map(|x| x * DEG_PER_RAD),
+        }
+    }
 }
 
 /// `[budget]`: the windows of the budget's windowed indices.
@@ -376,6 +498,9 @@ pub struct EarthSensorFile {
     pub time_tag_error_ms: f64,
     /// Conical-scan model parameters.
     pub conical: ConicalFile,
+    /// Sun and Moon intrusion (optional; absent: off).
+    #[serde(default)]
+    pub intrusion: IntrusionFile,
 }
 
 /// Sun-sensor FOV shape.

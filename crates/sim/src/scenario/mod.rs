@@ -14,8 +14,9 @@
 //!    epoch and the `"auto"` times), [`spacecraft`] (inertia, wheels,
 //!    disturbances and the truth world), [`sensors`] (gyro, parametric
 //!    earth sensor, sun sensor, SPS), [`conical`] (the conical-scan earth
-//!    sensor and the ground's predicted corrections) and [`fsw`] (the
-//!    flight software's parameters). A bad value gives
+//!    sensor and the ground's predicted corrections), [`fsw`] (the
+//!    flight software's parameters) and [`faults`] (the optional `[faults]`
+//!    section: truth-side hardware faults). A bad value gives
 //!    [`ScenarioError::Range`] with the key path as the user wrote it, the
 //!    value and the allowed range; a limit that depends on another key says
 //!    which key to change and to what.
@@ -31,6 +32,7 @@
 
 mod conical;
 mod error;
+mod faults;
 mod file;
 mod fsw;
 mod orbit;
@@ -212,6 +214,8 @@ pub struct Scenario {
     pub dispersions: Dispersions,
     /// `[budget]`.
     pub budget: BudgetSi,
+    /// `[faults]`: the truth-side faults (empty: none, and no injector is built).
+    pub faults: nadir_truth::faults::FaultConfig,
 }
 
 impl Scenario {
@@ -273,6 +277,7 @@ impl Scenario {
             }
         };
         fsw::check_fsw(&fsw)?;
+        let faults = faults::faults(f, &times, wheels.count)?;
         Ok(Scenario {
             source_name: source_name.to_string(),
             effective_toml,
@@ -297,6 +302,7 @@ impl Scenario {
             world,
             dispersions: Dispersions::default(),
             budget: time::budget(&f.budget, &times, &orbit, gyro.period_ns)?,
+            faults,
         })
     }
 
@@ -368,7 +374,7 @@ impl Scenario {
     /// two scenarios with equal fingerprints fly the same truth.
     pub fn truth_fingerprint(&self) -> String {
         format!(
-            "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+            "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
             self.world,
             self.gyro,
             self.earth_sensor_model,
@@ -377,7 +383,8 @@ impl Scenario {
             self.sun_sensor,
             self.sps,
             self.spacecraft,
-            self.wheels
+            self.wheels,
+            self.faults
         )
     }
 

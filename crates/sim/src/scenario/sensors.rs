@@ -7,12 +7,13 @@ use super::error::{
 };
 use super::file::{
     EarthSensorFile, EarthSensorModelKind, EsAxisFile, FovShapeKind, GyroFile, GyroModelKind,
-    SpsFile, SunSensorFile,
+    IntrusionFile, IntrusionResponseKind, SpsFile, SunSensorFile,
 };
 use super::time::{s_to_ns, Times};
 use nadir_geometry::consts::{RAD_PER_DEG, S_PER_H};
 use nadir_truth::sensors::earth_sensor::{EarthSensorConfig, EsGlitch, EsSystematic};
 use nadir_truth::sensors::gyro::{GaussMarkovBias, GyroConfig, GyroRandomDrift};
+use nadir_truth::sensors::intrusion::{IntrusionConfig, IntrusionResponse};
 use nadir_truth::sensors::sps::SpsConfig;
 use nadir_truth::sensors::sun_sensor::{mount_from_boresight, DssConfig, FovShape};
 
@@ -251,9 +252,47 @@ pub(crate) fn earth_sensor(
         glitches: es_glitches(es, times.duration_s)?,
         mount_error_rad: mount_error("earth_sensor.mount_error_deg", &es.mount_error_deg)?,
         time_tag_error_s: time_tag("earth_sensor.time_tag_error_ms", es.time_tag_error_ms)?,
+        intrusion: intrusion(&es.intrusion)?,
     };
     cfg.validate().map_err(sensor_err)?;
     Ok(cfg)
+}
+
+/// Validate `[earth_sensor.intrusion]` (both earth-sensor models).
+fn intrusion(f: &IntrusionFile) -> Result<IntrusionConfig, ScenarioError> {
+    let response = |k| match k {
+        IntrusionResponseKind::Invalidate => IntrusionResponse::Invalidate,
+        IntrusionResponseKind::SpuriousCrossing => IntrusionResponse::SpuriousCrossing,
+    };
+    let deg = |key: &str, v: f64, hi: f64| check(key, v, 0.0, hi).map(|x| x * RAD_PER_DEG);
+    Ok(IntrusionConfig {
+        sun: f.sun,
+        moon: f.moon,
+        sun_response: response(f.sun_response),
+        moon_response: response(f.moon_response),
+        detector_fov_half_angle_rad: deg(
+            "earth_sensor.intrusion.detector_fov_half_angle_deg",
+            f.detector_fov_half_angle_deg,
+            10.0,
+        )?,
+        sun_exclusion_rad: deg(
+            "earth_sensor.intrusion.sun_exclusion_deg",
+            f.sun_exclusion_deg,
+            20.0,
+        )?,
+        moon_exclusion_rad: deg(
+            "earth_sensor.intrusion.moon_exclusion_deg",
+            f.moon_exclusion_deg,
+            20.0,
+        )?,
+        parametric_error_rad: check_arr(
+            "earth_sensor.intrusion.parametric_error_deg",
+            &f.parametric_error_deg,
+            -10.0,
+            10.0,
+        )?
+        .map(|x| x * RAD_PER_DEG),
+    })
 }
 
 /// Validate `[sun_sensor]`.

@@ -1,0 +1,101 @@
+//! `[faults]`: the truth-side hardware faults (docs/model.md#faults), each
+//! key checked here against one range and converted to a
+//! [`nadir_truth::faults::FaultConfig`]. No `[faults]` section: an empty
+//! configuration, and the runner builds no injector.
+
+use super::error::{check, range_err, ScenarioError};
+use super::file::{
+    EarthSensorModelKind, EsHeadFailureKind, FaultsFile, ScenarioFile, WheelFailureKind,
+};
+use super::time::{s_to_ns, Times};
+use nadir_truth::faults::{DssAbsence, EsHeadFailure, EsHeadFault, FaultConfig, WheelFault};
+
+/// Validate `[faults]`: times inside the run, a head the conical sensor has,
+/// a wheel the spacecraft has.
+pub(crate) fn faults(
+    f: &ScenarioFile,
+    times: &Times,
+    n_wheels: usize,
+) -> Result<FaultConfig, ScenarioError> {
+    let FaultsFile {
+        es_head_failed,
+        dss_absent,
+        wheel_failed,
+    } = &f.faults;
+    let t_end = times.duration_s;
+    let es_head = match es_head_failed {
+        None => None,
+        Some(h) => {
+            let n_heads =
+                match f.earth_sensor.model {
+                    EarthSensorModelKind::Conical => f.earth_sensor.conical.n_heads,
+                    EarthSensorModelKind::Parametric => return Err(range_err(
+                        "faults.es_head_failed.head",
+                        h.head,
+                        "a head of the conical-scan sensor: set earth_sensor.model = \"conical\" \
+                         (the parametric sensor has no heads)",
+                    )),
+                };
+            if h.head as usize >= n_heads as usize {
+                return Err(range_err(
+                    "faults.es_head_failed.head",
+                    h.head,
+                    &format!(
+                        "0 ..= {} (earth_sensor.conical.n_heads = {n_heads})",
+                        n_heads - 1
+                    ),
+                ));
+            }
+            let t = check("faults.es_head_failed.t_s", h.t_s, 0.0, t_end)?;
+            Some(EsHeadFault {
+                head: h.head as usize,
+                t_start_ns: s_to_ns(t),
+                mode: match h.mode {
+                    EsHeadFailureKind::Dead => EsHeadFailure::Dead,
+                    EsHeadFailureKind::Stuck => EsHeadFailure::Stuck,
+                },
+            })
+        }
+    };
+    let dss_absent = match dss_absent {
+        None => None,
+        Some(d) => {
+            let t = check("faults.dss_absent.t_s", d.t_s, 0.0, t_end)?;
+            let dur = d.duration_s;
+            if !(dur.is_finite() && dur > 0.0 && dur <= 1e9) {
+                return Err(range_err(
+                    "faults.dss_absent.duration_s",
+                    dur,
+                    "> 0 and ≤ 1e9 s",
+                ));
+            }
+            Some(DssAbsence {
+                t_start_ns: s_to_ns(t),
+                t_end_ns: s_to_ns(t + dur),
+            })
+        }
+    };
+    let wheel = match wheel_failed {
+        None => None,
+        Some(w) => {
+            if w.wheel as usize >= n_wheels {
+                return Err(range_err(
+                    "faults.wheel_failed.wheel",
+                    w.wheel,
+                    &format!("0 ..= {} (wheels.count = {n_wheels})", n_wheels - 1),
+                ));
+            }
+            let t = check("faults.wheel_failed.t_s", w.t_s, 0.0, t_end)?;
+            let WheelFailureKind::ZeroTorque = w.mode;
+            Some(WheelFault {
+                wheel: w.wheel as usize,
+                t_start_ns: s_to_ns(t),
+            })
+        }
+    };
+    Ok(FaultConfig {
+        es_head,
+        dss_absent,
+        wheel,
+    })
+}
