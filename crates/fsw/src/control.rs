@@ -23,9 +23,23 @@
 //! monotonically from its pre-switch value with no rate step (test: the runner's
 //! `handover_is_monotonic` end-to-end check).
 //!
+//! **Wheel-failure reconfiguration** (4 wheels only; [`WheelMonitor`]): from the tachometers
+//! alone, each wheel's measured momentum change over a window of [`MONITOR_WINDOW_CYCLES`]
+//! cycles, `M_w = h_w(end) − h_w(start)`, is compared with what the commands asked for,
+//! `E_w = Σ τ_w,k−1 Δt` (the command latched over each interval). A window with
+//! `|E_w| > MONITOR_MIN_EXPECTED_NMS` and `|M_w − E_w| > ½ |E_w|` is a strike, one with
+//! `|M_w − E_w| ≤ ½ |E_w|` clears the strikes, a window without excitation changes nothing;
+//! [`MONITOR_STRIKES`] strikes in a row declare the wheel failed: the flag is raised
+//! (telemetry `wheel_failed`) and A⁺ is re-formed from the other three (A₃⁻¹, the failed
+//! wheel's row zero), once; the failed wheel's momentum stays in the gyroscopic term (its
+//! tachometer still reads it). Healthy wheels give M = E up to the torque-scale error
+//! (≤ 10 %) and the tachometer quantum. Off with 3 wheels (nothing to reconfigure to).
+//!
 //! Assumptions: rigid body, principal inertia known to the flight software, wheels aligned with
 //! the body axes by default (any 3 or 4 axes supported through A⁺).
-//! Tests: `control_torque_sign_restores_attitude`, `control_saturation_keeps_direction`.
+//! Tests: `control_torque_sign_restores_attitude`, `control_saturation_keeps_direction`,
+//! `a_wheel_that_does_not_follow_its_command_is_dropped_from_the_distribution`,
+//! `healthy_wheels_are_never_declared_failed`.
 
 use crate::FswConfigError;
 use nadir_geometry::{Mat3, Vec3};
@@ -193,6 +207,79 @@ pub struct Controller {
     lp_gain: f64,
     /// Three wheels on the body axes (A = A⁺ = I exactly): the distribution is a sign flip.
     body_axes_wheels: bool,
+    /// Tachometer-based wheel-failure monitor (4 wheels only).
+    monitor: WheelMonitor,
+}
+
+/// Cycles per window of the wheel monitor (33.6 s at 32.768 ms).
+pub const MONITOR_WINDOW_CYCLES: u32 = 1024;
+/// Consecutive failing windows that declare a wheel failed (≈ 100 s).
+pub const MONITOR_STRIKES: u8 = 3;
+/// Smallest expected momentum change of a window that is tested, N m s.
+pub const MONITOR_MIN_EXPECTED_NMS: f64 = 1e-5;
+
+/// The wheel-failure monitor of the module docs. Fixed size.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WheelMonitor {
+    on: bool,
+    /// Tachometer momenta at the window start and at the last cycle, N m s.
+    h_start: [f64; 4],
+    h_last: [f64; 4],
+    started: bool,
+    /// The command of the last cycle, N m.
+    last_cmd: [f64; 4],
+    /// Σ τ Δt over the window, N m s.
+    expected: [f64; 4],
+    n: u32,
+    strikes: [u8; 4],
+    failed: [bool; 4],
+}
+
+impl WheelMonitor {
+    /// Start a new window at the next tachometer reading (strikes and flags kept).
+    fn restart(&mut self) {
+        self.started = false;
+        self.expected = [0.0; 4];
+        self.n = 0;
+    }
+
+    /// Account one cycle: `h` the tachometer now, `dt_s` the interval since the last one.
+    /// Returns the wheel newly declared failed, if any.
+    #[inline]
+    fn update(&mut self, h: &[f64; 4], dt_s: f64) -> Option<usize> {
+        if !self.started {
+            self.started = true;
+            self.h_start = *h;
+            self.h_last = *h;
+            return None;
+        }
+        for w in 0..4 {
+            self.expected[w] += self.last_cmd[w] * dt_s;
+        }
+        self.h_last = *h;
+        self.n += 1;
+        if self.n < MONITOR_WINDOW_CYCLES {
+            return None;
+        }
+        let mut newly = None;
+        for w in 0..4 {
+            let e = self.expected[w];
+            let m = self.h_last[w] - self.h_start[w];
+            let big = e.abs() > MONITOR_MIN_EXPECTED_NMS;
+            if !self.failed[w] && big && (m - e).abs() > 0.5 * e.abs() {
+                self.strikes[w] = self.strikes[w].saturating_add(1);
+                if self.strikes[w] >= MONITOR_STRIKES && newly.is_none() {
+                    newly = Some(w);
+                }
+            } else if big {
+                self.strikes[w] = 0;
+            }
+        }
+        self.h_start = self.h_last;
+        self.expected = [0.0; 4];
+        self.n = 0;
+        newly
+    }
 }
 
 /// One controller output.
@@ -250,7 +337,44 @@ impl Controller {
             rate_lp_init: false,
             lp_dt: f64::NAN,
             lp_gain: 0.0,
+            monitor: WheelMonitor {
+                on: params.n_wheels == 4,
+                ..Default::default()
+            },
         })
+    }
+
+    /// Wheels the monitor declared failed (and dropped from A⁺).
+    pub fn failed_wheels(&self) -> [bool; 4] {
+        self.monitor.failed
+    }
+
+    /// Drop wheel `f` from the distribution: A⁺ of the other three spin axes (A₃⁻¹), its
+    /// row zero. A singular remainder keeps the old distribution (the flag stays raised).
+    #[cold]
+    fn drop_wheel(&mut self, f: usize) {
+        self.monitor.failed[f] = true;
+        let mut a = Mat3::zeros();
+        let mut cols = [0usize; 3];
+        let mut k = 0;
+        for w in 0..4 {
+            if w != f && k < 3 {
+                cols[k] = w;
+                for i in 0..3 {
+                    a[(i, k)] = self.axes[w][i];
+                }
+                k += 1;
+            }
+        }
+        let Some(inv) = a.try_inverse() else {
+            return;
+        };
+        self.pinv = [[0.0; 3]; 4];
+        for (k, &w) in cols.iter().enumerate() {
+            for i in 0..3 {
+                self.pinv[w][i] = inv[(k, i)];
+            }
+        }
     }
 
     /// Parameters.
@@ -292,7 +416,20 @@ impl Controller {
         if self.body_axes_wheels {
             self.distribute::<true>(body, omega_b_rad_s, wheel_h_nms)
         } else {
-            self.distribute::<false>(body, omega_b_rad_s, wheel_h_nms)
+            if self.monitor.on {
+                match wheel_h_nms.as_ref() {
+                    Some(h) => {
+                        if let Some(f) = self.monitor.update(h, dt_s) {
+                            self.drop_wheel(f);
+                        }
+                    }
+                    // No tachometer this cycle: the window restarts at the next one.
+                    None => self.monitor.restart(),
+                }
+            }
+            let out = self.distribute::<false>(body, omega_b_rad_s, wheel_h_nms);
+            self.monitor.last_cmd = out.wheel_torque_nm;
+            out
         }
     }
 
@@ -523,6 +660,86 @@ mod tests {
             assert_eq!(og.saturated, oc.saturated);
             assert_eq!(oc.saturated, big);
         }
+    }
+
+    /// A 4-wheel pyramid (elevation 35.26°) for the monitor tests.
+    fn pyramid() -> ControlParams {
+        let mut p = ControlParams::table1();
+        p.n_wheels = 4;
+        let (c, s) = (35.26f64.to_radians().cos(), 35.26f64.to_radians().sin());
+        let r = core::f64::consts::FRAC_1_SQRT_2;
+        p.wheel_axes_body = [
+            [c * r, c * r, s],
+            [-c * r, c * r, s],
+            [-c * r, -c * r, s],
+            [c * r, -c * r, s],
+        ];
+        p
+    }
+
+    /// Fly the controller against a "tachometer" that integrates its commands (wheel `dead`
+    /// gives no torque from cycle `from`): returns the cycle of the first failure flag.
+    fn fly(dead: Option<usize>, from: usize, cycles: usize) -> (Option<usize>, Controller) {
+        let mut c = Controller::new(pyramid()).unwrap();
+        let mut h = [0.0f64; 4];
+        let dt = 0.032768;
+        let mut first = None;
+        for k in 0..cycles {
+            let ph = k as f64 * 1e-3;
+            let att = Vec3::new(1e-4 * ph.sin(), 2e-4 * (0.7 * ph).cos(), 1e-4);
+            let out = c.step(att, Vec3::zeros(), Vec3::zeros(), Some(h), dt);
+            for w in 0..4 {
+                if dead != Some(w) || k < from {
+                    h[w] += out.wheel_torque_nm[w] * dt;
+                }
+            }
+            if first.is_none() && c.failed_wheels().iter().any(|f| *f) {
+                first = Some(k);
+            }
+        }
+        (first, c)
+    }
+
+    #[test]
+    fn a_wheel_that_does_not_follow_its_command_is_dropped_from_the_distribution() {
+        let (first, c) = fly(Some(2), 5000, 20_000);
+        let k = first.expect("detected");
+        assert!(c.failed_wheels() == [false, false, true, false]);
+        // Three windows after the failure (plus the window in progress).
+        let w = MONITOR_WINDOW_CYCLES as usize;
+        assert!(
+            k > 5000 && k <= 5000 + (MONITOR_STRIKES as usize + 1) * w,
+            "{k}"
+        );
+        // Its row of A⁺ is zero and the other three still produce the wanted body torque.
+        assert_eq!(c.pinv[2], [0.0; 3]);
+        let body = Vec3::new(1e-3, -2e-3, 5e-4);
+        let mut produced = Vec3::zeros();
+        for w in 0..4 {
+            let r = c.pinv[w];
+            let tw = r[0] * body.x + r[1] * body.y + r[2] * body.z;
+            produced += Vec3::from(c.axes[w]) * tw;
+        }
+        assert!((produced - body).norm() < 1e-15, "{produced:?}");
+    }
+
+    #[test]
+    fn healthy_wheels_are_never_declared_failed() {
+        let (first, _) = fly(None, 0, 20_000);
+        assert!(first.is_none());
+        // Three wheels: the monitor is off.
+        let mut c = Controller::new(ControlParams::table1()).unwrap();
+        assert!(!c.monitor.on);
+        for _ in 0..5000 {
+            c.step(
+                Vec3::new(1e-4, 0.0, 0.0),
+                Vec3::zeros(),
+                Vec3::zeros(),
+                Some([0.0; 4]),
+                0.03,
+            );
+        }
+        assert_eq!(c.failed_wheels(), [false; 4]);
     }
 
     #[test]

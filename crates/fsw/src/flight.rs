@@ -396,6 +396,7 @@ impl FlightSoftware {
                 .write_covariance_telemetry(&mut tel.sigma, &mut tel.cov_att_drift);
         }
         tel.wheel_torque_cmd_nm = ctrl.wheel_torque_nm;
+        tel.wheel_failed = self.control.failed_wheels();
         self.out.wheel_command = WheelCommand {
             torque_nm: ctrl.wheel_torque_nm,
         };

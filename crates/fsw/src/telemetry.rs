@@ -90,4 +90,7 @@ pub struct Telemetry {
     pub covariance_reset: bool,
     /// Times the attitude covariance was re-opened after consecutive gated ES samples.
     pub n_covariance_reopened: u32,
+    /// Wheels the controller's tachometer monitor declared failed and dropped from the
+    /// distribution (4 wheels only; `crate::control`).
+    pub wheel_failed: [bool; 4],
 }

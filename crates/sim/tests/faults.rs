@@ -294,9 +294,9 @@ fn sps_out_1_orbit_gives_invalid_fixes_and_the_sps_denied_fallback() {
 }
 
 /// Wheel 0 of the pyramid without torque from t₀: its tachometer momentum is frozen
-/// from then on while the others keep moving; the loop flies on the other three (the
-/// flight software still distributes over four, with no reconfiguration: it copes, with a
-/// pointing error within 0.005° of the same run without the failure).
+/// from then on while the others keep moving; the flight software's tachometer monitor
+/// flags it and re-forms A⁺ from the other three; the pointing error stays within 0.005° of
+/// the same run without the failure.
 #[test]
 fn wheel_failed_freezes_its_momentum_and_the_loop_flies_on_three() {
     let t0 = 3000.0;
@@ -311,7 +311,11 @@ fn wheel_failed_freezes_its_momentum_and_the_loop_flies_on_three() {
         let t0_ns = (t0 * 1e9) as i64;
         let mut h_at: Option<[f64; 4]> = None;
         let mut moved = [0.0f64; 4];
-        let r = observe(&scn, |i, _| {
+        let mut flagged: Option<(i64, [bool; 4])> = None;
+        let r = observe(&scn, |i, tel| {
+            if flagged.is_none() && tel.wheel_failed.iter().any(|f| *f) {
+                flagged = Some((i.t_ns, tel.wheel_failed));
+            }
             let Some(w) = i.wheels else { return };
             if w.t_ns >= t0_ns + 50_000_000 {
                 let h0 = *h_at.get_or_insert(w.h_nms);
@@ -321,11 +325,18 @@ fn wheel_failed_freezes_its_momentum_and_the_loop_flies_on_three() {
             }
         });
         let p = r.metrics.pointing().stats(DEG, "");
-        (moved, p.axes().map(|a| a.max_abs), counters(&r))
+        (moved, p.axes().map(|a| a.max_abs), counters(&r), flagged)
     };
-    let (moved, p, c) = run(t0);
-    let (moved_ok, p_ok, _) = run(6080.0);
-    eprintln!("wheel 0 failed at {t0} s: max |Δh| since {moved:?} N m s (healthy: {moved_ok:?}); pointing max {p:?} deg (healthy {p_ok:?}); {c}");
+    let (moved, p, c, flagged) = run(t0);
+    let (moved_ok, p_ok, _, flagged_ok) = run(6080.0);
+    eprintln!("wheel 0 failed at {t0} s: max |Δh| since {moved:?} N m s (healthy: {moved_ok:?}); pointing max {p:?} deg (healthy {p_ok:?}); flight software's flag {flagged:?}; {c}");
+    // The flight software's tachometer monitor flags wheel 0 (only) within 4 windows
+    // (4 × 1024 cycles = 134 s) and never flags a healthy pyramid.
+    let (t_flag, which) = flagged.expect("wheel 0 flagged");
+    assert_eq!(which, [true, false, false, false]);
+    let dt_flag = t_flag as f64 * 1e-9 - t0;
+    assert!((0.0..135.0).contains(&dt_flag), "{dt_flag}");
+    assert!(flagged_ok.is_none());
     assert!(moved[0] < 1e-12 && moved_ok[0] > 1e-3, "{moved:?}");
     assert!(moved[1] > 1e-3 && moved[2] > 1e-3 && moved[3] > 1e-3);
     for k in 0..3 {
