@@ -9,7 +9,9 @@
 //! `cargo run --release -p nadir-truth --example intrusion_epochs [days] [orbits] [step_s]`
 //! (defaults 366, 15, 5). Prints one line per epoch with an intrusion:
 //! day, epoch, body, head, number of windows, first window start and
-//! duration (s from the epoch), total time in the strip.
+//! duration (s from the epoch), total time in the strip, and for the Moon its illuminated
+//! fraction k = (1 − cos E)/2 at the epoch (E the geocentric Sun–Moon elongation; the model
+//! counts the Moon whatever its phase, docs/model.md#intrusion).
 
 use nadir_geometry::consts::R_EARTH_M;
 use nadir_truth::moon::MoonTrack;
@@ -72,12 +74,19 @@ fn main() {
                 }
             }
         }
+        let (u0, _) = sun.eval(0);
+        let illum = 0.5 * (1.0 - u0.dot(&moon.eval(0).normalize()));
         for (k, body) in ["sun", "moon"].iter().enumerate() {
             for (h, a) in acc[k].iter_mut().enumerate() {
                 close_or_open(a, false, t_end_ns + step_ns);
                 if a.0 > 0 {
+                    let k = if k == 1 {
+                        format!("{illum:10.2}")
+                    } else {
+                        String::new()
+                    };
                     println!(
-                        "{d:3}  {}  {body:4}  {h:4}  {:7}  {:13.0}  {:16.0}  {:7.0}",
+                        "{d:3}  {}  {body:4}  {h:4}  {:7}  {:13.0}  {:16.0}  {:7.0}  {k}",
                         iso(&ep),
                         a.0,
                         a.1,
