@@ -969,3 +969,70 @@ fn val_warm_started_crossings_equal_cold_solves_along_an_orbit() {
     assert!(n > 48_000 && n_none >= 8);
     assert!(worst < 1e-13, "{worst}");
 }
+
+/// Sun intrusion in the sensor (docs/model.md#intrusion), against the closed form: the Sun
+/// placed on head 0's scan cone at phase 120° (in space, 110° from nadir) flags head 0
+/// invalid and leaves head 1 alone; 5° outside the strip it changes nothing; with the
+/// spurious-crossing response head 0's out crossing moves to φ_b + w / sin γ,
+/// w = f + asin(R☉/d) + e.
+#[test]
+fn val_closed_form_sun_on_the_scan_cone_intrudes() {
+    use nadir_geometry::consts::R_SUN_M;
+    use nadir_truth::sensors::intrusion::{Intruders, IntrusionConfig, IntrusionResponse};
+    let cfg = ConicalEarthSensorConfig::default_two_head().noise_free();
+    let (r, v) = Elements::table1().to_state().unwrap();
+    let q = q_orbit_from_eci(&r, &v).unwrap();
+    let g = scan_geometry(&cfg, 0, &q);
+    let gamma = cfg.cone_half_angle_rad;
+    // The Sun at direction u from the spacecraft, exactly: sun_dir · d − r = u · AU.
+    let sun_at = |theta: f64, phi: f64| {
+        let u = (g.x * phi.cos() + g.y * phi.sin()) * theta.sin() + g.axis * theta.cos();
+        let p = u * AU_M + r;
+        let mut s = snap(r, v, q, p.normalize(), 0);
+        s.sun_dist_m = p.norm();
+        s
+    };
+    let sensor = |response| {
+        let ic = IntrusionConfig {
+            sun: true,
+            sun_response: response,
+            ..Default::default()
+        };
+        let x = Intruders::new(ic, JD_TT0, R_EARTH_M + cfg.horizon.height_m).unwrap();
+        ConicalEarthSensor::new(cfg, &RngStreams::new(1))
+            .unwrap()
+            .with_intrusion(x)
+    };
+    let chords = |es: &mut ConicalEarthSensor, s: &TruthSnapshot| match es.sample(s) {
+        EarthSensorOutput::Chords(c) => c,
+        _ => panic!(),
+    };
+    let ic = IntrusionConfig::default();
+    let w = ic.detector_fov_half_angle_rad + (R_SUN_M / AU_M).asin() + ic.sun_exclusion_rad;
+    let phi_b = 120.0 * RAD_PER_DEG;
+    let on = sun_at(gamma, phi_b);
+    let off = sun_at(gamma + w + 5.0 * RAD_PER_DEG, phi_b);
+    let mut plain = ConicalEarthSensor::new(cfg, &RngStreams::new(1)).unwrap();
+    let c0 = chords(&mut plain, &on);
+    // The horizon's season follows the Sun's declination: the crossings of `on`'s Sun.
+    let (pin, _) = plain.last_crossings_rad()[0].unwrap();
+    let mut es = sensor(IntrusionResponse::Invalidate);
+    let c = chords(&mut es, &on);
+    assert!(!c.heads[0].valid && c.heads[1] == c0.heads[1]);
+    assert!(es.last_intrusion()[0].is_some() && es.last_intrusion()[1].is_none());
+    let mut es = sensor(IntrusionResponse::Invalidate);
+    assert_eq!(chords(&mut es, &off), chords(&mut plain, &off));
+    // Spurious crossing: in unchanged, out = φ_b + w / sin γ (reference pulse at phase 0).
+    let mut es = sensor(IntrusionResponse::SpuriousCrossing);
+    let c = chords(&mut es, &on);
+    let out = phi_b + w / gamma.sin();
+    let width = out - pin;
+    eprintln!(
+        "Sun on head 0's cone at 120°: chord {:.3}° → {:.3}° (closed form {:.3}°)",
+        c0.heads[0].width_rad * DEG_PER_RAD,
+        c.heads[0].width_rad * DEG_PER_RAD,
+        width * DEG_PER_RAD
+    );
+    assert!(c.heads[0].valid && (c.heads[0].width_rad - width).abs() < 1e-12);
+    assert!((c.heads[0].mid_phase_rad - 0.5 * (pin + out)).abs() < 1e-12);
+}
