@@ -10,7 +10,7 @@
 //! | fault | model |
 //! |---|---|
 //! | earth-sensor head failed (`es_head_failed`), `"dead"` | from t₀ the head's chord is flagged invalid (its width and phase are 0: a dead detector produces no pulse) |
-//! | earth-sensor head failed, `"stuck"` | from t₀ the head repeats the last chord it output before t₀, flagged valid (a frozen output register); invalid if it had output none |
+//! | earth-sensor head failed, `"stuck"` | from t₀ the head repeats the last chord it output before t₀, with the validity it had (a frozen output register); invalid if it had output none |
 //! | sun sensor absent (`dss_absent`) | on [t₀, t₀ + T) the unit puts no message on the bus (powered off or its bus link lost) |
 //! | reaction wheel failed (`wheel_failed`), `"zero_torque"` | from t₀ the wheel's motor gives no torque; the truth's wheels have no bearing friction (ḣ = τ, docs/model.md#dynamics), so its momentum stays at its value at t₀: a wheel whose speed is stuck is the same fault here |
 //!
@@ -30,7 +30,7 @@ use nadir_interfaces::{EarthSensorOutput, ScanChord, SunSensorAngles, WheelComma
 pub enum EsHeadFailure {
     /// Invalid from t₀.
     Dead,
-    /// Repeats its last chord before t₀, flagged valid.
+    /// Repeats its last chord before t₀ (with its validity).
     Stuck,
 }
 

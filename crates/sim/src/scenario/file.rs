@@ -67,7 +67,7 @@ pub struct FaultsFile {
 pub enum EsHeadFailureKind {
     /// Invalid from `t_s`.
     Dead,
-    /// Repeats its last chord, flagged valid.
+    /// Repeats its last chord before `t_s` (with its validity).
     Stuck,
 }
 
