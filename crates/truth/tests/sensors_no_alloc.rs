@@ -5,10 +5,12 @@
 use nadir_geometry::consts::AU_M;
 use nadir_geometry::{quat_from_rotvec, Quat, Vec3};
 use nadir_truth::rng::RngStreams;
+use nadir_truth::sensors::conical::{ConicalEarthSensor, ConicalEarthSensorConfig};
 use nadir_truth::sensors::earth_sensor::{
     EarthSensor, EarthSensorConfig, EarthSensorModel, EsGlitch, ParametricEarthSensor,
 };
 use nadir_truth::sensors::gyro::{GaussMarkovBias, Gyro, GyroConfig, GyroRandomDrift};
+use nadir_truth::sensors::intrusion::{Intruders, IntrusionConfig};
 use nadir_truth::sensors::sps::{Sps, SpsConfig};
 use nadir_truth::sensors::sun_sensor::{DssConfig, SunSensor};
 use nadir_truth::TruthSnapshot;
@@ -37,6 +39,25 @@ fn sample_methods_do_not_allocate() {
         invalidate: false,
     }];
     let mut es = EarthSensor::Parametric(ParametricEarthSensor::new(ecfg, &st).unwrap());
+    // Both earth-sensor models with Sun and Moon intrusion on (the Moon's track refills its
+    // nodes in place; 200 samples of 32.8 ms cross no node, so the track is also moved
+    // across nodes below).
+    let icfg = IntrusionConfig {
+        sun: true,
+        moon: true,
+        ..Default::default()
+    };
+    let intr = || Intruders::new(icfg, 2_452_275.66, 6.418e6).unwrap();
+    let mut es_pi = EarthSensor::Parametric(
+        ParametricEarthSensor::new(EarthSensorConfig::paper_default(), &st)
+            .unwrap()
+            .with_intrusion(intr()),
+    );
+    let mut es_ci = EarthSensor::Conical(
+        ConicalEarthSensor::new(ConicalEarthSensorConfig::default_two_head(), &st)
+            .unwrap()
+            .with_intrusion(intr()),
+    );
     let mut dss = SunSensor::new(
         DssConfig {
             q_sensor_from_body: Quat::identity(),
@@ -73,6 +94,11 @@ fn sample_methods_do_not_allocate() {
         sink += g2.sample(&snap).delta_counts[1] as f64;
         sink += es.sample(&snap).t_ns() as f64;
         sink += es.systematic_error_rad(snap.t_ns)[0];
+        sink += es_pi.sample(&snap).t_ns() as f64;
+        let mut far = snap;
+        far.t_ns = k * 700_000_000_000; // past a 600 s Moon node each time
+        far.env_t_ns = far.t_ns;
+        sink += es_ci.sample(&far).t_ns() as f64;
         sink += dss.sample(&snap).alpha_rad;
         sink += sps.sample(&snap).r_ecef_m[0];
         sink += g1.true_drift_rate_body_rad_s().x;
