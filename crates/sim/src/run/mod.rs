@@ -32,7 +32,11 @@
 //! time of the first update that sees the new state.
 //!
 //! The flight software sees bus messages only; truth is read for metrics,
-//! events and logs. The wheel tachometer (the true momenta, quantised by
+//! events and logs. Truth-side faults (`[faults]`, docs/model.md#faults) are
+//! applied here, to what the sensors put on the bus (a failed earth-sensor
+//! head, the sun sensor absent) and to the torque the wheels apply, by
+//! `nadir_truth::faults::Faults`; without a `[faults]` section none is built
+//! and those calls are not made. The wheel tachometer (the true momenta, quantised by
 //! `wheels.tach_lsb_nms`) and the applied torque (the command × (1 + ε),
 //! `wheels.torque_scale_error_ppm`) come from `nadir_truth::actuators::WheelDrive`;
 //! the residual-drift metric's truth is every gyro error that acts as drift
@@ -454,34 +458,7 @@ impl Models {
     /// its own stream named under the master seed.
     fn new(scn: &Scenario) -> Result<Models, RunError> {
         let streams = RngStreams::new(scn.seed);
-        let intrusion = scn.earth_sensor.intrusion;
-        let jd_tt0 = nadir_truth::time::jd_tt(&scn.world.epoch);
-        let es = match &scn.conical_earth_sensor {
-            Some(c) => {
-                let es = ConicalEarthSensor::new(*c, &streams)?.with_view(scn.earth_sensor.view());
-                EarthSensor::Conical(if intrusion.enabled() {
-                    es.with_intrusion(Intruders::new(
-                        intrusion,
-                        jd_tt0,
-                        R_EARTH_M + c.horizon.height_m,
-                    )?)
-                } else {
-                    es
-                })
-            }
-            None => {
-                let es = ParametricEarthSensor::new(scn.earth_sensor.clone(), &streams)?;
-                EarthSensor::Parametric(if intrusion.enabled() {
-                    es.with_intrusion(Intruders::new(
-                        intrusion,
-                        jd_tt0,
-                        R_EARTH_M + PARAMETRIC_HORIZON_HEIGHT_M,
-                    )?)
-                } else {
-                    es
-                })
-            }
-        };
+        let es = earth_sensor(scn, &streams)?;
         Ok(Models {
             world: World::new(&scn.world)?,
             gyro: Gyro::new(scn.gyro, &streams)?,
@@ -505,6 +482,34 @@ impl Models {
             Some(f) => f.wheel_torque(t, a),
         }
     }
+}
+
+/// The scenario's earth-sensor model, with its Sun/Moon intrusion when the
+/// scenario switches it on (docs/model.md#intrusion).
+fn earth_sensor(scn: &Scenario, streams: &RngStreams) -> Result<EarthSensor, RunError> {
+    let intrusion = scn.earth_sensor.intrusion;
+    let intruders = |horizon_height_m: f64| {
+        let jd_tt0 = nadir_truth::time::jd_tt(&scn.world.epoch);
+        Intruders::new(intrusion, jd_tt0, R_EARTH_M + horizon_height_m)
+    };
+    Ok(match &scn.conical_earth_sensor {
+        Some(c) => {
+            let es = ConicalEarthSensor::new(*c, streams)?.with_view(scn.earth_sensor.view());
+            EarthSensor::Conical(if intrusion.enabled() {
+                es.with_intrusion(intruders(c.horizon.height_m)?)
+            } else {
+                es
+            })
+        }
+        None => {
+            let es = ParametricEarthSensor::new(scn.earth_sensor.clone(), streams)?;
+            EarthSensor::Parametric(if intrusion.enabled() {
+                es.with_intrusion(intruders(PARAMETRIC_HORIZON_HEIGHT_M)?)
+            } else {
+                es
+            })
+        }
+    })
 }
 
 /// Horizon height of the parametric sensor's occultation test for the
