@@ -236,6 +236,40 @@ fn es_head_failed_invalidates_head_1_from_its_failure_time() {
     assert!(upd_after as f64 > 0.9 * after.0 as f64);
 }
 
+/// Head 0 stuck from t₀ (the `"stuck"` mode over the same scenario): every head-0 chord
+/// from t₀ on is the last one before t₀, head 1 keeps moving.
+#[test]
+fn es_head_stuck_repeats_its_last_chord() {
+    let t0 = 1000.0;
+    let scn = load(
+        "es_head_failed.toml",
+        &[
+            "duration.orbits=0.3",
+            &format!("faults.es_head_failed.t_s={t0}"),
+            "faults.es_head_failed.head=0",
+            "faults.es_head_failed.mode=\"stuck\"",
+        ],
+    );
+    let t0_ns = (t0 * 1e9) as i64;
+    let (mut last_before, mut after, mut differ, mut h1_moves) = (None, 0, 0, 0);
+    let mut h1_prev = None;
+    observe(&scn, |i, _| {
+        if let Some(EarthSensorOutput::Chords(c)) = i.earth_sensor {
+            if c.t_ns < t0_ns {
+                last_before = Some(c.heads[0]);
+            } else {
+                after += 1;
+                differ += (Some(c.heads[0]) != last_before) as u32;
+                h1_moves += (h1_prev != Some(c.heads[1])) as u32;
+            }
+            h1_prev = Some(c.heads[1]);
+        }
+    });
+    eprintln!("head 0 stuck at {t0} s: {after} messages after, {differ} differ from the last before; head 1 changed {h1_moves} times");
+    assert!(after > 1000 && differ == 0 && last_before.is_some_and(|h| h.valid));
+    assert!(h1_moves > after / 2);
+}
+
 /// The sun sensor absent: no sun-sensor message on the bus inside the window, messages
 /// outside it.
 #[test]
