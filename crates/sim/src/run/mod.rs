@@ -32,7 +32,11 @@
 //! time of the first update that sees the new state.
 //!
 //! The flight software sees bus messages only; truth is read for metrics,
-//! events and logs. The wheel tachometer (the true momenta, quantised by
+//! events and logs. Truth-side faults (`[faults]`, docs/model.md#faults) are
+//! applied here, to what the sensors put on the bus (a failed earth-sensor
+//! head, the sun sensor absent) and to the torque the wheels apply, by
+//! `nadir_truth::faults::Faults`; without a `[faults]` section none is built
+//! and those calls are not made. The wheel tachometer (the true momenta, quantised by
 //! `wheels.tach_lsb_nms`) and the applied torque (the command × (1 + ε),
 //! `wheels.torque_scale_error_ppm`) come from `nadir_truth::actuators::WheelDrive`;
 //! the residual-drift metric's truth is every gyro error that acts as drift
@@ -77,14 +81,17 @@ use crate::outputs::{Col, Event, EventKind, RecordSink, Recorded, Row, TimeSerie
 use crate::scenario::Scenario;
 use crate::DEG;
 use nadir_fsw::{FlightSoftware, Mode, OrbitSource, Telemetry};
+use nadir_geometry::consts::R_EARTH_M;
 use nadir_geometry::consts::S_PER_H;
 use nadir_geometry::Vec3;
 use nadir_interfaces::{EarthSensorOutput, FswInputs, SpsFix, SunSensorAngles, WheelCommand};
 use nadir_truth::actuators::WheelDrive;
+use nadir_truth::faults::Faults;
 use nadir_truth::rng::RngStreams;
 use nadir_truth::sensors::conical::ConicalEarthSensor;
 use nadir_truth::sensors::earth_sensor::{EarthSensor, EarthSensorModel, ParametricEarthSensor};
 use nadir_truth::sensors::gyro::Gyro;
+use nadir_truth::sensors::intrusion::Intruders;
 use nadir_truth::sensors::sps::Sps;
 use nadir_truth::sensors::sun_sensor::SunSensor;
 use nadir_truth::world::World;
@@ -344,7 +351,7 @@ fn run_inner(
         if t > end {
             break;
         }
-        md.world.advance_to(t, &md.drive.applied(&cmd));
+        md.world.advance_to(t, &md.applied_torque(t, &cmd));
         // The environment (Sun, eclipse, GMST) only where something reads it.
         let env_due = t == clock.next_env;
         if env_due {
@@ -442,6 +449,8 @@ struct Models {
     drive: WheelDrive,
     /// Every gyro error that acts as drift (the residual-drift metric's truth).
     drift: ActingDrift,
+    /// The `[faults]` injector (`None`: no fault configured, no call).
+    faults: Option<Faults>,
 }
 
 impl Models {
@@ -449,15 +458,7 @@ impl Models {
     /// its own stream named under the master seed.
     fn new(scn: &Scenario) -> Result<Models, RunError> {
         let streams = RngStreams::new(scn.seed);
-        let es = match &scn.conical_earth_sensor {
-            Some(c) => EarthSensor::Conical(
-                ConicalEarthSensor::new(*c, &streams)?.with_view(scn.earth_sensor.view()),
-            ),
-            None => EarthSensor::Parametric(ParametricEarthSensor::new(
-                scn.earth_sensor.clone(),
-                &streams,
-            )?),
-        };
+        let es = earth_sensor(scn, &streams)?;
         Ok(Models {
             world: World::new(&scn.world)?,
             gyro: Gyro::new(scn.gyro, &streams)?,
@@ -467,9 +468,53 @@ impl Models {
             fsw: FlightSoftware::new(scn.fsw)?,
             drive: WheelDrive::new(&scn.wheels.drive),
             drift: ActingDrift::new(&scn.gyro, &scn.fsw.gyro),
+            faults: (!scn.faults.is_empty()).then(|| Faults::new(scn.faults)),
         })
     }
+
+    /// The torque the wheels apply over the step ending at `t`: the
+    /// command through the drive's errors and any wheel fault.
+    #[inline(always)]
+    fn applied_torque(&self, t: i64, cmd: &WheelCommand) -> WheelCommand {
+        let a = self.drive.applied(cmd);
+        match &self.faults {
+            None => a,
+            Some(f) => f.wheel_torque(t, a),
+        }
+    }
 }
+
+/// The scenario's earth-sensor model, with its Sun/Moon intrusion when the
+/// scenario switches it on (docs/model.md#intrusion).
+fn earth_sensor(scn: &Scenario, streams: &RngStreams) -> Result<EarthSensor, RunError> {
+    let intrusion = scn.earth_sensor.intrusion;
+    let intruders = |horizon_height_m: f64| {
+        let jd_tt0 = nadir_truth::time::jd_tt(&scn.world.epoch);
+        Intruders::new(intrusion, jd_tt0, R_EARTH_M + horizon_height_m)
+    };
+    Ok(match &scn.conical_earth_sensor {
+        Some(c) => {
+            let es = ConicalEarthSensor::new(*c, streams)?.with_view(scn.earth_sensor.view());
+            EarthSensor::Conical(if intrusion.enabled() {
+                es.with_intrusion(intruders(c.horizon.height_m)?)
+            } else {
+                es
+            })
+        }
+        None => {
+            let es = ParametricEarthSensor::new(scn.earth_sensor.clone(), streams)?;
+            EarthSensor::Parametric(if intrusion.enabled() {
+                es.with_intrusion(intruders(PARAMETRIC_HORIZON_HEIGHT_M)?)
+            } else {
+                es
+            })
+        }
+    })
+}
+
+/// Horizon height of the parametric sensor's occultation test for the
+/// Sun/Moon intrusion (the default conical sensor's h0), m.
+const PARAMETRIC_HORIZON_HEIGHT_M: f64 = 40_000.0;
 
 /// The rate groups: the next event time of each (`k · period`, advanced by
 /// one period per event: exact in integers) and the gyro tick count.
@@ -564,13 +609,24 @@ impl BusQueues {
     fn sample_sensors(&mut self, md: &mut Models, c: &mut Schedule, t: i64) {
         let snap = md.world.snapshot_ref();
         if t == c.next_es {
-            self.q_es.push(t, EsMsg(md.es.sample(snap)));
+            let m = md.es.sample(snap);
+            let m = match md.faults.as_mut() {
+                None => m,
+                Some(f) => f.earth_sensor(m),
+            };
+            self.q_es.push(t, EsMsg(m));
             self.next_delivery = self.next_delivery.min(t);
             c.next_es += c.p_es;
         }
         if t == c.next_dss {
-            self.q_dss.push(t, md.dss.sample(snap));
-            self.next_delivery = self.next_delivery.min(t);
+            let m = md.dss.sample(snap);
+            if let Some(m) = match &md.faults {
+                None => Some(m),
+                Some(f) => f.sun_sensor(m),
+            } {
+                self.q_dss.push(t, m);
+                self.next_delivery = self.next_delivery.min(t);
+            }
             c.next_dss += c.p_dss;
         }
         if t == c.next_sps {
