@@ -10,7 +10,8 @@
 //!    sample (roll, pitch), the DSS sample (two angles, vector measurement with the onboard Sun
 //!    ephemeris), and the SPS ω0E pseudo-measurement; fold the attitude correction into the
 //!    quaternion.
-//! 5. Mode logic and control → wheel torques. 6. Telemetry.
+//! 5. FDIR ([`crate::fdir`]): covariance health, the responses (re-initialisation), the mode
+//!    restriction. Mode logic and control → wheel torques. 6. Telemetry.
 //!
 //! The onboard attitude is `q_body_from_eci`; the attitude w.r.t. the orbit frame is
 //! `q_body_from_orbit = q_body_from_eci · q_orbit_from_eci⁻¹` with the SPS orbit frame, so the
@@ -20,6 +21,7 @@
 
 use crate::control::{ControlOutput, Controller};
 use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
+use crate::fdir::{alarm, FaultInjection, Fdir, ModeCap};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
@@ -84,8 +86,18 @@ pub struct FlightSoftware {
     sun_dec_cache: Option<(i64, f64)>,
     /// When the filter last fused the sun sensor (once-per-orbit fusion).
     last_dss_pass_ns: Option<i64>,
-    /// `filter_in_loop_after_s + handover_blend_s + 1 s`: from then on the handover fade is 0.
+    /// `handover_t_s + handover_blend_s + 1 s`: from then on the handover fade is 0.
     blend_done_s: f64,
+    /// Time of the latest switch to the filter (the scheduled `filter_in_loop_after_s`, or an
+    /// FDIR re-acquisition), s.
+    handover_t_s: f64,
+    /// Fault detection, isolation and recovery.
+    fdir: Fdir,
+    /// Time of the latest valid earth-sensor sample, ns.
+    last_es_t_ns: i64,
+    /// The latest sun-sensor sample for a re-initialisation's yaw: (time, Sun in the orbit
+    /// frame, measured Sun in body axes).
+    last_sun: Option<(i64, Vec3, Vec3)>,
 }
 
 impl FlightSoftware {
@@ -93,6 +105,7 @@ impl FlightSoftware {
     pub fn new(params: FswParams) -> Result<Self, FswConfigError> {
         params.filter.validate()?;
         params.earth_sensor.validate()?;
+        params.fdir.validate()?;
         let gyro = GyroProcessor::new(params.gyro)?;
         let orbit = OrbitFrame::new(params.orbit)?;
         let control = Controller::new(params.control)?;
@@ -138,6 +151,10 @@ impl FlightSoftware {
             blend_done_s: params.control.filter_in_loop_after_s
                 + params.control.handover_blend_s
                 + 1.0,
+            handover_t_s: params.control.filter_in_loop_after_s,
+            fdir: Fdir::new(params.fdir),
+            last_es_t_ns: i64::MIN,
+            last_sun: None,
         })
     }
 
@@ -151,6 +168,42 @@ impl FlightSoftware {
         &self.filter
     }
 
+    /// FDIR (read-only).
+    pub fn fdir(&self) -> &Fdir {
+        &self.fdir
+    }
+
+    /// **The fault-injection port**: a ground test command, executed between cycles (before
+    /// the next [`FlightSoftware::step`]), that upsets the filter's memory as a single-event
+    /// upset would ([`FaultInjection`]). Returns whether the command was executed (an index
+    /// out of range is refused). Reported in the next cycle's `telemetry.fdir.injected`; FDIR is
+    /// not told anything else: it has to find the upset from the innovations and the
+    /// covariance, as in flight.
+    pub fn inject(&mut self, cmd: &FaultInjection) -> bool {
+        let done = match *cmd {
+            FaultInjection::StateAdd { index, delta } => {
+                index < idx::N && {
+                    let v = self.filter.x()[index] + delta;
+                    self.filter.set_state(index, v);
+                    true
+                }
+            }
+            FaultInjection::StateSet { index, value } => {
+                index < idx::N && {
+                    self.filter.set_state(index, value);
+                    true
+                }
+            }
+            FaultInjection::CovarianceSet { row, col, value } => {
+                self.filter.upset_covariance(row, col, value)
+            }
+        };
+        if done {
+            self.fdir.injected(cmd.code());
+        }
+        done
+    }
+
     /// One cycle. The outputs are held by the flight software until the next cycle.
     ///
     /// A cycle with a gyro packet and nothing else (no SPS fix, ES or DSS sample: 6.6 of every
@@ -159,7 +212,11 @@ impl FlightSoftware {
     /// gyro, the attitude, control and telemetry), so the outputs are bit-identical to the
     /// general path's (test `quiet_cycles_match_general_path`).
     pub fn step(&mut self, inputs: &FswInputs) -> &FswOutputs {
-        if inputs.sps.is_none() && inputs.earth_sensor.is_none() && inputs.sun_sensor.is_none() {
+        if inputs.sps.is_none()
+            && inputs.earth_sensor.is_none()
+            && inputs.sun_sensor.is_none()
+            && !self.fdir.injection_pending()
+        {
             if let Some(pkt) = inputs.gyro.as_ref() {
                 if self.step_quiet(inputs.t_ns, pkt, inputs.wheels.as_ref()) {
                     return &self.out;
@@ -199,7 +256,7 @@ impl FlightSoftware {
         }
         let t_s = t_ns as f64 * 1e-9;
         let mode = self.mode_at(t_s);
-        if mode != self.mode {
+        if mode != self.mode || mode == Mode::Safe {
             return false;
         }
         let Some((q_oi, omega_o)) = self.orbit.fast_frame(t_ns) else {
@@ -251,13 +308,16 @@ impl FlightSoftware {
         true
     }
 
-    /// The mode at `t_s`.
+    /// The mode at `t_s`: the schedule (direct sensor, then the filter from
+    /// `filter_in_loop_after_s`) within FDIR's restriction.
     #[inline(always)]
     fn mode_at(&self, t_s: f64) -> Mode {
-        if t_s >= self.params.control.filter_in_loop_after_s {
-            Mode::FilterInLoop
-        } else {
-            Mode::DirectSensor
+        match self.fdir.cap() {
+            ModeCap::Nominal if t_s >= self.params.control.filter_in_loop_after_s => {
+                Mode::FilterInLoop
+            }
+            ModeCap::Safe => Mode::Safe,
+            _ => Mode::DirectSensor,
         }
     }
 
@@ -303,7 +363,7 @@ impl FlightSoftware {
             // exactly 0): `att_f + offset · 0` is `att_f`, without the division and the fade.
             att_f
         } else {
-            let t_switch = self.params.control.filter_in_loop_after_s;
+            let t_switch = self.handover_t_s;
             let tb = self.params.control.handover_blend_s;
             let x = if tb > 0.0 {
                 ((t_s - t_switch) / tb).clamp(0.0, 1.0)
@@ -332,10 +392,13 @@ impl FlightSoftware {
     ) {
         let q_bo_f = qmul_conj(&self.q_body_from_eci, q_oi);
         let att_f = attitude_angles(&q_bo_f);
-        let att_ctrl = if new_mode == Mode::DirectSensor {
-            attitude_angles(&qmul_conj(&self.q_body_from_eci_direct, q_oi))
-        } else {
-            self.filter_att_ctrl(t_s, att_f)
+        let att_ctrl = match new_mode {
+            Mode::DirectSensor => attitude_angles(&qmul_conj(&self.q_body_from_eci_direct, q_oi)),
+            Mode::FilterInLoop => self.filter_att_ctrl(t_s, att_f),
+            // Safe mode: attitude hold on the gyro-propagated filter attitude, or rate damping
+            // alone (zero attitude error) when the filter itself is diverged.
+            Mode::Safe if self.fdir.active(alarm::FILTER_DIVERGED) => Vec3::zeros(),
+            Mode::Safe => att_f,
         };
         let rate_bo = omega_b - qrotate(&q_bo_f, omega_o);
         self.finish_cycle::<false>(
@@ -411,6 +474,7 @@ impl FlightSoftware {
         let t_ns = inputs.t_ns;
         // Outputs are written in place and returned by reference (no per-cycle copy).
         begin_cycle(&mut self.out.telemetry, t_ns);
+        self.fdir.begin_cycle();
         // 1–2. SPS and the orbit frame.
         let (orb, omega_o, denied) = self.orbit_frame_stage(inputs);
         let q_oi = orb.q_orbit_from_eci;
@@ -423,8 +487,10 @@ impl FlightSoftware {
         if !self.initialised && !self.try_initialise(&orb, es_new) {
             self.out.telemetry.wheel_torque_cmd_nm = [0.0; 4];
             self.out.wheel_command = WheelCommand::default();
+            self.out.telemetry.fdir = *self.fdir.status();
             return &self.out;
         }
+        self.fdir.es_presence(t_ns, es_new.is_some());
         // 4. Measurements.
         let dss_new = inputs
             .sun_sensor
@@ -432,19 +498,25 @@ impl FlightSoftware {
         let have_meas = es_new.is_some() || dss_new.is_some();
         let cov_changed = have_meas || self.filter.covariance_due();
         if cov_changed {
+            if self.fdir.enabled() {
+                self.fdir_before_propagation(t_ns);
+            }
             self.out.telemetry.covariance_reset |= self.filter.propagate_covariance(denied);
         }
         // The filter attitude w.r.t. the orbit frame before this cycle's updates, once computed
         // (the updates change the filter state only, not `q_body_from_eci`, until the attitude
         // reset below).
-        let att_before_update = es_new.map(|(r, p)| self.earth_sensor_update(r, p, &q_oi));
+        let att_before_update = es_new.map(|(r, p)| self.earth_sensor_update(r, p, &q_oi, t_ns));
         if let Some(s) = dss_new {
             self.sun_sensor_update(&s, t_ns, &orb);
         }
         if cov_changed {
             self.omega0e_and_attitude_reset(t_ns, &q_oi, att_before_update);
         }
-        // 5. Modes and control.
+        // 5. FDIR, modes and control.
+        if self.fdir.enabled() {
+            self.fdir_stage(t_ns, cov_changed, have_meas, &q_oi);
+        }
         let t_s = t_ns as f64 * 1e-9;
         let new_mode = self.switch_mode(t_s, &q_oi);
         self.control_and_telemetry(
@@ -456,7 +528,110 @@ impl FlightSoftware {
             inputs.wheels.as_ref(),
             cov_changed,
         );
+        self.out.telemetry.fdir = *self.fdir.status();
         &self.out
+    }
+
+    /// FDIR before the covariance propagation: the checkpoints advanced over the booked time,
+    /// and the cheap health check of P as the last cycles left it (a propagation rewrites P
+    /// from one triangle, so an upset of the other would be gone, unseen, after it); a failure
+    /// resets the filter now (the repair of §5.9) and declares it diverged.
+    #[inline(always)]
+    fn fdir_before_propagation(&mut self, t_ns: i64) {
+        let dt = f64::from(self.filter.pending_cycles()) * self.params.gyro.interval_s;
+        self.fdir.propagated(self.filter.drift_rad_s(), dt);
+        let ok = self
+            .filter
+            .covariance_healthy(self.fdir.params().symmetry_rel_tol, false);
+        self.fdir.health(t_ns, ok, false);
+        if !ok {
+            self.filter.reinitialise(false);
+        }
+    }
+
+    /// FDIR's stage of a general cycle: the covariance health check after the updates (every
+    /// cycle on which P changed; the LDLᵀ factorisation on cycles with a measurement update),
+    /// then the responses FDIR asks for.
+    #[inline(always)]
+    fn fdir_stage(&mut self, t_ns: i64, cov_changed: bool, have_meas: bool, q_oi: &Quat) {
+        if cov_changed {
+            let repaired = self.out.telemetry.covariance_reset;
+            let tol = self.fdir.params().symmetry_rel_tol;
+            let ok = !repaired && self.filter.covariance_healthy(tol, have_meas);
+            self.fdir.health(t_ns, ok, have_meas);
+        }
+        let r = self.fdir.end_cycle(t_ns);
+        if r.reinit_filter {
+            self.reinit_from_sensors(t_ns, q_oi);
+        } else if r.reinit_direct {
+            self.reinit_direct(t_ns, q_oi);
+        }
+    }
+
+    /// The latest earth-sensor roll and pitch if at most 1 s old.
+    fn fresh_es(&self, t_ns: i64) -> Option<(f64, f64)> {
+        self.last_es
+            .filter(|_| t_ns.saturating_sub(self.last_es_t_ns) <= 1_000_000_000)
+    }
+
+    /// The Sun-azimuth yaw of the latest sun-sensor sample, if at most 2 s old, with the given
+    /// roll and pitch.
+    fn fresh_sun_yaw(&self, t_ns: i64, roll: f64, pitch: f64) -> Option<f64> {
+        let (t0, sun_o, s_bm) = self.last_sun?;
+        if t_ns.saturating_sub(t0) > 2_000_000_000 {
+            return None;
+        }
+        sun_yaw(roll, pitch, &sun_o, &s_bm)
+    }
+
+    /// FDIR re-initialisation: the filter back to its initial state and covariance (drift
+    /// kept or zeroed, `fdir.reinit_keeps_drift`), the attitude from the sensors — ES roll and
+    /// pitch (the filter's when no sample is fresh), the Sun-azimuth yaw when a sun-sensor
+    /// sample is fresh (else the filter's yaw) — for the filter and the direct-sensor mode
+    /// alike, and the sun sensor's once-per-orbit pass re-armed.
+    #[cold]
+    #[inline(never)]
+    fn reinit_from_sensors(&mut self, t_ns: i64, q_oi: &Quat) {
+        let att_f = attitude_angles(&qmul_conj(&self.q_body_from_eci, q_oi));
+        let (roll, pitch) = self.fresh_es(t_ns).unwrap_or((att_f.x, att_f.y));
+        let ck = self.fdir.checkpoint().copied();
+        // Yaw: the Sun's if fresh; else the attitude propagated from the known-good
+        // checkpoint (the filter's yaw minus what it moved since by corrections and drift
+        // changes), else the filter's.
+        let yaw_kept = ck.map_or(att_f.z, |c| att_f.z - c.delta_rad[2]);
+        let yaw = self.fresh_sun_yaw(t_ns, roll, pitch).unwrap_or(yaw_kept);
+        self.filter
+            .reinitialise(self.fdir.params().reinit_keeps_drift);
+        if let Some(c) = ck {
+            for (k, b) in c.drift_rad_s.iter().enumerate() {
+                self.filter.set_state(idx::DRIFT.start + k, *b);
+            }
+        }
+        let q = q_body_from_orbit_from_angles(&Vec3::new(roll, pitch, yaw)) * *q_oi;
+        let q = if q.coords.iter().all(|v| v.is_finite()) {
+            q
+        } else {
+            self.q_body_from_eci
+        };
+        self.q_body_from_eci = q;
+        self.q_body_from_eci_direct = q;
+        self.last_dss_pass_ns = None;
+        self.fdir.reinitialised(t_ns);
+    }
+
+    /// Leaving safe mode: the direct-sensor attitude from the ES roll and pitch and the
+    /// filter's yaw (a full re-initialisation when the filter is diverged).
+    #[cold]
+    #[inline(never)]
+    fn reinit_direct(&mut self, t_ns: i64, q_oi: &Quat) {
+        if self.fdir.active(alarm::FILTER_DIVERGED) {
+            self.reinit_from_sensors(t_ns, q_oi);
+            return;
+        }
+        let att_f = attitude_angles(&qmul_conj(&self.q_body_from_eci, q_oi));
+        let (roll, pitch) = self.fresh_es(t_ns).unwrap_or((att_f.x, att_f.y));
+        self.q_body_from_eci_direct =
+            q_body_from_orbit_from_angles(&Vec3::new(roll, pitch, att_f.z)) * *q_oi;
     }
 
     /// SPS fix intake and the orbit frame at this cycle: the frame state,
@@ -623,9 +798,33 @@ impl FlightSoftware {
     /// from the sensor, yaw kept). Returns the filter attitude w.r.t. the
     /// orbit frame before the update.
     #[inline(always)]
-    fn earth_sensor_update(&mut self, r: f64, p: f64, q_oi: &Quat) -> Vec3 {
+    fn earth_sensor_update(&mut self, r: f64, p: f64, q_oi: &Quat, t_ns: i64) -> Vec3 {
         let att = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
+        self.last_es_t_ns = t_ns;
+        if self.fdir.es_isolated() {
+            // Isolated: not fused, not used by the direct mode; tested against the prediction.
+            let (nu, nis) = self.filter.es_innovation_dry(r, p, [att.x, att.y, att.z]);
+            self.fdir.es_isolated_sample(nu);
+            self.out.telemetry.es_nis = nis;
+            return att;
+        }
         let u = self.filter.update_earth_sensor(r, p, [att.x, att.y, att.z]);
+        if self
+            .fdir
+            .es_sample(t_ns, u.accepted, u.nis, u.innovation, u.s_diag)
+        {
+            // With FDIR's filter responses on, only what the earth sensor measures (roll,
+            // pitch): re-opening yaw too lets a drift error be absorbed into yaw (roll drift
+            // and yaw are one direction for the earth sensor), where no window test sees it,
+            // and a re-initialisation would start from the absorbed yaw.
+            let p = self.fdir.params();
+            let axes = if p.enabled && p.reinit_on_divergence {
+                idx::ATT.start..idx::ATT.start + 2
+            } else {
+                idx::ATT
+            };
+            self.filter.reopen_attitude_axes(axes);
+        }
         let tel = &mut self.out.telemetry;
         tel.es_innovation_rad = u.innovation;
         tel.es_nis = u.nis;
@@ -663,7 +862,8 @@ impl FlightSoftware {
         let s_sens = Vec3::new(libm::tan(s.alpha_rad), libm::tan(s.beta_rad), 1.0).normalize();
         let s_bm = self.q_sensor_from_body.inverse() * s_sens;
         let mut fused: Option<(f64, bool)> = None;
-        if !self.dss_pass_due(t_ns, orb) {
+        self.last_sun = Some((t_ns, sun_o, s_bm));
+        if !self.dss_pass_due(t_ns, orb) || self.fdir.dss_isolated(t_ns) {
             // Not this orbit's pass: the sample serves the direct-mode yaw only.
         } else if self.params.filter.dss_yaw_only {
             // Yaw measurement (paper: Z1 = ψ): the Sun azimuth in the body roll–pitch
@@ -686,6 +886,9 @@ impl FlightSoftware {
             fused = Some((u.nis, u.accepted));
         }
         if let Some((nis, ok)) = fused {
+            if self.fdir.dss_sample(t_ns, ok) {
+                self.filter.reopen_attitude();
+            }
             if ok {
                 self.last_dss_pass_ns = Some(t_ns);
             }
@@ -727,12 +930,7 @@ impl FlightSoftware {
     #[inline(always)]
     fn direct_mode_yaw(&mut self, sun_o: &Vec3, s_bm: &Vec3, q_oi: &Quat) {
         let att_d = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
-        let q_bo0 = q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, 0.0));
-        let s_b0 = q_bo0 * *sun_o;
-        let h0 = crate::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
-        let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
-        if h0 > 0.3 && hm > 0.3 {
-            let yaw = wrap_pi(libm::atan2(s_b0.y, s_b0.x) - libm::atan2(s_bm.y, s_bm.x));
+        if let Some(yaw) = sun_yaw(att_d.x, att_d.y, sun_o, s_bm) {
             self.q_body_from_eci_direct =
                 q_body_from_orbit_from_angles(&Vec3::new(att_d.x, att_d.y, yaw)) * *q_oi;
         }
@@ -752,6 +950,9 @@ impl FlightSoftware {
         }
         let corr = self.filter.take_attitude_correction();
         if corr.iter().any(|v| *v != 0.0) {
+            if self.fdir.enabled() {
+                self.fdir.corrected(corr);
+            }
             let att0 = att_before
                 .unwrap_or_else(|| attitude_angles(&(self.q_body_from_eci * q_oi.inverse())));
             let att = att0 + Vec3::from(corr);
@@ -765,14 +966,44 @@ impl FlightSoftware {
     #[inline(always)]
     fn switch_mode(&mut self, t_s: f64, q_oi: &Quat) -> Mode {
         let new_mode = self.mode_at(t_s);
-        if new_mode == Mode::FilterInLoop && self.mode == Mode::DirectSensor {
-            let att_f0 = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
-            let att_d0 = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
-            self.handover_offset = att_d0 - att_f0;
+        if new_mode == Mode::FilterInLoop && self.mode != Mode::FilterInLoop {
+            self.begin_handover(t_s, q_oi);
         }
         self.mode = new_mode;
         new_mode
     }
+
+    /// The switch to the filter: the offset to fade out (direct minus filter; none from safe
+    /// mode, whose hold is on the filter attitude), from the scheduled time or, after an FDIR
+    /// re-acquisition, from now.
+    #[cold]
+    fn begin_handover(&mut self, t_s: f64, q_oi: &Quat) {
+        self.handover_offset = if self.mode == Mode::DirectSensor {
+            let att_f0 = attitude_angles(&(self.q_body_from_eci * q_oi.inverse()));
+            let att_d0 = attitude_angles(&(self.q_body_from_eci_direct * q_oi.inverse()));
+            att_d0 - att_f0
+        } else {
+            Vec3::zeros()
+        };
+        let c = &self.params.control;
+        // The scheduled switch keeps its exact time (the cycle that crosses it is < 1 cycle
+        // late); a later one (re-acquisition) starts its blend now.
+        let late = t_s - c.filter_in_loop_after_s > 2.0 * self.params.gyro.interval_s;
+        self.handover_t_s = if late { t_s } else { c.filter_in_loop_after_s };
+        self.blend_done_s = self.handover_t_s + c.handover_blend_s + 1.0;
+    }
+}
+
+/// The yaw that puts the measured Sun (`s_bm`, body axes) at the azimuth of the predicted one
+/// (`sun_o`, orbit frame) in the body roll–pitch plane, with the given roll and pitch; `None`
+/// when either is within 0.3 (cos ε) of the yaw axis.
+fn sun_yaw(roll: f64, pitch: f64, sun_o: &Vec3, s_bm: &Vec3) -> Option<f64> {
+    let q_bo0 = q_body_from_orbit_from_angles(&Vec3::new(roll, pitch, 0.0));
+    let s_b0 = q_bo0 * *sun_o;
+    let h0 = crate::sqrt(s_b0.x * s_b0.x + s_b0.y * s_b0.y);
+    let hm = crate::sqrt(s_bm.x * s_bm.x + s_bm.y * s_bm.y);
+    (h0 > 0.3 && hm > 0.3)
+        .then(|| wrap_pi(libm::atan2(s_b0.y, s_b0.x) - libm::atan2(s_bm.y, s_bm.x)))
 }
 
 /// Largest earth-sensor roll or pitch taken as a measurement, rad (90°: an earth sensor that
@@ -788,6 +1019,10 @@ fn begin_cycle(tel: &mut Telemetry, t_ns: i64) {
     tel.dss_updated = false;
     tel.dss_gated = false;
     tel.covariance_reset = false;
+    tel.fdir.raised = 0;
+    tel.fdir.cleared = 0;
+    tel.fdir.reinit = false;
+    tel.fdir.injected = 0;
 }
 
 /// State of the uniform in-plane angle (no orbit-rate compensation).

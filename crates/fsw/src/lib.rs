@@ -13,6 +13,9 @@
 //! * [`kf`] — the paper's 12-state Kalman filter (state layout, discrete
 //!   model, Joseph-form sequential updates, gating, observability).
 //! * [`control`] — attitude/rate feedback to the wheels, modes.
+//! * [`fdir`] — fault detection, isolation and recovery: persistence on gated innovations,
+//!   windowed NIS and bias tests, covariance health, re-initialisation, mode fallback, and
+//!   the fault-injection port's commands.
 //!
 //! **Architecture invariant:** depends only on `nadir-geometry`,
 //! `nadir-interfaces`, `nalgebra` (no default features) and `libm`;
@@ -22,6 +25,7 @@
 
 pub mod control;
 pub mod earth_sensor;
+pub mod fdir;
 pub mod gyro;
 pub mod kf;
 pub mod orbit_frame;
@@ -91,6 +95,8 @@ pub struct FswParams {
     pub earth_sensor: earth_sensor::ConicalProcessingParams,
     /// TT − UTC for the onboard Sun ephemeris, s (64.184 s in 2002).
     pub tt_minus_utc_s: f64,
+    /// Fault detection, isolation and recovery.
+    pub fdir: fdir::FdirParams,
 }
 
 impl FswParams {
@@ -112,6 +118,7 @@ impl FswParams {
             sun_sensor: SunSensorParams::default(),
             earth_sensor: earth_sensor::ConicalProcessingParams::default_two_head(),
             tt_minus_utc_s: 64.184,
+            fdir: fdir::FdirParams::default(),
         }
     }
 }

@@ -9,14 +9,18 @@ pub enum Mode {
     DirectSensor,
     /// The Kalman filter estimate is in the loop.
     FilterInLoop,
+    /// FDIR safe mode: attitude hold on the gyro-propagated attitude, or rate damping
+    /// ([`crate::fdir`]).
+    Safe,
 }
 
 impl Mode {
-    /// Integer code for logs (0 = direct sensor, 1 = filter in loop).
+    /// Integer code for logs (0 = direct sensor, 1 = filter in loop, 2 = safe).
     pub fn code(self) -> u8 {
         match self {
             Mode::DirectSensor => 0,
             Mode::FilterInLoop => 1,
+            Mode::Safe => 2,
         }
     }
 }
@@ -88,6 +92,8 @@ pub struct Telemetry {
     pub n_dss_gated: u32,
     /// Covariance had to be repaired (non-finite or non-positive diagonal).
     pub covariance_reset: bool,
-    /// Times the attitude covariance was re-opened after consecutive gated ES samples.
+    /// Times the attitude covariance was re-opened after consecutive gated ES or DSS samples.
     pub n_covariance_reopened: u32,
+    /// FDIR: mode restriction, active alarms, this cycle's decisions, counters.
+    pub fdir: crate::fdir::FdirStatus,
 }

@@ -416,11 +416,10 @@ fn pointing_claims_need_the_filter_in_the_loop() {
 }
 
 /// An initial roll or pitch outside the earth sensor's lock range is refused by name (the
-/// flight software could never start: it used to tumble with exit 0); a large initial yaw is
-/// flown, and when the filter does not recover from it (10°: 3.7° of yaw error after 4 orbits)
-/// the single-run verdict says so.
+/// flight software could never start: it used to tumble with exit 0). A large initial yaw is
+/// flown; FDIR's handling of it is `tests/fdir.rs::a_10deg_initial_yaw_is_flagged_reinitialised_and_recovered`.
 #[test]
-fn an_initial_error_outside_the_lock_range_is_refused_and_an_unrecovered_one_flagged() {
+fn an_initial_error_outside_the_lock_range_is_refused() {
     for (set, key) in [
         (
             "spacecraft.initial_attitude_deg=[15, 0, 0]",
@@ -437,14 +436,4 @@ fn an_initial_error_outside_the_lock_range_is_refused_and_an_unrecovered_one_fla
             "{e}"
         );
     }
-    let s = summary_of(&[
-        "duration.orbits=4",
-        "spacecraft.initial_attitude_deg=[0, 0, 10]",
-    ]);
-    let v = s.consistency.nees_att_drift.verdict;
-    assert!(
-        s.metrics.estimation_error_deg.axes()[2].p9973_abs > 1.0,
-        "not recovered"
-    );
-    assert!(v.inconsistent() && v.sigma_scale > 10.0, "{v:?}");
 }

@@ -29,11 +29,6 @@ pub struct FilterParams {
     pub p0_sigma: [f64; idx::N],
     /// Longest covariance propagation without a measurement, s.
     pub max_propagation_s: f64,
-    /// After this many consecutive gated ES samples the attitude covariance is re-opened to
-    /// its initial value so the filter re-acquires instead of locking itself out (0 = never).
-    pub es_reject_reset_count: u32,
-    /// Same for consecutive gated DSS samples.
-    pub dss_reject_reset_count: u32,
     /// Fuse the DSS as a yaw measurement only (the paper's `Z1 = ψ`, docs/model.md#truth-models) rather than as a
     /// two-angle vector measurement of the whole attitude.
     pub dss_yaw_only: bool,
@@ -90,8 +85,6 @@ impl FilterParams {
                 0.5 * deg * 2.0 * omega0_rad_s,
             ],
             max_propagation_s: 1.0,
-            es_reject_reset_count: 40,
-            dss_reject_reset_count: 20,
             dss_yaw_only: true,
             dss_min_cos_elevation: 0.3,
             dss_once_per_orbit: true,
@@ -167,6 +160,9 @@ pub struct Update2 {
     pub nis: f64,
     /// Fused (true) or rejected by the gate / numerically (false).
     pub accepted: bool,
+    /// The innovation variances `S_00`, `S_11` (for the FDIR's normalised innovations; 0
+    /// when not computed).
+    pub s_diag: [f64; 2],
 }
 
 /// The 12-state filter. Fixed size, no allocation.
@@ -187,8 +183,6 @@ pub struct AttitudeFilter {
     /// the time comparison, evaluated once).
     due_cycles: u32,
     q_cache: NoiseCache,
-    es_rejects: u32,
-    dss_rejects: u32,
     reopened: u32,
     /// The augmented states, when any option is on (boxed nowhere: fixed size).
     aug: Option<Augment>,
@@ -211,8 +205,6 @@ impl AttitudeFilter {
             cycle_s,
             due_cycles: due_cycles(cycle_s, params.max_propagation_s),
             q_cache: NoiseCache::default(),
-            es_rejects: 0,
-            dss_rejects: 0,
             reopened: 0,
             aug: params
                 .aug
@@ -271,6 +263,11 @@ impl AttitudeFilter {
         step(&mut self.x, idx::ES_ROLL.start, &self.osc_2w0);
         step(&mut self.x, idx::ES_PITCH.start, &self.osc_2w0);
         self.pending_cycles = self.pending_cycles.saturating_add(1);
+    }
+
+    /// Gyro cycles booked since the covariance was last propagated.
+    pub fn pending_cycles(&self) -> u32 {
+        self.pending_cycles
     }
 
     /// True when the covariance has not been propagated for too long
@@ -379,6 +376,7 @@ impl AttitudeFilter {
                     innovation: nu,
                     nis: f64::NAN,
                     accepted: false,
+                    s_diag: [s[0][0], s[1][1]],
                 }
             }
         };
@@ -388,6 +386,7 @@ impl AttitudeFilter {
                 innovation: nu,
                 nis,
                 accepted: false,
+                s_diag: [s[0][0], s[1][1]],
             };
         }
         let ok0 = update_scalar(&mut self.x, &mut self.p, &h[0], z[0], z_nom[0], r[0]).is_some();
@@ -397,6 +396,7 @@ impl AttitudeFilter {
             innovation: nu,
             nis,
             accepted: ok0 && ok1,
+            s_diag: [s[0][0], s[1][1]],
         }
     }
 
@@ -408,22 +408,11 @@ impl AttitudeFilter {
         pitch_rad: f64,
         att_nominal_rad: [f64; 3],
     ) -> Update2 {
-        let u = if self.aug.is_some() {
+        if self.aug.is_some() {
             self.es_update_augmented([roll_rad, pitch_rad], att_nominal_rad)
         } else {
             self.es_update_paper(roll_rad, pitch_rad, att_nominal_rad)
-        };
-        if u.accepted {
-            self.es_rejects = 0;
-        } else {
-            self.es_rejects += 1;
-            let n = self.params.es_reject_reset_count;
-            if n > 0 && self.es_rejects >= n {
-                self.reopen_attitude();
-                self.es_rejects = 0;
-            }
         }
-        u
     }
 
     /// The paper filter's ES update.
@@ -471,17 +460,20 @@ impl AttitudeFilter {
                     innovation: nu,
                     nis,
                     accepted: ok0 && ok1,
+                    s_diag: [s[0][0], s[1][1]],
                 }
             }
             Some(nis) => Update2 {
                 innovation: nu,
                 nis,
                 accepted: false,
+                s_diag: [s[0][0], s[1][1]],
             },
             None => Update2 {
                 innovation: nu,
                 nis: f64::NAN,
                 accepted: false,
+                s_diag: [s[0][0], s[1][1]],
             },
         }
     }
@@ -549,6 +541,7 @@ impl AttitudeFilter {
             innovation: nu,
             nis,
             accepted,
+            s_diag: [s[0][0], s[1][1]],
         }
     }
 
@@ -558,9 +551,7 @@ impl AttitudeFilter {
     pub fn update_yaw(&mut self, dpsi_rad: f64, sigma_rad: f64) -> (f64, f64, bool) {
         let r = sigma_rad * sigma_rad;
         if self.aug.is_some() {
-            let out = self.yaw_update_augmented(dpsi_rad, r);
-            self.count_dss(out.2);
-            return out;
+            return self.yaw_update_augmented(dpsi_rad, r);
         }
         let nu = dpsi_rad - self.x[idx::ATT.start + 2];
         let s = self.p[(2, 2)] + r;
@@ -577,7 +568,6 @@ impl AttitudeFilter {
                 r,
             )
             .is_some();
-        self.count_dss(ok);
         (nu, nis, ok)
     }
 
@@ -603,22 +593,17 @@ impl AttitudeFilter {
         (nu, nis, ok)
     }
 
-    fn count_dss(&mut self, accepted: bool) {
-        if accepted {
-            self.dss_rejects = 0;
-        } else {
-            self.dss_rejects += 1;
-            let n = self.params.dss_reject_reset_count;
-            if n > 0 && self.dss_rejects >= n {
-                self.reopen_attitude();
-                self.dss_rejects = 0;
-            }
-        }
-    }
-
     /// Re-open the attitude covariance to its initial value (correlations dropped).
     pub fn reopen_attitude(&mut self) {
-        for i in idx::ATT {
+        self.reopen_attitude_axes(idx::ATT);
+    }
+
+    /// Re-open the attitude rows and columns `axes` (a sub-range of [`idx::ATT`]) to their
+    /// initial variances, correlations dropped.
+    pub fn reopen_attitude_axes(&mut self, axes: core::ops::Range<usize>) {
+        // idx::ATT starts at 0: only the end needs bounding.
+        let axes = axes.start..axes.end.min(idx::ATT.end);
+        for i in axes {
             for j in 0..idx::N {
                 self.p[(i, j)] = 0.0;
                 self.p[(j, i)] = 0.0;
@@ -634,6 +619,62 @@ impl AttitudeFilter {
     /// Number of times the attitude covariance was re-opened.
     pub fn n_reopened(&self) -> u32 {
         self.reopened
+    }
+
+    /// The innovation and NIS an ES sample would have against the paper's rows (`φ + φ_E`,
+    /// `θ + θ_E`), without fusing it: the FDIR's consistency test of an isolated earth sensor.
+    pub fn es_innovation_dry(
+        &self,
+        roll_rad: f64,
+        pitch_rad: f64,
+        att_nominal_rad: [f64; 3],
+    ) -> ([f64; 2], f64) {
+        let (a0, b0) = (idx::ATT.start, idx::ES_ROLL.start);
+        let (a1, b1) = (idx::ATT.start + 1, idx::ES_PITCH.start);
+        let r = self.params.es_noise_rad * self.params.es_noise_rad;
+        let nu = [
+            roll_rad - att_nominal_rad[0] - self.x[a0] - self.x[b0],
+            pitch_rad - att_nominal_rad[1] - self.x[a1] - self.x[b1],
+        ];
+        let p = &self.p;
+        let s01 = p[(a0, a1)] + p[(a0, b1)] + p[(b0, a1)] + p[(b0, b1)];
+        let s = [
+            [p[(a0, a0)] + 2.0 * p[(a0, b0)] + p[(b0, b0)] + r, s01],
+            [s01, p[(a1, a1)] + 2.0 * p[(a1, b1)] + p[(b1, b1)] + r],
+        ];
+        (nu, nis2(nu, s).unwrap_or(f64::NAN))
+    }
+
+    /// FDIR re-initialisation: the initial state and covariance (the drift estimate kept when
+    /// `keep_drift`); the attitude itself is the caller's (it lives in the quaternion).
+    pub fn reinitialise(&mut self, keep_drift: bool) {
+        let drift = self.drift_rad_s();
+        let reopened = self.reopened;
+        self.reset();
+        self.reopened = reopened;
+        if keep_drift && drift.iter().all(|v| v.is_finite()) {
+            for (k, d) in drift.iter().enumerate() {
+                self.x[idx::DRIFT.start + k] = *d;
+            }
+        }
+    }
+
+    /// The covariance health check of [`crate::fdir::covariance_healthy`] on P (12 × 12).
+    pub fn covariance_healthy(&self, rel_tol: f64, factorise: bool) -> bool {
+        crate::fdir::covariance_healthy(&self.p.data.0, rel_tol, factorise)
+            && self.aug.as_ref().is_none_or(Augment::healthy)
+    }
+
+    /// Ground test command: overwrite one covariance element `P[row][col]` only (its
+    /// symmetric partner is left as it is: an upset of one memory word). `false` when out of
+    /// range.
+    pub fn upset_covariance(&mut self, row: usize, col: usize, value: f64) -> bool {
+        if row < idx::N && col < idx::N {
+            self.p[(row, col)] = value;
+            true
+        } else {
+            false
+        }
     }
 
     /// DSS two-angle update with the attitude Jacobian `h_att` (2×3, rad/rad)
@@ -652,7 +693,7 @@ impl AttitudeFilter {
         }
         let r = self.params.dss_noise_rad * self.params.dss_noise_rad;
         let gate = self.params.gate_dss_nis;
-        let u = if self.aug.is_some() {
+        if self.aug.is_some() {
             // Two angles on the attitude only (the yaw bias is the yaw-only measurement's).
             let rows = h_att.map(|ha| Row {
                 base: ([0, 1, 2], ha),
@@ -661,9 +702,7 @@ impl AttitudeFilter {
             self.update2_augmented(rows, [z[0] - z_nom[0], z[1] - z_nom[1]], r, gate)
         } else {
             self.update2(z, z_nom, h, [r, r], gate)
-        };
-        self.count_dss(u.accepted);
-        u
+        }
     }
 
     /// SPS-derived ω0E pseudo-measurement (no gate: SPS is trusted when valid).

@@ -86,6 +86,8 @@ pub struct RunMetrics {
     pub dss_gated: u32,
     /// Cycles with a covariance repair.
     pub covariance_resets: u64,
+    /// FDIR: the mode transitions and the final status.
+    pub fdir: FdirRecord,
     /// What is accumulated per steady-state cycle.
     pub set: MetricSet,
     /// The cycles not yet pushed ([`MetricSet::Full`]): their truth-side
@@ -93,6 +95,35 @@ pub struct RunMetrics {
     batch: Box<CycleBatch>,
     /// The windowed pointing indices, when the run computes them.
     pub windowed: Option<Box<super::windowed::Windowed>>,
+}
+
+/// The flight software's mode transitions (at most [`FdirRecord::MAX_TRANSITIONS`] kept, all
+/// counted) and its final FDIR status.
+#[derive(Clone, Debug, Default)]
+pub struct FdirRecord {
+    /// The mode of the latest cycle.
+    pub prev_mode: nadir_fsw::Mode,
+    /// `(t_ns, from, to)`, the first [`FdirRecord::MAX_TRANSITIONS`].
+    pub transitions: Vec<(i64, nadir_fsw::Mode, nadir_fsw::Mode)>,
+    /// Every transition.
+    pub n_transitions: u64,
+    /// The FDIR status of the run's last cycle.
+    pub status: nadir_fsw::fdir::FdirStatus,
+}
+
+impl FdirRecord {
+    /// Transitions kept (a run that flips modes more often is counted, not listed).
+    pub const MAX_TRANSITIONS: usize = 64;
+
+    /// The mode changed at `t_ns`.
+    #[cold]
+    pub(crate) fn transition(&mut self, t_ns: i64, to: nadir_fsw::Mode) {
+        if self.transitions.len() < Self::MAX_TRANSITIONS {
+            self.transitions.push((t_ns, self.prev_mode, to));
+        }
+        self.n_transitions += 1;
+        self.prev_mode = to;
+    }
 }
 
 /// Which metrics a run accumulates.
@@ -124,6 +155,7 @@ impl RunMetrics {
             dss_updates: 0,
             dss_gated: 0,
             covariance_resets: 0,
+            fdir: FdirRecord::default(),
             set,
             batch: Box::new(CycleBatch::new()),
             windowed: None,
@@ -304,6 +336,7 @@ impl RunMetrics {
         self.es_gated = tel.n_es_gated;
         self.dss_updates = tel.n_dss_updates;
         self.dss_gated = tel.n_dss_gated;
+        self.fdir.status = tel.fdir;
     }
 
     pub(crate) fn finish(&mut self) {

@@ -288,8 +288,145 @@ pub struct Summary {
     pub no_orbit_rate_compensation: Option<NoCompensationOut>,
     /// Counters.
     pub counters: CountersOut,
+    /// The flight software's fault detection, isolation and recovery.
+    pub fdir: FdirOut,
     /// The claims table.
     pub claims: Vec<Claim>,
+}
+
+/// `fdir` in summary.json (docs/outputs.md).
+#[derive(Clone, Debug, Serialize)]
+pub struct FdirOut {
+    /// `fdir.enabled`.
+    pub enabled: bool,
+    /// Every alarm raised at least once, in bit order.
+    pub alarms: Vec<FdirAlarmOut>,
+    /// The alarms still active at the end of the run.
+    pub active_alarms_at_end: Vec<&'static str>,
+    /// The mode restriction at the end: `nominal`, `direct_sensor` or `safe`.
+    pub mode_cap_at_end: &'static str,
+    /// The mode transitions (the first 64).
+    pub mode_transitions: Vec<ModeTransitionOut>,
+    /// Every mode transition.
+    pub n_mode_transitions: u64,
+    /// Filter re-initialisations from the sensors.
+    pub filter_reinits: u32,
+    /// Cheap covariance health checks (symmetry, diagonal) made.
+    pub covariance_health_checks: u64,
+    /// LDLᵀ factorisations of the covariance made.
+    pub covariance_factorisations: u64,
+    /// Health checks or factorisations that failed.
+    pub covariance_health_failures: u32,
+    /// NIS windows evaluated.
+    pub nis_windows: u32,
+    /// Largest window Σ NIS over its threshold (< 1: no window failed).
+    pub max_window_nis_ratio: f64,
+    /// Largest window √M |mean normalised innovation| over its threshold.
+    pub max_bias_ratio: f64,
+    /// Attitude-covariance re-openings after gated ES samples.
+    pub es_reopened: u32,
+    /// The same after gated DSS samples.
+    pub dss_reopened: u32,
+}
+
+/// One FDIR alarm of the run.
+#[derive(Clone, Debug, Serialize)]
+pub struct FdirAlarmOut {
+    /// Its name (`nadir_fsw::fdir::alarm::NAMES`).
+    pub name: &'static str,
+    /// When it was first raised, s.
+    pub first_t_s: f64,
+    /// Times raised.
+    pub times_raised: u32,
+    /// Still active at the end.
+    pub active_at_end: bool,
+}
+
+/// One mode transition.
+#[derive(Clone, Debug, Serialize)]
+pub struct ModeTransitionOut {
+    /// Time, s.
+    pub t_s: f64,
+    /// From (`direct_sensor`, `filter_in_loop`, `safe`).
+    pub from: &'static str,
+    /// To.
+    pub to: &'static str,
+}
+
+fn mode_name(m: nadir_fsw::Mode) -> &'static str {
+    match m {
+        nadir_fsw::Mode::DirectSensor => "direct_sensor",
+        nadir_fsw::Mode::FilterInLoop => "filter_in_loop",
+        nadir_fsw::Mode::Safe => "safe",
+    }
+}
+
+/// The run's FDIR record.
+fn fdir_out(scn: &Scenario, a: &RunResult) -> FdirOut {
+    use nadir_fsw::fdir::{alarm, ModeCap};
+    let r = &a.metrics.fdir;
+    let st = &r.status;
+    let alarms = (0..alarm::N)
+        .filter_map(|i| {
+            st.first_raised_t_ns[i].map(|t| FdirAlarmOut {
+                name: alarm::NAMES[i],
+                first_t_s: t as f64 * 1e-9,
+                times_raised: st.n_raised[i],
+                active_at_end: st.alarms & (1 << i) != 0,
+            })
+        })
+        .collect();
+    FdirOut {
+        enabled: scn.fsw.fdir.enabled,
+        alarms,
+        active_alarms_at_end: (0..alarm::N)
+            .filter(|i| st.alarms & (1 << i) != 0)
+            .map(|i| alarm::NAMES[i])
+            .collect(),
+        mode_cap_at_end: match st.cap {
+            ModeCap::Nominal => "nominal",
+            ModeCap::DirectSensor => "direct_sensor",
+            ModeCap::Safe => "safe",
+        },
+        mode_transitions: r
+            .transitions
+            .iter()
+            .map(|(t, from, to)| ModeTransitionOut {
+                t_s: *t as f64 * 1e-9,
+                from: mode_name(*from),
+                to: mode_name(*to),
+            })
+            .collect(),
+        n_mode_transitions: r.n_transitions,
+        filter_reinits: st.n_reinits,
+        covariance_health_checks: st.n_health_checks,
+        covariance_factorisations: st.n_factorisations,
+        covariance_health_failures: st.n_health_failures,
+        nis_windows: st.n_windows,
+        max_window_nis_ratio: st.max_window_ratio,
+        max_bias_ratio: st.max_bias_ratio,
+        es_reopened: st.n_es_reopened,
+        dss_reopened: st.n_dss_reopened,
+    }
+}
+
+/// A run in which FDIR raised an alarm: every claim says so in its note (the result is
+/// flagged, never silently wrong).
+fn flag_fdir_alarms(claims: &mut [Claim], fdir: &FdirOut) {
+    if fdir.alarms.is_empty() {
+        return;
+    }
+    let names: Vec<&str> = fdir.alarms.iter().map(|a| a.name).collect();
+    let msg = format!(
+        "FDIR raised alarms during the run: {} (summary.json fdir)",
+        names.join(", ")
+    );
+    for c in claims.iter_mut() {
+        c.note = Some(match c.note.take() {
+            Some(n) => format!("{n}; {msg}"),
+            None => msg.clone(),
+        });
+    }
 }
 
 fn metrics_out(r: &RunResult) -> MetricsOut {
@@ -338,6 +475,8 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
     claims.push(omega0e_claim(&omega0e));
     let nees = m.nees.summary();
     qualify_claims(&mut claims, m, &nees);
+    let fdir = fdir_out(scn, a);
+    flag_fdir_alarms(&mut claims, &fdir);
     Summary {
         nadir_version: env!("CARGO_PKG_VERSION"),
         scenario: ScenarioInfo::of(scn),
@@ -356,6 +495,7 @@ pub fn summarize(scn: &Scenario, a: &RunResult, b: Option<&RunResult>) -> Summar
         omega0e,
         no_orbit_rate_compensation: no_comp,
         counters: counters(a),
+        fdir,
         claims,
     }
 }

@@ -480,6 +480,14 @@ pub enum EventKind {
     DssGated,
     /// The filter repaired its covariance.
     CovarianceReset,
+    /// FDIR raised an alarm (value: its bit index, `nadir_fsw::fdir::alarm::NAMES`).
+    FdirAlarm,
+    /// FDIR cleared an alarm (value: its bit index).
+    FdirAlarmCleared,
+    /// FDIR re-initialised the filter from the sensors.
+    FdirFilterReinit,
+    /// A fault-injection command was executed (value: its code).
+    FdirInjection,
 }
 
 impl EventKind {
@@ -495,6 +503,10 @@ impl EventKind {
             EventKind::EsGated => "es_gated",
             EventKind::DssGated => "dss_gated",
             EventKind::CovarianceReset => "covariance_reset",
+            EventKind::FdirAlarm => "fdir_alarm",
+            EventKind::FdirAlarmCleared => "fdir_alarm_cleared",
+            EventKind::FdirFilterReinit => "fdir_filter_reinit",
+            EventKind::FdirInjection => "fdir_injection",
         }
     }
 }

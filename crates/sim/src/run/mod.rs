@@ -337,6 +337,11 @@ fn run_inner(
     let mut last_tel = nadir_fsw::FswOutputs::default().telemetry;
     let mut ev = EventDetector::new(md.world.snapshot_ref().in_eclipse(), &md.sps);
     let mut have_tel = false;
+    // Ground test commands for the fault-injection port, in time order.
+    let mut commands = scn.fault_injection.clone();
+    commands.sort_by_key(|c| c.0);
+    let mut next_command = 0usize;
+    let mut next_command_t = commands.first().map_or(i64::MAX, |c| c.0);
 
     let t_wall = Instant::now();
     loop {
@@ -367,6 +372,9 @@ fn run_inner(
                 bus.inputs.gyro = Some(md.gyro.sample_rate_integral(snap, &dtheta_true));
                 bus.deliver(t);
                 bus.inputs.wheels = Some(md.drive.tach(t, &snap.wheel_h_nms));
+                if t >= next_command_t {
+                    next_command_t = send_commands(&mut md.fsw, &commands, &mut next_command, t);
+                }
                 let out = md.fsw.step(&bus.inputs);
                 if let Some(obs) = bus_observer.as_deref_mut() {
                     obs(&bus.inputs, out);
@@ -380,6 +388,9 @@ fn run_inner(
                 have_tel = true;
                 m.n_cycles += 1;
                 m.covariance_resets += tel.covariance_reset as u64;
+                if tel.mode != m.fdir.prev_mode {
+                    m.fdir.transition(t, tel.mode);
+                }
                 if t >= ss_start {
                     let drift = md.drift.acting(snap, md.gyro.true_drift_rate_body_rad_s());
                     m.accumulate(snap, tel, drift, omega0);
@@ -428,6 +439,26 @@ fn run_inner(
         final_telemetry: last_tel,
         cycle_s: scn.gyro.period_ns as f64 * 1e-9,
     })
+}
+
+/// Send the fault-injection commands due at `t` (those from `*next` with a time ≤ t) to the
+/// flight software's port, as a ground station would between two cycles; returns the time of
+/// the next one (`i64::MAX`: none).
+#[cold]
+fn send_commands(
+    fsw: &mut FlightSoftware,
+    commands: &[(i64, nadir_fsw::fdir::FaultInjection)],
+    next: &mut usize,
+    t: i64,
+) -> i64 {
+    while let Some((tc, cmd)) = commands.get(*next) {
+        if *tc > t {
+            return *tc;
+        }
+        fsw.inject(cmd);
+        *next += 1;
+    }
+    i64::MAX
 }
 
 /// The truth world, the sensor models and the flight software of a run.
@@ -678,6 +709,32 @@ impl EventDetector {
         r.map_err(RunError::Write)
     }
 
+    /// FDIR's decisions of one cycle: the command executed, the alarms raised and cleared
+    /// (one event each, valued with the alarm's bit index), the re-initialisation.
+    #[cold]
+    fn fdir(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t: i64,
+        f: &nadir_fsw::fdir::FdirStatus,
+    ) -> Result<(), RunError> {
+        if f.injected != 0 {
+            self.emit(sink, t, EventKind::FdirInjection, f64::from(f.injected - 1))?;
+        }
+        for i in 0..nadir_fsw::fdir::alarm::N {
+            if f.raised & (1 << i) != 0 {
+                self.emit(sink, t, EventKind::FdirAlarm, i as f64)?;
+            }
+            if f.cleared & (1 << i) != 0 {
+                self.emit(sink, t, EventKind::FdirAlarmCleared, i as f64)?;
+            }
+        }
+        if f.reinit {
+            self.emit(sink, t, EventKind::FdirFilterReinit, f64::NAN)?;
+        }
+        Ok(())
+    }
+
     /// Eclipse entry / exit, at an environment update.
     #[inline(always)]
     fn eclipse(
@@ -724,6 +781,10 @@ impl EventDetector {
         }
         if tel.covariance_reset {
             self.emit(sink, t, EventKind::CovarianceReset, f64::NAN)?;
+        }
+        let f = &tel.fdir;
+        if (f.raised | f.cleared) != 0 || f.reinit || f.injected != 0 {
+            self.fdir(sink, t, f)?;
         }
         // The outage state changes only at an edge: tested at the first
         // cycle at or after each.

@@ -42,8 +42,73 @@ pub struct ScenarioFile {
     pub filter: FilterFile,
     /// `[control]`.
     pub control: ControlFile,
+    /// `[fdir]`: the flight software's fault detection, isolation and recovery (optional).
+    #[serde(default)]
+    pub fdir: FdirFile,
+    /// `[fault_injection]`: ground test commands sent to the flight software's fault-injection
+    /// port during the run (optional).
+    #[serde(default)]
+    pub fault_injection: FaultInjectionFile,
     /// `[budget]`.
     pub budget: BudgetFile,
+}
+
+/// `[fdir]`: FDIR tuning; a key left out keeps the flight software's default
+/// (`nadir_fsw::fdir::FdirParams::default`, docs/model.md#fdir).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FdirFile {
+    /// Detection and responses on.
+    pub enabled: Option<bool>,
+    /// Consecutive gated ES samples before the attitude covariance is re-opened (0 = never).
+    pub es_reopen_after: Option<u32>,
+    /// Consecutive gated DSS samples before the attitude covariance is re-opened (0 = never).
+    pub dss_reopen_after: Option<u32>,
+    /// Consecutive gated ES samples before an earth-sensor fault is declared.
+    pub es_fault_after: Option<u32>,
+    /// Consecutive gated DSS samples before a sun-sensor fault is declared.
+    pub dss_fault_after: Option<u32>,
+    /// Consecutive consistent ES samples that clear an earth-sensor fault.
+    pub es_clear_after: Option<u32>,
+    /// An isolated ES sample is consistent within this innovation, deg.
+    pub es_clear_deg: Option<f64>,
+    /// Time without a valid ES sample before the ES is declared lost, s.
+    pub es_loss_s: Option<f64>,
+    /// Accepted ES updates per NIS window.
+    pub nis_window: Option<u32>,
+    /// Standard-normal quantile of the window test's false-alarm probability.
+    pub nis_window_z: Option<f64>,
+    /// Threshold on √M |mean normalised innovation|.
+    pub bias_z: Option<f64>,
+    /// Consecutive failing windows that declare the filter diverged.
+    pub windows_to_declare: Option<u32>,
+    /// Healthy time before the filter goes back in the loop, s.
+    pub settle_s: Option<f64>,
+    /// After a re-initialisation, wait for a sun-sensor update too.
+    pub reacquire_needs_dss: Option<bool>,
+    /// How long an isolated sun sensor is not fused, s.
+    pub dss_isolation_s: Option<f64>,
+    /// Keep the drift estimate at a re-initialisation.
+    pub reinit_keeps_drift: Option<bool>,
+    /// Re-initialise the filter on a declared divergence (else flag only).
+    pub reinit_on_divergence: Option<bool>,
+    /// Least time between two re-initialisations for divergence, s.
+    pub reinit_holdoff_s: Option<f64>,
+}
+
+/// `[fault_injection]`: one single-event upset of the filter state, sent through the flight
+/// software's fault-injection port (a ground test command) at `seu_at_s`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultInjectionFile {
+    /// Filter state index upset (0–2 attitude, 3–5 drift, 6–7 ω0E, 8–11 ES systematic).
+    pub seu_state: Option<u32>,
+    /// When, s.
+    pub seu_at_s: Option<f64>,
+    /// The value, SI units of the state (added, or written with `seu_overwrite`).
+    pub seu_value: Option<f64>,
+    /// Overwrite the state instead of adding to it.
+    pub seu_overwrite: Option<bool>,
 }
 
 /// `[budget]`: the windows of the budget's windowed indices.

@@ -15,7 +15,9 @@
 //! wheels' layout and limits.
 
 use super::error::{check, check_arr, check_pos, ScenarioError};
-use super::file::{ControlFile, DssUpdates, FilterFile, KnowledgeFile, UplinkFile};
+use super::file::{
+    ControlFile, DssUpdates, FaultInjectionFile, FdirFile, FilterFile, KnowledgeFile, UplinkFile,
+};
 use super::time::{split_jd_utc, tt_minus_utc_s};
 use super::{ControlSi, OrbitSi, WheelsSi};
 use nadir_fsw::FswParams;
@@ -37,6 +39,7 @@ pub(crate) struct FswParts<'a> {
     pub control: &'a ControlSi,
     pub control_file: &'a ControlFile,
     pub filter_file: &'a FilterFile,
+    pub fdir_file: &'a FdirFile,
     pub uplink: &'a UplinkFile,
 }
 
@@ -64,7 +67,140 @@ pub(crate) fn fsw_params(p: &FswParts<'_>) -> Result<FswParams, ScenarioError> {
     }
     control_tuning(&mut fsw, p.control_file)?;
     filter_tuning(&mut fsw, p.filter_file, &k)?;
+    fdir_tuning(&mut fsw.fdir, p.fdir_file)?;
     Ok(fsw)
+}
+
+/// `[fdir]`'s keys (docs/model.md#fdir), each against its range.
+fn fdir_tuning(f: &mut nadir_fsw::fdir::FdirParams, d: &FdirFile) -> Result<(), ScenarioError> {
+    let count = |key: &str, v: Option<u32>, lo: u32, hi: u32, into: &mut u32| {
+        if let Some(v) = v {
+            *into = check(key, f64::from(v), f64::from(lo), f64::from(hi))? as u32;
+        }
+        Ok::<(), ScenarioError>(())
+    };
+    let real = |key: &str, v: Option<f64>, lo: f64, hi: f64, into: &mut f64| {
+        if let Some(v) = v {
+            *into = check(key, v, lo, hi)?;
+        }
+        Ok::<(), ScenarioError>(())
+    };
+    if let Some(v) = d.enabled {
+        f.enabled = v;
+    }
+    count(
+        "fdir.es_reopen_after",
+        d.es_reopen_after,
+        0,
+        100_000,
+        &mut f.es_reopen_after,
+    )?;
+    count(
+        "fdir.dss_reopen_after",
+        d.dss_reopen_after,
+        0,
+        100_000,
+        &mut f.dss_reopen_after,
+    )?;
+    count(
+        "fdir.es_fault_after",
+        d.es_fault_after,
+        1,
+        100_000,
+        &mut f.es_fault_after,
+    )?;
+    count(
+        "fdir.dss_fault_after",
+        d.dss_fault_after,
+        1,
+        100_000,
+        &mut f.dss_fault_after,
+    )?;
+    count(
+        "fdir.es_clear_after",
+        d.es_clear_after,
+        1,
+        100_000,
+        &mut f.es_clear_after,
+    )?;
+    if let Some(v) = d.es_clear_deg {
+        f.es_clear_rad = check("fdir.es_clear_deg", v, 0.01, 10.0)? * RAD_PER_DEG;
+    }
+    real("fdir.es_loss_s", d.es_loss_s, 0.1, 3600.0, &mut f.es_loss_s)?;
+    count("fdir.nis_window", d.nis_window, 8, 4096, &mut f.nis_window)?;
+    real(
+        "fdir.nis_window_z",
+        d.nis_window_z,
+        2.0,
+        10.0,
+        &mut f.nis_window_z,
+    )?;
+    real("fdir.bias_z", d.bias_z, 2.0, 50.0, &mut f.bias_z)?;
+    count(
+        "fdir.windows_to_declare",
+        d.windows_to_declare,
+        1,
+        100,
+        &mut f.windows_to_declare,
+    )?;
+    real("fdir.settle_s", d.settle_s, 0.0, 1.0e6, &mut f.settle_s)?;
+    real(
+        "fdir.dss_isolation_s",
+        d.dss_isolation_s,
+        0.0,
+        1.0e6,
+        &mut f.dss_isolation_s,
+    )?;
+    if let Some(v) = d.reacquire_needs_dss {
+        f.reacquire_needs_dss = v;
+    }
+    if let Some(v) = d.reinit_keeps_drift {
+        f.reinit_keeps_drift = v;
+    }
+    if let Some(v) = d.reinit_on_divergence {
+        f.reinit_on_divergence = v;
+    }
+    real(
+        "fdir.reinit_holdoff_s",
+        d.reinit_holdoff_s,
+        0.0,
+        1.0e7,
+        &mut f.reinit_holdoff_s,
+    )?;
+    Ok(())
+}
+
+/// `[fault_injection]` → the commands the runner sends to the fault-injection port, `(t_ns,
+/// command)`: all three `seu_*` keys or none.
+pub(crate) fn fault_injection(
+    fi: &FaultInjectionFile,
+    duration_s: f64,
+) -> Result<Vec<(i64, nadir_fsw::fdir::FaultInjection)>, ScenarioError> {
+    use nadir_fsw::fdir::FaultInjection;
+    let (state, at, value) = match (fi.seu_state, fi.seu_at_s, fi.seu_value) {
+        (None, None, None) if fi.seu_overwrite.is_none() => return Ok(Vec::new()),
+        (Some(s), Some(a), Some(v)) => (s, a, v),
+        _ => {
+            return Err(ScenarioError::Range {
+                key: "fault_injection".into(),
+                value: "incomplete".into(),
+                allowed: "seu_state, seu_at_s and seu_value together (seu_overwrite optional)"
+                    .into(),
+            })
+        }
+    };
+    let index = check("fault_injection.seu_state", f64::from(state), 0.0, 11.0)? as usize;
+    let at = check("fault_injection.seu_at_s", at, 0.0, duration_s)?;
+    let value = check("fault_injection.seu_value", value, -1.0e3, 1.0e3)?;
+    let cmd = if fi.seu_overwrite == Some(true) {
+        FaultInjection::StateSet { index, value }
+    } else {
+        FaultInjection::StateAdd {
+            index,
+            delta: value,
+        }
+    };
+    Ok(vec![(super::time::s_to_ns(at), cmd)])
 }
 
 /// `[knowledge]` in SI.

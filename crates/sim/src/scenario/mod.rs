@@ -212,6 +212,9 @@ pub struct Scenario {
     pub dispersions: Dispersions,
     /// `[budget]`.
     pub budget: BudgetSi,
+    /// Ground test commands for the flight software's fault-injection port, `(t_ns, command)`
+    /// sorted by time (`[fault_injection]`; tests may add their own).
+    pub fault_injection: Vec<(i64, nadir_fsw::fdir::FaultInjection)>,
 }
 
 impl Scenario {
@@ -248,6 +251,7 @@ impl Scenario {
             control: &control,
             control_file: &f.control,
             filter_file: &f.filter,
+            fdir_file: &f.fdir,
             uplink: &f.uplink,
         })?;
         let world = spacecraft::world_config(spacecraft::WorldParts {
@@ -297,6 +301,7 @@ impl Scenario {
             world,
             dispersions: Dispersions::default(),
             budget: time::budget(&f.budget, &times, &orbit, gyro.period_ns)?,
+            fault_injection: fsw::fault_injection(&f.fault_injection, times.duration_s)?,
         })
     }
 
@@ -323,6 +328,7 @@ impl Scenario {
         s.fsw = self.fsw;
         s.ground = self.ground;
         s.budget = self.budget.clone();
+        s.fault_injection.clone_from(&self.fault_injection);
         Ok(s)
     }
 

@@ -1,0 +1,1113 @@
+//! # FDIR: fault detection, isolation and recovery
+//!
+//! The flight software's one place for deciding that something is wrong and what to do about
+//! it. It sees what the filter sees (innovations, their covariance, the covariance itself) and
+//! the presence of the earth-sensor samples; never the truth. It raises alarms (a bitfield in
+//! the telemetry, [`FdirStatus`]) and asks the flight software for responses; it never panics
+//! and allocates nothing.
+//!
+//! ## Detection
+//!
+//! **Persistence on gated innovations** (per sensor). `n` = consecutive samples the filter's
+//! NIS gate rejected (reset by an accepted one):
+//! * `n` reaches `es_reopen_after` (40 ES samples, 10 s) or `dss_reopen_after` (20 DSS
+//!   samples): *sensor suspected*; first response, the attitude rows and columns of P are
+//!   re-opened to their initial variances so the filter can re-acquire (docs/model.md §5.9),
+//!   again every as many further rejections;
+//! * `n` reaches `es_fault_after` (120, 30 s) or `dss_fault_after` (60): *sensor fault
+//!   declared*. After a re-opening the gate is ≥ 5σ of the initial attitude covariance (5° in
+//!   roll and pitch, 15° in yaw), so a sensor still rejected disagrees with the gyro-propagated
+//!   attitude by more than the gyro can drift in seconds: the sensor is isolated.
+//!
+//! **Divergence without truth (NEES-free)**, on the accepted ES updates (2 dof each), in
+//! consecutive windows of `M = nis_window` updates (Bar-Shalom, Li and Kirubarajan,
+//! *Estimation with Applications to Tracking and Navigation*, §5.4, the time-average NIS test):
+//! * `Σ NIS > χ²₂M(1 − P_fa)`, the quantile by Wilson–Hilferty
+//!   `χ²_k(p) ≈ k (1 − 2/(9k) + z_p √(2/(9k)))³` with `z_p` = `nis_window_z` (5.612: P_fa =
+//!   1e-8 per window; for M = 64 this gives 239.41 against the exact 238.96 from the Poisson
+//!   sum `P(χ²₂M > x) = e^{−x/2} Σ_{i<M} (x/2)^i/i!`, test `wilson_hilferty_matches_the_poisson_sum`);
+//! * bias: per axis the mean normalised innovation `z̄ = (1/M) Σ ν_i/√S_ii`, N(0, 1/M) for a
+//!   consistent filter; alarm when `√M |z̄| > bias_z` (6: 2e-9 per axis and window).
+//!
+//! One failing window raises `nis_window` / `nis_bias` (suspected); `windows_to_declare`
+//! consecutive failing windows declare the *filter diverged* (isolated to the filter: the
+//! sensor it disagrees with is still inside its gate, sample by sample).
+//!
+//! **Covariance health.** Every cycle on which P changes (a propagation or an update; the
+//! other cycles do not touch P): symmetry `|P_ij − P_ji| ≤ tol · max_k P_kk` and a positive,
+//! finite diagonal; at every cycle with a measurement update, an LDLᵀ factorisation
+//! (`P = L D Lᵀ`, every `D_jj > 0` and finite ⇔ P positive definite; Gelb, *Applied Optimal
+//! Estimation*, §8; Bierman, *Factorization Methods for Discrete Sequential Estimation*). A
+//! failure resets the filter (the covariance repair of §5.9) and declares it diverged.
+//!
+//! **Earth-sensor loss**: no valid earth-sensor sample for `es_loss_s` (2 s, 8 samples).
+//!
+//! ## Isolation and response (Markley and Crassidis, *Fundamentals of Spacecraft Attitude
+//! Determination and Control*, §7 and §12: mode logic)
+//!
+//! | alarm | isolated to | response |
+//! |---|---|---|
+//! | `es_suspected`, `dss_suspected` | sensor (suspected) | re-open the attitude covariance |
+//! | `es_fault`, `es_lost` | earth sensor | ES not fused; **safe mode**: attitude hold on the filter's gyro-propagated attitude (rate damping only, zero attitude error, if the filter is diverged too) |
+//! | `dss_fault` | sun sensor | DSS not fused for `dss_isolation_s` |
+//! | `nis_window`, `nis_bias` (one window) | — (suspected) | none yet |
+//! | `filter_diverged`, `cov_health` | filter | re-initialise the filter from the sensors (ES roll, pitch; DSS yaw when a sample is fresh, else the yaw kept); **direct-sensor control** |
+//!
+//! **Re-acquisition.** Safe mode ends when the earth sensor is back (`es_lost`: valid samples
+//! again; `es_fault`: `es_clear_after` consecutive samples inside the gate of the un-fused
+//! prediction): direct-sensor control, with the direct attitude re-initialised. Direct-sensor
+//! control ends (the filter back in the loop, through the handover blend of §5.12) when no
+//! window has failed for `settle_s` and, after a re-initialisation, a sun-sensor update has
+//! been accepted (yaw observed again).
+//!
+//! Assumptions: one earth sensor and one sun sensor, no redundancy, so a slow sensor error that
+//! stays inside the gate is not separable from filter divergence: it is declared a filter
+//! divergence, and the re-initialisation follows the sensor, as everything else does. An
+//! earth-sensor step smaller than the re-opened gate (5°) is absorbed as a re-acquisition and
+//! flagged `es_suspected`, not isolated.
+
+use crate::FswConfigError;
+
+/// Alarm bits of [`FdirStatus::alarms`] and their names (summary.json, events).
+pub mod alarm {
+    /// Earth sensor suspected: `es_reopen_after` consecutive gated samples.
+    pub const ES_SUSPECTED: u16 = 1 << 0;
+    /// Earth-sensor fault declared: `es_fault_after` consecutive gated samples.
+    pub const ES_FAULT: u16 = 1 << 1;
+    /// No valid earth-sensor sample for `es_loss_s`.
+    pub const ES_LOST: u16 = 1 << 2;
+    /// Sun sensor suspected.
+    pub const DSS_SUSPECTED: u16 = 1 << 3;
+    /// Sun-sensor fault declared.
+    pub const DSS_FAULT: u16 = 1 << 4;
+    /// A window's Σ NIS above its χ² quantile.
+    pub const NIS_WINDOW: u16 = 1 << 5;
+    /// A window's mean normalised innovation beyond `bias_z`.
+    pub const NIS_BIAS: u16 = 1 << 6;
+    /// The covariance failed a health check.
+    pub const COV_HEALTH: u16 = 1 << 7;
+    /// The filter is declared diverged (re-initialised, out of the loop until re-acquired).
+    pub const FILTER_DIVERGED: u16 = 1 << 8;
+    /// Number of alarms.
+    pub const N: usize = 9;
+    /// Names, by bit index.
+    pub const NAMES: [&str; N] = [
+        "es_suspected",
+        "es_fault",
+        "es_lost",
+        "dss_suspected",
+        "dss_fault",
+        "nis_window",
+        "nis_bias",
+        "cov_health",
+        "filter_diverged",
+    ];
+}
+
+/// FDIR parameters (SI). Defaults: [`FdirParams::default`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FdirParams {
+    /// Detection and responses on (the covariance re-opening, step 1, runs either way).
+    pub enabled: bool,
+    /// Consecutive gated ES samples before the attitude covariance is re-opened (0 = never).
+    pub es_reopen_after: u32,
+    /// Same for the sun sensor.
+    pub dss_reopen_after: u32,
+    /// Consecutive gated ES samples before an earth-sensor fault is declared.
+    pub es_fault_after: u32,
+    /// Consecutive gated DSS samples before a sun-sensor fault is declared.
+    pub dss_fault_after: u32,
+    /// Consecutive consistent ES samples (not fused) that clear an ES fault.
+    pub es_clear_after: u32,
+    /// An isolated ES sample is consistent when both innovations are within this, rad.
+    pub es_clear_rad: f64,
+    /// Time without a valid earth-sensor sample before it is declared lost, s.
+    pub es_loss_s: f64,
+    /// Accepted ES updates per NIS window (M).
+    pub nis_window: u32,
+    /// Standard-normal quantile of the window test's false-alarm probability (5.612: 1e-8).
+    pub nis_window_z: f64,
+    /// Threshold on √M |mean normalised innovation| per axis.
+    pub bias_z: f64,
+    /// Consecutive failing windows that declare the filter diverged.
+    pub windows_to_declare: u32,
+    /// Healthy time before the filter goes back in the loop, s.
+    pub settle_s: f64,
+    /// After a re-initialisation, wait for an accepted sun-sensor update too.
+    pub reacquire_needs_dss: bool,
+    /// Symmetry tolerance, relative to the largest variance.
+    pub symmetry_rel_tol: f64,
+    /// How long an isolated sun sensor is not fused, s.
+    pub dss_isolation_s: f64,
+    /// Keep the drift estimate at a re-initialisation (else zeroed; a known-good checkpoint's
+    /// drift is used when there is one).
+    pub reinit_keeps_drift: bool,
+    /// Respond to a declared filter divergence by re-initialising the filter and falling back
+    /// to direct-sensor control (off: the divergence is flagged only). A covariance health
+    /// failure is always answered by a re-initialisation.
+    pub reinit_on_divergence: bool,
+    /// Least time between two re-initialisations for divergence, s: a divergence declared
+    /// again sooner is a model or sensor error that a re-initialisation does not cure, and is
+    /// flagged only.
+    pub reinit_holdoff_s: f64,
+}
+
+impl Default for FdirParams {
+    fn default() -> Self {
+        FdirParams {
+            enabled: true,
+            es_reopen_after: 40,
+            dss_reopen_after: 20,
+            es_fault_after: 120,
+            dss_fault_after: 60,
+            es_clear_after: 20,
+            // 0.5°: ten times the ES noise (0.04° 1σ), above the 2ω0 error the filter has not
+            // yet estimated, far below a fault worth isolating (≥ 5°, the re-opened gate).
+            es_clear_rad: 0.5 * core::f64::consts::PI / 180.0,
+            es_loss_s: 2.0,
+            nis_window: 64,
+            nis_window_z: 5.612,
+            bias_z: 6.0,
+            windows_to_declare: 2,
+            settle_s: 3000.0,
+            reacquire_needs_dss: true,
+            symmetry_rel_tol: 1e-9,
+            dss_isolation_s: 3000.0,
+            reinit_keeps_drift: false,
+            reinit_on_divergence: false,
+            reinit_holdoff_s: 21_600.0,
+        }
+    }
+}
+
+impl FdirParams {
+    /// Check every parameter, naming the first bad one.
+    pub fn validate(&self) -> Result<(), FswConfigError> {
+        let c = FswConfigError::check;
+        let n = |v: u32| f64::from(v);
+        c(
+            "fdir.es_fault_after",
+            n(self.es_fault_after),
+            self.es_fault_after >= 1 && self.es_fault_after <= 100_000,
+            "1 ..= 100000 samples",
+        )?;
+        c(
+            "fdir.dss_fault_after",
+            n(self.dss_fault_after),
+            self.dss_fault_after >= 1 && self.dss_fault_after <= 100_000,
+            "1 ..= 100000 samples",
+        )?;
+        c(
+            "fdir.es_clear_after",
+            n(self.es_clear_after),
+            self.es_clear_after >= 1 && self.es_clear_after <= 100_000,
+            "1 ..= 100000 samples",
+        )?;
+        c(
+            "fdir.es_clear_rad",
+            self.es_clear_rad,
+            self.es_clear_rad > 0.0 && self.es_clear_rad <= 0.2,
+            "(0, 0.2] rad",
+        )?;
+        c(
+            "fdir.es_loss_s",
+            self.es_loss_s,
+            self.es_loss_s >= 0.1 && self.es_loss_s <= 3600.0,
+            "0.1 ..= 3600 s",
+        )?;
+        c(
+            "fdir.nis_window",
+            n(self.nis_window),
+            self.nis_window >= 8 && self.nis_window <= 4096,
+            "8 ..= 4096 updates",
+        )?;
+        c(
+            "fdir.nis_window_z",
+            self.nis_window_z,
+            self.nis_window_z >= 2.0 && self.nis_window_z <= 10.0,
+            "2 ..= 10",
+        )?;
+        c(
+            "fdir.bias_z",
+            self.bias_z,
+            self.bias_z >= 2.0 && self.bias_z <= 50.0,
+            "2 ..= 50",
+        )?;
+        c(
+            "fdir.windows_to_declare",
+            n(self.windows_to_declare),
+            self.windows_to_declare >= 1 && self.windows_to_declare <= 100,
+            "1 ..= 100",
+        )?;
+        c(
+            "fdir.settle_s",
+            self.settle_s,
+            self.settle_s >= 0.0 && self.settle_s <= 1.0e6,
+            "0 ..= 1e6 s",
+        )?;
+        c(
+            "fdir.symmetry_rel_tol",
+            self.symmetry_rel_tol,
+            self.symmetry_rel_tol > 0.0 && self.symmetry_rel_tol <= 1e-3,
+            "(0, 1e-3]",
+        )?;
+        c(
+            "fdir.dss_isolation_s",
+            self.dss_isolation_s,
+            self.dss_isolation_s >= 0.0 && self.dss_isolation_s <= 1.0e6,
+            "0 ..= 1e6 s",
+        )?;
+        c(
+            "fdir.reinit_holdoff_s",
+            self.reinit_holdoff_s,
+            self.reinit_holdoff_s >= 0.0 && self.reinit_holdoff_s <= 1.0e7,
+            "0 ..= 1e7 s",
+        )
+    }
+
+    /// The window test's threshold: χ²₂M(1 − P_fa) by Wilson–Hilferty.
+    pub fn window_threshold(&self) -> f64 {
+        wilson_hilferty(2.0 * f64::from(self.nis_window), self.nis_window_z)
+    }
+}
+
+/// `χ²_k` quantile at the standard-normal quantile `z` (Wilson and Hilferty 1931):
+/// `k (1 − 2/(9k) + z √(2/(9k)))³`.
+pub fn wilson_hilferty(k: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * k);
+    let b = 1.0 - a + z * crate::sqrt(a);
+    k * b * b * b
+}
+
+/// What the controller is allowed to use, as FDIR decides it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ModeCap {
+    /// No restriction: the scheduled mode (direct sensor, then the filter).
+    #[default]
+    Nominal,
+    /// Direct-sensor control (the filter re-acquiring in the background).
+    DirectSensor,
+    /// Safe mode (attitude hold on the gyro-propagated attitude, or rate damping).
+    Safe,
+}
+
+impl ModeCap {
+    /// Integer code (0 nominal, 1 direct sensor, 2 safe).
+    pub fn code(self) -> u8 {
+        match self {
+            ModeCap::Nominal => 0,
+            ModeCap::DirectSensor => 1,
+            ModeCap::Safe => 2,
+        }
+    }
+}
+
+/// FDIR state published in the telemetry every cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FdirStatus {
+    /// The mode restriction in force.
+    pub cap: ModeCap,
+    /// Active alarms ([`alarm`] bits).
+    pub alarms: u16,
+    /// Alarms raised this cycle.
+    pub raised: u16,
+    /// Alarms cleared this cycle.
+    pub cleared: u16,
+    /// The filter was re-initialised from the sensors this cycle.
+    pub reinit: bool,
+    /// A fault-injection command was executed this cycle (its code + 1; 0 none).
+    pub injected: u8,
+    /// Time each alarm was first raised, ns (`None`: never).
+    pub first_raised_t_ns: [Option<i64>; alarm::N],
+    /// Times each alarm was raised.
+    pub n_raised: [u32; alarm::N],
+    /// Filter re-initialisations.
+    pub n_reinits: u32,
+    /// Cheap covariance checks (symmetry, diagonal) made.
+    pub n_health_checks: u64,
+    /// LDLᵀ factorisations made.
+    pub n_factorisations: u64,
+    /// Health checks or factorisations that failed.
+    pub n_health_failures: u32,
+    /// NIS windows evaluated.
+    pub n_windows: u32,
+    /// Largest `Σ NIS / threshold` of a window (the margin of the nominal run).
+    pub max_window_ratio: f64,
+    /// Largest `√M |z̄| / bias_z` of a window.
+    pub max_bias_ratio: f64,
+    /// Attitude-covariance re-openings after gated ES samples.
+    pub n_es_reopened: u32,
+    /// Same after gated DSS samples.
+    pub n_dss_reopened: u32,
+}
+
+/// What FDIR asks of the flight software at the end of a cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Response {
+    /// Re-initialise the filter (state, covariance, attitude) from the sensors.
+    pub reinit_filter: bool,
+    /// Re-initialise the direct-sensor attitude (leaving safe mode).
+    pub reinit_direct: bool,
+}
+
+/// A known-good point of the filter: its drift estimate then, and `delta`, the filter attitude
+/// minus the attitude propagated since then with that drift and without any measurement
+/// correction (orbit-frame angles, rad; small-angle sums).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Checkpoint {
+    /// Drift estimate at the checkpoint, body axes, rad/s.
+    pub drift_rad_s: [f64; 3],
+    /// Filter attitude minus the checkpoint-propagated attitude, rad.
+    pub delta_rad: [f64; 3],
+    /// Healthy windows since it was taken.
+    windows: u32,
+}
+
+/// Healthy windows, with no alarm, before a checkpoint becomes the known-good one (32 × 16 s
+/// ≈ 8.5 min): a filter whose yaw has absorbed a drift error looks consistent to the earth
+/// sensor for minutes (roll drift and yaw are one direction for it, docs/model.md §5.10), and
+/// must not become the known-good point.
+const CHECKPOINT_WINDOWS: u32 = 32;
+
+/// Sums over the current NIS window.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Window {
+    n: u32,
+    sum_nis: f64,
+    sum_z: [f64; 2],
+}
+
+/// The FDIR state machine. Fixed size.
+#[derive(Clone, Copy, Debug)]
+pub struct Fdir {
+    p: FdirParams,
+    threshold: f64,
+    es_run: u32,
+    es_since_reopen: u32,
+    dss_run: u32,
+    dss_since_reopen: u32,
+    es_ok_run: u32,
+    last_es_valid_ns: Option<i64>,
+    win: Window,
+    bad_windows: u32,
+    dss_isolated_until_ns: i64,
+    settle_from_ns: i64,
+    need_dss: bool,
+    pending: Response,
+    /// When the filter was last re-initialised for a divergence, ns.
+    last_reinit_ns: Option<i64>,
+    /// A fault-injection command executed since the last cycle (its code + 1; 0 none).
+    pending_injected: u8,
+    /// The known-good checkpoint and the candidate ([`CHECKPOINT_WINDOWS`] healthy windows
+    /// before it is promoted; discarded by any alarm).
+    good: Option<Checkpoint>,
+    candidate: Option<Checkpoint>,
+    drift_now: [f64; 3],
+    status: FdirStatus,
+}
+
+impl Fdir {
+    /// Build from validated parameters.
+    pub fn new(p: FdirParams) -> Self {
+        Fdir {
+            threshold: p.window_threshold(),
+            p,
+            es_run: 0,
+            es_since_reopen: 0,
+            dss_run: 0,
+            dss_since_reopen: 0,
+            es_ok_run: 0,
+            last_es_valid_ns: None,
+            win: Window::default(),
+            bad_windows: 0,
+            dss_isolated_until_ns: i64::MIN,
+            settle_from_ns: 0,
+            need_dss: false,
+            pending: Response::default(),
+            last_reinit_ns: None,
+            pending_injected: 0,
+            good: None,
+            candidate: None,
+            drift_now: [0.0; 3],
+            status: FdirStatus::default(),
+        }
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &FdirParams {
+        &self.p
+    }
+
+    /// The published state.
+    pub fn status(&self) -> &FdirStatus {
+        &self.status
+    }
+
+    /// The mode restriction in force.
+    #[inline(always)]
+    pub fn cap(&self) -> ModeCap {
+        self.status.cap
+    }
+
+    /// Detection and responses on.
+    #[inline(always)]
+    pub fn enabled(&self) -> bool {
+        self.p.enabled
+    }
+
+    /// Whether an alarm is active.
+    pub fn active(&self, bits: u16) -> bool {
+        self.status.alarms & bits != 0
+    }
+
+    /// The start of a cycle: this cycle's decision flags cleared.
+    #[inline(always)]
+    pub fn begin_cycle(&mut self) {
+        self.status.raised = 0;
+        self.status.cleared = 0;
+        self.status.reinit = false;
+        self.status.injected = core::mem::take(&mut self.pending_injected);
+    }
+
+    fn raise(&mut self, t_ns: i64, bits: u16) {
+        let new = bits & !self.status.alarms;
+        if new == 0 {
+            return;
+        }
+        self.candidate = None;
+        self.status.alarms |= new;
+        self.status.raised |= new;
+        for i in 0..alarm::N {
+            if new & (1 << i) != 0 {
+                self.status.n_raised[i] = self.status.n_raised[i].saturating_add(1);
+                self.status.first_raised_t_ns[i].get_or_insert(t_ns);
+            }
+        }
+    }
+
+    fn clear(&mut self, bits: u16) {
+        let gone = bits & self.status.alarms;
+        self.status.alarms &= !gone;
+        self.status.cleared |= gone;
+    }
+
+    /// The earth sensor is isolated (not to be fused).
+    #[inline(always)]
+    pub fn es_isolated(&self) -> bool {
+        self.p.enabled && self.active(alarm::ES_FAULT)
+    }
+
+    /// The sun sensor is isolated at `t_ns`.
+    #[inline(always)]
+    pub fn dss_isolated(&self, t_ns: i64) -> bool {
+        self.p.enabled && t_ns < self.dss_isolated_until_ns
+    }
+
+    /// A fused (accepted or gated) earth-sensor sample. Returns whether the attitude
+    /// covariance is to be re-opened now.
+    pub fn es_sample(
+        &mut self,
+        t_ns: i64,
+        accepted: bool,
+        nis: f64,
+        nu: [f64; 2],
+        s: [f64; 2],
+    ) -> bool {
+        if accepted {
+            self.es_run = 0;
+            self.es_since_reopen = 0;
+            if self.p.enabled {
+                self.clear(alarm::ES_SUSPECTED);
+                self.window_push(t_ns, nis, nu, s);
+            }
+            return false;
+        }
+        self.es_run = self.es_run.saturating_add(1);
+        self.es_since_reopen += 1;
+        let n = self.p.es_reopen_after;
+        let reopen = n > 0 && self.es_since_reopen >= n;
+        if reopen {
+            self.es_since_reopen = 0;
+            self.status.n_es_reopened += 1;
+        }
+        if self.p.enabled {
+            if reopen {
+                self.raise(t_ns, alarm::ES_SUSPECTED);
+            }
+            if self.es_run >= self.p.es_fault_after {
+                self.raise(t_ns, alarm::ES_FAULT);
+                self.es_ok_run = 0;
+            }
+        }
+        reopen
+    }
+
+    /// An earth-sensor sample while the sensor is isolated: its innovation against the
+    /// filter's prediction (not fused). Clears the fault after `es_clear_after` in a row within
+    /// `es_clear_rad` on both axes. (An absolute bound, not the NIS: the re-openings before the
+    /// declaration widened P, and its growth while the sensor is out would let a still-faulty
+    /// sensor pass a χ² gate.)
+    pub fn es_isolated_sample(&mut self, nu: [f64; 2]) {
+        let bound = self.p.es_clear_rad;
+        if libm::fabs(nu[0]) <= bound && libm::fabs(nu[1]) <= bound {
+            self.es_ok_run += 1;
+        } else {
+            self.es_ok_run = 0;
+        }
+        if self.es_ok_run >= self.p.es_clear_after {
+            self.es_ok_run = 0;
+            self.es_run = 0;
+            self.es_since_reopen = 0;
+            self.clear(alarm::ES_FAULT | alarm::ES_SUSPECTED);
+        }
+    }
+
+    /// A fused (accepted or gated) sun-sensor sample. Returns whether the attitude covariance
+    /// is to be re-opened now.
+    pub fn dss_sample(&mut self, t_ns: i64, accepted: bool) -> bool {
+        if accepted {
+            self.dss_run = 0;
+            self.dss_since_reopen = 0;
+            self.need_dss = false;
+            if self.p.enabled {
+                self.clear(alarm::DSS_SUSPECTED | alarm::DSS_FAULT);
+            }
+            return false;
+        }
+        self.dss_run = self.dss_run.saturating_add(1);
+        self.dss_since_reopen += 1;
+        let n = self.p.dss_reopen_after;
+        let reopen = n > 0 && self.dss_since_reopen >= n;
+        if reopen {
+            self.dss_since_reopen = 0;
+            self.status.n_dss_reopened += 1;
+        }
+        if self.p.enabled {
+            if reopen {
+                self.raise(t_ns, alarm::DSS_SUSPECTED);
+            }
+            if self.dss_run >= self.p.dss_fault_after {
+                self.raise(t_ns, alarm::DSS_FAULT);
+                self.dss_run = 0;
+                let iso_ns = (self.p.dss_isolation_s * 1e9) as i64;
+                self.dss_isolated_until_ns = t_ns.saturating_add(iso_ns);
+            }
+        }
+        reopen
+    }
+
+    /// Earth-sensor presence, every general cycle once initialised: `valid` when the cycle had
+    /// a valid sample.
+    pub fn es_presence(&mut self, t_ns: i64, valid: bool) {
+        if valid {
+            self.last_es_valid_ns = Some(t_ns);
+            self.clear(alarm::ES_LOST);
+            return;
+        }
+        let since = self.last_es_valid_ns.get_or_insert(t_ns);
+        if !self.p.enabled {
+            return;
+        }
+        let lost_ns = (self.p.es_loss_s * 1e9) as i64;
+        if t_ns.saturating_sub(*since) >= lost_ns {
+            self.raise(t_ns, alarm::ES_LOST);
+        }
+    }
+
+    /// The result of a covariance health check (`factorised`: the LDLᵀ ran too).
+    pub fn health(&mut self, t_ns: i64, ok: bool, factorised: bool) {
+        self.status.n_health_checks += 1;
+        self.status.n_factorisations += u64::from(factorised);
+        if ok {
+            self.clear(alarm::COV_HEALTH);
+            return;
+        }
+        self.status.n_health_failures += 1;
+        self.raise(t_ns, alarm::COV_HEALTH | alarm::FILTER_DIVERGED);
+        self.settle_from_ns = t_ns;
+        self.pending.reinit_filter = true;
+    }
+
+    /// The windows declare the filter diverged: flagged; re-initialised if
+    /// `reinit_on_divergence` and the last such re-initialisation is `reinit_holdoff_s` old.
+    fn declare_diverged(&mut self, t_ns: i64) {
+        self.raise(t_ns, alarm::FILTER_DIVERGED);
+        let holdoff_ns = (self.p.reinit_holdoff_s * 1e9) as i64;
+        let due = self
+            .last_reinit_ns
+            .is_none_or(|t0| t_ns.saturating_sub(t0) >= holdoff_ns);
+        if self.p.reinit_on_divergence && due {
+            self.pending.reinit_filter = true;
+            self.last_reinit_ns = Some(t_ns);
+        }
+    }
+
+    /// One accepted ES update into the window; evaluate the window when full.
+    fn window_push(&mut self, t_ns: i64, nis: f64, nu: [f64; 2], s: [f64; 2]) {
+        let w = &mut self.win;
+        w.n += 1;
+        w.sum_nis += nis;
+        for k in 0..2 {
+            w.sum_z[k] += nu[k] / crate::sqrt(s[k]);
+        }
+        if w.n < self.p.nis_window {
+            return;
+        }
+        let m = f64::from(w.n);
+        let ratio = w.sum_nis / self.threshold;
+        let bias = libm::fmax(libm::fabs(w.sum_z[0]), libm::fabs(w.sum_z[1])) / crate::sqrt(m);
+        let bias_ratio = bias / self.p.bias_z;
+        self.win = Window::default();
+        let st = &mut self.status;
+        st.n_windows += 1;
+        st.max_window_ratio = libm::fmax(st.max_window_ratio, ratio);
+        st.max_bias_ratio = libm::fmax(st.max_bias_ratio, bias_ratio);
+        // NaN sums fail the window (a NaN is not `<= 1`).
+        let chi_bad = !matches!(
+            ratio.partial_cmp(&1.0),
+            Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
+        );
+        let bias_bad = !matches!(
+            bias_ratio.partial_cmp(&1.0),
+            Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
+        );
+        self.flag(t_ns, alarm::NIS_WINDOW, chi_bad);
+        self.flag(t_ns, alarm::NIS_BIAS, bias_bad);
+        self.checkpoint_window(!(chi_bad || bias_bad));
+        if chi_bad || bias_bad {
+            self.settle_from_ns = t_ns;
+            self.bad_windows += 1;
+            if self.bad_windows >= self.p.windows_to_declare {
+                self.bad_windows = 0;
+                self.declare_diverged(t_ns);
+            }
+        } else {
+            self.bad_windows = 0;
+        }
+    }
+
+    /// A window ended: promote the candidate after [`CHECKPOINT_WINDOWS`] healthy windows with
+    /// no alarm, and take a new one; an unhealthy window discards it.
+    fn checkpoint_window(&mut self, healthy: bool) {
+        if !(healthy && self.status.alarms == 0 && self.es_run == 0) {
+            self.candidate = None;
+            return;
+        }
+        match self.candidate.as_mut() {
+            Some(c) => {
+                c.windows += 1;
+                if c.windows >= CHECKPOINT_WINDOWS {
+                    self.good = self.candidate.take();
+                }
+            }
+            None => {
+                self.candidate = Some(Checkpoint {
+                    drift_rad_s: self.drift_now,
+                    delta_rad: [0.0; 3],
+                    windows: 0,
+                })
+            }
+        }
+    }
+
+    /// The filter's covariance is propagated over `dt_s` with the drift estimate `drift`
+    /// (unchanged over that time): the checkpoints' attitudes drift apart from the filter's by
+    /// `−(b − b_ck) dt`.
+    #[inline(always)]
+    pub fn propagated(&mut self, drift: [f64; 3], dt_s: f64) {
+        self.drift_now = drift;
+        for c in [self.good.as_mut(), self.candidate.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            for k in 0..3 {
+                c.delta_rad[k] -= (drift[k] - c.drift_rad_s[k]) * dt_s;
+            }
+        }
+    }
+
+    /// The filter folded a measurement correction `corr` (rad) into its attitude.
+    #[inline(always)]
+    pub fn corrected(&mut self, corr: [f64; 3]) {
+        for c in [self.good.as_mut(), self.candidate.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            for k in 0..3 {
+                c.delta_rad[k] += corr[k];
+            }
+        }
+    }
+
+    /// The known-good checkpoint, if any.
+    pub fn checkpoint(&self) -> Option<&Checkpoint> {
+        self.good.as_ref()
+    }
+
+    fn flag(&mut self, t_ns: i64, bit: u16, on: bool) {
+        if on {
+            self.raise(t_ns, bit);
+        } else {
+            self.clear(bit);
+        }
+    }
+
+    /// Record that the filter was re-initialised at `t_ns`.
+    pub fn reinitialised(&mut self, t_ns: i64) {
+        self.good = None;
+        self.candidate = None;
+        self.status.reinit = true;
+        self.status.n_reinits += 1;
+        self.win = Window::default();
+        self.bad_windows = 0;
+        self.settle_from_ns = t_ns;
+        self.need_dss = self.p.reacquire_needs_dss;
+        if self.status.cap == ModeCap::Nominal {
+            self.status.cap = ModeCap::DirectSensor;
+        }
+    }
+
+    /// Record a fault-injection command (its code), reported in the next cycle's status.
+    pub fn injected(&mut self, code: u8) {
+        self.pending_injected = code.saturating_add(1);
+    }
+
+    /// A command is waiting to be reported (the next cycle takes the general path).
+    #[inline(always)]
+    pub fn injection_pending(&self) -> bool {
+        self.pending_injected != 0
+    }
+
+    /// The end of a cycle's detection: the mode restriction and the responses.
+    pub fn end_cycle(&mut self, t_ns: i64) -> Response {
+        if !self.p.enabled {
+            return Response::default();
+        }
+        let mut r = core::mem::take(&mut self.pending);
+        let st = &mut self.status;
+        if st.alarms & (alarm::ES_FAULT | alarm::ES_LOST) != 0 {
+            st.cap = ModeCap::Safe;
+        } else if st.cap == ModeCap::Safe {
+            // The earth sensor is back: direct-sensor control from a fresh direct attitude.
+            st.cap = ModeCap::DirectSensor;
+            self.settle_from_ns = t_ns;
+            r.reinit_direct = true;
+        } else if !r.reinit_filter
+            && !self.need_dss
+            && t_ns.saturating_sub(self.settle_from_ns) as f64 * 1e-9 >= self.p.settle_s
+        {
+            // Healthy for the settling time (and yaw observed after a re-initialisation):
+            // the filter back in the loop, a flagged divergence cleared.
+            st.cap = ModeCap::Nominal;
+            self.clear(alarm::FILTER_DIVERGED);
+        }
+        r
+    }
+}
+
+/// A ground test command of the flight software's fault-injection port
+/// ([`crate::FlightSoftware::inject`]): a single-event upset of the filter's memory. Not a
+/// flight function; it exists so that FDIR can be tested end to end through the same interface a
+/// ground test would use. Out-of-range indices are refused (the command returns `false`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FaultInjection {
+    /// Add `delta` to filter state element `index` (layout of [`crate::kf::idx`], SI).
+    StateAdd {
+        /// State index.
+        index: usize,
+        /// Added value, SI units of the state.
+        delta: f64,
+    },
+    /// Overwrite filter state element `index`.
+    StateSet {
+        /// State index.
+        index: usize,
+        /// New value, SI.
+        value: f64,
+    },
+    /// Overwrite one covariance element `P[row][col]` (only that word).
+    CovarianceSet {
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+        /// New value, SI.
+        value: f64,
+    },
+}
+
+impl FaultInjection {
+    /// Integer code (0 state add, 1 state set, 2 covariance set), for events.
+    pub fn code(&self) -> u8 {
+        match self {
+            FaultInjection::StateAdd { .. } => 0,
+            FaultInjection::StateSet { .. } => 1,
+            FaultInjection::CovarianceSet { .. } => 2,
+        }
+    }
+}
+
+/// Covariance health: symmetric within `rel_tol · max P_kk`, a positive and finite diagonal,
+/// and (`factorise`) an LDLᵀ factorisation with every pivot positive and finite. Reads the
+/// column-major storage of an n×n matrix; allocation-free.
+pub fn covariance_healthy<const N: usize>(
+    p: &[[f64; N]; N],
+    rel_tol: f64,
+    factorise: bool,
+) -> bool {
+    let mut dmax = 0.0f64;
+    for (i, col) in p.iter().enumerate() {
+        let d = col[i];
+        // Rejects NaN, ±∞, ≤ 0.
+        if !(d > 0.0 && d < f64::INFINITY) {
+            return false;
+        }
+        dmax = libm::fmax(dmax, d);
+    }
+    let tol = rel_tol * dmax;
+    let mut asym = 0.0f64;
+    for i in 0..N {
+        for j in 0..i {
+            asym = libm::fmax(asym, libm::fabs(p[i][j] - p[j][i]));
+            // A NaN off-diagonal makes the difference NaN, which fmax skips: test it here.
+            if p[i][j].is_nan() {
+                return false;
+            }
+        }
+    }
+    if asym > tol || asym.is_nan() {
+        return false;
+    }
+    !factorise || ldlt_positive(p)
+}
+
+/// LDLᵀ of the symmetric matrix (lower triangle read): true when every pivot `D_jj` is
+/// positive and finite (P positive definite). `L` is kept in a stack array.
+pub fn ldlt_positive<const N: usize>(p: &[[f64; N]; N]) -> bool {
+    // l[j][i] = L_ij for i > j (column-major, as the input); d[j] = D_jj.
+    let mut l = [[0.0f64; N]; N];
+    let mut d = [0.0f64; N];
+    for j in 0..N {
+        let mut dj = p[j][j];
+        for k in 0..j {
+            dj -= l[k][j] * l[k][j] * d[k];
+        }
+        if !(dj > 0.0 && dj < f64::INFINITY) {
+            return false;
+        }
+        d[j] = dj;
+        let inv = 1.0 / dj;
+        for i in j + 1..N {
+            let mut v = p[j][i];
+            for k in 0..j {
+                v -= l[k][i] * l[k][j] * d[k];
+            }
+            l[j][i] = v * inv;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_hilferty_matches_the_poisson_sum() {
+        // Exact for even dof: P(χ²_2M > x) = e^{−x/2} Σ_{i<M} (x/2)^i / i!.
+        fn sf(x: f64, m: u32) -> f64 {
+            let h = x / 2.0;
+            let (mut t, mut s) = (1.0f64, 1.0f64);
+            for i in 1..m {
+                t *= h / f64::from(i);
+                s += t;
+            }
+            (-h + s.ln()).exp()
+        }
+        for (m, z, p) in [(64u32, 5.612, 1e-8), (32, 5.612, 1e-8), (64, 4.7534, 1e-6)] {
+            let q = wilson_hilferty(2.0 * f64::from(m), z);
+            let tail = sf(q, m);
+            // Conservative and within a factor 1.5 of the intended false-alarm probability.
+            assert!(tail <= p && tail > p / 1.5, "M {m}: q {q}, tail {tail:e}");
+        }
+        assert!((FdirParams::default().window_threshold() - 239.41).abs() < 0.01);
+    }
+
+    #[test]
+    fn ldlt_detects_indefinite_and_asymmetric_matrices() {
+        let mut p = [[0.0f64; 4]; 4];
+        for i in 0..4 {
+            p[i][i] = 2.0 + i as f64;
+        }
+        p[0][1] = 0.5;
+        p[1][0] = 0.5;
+        assert!(covariance_healthy(&p, 1e-9, true));
+        // Positive diagonal but indefinite: |ρ| > 1.
+        let mut q = p;
+        q[0][1] = 3.0;
+        q[1][0] = 3.0;
+        assert!(covariance_healthy(&q, 1e-9, false), "the cheap checks pass");
+        assert!(
+            !covariance_healthy(&q, 1e-9, true),
+            "the factorisation fails"
+        );
+        let mut a = p;
+        a[2][3] = 1e-3;
+        assert!(!covariance_healthy(&a, 1e-9, false), "asymmetric");
+        let mut n = p;
+        n[3][1] = f64::NAN;
+        assert!(!covariance_healthy(&n, 1e-9, false), "NaN off-diagonal");
+        let mut z = p;
+        z[2][2] = 0.0;
+        assert!(!covariance_healthy(&z, 1e-9, false));
+    }
+
+    #[test]
+    fn persistence_reopens_then_declares_then_isolates() {
+        let mut f = Fdir::new(FdirParams::default());
+        let mut reopens = 0;
+        for k in 0..119 {
+            f.begin_cycle();
+            reopens += u32::from(f.es_sample(k, false, 100.0, [1.0; 2], [1.0; 2]));
+            assert!(!f.active(alarm::ES_FAULT));
+        }
+        assert_eq!(reopens, 2, "re-opened at 40 and 80");
+        assert!(f.active(alarm::ES_SUSPECTED));
+        f.es_sample(119, false, 100.0, [1.0; 2], [1.0; 2]);
+        assert!(f.active(alarm::ES_FAULT) && f.es_isolated());
+        assert_eq!(f.end_cycle(119), Response::default());
+        assert_eq!(f.cap(), ModeCap::Safe);
+        // Consistent samples clear it after 20 in a row (an inconsistent one restarts).
+        let (ok, bad) = ([1e-3, -2e-3], [1e-3, 0.1]);
+        for k in 0..19 {
+            f.es_isolated_sample(ok);
+            assert!(f.es_isolated(), "{k}");
+        }
+        f.es_isolated_sample(bad);
+        for _ in 0..19 {
+            f.es_isolated_sample(ok);
+        }
+        assert!(f.es_isolated());
+        f.es_isolated_sample(ok);
+        assert!(!f.es_isolated());
+        let r = f.end_cycle(200);
+        assert!(r.reinit_direct && f.cap() == ModeCap::DirectSensor);
+        assert_eq!(f.status().first_raised_t_ns[1], Some(119));
+    }
+
+    #[test]
+    fn window_test_declares_divergence_and_reacquires_after_settling() {
+        let p = FdirParams {
+            reacquire_needs_dss: true,
+            settle_s: 10.0,
+            reinit_on_divergence: true,
+            ..FdirParams::default()
+        };
+        let mut f = Fdir::new(p);
+        // Consistent windows (NIS = 2 each, zero-mean innovations): no alarm.
+        for k in 0..640 {
+            let sgn = if k % 2 == 0 { 1.0 } else { -1.0 };
+            f.es_sample(k, true, 2.0, [sgn, -sgn], [1.0, 1.0]);
+        }
+        assert_eq!(f.status().alarms, 0);
+        assert_eq!(f.status().n_windows, 10);
+        // NIS 5 per update: Σ = 320 > 239 in every window; the second declares.
+        let mut declared_at = None;
+        for k in 640..640 + 128 {
+            let sgn = if k % 2 == 0 { 1.0 } else { -1.0 };
+            f.es_sample(k, true, 5.0, [sgn, -sgn], [1.0, 1.0]);
+            if f.active(alarm::FILTER_DIVERGED) && declared_at.is_none() {
+                declared_at = Some(k);
+            }
+        }
+        assert!(f.active(alarm::NIS_WINDOW) && !f.active(alarm::NIS_BIAS));
+        assert_eq!(declared_at, Some(640 + 127));
+        let r = f.end_cycle(1_000);
+        assert!(r.reinit_filter);
+        f.reinitialised(1_000);
+        assert_eq!(f.cap(), ModeCap::DirectSensor);
+        // Settled but no sun-sensor update yet: still direct.
+        assert!(!f.end_cycle(20_000_000_000).reinit_filter);
+        assert_eq!(f.cap(), ModeCap::DirectSensor);
+        f.dss_sample(20_000_000_000, true);
+        f.end_cycle(20_000_000_001);
+        assert_eq!(f.cap(), ModeCap::Nominal);
+        assert!(!f.active(alarm::FILTER_DIVERGED));
+    }
+
+    #[test]
+    fn divergence_is_flagged_only_by_default_and_reinitialised_once_per_holdoff() {
+        let diverge = |f: &mut Fdir, t0: i64| {
+            for k in 0..128 {
+                f.es_sample(t0 + k, true, 5.0, [0.0; 2], [1.0, 1.0]);
+            }
+            f.end_cycle(t0 + 128)
+        };
+        let mut f = Fdir::new(FdirParams::default());
+        assert!(!diverge(&mut f, 0).reinit_filter);
+        assert!(f.active(alarm::FILTER_DIVERGED) && f.cap() == ModeCap::Nominal);
+        let mut f = Fdir::new(FdirParams {
+            reinit_on_divergence: true,
+            ..FdirParams::default()
+        });
+        assert!(diverge(&mut f, 0).reinit_filter);
+        f.reinitialised(128);
+        // Again within the holdoff: flagged, not re-initialised.
+        assert!(!diverge(&mut f, 1_000_000_000_000).reinit_filter);
+        assert_eq!(f.status().n_raised[8], 1, "still active: raised once");
+        assert!(diverge(&mut f, 30_000_000_000_000).reinit_filter);
+    }
+
+    #[test]
+    fn bias_test_flags_a_biased_window() {
+        let mut f = Fdir::new(FdirParams::default());
+        // Normalised innovation 0.8 on roll every sample: √64 · 0.8 = 6.4 > 6; NIS small.
+        for k in 0..64 {
+            f.es_sample(k, true, 0.7, [0.8, 0.0], [1.0, 1.0]);
+        }
+        assert!(f.active(alarm::NIS_BIAS) && !f.active(alarm::NIS_WINDOW));
+    }
+
+    #[test]
+    fn disabled_fdir_only_reopens() {
+        let mut f = Fdir::new(FdirParams {
+            enabled: false,
+            ..FdirParams::default()
+        });
+        let mut reopens = 0;
+        for k in 0..400 {
+            reopens += u32::from(f.es_sample(k, false, 100.0, [1.0; 2], [1.0; 2]));
+            f.es_presence(k * 1_000_000_000, false);
+        }
+        assert_eq!(reopens, 10);
+        assert_eq!(f.status().alarms, 0);
+        assert_eq!(f.end_cycle(0), Response::default());
+    }
+
+    #[test]
+    fn earth_sensor_loss_is_declared_after_es_loss_s() {
+        let mut f = Fdir::new(FdirParams::default());
+        f.es_presence(0, true);
+        f.es_presence(1_900_000_000, false);
+        assert!(!f.active(alarm::ES_LOST));
+        f.es_presence(2_000_000_000, false);
+        assert!(f.active(alarm::ES_LOST));
+        f.end_cycle(2_000_000_000);
+        assert_eq!(f.cap(), ModeCap::Safe);
+        f.es_presence(2_250_000_000, true);
+        assert!(f.end_cycle(2_250_000_000).reinit_direct);
+        assert_eq!(f.cap(), ModeCap::DirectSensor);
+    }
+
+    #[test]
+    fn fdir_params_are_validated_by_name() {
+        let e = FdirParams {
+            nis_window: 2,
+            ..FdirParams::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.field, "fdir.nis_window");
+        assert!(FdirParams::default().validate().is_ok());
+    }
+}
