@@ -26,8 +26,10 @@
 //!   `χ²_k(p) ≈ k (1 − 2/(9k) + z_p √(2/(9k)))³` with `z_p` = `nis_window_z` (5.612: P_fa =
 //!   1e-8 per window; for M = 64 this gives 239.41 against the exact 238.96 from the Poisson
 //!   sum `P(χ²₂M > x) = e^{−x/2} Σ_{i<M} (x/2)^i/i!`, test `wilson_hilferty_matches_the_poisson_sum`);
-//! * bias: per axis the mean normalised innovation `z̄ = (1/M) Σ ν_i/√S_ii`, N(0, 1/M) for a
-//!   consistent filter; alarm when `√M |z̄| > bias_z` (6: 2e-9 per axis and window).
+//! * bias: per axis the window's innovation sum against its predicted spread,
+//!   `z = Σ ν_i / √(Σ S_ii)`, N(0, 1) for a consistent (white-innovation) filter (the mean
+//!   normalised innovation `√M z̄` when S is steady); alarm when `|z| > bias_z` (6: 2e-9 per
+//!   axis and window).
 //!
 //! One failing window raises `nis_window` / `nis_bias` (suspected); `windows_to_declare`
 //! consecutive failing windows declare the *filter diverged* (isolated to the filter: the
@@ -135,8 +137,8 @@ pub struct FdirParams {
     pub settle_s: f64,
     /// After a re-initialisation, wait for an accepted sun-sensor update too.
     pub reacquire_needs_dss: bool,
-    /// Symmetry tolerance, relative to the largest variance.
-    pub symmetry_rel_tol: f64,
+    /// The LDLᵀ factorisation runs at every this many measurement cycles (1 = every one).
+    pub factorise_every: u32,
     /// How long an isolated sun sensor is not fused, s.
     pub dss_isolation_s: f64,
     /// Keep the drift estimate at a re-initialisation (else zeroed; a known-good checkpoint's
@@ -171,7 +173,7 @@ impl Default for FdirParams {
             windows_to_declare: 2,
             settle_s: 3000.0,
             reacquire_needs_dss: true,
-            symmetry_rel_tol: 1e-9,
+            factorise_every: 16,
             dss_isolation_s: 3000.0,
             reinit_keeps_drift: false,
             reinit_on_divergence: false,
@@ -246,10 +248,10 @@ impl FdirParams {
             "0 ..= 1e6 s",
         )?;
         c(
-            "fdir.symmetry_rel_tol",
-            self.symmetry_rel_tol,
-            self.symmetry_rel_tol > 0.0 && self.symmetry_rel_tol <= 1e-3,
-            "(0, 1e-3]",
+            "fdir.factorise_every",
+            f64::from(self.factorise_every),
+            (1..=1000).contains(&self.factorise_every),
+            "1 ..= 1000 measurement cycles",
         )?;
         c(
             "fdir.dss_isolation_s",
@@ -374,7 +376,10 @@ const CHECKPOINT_WINDOWS: u32 = 32;
 struct Window {
     n: u32,
     sum_nis: f64,
-    sum_z: [f64; 2],
+    /// Σ ν per axis.
+    sum_nu: [f64; 2],
+    /// Σ S_ii per axis.
+    sum_s: [f64; 2],
 }
 
 /// The FDIR state machine. Fixed size.
@@ -396,6 +401,8 @@ pub struct Fdir {
     pending: Response,
     /// When the filter was last re-initialised for a divergence, ns.
     last_reinit_ns: Option<i64>,
+    /// Measurement cycles since the last factorisation.
+    since_factorised: u32,
     /// A fault-injection command executed since the last cycle (its code + 1; 0 none).
     pending_injected: u8,
     /// The known-good checkpoint and the candidate ([`CHECKPOINT_WINDOWS`] healthy windows
@@ -425,6 +432,7 @@ impl Fdir {
             need_dss: false,
             pending: Response::default(),
             last_reinit_ns: None,
+            since_factorised: 0,
             pending_injected: 0,
             good: None,
             candidate: None,
@@ -614,6 +622,18 @@ impl Fdir {
         }
     }
 
+    /// Whether this measurement cycle's health check includes the LDLᵀ factorisation (every
+    /// `factorise_every`-th).
+    #[inline(always)]
+    pub fn factorise_due(&mut self) -> bool {
+        self.since_factorised += 1;
+        let due = self.since_factorised >= self.p.factorise_every;
+        if due {
+            self.since_factorised = 0;
+        }
+        due
+    }
+
     /// The result of a covariance health check (`factorised`: the LDLᵀ ran too).
     pub fn health(&mut self, t_ns: i64, ok: bool, factorised: bool) {
         self.status.n_health_checks += 1;
@@ -648,15 +668,16 @@ impl Fdir {
         w.n += 1;
         w.sum_nis += nis;
         for k in 0..2 {
-            w.sum_z[k] += nu[k] / crate::sqrt(s[k]);
+            w.sum_nu[k] += nu[k];
+            w.sum_s[k] += s[k];
         }
         if w.n < self.p.nis_window {
             return;
         }
-        let m = f64::from(w.n);
         let ratio = w.sum_nis / self.threshold;
-        let bias = libm::fmax(libm::fabs(w.sum_z[0]), libm::fabs(w.sum_z[1])) / crate::sqrt(m);
-        let bias_ratio = bias / self.p.bias_z;
+        // Σν / √(Σ S_ii): N(0, 1) for white innovations.
+        let z = |k: usize| libm::fabs(w.sum_nu[k]) / crate::sqrt(w.sum_s[k]);
+        let bias_ratio = libm::fmax(z(0), z(1)) / self.p.bias_z;
         self.win = Window::default();
         let st = &mut self.status;
         st.n_windows += 1;
@@ -847,62 +868,59 @@ impl FaultInjection {
     }
 }
 
-/// Covariance health: symmetric within `rel_tol · max P_kk`, a positive and finite diagonal,
-/// and (`factorise`) an LDLᵀ factorisation with every pivot positive and finite. Reads the
-/// column-major storage of an n×n matrix; allocation-free.
-pub fn covariance_healthy<const N: usize>(
-    p: &[[f64; N]; N],
-    rel_tol: f64,
-    factorise: bool,
-) -> bool {
-    let mut dmax = 0.0f64;
+/// Covariance health: a positive and finite diagonal, exact symmetry (every propagation and
+/// update writes one triangle to both halves, so P is symmetric to the bit and any difference
+/// is an upset: the XOR of the two words' bits, OR-ed over the pairs), and (`factorise`) an
+/// LDLᵀ factorisation with every pivot positive and finite ([`ldlt_positive`]). Reads the
+/// column-major storage of an n×n matrix; allocation-free, branch-free but for the result.
+pub fn covariance_healthy<const N: usize>(p: &[[f64; N]; N], factorise: bool) -> bool {
+    let (mut dmin, mut dmax, mut finite) = (f64::INFINITY, 0.0f64, 0.0f64);
     for (i, col) in p.iter().enumerate() {
         let d = col[i];
-        // Rejects NaN, ±∞, ≤ 0.
-        if !(d > 0.0 && d < f64::INFINITY) {
-            return false;
+        dmin = if d < dmin { d } else { dmin };
+        dmax = if d > dmax { d } else { dmax };
+        // 0 when finite, NaN otherwise (`v − v`).
+        #[allow(clippy::eq_op)]
+        {
+            finite += d - d;
         }
-        dmax = libm::fmax(dmax, d);
     }
-    let tol = rel_tol * dmax;
-    let mut asym = 0.0f64;
-    for i in 0..N {
+    let mut asym = 0u64;
+    for i in 1..N {
         for j in 0..i {
-            asym = libm::fmax(asym, libm::fabs(p[i][j] - p[j][i]));
-            // A NaN off-diagonal makes the difference NaN, which fmax skips: test it here.
-            if p[i][j].is_nan() {
-                return false;
-            }
+            asym |= p[j][i].to_bits() ^ p[i][j].to_bits();
         }
     }
-    if asym > tol || asym.is_nan() {
-        return false;
-    }
-    !factorise || ldlt_positive(p)
+    // A NaN diagonal makes `finite` NaN, and the comparison false.
+    let cheap = finite == 0.0 && dmin > 0.0 && dmax < f64::INFINITY && asym == 0;
+    cheap && (!factorise || ldlt_positive(p))
 }
 
 /// LDLᵀ of the symmetric matrix (lower triangle read): true when every pivot `D_jj` is
-/// positive and finite (P positive definite). `L` is kept in a stack array.
+/// positive and finite (P positive definite). Right-looking, on a copy: at step j every later
+/// column k is updated on and below the diagonal, `A_ik −= A_ij A_kj / D_j` (i ≥ k), whose
+/// terms are independent (no dependency chain; vectorised in pairs): about N³/6
+/// multiply-adds.
+#[inline(never)]
 pub fn ldlt_positive<const N: usize>(p: &[[f64; N]; N]) -> bool {
-    // l[j][i] = L_ij for i > j (column-major, as the input); d[j] = D_jj.
-    let mut l = [[0.0f64; N]; N];
-    let mut d = [0.0f64; N];
+    let mut a = *p;
     for j in 0..N {
-        let mut dj = p[j][j];
-        for k in 0..j {
-            dj -= l[k][j] * l[k][j] * d[k];
-        }
+        let dj = a[j][j];
         if !(dj > 0.0 && dj < f64::INFINITY) {
             return false;
         }
-        d[j] = dj;
         let inv = 1.0 / dj;
-        for i in j + 1..N {
-            let mut v = p[j][i];
-            for k in 0..j {
-                v -= l[k][i] * l[k][j] * d[k];
+        let (left, right) = a.split_at_mut(j + 1);
+        let col_j = &left[j];
+        for (c, col_k) in right.iter_mut().enumerate() {
+            let k = j + 1 + c;
+            let l_kj = col_j[k] * inv;
+            // Rows from k rounded down to even: whole pairs (the one extra row above the
+            // diagonal takes a value never read).
+            let i0 = k & !1;
+            for (x, y) in col_k[i0..].iter_mut().zip(&col_j[i0..]) {
+                *x -= y * l_kj;
             }
-            l[j][i] = v * inv;
         }
     }
     true
@@ -941,25 +959,22 @@ mod tests {
         }
         p[0][1] = 0.5;
         p[1][0] = 0.5;
-        assert!(covariance_healthy(&p, 1e-9, true));
+        assert!(covariance_healthy(&p, true));
         // Positive diagonal but indefinite: |ρ| > 1.
         let mut q = p;
         q[0][1] = 3.0;
         q[1][0] = 3.0;
-        assert!(covariance_healthy(&q, 1e-9, false), "the cheap checks pass");
-        assert!(
-            !covariance_healthy(&q, 1e-9, true),
-            "the factorisation fails"
-        );
+        assert!(covariance_healthy(&q, false), "the cheap checks pass");
+        assert!(!covariance_healthy(&q, true), "the factorisation fails");
         let mut a = p;
         a[2][3] = 1e-3;
-        assert!(!covariance_healthy(&a, 1e-9, false), "asymmetric");
+        assert!(!covariance_healthy(&a, false), "asymmetric");
         let mut n = p;
         n[3][1] = f64::NAN;
-        assert!(!covariance_healthy(&n, 1e-9, false), "NaN off-diagonal");
+        assert!(!covariance_healthy(&n, false), "NaN off-diagonal");
         let mut z = p;
         z[2][2] = 0.0;
-        assert!(!covariance_healthy(&z, 1e-9, false));
+        assert!(!covariance_healthy(&z, false));
     }
 
     #[test]

@@ -499,7 +499,7 @@ impl FlightSoftware {
         let cov_changed = have_meas || self.filter.covariance_due();
         if cov_changed {
             if self.fdir.enabled() {
-                self.fdir_before_propagation(t_ns);
+                self.fdir_before_propagation(t_ns, have_meas);
             }
             self.out.telemetry.covariance_reset |= self.filter.propagate_covariance(denied);
         }
@@ -515,7 +515,7 @@ impl FlightSoftware {
         }
         // 5. FDIR, modes and control.
         if self.fdir.enabled() {
-            self.fdir_stage(t_ns, cov_changed, have_meas, &q_oi);
+            self.fdir_stage(t_ns, &q_oi);
         }
         let t_s = t_ns as f64 * 1e-9;
         let new_mode = self.switch_mode(t_s, &q_oi);
@@ -533,32 +533,29 @@ impl FlightSoftware {
     }
 
     /// FDIR before the covariance propagation: the checkpoints advanced over the booked time,
-    /// and the cheap health check of P as the last cycles left it (a propagation rewrites P
-    /// from one triangle, so an upset of the other would be gone, unseen, after it); a failure
-    /// resets the filter now (the repair of §5.9) and declares it diverged.
+    /// and the health check of P as the previous propagation and updates (and anything since)
+    /// left it — before the propagation, because it rewrites P from one triangle, so an upset
+    /// of the other would be gone, unseen, after it. The cheap checks every time, the LDLᵀ on
+    /// cycles with a measurement update ([`Fdir::factorise_due`]). A failure resets the filter
+    /// now (the repair of §5.9) and declares it diverged.
     #[inline(always)]
-    fn fdir_before_propagation(&mut self, t_ns: i64) {
+    fn fdir_before_propagation(&mut self, t_ns: i64, have_meas: bool) {
         let dt = f64::from(self.filter.pending_cycles()) * self.params.gyro.interval_s;
         self.fdir.propagated(self.filter.drift_rad_s(), dt);
-        let ok = self
-            .filter
-            .covariance_healthy(self.fdir.params().symmetry_rel_tol, false);
-        self.fdir.health(t_ns, ok, false);
+        let factorise = have_meas && self.fdir.factorise_due();
+        let ok = self.filter.covariance_healthy(factorise);
+        self.fdir.health(t_ns, ok, factorise);
         if !ok {
             self.filter.reinitialise(false);
         }
     }
 
-    /// FDIR's stage of a general cycle: the covariance health check after the updates (every
-    /// cycle on which P changed; the LDLᵀ factorisation on cycles with a measurement update),
-    /// then the responses FDIR asks for.
+    /// FDIR's stage of a general cycle: a covariance repair counted as a health failure, then
+    /// the responses FDIR asks for.
     #[inline(always)]
-    fn fdir_stage(&mut self, t_ns: i64, cov_changed: bool, have_meas: bool, q_oi: &Quat) {
-        if cov_changed {
-            let repaired = self.out.telemetry.covariance_reset;
-            let tol = self.fdir.params().symmetry_rel_tol;
-            let ok = !repaired && self.filter.covariance_healthy(tol, have_meas);
-            self.fdir.health(t_ns, ok, have_meas);
+    fn fdir_stage(&mut self, t_ns: i64, q_oi: &Quat) {
+        if self.out.telemetry.covariance_reset {
+            self.fdir.health(t_ns, false, false);
         }
         let r = self.fdir.end_cycle(t_ns);
         if r.reinit_filter {

@@ -107,7 +107,8 @@ fn nominal_runs_raise_no_fdir_alarm() {
             "{f:?}"
         );
         assert!(f.max_bias_ratio < 1.0, "{f:?}");
-        assert!(f.covariance_factorisations as f64 > 3.9 * 3.0 * 6080.929);
+        assert!(f.covariance_health_checks as f64 > 3.9 * 3.0 * 6080.929);
+        assert!(f.covariance_factorisations >= f.covariance_health_checks / 16 - 1);
         assert_eq!(f.covariance_health_failures, 0);
         assert!(!has_event(&r, EventKind::FdirAlarm, None));
     }
@@ -320,6 +321,40 @@ fn a_covariance_upset_is_caught_by_the_health_check() {
     assert!(!r.final_telemetry.sigma.iter().any(|v| !v.is_finite()));
 }
 
+/// `[fdir]` and `[fault_injection]` keys are checked by name, value and range.
+#[test]
+fn fdir_keys_are_validated_by_name() {
+    for (set, key) in [
+        ("fdir.nis_window=4", "fdir.nis_window"),
+        ("fdir.bias_z=0.5", "fdir.bias_z"),
+        ("fdir.es_loss_s=0", "fdir.es_loss_s"),
+        ("fdir.factorise_every=0", "fdir.factorise_every"),
+        ("fault_injection.seu_state=12", "fault_injection"),
+    ] {
+        let e = scenario::build(None, &[set.to_string()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key), "{set}: {e}");
+    }
+    let e = scenario::build(
+        None,
+        &[
+            "fault_injection.seu_state=12".into(),
+            "fault_injection.seu_at_s=10".into(),
+            "fault_injection.seu_value=0".into(),
+        ],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("fault_injection.seu_state") && e.contains("11"),
+        "{e}"
+    );
+    assert!(scenario::build(None, &["fdir.unknown=1".into()]).is_err());
+    let s = build(&["fdir.enabled=false", "fdir.settle_s=100"]);
+    assert!(!s.fsw.fdir.enabled && s.fsw.fdir.settle_s == 100.0);
+}
+
 /// Long runs: the covariance stays symmetric and positive definite (every cycle's cheap check
 /// and every measurement update's LDLᵀ pass), no NaN; 30 orbits by default.
 #[test]
@@ -347,14 +382,14 @@ fn long_run(orbits: f64) {
     let f = &s.fdir;
     assert!(f.alarms.is_empty(), "{:?}", f.alarms);
     assert_eq!(f.covariance_health_failures, 0);
-    // One check per ES sample (4 Hz) at least.
-    // One factorisation per ES sample (4 Hz), two cheap checks (before the propagation, after
-    // the updates).
+    // The cheap checks at every covariance change (each ES sample, 4 Hz), the factorisation at
+    // every 16th (`fdir.factorise_every`).
     assert!(
-        f.covariance_factorisations as f64 > 3.9 * orbits * 6080.929,
+        f.covariance_health_checks as f64 > 3.9 * orbits * 6080.929,
         "{f:?}"
     );
-    assert_eq!(f.covariance_health_checks, 2 * f.covariance_factorisations);
+    let per16 = f.covariance_health_checks / 16;
+    assert!(f.covariance_factorisations.abs_diff(per16) <= 1, "{f:?}");
     let tel = &r.final_telemetry;
     assert!(tel.sigma.iter().all(|v| v.is_finite() && *v > 0.0));
     assert!(tel.att_est_rad.iter().all(|v| v.is_finite()));

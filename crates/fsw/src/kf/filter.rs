@@ -660,8 +660,8 @@ impl AttitudeFilter {
     }
 
     /// The covariance health check of [`crate::fdir::covariance_healthy`] on P (12 × 12).
-    pub fn covariance_healthy(&self, rel_tol: f64, factorise: bool) -> bool {
-        crate::fdir::covariance_healthy(&self.p.data.0, rel_tol, factorise)
+    pub fn covariance_healthy(&self, factorise: bool) -> bool {
+        crate::fdir::covariance_healthy(&self.p.data.0, factorise)
             && self.aug.as_ref().is_none_or(Augment::healthy)
     }
 

@@ -88,6 +88,8 @@ pub struct FdirFile {
     pub reacquire_needs_dss: Option<bool>,
     /// How long an isolated sun sensor is not fused, s.
     pub dss_isolation_s: Option<f64>,
+    /// The covariance factorisation runs at every this many measurement cycles.
+    pub factorise_every: Option<u32>,
     /// Keep the drift estimate at a re-initialisation.
     pub reinit_keeps_drift: Option<bool>,
     /// Re-initialise the filter on a declared divergence (else flag only).

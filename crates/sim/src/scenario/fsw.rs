@@ -151,6 +151,13 @@ fn fdir_tuning(f: &mut nadir_fsw::fdir::FdirParams, d: &FdirFile) -> Result<(), 
         1.0e6,
         &mut f.dss_isolation_s,
     )?;
+    count(
+        "fdir.factorise_every",
+        d.factorise_every,
+        1,
+        1000,
+        &mut f.factorise_every,
+    )?;
     if let Some(v) = d.reacquire_needs_dss {
         f.reacquire_needs_dss = v;
     }
