@@ -35,12 +35,15 @@
 //! consecutive failing windows declare the *filter diverged* (isolated to the filter: the
 //! sensor it disagrees with is still inside its gate, sample by sample).
 //!
-//! **Covariance health.** Every cycle on which P changes (a propagation or an update; the
-//! other cycles do not touch P): symmetry `|P_ij − P_ji| ≤ tol · max_k P_kk` and a positive,
-//! finite diagonal; at every cycle with a measurement update, an LDLᵀ factorisation
+//! **Covariance health.** Before every covariance propagation (P changes only at propagations
+//! and updates, and a propagation rewrites it from one triangle, so an upset of the other must
+//! be seen before): exact symmetry (every propagation and update writes both halves from one
+//! triangle, so any bit difference is an upset) and a positive, finite diagonal; at every
+//! `factorise_every`-th measurement cycle (16: every 4 s), an LDLᵀ factorisation
 //! (`P = L D Lᵀ`, every `D_jj > 0` and finite ⇔ P positive definite; Gelb, *Applied Optimal
-//! Estimation*, §8; Bierman, *Factorization Methods for Discrete Sequential Estimation*). A
-//! failure resets the filter (the covariance repair of §5.9) and declares it diverged.
+//! Estimation*; Bierman, *Factorization Methods for Discrete Sequential Estimation*) — at every
+//! update it would cost +55 % per cycle. A failure resets the filter (the covariance repair of
+//! docs/model.md §5.9) and re-initialises it from the sensors.
 //!
 //! **Earth-sensor loss**: no valid earth-sensor sample for `es_loss_s` (2 s, 8 samples).
 //!
@@ -53,7 +56,8 @@
 //! | `es_fault`, `es_lost` | earth sensor | ES not fused; **safe mode**: attitude hold on the filter's gyro-propagated attitude (rate damping only, zero attitude error, if the filter is diverged too) |
 //! | `dss_fault` | sun sensor | DSS not fused for `dss_isolation_s` |
 //! | `nis_window`, `nis_bias` (one window) | — (suspected) | none yet |
-//! | `filter_diverged`, `cov_health` | filter | re-initialise the filter from the sensors (ES roll, pitch; DSS yaw when a sample is fresh, else the yaw kept); **direct-sensor control** |
+//! | `filter_diverged` | filter | flagged; with `reinit_on_divergence` (off by default), re-initialise the filter from the sensors (ES roll, pitch; DSS yaw when a sample is fresh, else the known-good checkpoint's yaw, [`Checkpoint`]) and **direct-sensor control**, at most once per `reinit_holdoff_s` |
+//! | `cov_health` | filter | the repair, then the re-initialisation from the sensors |
 //!
 //! **Re-acquisition.** Safe mode ends when the earth sensor is back (`es_lost`: valid samples
 //! again; `es_fault`: `es_clear_after` consecutive samples inside the gate of the un-fused

@@ -67,7 +67,7 @@ macro_rules! columns {
 
 columns! {
     T: "t_s", "s", "simulation time since the scenario epoch";
-    MODE: "mode", "-", "control mode: 0 = direct-sensor control, 1 = filter in the loop";
+    MODE: "mode", "-", "control mode: 0 = direct-sensor control, 1 = filter in the loop, 2 = FDIR safe mode";
     R_X: "r_eci_x_m", "m", "true position, ECI x";
     R_Y: "r_eci_y_m", "m", "true position, ECI y";
     R_Z: "r_eci_z_m", "m", "true position, ECI z";
