@@ -67,7 +67,7 @@ macro_rules! columns {
 
 columns! {
     T: "t_s", "s", "simulation time since the scenario epoch";
-    MODE: "mode", "-", "control mode: 0 = direct-sensor control, 1 = filter in the loop";
+    MODE: "mode", "-", "control mode: 0 = direct-sensor control, 1 = filter in the loop, 2 = FDIR safe mode";
     R_X: "r_eci_x_m", "m", "true position, ECI x";
     R_Y: "r_eci_y_m", "m", "true position, ECI y";
     R_Z: "r_eci_z_m", "m", "true position, ECI z";
@@ -480,6 +480,14 @@ pub enum EventKind {
     DssGated,
     /// The filter repaired its covariance.
     CovarianceReset,
+    /// FDIR raised an alarm (value: its bit index, `nadir_fsw::fdir::alarm::NAMES`).
+    FdirAlarm,
+    /// FDIR cleared an alarm (value: its bit index).
+    FdirAlarmCleared,
+    /// FDIR re-initialised the filter from the sensors.
+    FdirFilterReinit,
+    /// A fault-injection command was executed (value: its code).
+    FdirInjection,
 }
 
 impl EventKind {
@@ -495,6 +503,10 @@ impl EventKind {
             EventKind::EsGated => "es_gated",
             EventKind::DssGated => "dss_gated",
             EventKind::CovarianceReset => "covariance_reset",
+            EventKind::FdirAlarm => "fdir_alarm",
+            EventKind::FdirAlarmCleared => "fdir_alarm_cleared",
+            EventKind::FdirFilterReinit => "fdir_filter_reinit",
+            EventKind::FdirInjection => "fdir_injection",
         }
     }
 }
