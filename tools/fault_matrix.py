@@ -59,14 +59,15 @@ def row_of(name, toml_path, out, nadir, orbits, sets=()):
     with open(toml_path, "rb") as fh:
         scn = tomllib.load(fh)
     onset, end = fault_window(scn)
-    d = os.path.join(out, name)
-    cmd = [nadir, "run", os.path.join(REPO, "scenarios", "paper.toml"), toml_path, "--out", d,
+    d = os.path.abspath(os.path.join(out, name))
+    # Paths relative to the repository, as a user types them (and as the messages then say).
+    cmd = [os.path.abspath(nadir), "run", "scenarios/paper.toml", os.path.relpath(toml_path, REPO), "--out", d,
            "--yes", "--no-figures", "--force"]
     if orbits:
         cmd += ["--set", f"duration.orbits={orbits}"]
     for kv in sets:
         cmd += ["--set", kv]
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
     if p.returncode != 0:
         return {"fault": name, "refused": p.stderr.strip().splitlines()[-1]}
     s = json.load(open(os.path.join(d, "summary.json")))
