@@ -19,6 +19,7 @@ pub struct BudgetArgs {
     pub jobs: Option<String>,
     pub seed_base: Option<String>,
     pub out: PathBuf,
+    pub method: super::MethodArg,
     pub force: bool,
 }
 
@@ -38,6 +39,9 @@ pub fn budget_main(
         Ok(o) => o,
         Err(e) => return fail(&e, EXIT_BAD_INPUT),
     };
+    if a.method == super::MethodArg::Lincov {
+        return lincov_budget(&scn, &opts, &a);
+    }
     let planned = match budget::planned_runs(&scn, &opts) {
         Ok(n) => n,
         Err(e) => return fail(&e, EXIT_BAD_INPUT),
@@ -72,6 +76,26 @@ pub fn budget_main(
     ExitCode::SUCCESS
 }
 
+/// `--method lincov`: one pass per variant, no cost guard (seconds).
+fn lincov_budget(
+    scn: &nadir_sim::scenario::Scenario,
+    opts: &BudgetOptions,
+    a: &BudgetArgs,
+) -> ExitCode {
+    match nadir_sim::lincov::budget::run_and_write(scn, opts, &a.out, a.force) {
+        Ok(report) => {
+            print_notes(&report.notes);
+            print_table(&report.budget, &report.out_dir);
+            ExitCode::SUCCESS
+        }
+        Err(e @ BudgetWriteError::Folder(_)) => fail(&e, EXIT_BAD_INPUT),
+        Err(
+            e @ BudgetWriteError::Budget(BudgetError::Variant { .. } | BudgetError::LinCov { .. }),
+        ) => fail(&e, EXIT_BAD_INPUT),
+        Err(e) => fail(&e, EXIT_FAILED),
+    }
+}
+
 fn options(a: &BudgetArgs, scenario_seed: u64) -> Result<BudgetOptions, mc::McError> {
     let (runs, jobs, seed_base) = campaign_counts(
         &a.runs,
@@ -95,15 +119,25 @@ fn options(a: &BudgetArgs, scenario_seed: u64) -> Result<BudgetOptions, mc::McEr
 /// interval, the handbook's sum, and the three largest contributors.
 fn print_table(b: &Budget, out: &std::path::Path) {
     let mut so = std::io::stdout().lock();
-    let _ = writeln!(
-        so,
-        "nadir budget: {} runs per group, {} all-sources runs, {} runs in {:.1} s; outputs in {} (report.html: the table and the figure)",
-        b.runs,
-        b.headline_runs,
-        b.runs_made,
-        b.wall_time_s,
-        out.display()
-    );
+    if b.method == "lincov" {
+        let _ = writeln!(
+            so,
+            "nadir budget (lincov): one linear covariance pass per variant, {} passes in {:.2} s; outputs in {} (report.html: the table and the figure; lincov_envelopes.csv)",
+            b.runs_made,
+            b.wall_time_s,
+            out.display()
+        );
+    } else {
+        let _ = writeln!(
+            so,
+            "nadir budget: {} runs per group, {} all-sources runs, {} runs in {:.1} s; outputs in {} (report.html: the table and the figure)",
+            b.runs,
+            b.headline_runs,
+            b.runs_made,
+            b.wall_time_s,
+            out.display()
+        );
+    }
     let _ = writeln!(
         so,
         "index at 99.73 % = |mean| + 3 sigma, mixed statistics (time x runs), deg:"

@@ -3,6 +3,8 @@
 //! * `nadir run [SCENARIO.toml...] [--out DIR] [--set KEY=VALUE]... [--format csv|parquet]`
 //! * `nadir mc [SCENARIO.toml...] [--runs N] [--jobs J] [--seed-base S] [--set KEY=VALUE]... [--out DIR] [--compare] [--resume] [--shard K/N]`
 //! * `nadir merge DIR... --out DIR` (the shards of one campaign → its `mc_summary.json`)
+//! * `nadir budget [SCENARIO.toml...] [--method mc|lincov] [--runs N] ...`
+//! * `nadir lincov [SCENARIO.toml...] [--set KEY=VALUE]... [--out DIR]`
 //! * `nadir scenario show [SCENARIO.toml...] [--set KEY=VALUE]...`
 //!
 //! Exit status: 0 when the command completed (whatever the claims say),
@@ -18,6 +20,7 @@
 //! second signal exits at once.
 
 mod budget_cmd;
+mod lincov_cmd;
 mod mc_report;
 mod shard_cmd;
 
@@ -44,6 +47,15 @@ use std::time::{Duration, Instant};
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
+}
+
+/// `nadir budget --method`.
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum MethodArg {
+    /// Closed-loop Monte Carlo.
+    Mc,
+    /// Linear covariance analysis.
+    Lincov,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -177,12 +189,32 @@ enum Cmd {
         /// Output directory (nadir replaces only the files it wrote there itself).
         #[arg(long, default_value = "nadir-budget")]
         out: PathBuf,
+        /// The engine: `mc` (closed-loop Monte Carlo runs) or `lincov` (one linear
+        /// covariance pass per variant; AKE and APE only; docs/model.md#lincov).
+        #[arg(long, value_enum, default_value = "mc")]
+        method: MethodArg,
         /// Write into a folder that holds files nadir did not write (never deleted or overwritten).
         #[arg(long)]
         force: bool,
         /// Run even if the cost estimate is over the guard (10 min, 4 GB of memory, 10 GB on disk).
         #[arg(long)]
         yes: bool,
+    },
+    /// Linear covariance analysis (docs/model.md#lincov): the ensemble mean and 1σ of the
+    /// knowledge error, pointing error, drift rate and residual drift in one pass; writes
+    /// lincov.json (the steady state) and lincov_envelopes.csv (mean and 3σ against time).
+    Lincov {
+        /// Scenario files (TOML), each merged over the paper's defaults and the files before it.
+        scenario: Vec<PathBuf>,
+        /// Override a scenario key by its dotted path.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output directory (nadir replaces only the files it wrote there itself).
+        #[arg(long, default_value = "nadir-lincov")]
+        out: PathBuf,
+        /// Write into a folder that holds files nadir did not write (never deleted or overwritten).
+        #[arg(long)]
+        force: bool,
     },
     /// Scenario files.
     Scenario {
@@ -271,6 +303,12 @@ fn main() -> ExitCode {
             mc_main(scenario, &set, args, yes, &interrupt)
         }
         Cmd::Merge { dirs, out, force } => shard_cmd::merge_main(dirs, out, force),
+        Cmd::Lincov {
+            scenario,
+            set,
+            out,
+            force,
+        } => lincov_cmd::lincov_main(scenario, &set, out, force),
         Cmd::Budget {
             scenario,
             runs,
@@ -279,6 +317,7 @@ fn main() -> ExitCode {
             seed_base,
             set,
             out,
+            method,
             force,
             yes,
         } => {
@@ -288,6 +327,7 @@ fn main() -> ExitCode {
                 jobs,
                 seed_base,
                 out,
+                method,
                 force,
             };
             budget_cmd::budget_main(scenario, &set, args, yes, &interrupt)

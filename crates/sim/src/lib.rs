@@ -30,6 +30,7 @@ pub mod app;
 pub mod budget;
 #[doc(hidden)]
 pub mod fuzzing;
+pub mod lincov;
 pub mod mc;
 pub mod metrics;
 pub mod outputs;

@@ -103,13 +103,13 @@ pub struct IndexInfo {
 
 /// One variant: which groups are on.
 #[derive(Clone, Debug)]
-struct Variant {
-    id: String,
-    class: String,
-    scn: Scenario,
-    runs: usize,
+pub(crate) struct Variant {
+    pub(crate) id: String,
+    pub(crate) class: String,
+    pub(crate) scn: Scenario,
+    pub(crate) runs: usize,
     /// Same table as nominal and no dispersion: not run.
-    inactive: bool,
+    pub(crate) inactive: bool,
 }
 
 /// One row of `budget.json`'s `rows` and of `budget.csv`.
@@ -140,6 +140,9 @@ pub struct Row {
 pub struct Budget {
     /// nadir version.
     pub nadir_version: &'static str,
+    /// The engine: `mc` (closed-loop Monte Carlo) or `lincov` (linear
+    /// covariance analysis, one pass per variant: docs/model.md#lincov).
+    pub method: &'static str,
     /// The scenario as given.
     pub scenario: ScenarioInfo,
     /// Runs per variant, and of `all_sources`.
@@ -272,19 +275,27 @@ pub enum BudgetError {
         /// Why.
         source: RunError,
     },
+    /// LinCov cannot analyse a variant.
+    #[error("budget variant `{variant}`: {message}")]
+    LinCov {
+        /// Variant id.
+        variant: String,
+        /// Why.
+        message: String,
+    },
     /// Stopped by the caller.
     #[error("budget cancelled")]
     Cancelled,
 }
 
 /// The variants, the groups as listed, and the dispersed keys in no group.
-type Plan = (Vec<Variant>, Vec<GroupInfo>, Vec<String>);
+pub(crate) type Plan = (Vec<Variant>, Vec<GroupInfo>, Vec<String>);
 
 /// One run's indices (one `[RunIndex; 3]` per index), per variant and run.
-type Results = Vec<Vec<Option<Vec<[RunIndex; 3]>>>>;
+pub(crate) type Results = Vec<Vec<Option<Vec<[RunIndex; 3]>>>>;
 
 /// The variants of `scn` (already through the ground stage).
-fn variants(scn: &Scenario, opts: &BudgetOptions) -> Result<Plan, BudgetError> {
+pub(crate) fn variants(scn: &Scenario, opts: &BudgetOptions) -> Result<Plan, BudgetError> {
     let paper = scenario::parse_toml(scenario::PAPER_TOML, "built-in paper.toml").map_err(|e| {
         BudgetError::Variant {
             variant: "nominal".into(),
@@ -419,7 +430,7 @@ fn run_indices(
     Ok(out)
 }
 
-fn index_infos(scn: &Scenario) -> Vec<IndexInfo> {
+pub(crate) fn index_infos(scn: &Scenario) -> Vec<IndexInfo> {
     let h = scn.gyro.period_ns as f64 * 1e-9;
     let c = &scn.budget.cycles;
     let mut v = vec![
@@ -516,6 +527,7 @@ pub fn run_budget(
     let rows = rows(&vars, &results, &indices, opts.seed_base);
     Ok(Budget {
         nadir_version: env!("CARGO_PKG_VERSION"),
+        method: "mc",
         scenario: ScenarioInfo::of(scn),
         runs: opts.runs,
         headline_runs: opts.headline_runs,
@@ -534,7 +546,12 @@ pub fn run_budget(
 /// The axes of every index, as the rows name them.
 pub const AXES: [&str; 3] = ["roll_x", "pitch_y", "yaw_z"];
 
-fn rows(vars: &[Variant], results: &Results, indices: &[IndexInfo], seed: u64) -> Vec<Row> {
+pub(crate) fn rows(
+    vars: &[Variant],
+    results: &Results,
+    indices: &[IndexInfo],
+    seed: u64,
+) -> Vec<Row> {
     let mut rows = Vec::new();
     let per = |v: usize, ix: usize, a: usize| -> Vec<RunIndex> {
         // An inactive group is the nominal variant.
@@ -664,23 +681,42 @@ pub fn run_and_write(
     progress: &(dyn Fn(usize) + Sync),
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<BudgetReport, BudgetWriteError> {
+    write_with_engine(out_dir, force, &[], || {
+        Ok((run_budget(scn, opts, progress, stop)?, Vec::new()))
+    })
+}
+
+/// Extra files an engine writes beside the budget's own: (name, bytes).
+pub type ExtraFiles = Vec<(&'static str, Vec<u8>)>;
+
+/// Open the folder (before the engine runs), run `engine`, write
+/// `budget.json`, `budget.csv`, the figure, `report.html` and the engine's
+/// `extra` files (named in advance), all staged and put in place at commit.
+pub fn write_with_engine(
+    out_dir: &std::path::Path,
+    force: bool,
+    extra: &[&'static str],
+    engine: impl FnOnce() -> Result<(Budget, ExtraFiles), BudgetError>,
+) -> Result<BudgetReport, BudgetWriteError> {
     use crate::outputs::outdir::{OpenOptions, OutputDir};
+    let mut will_write = vec![
+        BUDGET_JSON,
+        BUDGET_CSV,
+        BUDGET_FIGURE_PNG,
+        BUDGET_FIGURE_SVG,
+        BUDGET_REPORT,
+    ];
+    will_write.extend_from_slice(extra);
     let dir = OutputDir::open(
         out_dir,
         OpenOptions {
             force,
             command: "budget",
-            will_write: &[
-                BUDGET_JSON,
-                BUDGET_CSV,
-                BUDGET_FIGURE_PNG,
-                BUDGET_FIGURE_SVG,
-                BUDGET_REPORT,
-            ],
+            will_write: &will_write,
         },
     )
     .map_err(BudgetWriteError::Folder)?;
-    let budget = run_budget(scn, opts, progress, stop)?;
+    let (budget, files) = engine()?;
     let json = serde_json::to_string_pretty(&budget).map_err(|e| {
         BudgetWriteError::Output(crate::outputs::outdir::OutputError::Io {
             path: BUDGET_JSON.into(),
@@ -689,6 +725,9 @@ pub fn run_and_write(
     })?;
     dir.write(BUDGET_JSON, json.as_bytes())?;
     dir.write_with(BUDGET_CSV, |w| write_csv(&budget, w))?;
+    for (name, bytes) in &files {
+        dir.write(name, bytes)?;
+    }
     write_figure_and_report(&dir, &budget)?;
     let (out_dir, notes) = dir.commit()?;
     Ok(BudgetReport {
@@ -788,6 +827,7 @@ pub(crate) mod sample {
         }
         Budget {
             nadir_version: "test",
+            method: "mc",
             scenario: ScenarioInfo {
                 source: "t.toml".into(),
                 fnv1a64: "0".into(),

@@ -1,0 +1,110 @@
+//! `nadir budget --method lincov`: the budget's variants (the same
+//! [`crate::budget::groups`], the same nominal floor, the same flight
+//! software) each analysed by one LinCov pass instead of `runs` closed-loop
+//! runs; the rows, `budget.json`, `budget.csv`, the figure and the report
+//! are the Monte Carlo budget's own code. A pass is one "run" whose samples
+//! are the window's: its pooled mean and σ are LinCov's, its p99.73 is not
+//! given (no per-run distribution), and no interval (no sampling).
+//! AKE and APE only (RPE and PDE are not computed by LinCov yet).
+
+use super::{run_pass, write_envelopes, LinCovError};
+use crate::budget::{
+    self, Budget, BudgetError, BudgetOptions, BudgetReport, BudgetWriteError, RunIndex,
+};
+use crate::metrics::summary::ScenarioInfo;
+use crate::scenario::Scenario;
+use std::time::Instant;
+
+/// `lincov_envelopes.csv` (the all-sources variant's 3σ envelopes).
+pub const ENVELOPES_CSV: &str = "lincov_envelopes.csv";
+
+/// One variant's AKE and APE as a one-run result, deg.
+fn pass_indices(
+    scn: &Scenario,
+    envelope_s: f64,
+) -> Result<(Vec<[RunIndex; 3]>, Vec<u8>), LinCovError> {
+    let (_, pass) = run_pass(scn, envelope_s, false)?;
+    let cycle = scn.fsw.gyro.interval_s;
+    let k = 1.0 / nadir_geometry::consts::RAD_PER_DEG;
+    let ix = |q: usize| {
+        [0, 1, 2].map(|a| {
+            let acc = &pass.acc[q][a];
+            let (mu, sd) = acc.mean_sigma();
+            RunIndex {
+                n: (acc.duration_s() / cycle).round() as u64,
+                mean: mu * k,
+                rms: (sd * sd + mu * mu).sqrt() * k,
+                p9973: f64::NAN,
+            }
+        })
+    };
+    let mut csv = Vec::new();
+    if envelope_s > 0.0 {
+        let _ = write_envelopes(&pass.envelopes, &mut csv);
+    }
+    Ok((vec![ix(0), ix(1)], csv))
+}
+
+/// The LinCov budget of `scn` (through the ground stage) and the
+/// all-sources variant's envelope CSV.
+pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u8>), BudgetError> {
+    let t0 = Instant::now();
+    let (vars, groups, ungrouped) = budget::variants(scn, opts)?;
+    let interval = scn.output_interval_ns as f64 * 1e-9;
+    let mut results = Vec::new();
+    let mut envelopes = Vec::new();
+    let mut passes = 0;
+    for (v, var) in vars.iter().enumerate() {
+        if var.inactive {
+            results.push(Vec::new());
+            continue;
+        }
+        let last = v + 1 == vars.len();
+        let (r, csv) = pass_indices(&var.scn, if last { interval } else { 0.0 }).map_err(|e| {
+            BudgetError::LinCov {
+                variant: var.id.clone(),
+                message: e.to_string(),
+            }
+        })?;
+        if last {
+            envelopes = csv;
+        }
+        passes += 1;
+        results.push(vec![Some(r)]);
+    }
+    let indices: Vec<_> = budget::index_infos(scn).into_iter().take(2).collect();
+    let rows = budget::rows(&vars, &results, &indices, opts.seed_base);
+    Ok((
+        Budget {
+            nadir_version: env!("CARGO_PKG_VERSION"),
+            method: "lincov",
+            scenario: ScenarioInfo::of(scn),
+            runs: 1,
+            headline_runs: 1,
+            seed_base: opts.seed_base,
+            interpretation: "linear covariance: the ensemble's mean and sigma pooled over the steady window (time x ensemble), |mean| + 3 sigma; no sampling, so no interval",
+            probability: budget::PROBABILITY,
+            indices,
+            groups,
+            ungrouped_dispersions: ungrouped,
+            rows,
+            wall_time_s: t0.elapsed().as_secs_f64(),
+            runs_made: passes,
+        },
+        envelopes,
+    ))
+}
+
+/// Open the folder, run the LinCov budget, write the budget's files and
+/// `lincov_envelopes.csv`.
+pub fn run_and_write(
+    scn: &Scenario,
+    opts: &BudgetOptions,
+    out_dir: &std::path::Path,
+    force: bool,
+) -> Result<BudgetReport, BudgetWriteError> {
+    budget::write_with_engine(out_dir, force, &[ENVELOPES_CSV], || {
+        let (b, csv) = run_budget(scn, opts)?;
+        Ok((b, vec![(ENVELOPES_CSV, csv)]))
+    })
+}
