@@ -397,8 +397,9 @@ pub fn planned_runs(scn: &Scenario, opts: &BudgetOptions) -> Result<usize, Budge
     Ok(variants(scn, opts)?.0.iter().map(|v| v.runs).sum())
 }
 
-/// One run of a variant: its indices, one `[RunIndex; 3]` per index.
-fn run_indices(
+/// One run of a variant: its indices, one `[RunIndex; 3]` per index
+/// (AKE, APE, then RPE and PDE when the scenario's `budget.windowed` is on).
+pub fn run_indices(
     scn: &Scenario,
     seed: u64,
     stop: &(dyn Fn() -> bool + Sync),

@@ -22,24 +22,39 @@ pub const QUANTITIES: [(&str, usize); 4] = [
     ("residual_drift", E0 + 3),
 ];
 
-/// `Φ(t)`, `Q(t)` of `(a, qc)` by Van Loan: `exp([[−A, Qc], [0, Aᵀ]] t) =
-/// [[·, Φ⁻¹Q], [0, Φᵀ]]`.
+/// `Φ(t)`, `Q(t)` of `(a, qc)` by Van Loan: `exp([[−A, Qc], [0, Aᵀ]] τ) =
+/// [[·, Φ⁻¹Q], [0, Φᵀ]]` over `τ = t / 2^k` with `‖A‖ τ ≤ 1` (the `−A` block
+/// grows as `e^{‖A‖τ}`), then `k` doublings `Q ← Φ Q Φᵀ + Q`, `Φ ← Φ²`.
 pub fn discretise(a: &DMatrix<f64>, qc: &DMatrix<f64>, t: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = a.nrows();
+    let norm = a.iter().map(|v| v.abs()).fold(0.0, f64::max) * n as f64;
+    let mut k = 0;
+    let mut tau = t;
+    while norm * tau > 1.0 && k < 60 {
+        tau *= 0.5;
+        k += 1;
+    }
     let mut m = DMatrix::zeros(2 * n, 2 * n);
-    m.view_mut((0, 0), (n, n)).copy_from(&(-a * t));
-    m.view_mut((0, n), (n, n)).copy_from(&(qc * t));
-    m.view_mut((n, n), (n, n)).copy_from(&(a.transpose() * t));
+    m.view_mut((0, 0), (n, n)).copy_from(&(-a * tau));
+    m.view_mut((0, n), (n, n)).copy_from(&(qc * tau));
+    m.view_mut((n, n), (n, n)).copy_from(&(a.transpose() * tau));
     let e = m.exp();
-    let phi = e.view((n, n), (n, n)).transpose();
-    let q = &phi * e.view((0, n), (n, n));
+    let mut phi: DMatrix<f64> = e.view((n, n), (n, n)).transpose();
+    let mut q = &phi * e.view((0, n), (n, n));
+    for _ in 0..k {
+        q = &phi * &q * phi.transpose() + &q;
+        phi = &phi * &phi;
+    }
     let q = (&q + q.transpose()) * 0.5;
     (phi, q)
 }
 
-/// Connected groups of states: two states are in one block when the model
-/// (A, Qc, P0, a measurement row) or the filter's gain couples them. The
-/// filter's own blocks follow from its system matrix and its ES rows.
+/// Connected groups of states: two states are in one block when the
+/// dynamics (A) or a measurement row couples them (the filter's gain then
+/// couples nothing else: its own covariance has the same blocks, from its
+/// system matrix and its rows). Cross-block terms of P0 and Qc are dropped:
+/// they do not change any block's own mean and covariance, which is all
+/// LinCov reports.
 pub fn blocks(m: &Model) -> Vec<Vec<usize>> {
     let n = m.names.len();
     let mut parent: Vec<usize> = (0..n).collect();
@@ -62,14 +77,13 @@ pub fn blocks(m: &Model) -> Vec<Vec<usize>> {
             p[a] = b;
         }
     };
-    // A correlation below 1e-9 (round-off of the drift's central differences) couples nothing.
-    let coupled = |mat: &DMatrix<f64>, i: usize, j: usize| {
-        let v = mat[(i, j)];
-        v != 0.0 && (i == j || v.abs() > 1e-9 * (mat[(i, i)] * mat[(j, j)]).abs().sqrt())
-    };
+    // Only the dynamics and the measurements move covariance between states: a block's
+    // marginal mean and covariance do not depend on its initial or noise correlation with
+    // another block (each is propagated and updated by its own rows of Φ, Q, U and C), so the
+    // blocks follow from A and the measurement rows alone.
     for i in 0..n {
         for j in 0..n {
-            if m.a[(i, j)] != 0.0 || coupled(&m.qc, i, j) || coupled(&m.p0, i, j) {
+            if m.a[(i, j)] != 0.0 {
                 join(&mut parent, i, j);
             }
         }
@@ -98,80 +112,189 @@ pub fn blocks(m: &Model) -> Vec<Vec<usize>> {
     v
 }
 
-/// One block: its states (global indices), its sub-model and its running mean and covariance.
+/// One block's discrete model over n cycles: the dynamic part of Φ (the
+/// random constants have Φ = I and no noise), its transpose and Q.
+struct Disc {
+    phi: DMatrix<f64>,
+    phi_t: DMatrix<f64>,
+    q: DMatrix<f64>,
+}
+
+/// One block: its states (global indices; the dynamic ones first, then the
+/// random constants), its sub-model and its running mean and covariance.
 struct Block {
     states: Vec<usize>,
+    /// Dynamic states: `0..nd`; random constants `nd..`.
+    nd: usize,
     a: DMatrix<f64>,
     qc: DMatrix<f64>,
     x: DVector<f64>,
     p: DMatrix<f64>,
-    cache: HashMap<u32, (DMatrix<f64>, DMatrix<f64>)>,
-    /// Local index of each global one.
-    local: HashMap<usize, usize>,
+    cache: HashMap<u32, Disc>,
+    /// Local index of each global one (None: another block's).
+    local: Vec<Option<usize>>,
+    /// The local filter-error states (the rows a gain touches).
+    e_rows: Vec<(usize, usize)>,
+    tmp: DMatrix<f64>,
+    tmp_dc: DMatrix<f64>,
 }
 
 impl Block {
     fn new(m: &Model, states: Vec<usize>) -> Block {
+        // A state is a random constant when A and Qc have nothing on its row and column.
+        let constant = |g: usize| {
+            (0..m.names.len())
+                .all(|j| m.a[(g, j)] == 0.0 && m.a[(j, g)] == 0.0 && m.qc[(g, j)] == 0.0)
+        };
+        let (mut states, consts): (Vec<usize>, Vec<usize>) =
+            states.into_iter().partition(|&g| !constant(g));
+        let nd = states.len();
+        states.extend(consts);
         let k = states.len();
         let sub = |mat: &DMatrix<f64>| DMatrix::from_fn(k, k, |i, j| mat[(states[i], states[j])]);
+        let e_rows = states
+            .iter()
+            .enumerate()
+            .filter(|(_, &g)| (E0..E0 + idx::N).contains(&g))
+            .map(|(l, &g)| (l, g - E0))
+            .collect();
         Block {
-            a: sub(&m.a),
-            qc: sub(&m.qc),
+            a: sub(&m.a).view((0, 0), (nd, nd)).into_owned(),
+            qc: sub(&m.qc).view((0, 0), (nd, nd)).into_owned(),
             p: sub(&m.p0),
             x: DVector::from_fn(k, |i, _| m.x0[states[i]]),
-            local: states.iter().enumerate().map(|(l, &g)| (g, l)).collect(),
+            local: {
+                let mut v = vec![None; m.names.len()];
+                for (l, &g) in states.iter().enumerate() {
+                    v[g] = Some(l);
+                }
+                v
+            },
+            nd,
+            e_rows,
+            tmp: DMatrix::zeros(nd, nd),
+            tmp_dc: DMatrix::zeros(nd, k - nd),
             states,
             cache: HashMap::new(),
         }
     }
 
+    /// `P ← Φ P Φᵀ + Q`, `x ← Φ x` over `n` cycles, by blocks: the dynamic
+    /// part dense, its coupling to the constants `Φ_dd P_dc`, the constants' block unchanged.
     fn propagate(&mut self, n: u32, cycle_s: f64) {
         if n == 0 {
             return;
         }
         let (a, qc) = (&self.a, &self.qc);
-        let (phi, q) = self
-            .cache
-            .entry(n)
-            .or_insert_with(|| discretise(a, qc, f64::from(n) * cycle_s));
-        self.p = &*phi * &self.p * phi.transpose() + &*q;
-        self.x = &*phi * &self.x;
+        let d = self.cache.entry(n).or_insert_with(|| {
+            let (phi, q) = discretise(a, qc, f64::from(n) * cycle_s);
+            Disc {
+                phi_t: phi.transpose(),
+                phi,
+                q,
+            }
+        });
+        let (nd, k) = (self.nd, self.states.len());
+        self.tmp
+            .gemm(1.0, &d.phi, &self.p.view((0, 0), (nd, nd)), 0.0);
+        let mut pdd = self.p.view_mut((0, 0), (nd, nd));
+        pdd.copy_from(&d.q);
+        pdd.gemm(1.0, &self.tmp, &d.phi_t, 1.0);
+        if k > nd {
+            self.tmp_dc
+                .gemm(1.0, &d.phi, &self.p.view((0, nd), (nd, k - nd)), 0.0);
+            self.p
+                .view_mut((0, nd), (nd, k - nd))
+                .copy_from(&self.tmp_dc);
+            self.p
+                .view_mut((nd, 0), (k - nd, nd))
+                .copy_from(&self.tmp_dc.transpose());
+        }
+        let xd = &d.phi * self.x.rows(0, nd);
+        self.x.rows_mut(0, nd).copy_from(&xd);
     }
 
     /// `X ← X + U ν`, `ν = C X + v`: `U` puts the gain columns `k` on the
     /// filter-error states, `C` the rows (global index, coefficient), `r` the
-    /// noise variances.
+    /// noise variances: `P ← P + U C P + (U C P)ᵀ + U (C P Cᵀ + R) Uᵀ`.
     fn update(&mut self, k: &[nalgebra::SVector<f64, 12>], c: &[Vec<(usize, f64)>], r: &[f64]) {
         let nb = self.states.len();
         let m = k.len();
-        let mut u = DMatrix::zeros(nb, m);
-        let mut cm = DMatrix::zeros(m, nb);
-        let mut any = false;
-        for j in 0..m {
-            for i in 0..idx::N {
-                if let Some(&l) = self.local.get(&(E0 + i)) {
-                    u[(l, j)] = k[j][i];
-                    any |= k[j][i] != 0.0;
+        // U's non-zero rows: (local row, gains per column).
+        let u: Vec<(usize, [f64; 2])> = self
+            .e_rows
+            .iter()
+            .map(|&(l, i)| {
+                let mut g = [0.0; 2];
+                for (j, kj) in k.iter().enumerate() {
+                    g[j] = kj[i];
                 }
-            }
-            for &(g, v) in &c[j] {
-                if let Some(&l) = self.local.get(&g) {
-                    cm[(j, l)] += v;
-                }
-            }
-        }
-        if !any {
+                (l, g)
+            })
+            .filter(|(_, g)| g.iter().any(|v| *v != 0.0))
+            .collect();
+        if u.is_empty() {
             return;
         }
-        let cp = &cm * &self.p;
-        let s = &cp * cm.transpose() + DMatrix::from_diagonal(&DVector::from_column_slice(r));
-        let ucp = &u * &cp;
-        self.p += &ucp + ucp.transpose() + &u * s * u.transpose();
-        self.x += &u * (&cm * &self.x);
+        let cl: Vec<Vec<(usize, f64)>> = c
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .filter_map(|&(g, v)| self.local[g].map(|l| (l, v)))
+                    .collect()
+            })
+            .collect();
+        // CP (m × nb), C x, S = C P Cᵀ + R.
+        let mut cp = [vec![0.0; nb], vec![0.0; nb]];
+        let mut cx = [0.0; 2];
+        for a in 0..m {
+            for &(l, v) in &cl[a] {
+                for j in 0..nb {
+                    cp[a][j] += v * self.p[(l, j)];
+                }
+                cx[a] += v * self.x[l];
+            }
+        }
+        let mut s = [[0.0; 2]; 2];
+        for a in 0..m {
+            for b in 0..m {
+                s[a][b] = cl[b].iter().map(|&(l, v)| v * cp[a][l]).sum::<f64>();
+            }
+            s[a][a] += r[a];
+        }
+        // D = U CP on U's rows; P += D + Dᵀ + U S Uᵀ.
+        let d: Vec<Vec<f64>> = u
+            .iter()
+            .map(|(_, g)| {
+                (0..nb)
+                    .map(|j| (0..m).map(|a| g[a] * cp[a][j]).sum())
+                    .collect()
+            })
+            .collect();
+        for (ri, (li, _)) in u.iter().enumerate() {
+            for j in 0..nb {
+                self.p[(*li, j)] += d[ri][j];
+                self.p[(j, *li)] += d[ri][j];
+            }
+        }
+        for (li, gi) in &u {
+            for (lj, gj) in &u {
+                let mut v = 0.0;
+                for a in 0..m {
+                    for b in 0..m {
+                        v += gi[a] * s[a][b] * gj[b];
+                    }
+                }
+                self.p[(*li, *lj)] += v;
+            }
+        }
+        for (li, g) in &u {
+            self.x[*li] += (0..m).map(|a| g[a] * cx[a]).sum::<f64>();
+        }
     }
 
     fn redraw(&mut self, g: usize, var: f64) {
-        if let Some(&l) = self.local.get(&g) {
+        if let Some(l) = self.local[g] {
             self.p.row_mut(l).fill(0.0);
             self.p.column_mut(l).fill(0.0);
             self.p[(l, l)] = var;
@@ -266,6 +389,7 @@ fn term_coeffs(terms: &[(usize, Term)], w: f64, t: f64) -> Vec<(usize, f64)> {
 /// Run the model over the schedule with the filter's gains from `gains`.
 pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pass {
     let mut blocks: Vec<Block> = blocks(m).into_iter().map(|s| Block::new(m, s)).collect();
+    let at = locate(&blocks);
     let mut acc = [[Acc::default(); 3]; 4];
     let mut prev: Option<(f64, [[(f64, f64); 3]; 4])> = None;
     let mut envelopes = Vec::new();
@@ -290,10 +414,10 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
                 }
             }
         }
-        let before = values(&blocks);
+        let before = values(&blocks, &at);
         accumulate(&mut acc, prev.as_ref(), (t, &before), o.window_s);
         apply_updates(m, &mut blocks, &g, s, t);
-        let after = values(&blocks);
+        let after = values(&blocks, &at);
         if o.envelope_interval_s > 0.0 && t >= next_env {
             envelopes.push(EnvelopeRow {
                 t_s: t,
@@ -355,20 +479,31 @@ fn filter_block(blocks: &[Block]) -> DMatrix<f64> {
     out
 }
 
-/// (mean, σ) of every quantity and axis.
-fn values(blocks: &[Block]) -> [[(f64, f64); 3]; 4] {
-    let mut v = [[(0.0, 0.0); 3]; 4];
+/// (block, local index) of every quantity and axis.
+type Where = [[(usize, usize); 3]; 4];
+
+fn locate(blocks: &[Block]) -> Where {
+    let mut w = [[(0, 0); 3]; 4];
     for (q, (_, start)) in QUANTITIES.iter().enumerate() {
-        for (ax, slot) in v[q].iter_mut().enumerate() {
-            let g = start + ax;
-            for b in blocks {
-                if let Some(&l) = b.local.get(&g) {
-                    *slot = (b.x[l], b.p[(l, l)].max(0.0).sqrt());
+        for (ax, slot) in w[q].iter_mut().enumerate() {
+            for (bi, b) in blocks.iter().enumerate() {
+                if let Some(l) = b.local[start + ax] {
+                    *slot = (bi, l);
                 }
             }
         }
     }
-    v
+    w
+}
+
+/// (mean, σ) of every quantity and axis.
+fn values(blocks: &[Block], w: &Where) -> [[(f64, f64); 3]; 4] {
+    w.map(|q| {
+        q.map(|(bi, l)| {
+            let b = &blocks[bi];
+            (b.x[l], b.p[(l, l)].max(0.0).sqrt())
+        })
+    })
 }
 
 /// Trapezoid from the previous step's posterior to this step's prior, clipped to the window.

@@ -204,6 +204,17 @@ pub fn run_pass(
 ) -> Result<(model::Model, Pass), LinCovError> {
     check_supported(scn)?;
     let m = model::build(scn)?;
+    let pass = run_model(scn, &m, envelope_interval_s, compare_p);
+    Ok((m, pass))
+}
+
+/// One pass of the model `m` (built from `scn`, possibly edited) over `scn`'s schedule.
+pub fn run_model(
+    scn: &Scenario,
+    m: &model::Model,
+    envelope_interval_s: f64,
+    compare_p: bool,
+) -> Pass {
     let steps = schedule::schedule(scn);
     let hm = model::dss_yaw(scn, [0.0; 3], [0.0; 2], [0.0; 2]).1;
     let h = scn.fsw.gyro.interval_s;
@@ -217,8 +228,7 @@ pub fn run_pass(
         envelope_interval_s,
         compare_p,
     };
-    let pass = engine::run(&m, &steps, &mut g, &o);
-    Ok((m, pass))
+    engine::run(m, &steps, &mut g, &o)
 }
 
 /// `nadir lincov` for one scenario (through the ground stage).

@@ -146,7 +146,7 @@ fn residual_drift(scn: &Scenario, v: &[f64; 12]) -> Result<Vec3, nadir_fsw::FswC
 
 /// Mean and covariance (body axes, rad/s) of the residual drift from the
 /// gyro's fixed drift, scale factors and misalignments and their dispersions
-/// (the map is linear to 1e-6: a central difference per dispersed key).
+/// (linearised: a central difference per dispersed key).
 fn drift_moments(scn: &Scenario) -> Result<(Vec3, Mat3), nadir_fsw::FswConfigError> {
     let dph = RAD_PER_DEG / S_PER_H;
     let gy = &scn.gyro;
@@ -184,11 +184,14 @@ fn drift_moments(scn: &Scenario) -> Result<(Vec3, Mat3), nadir_fsw::FswConfigErr
         if m[i].var == 0.0 {
             continue;
         }
-        let d = m[i].var.sqrt();
+        // The Jacobian column (a step of 1e-3 σ: the second-order cross terms of the exact
+        // inverse stay out), scaled to 1σ.
+        let sd = m[i].var.sqrt();
+        let d = 1e-3 * sd;
         let (mut hi, mut lo) = (v, v);
         hi[i] += d;
         lo[i] -= d;
-        let col = (residual_drift(scn, &hi)? - residual_drift(scn, &lo)?) / 2.0;
+        let col = (residual_drift(scn, &hi)? - residual_drift(scn, &lo)?) * (sd / (2.0 * d));
         cov += col * col.transpose();
     }
     Ok((mean, cov))
