@@ -18,6 +18,9 @@ use std::time::Instant;
 /// `lincov_envelopes.csv` (the all-sources variant's 3σ envelopes).
 pub const ENVELOPES_CSV: &str = "lincov_envelopes.csv";
 
+/// A pass's indices and envelope CSV, or why it failed.
+type PassOut = Result<(Vec<[RunIndex; 3]>, Vec<u8>), String>;
+
 /// One variant's AKE and APE as a one-run result, deg.
 fn pass_indices(
     scn: &Scenario,
@@ -51,27 +54,48 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
     let t0 = Instant::now();
     let (vars, groups, ungrouped) = budget::variants(scn, opts)?;
     let interval = scn.output_interval_ns as f64 * 1e-9;
+    // One pass per active variant, on `jobs` threads (results do not depend on them).
+    let todo: Vec<usize> = (0..vars.len()).filter(|&v| !vars[v].inactive).collect();
+    let done: std::sync::Mutex<Vec<Option<PassOut>>> =
+        std::sync::Mutex::new(vec![None; vars.len()]);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..opts.jobs.clamp(1, todo.len().max(1)) {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&v) = todo.get(k) else { break };
+                let last = v + 1 == vars.len();
+                let r = pass_indices(&vars[v].scn, if last { interval } else { 0.0 });
+                done.lock().unwrap_or_else(|p| p.into_inner())[v] =
+                    Some(r.map_err(|e| e.to_string()));
+            });
+        }
+    });
     let mut results = Vec::new();
     let mut envelopes = Vec::new();
-    let mut passes = 0;
-    for (v, var) in vars.iter().enumerate() {
-        if var.inactive {
-            results.push(Vec::new());
-            continue;
-        }
-        let last = v + 1 == vars.len();
-        let (r, csv) = pass_indices(&var.scn, if last { interval } else { 0.0 }).map_err(|e| {
-            BudgetError::LinCov {
-                variant: var.id.clone(),
-                message: e.to_string(),
+    for (v, out) in done
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+        .into_iter()
+        .enumerate()
+    {
+        match out {
+            None => results.push(Vec::new()),
+            Some(Err(message)) => {
+                return Err(BudgetError::LinCov {
+                    variant: vars[v].id.clone(),
+                    message,
+                })
             }
-        })?;
-        if last {
-            envelopes = csv;
+            Some(Ok((r, csv))) => {
+                if v + 1 == vars.len() {
+                    envelopes = csv;
+                }
+                results.push(vec![Some(r)]);
+            }
         }
-        passes += 1;
-        results.push(vec![Some(r)]);
     }
+    let passes = todo.len();
     let indices: Vec<_> = budget::index_infos(scn).into_iter().take(2).collect();
     let rows = budget::rows(&vars, &results, &indices, opts.seed_base);
     Ok((

@@ -324,13 +324,16 @@ impl Acc {
     }
 }
 
+/// (mean, σ) per quantity and axis, SI.
+pub type Values = [[(f64, f64); 3]; 4];
+
 /// One envelope row: time and per quantity and axis (mean, σ), SI.
 #[derive(Clone, Debug)]
 pub struct EnvelopeRow {
     /// s.
     pub t_s: f64,
     /// `[quantity][axis] = (mean, σ)`, rad or rad/s.
-    pub values: [[(f64, f64); 3]; 4],
+    pub values: Values,
 }
 
 /// What one pass computed.
@@ -391,7 +394,7 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
     let mut blocks: Vec<Block> = blocks(m).into_iter().map(|s| Block::new(m, s)).collect();
     let at = locate(&blocks);
     let mut acc = [[Acc::default(); 3]; 4];
-    let mut prev: Option<(f64, [[(f64, f64); 3]; 4])> = None;
+    let mut prev: Option<(f64, Values)> = None;
     let mut envelopes = Vec::new();
     let mut p_compare = Vec::new();
     let mut next_env = 0.0;
@@ -451,7 +454,7 @@ fn apply_updates(m: &Model, blocks: &mut [Block], g: &StepGains, s: &Step, t: f6
         let mut c = vec![(E0 + idx::ATT.start + 2, -1.0)];
         c.extend(term_coeffs(&m.dss.terms, m.omega0_rad_s, t));
         for b in blocks.iter_mut() {
-            b.update(&[k], &[c.clone()], &[m.dss.noise_var]);
+            b.update(&[k], std::slice::from_ref(&c), &[m.dss.noise_var]);
         }
     }
     if let (true, Some(k)) = (s.sps, g.sps) {
@@ -459,7 +462,7 @@ fn apply_updates(m: &Model, blocks: &mut [Block], g: &StepGains, s: &Step, t: f6
         let c = vec![(E0 + idx::OMEGA0E.start, -1.0)];
         let r = m.sps_noise_var;
         for b in blocks.iter_mut() {
-            b.update(&[k], &[c.clone()], &[r]);
+            b.update(&[k], std::slice::from_ref(&c), &[r]);
         }
     }
 }
@@ -497,7 +500,7 @@ fn locate(blocks: &[Block]) -> Where {
 }
 
 /// (mean, σ) of every quantity and axis.
-fn values(blocks: &[Block], w: &Where) -> [[(f64, f64); 3]; 4] {
+fn values(blocks: &[Block], w: &Where) -> Values {
     w.map(|q| {
         q.map(|(bi, l)| {
             let b = &blocks[bi];
@@ -509,8 +512,8 @@ fn values(blocks: &[Block], w: &Where) -> [[(f64, f64); 3]; 4] {
 /// Trapezoid from the previous step's posterior to this step's prior, clipped to the window.
 fn accumulate(
     acc: &mut [[Acc; 3]; 4],
-    prev: Option<&(f64, [[(f64, f64); 3]; 4])>,
-    now: (f64, &[[(f64, f64); 3]; 4]),
+    prev: Option<&(f64, Values)>,
+    now: (f64, &Values),
     w: [f64; 2],
 ) {
     let Some((t0, v0)) = prev else {

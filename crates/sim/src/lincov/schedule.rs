@@ -74,7 +74,7 @@ pub fn schedule(scn: &Scenario) -> Vec<Step> {
     loop {
         let t = k * es;
         let cycle = (t + h - 1) / h;
-        let tc = cycle as i64 * h;
+        let tc = cycle * h;
         if tc > end {
             break;
         }

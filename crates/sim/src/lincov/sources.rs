@@ -145,7 +145,7 @@ mod tests {
         };
         let two_pi = 2.0 * std::f64::consts::PI;
         let m = |k: f64| {
-            let (x, y) = (0.0, two_pi * k);
+            let (x, y): (f64, f64) = (0.0, two_pi * k);
             ((y.sin() - x.sin()) / (y - x), (x.cos() - y.cos()) / (y - x))
         };
         let (mean, cov) = harmonic(a, m(1.0), m(2.0));
