@@ -347,6 +347,10 @@ pub struct Pass {
     pub steps: usize,
     /// (t, the flight software's P after the step, LinCov's filter-error block), when asked.
     pub p_compare: Vec<(f64, nadir_fsw::kf::Mat12, DMatrix<f64>)>,
+    /// (t, the flight software's own 1σ per state) at every envelope row.
+    pub filter_sigma: Vec<(f64, [f64; idx::N])>,
+    /// The flight software's P after the last update.
+    pub filter_p_end: nadir_fsw::kf::Mat12,
 }
 
 /// Options of a pass.
@@ -397,6 +401,8 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
     let mut prev: Option<(f64, Values)> = None;
     let mut envelopes = Vec::new();
     let mut p_compare = Vec::new();
+    let mut filter_sigma = Vec::new();
+    let mut filter_p_end = nadir_fsw::kf::Mat12::zeros();
     let mut next_env = 0.0;
     let mut last_cycle = steps.first().map_or(0, |s| s.cycle);
     let mut orbit = 0i64;
@@ -432,7 +438,9 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
             if o.compare_p {
                 p_compare.push((t, g.p_post, filter_block(&blocks)));
             }
+            filter_sigma.push((t, std::array::from_fn(|i| g.p_post[(i, i)].max(0.0).sqrt())));
         }
+        filter_p_end = g.p_post;
         prev = Some((t, after));
     }
     Pass {
@@ -440,6 +448,8 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
         envelopes,
         steps: steps.len(),
         p_compare,
+        filter_sigma,
+        filter_p_end,
     }
 }
 

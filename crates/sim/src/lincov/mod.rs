@@ -93,6 +93,7 @@ pub mod budget;
 pub mod engine;
 pub mod gains;
 pub mod model;
+pub mod observability;
 pub mod schedule;
 pub mod sources;
 
@@ -154,6 +155,8 @@ pub struct LinCovRun {
     pub wall_time_s: f64,
     /// What the model leaves out.
     pub not_modelled: Vec<String>,
+    /// The filter's own covariance as observability numbers (the paper's §3.5).
+    pub observability: observability::Observability,
     /// The envelopes (not serialised; `lincov_envelopes.csv`).
     #[serde(skip)]
     pub envelopes: Vec<EnvelopeRow>,
@@ -266,6 +269,7 @@ pub fn run(scn: &Scenario) -> Result<LinCovRun, LinCovError> {
         dss_updates: steps.iter().filter(|s| s.dss).count(),
         wall_time_s: t0.elapsed().as_secs_f64(),
         not_modelled: m.not_modelled.clone(),
+        observability: observability::of(scn, &pass),
         envelopes: pass.envelopes,
     })
 }
