@@ -137,6 +137,17 @@ struct Block {
     e_rows: Vec<(usize, usize)>,
     tmp: DMatrix<f64>,
     tmp_dc: DMatrix<f64>,
+    tmp_x: DVector<f64>,
+    scratch: Scratch,
+}
+
+/// The update's reused buffers.
+#[derive(Default)]
+struct Scratch {
+    u: Vec<(usize, [f64; 2])>,
+    cl: [Vec<(usize, f64)>; 2],
+    cp: [Vec<f64>; 2],
+    d: Vec<f64>,
 }
 
 impl Block {
@@ -174,6 +185,8 @@ impl Block {
             e_rows,
             tmp: DMatrix::zeros(nd, nd),
             tmp_dc: DMatrix::zeros(nd, k - nd),
+            tmp_x: DVector::zeros(nd),
+            scratch: Scratch::default(),
             states,
             cache: HashMap::new(),
         }
@@ -210,47 +223,48 @@ impl Block {
                 .view_mut((nd, 0), (k - nd, nd))
                 .copy_from(&self.tmp_dc.transpose());
         }
-        let xd = &d.phi * self.x.rows(0, nd);
-        self.x.rows_mut(0, nd).copy_from(&xd);
+        self.tmp_x.gemv(1.0, &d.phi, &self.x.rows(0, nd), 0.0);
+        self.x.rows_mut(0, nd).copy_from(&self.tmp_x);
     }
 
     /// `X ← X + U ν`, `ν = C X + v`: `U` puts the gain columns `k` on the
     /// filter-error states, `C` the rows (global index, coefficient), `r` the
     /// noise variances: `P ← P + U C P + (U C P)ᵀ + U (C P Cᵀ + R) Uᵀ`.
+    /// Allocation-free after the first call (the block's scratch buffers).
     fn update(&mut self, k: &[nalgebra::SVector<f64, 12>], c: &[Vec<(usize, f64)>], r: &[f64]) {
         let nb = self.states.len();
         let m = k.len();
+        let sc = &mut self.scratch;
         // U's non-zero rows: (local row, gains per column).
-        let u: Vec<(usize, [f64; 2])> = self
-            .e_rows
-            .iter()
-            .map(|&(l, i)| {
-                let mut g = [0.0; 2];
-                for (j, kj) in k.iter().enumerate() {
-                    g[j] = kj[i];
-                }
-                (l, g)
-            })
-            .filter(|(_, g)| g.iter().any(|v| *v != 0.0))
-            .collect();
-        if u.is_empty() {
+        sc.u.clear();
+        for &(l, i) in &self.e_rows {
+            let mut g = [0.0; 2];
+            for (j, kj) in k.iter().enumerate() {
+                g[j] = kj[i];
+            }
+            if g.iter().any(|v| *v != 0.0) {
+                sc.u.push((l, g));
+            }
+        }
+        if sc.u.is_empty() {
             return;
         }
-        let cl: Vec<Vec<(usize, f64)>> = c
-            .iter()
-            .map(|row| {
-                row.iter()
-                    .filter_map(|&(g, v)| self.local[g].map(|l| (l, v)))
-                    .collect()
-            })
-            .collect();
+        for a in 0..m {
+            sc.cl[a].clear();
+            for &(g, v) in &c[a] {
+                if let Some(l) = self.local[g] {
+                    sc.cl[a].push((l, v));
+                }
+            }
+        }
         // CP (m × nb), C x, S = C P Cᵀ + R.
-        let mut cp = [vec![0.0; nb], vec![0.0; nb]];
         let mut cx = [0.0; 2];
         for a in 0..m {
-            for &(l, v) in &cl[a] {
+            sc.cp[a].clear();
+            sc.cp[a].resize(nb, 0.0);
+            for &(l, v) in &sc.cl[a] {
                 for j in 0..nb {
-                    cp[a][j] += v * self.p[(l, j)];
+                    sc.cp[a][j] += v * self.p[(l, j)];
                 }
                 cx[a] += v * self.x[l];
             }
@@ -258,27 +272,26 @@ impl Block {
         let mut s = [[0.0; 2]; 2];
         for a in 0..m {
             for b in 0..m {
-                s[a][b] = cl[b].iter().map(|&(l, v)| v * cp[a][l]).sum::<f64>();
+                s[a][b] = sc.cl[b].iter().map(|&(l, v)| v * sc.cp[a][l]).sum::<f64>();
             }
             s[a][a] += r[a];
         }
         // D = U CP on U's rows; P += D + Dᵀ + U S Uᵀ.
-        let d: Vec<Vec<f64>> = u
-            .iter()
-            .map(|(_, g)| {
-                (0..nb)
-                    .map(|j| (0..m).map(|a| g[a] * cp[a][j]).sum())
-                    .collect()
-            })
-            .collect();
-        for (ri, (li, _)) in u.iter().enumerate() {
+        sc.d.clear();
+        for (_, g) in &sc.u {
             for j in 0..nb {
-                self.p[(*li, j)] += d[ri][j];
-                self.p[(j, *li)] += d[ri][j];
+                sc.d.push((0..m).map(|a| g[a] * sc.cp[a][j]).sum());
             }
         }
-        for (li, gi) in &u {
-            for (lj, gj) in &u {
+        for (ri, (li, _)) in sc.u.iter().enumerate() {
+            for j in 0..nb {
+                let v = sc.d[ri * nb + j];
+                self.p[(*li, j)] += v;
+                self.p[(j, *li)] += v;
+            }
+        }
+        for (li, gi) in &sc.u {
+            for (lj, gj) in &sc.u {
                 let mut v = 0.0;
                 for a in 0..m {
                     for b in 0..m {
@@ -288,7 +301,7 @@ impl Block {
                 self.p[(*li, *lj)] += v;
             }
         }
-        for (li, g) in &u {
+        for (li, g) in &sc.u {
             self.x[*li] += (0..m).map(|a| g[a] * cx[a]).sum::<f64>();
         }
     }

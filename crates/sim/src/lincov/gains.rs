@@ -14,8 +14,6 @@ use nalgebra::{SMatrix, SVector};
 /// One update's gain columns (12 rows each) and the posterior they came from.
 #[derive(Clone, Debug)]
 pub struct StepGains {
-    /// The filter's covariance after this step's propagation, before its updates.
-    pub p_prior: Mat12,
     /// ES roll and pitch columns.
     pub es: SMatrix<f64, 12, 2>,
     /// DSS yaw column, when fused.
@@ -67,7 +65,6 @@ impl Gains {
             self.filter.propagate_cycle();
         }
         self.filter.propagate_covariance(false);
-        let p_prior = *self.filter.p();
         self.filter.update_earth_sensor(0.0, 0.0, [0.0; 3]);
         let r_es = self.params.es_noise_rad * self.params.es_noise_rad;
         let h = es_rows();
@@ -87,7 +84,6 @@ impl Gains {
         });
         self.filter.take_attitude_correction();
         StepGains {
-            p_prior,
             es,
             dss: dss.map(|c| c.into_owned()),
             sps: sps.map(|c| c.into_owned()),
