@@ -77,7 +77,8 @@
 //! does not reach the attitude). Not supported (an error names it): the
 //! augmented filter options (`[filter]` ES Gauss–Markov, 1ω0, consider
 //! states), `dss_updates = "every_sample"` or two-angle DSS updates, SPS
-//! outages, no orbit-rate compensation.
+//! outages, no orbit-rate compensation, disturbance torques, the conical-scan
+//! earth sensor, earth-sensor glitches.
 //!
 //! ## References
 //! D. K. Geller, "Linear covariance techniques for orbital rendezvous
@@ -187,6 +188,19 @@ pub fn check_supported(scn: &Scenario) -> Result<(), LinCovError> {
         return Err(LinCovError::Unsupported(
             "filter.dss_updates = \"every_sample\"".into(),
         ));
+    }
+    if scn.world.spacecraft.disturbances.any() {
+        return Err(LinCovError::Unsupported(
+            "disturbance torques ([disturbances])".into(),
+        ));
+    }
+    if scn.conical_earth_sensor.is_some() {
+        return Err(LinCovError::Unsupported(
+            "the conical-scan earth sensor (its errors are emergent, not parametric)".into(),
+        ));
+    }
+    if !scn.earth_sensor.glitches.is_empty() {
+        return Err(LinCovError::Unsupported("earth-sensor glitches".into()));
     }
     if !scn.sps.outages_s.is_empty() {
         return Err(LinCovError::Unsupported("SPS outages".into()));
@@ -327,6 +341,8 @@ pub fn run_and_write(
     force: bool,
 ) -> Result<(LinCovRun, std::path::PathBuf, Vec<String>), LinCovWriteError> {
     use crate::outputs::outdir::{OpenOptions, OutputDir, OutputError};
+    // Refuse before the folder is touched.
+    check_supported(scn)?;
     let dir = OutputDir::open(
         out_dir,
         OpenOptions {

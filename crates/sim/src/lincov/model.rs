@@ -540,9 +540,6 @@ fn earth_sensor(
             rows[a].terms.push((s, Term::Sin2Phase(sys.phase_2w0_rad)));
             per_orbit.push((s, s2 * s2));
         }
-        if !es.glitches.is_empty() {
-            extra.push("earth-sensor glitches".to_string());
-        }
     }
     notes.append(&mut extra);
     (rows, Vec::new(), per_orbit)
