@@ -1,0 +1,560 @@
+//! The propagation: the joint mean and covariance from update to update,
+//! with transition matrices over whole numbers of cycles (one `Φ(nΔt)`,
+//! `Q(nΔt)` per distinct n, by Van Loan's matrix exponential), the updates
+//! with the flight software's gains, the time statistics over the steady
+//! window and the envelopes; the state split into blocks that never
+//! correlate (pitch, roll–yaw, ω0E: [`blocks`]).
+
+use super::gains::{es_rows, Gains, StepGains};
+use super::model::{Model, Term, ATT, E0, RATE};
+use super::schedule::Step;
+use nadir_fsw::kf::idx;
+use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
+
+/// The quantities LinCov reports, per axis: knowledge error (`e_att`),
+/// pointing error (`att`), drift rate (`rate`, the attitude's rate w.r.t.
+/// the orbit frame), residual drift (`e_drift`).
+pub const QUANTITIES: [(&str, usize); 4] = [
+    ("knowledge_error", E0),
+    ("pointing_error", ATT),
+    ("drift_rate", RATE),
+    ("residual_drift", E0 + 3),
+];
+
+/// `Φ(t)`, `Q(t)` of `(a, qc)` by Van Loan: `exp([[−A, Qc], [0, Aᵀ]] τ) =
+/// [[·, Φ⁻¹Q], [0, Φᵀ]]` over `τ = t / 2^k` with `‖A‖ τ ≤ 1` (the `−A` block
+/// grows as `e^{‖A‖τ}`), then `k` doublings `Q ← Φ Q Φᵀ + Q`, `Φ ← Φ²`.
+pub fn discretise(a: &DMatrix<f64>, qc: &DMatrix<f64>, t: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    let norm = a.iter().map(|v| v.abs()).fold(0.0, f64::max) * n as f64;
+    let mut k = 0;
+    let mut tau = t;
+    while norm * tau > 1.0 && k < 60 {
+        tau *= 0.5;
+        k += 1;
+    }
+    let mut m = DMatrix::zeros(2 * n, 2 * n);
+    m.view_mut((0, 0), (n, n)).copy_from(&(-a * tau));
+    m.view_mut((0, n), (n, n)).copy_from(&(qc * tau));
+    m.view_mut((n, n), (n, n)).copy_from(&(a.transpose() * tau));
+    let e = m.exp();
+    let mut phi: DMatrix<f64> = e.view((n, n), (n, n)).transpose();
+    let mut q = &phi * e.view((0, n), (n, n));
+    for _ in 0..k {
+        q = &phi * &q * phi.transpose() + &q;
+        phi = &phi * &phi;
+    }
+    let q = (&q + q.transpose()) * 0.5;
+    (phi, q)
+}
+
+/// Connected groups of states: two states are in one block when the
+/// dynamics (A) or a measurement row couples them (the filter's gain then
+/// couples nothing else: its own covariance has the same blocks, from its
+/// system matrix and its rows). Cross-block terms of P0 and Qc are dropped:
+/// they do not change any block's own mean and covariance, which is all
+/// LinCov reports.
+pub fn blocks(m: &Model) -> Vec<Vec<usize>> {
+    let n = m.names.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], i: usize) -> usize {
+        let mut r = i;
+        while p[r] != r {
+            r = p[r];
+        }
+        let mut j = i;
+        while p[j] != r {
+            let k = p[j];
+            p[j] = r;
+            j = k;
+        }
+        r
+    }
+    let join = |p: &mut Vec<usize>, i: usize, j: usize| {
+        let (a, b) = (find(p, i), find(p, j));
+        if a != b {
+            p[a] = b;
+        }
+    };
+    // Only the dynamics and the measurements move covariance between states: a block's
+    // marginal mean and covariance do not depend on its initial or noise correlation with
+    // another block (each is propagated and updated by its own rows of Φ, Q, U and C), so the
+    // blocks follow from A and the measurement rows alone.
+    for i in 0..n {
+        for j in 0..n {
+            if m.a[(i, j)] != 0.0 {
+                join(&mut parent, i, j);
+            }
+        }
+    }
+    let h = es_rows();
+    for (a, row) in m.es.iter().enumerate() {
+        for j in 0..idx::N {
+            if h[a][j] != 0.0 {
+                join(&mut parent, E0 + idx::ATT.start + a, E0 + j);
+            }
+        }
+        for &(s, _) in &row.terms {
+            join(&mut parent, E0 + idx::ATT.start + a, s);
+        }
+    }
+    for &(s, _) in &m.dss.terms {
+        join(&mut parent, E0 + idx::ATT.start + 2, s);
+    }
+    let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
+    for i in 0..n {
+        let r = find(&mut parent, i);
+        groups.entry(r).or_default().push(i);
+    }
+    let mut v: Vec<Vec<usize>> = groups.into_values().collect();
+    v.sort();
+    v
+}
+
+/// One block's discrete model over n cycles: the dynamic part of Φ (the
+/// random constants have Φ = I and no noise), its transpose and Q.
+struct Disc {
+    phi: DMatrix<f64>,
+    phi_t: DMatrix<f64>,
+    q: DMatrix<f64>,
+}
+
+/// One block: its states (global indices; the dynamic ones first, then the
+/// random constants), its sub-model and its running mean and covariance.
+struct Block {
+    states: Vec<usize>,
+    /// Dynamic states: `0..nd`; random constants `nd..`.
+    nd: usize,
+    a: DMatrix<f64>,
+    qc: DMatrix<f64>,
+    x: DVector<f64>,
+    p: DMatrix<f64>,
+    cache: HashMap<u32, Disc>,
+    /// Local index of each global one (None: another block's).
+    local: Vec<Option<usize>>,
+    /// The local filter-error states (the rows a gain touches).
+    e_rows: Vec<(usize, usize)>,
+    tmp: DMatrix<f64>,
+    tmp_dc: DMatrix<f64>,
+    tmp_x: DVector<f64>,
+    scratch: Scratch,
+}
+
+/// The update's reused buffers.
+#[derive(Default)]
+struct Scratch {
+    u: Vec<(usize, [f64; 2])>,
+    cl: [Vec<(usize, f64)>; 2],
+    cp: [Vec<f64>; 2],
+    d: Vec<f64>,
+}
+
+impl Block {
+    fn new(m: &Model, states: Vec<usize>) -> Block {
+        // A state is a random constant when A and Qc have nothing on its row and column.
+        let constant = |g: usize| {
+            (0..m.names.len())
+                .all(|j| m.a[(g, j)] == 0.0 && m.a[(j, g)] == 0.0 && m.qc[(g, j)] == 0.0)
+        };
+        let (mut states, consts): (Vec<usize>, Vec<usize>) =
+            states.into_iter().partition(|&g| !constant(g));
+        let nd = states.len();
+        states.extend(consts);
+        let k = states.len();
+        let sub = |mat: &DMatrix<f64>| DMatrix::from_fn(k, k, |i, j| mat[(states[i], states[j])]);
+        let e_rows = states
+            .iter()
+            .enumerate()
+            .filter(|(_, &g)| (E0..E0 + idx::N).contains(&g))
+            .map(|(l, &g)| (l, g - E0))
+            .collect();
+        Block {
+            a: sub(&m.a).view((0, 0), (nd, nd)).into_owned(),
+            qc: sub(&m.qc).view((0, 0), (nd, nd)).into_owned(),
+            p: sub(&m.p0),
+            x: DVector::from_fn(k, |i, _| m.x0[states[i]]),
+            local: {
+                let mut v = vec![None; m.names.len()];
+                for (l, &g) in states.iter().enumerate() {
+                    v[g] = Some(l);
+                }
+                v
+            },
+            nd,
+            e_rows,
+            tmp: DMatrix::zeros(nd, nd),
+            tmp_dc: DMatrix::zeros(nd, k - nd),
+            tmp_x: DVector::zeros(nd),
+            scratch: Scratch::default(),
+            states,
+            cache: HashMap::new(),
+        }
+    }
+
+    /// `P ← Φ P Φᵀ + Q`, `x ← Φ x` over `n` cycles, by blocks: the dynamic
+    /// part dense, its coupling to the constants `Φ_dd P_dc`, the constants' block unchanged.
+    fn propagate(&mut self, n: u32, cycle_s: f64) {
+        if n == 0 {
+            return;
+        }
+        let (a, qc) = (&self.a, &self.qc);
+        let d = self.cache.entry(n).or_insert_with(|| {
+            let (phi, q) = discretise(a, qc, f64::from(n) * cycle_s);
+            Disc {
+                phi_t: phi.transpose(),
+                phi,
+                q,
+            }
+        });
+        let (nd, k) = (self.nd, self.states.len());
+        self.tmp
+            .gemm(1.0, &d.phi, &self.p.view((0, 0), (nd, nd)), 0.0);
+        let mut pdd = self.p.view_mut((0, 0), (nd, nd));
+        pdd.copy_from(&d.q);
+        pdd.gemm(1.0, &self.tmp, &d.phi_t, 1.0);
+        if k > nd {
+            self.tmp_dc
+                .gemm(1.0, &d.phi, &self.p.view((0, nd), (nd, k - nd)), 0.0);
+            self.p
+                .view_mut((0, nd), (nd, k - nd))
+                .copy_from(&self.tmp_dc);
+            self.p
+                .view_mut((nd, 0), (k - nd, nd))
+                .copy_from(&self.tmp_dc.transpose());
+        }
+        self.tmp_x.gemv(1.0, &d.phi, &self.x.rows(0, nd), 0.0);
+        self.x.rows_mut(0, nd).copy_from(&self.tmp_x);
+    }
+
+    /// `X ← X + U ν`, `ν = C X + v`: `U` puts the gain columns `k` on the
+    /// filter-error states, `C` the rows (global index, coefficient), `r` the
+    /// noise variances: `P ← P + U C P + (U C P)ᵀ + U (C P Cᵀ + R) Uᵀ`.
+    /// Allocation-free after the first call (the block's scratch buffers).
+    fn update(&mut self, k: &[nalgebra::SVector<f64, 12>], c: &[Vec<(usize, f64)>], r: &[f64]) {
+        let nb = self.states.len();
+        let m = k.len();
+        let sc = &mut self.scratch;
+        // U's non-zero rows: (local row, gains per column).
+        sc.u.clear();
+        for &(l, i) in &self.e_rows {
+            let mut g = [0.0; 2];
+            for (j, kj) in k.iter().enumerate() {
+                g[j] = kj[i];
+            }
+            if g.iter().any(|v| *v != 0.0) {
+                sc.u.push((l, g));
+            }
+        }
+        if sc.u.is_empty() {
+            return;
+        }
+        for a in 0..m {
+            sc.cl[a].clear();
+            for &(g, v) in &c[a] {
+                if let Some(l) = self.local[g] {
+                    sc.cl[a].push((l, v));
+                }
+            }
+        }
+        // CP (m × nb), C x, S = C P Cᵀ + R.
+        let mut cx = [0.0; 2];
+        for a in 0..m {
+            sc.cp[a].clear();
+            sc.cp[a].resize(nb, 0.0);
+            for &(l, v) in &sc.cl[a] {
+                for j in 0..nb {
+                    sc.cp[a][j] += v * self.p[(l, j)];
+                }
+                cx[a] += v * self.x[l];
+            }
+        }
+        let mut s = [[0.0; 2]; 2];
+        for a in 0..m {
+            for b in 0..m {
+                s[a][b] = sc.cl[b].iter().map(|&(l, v)| v * sc.cp[a][l]).sum::<f64>();
+            }
+            s[a][a] += r[a];
+        }
+        // D = U CP on U's rows; P += D + Dᵀ + U S Uᵀ.
+        sc.d.clear();
+        for (_, g) in &sc.u {
+            for j in 0..nb {
+                sc.d.push((0..m).map(|a| g[a] * sc.cp[a][j]).sum());
+            }
+        }
+        for (ri, (li, _)) in sc.u.iter().enumerate() {
+            for j in 0..nb {
+                let v = sc.d[ri * nb + j];
+                self.p[(*li, j)] += v;
+                self.p[(j, *li)] += v;
+            }
+        }
+        for (li, gi) in &sc.u {
+            for (lj, gj) in &sc.u {
+                let mut v = 0.0;
+                for a in 0..m {
+                    for b in 0..m {
+                        v += gi[a] * s[a][b] * gj[b];
+                    }
+                }
+                self.p[(*li, *lj)] += v;
+            }
+        }
+        for (li, g) in &sc.u {
+            self.x[*li] += (0..m).map(|a| g[a] * cx[a]).sum::<f64>();
+        }
+    }
+
+    fn redraw(&mut self, g: usize, var: f64) {
+        if let Some(l) = self.local[g] {
+            self.p.row_mut(l).fill(0.0);
+            self.p.column_mut(l).fill(0.0);
+            self.p[(l, l)] = var;
+            self.x[l] = 0.0;
+        }
+    }
+}
+
+/// Time statistics of one scalar over the window: ∫ mean, ∫ (var + mean²), ∫ 1.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Acc {
+    m: f64,
+    s: f64,
+    t: f64,
+}
+
+impl Acc {
+    /// Window time covered, s.
+    pub fn duration_s(&self) -> f64 {
+        self.t
+    }
+
+    /// Pooled (mean, σ) over the window: the Monte Carlo's mixed statistic.
+    pub fn mean_sigma(&self) -> (f64, f64) {
+        let mu = self.m / self.t;
+        (mu, (self.s / self.t - mu * mu).max(0.0).sqrt())
+    }
+}
+
+/// (mean, σ) per quantity and axis, SI.
+pub type Values = [[(f64, f64); 3]; 4];
+
+/// One envelope row: time and per quantity and axis (mean, σ), SI.
+#[derive(Clone, Debug)]
+pub struct EnvelopeRow {
+    /// s.
+    pub t_s: f64,
+    /// `[quantity][axis] = (mean, σ)`, rad or rad/s.
+    pub values: Values,
+}
+
+/// What one pass computed.
+#[derive(Clone, Debug)]
+pub struct Pass {
+    /// Window statistics per quantity and axis.
+    pub acc: [[Acc; 3]; 4],
+    /// Envelope rows at the output interval.
+    pub envelopes: Vec<EnvelopeRow>,
+    /// Updates made.
+    pub steps: usize,
+    /// (t, the flight software's P after the step, LinCov's filter-error block), when asked.
+    pub p_compare: Vec<(f64, nadir_fsw::kf::Mat12, DMatrix<f64>)>,
+    /// (t, the flight software's own 1σ per state) at every envelope row.
+    pub filter_sigma: Vec<(f64, [f64; idx::N])>,
+    /// The flight software's P after the last update.
+    pub filter_p_end: nadir_fsw::kf::Mat12,
+}
+
+/// Options of a pass.
+#[derive(Clone, Copy, Debug)]
+pub struct PassOptions {
+    /// Cycle length, s.
+    pub cycle_s: f64,
+    /// Steady window, s.
+    pub window_s: [f64; 2],
+    /// Envelope interval, s (0: none).
+    pub envelope_interval_s: f64,
+    /// Record the flight software's P and LinCov's filter block at every envelope row.
+    pub compare_p: bool,
+}
+
+fn row_coeffs(m: &Model, a: usize, t: f64) -> Vec<(usize, f64)> {
+    let w = m.omega0_rad_s;
+    let mut c: Vec<(usize, f64)> = es_rows()[a]
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(j, v)| (E0 + j, -v))
+        .collect();
+    c.extend(term_coeffs(&m.es[a].terms, w, t));
+    c
+}
+
+fn term_coeffs(terms: &[(usize, Term)], w: f64, t: f64) -> Vec<(usize, f64)> {
+    terms
+        .iter()
+        .map(|&(s, term)| {
+            let v = match term {
+                Term::Direct => 1.0,
+                Term::Sin(k) => (k * w * t).sin(),
+                Term::Cos(k) => (k * w * t).cos(),
+                Term::Sin2Phase(p) => (2.0 * w * t + p).sin(),
+            };
+            (s, v)
+        })
+        .collect()
+}
+
+/// Run the model over the schedule with the filter's gains from `gains`.
+pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pass {
+    let mut blocks: Vec<Block> = blocks(m).into_iter().map(|s| Block::new(m, s)).collect();
+    let at = locate(&blocks);
+    let mut acc = [[Acc::default(); 3]; 4];
+    let mut prev: Option<(f64, Values)> = None;
+    let mut envelopes = Vec::new();
+    let mut p_compare = Vec::new();
+    let mut filter_sigma = Vec::new();
+    let mut filter_p_end = nadir_fsw::kf::Mat12::zeros();
+    let mut next_env = 0.0;
+    let mut last_cycle = steps.first().map_or(0, |s| s.cycle);
+    let mut orbit = 0i64;
+    for s in steps {
+        let n = (s.cycle - last_cycle) as u32;
+        last_cycle = s.cycle;
+        let t = s.cycle as f64 * o.cycle_s;
+        let g: StepGains = gains.step(s, n);
+        for b in blocks.iter_mut() {
+            b.propagate(n, o.cycle_s);
+        }
+        let k_orbit = (t / m.orbit_period_s).floor() as i64;
+        if k_orbit != orbit {
+            orbit = k_orbit;
+            for &(st, var) in &m.per_orbit {
+                for b in blocks.iter_mut() {
+                    b.redraw(st, var);
+                }
+            }
+        }
+        let before = values(&blocks, &at);
+        accumulate(&mut acc, prev.as_ref(), (t, &before), o.window_s);
+        apply_updates(m, &mut blocks, &g, s, t);
+        let after = values(&blocks, &at);
+        if o.envelope_interval_s > 0.0 && t >= next_env {
+            envelopes.push(EnvelopeRow {
+                t_s: t,
+                values: after,
+            });
+            while next_env <= t {
+                next_env += o.envelope_interval_s;
+            }
+            if o.compare_p {
+                p_compare.push((t, g.p_post, filter_block(&blocks)));
+            }
+            filter_sigma.push((t, std::array::from_fn(|i| g.p_post[(i, i)].max(0.0).sqrt())));
+        }
+        filter_p_end = g.p_post;
+        prev = Some((t, after));
+    }
+    Pass {
+        acc,
+        envelopes,
+        steps: steps.len(),
+        p_compare,
+        filter_sigma,
+        filter_p_end,
+    }
+}
+
+fn apply_updates(m: &Model, blocks: &mut [Block], g: &StepGains, s: &Step, t: f64) {
+    let c_es = [row_coeffs(m, 0, t), row_coeffs(m, 1, t)];
+    let k_es = [g.es.column(0).into_owned(), g.es.column(1).into_owned()];
+    let r_es = [m.es[0].noise_var, m.es[1].noise_var];
+    for b in blocks.iter_mut() {
+        b.update(&k_es, &c_es, &r_es);
+    }
+    if let (true, Some(k)) = (s.dss, g.dss) {
+        let mut c = vec![(E0 + idx::ATT.start + 2, -1.0)];
+        c.extend(term_coeffs(&m.dss.terms, m.omega0_rad_s, t));
+        for b in blocks.iter_mut() {
+            b.update(&[k], std::slice::from_ref(&c), &[m.dss.noise_var]);
+        }
+    }
+    if let (true, Some(k)) = (s.sps, g.sps) {
+        // ν = −e_ω0E + v, the truth's noise the filter's own (module docs).
+        let c = vec![(E0 + idx::OMEGA0E.start, -1.0)];
+        let r = m.sps_noise_var;
+        for b in blocks.iter_mut() {
+            b.update(&[k], std::slice::from_ref(&c), &[r]);
+        }
+    }
+}
+
+/// The filter-error block of the joint covariance (12×12).
+fn filter_block(blocks: &[Block]) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(idx::N, idx::N);
+    for b in blocks {
+        for (li, &gi) in b.states.iter().enumerate() {
+            for (lj, &gj) in b.states.iter().enumerate() {
+                if gi < E0 + idx::N && gj < E0 + idx::N {
+                    out[(gi - E0, gj - E0)] = b.p[(li, lj)];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// (block, local index) of every quantity and axis.
+type Where = [[(usize, usize); 3]; 4];
+
+fn locate(blocks: &[Block]) -> Where {
+    let mut w = [[(0, 0); 3]; 4];
+    for (q, (_, start)) in QUANTITIES.iter().enumerate() {
+        for (ax, slot) in w[q].iter_mut().enumerate() {
+            for (bi, b) in blocks.iter().enumerate() {
+                if let Some(l) = b.local[start + ax] {
+                    *slot = (bi, l);
+                }
+            }
+        }
+    }
+    w
+}
+
+/// (mean, σ) of every quantity and axis.
+fn values(blocks: &[Block], w: &Where) -> Values {
+    w.map(|q| {
+        q.map(|(bi, l)| {
+            let b = &blocks[bi];
+            (b.x[l], b.p[(l, l)].max(0.0).sqrt())
+        })
+    })
+}
+
+/// Trapezoid from the previous step's posterior to this step's prior, clipped to the window.
+fn accumulate(
+    acc: &mut [[Acc; 3]; 4],
+    prev: Option<&(f64, Values)>,
+    now: (f64, &Values),
+    w: [f64; 2],
+) {
+    let Some((t0, v0)) = prev else {
+        return;
+    };
+    let (t1, v1) = now;
+    let dt = (t1.min(w[1]) - t0.max(w[0])).max(0.0);
+    if dt == 0.0 {
+        return;
+    }
+    for q in 0..4 {
+        for ax in 0..3 {
+            let (m0, s0) = v0[q][ax];
+            let (m1, s1) = v1[q][ax];
+            let a = &mut acc[q][ax];
+            a.m += dt * 0.5 * (m0 + m1);
+            a.s += dt * 0.5 * (s0 * s0 + m0 * m0 + s1 * s1 + m1 * m1);
+            a.t += dt;
+        }
+    }
+}
