@@ -626,6 +626,18 @@ impl Fdir {
         }
     }
 
+    /// Whether a cycle without an earth-sensor sample at `t_ns` would raise `es_lost`
+    /// ([`Fdir::es_presence`]): such a cycle must take the general path, which makes that
+    /// decision (the quiet path does not look at FDIR).
+    #[inline(always)]
+    pub fn es_loss_due(&self, t_ns: i64) -> bool {
+        self.p.enabled
+            && self.status.alarms & alarm::ES_LOST == 0
+            && self
+                .last_es_valid_ns
+                .is_some_and(|s| t_ns.saturating_sub(s) >= (self.p.es_loss_s * 1e9) as i64)
+    }
+
     /// Whether this measurement cycle's health check includes the LDLᵀ factorisation (every
     /// `factorise_every`-th).
     #[inline(always)]

@@ -216,6 +216,7 @@ impl FlightSoftware {
             && inputs.earth_sensor.is_none()
             && inputs.sun_sensor.is_none()
             && !self.fdir.injection_pending()
+            && !self.fdir.es_loss_due(inputs.t_ns)
         {
             if let Some(pkt) = inputs.gyro.as_ref() {
                 if self.step_quiet(inputs.t_ns, pkt, inputs.wheels.as_ref()) {
