@@ -638,6 +638,25 @@ impl Fdir {
                 .is_some_and(|s| t_ns.saturating_sub(s) >= (self.p.es_loss_s * 1e9) as i64)
     }
 
+    /// Whether [`Fdir::end_cycle`] at `t_ns` would lift the mode restriction or clear a flagged
+    /// divergence after the settling time: such a cycle must take the general path.
+    #[inline(always)]
+    pub fn settle_due(&self, t_ns: i64) -> bool {
+        let st = &self.status;
+        self.p.enabled
+            && st.cap != ModeCap::Safe
+            && (st.cap != ModeCap::Nominal || st.alarms & alarm::FILTER_DIVERGED != 0)
+            && !self.need_dss
+            && t_ns.saturating_sub(self.settle_from_ns) as f64 * 1e-9 >= self.p.settle_s
+    }
+
+    /// Whether a cycle with only a gyro packet at `t_ns` needs FDIR's decisions, so the general
+    /// path: an injection pending, the earth-sensor loss due, or the settling time elapsed.
+    #[inline(always)]
+    pub fn decision_due(&self, t_ns: i64) -> bool {
+        self.injection_pending() || self.es_loss_due(t_ns) || self.settle_due(t_ns)
+    }
+
     /// Whether this measurement cycle's health check includes the LDLᵀ factorisation (every
     /// `factorise_every`-th).
     #[inline(always)]

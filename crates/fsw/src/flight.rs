@@ -215,8 +215,7 @@ impl FlightSoftware {
         if inputs.sps.is_none()
             && inputs.earth_sensor.is_none()
             && inputs.sun_sensor.is_none()
-            && !self.fdir.injection_pending()
-            && !self.fdir.es_loss_due(inputs.t_ns)
+            && !self.fdir.decision_due(inputs.t_ns)
         {
             if let Some(pkt) = inputs.gyro.as_ref() {
                 if self.step_quiet(inputs.t_ns, pkt, inputs.wheels.as_ref()) {

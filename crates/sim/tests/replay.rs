@@ -120,3 +120,61 @@ fn quiet_cycles_match_general_path() {
         assert!(denied > 1000, "{model}: SPS-denied cycles {denied}");
     }
 }
+
+/// The quiet path stays bit-identical to the general path through FDIR's decisions: an SEU on
+/// the roll drift declared a divergence, the filter re-initialised, direct-sensor control, and
+/// the settling time after which the filter is back in the loop (all within the run).
+#[test]
+fn quiet_cycles_match_general_path_through_fdir_transitions() {
+    let sets: Vec<String> = [
+        "duration.orbits=1.2",
+        "control.filter_in_loop_after_s=900",
+        "control.handover_blend_s=300",
+        "output.steady_state_start_s=0",
+        "fdir.reinit_on_divergence=true",
+        "fdir.settle_s=600",
+        "fdir.reacquire_needs_dss=false",
+        "fault_injection.seu_state=3",
+        "fault_injection.seu_at_s=2000",
+        "fault_injection.seu_value=2.42e-4",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let scn = scenario::build(None, &sets).expect("valid scenario");
+    let scn = nadir_sim::run::ground::prepare(&scn).expect("ground stage");
+    let mut bus: Vec<FswInputs> = Vec::new();
+    runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
+        bus.push(*inp)
+    })
+    .expect("run");
+    let mut a = FlightSoftware::new(scn.fsw).expect("same parameters");
+    let mut b = FlightSoftware::new(scn.fsw).expect("same parameters");
+    let mut inject = scn.fault_injection.iter().peekable();
+    let mut modes = std::collections::BTreeSet::new();
+    for (k, inp) in bus.iter().enumerate() {
+        while let Some(&&(t, cmd)) = inject.peek() {
+            if t > inp.t_ns {
+                break;
+            }
+            a.inject(&cmd);
+            b.inject(&cmd);
+            inject.next();
+        }
+        let (oa, ob) = (a.step(inp), b.step_general_path_only(inp));
+        modes.insert(format!(
+            "{:?}/{:?}",
+            ob.telemetry.mode, ob.telemetry.fdir.cap
+        ));
+        assert_eq!(
+            format!("{oa:?}"),
+            format!("{ob:?}"),
+            "cycle {k} (t = {} ns) differs",
+            inp.t_ns
+        );
+    }
+    assert!(
+        modes.len() >= 3,
+        "the run should pass through FDIR's mode restrictions: {modes:?}"
+    );
+}
