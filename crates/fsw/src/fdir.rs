@@ -415,6 +415,9 @@ pub struct Fdir {
     candidate: Option<Checkpoint>,
     drift_now: [f64; 3],
     status: FdirStatus,
+    /// The earliest time at which a cycle with only a gyro packet needs FDIR's decisions
+    /// (so the general path), set after each general cycle ([`Fdir::refresh_quiet_until`]).
+    quiet_until_ns: i64,
 }
 
 impl Fdir {
@@ -442,6 +445,7 @@ impl Fdir {
             candidate: None,
             drift_now: [0.0; 3],
             status: FdirStatus::default(),
+            quiet_until_ns: i64::MIN,
         }
     }
 
@@ -626,35 +630,42 @@ impl Fdir {
         }
     }
 
-    /// Whether a cycle without an earth-sensor sample at `t_ns` would raise `es_lost`
-    /// ([`Fdir::es_presence`]): such a cycle must take the general path, which makes that
-    /// decision (the quiet path does not look at FDIR).
-    #[inline(always)]
-    pub fn es_loss_due(&self, t_ns: i64) -> bool {
-        self.p.enabled
-            && self.status.alarms & alarm::ES_LOST == 0
-            && self
-                .last_es_valid_ns
-                .is_some_and(|s| t_ns.saturating_sub(s) >= (self.p.es_loss_s * 1e9) as i64)
-    }
-
-    /// Whether [`Fdir::end_cycle`] at `t_ns` would lift the mode restriction or clear a flagged
-    /// divergence after the settling time: such a cycle must take the general path.
-    #[inline(always)]
-    pub fn settle_due(&self, t_ns: i64) -> bool {
+    /// After a general cycle: the earliest time at which a cycle with only a gyro packet needs
+    /// FDIR's decisions, which only the general path makes — the earth-sensor loss deadline
+    /// ([`Fdir::es_presence`]), the end of the settling time ([`Fdir::end_cycle`]: the
+    /// restriction lifted, a flagged divergence cleared; taken 1 ns early, so that the general
+    /// path's own test decides), at once with an injection to report. One comparison per quiet
+    /// cycle ([`Fdir::decision_due`]).
+    pub fn refresh_quiet_until(&mut self) {
+        let mut t = i64::MAX;
+        if self.pending_injected != 0 {
+            t = i64::MIN;
+        }
         let st = &self.status;
-        self.p.enabled
-            && st.cap != ModeCap::Safe
-            && (st.cap != ModeCap::Nominal || st.alarms & alarm::FILTER_DIVERGED != 0)
-            && !self.need_dss
-            && t_ns.saturating_sub(self.settle_from_ns) as f64 * 1e-9 >= self.p.settle_s
+        if self.p.enabled {
+            if let (0, Some(s)) = (st.alarms & alarm::ES_LOST, self.last_es_valid_ns) {
+                t = t.min(s.saturating_add((self.p.es_loss_s * 1e9) as i64));
+            }
+            let settling = st.cap != ModeCap::Safe
+                && (st.cap != ModeCap::Nominal || st.alarms & alarm::FILTER_DIVERGED != 0)
+                && !self.need_dss;
+            if settling {
+                let settle_ns = (self.p.settle_s * 1e9) as i64;
+                t = t.min(
+                    self.settle_from_ns
+                        .saturating_add(settle_ns)
+                        .saturating_sub(1),
+                );
+            }
+        }
+        self.quiet_until_ns = t;
     }
 
-    /// Whether a cycle with only a gyro packet at `t_ns` needs FDIR's decisions, so the general
-    /// path: an injection pending, the earth-sensor loss due, or the settling time elapsed.
+    /// Whether a cycle with only a gyro packet at `t_ns` needs FDIR's decisions, so the
+    /// general path (see [`Fdir::refresh_quiet_until`]).
     #[inline(always)]
     pub fn decision_due(&self, t_ns: i64) -> bool {
-        self.injection_pending() || self.es_loss_due(t_ns) || self.settle_due(t_ns)
+        t_ns >= self.quiet_until_ns
     }
 
     /// Whether this measurement cycle's health check includes the LDLᵀ factorisation (every
@@ -826,6 +837,7 @@ impl Fdir {
     /// Record a fault-injection command (its code), reported in the next cycle's status.
     pub fn injected(&mut self, code: u8) {
         self.pending_injected = code.saturating_add(1);
+        self.quiet_until_ns = i64::MIN;
     }
 
     /// A command is waiting to be reported (the next cycle takes the general path).

@@ -489,6 +489,7 @@ impl FlightSoftware {
             self.out.telemetry.wheel_torque_cmd_nm = [0.0; 4];
             self.out.wheel_command = WheelCommand::default();
             self.out.telemetry.fdir = *self.fdir.status();
+            self.fdir.refresh_quiet_until();
             return &self.out;
         }
         self.fdir.es_presence(t_ns, es_new.is_some());
@@ -530,6 +531,7 @@ impl FlightSoftware {
             cov_changed,
         );
         self.out.telemetry.fdir = *self.fdir.status();
+        self.fdir.refresh_quiet_until();
         &self.out
     }
 
