@@ -840,12 +840,6 @@ impl Fdir {
         self.quiet_until_ns = i64::MIN;
     }
 
-    /// A command is waiting to be reported (the next cycle takes the general path).
-    #[inline(always)]
-    pub fn injection_pending(&self) -> bool {
-        self.pending_injected != 0
-    }
-
     /// The end of a cycle's detection: the mode restriction and the responses.
     pub fn end_cycle(&mut self, t_ns: i64) -> Response {
         if !self.p.enabled {

@@ -389,7 +389,6 @@ fn mc(
             Shape::campaign(n as u64, jobs as u64, cores(), compare),
             yes,
         )?;
-        let json = |v: &dyn erased::Json| v.json().map_err(Failure::failed);
         if opts.shard.is_some() {
             let r = shard::run_shard_and_write(&scn, &opts, &|_| {}, stop).map_err(mc_failure)?;
             let report = serde_json::json!({
@@ -410,25 +409,12 @@ fn mc(
                 stop,
             };
             let s = nmc::run_campaign(&scn, &opts, io).map_err(mc_failure)?;
-            return json(&s);
+            return serde_json::to_string(&s).map_err(Failure::failed);
         }
         let r = nmc::run_and_write(&scn, &opts, &|_| {}, stop).map_err(mc_failure)?;
-        json(&r.summary)
+        serde_json::to_string(&r.summary).map_err(Failure::failed)
     });
     result.map_err(|f| to_py(py, f))
-}
-
-/// Serialising to JSON behind one call, for the several summary types.
-mod erased {
-    /// A value that becomes JSON.
-    pub trait Json {
-        fn json(&self) -> Result<String, serde_json::Error>;
-    }
-    impl<T: serde::Serialize> Json for T {
-        fn json(&self) -> Result<String, serde_json::Error> {
-            serde_json::to_string(self)
-        }
-    }
 }
 
 /// `nadir merge DIR... --out DIR`: returns the merged summary as JSON and the notes.

@@ -1246,18 +1246,8 @@ pub fn run_and_write(
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<McReport, McError> {
     let mut c = open_campaign(scn, opts, &[SUMMARY_FILE, RUNS_FILE, RECORDS_FILE])?;
-    let done = std::mem::take(&mut c.done);
-    let resumed_runs = done.len();
-    let summary = {
-        let record = |r: &RunRecord| c.append(r);
-        let io = CampaignIo {
-            done,
-            record: &record,
-            progress,
-            stop,
-        };
-        run_campaign(scn, opts, io)?
-    };
+    let resumed_runs = c.done.len();
+    let summary = c.with_io(progress, stop, |io| run_campaign(scn, opts, io))?;
     drop(c.journal);
     write_outputs(&summary, &c.dir)?;
     let (out_dir, notes) = c.dir.commit()?;
@@ -1278,6 +1268,25 @@ pub(crate) struct OpenCampaign {
 }
 
 impl OpenCampaign {
+    /// `f` with the campaign's IO: the records it resumes from (taken), each new record
+    /// appended to the journal.
+    pub(crate) fn with_io<T>(
+        &mut self,
+        progress: &(dyn Fn(usize) + Sync),
+        stop: &(dyn Fn() -> bool + Sync),
+        f: impl FnOnce(CampaignIo<'_>) -> Result<T, McError>,
+    ) -> Result<T, McError> {
+        let done = std::mem::take(&mut self.done);
+        let this = &*self;
+        let record = |r: &RunRecord| this.append(r);
+        f(CampaignIo {
+            done,
+            record: &record,
+            progress,
+            stop,
+        })
+    }
+
     /// Append a finished run's record to the journal (flushed to disk).
     pub(crate) fn append(&self, r: &RunRecord) -> Result<(), McError> {
         let mut j = self.journal.lock().unwrap_or_else(|p| p.into_inner());

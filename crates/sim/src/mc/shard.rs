@@ -24,8 +24,8 @@
 
 use super::campaign::{self, CampaignKey, RunRecord, RECORDS_FILE};
 use super::{
-    aggregate, collect_runs, open_campaign, opt_err, run_records, seeds_of, write_outputs,
-    CampaignIo, McError, McOptions, McReport, McSummary, RUNS_FILE, SUMMARY_FILE,
+    aggregate, collect_runs, open_campaign, opt_err, run_records, seeds_of, write_outputs, McError,
+    McOptions, McReport, McSummary, RUNS_FILE, SUMMARY_FILE,
 };
 use crate::metrics::summary::ScenarioInfo;
 use crate::outputs::outdir::{OpenOptions, OutputDir};
@@ -115,18 +115,10 @@ pub fn run_shard_and_write(
         .ok_or_else(|| opt_err("--shard", "none", "K/N".into()))?;
     let runs = shard.range(opts.runs);
     let mut c = open_campaign(scn, opts, &[RECORDS_FILE])?;
-    let done = std::mem::take(&mut c.done);
-    let resumed_runs = done.len();
-    let (records, jobs) = {
-        let record = |r: &RunRecord| c.append(r);
-        let io = CampaignIo {
-            done,
-            record: &record,
-            progress,
-            stop,
-        };
-        run_records(scn, opts, runs.clone(), io)?
-    };
+    let resumed_runs = c.done.len();
+    let (records, jobs) = c.with_io(progress, stop, |io| {
+        run_records(scn, opts, runs.clone(), io)
+    })?;
     let seeds = seeds_of(opts);
     if let Some(i) = runs.clone().find(|i| !records.contains_key(i)) {
         return Err(McError::Run {
