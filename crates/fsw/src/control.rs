@@ -4,7 +4,7 @@
 //! gyroscopic compensation of the wheel momentum):
 //!
 //! ```text
-//! τ_body = −K_p ⊙ α_ctrl − K_d ⊙ ω̃_bo − ω̂_b × (A h_w)        (wanted torque on the body)
+//! τ_body = −K_p ⊙ α_ctrl − K_d ⊙ ω̃_bo + ω̂_b × (A h_w)        (wanted torque on the body)
 //! τ_w    = −A⁺ τ_body                                           (wheel torques; the body feels −A τ_w)
 //! ```
 //!
@@ -457,7 +457,9 @@ impl Controller {
                 }
                 hb
             };
-            body -= omega_b_rad_s.cross(&h_body);
+            // The body feels −ω × (A h_w) from the wheels' momentum (the truth's gyrostat
+            // equation, docs/model.md §4): adding ω̂ × (A h_w) cancels it.
+            body += omega_b_rad_s.cross(&h_body);
         }
         let mut out = ControlOutput {
             body_torque_nm: [body.x, body.y, body.z],
