@@ -37,7 +37,11 @@ fn check(layout: WheelLayout) {
     let mut c = Controller::new(p).unwrap();
     let omega = Vec3::new(2e-4, -1.1e-3, 3e-4); // about the orbit rate, with some body rate
     let h = [1.5, -0.8, 2.5, 0.6];
-    let h_used = if p.n_wheels == 4 { h } else { [h[0], h[1], h[2], 0.0] };
+    let h_used = if p.n_wheels == 4 {
+        h
+    } else {
+        [h[0], h[1], h[2], 0.0]
+    };
     let out = c.step(Vec3::zeros(), Vec3::zeros(), omega, Some(h_used), DT_S);
 
     let free = omega_after(&g, omega, [0.0; 4], [0.0; 4]);

@@ -55,7 +55,10 @@ fn pooled(runs: &[&RunIndex]) -> (f64, f64) {
     // Weights n_i / n, so that one run's pooled mean is its mean bit for bit
     // (n·μ/n is not always μ in floating point).
     let m = runs.iter().map(|r| r.n as f64 / n * r.mean).sum::<f64>();
-    let ms = runs.iter().map(|r| r.n as f64 / n * r.rms * r.rms).sum::<f64>();
+    let ms = runs
+        .iter()
+        .map(|r| r.n as f64 / n * r.rms * r.rms)
+        .sum::<f64>();
     (m, (ms - m * m).max(0.0).sqrt())
 }
 
