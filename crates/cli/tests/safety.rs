@@ -338,6 +338,26 @@ fn interrupt(dir: &Path, args: &[&str], after: Duration, signal: &str) -> Output
     child.wait_with_output().unwrap()
 }
 
+/// Start `nadir args`, send `signal` as soon as `ready()` holds (polled every 5 ms, at most
+/// 60 s), and collect it.
+fn interrupt_when(dir: &Path, args: &[&str], signal: &str, ready: impl Fn() -> bool) -> Output {
+    let child = bin()
+        .current_dir(dir)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !ready() && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let pid = child.id().to_string();
+    let k = Command::new("kill").args([signal, &pid]).status().unwrap();
+    assert!(k.success());
+    child.wait_with_output().unwrap()
+}
+
 #[test]
 fn repro_an_interrupted_run_leaves_the_previous_results_and_no_temporaries() {
     let d = scratch("sigint");
@@ -388,7 +408,12 @@ fn repro_an_interrupted_mc_resumes_to_the_uninterrupted_summary() {
     assert!(nadir(&d, &whole).status.success());
     let mut cut = base.to_vec();
     cut.extend(["--out", "cut"]);
-    let o = interrupt(&d, &cut, Duration::from_millis(400), "-INT");
+    // Interrupted once the first run is recorded (a fixed delay interrupted before any run on
+    // a loaded machine, and a campaign with no record is not an interrupted one).
+    let journal = d.join("cut/mc_records.jsonl");
+    let o = interrupt_when(&d, &cut, "-INT", || {
+        std::fs::read_to_string(&journal).is_ok_and(|t| t.lines().count() >= 2)
+    });
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
     assert!(!d.join("cut/mc_summary.json").exists());

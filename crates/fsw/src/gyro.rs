@@ -70,6 +70,8 @@ pub struct GyroProcessingParams {
     pub scale_factor: [f64; 3],
     /// Uplinked misalignment `M`, row-major: `C_body_from_gyro = I + M`.
     pub misalignment: [[f64; 3]; 3],
+    /// The six-channel layout's redundancy management (off: three body-axis channels).
+    pub redundancy: crate::gyro_redundancy::RedundancyParams,
 }
 
 impl Default for GyroProcessingParams {
@@ -82,6 +84,7 @@ impl Default for GyroProcessingParams {
             drift_comp_rad_s: [0.0; 3],
             scale_factor: [0.0; 3],
             misalignment: [[0.0; 3]; 3],
+            redundancy: crate::gyro_redundancy::RedundancyParams::default(),
         }
     }
 }
@@ -245,6 +248,17 @@ impl GyroProcessor {
         &self.a_body_from_gyro
     }
 
+    /// The body-axis increment from a raw gyro-axis one (`counts · count_rad`, or the
+    /// six-channel least squares), over the nominal interval: [`Self::process`] without the
+    /// packet.
+    #[inline(always)]
+    pub fn process_raw(&self, raw: &Vec3) -> Vec3 {
+        if self.identity {
+            return *raw;
+        }
+        self.a_body_from_gyro * (raw - self.drift_per_interval_rad)
+    }
+
     /// Process one packet over the nominal interval `interval_s`.
     #[inline(always)]
     pub fn process(&self, pkt: &GyroPacket) -> GyroIncrement {
@@ -280,8 +294,9 @@ impl GyroProcessor {
         self.a_body_from_gyro * (raw_gyro_rad - b * dt_s)
     }
 
+    /// `counts · count_rad` per channel.
     #[inline(always)]
-    fn raw_angle_rad(&self, pkt: &GyroPacket) -> Vec3 {
+    pub fn raw_angle_rad(&self, pkt: &GyroPacket) -> Vec3 {
         let c = self.params.count_rad;
         Vec3::new(
             f64::from(pkt.delta_counts[0]) * c,

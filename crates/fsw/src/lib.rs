@@ -27,6 +27,7 @@ pub mod control;
 pub mod earth_sensor;
 pub mod fdir;
 pub mod gyro;
+pub mod gyro_redundancy;
 pub mod kf;
 pub mod orbit_frame;
 pub mod sidereal;

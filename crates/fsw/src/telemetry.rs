@@ -99,4 +99,6 @@ pub struct Telemetry {
     pub wheel_failed: [bool; 4],
     /// FDIR: mode restriction, active alarms, this cycle's decisions, counters.
     pub fdir: crate::fdir::FdirStatus,
+    /// The six-channel gyro's redundancy management (default with three channels).
+    pub gyro: crate::gyro_redundancy::RedundancyStatus,
 }

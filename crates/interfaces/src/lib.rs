@@ -36,6 +36,24 @@ pub struct GyroPacket {
     pub saturated: [bool; 3],
 }
 
+/// The design sense axes (body axes, unit vectors) of the six-channel gyro layout, channel
+/// `c`: channels 0–2 are [`FswInputs::gyro`]'s, 3–5 [`FswInputs::gyro_redundant`]'s.
+/// Three two-axis gyros spin along the body x, y and z axes; each senses the two axes at
+/// ±45° in the plane normal to its spin (gyro x: channels 0 and 3, y: 1 and 4, z: 2 and 5).
+/// The six are the face diagonals of the body cube: no two parallel, `HᵀH = 2 I`
+/// (docs/model.md#gyro-redundancy).
+pub const SIX_CHANNEL_AXES: [[f64; 3]; 6] = {
+    const R: f64 = core::f64::consts::FRAC_1_SQRT_2;
+    [
+        [0.0, R, R],
+        [R, 0.0, R],
+        [R, R, 0.0],
+        [0.0, -R, R],
+        [R, 0.0, -R],
+        [-R, R, 0.0],
+    ]
+};
+
 /// Earth-sensor roll/pitch as the sensor electronics output them (the
 /// paper's parametric sensor).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -135,6 +153,10 @@ pub struct FswInputs {
     pub t_ns: TimeNs,
     /// Gyro package for the interval ending now.
     pub gyro: Option<GyroPacket>,
+    /// The redundant channels of a six-channel gyro package (the second sense axis of each
+    /// of the three two-axis gyros; `gyro.layout = "six_channel"`), for the same interval;
+    /// `None` with the three-channel layout.
+    pub gyro_redundant: Option<GyroPacket>,
     /// Latest earth-sensor output, if one arrived.
     pub earth_sensor: Option<EarthSensorOutput>,
     /// Latest sun-sensor output, if one arrived.

@@ -460,6 +460,9 @@ fn decode_cycle(r: &mut Reader<'_>, base: &Base, n: &FswInputs) -> FswInputs {
     FswInputs {
         t_ns: r.i64(n.t_ns),
         gyro,
+        // Passed through as the nominal cycle has it (no bytes read: the corpus keeps its
+        // meaning).
+        gyro_redundant: n.gyro_redundant,
         earth_sensor: es,
         sun_sensor,
         sps,

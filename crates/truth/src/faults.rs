@@ -12,6 +12,9 @@
 //! | earth-sensor head failed (`es_head_failed`), `"dead"` | from t₀ the head's chord is flagged invalid (its width and phase are 0: a dead detector produces no pulse) |
 //! | earth-sensor head failed, `"stuck"` | from t₀ the head repeats the last chord it output before t₀, with the validity it had (a frozen output register); invalid if it had output none |
 //! | sun sensor absent (`dss_absent`) | on [t₀, t₀ + T) the unit puts no message on the bus (powered off or its bus link lost) |
+//! | gyro channel failed (`gyro_channel_failed`, six-channel layout), `"dead"` | from t₀ the channel outputs zero counts (no rate) |
+//! | gyro channel failed, `"stuck"` | from t₀ the channel repeats its last count increment before t₀ (a frozen rate) |
+//! | gyro channel failed, `"spiking"` | from t₀, one interval in every `spike_period_s` carries `spike_counts` extra counts (alternating in sign), the rest are sound |
 //! | reaction wheel failed (`wheel_failed`), `"zero_torque"` | from t₀ the wheel's motor gives no torque; the truth's wheels have no bearing friction (ḣ = τ, docs/model.md#dynamics), so its momentum stays at its value at t₀: a wheel whose speed is stuck is the same fault here |
 //!
 //! The SPS outage is the receiver's own model (`sps.outages_s`,
@@ -23,7 +26,9 @@
 //!
 //! Verified by the unit tests here and `crates/sim/tests/faults.rs`.
 
-use nadir_interfaces::{EarthSensorOutput, ScanChord, SunSensorAngles, WheelCommand, MAX_WHEELS};
+use nadir_interfaces::{
+    EarthSensorOutput, GyroPacket, ScanChord, SunSensorAngles, WheelCommand, MAX_WHEELS,
+};
 
 /// How an earth-sensor head fails.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,6 +59,34 @@ pub struct DssAbsence {
     pub t_end_ns: i64,
 }
 
+/// How a gyro channel fails.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GyroChannelFailure {
+    /// Zero counts from t₀.
+    Dead,
+    /// Its last count increment before t₀, repeated.
+    Stuck,
+    /// `counts` extra (alternating in sign) in one interval every `period_ns`.
+    Spiking {
+        /// Spike size, counts.
+        counts: i32,
+        /// Spike period, ns.
+        period_ns: i64,
+    },
+}
+
+/// One failed gyro channel (six-channel layout: channels 0–2 on the primary packet, 3–5 on
+/// the redundant one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GyroChannelFault {
+    /// Channel, 0 … 5.
+    pub channel: usize,
+    /// Failure time, ns since the epoch.
+    pub t_start_ns: i64,
+    /// Failure mode.
+    pub mode: GyroChannelFailure,
+}
+
 /// One failed reaction wheel: no motor torque from `t_start_ns`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct WheelFault {
@@ -72,6 +105,8 @@ pub struct FaultConfig {
     pub dss_absent: Option<DssAbsence>,
     /// `[faults.wheel_failed]`.
     pub wheel: Option<WheelFault>,
+    /// `[faults.gyro_channel_failed]`.
+    pub gyro_channel: Option<GyroChannelFault>,
 }
 
 impl FaultConfig {
@@ -87,12 +122,22 @@ pub struct Faults {
     cfg: FaultConfig,
     /// The failed head's last chord before t₀ (stuck mode).
     held: Option<ScanChord>,
+    /// The failed gyro channel's last count increment before t₀ (stuck mode).
+    gyro_held: i32,
+    /// The next spike's time and the number of spikes so far (spiking mode).
+    next_spike: (i64, u32),
 }
 
 impl Faults {
     /// The injector for `cfg`.
     pub fn new(cfg: FaultConfig) -> Self {
-        Self { cfg, held: None }
+        let next_spike = (cfg.gyro_channel.map_or(i64::MAX, |g| g.t_start_ns), 0);
+        Self {
+            cfg,
+            held: None,
+            gyro_held: 0,
+            next_spike,
+        }
     }
 
     /// The configuration.
@@ -115,6 +160,35 @@ impl Faults {
             (EsHeadFailure::Stuck, None) | (EsHeadFailure::Dead, _) => ScanChord::default(),
         };
         msg
+    }
+
+    /// The gyro packets as the faulty package outputs them (channels 0–2 in `a`, 3–5 in `b`).
+    pub fn gyro(&mut self, a: &mut GyroPacket, b: Option<&mut GyroPacket>) {
+        let Some(f) = self.cfg.gyro_channel else {
+            return;
+        };
+        let pkt = match (f.channel, b) {
+            (0..=2, _) => a,
+            (3..=5, Some(b)) => b,
+            _ => return,
+        };
+        let c = &mut pkt.delta_counts[f.channel % 3];
+        if pkt.t_ns < f.t_start_ns {
+            self.gyro_held = *c;
+            return;
+        }
+        match f.mode {
+            GyroChannelFailure::Dead => *c = 0,
+            GyroChannelFailure::Stuck => *c = self.gyro_held,
+            GyroChannelFailure::Spiking { counts, period_ns } => {
+                let (next, n) = self.next_spike;
+                if pkt.t_ns >= next {
+                    let sign = if n % 2 == 0 { 1 } else { -1 };
+                    *c = c.saturating_add(sign * counts);
+                    self.next_spike = (next + period_ns.max(1), n + 1);
+                }
+            }
+        }
     }
 
     /// The sun-sensor message, `None` while the unit is absent from the bus.

@@ -60,6 +60,12 @@ pub mod names {
     pub const GYRO_BIAS_WALK: [&str; 3] = ["gyro/bias/x", "gyro/bias/y", "gyro/bias/z"];
     /// Gyro first-order Gauss–Markov bias, per axis.
     pub const GYRO_GAUSS_MARKOV: [&str; 3] = ["gyro/gm/x", "gyro/gm/y", "gyro/gm/z"];
+    /// The redundant channels 3–5 of the six-channel layout: white noise.
+    pub const GYRO_B_NOISE: [&str; 3] = ["gyro/ch3", "gyro/ch4", "gyro/ch5"];
+    /// Same, rate random walk.
+    pub const GYRO_B_BIAS_WALK: [&str; 3] = ["gyro/bias/ch3", "gyro/bias/ch4", "gyro/bias/ch5"];
+    /// Same, Gauss–Markov bias.
+    pub const GYRO_B_GAUSS_MARKOV: [&str; 3] = ["gyro/gm/ch3", "gyro/gm/ch4", "gyro/gm/ch5"];
     /// Earth sensor roll white noise.
     pub const EARTH_SENSOR_ROLL: &str = "earth_sensor/roll";
     /// Earth sensor pitch white noise.

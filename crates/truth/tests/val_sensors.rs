@@ -1183,3 +1183,51 @@ fn invalid_parameters_are_rejected_naming_the_field() {
         "sps.outages.t_end_s"
     );
 }
+
+/// Oracle: the closed form of the six-channel layout's least squares. With `HᵀH = 2 I`, the
+/// body angle from the channels is `½ Hᵀ m`; summed over 20 000 intervals of a varying body
+/// rate it equals `Σ Δθ_true + (b + ½ Hᵀ δb) T` to the quantisation (each channel's summed
+/// error stays within half a count, so the body error within `½ Σ_c |h_c,k| q/2 ≤ q`).
+#[test]
+fn val_closed_form_six_channel_least_squares() {
+    use nadir_interfaces::SIX_CHANNEL_AXES;
+    use nadir_truth::sensors::gyro_cluster::GyroCluster;
+    let mut cfg = GyroConfig::paper_default();
+    cfg.random_drift = GyroRandomDrift::White { sigma_rad_s: 0.0 };
+    let delta = [0.5, -0.3, 0.2, -0.4, 0.3, -0.2].map(|x| x * DPH);
+    let mut g = GyroCluster::six_channel(cfg, delta, &RngStreams::new(9)).unwrap();
+    let dt_ns = cfg.period_ns;
+    let dt = dt_ns as f64 * 1e-9;
+    let mut snap = base_snap();
+    g.reset(&snap);
+    let (mut sum_true, mut counts) = (Vec3::zeros(), [0i64; 6]);
+    let n = 20_000;
+    for k in 1..=n {
+        snap.t_ns = k * dt_ns;
+        let t = k as f64 * dt;
+        let w = Vec3::new(1e-3 * (0.01 * t).sin(), -1.1e-3, 5e-4 * (0.003 * t).cos());
+        let d = w * dt;
+        sum_true += d;
+        let (a, b) = g.sample_rate_integral(&snap, &d);
+        let b = b.expect("six channels");
+        for c in 0..3 {
+            counts[c] += i64::from(a.delta_counts[c]);
+            counts[3 + c] += i64::from(b.delta_counts[c]);
+        }
+    }
+    let q = cfg.quantization_rad;
+    let span = n as f64 * dt;
+    let mut body = Vec3::zeros();
+    let mut own = Vec3::zeros();
+    for (c, a) in SIX_CHANNEL_AXES.iter().enumerate() {
+        body += Vec3::from(*a) * (0.5 * counts[c] as f64 * q);
+        own += Vec3::from(*a) * (0.5 * delta[c]);
+    }
+    let expect = sum_true + (Vec3::from(cfg.fixed_drift_rad_s) + own) * span;
+    let err = (body - expect).abs().max();
+    assert!(err <= q, "{err:e} rad (q = {q:e})");
+    // The truth log's body drift is that same least-squares drift.
+    let logged = g.true_drift_rate_body_rad_s();
+    let want = Vec3::from(cfg.fixed_drift_rad_s) + own;
+    assert!((logged - want).norm() < 1e-18, "{logged:?} vs {want:?}");
+}

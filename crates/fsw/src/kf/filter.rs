@@ -616,6 +616,19 @@ impl AttitudeFilter {
         self.reopened += 1;
     }
 
+    /// Add `cov` (3×3, symmetric positive semi-definite) to the drift block of the covariance:
+    /// the drift the filter estimates has changed by an unknown amount of that covariance
+    /// (a gyro channel isolated). Correlations are kept.
+    pub fn add_drift_covariance(&mut self, cov: &nadir_geometry::Mat3) {
+        let d = idx::DRIFT.start;
+        for i in 0..3 {
+            for j in 0..3 {
+                self.p[(d + i, d + j)] += cov[(i, j)];
+            }
+        }
+        self.repair();
+    }
+
     /// Number of times the attitude covariance was re-opened.
     pub fn n_reopened(&self) -> u32 {
         self.reopened

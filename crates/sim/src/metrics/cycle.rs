@@ -109,6 +109,8 @@ pub struct FdirRecord {
     pub n_transitions: u64,
     /// The FDIR status of the run's last cycle.
     pub status: nadir_fsw::fdir::FdirStatus,
+    /// The six-channel gyro's redundancy status at the run's last cycle.
+    pub gyro: nadir_fsw::gyro_redundancy::RedundancyStatus,
 }
 
 impl FdirRecord {
@@ -337,6 +339,7 @@ impl RunMetrics {
         self.dss_updates = tel.n_dss_updates;
         self.dss_gated = tel.n_dss_gated;
         self.fdir.status = tel.fdir;
+        self.fdir.gyro = tel.gyro;
     }
 
     pub(crate) fn finish(&mut self) {

@@ -327,6 +327,39 @@ pub struct FdirOut {
     pub es_reopened: u32,
     /// The same after gated DSS samples.
     pub dss_reopened: u32,
+    /// The six-channel gyro's redundancy management (`null` with three channels).
+    pub gyro: Option<GyroRedundancyOut>,
+}
+
+/// `fdir.gyro` in summary.json: the six-channel gyro's parity tests.
+#[derive(Clone, Debug, Serialize)]
+pub struct GyroRedundancyOut {
+    /// Channels isolated, with the time, in channel order.
+    pub isolated: Vec<GyroIsolationOut>,
+    /// Channels in use at the end.
+    pub channels_in_use_at_end: Vec<u8>,
+    /// A fault detected that could not be isolated (four channels left), at the end.
+    pub parity_alarm_at_end: bool,
+    /// Cycles with a spike excluded from the solution.
+    pub spikes_excluded: u32,
+    /// Parity windows evaluated.
+    pub windows: u32,
+    /// Largest windowed parity rate, deg/h (the threshold is `fdir.gyro.parity_threshold_deg_h`).
+    pub max_window_rate_deg_h: f64,
+    /// Largest slow-window parity rate after its learnt bias, deg/h (threshold
+    /// `fdir.gyro.slow_threshold_deg_h`).
+    pub max_slow_deviation_deg_h: f64,
+    /// Cycles whose channels could not be solved (increment zero).
+    pub unsolvable_cycles: u32,
+}
+
+/// One isolated gyro channel.
+#[derive(Clone, Debug, Serialize)]
+pub struct GyroIsolationOut {
+    /// Channel, 0 … 5.
+    pub channel: u8,
+    /// Isolation time, s.
+    pub t_s: f64,
 }
 
 /// One FDIR alarm of the run.
@@ -407,6 +440,29 @@ fn fdir_out(scn: &Scenario, a: &RunResult) -> FdirOut {
         max_bias_ratio: st.max_bias_ratio,
         es_reopened: st.n_es_reopened,
         dss_reopened: st.n_dss_reopened,
+        gyro: scn.gyro_six_channel.map(|_| gyro_out(&r.gyro)),
+    }
+}
+
+fn gyro_out(g: &nadir_fsw::gyro_redundancy::RedundancyStatus) -> GyroRedundancyOut {
+    let channels = 0..nadir_fsw::gyro_redundancy::N_CHANNELS as u8;
+    GyroRedundancyOut {
+        isolated: channels
+            .clone()
+            .filter_map(|c| {
+                g.isolated_t_ns[c as usize].map(|t| GyroIsolationOut {
+                    channel: c,
+                    t_s: t as f64 * 1e-9,
+                })
+            })
+            .collect(),
+        channels_in_use_at_end: channels.filter(|c| g.used_mask & (1 << c) != 0).collect(),
+        parity_alarm_at_end: g.alarm,
+        spikes_excluded: g.n_spikes_excluded,
+        windows: g.n_windows,
+        max_window_rate_deg_h: g.max_window_rate_rad_s.to_degrees() * 3600.0,
+        max_slow_deviation_deg_h: g.max_slow_deviation_rad_s.to_degrees() * 3600.0,
+        unsolvable_cycles: g.n_unsolvable,
     }
 }
 

@@ -488,6 +488,12 @@ pub enum EventKind {
     FdirFilterReinit,
     /// A fault-injection command was executed (value: its code).
     FdirInjection,
+    /// The six-channel gyro's parity test isolated a channel (value: the channel).
+    GyroChannelIsolated,
+    /// Its parity test found a fault it cannot isolate (four channels left).
+    GyroParityAlarm,
+    /// That alarm cleared.
+    GyroParityAlarmCleared,
 }
 
 impl EventKind {
@@ -507,6 +513,9 @@ impl EventKind {
             EventKind::FdirAlarmCleared => "fdir_alarm_cleared",
             EventKind::FdirFilterReinit => "fdir_filter_reinit",
             EventKind::FdirInjection => "fdir_injection",
+            EventKind::GyroChannelIsolated => "gyro_channel_isolated",
+            EventKind::GyroParityAlarm => "gyro_parity_alarm",
+            EventKind::GyroParityAlarmCleared => "gyro_parity_alarm_cleared",
         }
     }
 }

@@ -90,7 +90,7 @@ use nadir_truth::faults::Faults;
 use nadir_truth::rng::RngStreams;
 use nadir_truth::sensors::conical::ConicalEarthSensor;
 use nadir_truth::sensors::earth_sensor::{EarthSensor, EarthSensorModel, ParametricEarthSensor};
-use nadir_truth::sensors::gyro::Gyro;
+use nadir_truth::sensors::gyro_cluster::GyroCluster;
 use nadir_truth::sensors::intrusion::Intruders;
 use nadir_truth::sensors::sps::Sps;
 use nadir_truth::sensors::sun_sensor::SunSensor;
@@ -376,7 +376,12 @@ fn run_inner(
                 md.gyro.reset(snap);
             } else {
                 bus.inputs.t_ns = t;
-                bus.inputs.gyro = Some(md.gyro.sample_rate_integral(snap, &dtheta_true));
+                let (mut a, mut b) = md.gyro.sample_rate_integral(snap, &dtheta_true);
+                if let Some(f) = md.faults.as_mut() {
+                    f.gyro(&mut a, b.as_mut());
+                }
+                bus.inputs.gyro = Some(a);
+                bus.inputs.gyro_redundant = b;
                 bus.deliver(t);
                 bus.inputs.wheels = Some(md.drive.tach(t, &snap.wheel_h_nms));
                 if t >= next_command_t {
@@ -471,7 +476,7 @@ fn send_commands(
 /// The truth world, the sensor models and the flight software of a run.
 struct Models {
     world: World,
-    gyro: Gyro,
+    gyro: GyroCluster,
     es: EarthSensor,
     dss: SunSensor,
     sps: Sps,
@@ -492,7 +497,10 @@ impl Models {
         let es = earth_sensor(scn, &streams)?;
         Ok(Models {
             world: World::new(&scn.world)?,
-            gyro: Gyro::new(scn.gyro, &streams)?,
+            gyro: match scn.gyro_six_channel {
+                None => GyroCluster::body_axes(scn.gyro, &streams)?,
+                Some(d) => GyroCluster::six_channel(scn.gyro, d, &streams)?,
+            },
             es,
             dss: SunSensor::new(scn.sun_sensor, &streams)?,
             sps: Sps::new(scn.sps.clone(), &streams)?,
@@ -624,6 +632,7 @@ impl BusQueues {
             inputs: FswInputs {
                 t_ns: 0,
                 gyro: None,
+                gyro_redundant: None,
                 earth_sensor: None,
                 sun_sensor: None,
                 sps: None,
@@ -727,6 +736,8 @@ struct EventDetector {
     prev_eclipse: bool,
     prev_mode: Mode,
     prev_outage: bool,
+    /// The six-channel gyro's parity alarm at the previous cycle.
+    prev_gyro_alarm: bool,
     /// The SPS outage edges in ns, sorted, with an `i64::MAX` sentinel;
     /// `next_edge` indexes the first one not yet passed.
     outage_edges: Vec<i64>,
@@ -744,6 +755,7 @@ impl EventDetector {
             prev_eclipse: in_eclipse,
             prev_mode: Mode::DirectSensor,
             prev_outage: false,
+            prev_gyro_alarm: false,
             outage_edges,
             next_edge: 0,
             n_events: 0,
@@ -763,6 +775,32 @@ impl EventDetector {
         let r = sink.event(&Event { t_ns, kind, value });
         self.sink_time += t0.elapsed();
         r.map_err(RunError::Write)
+    }
+
+    /// The six-channel gyro's decisions: a channel isolated (valued with its index), the
+    /// parity alarm raised or cleared.
+    #[cold]
+    fn gyro(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t: i64,
+        g: &nadir_fsw::gyro_redundancy::RedundancyStatus,
+    ) -> Result<(), RunError> {
+        for c in 0..nadir_fsw::gyro_redundancy::N_CHANNELS {
+            if g.isolated_now & (1 << c) != 0 {
+                self.emit(sink, t, EventKind::GyroChannelIsolated, c as f64)?;
+            }
+        }
+        if g.alarm != self.prev_gyro_alarm {
+            let kind = if g.alarm {
+                EventKind::GyroParityAlarm
+            } else {
+                EventKind::GyroParityAlarmCleared
+            };
+            self.emit(sink, t, kind, f64::NAN)?;
+            self.prev_gyro_alarm = g.alarm;
+        }
+        Ok(())
     }
 
     /// FDIR's decisions of one cycle: the command executed, the alarms raised and cleared
@@ -841,6 +879,9 @@ impl EventDetector {
         let f = &tel.fdir;
         if (f.raised | f.cleared) != 0 || f.reinit || f.injected != 0 {
             self.fdir(sink, t, f)?;
+        }
+        if tel.gyro.isolated_now != 0 || tel.gyro.alarm != self.prev_gyro_alarm {
+            self.gyro(sink, t, &tel.gyro)?;
         }
         // The outage state changes only at an edge: tested at the first
         // cycle at or after each.

@@ -5,10 +5,14 @@
 
 use super::error::{check, range_err, ScenarioError};
 use super::file::{
-    EarthSensorModelKind, EsHeadFailureKind, FaultsFile, ScenarioFile, WheelFailureKind,
+    EarthSensorModelKind, EsHeadFailureKind, FaultsFile, GyroChannelFailedFile,
+    GyroChannelFailureKind, GyroLayoutKind, ScenarioFile, WheelFailureKind,
 };
 use super::time::{s_to_ns, Times};
-use nadir_truth::faults::{DssAbsence, EsHeadFailure, EsHeadFault, FaultConfig, WheelFault};
+use nadir_truth::faults::{
+    DssAbsence, EsHeadFailure, EsHeadFault, FaultConfig, GyroChannelFailure, GyroChannelFault,
+    WheelFault,
+};
 
 /// Validate `[faults]`: times inside the run, a head the conical sensor has,
 /// a wheel the spacecraft has.
@@ -21,6 +25,7 @@ pub(crate) fn faults(
         es_head_failed,
         dss_absent,
         wheel_failed,
+        gyro_channel_failed,
     } = &f.faults;
     let t_end = times.duration_s;
     let es_head = match es_head_failed {
@@ -93,9 +98,65 @@ pub(crate) fn faults(
             })
         }
     };
+    let gyro_channel = match gyro_channel_failed {
+        None => None,
+        Some(g) => Some(gyro_channel(f, g, t_end)?),
+    };
     Ok(FaultConfig {
         es_head,
         dss_absent,
         wheel,
+        gyro_channel,
+    })
+}
+
+/// `[faults.gyro_channel_failed]`: a channel of the six-channel layout, the spike in counts.
+fn gyro_channel(
+    f: &ScenarioFile,
+    g: &GyroChannelFailedFile,
+    t_end: f64,
+) -> Result<GyroChannelFault, ScenarioError> {
+    if f.gyro.layout != GyroLayoutKind::SixChannel {
+        return Err(range_err(
+            "faults.gyro_channel_failed.channel",
+            g.channel,
+            "a channel of the six-channel gyro: set gyro.layout = \"six_channel\" (with one \
+             channel per axis there is no redundant channel to fly on)",
+        ));
+    }
+    if g.channel > 5 {
+        return Err(range_err(
+            "faults.gyro_channel_failed.channel",
+            g.channel,
+            "0 ..= 5",
+        ));
+    }
+    let t = check("faults.gyro_channel_failed.t_s", g.t_s, 0.0, t_end)?;
+    let mode = match g.mode {
+        GyroChannelFailureKind::Dead => GyroChannelFailure::Dead,
+        GyroChannelFailureKind::Stuck => GyroChannelFailure::Stuck,
+        GyroChannelFailureKind::Spiking => {
+            let deg = check(
+                "faults.gyro_channel_failed.spike_deg",
+                g.spike_deg.unwrap_or(0.01),
+                -10.0,
+                10.0,
+            )?;
+            let period = check(
+                "faults.gyro_channel_failed.spike_period_s",
+                g.spike_period_s.unwrap_or(1.0),
+                1e-3,
+                1e6,
+            )?;
+            GyroChannelFailure::Spiking {
+                counts: (deg / f.gyro.quantization_deg).round() as i32,
+                period_ns: s_to_ns(period),
+            }
+        }
+    };
+    Ok(GyroChannelFault {
+        channel: g.channel as usize,
+        t_start_ns: s_to_ns(t),
+        mode,
     })
 }

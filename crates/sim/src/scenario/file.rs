@@ -66,6 +66,36 @@ pub struct FaultsFile {
     pub dss_absent: Option<DssAbsentFile>,
     /// `[faults.wheel_failed]`.
     pub wheel_failed: Option<WheelFailedFile>,
+    /// `[faults.gyro_channel_failed]`.
+    pub gyro_channel_failed: Option<GyroChannelFailedFile>,
+}
+
+/// How a gyro channel fails.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GyroChannelFailureKind {
+    /// Zero counts from `t_s`.
+    Dead,
+    /// Its last count increment before `t_s`, repeated.
+    Stuck,
+    /// `spike_deg` extra (alternating in sign) once every `spike_period_s`.
+    Spiking,
+}
+
+/// `[faults.gyro_channel_failed]`: one channel of the six-channel gyro failed from `t_s`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GyroChannelFailedFile {
+    /// Channel, 0 ..= 5.
+    pub channel: u32,
+    /// Failure time, s from the scenario start.
+    pub t_s: f64,
+    /// `"dead"`, `"stuck"` or `"spiking"`.
+    pub mode: GyroChannelFailureKind,
+    /// Spiking: the spike, deg (default 0.01).
+    pub spike_deg: Option<f64>,
+    /// Spiking: one spike every this long, s (default 1).
+    pub spike_period_s: Option<f64>,
 }
 
 /// How an earth-sensor head fails.
@@ -218,6 +248,34 @@ pub struct FdirFile {
     pub reinit_on_divergence: Option<bool>,
     /// Least time between two re-initialisations for divergence, s.
     pub reinit_holdoff_s: Option<f64>,
+    /// `[fdir.gyro]`: the six-channel gyro's parity tests.
+    pub gyro: Option<GyroFdirFile>,
+}
+
+/// `[fdir.gyro]`: the six-channel gyro's parity tests (docs/model.md#gyro-redundancy); keys
+/// left out keep the flight software's defaults.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GyroFdirFile {
+    /// Fast window, cycles.
+    pub window_cycles: Option<u32>,
+    /// Fast-window parity rate that strikes, deg/h.
+    pub parity_threshold_deg_h: Option<f64>,
+    /// Windows in a row that isolate.
+    pub strikes: Option<u32>,
+    /// Normalised per-cycle parity that excludes a sample, deg.
+    pub spike_threshold_deg: Option<f64>,
+    /// Spikes within a window that isolate.
+    pub spikes: Option<u32>,
+    /// Fast windows per slow window.
+    pub slow_windows: Option<u32>,
+    /// Slow-window parity rate after its learnt bias that strikes, deg/h.
+    pub slow_threshold_deg_h: Option<f64>,
+    /// Time constant of the learnt parity bias, s.
+    pub bias_time_constant_s: Option<f64>,
+    /// 1σ of each channel's own drift: an isolation opens the filter's drift covariance by
+    /// what it can change the body drift by, deg/h.
+    pub channel_drift_sigma_deg_h: Option<f64>,
 }
 
 /// `[fault_injection]`: one single-event upset of the filter state, sent through the flight
@@ -449,6 +507,20 @@ pub struct GyroFile {
     pub misalignment_urad: [f64; 6],
     /// Saturation rate, deg/s.
     pub max_rate_deg_s: f64,
+    /// Channel layout.
+    pub layout: GyroLayoutKind,
+    /// Six-channel layout: each channel's own fixed drift beyond the body-axis drift, deg/h.
+    pub channel_drift_deg_h: [f64; 6],
+}
+
+/// The gyro package's channels (docs/model.md#gyro-redundancy).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GyroLayoutKind {
+    /// One channel per body axis (the paper's reading).
+    BodyAxes,
+    /// Both sense axes of the three two-axis gyros, skewed: six channels.
+    SixChannel,
 }
 
 /// Earth-sensor model family.

@@ -68,6 +68,7 @@ pub(crate) fn fsw_params(p: &FswParts<'_>) -> Result<FswParams, ScenarioError> {
     control_tuning(&mut fsw, p.control_file)?;
     filter_tuning(&mut fsw, p.filter_file, &k)?;
     fdir_tuning(&mut fsw.fdir, p.fdir_file)?;
+    gyro_fdir_tuning(&mut fsw.gyro.redundancy, p.fdir_file.gyro.as_ref())?;
     Ok(fsw)
 }
 
@@ -173,6 +174,98 @@ fn fdir_tuning(f: &mut nadir_fsw::fdir::FdirParams, d: &FdirFile) -> Result<(), 
         0.0,
         1.0e7,
         &mut f.reinit_holdoff_s,
+    )?;
+    Ok(())
+}
+
+/// `[fdir.gyro]`'s keys, each against its range (docs/model.md#gyro-redundancy).
+pub(crate) fn gyro_fdir_tuning(
+    r: &mut nadir_fsw::gyro_redundancy::RedundancyParams,
+    d: Option<&super::file::GyroFdirFile>,
+) -> Result<(), ScenarioError> {
+    let Some(d) = d else {
+        return Ok(());
+    };
+    let dph = RAD_PER_DEG / S_PER_H;
+    let count = |key: &str, v: Option<u32>, hi: u32, into: &mut u32| {
+        if let Some(v) = v {
+            *into = check(key, f64::from(v), 1.0, f64::from(hi))? as u32;
+        }
+        Ok::<(), ScenarioError>(())
+    };
+    let real = |key: &str, v: Option<f64>, lo: f64, hi: f64, scale: f64, into: &mut f64| {
+        if let Some(v) = v {
+            *into = check(key, v, lo, hi)? * scale;
+        }
+        Ok::<(), ScenarioError>(())
+    };
+    count(
+        "fdir.gyro.window_cycles",
+        d.window_cycles,
+        100_000,
+        &mut r.window_cycles,
+    )?;
+    count(
+        "fdir.gyro.strikes",
+        d.strikes,
+        1000,
+        &mut r.strikes_to_isolate,
+    )?;
+    count(
+        "fdir.gyro.spikes",
+        d.spikes,
+        100_000,
+        &mut r.spikes_to_isolate,
+    )?;
+    count(
+        "fdir.gyro.slow_windows",
+        d.slow_windows,
+        100_000,
+        &mut r.slow_windows,
+    )?;
+    let (rate, slow) = (d.parity_threshold_deg_h, d.slow_threshold_deg_h);
+    real(
+        "fdir.gyro.parity_threshold_deg_h",
+        rate,
+        1e-6,
+        1e6,
+        dph,
+        &mut r.rate_threshold_rad_s,
+    )?;
+    real(
+        "fdir.gyro.slow_threshold_deg_h",
+        slow,
+        1e-6,
+        1e6,
+        dph,
+        &mut r.slow_threshold_rad_s,
+    )?;
+    let spike = d.spike_threshold_deg;
+    real(
+        "fdir.gyro.spike_threshold_deg",
+        spike,
+        1e-9,
+        10.0,
+        RAD_PER_DEG,
+        &mut r.spike_threshold_rad,
+    )?;
+    let tau = d.bias_time_constant_s;
+    real(
+        "fdir.gyro.bias_time_constant_s",
+        tau,
+        1.0,
+        1e9,
+        1.0,
+        &mut r.bias_time_constant_s,
+    )?;
+    let sd = d.channel_drift_sigma_deg_h;
+    real(
+        "fdir.gyro.channel_drift_sigma_deg_h",
+        sd,
+        0.0,
+        3600.0,
+        dph,
+        &mut r.channel_drift_sigma_rad_s,
     )?;
     Ok(())
 }

@@ -190,6 +190,9 @@ pub struct Scenario {
     pub wheels: WheelsSi,
     /// Gyro (truth model).
     pub gyro: GyroConfig,
+    /// The six-channel layout's per-channel own drifts, rad/s (`None`: three body-axis
+    /// channels).
+    pub gyro_six_channel: Option<[f64; 6]>,
     /// Earth-sensor model in use.
     pub earth_sensor_model: EarthSensorModelKind,
     /// Earth sensor, parametric model (built and validated in every case; used when selected).
@@ -235,6 +238,7 @@ impl Scenario {
         let disturbances = spacecraft::disturbances(&f.disturbances)?;
         let wheels = spacecraft::wheels(&f.wheels)?;
         let (gyro, gyro_period_s) = sensors::gyro(&f.gyro, &times)?;
+        let gyro_six_channel = sensors::gyro_channels(&f.gyro)?;
         let earth_sensor =
             sensors::earth_sensor(&f.earth_sensor, orbit.nodal_period_s, &times, &gyro)?;
         let sun_sensor = sensors::sun_sensor(&f.sun_sensor, &gyro)?;
@@ -258,6 +262,8 @@ impl Scenario {
             fdir_file: &f.fdir,
             uplink: &f.uplink,
         })?;
+        // The channel layout is design, not an error source: the flight software is told it.
+        fsw.gyro.redundancy.six_channel = gyro_six_channel.is_some();
         let world = spacecraft::world_config(spacecraft::WorldParts {
             epoch,
             orbit: &orbit,
@@ -295,6 +301,7 @@ impl Scenario {
             spacecraft,
             wheels,
             gyro,
+            gyro_six_channel,
             earth_sensor_model: f.earth_sensor.model,
             earth_sensor,
             conical_earth_sensor,
@@ -380,9 +387,10 @@ impl Scenario {
     /// two scenarios with equal fingerprints fly the same truth.
     pub fn truth_fingerprint(&self) -> String {
         format!(
-            "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+            "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
             self.world,
             self.gyro,
+            self.gyro_six_channel,
             self.earth_sensor_model,
             self.earth_sensor,
             self.conical_earth_sensor,

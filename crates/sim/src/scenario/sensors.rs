@@ -6,8 +6,8 @@ use super::error::{
     check, check_arr, check_pos, range_err, sensor_err, short_limit, short_number, ScenarioError,
 };
 use super::file::{
-    EarthSensorFile, EarthSensorModelKind, EsAxisFile, FovShapeKind, GyroFile, GyroModelKind,
-    IntrusionFile, IntrusionResponseKind, SpsFile, SunSensorFile,
+    EarthSensorFile, EarthSensorModelKind, EsAxisFile, FovShapeKind, GyroFile, GyroLayoutKind,
+    GyroModelKind, IntrusionFile, IntrusionResponseKind, SpsFile, SunSensorFile,
 };
 use super::time::{s_to_ns, Times};
 use nadir_geometry::consts::{RAD_PER_DEG, S_PER_H};
@@ -119,6 +119,29 @@ pub(crate) fn gyro(g: &GyroFile, times: &Times) -> Result<(GyroConfig, f64), Sce
     };
     gyro.validate().map_err(sensor_err)?;
     Ok((gyro, period_s))
+}
+
+/// The six-channel layout's per-channel drifts (rad/s), `None` with the body-axis layout
+/// (whose `gyro.channel_drift_deg_h` must then be zero: it has no such channels).
+pub(crate) fn gyro_channels(g: &GyroFile) -> Result<Option<[f64; 6]>, ScenarioError> {
+    check_arr(
+        "gyro.channel_drift_deg_h",
+        &g.channel_drift_deg_h,
+        -3600.0,
+        3600.0,
+    )?;
+    match g.layout {
+        GyroLayoutKind::SixChannel => Ok(Some(g.channel_drift_deg_h.map(|x| x * DEG_H))),
+        GyroLayoutKind::BodyAxes => match g.channel_drift_deg_h.iter().find(|x| **x != 0.0) {
+            None => Ok(None),
+            Some(x) => Err(range_err(
+                "gyro.channel_drift_deg_h",
+                *x,
+                "0 with gyro.layout = \"body_axes\" (set gyro.layout = \"six_channel\"; the \
+                 body-axis channels' drift is gyro.fixed_drift_deg_h)",
+            )),
+        },
+    }
 }
 
 /// The gyro's random drift: white per sample (the paper) or Farrenkopf.

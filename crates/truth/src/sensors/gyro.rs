@@ -320,6 +320,32 @@ impl GyroConfig {
     }
 }
 
+/// The stream names of a triad's noise sources, one per channel.
+#[derive(Clone, Copy, Debug)]
+pub struct TriadStreams {
+    /// White rate noise.
+    pub noise: [&'static str; 3],
+    /// Rate random walk.
+    pub bias_walk: [&'static str; 3],
+    /// Gauss–Markov bias.
+    pub gauss_markov: [&'static str; 3],
+}
+
+impl TriadStreams {
+    /// The body-axis channels (and channels 0–2 of the six-channel layout).
+    pub const BODY_AXES: TriadStreams = TriadStreams {
+        noise: names::GYRO_NOISE,
+        bias_walk: names::GYRO_BIAS_WALK,
+        gauss_markov: names::GYRO_GAUSS_MARKOV,
+    };
+    /// Channels 3–5 of the six-channel layout.
+    pub const REDUNDANT: TriadStreams = TriadStreams {
+        noise: names::GYRO_B_NOISE,
+        bias_walk: names::GYRO_B_BIAS_WALK,
+        gauss_markov: names::GYRO_B_GAUSS_MARKOV,
+    };
+}
+
 /// The gyro package model. See the module docs.
 #[derive(Clone, Debug)]
 // Cache-line aligned, as the `World` (16-byte loads never split a line).
@@ -350,10 +376,24 @@ impl Gyro {
     /// Build the model; validates `cfg`. The Gauss–Markov bias (if any) starts
     /// from its stationary distribution (one draw per axis).
     pub fn new(cfg: GyroConfig, streams: &RngStreams) -> Result<Self, SensorConfigError> {
+        Self::triad(cfg, streams, &Mat3::identity(), TriadStreams::BODY_AXES)
+    }
+
+    /// A triad of channels whose sense axes are the rows of `axes` (body axes, unit
+    /// vectors): channel i senses `axes_i · (I + S) Δθ_true`, with `cfg`'s fixed drift,
+    /// noise and quantisation per channel, drawing from the streams `names`
+    /// ([`GyroCluster`](super::gyro_cluster::GyroCluster) builds the six-channel layout
+    /// from two).
+    pub fn triad(
+        cfg: GyroConfig,
+        streams: &RngStreams,
+        axes: &Mat3,
+        names: TriadStreams,
+    ) -> Result<Self, SensorConfigError> {
         cfg.validate()?;
         let [s1, s2, s3] = cfg.scale_factor;
         let [ku1, ku2, ku3, kl1, kl2, kl3] = cfg.misalignment_rad;
-        let sense = Mat3::identity() + Mat3::new(s1, ku1, ku2, kl1, s2, ku3, kl2, kl3, s3);
+        let sense = axes * (Mat3::identity() + Mat3::new(s1, ku1, ku2, kl1, s2, ku3, kl2, kl3, s3));
         let mk = |n: [&str; 3]| {
             [
                 streams.stream(n[0]),
@@ -364,14 +404,14 @@ impl Gyro {
         let mut gyro = Self {
             cfg,
             sense,
-            sense_identity: cfg.scale_factor == [0.0; 3] && cfg.misalignment_rad == [0.0; 6],
+            sense_identity: sense == Mat3::identity(),
             fixed_drift: Vec3::from(cfg.fixed_drift_rad_s),
             q_prev: None,
             t_prev_ns: 0,
             residual_rad: [0.0; 3],
-            noise: mk(names::GYRO_NOISE),
-            bias_walk: mk(names::GYRO_BIAS_WALK),
-            gm: mk(names::GYRO_GAUSS_MARKOV),
+            noise: mk(names.noise),
+            bias_walk: mk(names.bias_walk),
+            gm: mk(names.gauss_markov),
             beta_rad_s: [0.0; 3],
             gm_rad_s: [0.0; 3],
             gm_coef: (-1, 0.0, 0.0),

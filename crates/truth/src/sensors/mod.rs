@@ -8,6 +8,7 @@
 
 pub mod earth_sensor;
 pub mod gyro;
+pub mod gyro_cluster;
 pub mod sps;
 pub mod sun_sensor;
 

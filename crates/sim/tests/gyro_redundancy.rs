@@ -1,0 +1,117 @@
+//! The six-channel gyro (docs/model.md#gyro-redundancy), closed loop, shortened to 3 orbits
+//! with the fault at 13 000 s (the filter in the loop from 6 081 s):
+//!
+//! (the layout's own oracle, the closed form of the six channels' least squares, is
+//! `crates/truth/tests/val_sensors.rs::val_closed_form_six_channel_least_squares`);
+//! * each fault of `scenarios/faults/gyro_channel_*.toml` is isolated on the right channel and
+//!   the knowledge error stays below the paper's 0.02° after it, with no FDIR alarm;
+//! * nominal six-channel runs isolate nothing (no false alarm) on 3 seeds.
+
+use nadir_fsw::gyro_redundancy::RedundancyStatus;
+use nadir_sim::metrics::summary::summarize;
+use nadir_sim::outputs::Col;
+use nadir_sim::run as runner;
+use nadir_sim::scenario::{self, Scenario};
+
+const SCN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/");
+const SHORT: [&str; 3] = [
+    "duration.orbits=3",
+    "control.filter_in_loop_after_s=6081",
+    "output.steady_state_start_s=9000",
+];
+
+fn load(file: Option<&str>, sets: &[&str]) -> Scenario {
+    let mut all: Vec<String> = SHORT.iter().map(|s| s.to_string()).collect();
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let mut files = vec![format!("{SCN}paper.toml")];
+    if let Some(f) = file {
+        files.push(format!("{SCN}faults/{f}"));
+        all.push("faults.gyro_channel_failed.t_s=13000".into());
+    }
+    scenario::load_layers(&files, &all).unwrap_or_else(|e| panic!("{file:?}: {e}"))
+}
+
+/// Run `scn`; the last cycle's redundancy status and the worst |knowledge error| after
+/// `after_s`, deg (from the logged rows).
+fn fly(scn: &Scenario, after_s: f64) -> (RedundancyStatus, f64, Vec<String>) {
+    let mut last = RedundancyStatus::default();
+    let r = runner::run_observed(scn, true, &mut runner::quiet, &mut |_, o| {
+        last = o.telemetry.gyro;
+    })
+    .expect("run");
+    let s = summarize(scn, &r, None);
+    let ts = &r.timeseries;
+    let t = ts.column(Col::T);
+    let e = [
+        ts.column(Col::ROLL_ERR),
+        ts.column(Col::PITCH_ERR),
+        ts.column(Col::YAW_ERR),
+    ];
+    let worst = (0..t.len())
+        .filter(|&i| t[i] > after_s)
+        .map(|i| e.iter().map(|c| c[i].abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let alarms = s.fdir.alarms.iter().map(|a| a.name.to_string()).collect();
+    (last, worst, alarms)
+}
+
+fn isolated(st: &RedundancyStatus) -> Vec<usize> {
+    (0..6).filter(|c| st.isolated_t_ns[*c].is_some()).collect()
+}
+
+fn check_fault(file: &str, channel: usize) {
+    let scn = load(Some(file), &[]);
+    let (st, worst, alarms) = fly(&scn, 13_000.0);
+    assert_eq!(isolated(&st), vec![channel], "{file}: {st:?}");
+    let t = st.isolated_t_ns[channel].unwrap() as f64 * 1e-9;
+    assert!(
+        (13_000.0..13_300.0).contains(&t),
+        "{file}: isolated at {t} s"
+    );
+    assert!(
+        worst < 0.02,
+        "{file}: knowledge error {worst}° after the fault"
+    );
+    assert!(alarms.is_empty(), "{file}: FDIR alarms {alarms:?}");
+}
+
+#[test]
+fn a_dead_channel_is_isolated_and_the_knowledge_stays_within_the_paper() {
+    check_fault("gyro_channel_dead.toml", 0);
+}
+
+#[test]
+fn a_stuck_channel_is_isolated_by_the_drift_level_test() {
+    check_fault("gyro_channel_stuck.toml", 1);
+}
+
+#[test]
+fn a_spiking_channel_has_its_spikes_excluded_then_is_isolated() {
+    check_fault("gyro_channel_spiking.toml", 4);
+}
+
+#[test]
+fn nominal_six_channel_runs_isolate_nothing() {
+    for seed in ["seed=1", "seed=2", "seed=3"] {
+        let scn = load(
+            None,
+            &[
+                "gyro.layout=six_channel",
+                "gyro.channel_drift_deg_h=[0.5, -0.3, 0.2, -0.4, 0.3, -0.2]",
+                seed,
+            ],
+        );
+        let (st, worst, alarms) = fly(&scn, 9000.0);
+        assert_eq!(isolated(&st), Vec::<usize>::new(), "{seed}: {st:?}");
+        assert!(!st.alarm && st.n_spikes_excluded == 0, "{seed}: {st:?}");
+        assert!(
+            worst < 0.02 && alarms.is_empty(),
+            "{seed}: {worst} {alarms:?}"
+        );
+        // The margins: the fast test below a tenth of its 3 deg/h threshold, the slow one
+        // below two thirds of its 0.15 deg/h.
+        let dph = 180.0 / std::f64::consts::PI * 3600.0;
+        assert!(st.max_window_rate_rad_s * dph < 1.0, "{seed}: {st:?}");
+        assert!(st.max_slow_deviation_rad_s * dph < 0.1, "{seed}: {st:?}");
+    }
+}
