@@ -178,3 +178,35 @@ fn quiet_cycles_match_general_path_through_fdir_transitions() {
         "the run should pass through FDIR's mode restrictions: {modes:?}"
     );
 }
+
+/// The six-channel gyro: its least squares and parity tests run before the path choice, so a
+/// spiking channel's exclusions and its isolation (and the drift-covariance opening) leave the
+/// quiet path's outputs bit-identical to the general path's.
+#[test]
+fn quiet_cycles_match_general_path_through_a_gyro_channel_isolation() {
+    let sets: Vec<String> = [
+        "duration.orbits=0.3",
+        "control.filter_in_loop_after_s=900",
+        "output.steady_state_start_s=0",
+        "gyro.layout=six_channel",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let toml = "[faults.gyro_channel_failed]\nchannel = 2\nt_s = 1200.0\nmode = \"spiking\"\n";
+    let scn = scenario::build(Some((toml, "test.toml")), &sets).expect("valid scenario");
+    let mut bus: Vec<FswInputs> = Vec::new();
+    runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
+        bus.push(*inp)
+    })
+    .expect("run");
+    let mut a = FlightSoftware::new(scn.fsw).expect("same parameters");
+    let mut b = FlightSoftware::new(scn.fsw).expect("same parameters");
+    let mut isolated = false;
+    for (k, inp) in bus.iter().enumerate() {
+        let (oa, ob) = (a.step(inp), b.step_general_path_only(inp));
+        isolated |= ob.telemetry.gyro.isolated_now != 0;
+        assert_eq!(format!("{oa:?}"), format!("{ob:?}"), "cycle {k} differs");
+    }
+    assert!(isolated, "the spiking channel was isolated within the run");
+}
