@@ -58,6 +58,10 @@ pub struct FlightSoftware {
     gyro: GyroProcessor,
     /// The six-channel layout's least squares and parity tests (off with three channels).
     redundant: RedundantGyro,
+    /// `params.gyro.redundancy.six_channel`.
+    six_channel: bool,
+    /// With six channels, this cycle's combined raw increment (body axes, rad).
+    raw6: Vec3,
     orbit: OrbitFrame,
     filter: AttitudeFilter,
     control: Controller,
@@ -136,6 +140,8 @@ impl FlightSoftware {
             params,
             gyro,
             redundant,
+            six_channel: params.gyro.redundancy.six_channel,
+            raw6: Vec3::zeros(),
             orbit,
             control,
             q_sensor_from_body,
@@ -217,53 +223,50 @@ impl FlightSoftware {
     /// gyro, the attitude, control and telemetry), so the outputs are bit-identical to the
     /// general path's (test `quiet_cycles_match_general_path`).
     pub fn step(&mut self, inputs: &FswInputs) -> &FswOutputs {
-        let raw = self.raw_gyro(inputs);
+        if self.six_channel {
+            self.redundant_gyro(inputs);
+        }
         if inputs.sps.is_none()
             && inputs.earth_sensor.is_none()
             && inputs.sun_sensor.is_none()
             && !self.fdir.decision_due(inputs.t_ns)
         {
-            if let Some(raw) = raw.as_ref() {
-                if self.step_quiet(inputs.t_ns, raw, inputs.wheels.as_ref()) {
+            if let Some(pkt) = inputs.gyro.as_ref() {
+                if self.step_quiet(inputs.t_ns, pkt, inputs.wheels.as_ref()) {
                     return &self.out;
                 }
             }
         }
-        self.step_general(inputs, raw)
+        self.step_general(inputs)
     }
 
-    /// The cycle's raw gyro increment in gyro axes (counts × quantum; with six channels their
-    /// least-squares combination in body axes, after the parity tests), before the uplinked
-    /// calibration. Computed once per cycle, before either path.
-    #[inline(always)]
-    fn raw_gyro(&mut self, inputs: &FswInputs) -> Option<Vec3> {
-        let pkt = inputs.gyro.as_ref()?;
-        if !self.redundant.on() {
-            return Some(self.gyro.raw_angle_rad(pkt));
-        }
-        Some(self.redundant_gyro(pkt, inputs.gyro_redundant.as_ref()))
-    }
-
-    /// [`FlightSoftware::raw_gyro`] with the six-channel layout; its status into the telemetry.
+    /// The six-channel layout, before either path: the least-squares combination of the
+    /// channels after the parity tests, into `raw6` (read by [`Self::gyro_increment`]); its
+    /// status into the telemetry; an isolation's drift-covariance opening.
     #[inline(never)]
-    fn redundant_gyro(&mut self, pkt: &GyroPacket, b: Option<&GyroPacket>) -> Vec3 {
+    fn redundant_gyro(&mut self, inputs: &FswInputs) {
+        let Some(pkt) = inputs.gyro.as_ref() else {
+            return;
+        };
         let g = self.params.gyro;
-        let raw = self
+        let b = inputs.gyro_redundant.as_ref();
+        self.raw6 = self
             .redundant
             .combine(pkt, b, g.count_rad, pkt.t_ns, g.interval_s);
         if let Some(cov) = self.redundant.drift_change_covariance() {
             self.filter.add_drift_covariance(cov);
         }
         self.out.telemetry.gyro = *self.redundant.status();
-        raw
     }
 
     /// [`FlightSoftware::step`] without the quiet-cycle path (every cycle through the general
     /// path): the reference the quiet path is tested against. Not for flight use.
     #[doc(hidden)]
     pub fn step_general_path_only(&mut self, inputs: &FswInputs) -> &FswOutputs {
-        let raw = self.raw_gyro(inputs);
-        self.step_general(inputs, raw)
+        if self.six_channel {
+            self.redundant_gyro(inputs);
+        }
+        self.step_general(inputs)
     }
 
     /// The cycle without measurements, or `false` if it does not apply (then nothing has been
@@ -279,7 +282,7 @@ impl FlightSoftware {
     /// (fields unchanged since the last cycle are not rewritten: mode, drift estimate, number
     /// of covariance resets). The state (attitudes, filter) is changed only after the last test.
     #[inline(always)]
-    fn step_quiet(&mut self, t_ns: i64, raw: &Vec3, wheels: Option<&WheelTach>) -> bool {
+    fn step_quiet(&mut self, t_ns: i64, pkt: &GyroPacket, wheels: Option<&WheelTach>) -> bool {
         if !(self.initialised
             && self.params.control.orbit_rate_compensation
             && self.last_source != OrbitSource::Denied)
@@ -295,7 +298,7 @@ impl FlightSoftware {
         let Some((q_oi, omega_o)) = self.orbit.fast_frame(t_ns) else {
             return false;
         };
-        let (inc, dtheta, omega_b) = self.gyro_increment(raw);
+        let (inc, dtheta, omega_b) = self.gyro_increment(pkt);
         let Some(dq) = nadir_geometry::quat_from_rotvec_series(&-dtheta) else {
             return false;
         };
@@ -357,9 +360,14 @@ impl FlightSoftware {
     /// Gyro: raw increment → corrected body increment (uplinked calibration), minus the
     /// filter drift × Δt. Returns (corrected increment, increment minus drift, body rate ω_b).
     #[inline(always)]
-    fn gyro_increment(&self, raw: &Vec3) -> (Vec3, Vec3, Vec3) {
+    fn gyro_increment(&self, pkt: &GyroPacket) -> (Vec3, Vec3, Vec3) {
         let dt = self.params.gyro.interval_s;
-        let inc = self.gyro.process_raw(raw);
+        let raw = if self.six_channel {
+            self.raw6
+        } else {
+            self.gyro.raw_angle_rad(pkt)
+        };
+        let inc = self.gyro.process_raw(&raw);
         let b = Vec3::from(self.filter.drift_rad_s());
         let dtheta = inc - b * dt;
         (inc, dtheta, dtheta / dt)
@@ -369,8 +377,8 @@ impl FlightSoftware {
     /// the direct one in direct-sensor mode) and advance the filter's oscillator states.
     /// Returns the body rate ω_b.
     #[inline(always)]
-    fn gyro_cycle(&mut self, raw: &Vec3) -> Vec3 {
-        let (inc, dtheta, omega_b) = self.gyro_increment(raw);
+    fn gyro_cycle(&mut self, pkt: &GyroPacket) -> Vec3 {
+        let (inc, dtheta, omega_b) = self.gyro_increment(pkt);
         if self.initialised {
             let dq = quat_from_rotvec(&-dtheta);
             self.q_body_from_eci = qmul(&dq, &self.q_body_from_eci);
@@ -504,7 +512,7 @@ impl FlightSoftware {
     /// mode and the control, each a stage below (inlined: one function in
     /// the binary, as before).
     #[inline(never)]
-    fn step_general(&mut self, inputs: &FswInputs, raw: Option<Vec3>) -> &FswOutputs {
+    fn step_general(&mut self, inputs: &FswInputs) -> &FswOutputs {
         let t_ns = inputs.t_ns;
         // Outputs are written in place and returned by reference (no per-cycle copy).
         begin_cycle(&mut self.out.telemetry, t_ns);
@@ -514,8 +522,8 @@ impl FlightSoftware {
         let q_oi = orb.q_orbit_from_eci;
         // 3. Gyro.
         let mut omega_b = Vec3::zeros();
-        if let Some(raw) = raw.as_ref() {
-            omega_b = self.gyro_cycle(raw);
+        if let Some(pkt) = inputs.gyro.as_ref() {
+            omega_b = self.gyro_cycle(pkt);
         }
         let es_new = self.earth_sensor_stage(inputs, t_ns, &orb);
         if !self.initialised && !self.try_initialise(&orb, es_new) {

@@ -1208,8 +1208,8 @@ fn val_closed_form_six_channel_least_squares() {
         let w = Vec3::new(1e-3 * (0.01 * t).sin(), -1.1e-3, 5e-4 * (0.003 * t).cos());
         let d = w * dt;
         sum_true += d;
-        let (a, b) = g.sample_rate_integral(&snap, &d);
-        let b = b.expect("six channels");
+        let a = g.sample_rate_integral(&snap, &d);
+        let b = g.sample_redundant(&snap, &d).expect("six channels");
         for c in 0..3 {
             counts[c] += i64::from(a.delta_counts[c]);
             counts[3 + c] += i64::from(b.delta_counts[c]);

@@ -376,12 +376,13 @@ fn run_inner(
                 md.gyro.reset(snap);
             } else {
                 bus.inputs.t_ns = t;
-                let (mut a, mut b) = md.gyro.sample_rate_integral(snap, &dtheta_true);
-                if let Some(f) = md.faults.as_mut() {
-                    f.gyro(&mut a, b.as_mut());
+                bus.inputs.gyro = Some(md.gyro.sample_rate_integral(snap, &dtheta_true));
+                if md.gyro.is_six_channel() {
+                    bus.inputs.gyro_redundant = md.gyro.sample_redundant(snap, &dtheta_true);
                 }
-                bus.inputs.gyro = Some(a);
-                bus.inputs.gyro_redundant = b;
+                if let Some(f) = md.faults.as_mut() {
+                    gyro_fault(f, &mut bus.inputs);
+                }
                 bus.deliver(t);
                 bus.inputs.wheels = Some(md.drive.tach(t, &snap.wheel_h_nms));
                 if t >= next_command_t {
@@ -471,6 +472,14 @@ fn send_commands(
         *next += 1;
     }
     i64::MAX
+}
+
+/// The gyro packets as the faulty package outputs them (a `[faults]` section only).
+#[cold]
+fn gyro_fault(f: &mut Faults, inputs: &mut FswInputs) {
+    if let Some(a) = inputs.gyro.as_mut() {
+        f.gyro(a, inputs.gyro_redundant.as_mut());
+    }
 }
 
 /// The truth world, the sensor models and the flight software of a run.

@@ -100,20 +100,22 @@ impl GyroCluster {
         }
     }
 
-    /// The packets for the interval ending at `snap.t_ns` from the true `∫ω dt`
-    /// ([`Gyro::sample_rate_integral`]); the second is `None` with three channels.
+    /// Channels 0–2's packet for the interval ending at `snap.t_ns` from the true `∫ω dt`
+    /// ([`Gyro::sample_rate_integral`]).
     #[inline(always)]
-    pub fn sample_rate_integral(
+    pub fn sample_rate_integral(&mut self, snap: &TruthSnapshot, dtheta_true: &Vec3) -> GyroPacket {
+        self.a.sample_rate_integral(snap, dtheta_true)
+    }
+
+    /// Channels 3–5's packet for the same interval (`None` with three channels).
+    #[cold]
+    pub fn sample_redundant(
         &mut self,
         snap: &TruthSnapshot,
         dtheta_true: &Vec3,
-    ) -> (GyroPacket, Option<GyroPacket>) {
-        let a = self.a.sample_rate_integral(snap, dtheta_true);
-        let b = self
-            .b
-            .as_mut()
-            .map(|b| b.sample_rate_integral(snap, dtheta_true));
-        (a, b)
+    ) -> Option<GyroPacket> {
+        let b = self.b.as_mut()?;
+        Some(b.sample_rate_integral(snap, dtheta_true))
     }
 
     /// True drift rate in body axes, rad/s (for truth logging): the body-axis channels'
