@@ -15,6 +15,11 @@ Per fault, from the run's summary.json, events.csv and timeseries.csv (10 s rows
   when the fault persists), deg;
 - recovered: the time after the onset from which the knowledge error stays below
   the paper's 0.02° on every axis for the rest of the run ("never" otherwise);
+- isolated: the heads FDIR isolated (es_head<k>_isolated) and the wheels declared failed
+  (summary.json fdir.wheels_failed) after the onset, against what the fault is (the failed
+  head or wheel of the scenario; head 1 for the Sun and Moon in the conical sensor's scan);
+- roll/pitch recovered: the same as recovered on roll and pitch only (yaw is unobserved when
+  the sun sensor never sees the Sun);
 - final: the steady-state p99.73 of the knowledge error, r / p / y, deg.
 Writes fault_matrix.md and fault_matrix.json into --out. Standard library only
 (csv, json), so it runs without a virtual environment.
@@ -47,6 +52,19 @@ def fault_window(scn):
     if "fault_injection" in scn and "seu_at_s" in scn["fault_injection"]:
         return float(scn["fault_injection"]["seu_at_s"]), None
     return 0.0, None
+
+
+# The conical intrusion scenarios put the body in head 1's strip (their comments).
+EXPECTED = {"es_sun_intrusion": ["head 1"], "es_moon_intrusion": ["head 1"]}
+
+
+def expected_isolation(name, scn):
+    f = scn.get("faults", {})
+    if "es_head_failed" in f:
+        return [f"head {f['es_head_failed'].get('head', 1)}"]
+    if "wheel_failed" in f:
+        return [f"wheel {f['wheel_failed']['wheel']}"]
+    return EXPECTED.get(name, [])
 
 
 def series(path):
@@ -83,6 +101,12 @@ def row_of(name, toml_path, out, nadir, orbits, sets=()):
     bad = [tt for r, tt in zip(ts, t) if tt >= onset and
            max(abs(float(r[c])) for c in ("roll_err_deg", "pitch_err_deg", "yaw_err_deg")) >= 0.02]
     recovered = None if (bad and bad[-1] >= t[-1]) else ((bad[-1] - onset + 10.0) if bad else 0.0)
+    bad_rp = [tt for r, tt in zip(ts, t) if tt >= onset and
+              max(abs(float(r[c])) for c in ("roll_err_deg", "pitch_err_deg")) >= 0.02]
+    recovered_rp = None if (bad_rp and bad_rp[-1] >= t[-1]) else ((bad_rp[-1] - onset + 10.0) if bad_rp else 0.0)
+    isolated = sorted({f"head {n[len('es_head')]}" for _, n in after if n.startswith("es_head")}
+                      | {f"wheel {w['wheel']}" for w in s["fdir"].get("wheels_failed", []) if w["t_s"] >= onset})
+    expected = expected_isolation(name, scn)
     modes = [(m["t_s"], m["to"]) for m in s["fdir"]["mode_transitions"]]
     return {
         "fault": name,
@@ -93,6 +117,11 @@ def row_of(name, toml_path, out, nadir, orbits, sets=()):
         "time_to_detect_s": (after[0][0] - onset) if after else None,
         "worst_pointing_deg": worst,
         "recovered_after_s": recovered,
+        "roll_pitch_recovered_after_s": recovered_rp,
+        "isolated": isolated,
+        "expected_isolation": expected,
+        "isolation_correct": isolated == sorted(expected),
+        "dss_updates": sum(1 for _ in open(os.path.join(d, "events.csv")) if ",dss_update," in _),
         "final_knowledge_p9973_deg": [s["metrics"]["estimation_error_deg"][a]["p9973_abs"]
                                       for a in ("roll_x", "pitch_y", "yaw_z")],
         "mode_transitions": modes,
@@ -107,19 +136,23 @@ def fmt(x, d=4):
 
 
 def markdown(rows):
-    out = ["| fault | onset s | FDIR alarms after onset (first, s after onset) | worst pointing r/p/y deg | "
-           "knowledge < 0.02° from (s after onset) | final knowledge p99.73 r/p/y deg | alarms active at end |",
-           "|---|---|---|---|---|---|---|"]
+    out = ["| fault | onset s | FDIR alarms after onset (first, s after onset) | isolated (correct?) | "
+           "worst pointing r/p/y deg | knowledge < 0.02° from (s after onset) | roll, pitch < 0.02° from | "
+           "final knowledge p99.73 r/p/y deg | alarms active at end | DSS updates |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "refused" in r:
-            out.append(f"| {r['fault']} | — | refused at input: {r['refused']} | — | — | — | — |")
+            out.append(f"| {r['fault']} | — | refused at input: {r['refused']} | — | — | — | — | — | — | — |")
             continue
-        al = ", ".join(f"{a['name']} (+{a['t_s'] - r['onset_s']:.0f})" for a in r["alarms_after_onset"][:4]) or "none"
+        al = ", ".join(f"{a['name']} (+{a['t_s'] - r['onset_s']:.1f})" for a in r["alarms_after_onset"][:4]) or "none"
         w = " / ".join(fmt(x, 3) for x in r["worst_pointing_deg"])
         k = " / ".join(fmt(x, 3) for x in r["final_knowledge_p9973_deg"])
         rec = "never" if r["recovered_after_s"] is None else f"{r['recovered_after_s']:.0f}"
-        out.append(f"| {r['fault']} | {r['onset_s']:.0f} | {al} | {w} | {rec} | {k} | "
-                   f"{', '.join(r['active_alarms_at_end']) or 'none'} |")
+        rrp = "never" if r["roll_pitch_recovered_after_s"] is None else f"{r['roll_pitch_recovered_after_s']:.0f}"
+        iso = ", ".join(r["isolated"]) or "none"
+        iso += " (yes)" if r["isolation_correct"] else f" (no: expected {', '.join(r['expected_isolation']) or 'none'})"
+        out.append(f"| {r['fault']} | {r['onset_s']:.0f} | {al} | {iso} | {w} | {rec} | {rrp} | {k} | "
+                   f"{', '.join(r['active_alarms_at_end']) or 'none'} | {r['dss_updates']} |")
     return "\n".join(out) + "\n"
 
 

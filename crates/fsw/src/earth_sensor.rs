@@ -64,8 +64,9 @@
 //! ## Assumptions / limitations
 //! Spherical horizon in steps 1–5 (the oblate/seasonal part is what the
 //! corrections remove); the nadir is the geocentric direction (orbit frame
-//! z = −r̂); no yaw coupling (nadir sensors cannot see yaw); no Sun/Moon
-//! rejection logic beyond the per-head `valid` flag.
+//! z = −r̂); no yaw coupling (nadir sensors cannot see yaw). Sun/Moon
+//! rejection is FDIR's per-head isolation ([`chords_to_solutions`] gives it
+//! each head alone, with its own table; `crate::fdir::Fdir::es_heads`).
 //!
 //! ## References
 //! docs/model.md#conical-earth-sensor; Wertz (ed.) 1978 §7.1; Alex & Shrivastava, IEEE TAES
@@ -180,6 +181,10 @@ pub struct ConicalProcessingParams {
     pub apply_corrections: bool,
     /// Correction tables [roll, pitch].
     pub corrections: [HarmonicCorrection; 2],
+    /// Per-head correction tables `[head][roll, pitch]`: the ground's prediction of the
+    /// systematic error of each head processed alone (applied when the flight software flies
+    /// on one head, [`EsSolutions::head`]; zero when the ground uplinked none).
+    pub head_corrections: [[HarmonicCorrection; 2]; 2],
 }
 
 /// What the processing takes from the rest of the flight software.
@@ -222,6 +227,7 @@ impl ConicalProcessingParams {
             nominal_orbit_radius_m: 7_204_086.2,
             apply_corrections: false,
             corrections: [HarmonicCorrection::ZERO; 2],
+            head_corrections: [[HarmonicCorrection::ZERO; 2]; 2],
         }
     }
 
@@ -271,7 +277,11 @@ impl ConicalProcessingParams {
             r,
             "above the horizon (R_E + h + 1 km) and < 5e7 m",
         )?;
-        for c in &self.corrections {
+        for c in self
+            .corrections
+            .iter()
+            .chain(self.head_corrections.iter().flatten())
+        {
             for v in c
                 .cos
                 .iter()
@@ -429,11 +439,17 @@ pub fn systematic_correction_rad(
     nav: &EsNavContext,
     p: &ConicalProcessingParams,
 ) -> Option<(f64, f64)> {
+    correction_pair(nav, &p.corrections)
+}
+
+/// The correction of the table pair `[roll, pitch]` at the orbit position `nav`, rad.
+#[inline]
+fn correction_pair(nav: &EsNavContext, tables: &[HarmonicCorrection; 2]) -> Option<(f64, f64)> {
     let (cu, su) = argument_of_latitude_cos_sin(&nav.r_eci_m, &nav.v_eci_m_s)?;
     // Both tables in one pass of the cos ku, sin ku recurrence
     // (= `eval_cos_sin` per table).
     let s = nav.sin_sun_dec;
-    let [t0, t1] = &p.corrections;
+    let [t0, t1] = tables;
     let mut e0 = t0.cos[0] + t0.cos_per_sin_dec[0] * s;
     let mut e1 = t1.cos[0] + t1.cos_per_sin_dec[0] * s;
     let (mut ck, mut sk) = (cu, su);
@@ -449,14 +465,41 @@ pub fn systematic_correction_rad(
     Some((e0, e1))
 }
 
-/// Chords → (roll, pitch), rad (module docs). `None` when no fitted head is
-/// valid or no nadir-angle root exists. Corrections are applied only when
-/// `p.apply_corrections` and `nav` is given. No allocation, no panic.
-pub fn chords_to_roll_pitch(
+/// The conical sensor's sample processed three ways: both heads as one measurement (what
+/// [`chords_to_roll_pitch`] returns) and each head alone with its own correction table
+/// (`head_corrections`), for FDIR's per-head consistency test and for flying on one head.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EsSolutions {
+    /// Every valid fitted head (two-head tables): [`chords_to_roll_pitch`].
+    pub combined: Option<(f64, f64)>,
+    /// Each head alone (its own table), `None` when it is invalid or has no root.
+    pub head: [Option<(f64, f64)>; 2],
+}
+
+/// (roll, pitch) of the unit-normalisable nadir `sum` (body axes), before corrections.
+#[inline(always)]
+fn nadir_to_roll_pitch(sum: &Vec3) -> Option<(f64, f64)> {
+    let nn = sum.norm();
+    if !(nn > 0.0) {
+        return None;
+    }
+    let n = sum / nn;
+    let nxy = sqrt(n.x * n.x + n.y * n.y);
+    Some(if nxy > 0.0 {
+        let ang = atan2_small(nxy, n.z);
+        (ang * n.y / nxy, -ang * n.x / nxy)
+    } else {
+        (0.0, 0.0)
+    })
+}
+
+/// Each fitted head's nadir vector in body axes (steps 1–3), `None` for an invalid head.
+#[inline(always)]
+fn head_nadirs(
     chords: &EarthSensorChords,
     nav: Option<&EsNavContext>,
     p: &ConicalProcessingParams,
-) -> Option<(f64, f64)> {
+) -> Option<[Option<Vec3>; 2]> {
     let r = match nav {
         Some(n) => n.r_eci_m.norm(),
         None => p.nominal_orbit_radius_m,
@@ -470,9 +513,14 @@ pub fn chords_to_roll_pitch(
     let cos_rho = sqrt((1.0 - sin_rho) * (1.0 + sin_rho));
     let n_used = (p.n_heads.min(chords.n_heads) as usize).min(2);
     let (sg, cg) = sincos(p.cone_half_angle_rad);
-    let mut sum = Vec3::zeros();
-    let mut k = 0;
-    for (h, c) in p.heads.iter().zip(chords.heads.iter()).take(n_used) {
+    let mut out = [None; 2];
+    for (k, (h, c)) in p
+        .heads
+        .iter()
+        .zip(chords.heads.iter())
+        .enumerate()
+        .take(n_used)
+    {
         if !c.valid || !c.width_rad.is_finite() || !c.mid_phase_rad.is_finite() {
             continue;
         }
@@ -485,31 +533,75 @@ pub fn chords_to_roll_pitch(
         };
         let (sm, cm) = sin_cos_small(c.mid_phase_rad + h.reference_phase_rad);
         let n_h = Vec3::new(se * cm, se * sm, ce);
-        sum += q_body_from_head * n_h;
+        out[k] = Some(q_body_from_head * n_h);
+    }
+    Some(out)
+}
+
+/// [`EsSolutions`] of a sample (module docs; each head alone is step 4's one-head case with
+/// that head's table `head_corrections[k]` in step 6). No allocation, no panic.
+pub fn chords_to_solutions(
+    chords: &EarthSensorChords,
+    nav: Option<&EsNavContext>,
+    p: &ConicalProcessingParams,
+) -> EsSolutions {
+    let Some(n) = head_nadirs(chords, nav, p) else {
+        return EsSolutions::default();
+    };
+    let corr = if p.apply_corrections { nav } else { None };
+    let mut out = EsSolutions {
+        combined: combine(&n, corr, p),
+        head: [None; 2],
+    };
+    for k in 0..2 {
+        let Some(nk) = n[k] else { continue };
+        out.head[k] = nadir_to_roll_pitch(&nk).map(|(mut roll, mut pitch)| {
+            if let Some((cr, cp)) =
+                corr.and_then(|nav| correction_pair(nav, &p.head_corrections[k]))
+            {
+                roll -= cr;
+                pitch -= cp;
+            }
+            (roll, pitch)
+        });
+    }
+    out
+}
+
+/// Step 4–6 over the valid heads: the mean nadir, its angles, the two-head corrections.
+#[inline(always)]
+fn combine(
+    n: &[Option<Vec3>; 2],
+    corr: Option<&EsNavContext>,
+    p: &ConicalProcessingParams,
+) -> Option<(f64, f64)> {
+    let mut sum = Vec3::zeros();
+    let mut k = 0;
+    for v in n.iter().flatten() {
+        sum += v;
         k += 1;
     }
     if k == 0 {
         return None;
     }
-    let nn = sum.norm();
-    if !(nn > 0.0) {
-        return None;
-    }
-    let n = sum / nn;
-    let nxy = sqrt(n.x * n.x + n.y * n.y);
-    let (mut roll, mut pitch) = if nxy > 0.0 {
-        let ang = atan2_small(nxy, n.z);
-        (ang * n.y / nxy, -ang * n.x / nxy)
-    } else {
-        (0.0, 0.0)
-    };
-    if p.apply_corrections {
-        if let Some(nav) = nav {
-            if let Some((cr, cp)) = systematic_correction_rad(nav, p) {
-                roll -= cr;
-                pitch -= cp;
-            }
+    let (mut roll, mut pitch) = nadir_to_roll_pitch(&sum)?;
+    if let Some(nav) = corr {
+        if let Some((cr, cp)) = systematic_correction_rad(nav, p) {
+            roll -= cr;
+            pitch -= cp;
         }
     }
     Some((roll, pitch))
+}
+
+/// Chords → (roll, pitch), rad (module docs). `None` when no fitted head is
+/// valid or no nadir-angle root exists. Corrections are applied only when
+/// `p.apply_corrections` and `nav` is given. No allocation, no panic.
+pub fn chords_to_roll_pitch(
+    chords: &EarthSensorChords,
+    nav: Option<&EsNavContext>,
+    p: &ConicalProcessingParams,
+) -> Option<(f64, f64)> {
+    let n = head_nadirs(chords, nav, p)?;
+    combine(&n, if p.apply_corrections { nav } else { None }, p)
 }

@@ -55,6 +55,7 @@
 //! | `es_suspected`, `dss_suspected` | sensor (suspected) | re-open the attitude covariance |
 //! | `es_fault`, `es_lost` | earth sensor | ES not fused; **safe mode**: attitude hold on the filter's gyro-propagated attitude (rate damping only, zero attitude error, if the filter is diverged too) |
 //! | `dss_fault` | sun sensor | DSS not fused for `dss_isolation_s` |
+//! | `es_head0_isolated`, `es_head1_isolated` | one head of the conical earth sensor: invalid for `es_head_lost_after` samples, or disagreeing with the other head by more than `es_head_disagree_rad` for `es_head_isolate_after` samples and the farther from the filter's prediction | fly on the other head (its own ground table, twice the ES variance); readmitted after `es_head_clear_after` samples valid and agreeing ([`Fdir::es_heads`]) |
 //! | `nis_window`, `nis_bias` (one window) | — (suspected) | none yet |
 //! | `filter_diverged` | filter | flagged; with `reinit_on_divergence` (off by default), re-initialise the filter from the sensors (ES roll, pitch; DSS yaw when a sample is fresh, else the known-good checkpoint's yaw, [`Checkpoint`]) and **direct-sensor control**, at most once per `reinit_holdoff_s` |
 //! | `cov_health` | filter | the repair, then the re-initialisation from the sensors |
@@ -66,7 +67,8 @@
 //! window has failed for `settle_s` and, after a re-initialisation, a sun-sensor update has
 //! been accepted (yaw observed again).
 //!
-//! Assumptions: one earth sensor and one sun sensor, no redundancy, so a slow sensor error that
+//! Assumptions: one earth sensor (two heads when conical) and one sun sensor, so a slow error
+//! common to the earth sensor's heads (or of its one measurement) that
 //! stays inside the gate is not separable from filter divergence: it is declared a filter
 //! divergence, and the re-initialisation follows the sensor, as everything else does. An
 //! earth-sensor step smaller than the re-opened gate (5°) is absorbed as a re-acquisition and
@@ -94,8 +96,12 @@ pub mod alarm {
     pub const COV_HEALTH: u16 = 1 << 7;
     /// The filter is declared diverged (re-initialised, out of the loop until re-acquired).
     pub const FILTER_DIVERGED: u16 = 1 << 8;
+    /// Earth-sensor head 0 isolated (invalid or inconsistent with head 1): flying on head 1.
+    pub const ES_HEAD0: u16 = 1 << 9;
+    /// Earth-sensor head 1 isolated: flying on head 0.
+    pub const ES_HEAD1: u16 = 1 << 10;
     /// Number of alarms.
-    pub const N: usize = 9;
+    pub const N: usize = 11;
     /// Names, by bit index.
     pub const NAMES: [&str; N] = [
         "es_suspected",
@@ -107,6 +113,8 @@ pub mod alarm {
         "nis_bias",
         "cov_health",
         "filter_diverged",
+        "es_head0_isolated",
+        "es_head1_isolated",
     ];
 }
 
@@ -156,6 +164,17 @@ pub struct FdirParams {
     /// again sooner is a model or sensor error that a re-initialisation does not cure, and is
     /// flagged only.
     pub reinit_holdoff_s: f64,
+    /// Two valid heads disagree when their one-head (roll, pitch) differ by more than this
+    /// (the length of the difference), rad.
+    pub es_head_disagree_rad: f64,
+    /// Consecutive disagreeing samples (not fused meanwhile) before the head farther from the
+    /// filter's prediction is isolated.
+    pub es_head_isolate_after: u32,
+    /// Consecutive invalid samples of one head (the other valid) before it is isolated.
+    pub es_head_lost_after: u32,
+    /// Consecutive samples of an isolated head, valid and agreeing with the other head, that
+    /// readmit it.
+    pub es_head_clear_after: u32,
 }
 
 impl Default for FdirParams {
@@ -182,6 +201,13 @@ impl Default for FdirParams {
             reinit_keeps_drift: false,
             reinit_on_divergence: false,
             reinit_holdoff_s: 21_600.0,
+            // 0.4°: 5σ of the difference of the two one-head measurements, σ = 2 × the filter's
+            // 0.04° ES noise (measured on the conical scenario with the ground's per-head
+            // tables: 0.061° roll, 0.081° pitch); far below the 5° a combined-gate fault needs.
+            es_head_disagree_rad: 0.4 * core::f64::consts::PI / 180.0,
+            es_head_isolate_after: 8,
+            es_head_lost_after: 8,
+            es_head_clear_after: 120,
         }
     }
 }
@@ -263,6 +289,24 @@ impl FdirParams {
             self.dss_isolation_s >= 0.0 && self.dss_isolation_s <= 1.0e6,
             "0 ..= 1e6 s",
         )?;
+        c(
+            "fdir.es_head_disagree_rad",
+            self.es_head_disagree_rad,
+            self.es_head_disagree_rad > 0.0 && self.es_head_disagree_rad <= 0.2,
+            "(0, 0.2] rad",
+        )?;
+        for (name, v) in [
+            ("fdir.es_head_isolate_after", self.es_head_isolate_after),
+            ("fdir.es_head_lost_after", self.es_head_lost_after),
+            ("fdir.es_head_clear_after", self.es_head_clear_after),
+        ] {
+            c(
+                name,
+                n(v),
+                (1..=100_000).contains(&v),
+                "1 ..= 100000 samples",
+            )?;
+        }
         c(
             "fdir.reinit_holdoff_s",
             self.reinit_holdoff_s,
@@ -418,6 +462,25 @@ pub struct Fdir {
     /// The earliest time at which a cycle with only a gyro packet needs FDIR's decisions
     /// (so the general path), set after each general cycle ([`Fdir::refresh_quiet_until`]).
     quiet_until_ns: i64,
+    /// Per-head consistency: consecutive disagreeing two-head samples, consecutive invalid
+    /// samples per head, consecutive readmission-consistent samples per isolated head.
+    head_disagree_run: u32,
+    head_bad_run: [u32; 2],
+    head_ok_run: [u32; 2],
+}
+
+/// Which earth-sensor heads a sample is to be fused from ([`Fdir::es_heads`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeadUse {
+    /// Both heads, as one measurement.
+    Both,
+    /// This head alone (the other isolated or invalid).
+    One(usize),
+    /// Neither this sample (the heads disagree; not yet decided which).
+    Hold,
+    /// The heads have disagreed for `es_head_isolate_after` samples: the caller isolates the
+    /// one farther from the filter's prediction ([`Fdir::isolate_head`]) and flies on the other.
+    Decide,
 }
 
 impl Fdir {
@@ -446,6 +509,9 @@ impl Fdir {
             drift_now: [0.0; 3],
             status: FdirStatus::default(),
             quiet_until_ns: i64::MIN,
+            head_disagree_run: 0,
+            head_bad_run: [0; 2],
+            head_ok_run: [0; 2],
         }
     }
 
@@ -556,6 +622,76 @@ impl Fdir {
             }
         }
         reopen
+    }
+
+    /// The per-head consistency test of a two-head conical sample (FDIR on): `valid` per head,
+    /// `agree` when both are valid and their one-head measurements agree within
+    /// `es_head_disagree_rad` (the length of the roll–pitch difference). Counts per sample only (no deadline: the quiet path
+    /// has nothing to decide). An isolated head is readmitted after `es_head_clear_after`
+    /// agreeing samples in a row; a head invalid for `es_head_lost_after` samples while the
+    /// other is valid is isolated; two valid heads that disagree are held (not fused) and,
+    /// after `es_head_isolate_after` samples, handed to the caller to decide.
+    pub fn es_heads(&mut self, t_ns: i64, valid: [bool; 2], agree: bool) -> HeadUse {
+        let bits = [alarm::ES_HEAD0, alarm::ES_HEAD1];
+        for k in 0..2 {
+            if self.active(bits[k]) {
+                if agree {
+                    self.head_ok_run[k] += 1;
+                    if self.head_ok_run[k] >= self.p.es_head_clear_after {
+                        self.head_ok_run[k] = 0;
+                        self.clear(bits[k]);
+                    }
+                } else {
+                    self.head_ok_run[k] = 0;
+                }
+            }
+        }
+        let iso = [self.active(bits[0]), self.active(bits[1])];
+        match (iso[0], iso[1]) {
+            (false, false) => {}
+            (true, false) if valid[1] => return HeadUse::One(1),
+            (false, true) if valid[0] => return HeadUse::One(0),
+            _ => return HeadUse::Hold,
+        }
+        for k in 0..2 {
+            if valid[k] {
+                self.head_bad_run[k] = 0;
+            } else if valid[1 - k] {
+                self.head_bad_run[k] += 1;
+                if self.head_bad_run[k] >= self.p.es_head_lost_after {
+                    self.head_bad_run[k] = 0;
+                    self.isolate_head(t_ns, k);
+                }
+            }
+        }
+        match valid {
+            [true, true] if agree => {
+                self.head_disagree_run = 0;
+                HeadUse::Both
+            }
+            [true, true] => {
+                self.head_disagree_run += 1;
+                if self.head_disagree_run >= self.p.es_head_isolate_after {
+                    self.head_disagree_run = 0;
+                    HeadUse::Decide
+                } else {
+                    HeadUse::Hold
+                }
+            }
+            [true, false] => HeadUse::One(0),
+            [false, true] => HeadUse::One(1),
+            [false, false] => HeadUse::Hold,
+        }
+    }
+
+    /// Isolate earth-sensor head `k` (0 or 1): alarm `es_head<k>_isolated`; the other head
+    /// flies alone until `k` is readmitted. Never both: refused while the other is isolated.
+    pub fn isolate_head(&mut self, t_ns: i64, k: usize) {
+        let bits = [alarm::ES_HEAD0, alarm::ES_HEAD1];
+        if k < 2 && !self.active(bits[1 - k]) {
+            self.head_ok_run[k] = 0;
+            self.raise(t_ns, bits[k]);
+        }
     }
 
     /// An earth-sensor sample while the sensor is isolated: its innovation against the
@@ -1153,6 +1289,42 @@ mod tests {
         f.es_presence(2_250_000_000, true);
         assert!(f.end_cycle(2_250_000_000).reinit_direct);
         assert_eq!(f.cap(), ModeCap::DirectSensor);
+    }
+
+    #[test]
+    fn heads_are_held_then_isolated_then_readmitted() {
+        let mut f = Fdir::new(FdirParams::default());
+        assert_eq!(f.es_heads(0, [true, true], true), HeadUse::Both);
+        // Disagreeing: held for 7 samples, then the caller decides.
+        for k in 1..8 {
+            assert_eq!(f.es_heads(k, [true, true], false), HeadUse::Hold);
+        }
+        assert_eq!(f.es_heads(8, [true, true], false), HeadUse::Decide);
+        f.isolate_head(8, 1);
+        assert!(f.active(alarm::ES_HEAD1) && f.status().raised == alarm::ES_HEAD1);
+        // Both isolated is refused.
+        f.isolate_head(8, 0);
+        assert!(!f.active(alarm::ES_HEAD0));
+        assert_eq!(f.es_heads(9, [true, true], false), HeadUse::One(0));
+        // Readmitted after 120 agreeing samples in a row (a disagreeing one restarts).
+        for k in 0..119 {
+            assert_eq!(f.es_heads(10 + k, [true, true], true), HeadUse::One(0));
+        }
+        assert_eq!(f.es_heads(200, [true, true], false), HeadUse::One(0));
+        for k in 0..119 {
+            assert_eq!(f.es_heads(300 + k, [true, true], true), HeadUse::One(0));
+        }
+        assert_eq!(f.es_heads(500, [true, true], true), HeadUse::Both);
+        assert!(!f.active(alarm::ES_HEAD1));
+        // An invalid head: the other flown at once, isolated after 8 samples.
+        for k in 0..7 {
+            assert_eq!(f.es_heads(600 + k, [false, true], false), HeadUse::One(1));
+            assert!(!f.active(alarm::ES_HEAD0));
+        }
+        assert_eq!(f.es_heads(607, [false, true], false), HeadUse::One(1));
+        assert!(f.active(alarm::ES_HEAD0));
+        assert_eq!(f.status().n_raised[9], 1);
+        assert_eq!(f.es_heads(608, [false, false], false), HeadUse::Hold);
     }
 
     #[test]

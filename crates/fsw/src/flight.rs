@@ -20,8 +20,8 @@
 //! most one cycle old; the attitude w.r.t. the orbit frame moves < 1e-6° in that time).
 
 use crate::control::{ControlOutput, Controller};
-use crate::earth_sensor::{chords_to_roll_pitch, EsNavContext};
-use crate::fdir::{alarm, FaultInjection, Fdir, ModeCap};
+use crate::earth_sensor::{chords_to_roll_pitch, chords_to_solutions, EsNavContext, EsSolutions};
+use crate::fdir::{alarm, FaultInjection, Fdir, HeadUse, ModeCap};
 use crate::gyro::GyroProcessor;
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
@@ -95,6 +95,9 @@ pub struct FlightSoftware {
     fdir: Fdir,
     /// Time of the latest valid earth-sensor sample, ns.
     last_es_t_ns: i64,
+    /// This cycle brought a valid earth-sensor sample (a head's chord, even when FDIR holds
+    /// the sample back while the heads disagree).
+    es_present: bool,
     /// The latest sun-sensor sample for a re-initialisation's yaw: (time, Sun in the orbit
     /// frame, measured Sun in body axes).
     last_sun: Option<(i64, Vec3, Vec3)>,
@@ -154,6 +157,7 @@ impl FlightSoftware {
             handover_t_s: params.control.filter_in_loop_after_s,
             fdir: Fdir::new(params.fdir),
             last_es_t_ns: i64::MIN,
+            es_present: false,
             last_sun: None,
         })
     }
@@ -492,7 +496,7 @@ impl FlightSoftware {
             self.fdir.refresh_quiet_until();
             return &self.out;
         }
-        self.fdir.es_presence(t_ns, es_new.is_some());
+        self.fdir.es_presence(t_ns, self.es_present);
         // 4. Measurements.
         let dss_new = inputs
             .sun_sensor
@@ -726,6 +730,7 @@ impl FlightSoftware {
         t_ns: i64,
         orb: &OrbitFrameState,
     ) -> Option<(f64, f64)> {
+        self.es_present = false;
         let es_new = match inputs.earth_sensor.as_ref() {
             Some(EarthSensorOutput::Angles(a))
                 if a.valid && a.roll_rad.is_finite() && a.pitch_rad.is_finite() =>
@@ -734,8 +739,17 @@ impl FlightSoftware {
             }
             Some(EarthSensorOutput::Chords(c)) => {
                 let nav = self.es_nav_context(t_ns, orb);
-                chords_to_roll_pitch(c, nav.as_ref(), &self.params.earth_sensor)
-                    .filter(|(r, p)| r.is_finite() && p.is_finite())
+                let p = &self.params.earth_sensor;
+                // Per-head test only with the ground's per-head tables (corrections on): without
+                // them the one-head measurements differ by the raw common-mode horizon error.
+                if self.fdir.enabled() && p.apply_corrections && p.n_heads == 2 && c.n_heads >= 2 {
+                    let sol = chords_to_solutions(c, nav.as_ref(), p);
+                    self.es_present = sol.head[0].is_some() || sol.head[1].is_some();
+                    self.select_heads(t_ns, &sol, orb)
+                } else {
+                    chords_to_roll_pitch(c, nav.as_ref(), p)
+                }
+                .filter(|(r, p)| r.is_finite() && p.is_finite())
             }
             // No sample, or an invalid or non-finite one.
             _ => None,
@@ -748,8 +762,69 @@ impl FlightSoftware {
         });
         if es_new.is_some() {
             self.last_es = es_new;
+            self.es_present = true;
         }
         es_new
+    }
+
+    /// FDIR's per-head selection of a two-head conical sample ([`Fdir::es_heads`]): both heads
+    /// as one measurement, or one head alone with its own correction table and twice the
+    /// variance, or none (held while the heads disagree). When the disagreement has persisted
+    /// the head with the larger NIS against the filter's prediction is isolated (before the
+    /// initialisation, against the filter's prior: zero attitude, the initial covariance).
+    #[inline(always)]
+    fn select_heads(
+        &mut self,
+        t_ns: i64,
+        sol: &EsSolutions,
+        orb: &OrbitFrameState,
+    ) -> Option<(f64, f64)> {
+        let [h0, h1] = sol.head;
+        let agree = match (h0, h1) {
+            (Some(a), Some(b)) => {
+                let lim = self.fdir.params().es_head_disagree_rad;
+                let (dr, dp) = (a.0 - b.0, a.1 - b.1);
+                dr * dr + dp * dp <= lim * lim
+            }
+            _ => false,
+        };
+        let mut choice = self
+            .fdir
+            .es_heads(t_ns, [h0.is_some(), h1.is_some()], agree);
+        if choice == HeadUse::Decide {
+            choice = match (h0, h1) {
+                (Some(a), Some(b)) => {
+                    // Against the filter's prediction; before the initialisation against its
+                    // prior (nadir pointing, the initial covariance: the attitude starts within
+                    // the sensor's range of nadir).
+                    let att = if self.initialised {
+                        let a = attitude_angles(&qmul_conj(
+                            &self.q_body_from_eci,
+                            &orb.q_orbit_from_eci,
+                        ));
+                        [a.x, a.y, a.z]
+                    } else {
+                        [0.0; 3]
+                    };
+                    self.filter.set_es_noise_scale(2.0);
+                    let (_, nis0) = self.filter.es_innovation_dry(a.0, a.1, att);
+                    let (_, nis1) = self.filter.es_innovation_dry(b.0, b.1, att);
+                    // The larger NIS is the faulty head (a NaN one too; head 0 if both are NaN).
+                    let bad = usize::from(!nis0.is_nan() && (nis1.is_nan() || nis1 > nis0));
+                    self.fdir.isolate_head(t_ns, bad);
+                    HeadUse::One(1 - bad)
+                }
+                _ => HeadUse::Both,
+            };
+        }
+        let (z, used, scale) = match choice {
+            HeadUse::Both => (sol.combined, 3, 1.0),
+            HeadUse::One(k) => (sol.head[k & 1], 1 << (k & 1), 2.0),
+            HeadUse::Hold | HeadUse::Decide => (None, 0, 1.0),
+        };
+        self.filter.set_es_noise_scale(scale);
+        self.out.telemetry.es_heads_used = used;
+        z
     }
 
     /// The navigation context of the conical sensor's chord processing

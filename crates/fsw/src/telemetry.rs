@@ -99,4 +99,7 @@ pub struct Telemetry {
     pub wheel_failed: [bool; 4],
     /// FDIR: mode restriction, active alarms, this cycle's decisions, counters.
     pub fdir: crate::fdir::FdirStatus,
+    /// Earth-sensor heads fused in the latest two-head conical sample (bit k: head k; 3 both,
+    /// 1 or 2 one head alone, 0 none: held while the heads disagree). 0 for other sensors.
+    pub es_heads_used: u8,
 }

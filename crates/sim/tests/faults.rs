@@ -167,7 +167,8 @@ fn es_moon_intrusion_widens_head_1s_chord() {
     assert_eq!(a.heads[0], b.heads[0]);
     assert!(a.heads[1].valid);
     // The flight software's NIS gate rejects part of them.
-    assert!(r.metrics.es_gated > 0);
+    // FDIR holds the disagreeing samples and isolates head 1 (tests/fdir.rs), so none is gated.
+    assert!(r.metrics.es_gated == 0);
 }
 
 /// The parametric equivalent: while the Moon is in a strip the sample carries exactly
@@ -359,6 +360,27 @@ fn wheel_failed_freezes_its_momentum_and_the_loop_flies_on_three() {
             }
         });
         let p = r.metrics.pointing().stats(DEG, "");
+        // The declaration as an event and a summary.json key.
+        let events: Vec<(f64, f64)> = r
+            .events
+            .iter()
+            .filter(|e| e.kind == nadir_sim::outputs::EventKind::FdirWheelFailed)
+            .map(|e| (e.t_ns as f64 * 1e-9, e.value))
+            .collect();
+        let summary: Vec<(usize, f64)> = nadir_sim::metrics::summary::summarize(&scn, &r, None)
+            .fdir
+            .wheels_failed
+            .iter()
+            .map(|w| (w.wheel, w.t_s))
+            .collect();
+        // (`observe` keeps no events: the `fdir_wheel_failed` event is in the fault matrix's
+        // events.csv.)
+        assert!(events.is_empty());
+        if let Some((t, _)) = flagged {
+            assert_eq!(summary, [(0, t as f64 * 1e-9)]);
+        } else {
+            assert!(summary.is_empty());
+        }
         (moved, p.axes().map(|a| a.max_abs), counters(&r), flagged)
     };
     let (moved, p, c, flagged) = run(t0);

@@ -400,3 +400,150 @@ fn long_run(orbits: f64) {
         );
     }
 }
+
+/// The paper's scenario with `scenarios/faults/<file>` over it, and `sets`.
+fn fault(file: &str, sets: &[&str]) -> Scenario {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/");
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    scenario::load_layers(
+        &[format!("{dir}paper.toml"), format!("{dir}faults/{file}")],
+        &sets,
+    )
+    .unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// The last time-series time with a roll or pitch knowledge error ≥ `bound_deg`, s.
+fn last_unrecovered_roll_pitch_s(r: &RunResult, bound_deg: f64) -> Option<f64> {
+    let ts = &r.timeseries;
+    let t = ts.column(Col::T);
+    let e = [ts.column(Col::ROLL_ERR), ts.column(Col::PITCH_ERR)];
+    (0..t.len())
+        .rev()
+        .find(|&i| e.iter().any(|c| c[i].abs() >= bound_deg || c[i].is_nan()))
+        .map(|i| t[i])
+}
+
+fn alarm_names(s: &Summary) -> Vec<&'static str> {
+    s.fdir.alarms.iter().map(|a| a.name).collect()
+}
+
+const HEAD0: f64 = 9.0;
+const HEAD1: f64 = 10.0;
+
+/// Issue #20: a dead earth-sensor head left 0.7° roll and 1.8° yaw, flagged diverged. Now the
+/// head is isolated 2 s after it dies (8 invalid samples), the flight software flies on head 0
+/// with its own ground table, and the knowledge error never leaves 0.02°.
+#[test]
+fn a_dead_head_is_isolated_and_the_run_flies_on_the_other() {
+    let t0 = 2000.0;
+    let scn = fault(
+        "es_head_failed.toml",
+        &[
+            "duration.orbits=1",
+            &format!("faults.es_head_failed.t_s={t0}"),
+            "output.steady_state_start_s=2500",
+        ],
+    );
+    let (r, s) = fly(&scn);
+    assert_eq!(
+        alarm_names(&s),
+        ["es_head1_isolated"],
+        "{:?}",
+        s.fdir.alarms
+    );
+    let t = first(&s, "es_head1_isolated").unwrap();
+    assert!((t0..t0 + 2.5).contains(&t), "isolated at {t}");
+    assert!(has_event(&r, EventKind::FdirAlarm, Some(HEAD1)));
+    let last = last_unrecovered_s(&r).expect("the start is unconverged");
+    assert!(last < t0, "knowledge ≥ 0.02° at {last} s");
+    for a in s.metrics.estimation_error_deg.axes() {
+        assert!(a.p9973_abs < RECOVERED_DEG, "{a:?}");
+    }
+}
+
+/// A stuck head (its last chord repeated) is valid but wrong: the two heads come to disagree
+/// slowly (measured: the window tests flag the filter after ~300 s, the heads disagree beyond
+/// 0.4° after ~510 s); the one farther from the filter's prediction, the stuck one, is isolated.
+#[test]
+fn a_stuck_head_is_isolated_by_the_disagreement_of_the_heads() {
+    let t0 = 2000.0;
+    let scn = fault(
+        "es_head_failed.toml",
+        &[
+            "duration.orbits=1",
+            &format!("faults.es_head_failed.t_s={t0}"),
+            "faults.es_head_failed.head=0",
+            "faults.es_head_failed.mode=\"stuck\"",
+        ],
+    );
+    let (r, s) = fly(&scn);
+    assert!(
+        first(&s, "es_head1_isolated").is_none(),
+        "{:?}",
+        s.fdir.alarms
+    );
+    let t = first(&s, "es_head0_isolated").expect("head 0 isolated");
+    assert!(t > t0 && t < t0 + 3000.0, "isolated at {t}");
+    assert!(has_event(&r, EventKind::FdirAlarm, Some(HEAD0)));
+}
+
+/// Issue #20: the Moon in head 1's strip from t = 0 (a spurious crossing: head 1 valid and
+/// wrong by tens of degrees) made the filter initialise 29° off and the spacecraft tumble.
+/// Now the heads disagree from the first sample, head 1 (the farther from the filter's prior,
+/// nadir) is isolated before the initialisation, the run flies on head 0 and readmits head 1
+/// when the Moon has left its strip (~2585 s). Yaw is not asserted: at this epoch the Sun is
+/// outside the sun sensor's field of view for the whole run (yaw unobserved, as without the
+/// Moon).
+#[test]
+fn the_moon_in_one_head_is_isolated_from_the_start_and_the_head_readmitted() {
+    let scn = fault("es_moon_intrusion.toml", &["duration.orbits=0.6"]);
+    let (r, s) = fly(&scn);
+    assert_eq!(
+        alarm_names(&s),
+        ["es_head1_isolated"],
+        "{:?}",
+        s.fdir.alarms
+    );
+    assert!(first(&s, "es_head1_isolated").unwrap() < 3.0);
+    assert!(has_event(&r, EventKind::FdirAlarmCleared, Some(HEAD1)));
+    // Roll and pitch stay within 0.05° after the convergence (the unobserved yaw couples into
+    // them as on the same epoch without the Moon); no tumble.
+    let last = last_unrecovered_roll_pitch_s(&r, 0.05).expect("the start is unconverged");
+    assert!(last < 1500.0, "roll/pitch knowledge ≥ 0.05° at {last} s");
+    assert!(worst_pointing_deg(&r, 0.0, 4000.0) < 1.0);
+}
+
+/// The Sun in head 1's strip (flagged invalid by the electronics): head 1 isolated within
+/// 2.5 s each time, readmitted when the Sun has left; roll and pitch stay below 0.05°.
+#[test]
+fn the_sun_in_one_head_is_isolated_and_the_head_readmitted() {
+    let scn = fault("es_sun_intrusion.toml", &["duration.orbits=0.6"]);
+    let (r, s) = fly(&scn);
+    assert_eq!(
+        alarm_names(&s),
+        ["es_head1_isolated"],
+        "{:?}",
+        s.fdir.alarms
+    );
+    assert!(first(&s, "es_head1_isolated").unwrap() < 2.5);
+    assert!(has_event(&r, EventKind::FdirAlarmCleared, Some(HEAD1)));
+    let last = last_unrecovered_roll_pitch_s(&r, 0.05).expect("the start is unconverged");
+    assert!(last < 1500.0, "roll/pitch knowledge ≥ 0.05° at {last} s");
+}
+
+/// The conical sensor without a fault: the per-head test never fires (the heads agree within
+/// 0.4° at every sample of three orbits).
+#[test]
+fn conical_nominal_runs_isolate_no_head() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/");
+    let scn = scenario::load_layers(
+        &[
+            format!("{dir}paper.toml"),
+            format!("{dir}conical_earth_sensor.toml"),
+        ],
+        &["duration.orbits=3".to_string()],
+    )
+    .unwrap();
+    let (_, s) = fly(&scn);
+    assert!(s.fdir.alarms.is_empty(), "{:?}", s.fdir.alarms);
+}

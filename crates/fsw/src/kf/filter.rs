@@ -186,6 +186,8 @@ pub struct AttitudeFilter {
     reopened: u32,
     /// The augmented states, when any option is on (boxed nowhere: fixed size).
     aug: Option<Augment>,
+    /// The earth sensor's variance factor (1: both heads; 2: one head, its noise √2 larger).
+    es_r_scale: f64,
 }
 
 impl AttitudeFilter {
@@ -210,7 +212,19 @@ impl AttitudeFilter {
                 .aug
                 .any()
                 .then(|| Augment::new(params.aug, params.omega0_rad_s)),
+            es_r_scale: 1.0,
         }
+    }
+
+    /// The earth sensor's measurement variance factor for the next samples: 1 for the
+    /// sensor's nominal measurement, 2 when the flight software flies on one head of two
+    /// (the two heads' noises average in the nominal one). Non-finite or < 1 is taken as 1.
+    pub fn set_es_noise_scale(&mut self, scale: f64) {
+        self.es_r_scale = if (1.0..1e6).contains(&scale) {
+            scale
+        } else {
+            1.0
+        };
     }
 
     /// The augmented states, when any option is on.
@@ -427,7 +441,7 @@ impl AttitudeFilter {
 
         let (a0, b0) = (idx::ATT.start, idx::ES_ROLL.start);
         let (a1, b1) = (idx::ATT.start + 1, idx::ES_PITCH.start);
-        let r = self.params.es_noise_rad * self.params.es_noise_rad;
+        let r = self.params.es_noise_rad * self.params.es_noise_rad * self.es_r_scale;
         let nu = [
             roll_rad - att_nominal_rad[0] - self.x[a0] - self.x[b0],
             pitch_rad - att_nominal_rad[1] - self.x[a1] - self.x[b1],
@@ -501,7 +515,7 @@ impl AttitudeFilter {
                 ext::ES_BIAS_PITCH,
             ),
         ];
-        let r = self.params.es_noise_rad * self.params.es_noise_rad;
+        let r = self.params.es_noise_rad * self.params.es_noise_rad * self.es_r_scale;
         let dz = [z[0] - att_nominal_rad[0], z[1] - att_nominal_rad[1]];
         self.update2_augmented(rows, dz, r, self.params.gate_es_nis)
     }
@@ -631,7 +645,7 @@ impl AttitudeFilter {
     ) -> ([f64; 2], f64) {
         let (a0, b0) = (idx::ATT.start, idx::ES_ROLL.start);
         let (a1, b1) = (idx::ATT.start + 1, idx::ES_PITCH.start);
-        let r = self.params.es_noise_rad * self.params.es_noise_rad;
+        let r = self.params.es_noise_rad * self.params.es_noise_rad * self.es_r_scale;
         let nu = [
             roll_rad - att_nominal_rad[0] - self.x[a0] - self.x[b0],
             pitch_rad - att_nominal_rad[1] - self.x[a1] - self.x[b1],

@@ -208,6 +208,9 @@ pub struct RunRecord {
     pub dss_nis_mean: Num,
     /// DSS NIS samples.
     pub dss_nis_n: u64,
+    /// FDIR alarms raised (absent in a journal written before it was recorded: 0).
+    #[serde(default)]
+    pub fdir_alarms: u32,
     /// (id, value, verdict) per claim.
     pub claims: Vec<(String, Num, String)>,
     /// The claims table's texts (run 0 only).
@@ -241,6 +244,7 @@ impl RunRecord {
             es_nis_n: r.es_nis_n,
             dss_nis_mean: Num(r.dss_nis_mean),
             dss_nis_n: r.dss_nis_n,
+            fdir_alarms: r.fdir_alarms,
             claims: r
                 .claims
                 .iter()
@@ -264,6 +268,7 @@ impl RunRecord {
             es_nis_n: self.es_nis_n,
             dss_nis_mean: self.dss_nis_mean.0,
             dss_nis_n: self.dss_nis_n,
+            fdir_alarms: self.fdir_alarms,
             claims: self
                 .claims
                 .iter()

@@ -331,6 +331,9 @@ pub struct McRun {
     pub dss_nis_mean: f64,
     /// DSS NIS samples.
     pub dss_nis_n: u64,
+    /// FDIR alarms raised in the run (every raise of every alarm, and each wheel declared
+    /// failed; 0 on a nominal run without false alarms).
+    pub fdir_alarms: u32,
     /// The claims, in the order of `summary.json`.
     pub claims: Vec<RunClaim>,
     /// The values it drew for the scenario's dispersions, in the order of
@@ -366,6 +369,8 @@ impl McRun {
             es_nis_n: c.es_nis.n,
             dss_nis_mean: c.dss_nis.mean,
             dss_nis_n: c.dss_nis.n,
+            fdir_alarms: s.fdir.alarms.iter().map(|a| a.times_raised).sum::<u32>()
+                + s.fdir.wheels_failed.len() as u32,
             claims: s
                 .claims
                 .iter()
@@ -719,6 +724,32 @@ pub struct McTiming {
     pub sum_run_wall_time_s: f64,
 }
 
+/// FDIR alarms across the runs of a campaign.
+#[derive(Clone, Debug, Serialize)]
+pub struct McFdir {
+    /// Alarms raised, summed over the runs.
+    pub alarms_total: u64,
+    /// Runs that raised at least one.
+    pub runs_with_alarms: usize,
+    /// Their indices (the first 100).
+    pub runs: Vec<usize>,
+}
+
+impl McFdir {
+    fn of(runs: &[McRun]) -> McFdir {
+        let with: Vec<usize> = runs
+            .iter()
+            .filter(|r| r.fdir_alarms > 0)
+            .map(|r| r.run)
+            .collect();
+        McFdir {
+            alarms_total: runs.iter().map(|r| u64::from(r.fdir_alarms)).sum(),
+            runs_with_alarms: with.len(),
+            runs: with.into_iter().take(100).collect(),
+        }
+    }
+}
+
 /// `mc_summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct McSummary {
@@ -747,6 +778,8 @@ pub struct McSummary {
     pub across_runs: MetricsOverRuns,
     /// Monte Carlo NEES / NIS tests.
     pub consistency: McConsistency,
+    /// FDIR alarms across runs (a nominal campaign's false alarms).
+    pub fdir: McFdir,
     /// The dispersed keys, as written in `[dispersions]` (each run's drawn
     /// values are its `draws`, and columns `draw:KEY` of `mc_runs.csv`).
     pub dispersed_keys: Vec<String>,
@@ -1135,6 +1168,7 @@ pub(crate) fn aggregate(
         claims,
         across_runs,
         consistency,
+        fdir: McFdir::of(&runs),
         dispersed_keys: scn.dispersions.keys(),
         per_run: runs,
         timing: McTiming {
@@ -1180,6 +1214,7 @@ pub fn write_runs_csv<W: Write>(s: &McSummary, w: &mut W) -> std::io::Result<()>
         "es_nis_n",
         "dss_nis_mean",
         "dss_nis_n",
+        "fdir_alarms",
         "claims_evaluated",
         "claims_pass",
     ] {
@@ -1205,7 +1240,7 @@ pub fn write_runs_csv<W: Write>(s: &McSummary, w: &mut W) -> std::io::Result<()>
         write_f64(w, r.es_nis_mean)?;
         write!(w, ",{},", r.es_nis_n)?;
         write_f64(w, r.dss_nis_mean)?;
-        write!(w, ",{}", r.dss_nis_n)?;
+        write!(w, ",{},{}", r.dss_nis_n, r.fdir_alarms)?;
         let eval = r.claims.iter().filter(|c| c.verdict != "skipped").count();
         let pass = r.claims.iter().filter(|c| c.verdict == "pass").count();
         write!(w, ",{eval},{pass}")?;

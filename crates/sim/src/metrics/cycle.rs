@@ -109,6 +109,10 @@ pub struct FdirRecord {
     pub n_transitions: u64,
     /// The FDIR status of the run's last cycle.
     pub status: nadir_fsw::fdir::FdirStatus,
+    /// The telemetry `wheel_failed` of the latest cycle.
+    pub prev_wheel_failed: [bool; 4],
+    /// When the controller's tachometer monitor declared each wheel failed, ns.
+    pub wheel_failed_t_ns: [Option<i64>; 4],
 }
 
 impl FdirRecord {
@@ -123,6 +127,17 @@ impl FdirRecord {
         }
         self.n_transitions += 1;
         self.prev_mode = to;
+    }
+
+    /// The telemetry's failed wheels changed at `t_ns` (a wheel declared failed).
+    #[cold]
+    pub(crate) fn wheels_failed(&mut self, t_ns: i64, failed: [bool; 4]) {
+        for (w, f) in failed.iter().enumerate() {
+            if *f && !self.prev_wheel_failed[w] {
+                self.wheel_failed_t_ns[w].get_or_insert(t_ns);
+            }
+        }
+        self.prev_wheel_failed = failed;
     }
 }
 

@@ -327,6 +327,17 @@ pub struct FdirOut {
     pub es_reopened: u32,
     /// The same after gated DSS samples.
     pub dss_reopened: u32,
+    /// The wheels the controller's tachometer monitor declared failed, with the time.
+    pub wheels_failed: Vec<WheelFailedOut>,
+}
+
+/// One wheel declared failed.
+#[derive(Clone, Debug, Serialize)]
+pub struct WheelFailedOut {
+    /// Wheel index (0 …).
+    pub wheel: usize,
+    /// When it was declared failed, s.
+    pub t_s: f64,
 }
 
 /// One FDIR alarm of the run.
@@ -407,16 +418,32 @@ fn fdir_out(scn: &Scenario, a: &RunResult) -> FdirOut {
         max_bias_ratio: st.max_bias_ratio,
         es_reopened: st.n_es_reopened,
         dss_reopened: st.n_dss_reopened,
+        wheels_failed: r
+            .wheel_failed_t_ns
+            .iter()
+            .enumerate()
+            .filter_map(|(w, t)| {
+                t.map(|t| WheelFailedOut {
+                    wheel: w,
+                    t_s: t as f64 * 1e-9,
+                })
+            })
+            .collect(),
     }
 }
 
 /// A run in which FDIR raised an alarm: every claim says so in its note (the result is
 /// flagged, never silently wrong).
 fn flag_fdir_alarms(claims: &mut [Claim], fdir: &FdirOut) {
-    if fdir.alarms.is_empty() {
+    if fdir.alarms.is_empty() && fdir.wheels_failed.is_empty() {
         return;
     }
-    let names: Vec<&str> = fdir.alarms.iter().map(|a| a.name).collect();
+    let mut names: Vec<String> = fdir.alarms.iter().map(|a| a.name.to_string()).collect();
+    names.extend(
+        fdir.wheels_failed
+            .iter()
+            .map(|w| format!("wheel {} failed", w.wheel)),
+    );
     let msg = format!(
         "FDIR raised alarms during the run: {} (summary.json fdir)",
         names.join(", ")

@@ -488,6 +488,8 @@ pub enum EventKind {
     FdirFilterReinit,
     /// A fault-injection command was executed (value: its code).
     FdirInjection,
+    /// The controller's tachometer monitor declared a wheel failed (value: its index).
+    FdirWheelFailed,
 }
 
 impl EventKind {
@@ -507,6 +509,7 @@ impl EventKind {
             EventKind::FdirAlarmCleared => "fdir_alarm_cleared",
             EventKind::FdirFilterReinit => "fdir_filter_reinit",
             EventKind::FdirInjection => "fdir_injection",
+            EventKind::FdirWheelFailed => "fdir_wheel_failed",
         }
     }
 }

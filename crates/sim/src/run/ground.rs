@@ -33,7 +33,10 @@ pub fn prepare(scn: &Scenario) -> Result<Scenario, ScenarioError> {
         return Ok(out);
     };
     let mut p = scn.fsw.earth_sensor;
-    let fits = ground_fit(&scn.world, cfg, &p, scn.orbit.nodal_period_s).map_err(|e| {
+    let p0 = p;
+    let fit =
+        |head: Option<usize>| ground_fit(&scn.world, cfg, &p0, scn.orbit.nodal_period_s, head);
+    let fits = fit(None).map_err(|e| {
         range_err(
             "earth_sensor.conical.cone_half_angle_deg",
             (cfg.cone_half_angle_rad.to_degrees() * 1e9).round() / 1e9,
@@ -53,6 +56,33 @@ pub fn prepare(scn: &Scenario) -> Result<Scenario, ScenarioError> {
             *corr = corr.without_harmonic(2);
         }
     }
+    // Each head alone (the flight software flies on one head when FDIR isolates the other):
+    // its own table, or none when that head's prediction cannot be made.
+    if p.n_heads == 2 {
+        for k in 0..2 {
+            if let Ok(f) = fit(Some(k)) {
+                for ((corr, fit), both) in p.head_corrections[k]
+                    .iter_mut()
+                    .zip(f.iter())
+                    .zip(fits.iter())
+                {
+                    corr.cos = fit.cos;
+                    corr.sin = fit.sin;
+                    corr.cos_per_sin_dec = fit.cos_per_sin_dec;
+                    corr.sin_per_sin_dec = fit.sin_per_sin_dec;
+                    if filter_estimates_2w0 {
+                        // Leave in the head's measurement the two-head 2ω0 term the filter
+                        // estimates, so that flying on one head does not move what its 2ω0
+                        // states track: T_k = E_k − E_both,2ω0.
+                        corr.cos[2] -= both.cos[2];
+                        corr.sin[2] -= both.sin[2];
+                        corr.cos_per_sin_dec[2] -= both.cos_per_sin_dec[2];
+                        corr.sin_per_sin_dec[2] -= both.sin_per_sin_dec[2];
+                    }
+                }
+            }
+        }
+    }
     p.apply_corrections = true;
     out.fsw.earth_sensor = p;
     out.ground = GroundCorrections::Uplinked;
@@ -62,12 +92,14 @@ pub fn prepare(scn: &Scenario) -> Result<Scenario, ScenarioError> {
 /// The ground segment's prediction of the conical sensor's systematic error
 /// (truth `ground_predict_corrections` over one nodal period of the
 /// scenario's orbit, sampled every 30 s, Sun declination at the epoch),
-/// processed by the flight algorithm with its corrections off.
+/// processed by the flight algorithm with its corrections off; `head`: that head alone (the
+/// other's chord taken as invalid).
 fn ground_fit(
     world: &WorldConfig,
     cfg: &ConicalEarthSensorConfig,
     p: &nadir_fsw::earth_sensor::ConicalProcessingParams,
     period_s: f64,
+    head: Option<usize>,
 ) -> Result<[nadir_truth::sensors::conical::GroundHarmonicFit; 2], String> {
     let mut w = World::new(world).map_err(|e| e.to_string())?;
     let sin_dec = w.snapshot().sun_dir_eci.z;
@@ -91,7 +123,11 @@ fn ground_fit(
                 v_eci_m_s: *v,
                 sin_sun_dec: s,
             };
-            nadir_fsw::earth_sensor::chords_to_roll_pitch(ch, Some(&nav), &p_off)
+            let mut c = *ch;
+            if let Some(k) = head {
+                c.heads[1 - k].valid = false;
+            }
+            nadir_fsw::earth_sensor::chords_to_roll_pitch(&c, Some(&nav), &p_off)
         },
     )
     .map_err(|e| format!("{}; {} valid samples", e.allowed, e.value))

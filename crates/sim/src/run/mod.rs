@@ -398,6 +398,9 @@ fn run_inner(
                 if tel.mode != m.fdir.prev_mode {
                     m.fdir.transition(t, tel.mode);
                 }
+                if tel.wheel_failed != m.fdir.prev_wheel_failed {
+                    m.fdir.wheels_failed(t, tel.wheel_failed);
+                }
                 if t >= ss_start {
                     let drift = md.drift.acting(snap, md.gyro.true_drift_rate_body_rad_s());
                     m.accumulate(snap, tel, drift, omega0);
@@ -726,6 +729,7 @@ fn log_row(
 struct EventDetector {
     prev_eclipse: bool,
     prev_mode: Mode,
+    prev_wheel_failed: [bool; 4],
     prev_outage: bool,
     /// The SPS outage edges in ns, sorted, with an `i64::MAX` sentinel;
     /// `next_edge` indexes the first one not yet passed.
@@ -743,6 +747,7 @@ impl EventDetector {
         EventDetector {
             prev_eclipse: in_eclipse,
             prev_mode: Mode::DirectSensor,
+            prev_wheel_failed: [false; 4],
             prev_outage: false,
             outage_edges,
             next_edge: 0,
@@ -791,6 +796,24 @@ impl EventDetector {
         Ok(())
     }
 
+    /// A wheel newly declared failed by the controller's tachometer monitor: one
+    /// `fdir_wheel_failed` event per wheel, valued with its index.
+    #[cold]
+    fn wheels_failed(
+        &mut self,
+        sink: &mut dyn RecordSink,
+        t: i64,
+        failed: [bool; 4],
+    ) -> Result<(), RunError> {
+        for (w, f) in failed.iter().enumerate() {
+            if *f && !self.prev_wheel_failed[w] {
+                self.emit(sink, t, EventKind::FdirWheelFailed, w as f64)?;
+            }
+        }
+        self.prev_wheel_failed = failed;
+        Ok(())
+    }
+
     /// Eclipse entry / exit, at an environment update.
     #[inline(always)]
     fn eclipse(
@@ -825,6 +848,9 @@ impl EventDetector {
         if tel.mode != self.prev_mode {
             self.emit(sink, t, EventKind::ModeChange, tel.mode.code() as f64)?;
             self.prev_mode = tel.mode;
+        }
+        if tel.wheel_failed != self.prev_wheel_failed {
+            self.wheels_failed(sink, t, tel.wheel_failed)?;
         }
         if tel.dss_updated {
             self.emit(sink, t, EventKind::DssUpdate, tel.dss_nis)?;

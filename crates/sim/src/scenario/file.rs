@@ -218,6 +218,14 @@ pub struct FdirFile {
     pub reinit_on_divergence: Option<bool>,
     /// Least time between two re-initialisations for divergence, s.
     pub reinit_holdoff_s: Option<f64>,
+    /// Two earth-sensor heads disagree beyond this, deg.
+    pub es_head_disagree_deg: Option<f64>,
+    /// Disagreeing samples before a head is isolated.
+    pub es_head_isolate_after: Option<u32>,
+    /// Invalid samples of one head before it is isolated.
+    pub es_head_lost_after: Option<u32>,
+    /// Consistent samples that readmit an isolated head.
+    pub es_head_clear_after: Option<u32>,
 }
 
 /// `[fault_injection]`: one single-event upset of the filter state, sent through the flight

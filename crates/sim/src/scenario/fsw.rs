@@ -174,6 +174,30 @@ fn fdir_tuning(f: &mut nadir_fsw::fdir::FdirParams, d: &FdirFile) -> Result<(), 
         1.0e7,
         &mut f.reinit_holdoff_s,
     )?;
+    if let Some(v) = d.es_head_disagree_deg {
+        f.es_head_disagree_rad = check("fdir.es_head_disagree_deg", v, 0.01, 10.0)? * RAD_PER_DEG;
+    }
+    count(
+        "fdir.es_head_isolate_after",
+        d.es_head_isolate_after,
+        1,
+        100_000,
+        &mut f.es_head_isolate_after,
+    )?;
+    count(
+        "fdir.es_head_lost_after",
+        d.es_head_lost_after,
+        1,
+        100_000,
+        &mut f.es_head_lost_after,
+    )?;
+    count(
+        "fdir.es_head_clear_after",
+        d.es_head_clear_after,
+        1,
+        100_000,
+        &mut f.es_head_clear_after,
+    )?;
     Ok(())
 }
 
