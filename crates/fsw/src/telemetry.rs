@@ -101,4 +101,7 @@ pub struct Telemetry {
     pub fdir: crate::fdir::FdirStatus,
     /// The six-channel gyro's redundancy management (default with three channels).
     pub gyro: crate::gyro_redundancy::RedundancyStatus,
+    /// Earth-sensor heads fused in the latest two-head conical sample (bit k: head k; 3 both,
+    /// 1 or 2 one head alone, 0 none: held while the heads disagree). 0 for other sensors.
+    pub es_heads_used: u8,
 }

@@ -494,6 +494,8 @@ pub enum EventKind {
     GyroParityAlarm,
     /// That alarm cleared.
     GyroParityAlarmCleared,
+    /// The controller's tachometer monitor declared a wheel failed (value: its index).
+    FdirWheelFailed,
 }
 
 impl EventKind {
@@ -516,6 +518,7 @@ impl EventKind {
             EventKind::GyroChannelIsolated => "gyro_channel_isolated",
             EventKind::GyroParityAlarm => "gyro_parity_alarm",
             EventKind::GyroParityAlarmCleared => "gyro_parity_alarm_cleared",
+            EventKind::FdirWheelFailed => "fdir_wheel_failed",
         }
     }
 }
