@@ -40,7 +40,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def fault_window(scn):
     """(onset_s, end_s or None) of the scenario's fault."""
     f = scn.get("faults", {})
-    for key in ("es_head_failed", "wheel_failed"):
+    for key in ("es_head_failed", "wheel_failed", "gyro_channel_failed"):
         if key in f:
             return float(f[key]["t_s"]), None
     if "dss_absent" in f:
@@ -64,6 +64,8 @@ def expected_isolation(name, scn):
         return [f"head {f['es_head_failed'].get('head', 1)}"]
     if "wheel_failed" in f:
         return [f"wheel {f['wheel_failed']['wheel']}"]
+    if "gyro_channel_failed" in f:
+        return [f"gyro channel {f['gyro_channel_failed']['channel']}"]
     return EXPECTED.get(name, [])
 
 
@@ -90,6 +92,10 @@ def row_of(name, toml_path, out, nadir, orbits, sets=()):
         return {"fault": name, "refused": p.stderr.strip().splitlines()[-1]}
     s = json.load(open(os.path.join(d, "summary.json")))
     alarms = [a for a in s["fdir"]["alarms"] if a["first_t_s"] is not None]
+    # A gyro channel isolation is a detection too (the six-channel parity test).
+    gyro = s["fdir"].get("gyro") or {}
+    alarms += [{"first_t_s": g["t_s"], "name": f"gyro_channel{g['channel']}_isolated"}
+               for g in gyro.get("isolated", [])]
     after = sorted((a["first_t_s"], a["name"]) for a in alarms if a["first_t_s"] >= onset - 1e-9)
     before = sorted(a["name"] for a in alarms if a["first_t_s"] < onset - 1e-9)
     ts = series(os.path.join(d, "timeseries.csv"))
@@ -105,7 +111,8 @@ def row_of(name, toml_path, out, nadir, orbits, sets=()):
               max(abs(float(r[c])) for c in ("roll_err_deg", "pitch_err_deg")) >= 0.02]
     recovered_rp = None if (bad_rp and bad_rp[-1] >= t[-1]) else ((bad_rp[-1] - onset + 10.0) if bad_rp else 0.0)
     isolated = sorted({f"head {n[len('es_head')]}" for _, n in after if n.startswith("es_head")}
-                      | {f"wheel {w['wheel']}" for w in s["fdir"].get("wheels_failed", []) if w["t_s"] >= onset})
+                      | {f"wheel {w['wheel']}" for w in s["fdir"].get("wheels_failed", []) if w["t_s"] >= onset}
+                      | {f"gyro channel {g['channel']}" for g in gyro.get("isolated", []) if g["t_s"] >= onset})
     expected = expected_isolation(name, scn)
     modes = [(m["t_s"], m["to"]) for m in s["fdir"]["mode_transitions"]]
     return {
