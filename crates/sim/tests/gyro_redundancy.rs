@@ -90,6 +90,27 @@ fn a_spiking_channel_has_its_spikes_excluded_then_is_isolated() {
     check_fault("gyro_channel_spiking.toml", 4);
 }
 
+/// A DTG-class angle random walk (`scenarios/farrenkopf_gyro.toml`, 0.005 deg/√h): the
+/// thresholds scale with the filter's ARW tuning (8σ), so sound channels are not isolated
+/// (the fixed 0.15 deg/h isolated one in 3 of 10 such 15-orbit runs, seeds 6–8 among them).
+#[test]
+fn with_a_dtg_angle_random_walk_the_thresholds_follow_the_noise() {
+    for seed in ["seed=6", "seed=8"] {
+        let mut sets: Vec<String> = SHORT.iter().map(|s| s.to_string()).collect();
+        sets.extend(["gyro.layout=six_channel".to_string(), seed.to_string()]);
+        let files = [
+            format!("{SCN}paper.toml"),
+            format!("{SCN}farrenkopf_gyro.toml"),
+        ];
+        let scn = scenario::load_layers(&files, &sets).expect("valid");
+        let dph = 180.0 / std::f64::consts::PI * 3600.0;
+        let slow = scn.fsw.gyro.redundancy.slow_threshold_rad_s * dph;
+        assert!((0.35..0.5).contains(&slow), "slow threshold {slow} deg/h");
+        let (st, _, _) = fly(&scn, 9000.0);
+        assert_eq!(isolated(&st), Vec::<usize>::new(), "{seed}: {st:?}");
+    }
+}
+
 #[test]
 fn nominal_six_channel_runs_isolate_nothing() {
     for seed in ["seed=1", "seed=2", "seed=3"] {

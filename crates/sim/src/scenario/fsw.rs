@@ -68,7 +68,9 @@ pub(crate) fn fsw_params(p: &FswParts<'_>) -> Result<FswParams, ScenarioError> {
     control_tuning(&mut fsw, p.control_file)?;
     filter_tuning(&mut fsw, p.filter_file, &k)?;
     fdir_tuning(&mut fsw.fdir, p.fdir_file)?;
-    gyro_fdir_tuning(&mut fsw.gyro.redundancy, p.fdir_file.gyro.as_ref())?;
+    let q_att = fsw.filter.noise.att_rad2_s;
+    let gyro_fdir = p.fdir_file.gyro.as_ref();
+    gyro_fdir_tuning(&mut fsw.gyro.redundancy, gyro_fdir, q_att, p.gyro_period_s)?;
     Ok(fsw)
 }
 
@@ -202,14 +204,20 @@ fn fdir_tuning(f: &mut nadir_fsw::fdir::FdirParams, d: &FdirFile) -> Result<(), 
     Ok(())
 }
 
-/// `[fdir.gyro]`'s keys, each against its range (docs/model.md#gyro-redundancy).
+/// `[fdir.gyro]`'s keys, each against its range (docs/model.md#gyro-redundancy). The two
+/// rate thresholds not given are at least [`NOISE_SIGMAS`] times the parity statistic's 1σ
+/// from the filter's own angle-random-walk tuning `q_att` (rad²/s): `√(q_att / T)` over the
+/// window's length T.
 pub(crate) fn gyro_fdir_tuning(
     r: &mut nadir_fsw::gyro_redundancy::RedundancyParams,
     d: Option<&super::file::GyroFdirFile>,
+    q_att: f64,
+    cycle_s: f64,
 ) -> Result<(), ScenarioError> {
-    let Some(d) = d else {
-        return Ok(());
-    };
+    let default = super::file::GyroFdirFile::default();
+    let d = d.unwrap_or(&default);
+    let floor =
+        |cycles: u32| NOISE_SIGMAS * (q_att.max(0.0) / (f64::from(cycles) * cycle_s)).sqrt();
     let dph = RAD_PER_DEG / S_PER_H;
     let count = |key: &str, v: Option<u32>, hi: u32, into: &mut u32| {
         if let Some(v) = v {
@@ -291,8 +299,20 @@ pub(crate) fn gyro_fdir_tuning(
         dph,
         &mut r.channel_drift_sigma_rad_s,
     )?;
+    if rate.is_none() {
+        r.rate_threshold_rad_s = r.rate_threshold_rad_s.max(floor(r.window_cycles));
+    }
+    if slow.is_none() {
+        let cycles = r.window_cycles.saturating_mul(r.slow_windows);
+        r.slow_threshold_rad_s = r.slow_threshold_rad_s.max(floor(cycles));
+    }
     Ok(())
 }
+
+/// The parity thresholds' least multiple of their statistic's noise (8σ: with a DTG-class
+/// angle random walk, 0.005 deg/√h, the largest slow statistic of a 15-orbit run reached 5.8σ,
+/// and the fixed 0.15 deg/h isolated a sound channel in 3 of 10 such runs).
+const NOISE_SIGMAS: f64 = 8.0;
 
 /// `[fault_injection]` → the commands the runner sends to the fault-injection port, `(t_ns,
 /// command)`: all three `seu_*` keys or none.
