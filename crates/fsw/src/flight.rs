@@ -23,7 +23,7 @@ use crate::control::{ControlOutput, Controller};
 use crate::earth_sensor::{chords_to_roll_pitch, chords_to_solutions, EsNavContext, EsSolutions};
 use crate::fdir::{alarm, FaultInjection, Fdir, HeadUse, ModeCap};
 use crate::gyro::GyroProcessor;
-use crate::gyro_redundancy::RedundantGyro;
+use crate::gyro_redundancy::{DriftChange, RedundantGyro};
 use crate::kf::{idx, AttitudeFilter};
 use crate::orbit_frame::{OrbitFrame, OrbitFrameState};
 use crate::telemetry::{Mode, OrbitSource, Telemetry};
@@ -227,12 +227,13 @@ impl FlightSoftware {
     /// gyro, the attitude, control and telemetry), so the outputs are bit-identical to the
     /// general path's (test `quiet_cycles_match_general_path`).
     pub fn step(&mut self, inputs: &FswInputs) -> &FswOutputs {
-        if self.six_channel {
-            self.redundant_gyro(inputs);
-        }
+        // An isolation changes the filter's drift: its cycle takes the general path (the quiet
+        // one does not rewrite the drift telemetry).
+        let gyro_decided = self.six_channel && self.redundant_gyro(inputs);
         if inputs.sps.is_none()
             && inputs.earth_sensor.is_none()
             && inputs.sun_sensor.is_none()
+            && !gyro_decided
             && !self.fdir.decision_due(inputs.t_ns)
         {
             if let Some(pkt) = inputs.gyro.as_ref() {
@@ -246,21 +247,26 @@ impl FlightSoftware {
 
     /// The six-channel layout, before either path: the least-squares combination of the
     /// channels after the parity tests, into `raw6` (read by [`Self::gyro_increment`]); its
-    /// status into the telemetry; an isolation's drift-covariance opening.
+    /// status into the telemetry; an isolation's drift shift or covariance opening. Returns
+    /// whether a channel was isolated.
     #[inline(never)]
-    fn redundant_gyro(&mut self, inputs: &FswInputs) {
+    fn redundant_gyro(&mut self, inputs: &FswInputs) -> bool {
         let Some(pkt) = inputs.gyro.as_ref() else {
-            return;
+            return false;
         };
         let g = self.params.gyro;
         let b = inputs.gyro_redundant.as_ref();
         self.raw6 = self
             .redundant
             .combine(pkt, b, g.count_rad, pkt.t_ns, g.interval_s);
-        if let Some(cov) = self.redundant.drift_change_covariance() {
-            self.filter.add_drift_covariance(cov);
+        let change = self.redundant.drift_change();
+        match change {
+            None => {}
+            Some(DriftChange::Known(shift)) => self.filter.shift_drift(&shift),
+            Some(DriftChange::Covariance(cov)) => self.filter.add_drift_covariance(&cov),
         }
         self.out.telemetry.gyro = *self.redundant.status();
+        change.is_some()
     }
 
     /// [`FlightSoftware::step`] without the quiet-cycle path (every cycle through the general

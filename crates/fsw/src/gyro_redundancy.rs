@@ -78,7 +78,7 @@ pub struct RedundancyParams {
 }
 
 impl Default for RedundancyParams {
-    /// Off; the six-channel design axes; 64 cycles, 3 deg/h, 3 windows; 1e-5 rad (about ten
+    /// Off; the six-channel design axes; 64 cycles, 1 deg/h, 3 windows; 1e-5 rad (about ten
     /// Table 1 counts), 3 spikes; slow windows of 16 (33.6 s) at 0.15 deg/h with a 6000 s
     /// bias; 1 deg/h of channel drift.
     fn default() -> Self {
@@ -86,7 +86,7 @@ impl Default for RedundancyParams {
             six_channel: false,
             axes: SIX_CHANNEL_AXES,
             window_cycles: 64,
-            rate_threshold_rad_s: 3.0 * nadir_geometry::consts::RAD_PER_DEG / 3600.0,
+            rate_threshold_rad_s: 1.0 * nadir_geometry::consts::RAD_PER_DEG / 3600.0,
             strikes_to_isolate: 3,
             spike_threshold_rad: 1.0e-5,
             spikes_to_isolate: 3,
@@ -104,8 +104,8 @@ impl RedundancyParams {
         FswConfigError::check(
             "fdir.gyro.window_cycles",
             f64::from(self.window_cycles),
-            (1..=100_000).contains(&self.window_cycles),
-            "1 ..= 100000",
+            (16..=100_000).contains(&self.window_cycles),
+            "16 ..= 100000 (shorter windows sit on the quantisation floor)",
         )?;
         FswConfigError::check(
             "fdir.gyro.parity_threshold_deg_h",
@@ -172,6 +172,16 @@ impl RedundancyParams {
     }
 }
 
+/// How an isolation changes the body drift the solution sees (see
+/// [`RedundantGyro::drift_change`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DriftChange {
+    /// By this much, rad/s (from the learnt parity bias).
+    Known(Vec3),
+    /// By an unknown amount of this covariance, rad²/s².
+    Covariance(Mat3),
+}
+
 /// What redundancy management reports each cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RedundancyStatus {
@@ -187,7 +197,8 @@ pub struct RedundancyStatus {
     pub n_spikes_excluded: u32,
     /// Windows evaluated.
     pub n_windows: u32,
-    /// Largest windowed parity rate seen, rad/s (the nominal run's margin).
+    /// Largest windowed parity rate less the learnt bias seen (windows with a bias), rad/s
+    /// (the nominal run's margin).
     pub max_window_rate_rad_s: f64,
     /// Largest slow-window parity rate after its learnt bias, rad/s (the same for that test).
     pub max_slow_deviation_rad_s: f64,
@@ -249,8 +260,8 @@ pub struct RedundantGyro {
     bias: Option<[f64; N_CHANNELS]>,
     slow_strikes: u32,
     slow_ch: usize,
-    /// The body-drift covariance an isolation this cycle adds (zero otherwise), rad²/s².
-    drift_change_cov: Mat3,
+    /// The body-drift change of this cycle's isolation.
+    drift_change: DriftChange,
     status: RedundancyStatus,
 }
 
@@ -276,7 +287,7 @@ impl RedundantGyro {
             bias: None,
             slow_strikes: 0,
             slow_ch: 0,
-            drift_change_cov: Mat3::zeros(),
+            drift_change: DriftChange::Known(Vec3::zeros()),
             status: RedundancyStatus {
                 used_mask: 0b11_1111,
                 ..RedundancyStatus::default()
@@ -294,12 +305,15 @@ impl RedundantGyro {
         &self.status
     }
 
-    /// After a cycle that isolated a channel: the covariance of the change of the body-axis
-    /// drift the new solution sees, `σ² Σ_c Δs_c Δs_cᵀ` with `Δs_c` the change of channel c's
-    /// solution vector and σ the channels' own drift spread (the body-axis drift itself maps
-    /// to itself in every solution: only the channels' own drifts move).
-    pub fn drift_change_covariance(&self) -> Option<&Mat3> {
-        (self.status.isolated_now != 0).then_some(&self.drift_change_cov)
+    /// After a cycle that isolated a channel: how the body-axis drift the new solution sees
+    /// differs from the old one's. It is `Σ_c Δs_c δb_c` (`Δs_c` the change of channel c's
+    /// solution vector, δb the channels' own drifts: the body-axis drift maps to itself in
+    /// every solution, `ΔS H = 0`), and for the same reason `Σ_c Δs_c ρ_c` with ρ the learnt
+    /// parity bias `(I − P) δb`: [`DriftChange::Known`]. Before a bias is learnt only its
+    /// covariance is known, `σ² Σ_c Δs_c Δs_cᵀ` with σ the channels' drift spread:
+    /// [`DriftChange::Covariance`].
+    pub fn drift_change(&self) -> Option<DriftChange> {
+        (self.status.isolated_now != 0).then_some(self.drift_change)
     }
 
     /// Re-form the cached solution for `mask` (only when it changes).
@@ -413,10 +427,19 @@ impl RedundantGyro {
     /// The windowed test; resets the window.
     fn end_window(&mut self, t_ns: i64, dt_s: f64, dof: u32) {
         let span = f64::from(self.n_acc) * dt_s;
-        let (j, rate) = self.largest(&self.r_acc, |c, v| v / libm::sqrt(self.d[c]) / span);
+        // The window's rates less the learnt parity bias (the channels' own drift spread):
+        // until one is learnt the window cannot strike (a spread of a few deg/h would), and a
+        // fault then shows through the spike test or after the first slow window.
+        let mut dev = [0.0; N_CHANNELS];
+        for c in 0..N_CHANNELS {
+            dev[c] = self.r_acc[c] / span - self.bias.map_or(0.0, |b| b[c]);
+        }
+        let (j, rate) = self.largest(&dev, |c, v| v / libm::sqrt(self.d[c]));
         self.status.n_windows += 1;
-        self.status.max_window_rate_rad_s = self.status.max_window_rate_rad_s.max(rate);
-        if rate > self.p.rate_threshold_rad_s {
+        if self.bias.is_some() {
+            self.status.max_window_rate_rad_s = self.status.max_window_rate_rad_s.max(rate);
+        }
+        if rate > self.p.rate_threshold_rad_s && self.bias.is_some() {
             self.strikes = if j == self.strike_ch {
                 self.strikes + 1
             } else {
@@ -498,14 +521,22 @@ impl RedundantGyro {
     fn isolate(&mut self, j: usize, t_ns: i64) {
         let (old, old_mask) = (self.s, self.mask);
         self.healthy &= !(1 << j);
-        self.drift_change_cov = Mat3::zeros();
+        let mut shift = Vec3::zeros();
+        let mut cov = Mat3::zeros();
         if self.use_mask(old_mask & self.healthy) {
             let var = self.p.channel_drift_sigma_rad_s * self.p.channel_drift_sigma_rad_s;
-            for (n, o) in self.s.iter().zip(&old) {
+            for (c, (n, o)) in self.s.iter().zip(&old).enumerate() {
                 let ds = n - o;
-                self.drift_change_cov += ds * ds.transpose() * var;
+                cov += ds * ds.transpose() * var;
+                if let Some(b) = &self.bias {
+                    shift += ds * b[c];
+                }
             }
         }
+        self.drift_change = match self.bias {
+            Some(_) => DriftChange::Known(shift),
+            None => DriftChange::Covariance(cov),
+        };
         self.strikes = 0;
         // A new solution has a new parity projector: the slow test learns its bias again.
         (self.slow_acc, self.slow_n, self.bias, self.slow_strikes) =
@@ -569,8 +600,8 @@ mod tests {
         assert!((sum - W * (n as f64 * DT)).norm() < 2.0 * Q);
         assert_eq!(g.status().isolated_t_ns, [None; 6]);
         assert_eq!(g.status().n_spikes_excluded, 0);
-        // Quantisation alone stays far below the threshold.
-        assert!(g.status().max_window_rate_rad_s < 0.1 * g.p.rate_threshold_rad_s);
+        // Quantisation alone stays well below the threshold (about 0.15 deg/h against 1).
+        assert!(g.status().max_window_rate_rad_s < 0.25 * g.p.rate_threshold_rad_s);
     }
 
     #[test]

@@ -33,7 +33,7 @@ fn load(file: Option<&str>, sets: &[&str]) -> Scenario {
 
 /// Run `scn`; the last cycle's redundancy status and the worst |knowledge error| after
 /// `after_s`, deg (from the logged rows).
-fn fly(scn: &Scenario, after_s: f64) -> (RedundancyStatus, f64, Vec<String>) {
+fn fly(scn: &Scenario, after_s: f64) -> (RedundancyStatus, f64, Vec<String>, f64) {
     let mut last = RedundancyStatus::default();
     let r = runner::run_observed(scn, true, &mut runner::quiet, &mut |_, o| {
         last = o.telemetry.gyro;
@@ -52,7 +52,14 @@ fn fly(scn: &Scenario, after_s: f64) -> (RedundancyStatus, f64, Vec<String>) {
         .map(|i| e.iter().map(|c| c[i].abs()).fold(0.0, f64::max))
         .fold(0.0, f64::max);
     let alarms = s.fdir.alarms.iter().map(|a| a.name.to_string()).collect();
-    (last, worst, alarms)
+    let drift = s
+        .metrics
+        .residual_drift_deg_h
+        .axes()
+        .iter()
+        .map(|a| a.p9973_abs)
+        .fold(0.0, f64::max);
+    (last, worst, alarms, drift)
 }
 
 fn isolated(st: &RedundancyStatus) -> Vec<usize> {
@@ -61,8 +68,11 @@ fn isolated(st: &RedundancyStatus) -> Vec<usize> {
 
 fn check_fault(file: &str, channel: usize) {
     let scn = load(Some(file), &[]);
-    let (st, worst, alarms) = fly(&scn, 13_000.0);
+    let (st, worst, alarms, drift) = fly(&scn, 13_000.0);
     assert_eq!(isolated(&st), vec![channel], "{file}: {st:?}");
+    // The truth's drift follows the flown solution, and the filter's drift follows the
+    // isolation's known shift: the residual drift meets the paper's 0.05 deg/h.
+    assert!(drift < 0.05, "{file}: residual drift {drift} deg/h");
     let t = st.isolated_t_ns[channel].unwrap() as f64 * 1e-9;
     assert!(
         (13_000.0..13_300.0).contains(&t),
@@ -106,7 +116,7 @@ fn with_a_dtg_angle_random_walk_the_thresholds_follow_the_noise() {
         let dph = 180.0 / std::f64::consts::PI * 3600.0;
         let slow = scn.fsw.gyro.redundancy.slow_threshold_rad_s * dph;
         assert!((0.35..0.5).contains(&slow), "slow threshold {slow} deg/h");
-        let (st, _, _) = fly(&scn, 9000.0);
+        let (st, _, _, _) = fly(&scn, 9000.0);
         assert_eq!(isolated(&st), Vec::<usize>::new(), "{seed}: {st:?}");
     }
 }
@@ -122,17 +132,17 @@ fn nominal_six_channel_runs_isolate_nothing() {
                 seed,
             ],
         );
-        let (st, worst, alarms) = fly(&scn, 9000.0);
+        let (st, worst, alarms, _) = fly(&scn, 9000.0);
         assert_eq!(isolated(&st), Vec::<usize>::new(), "{seed}: {st:?}");
         assert!(!st.alarm && st.n_spikes_excluded == 0, "{seed}: {st:?}");
         assert!(
             worst < 0.02 && alarms.is_empty(),
             "{seed}: {worst} {alarms:?}"
         );
-        // The margins: the fast test below a tenth of its 3 deg/h threshold, the slow one
-        // below two thirds of its 0.15 deg/h.
+        // The margins: the fast test below half its 1 deg/h threshold, the slow one below two
+        // thirds of its 0.15 deg/h.
         let dph = 180.0 / std::f64::consts::PI * 3600.0;
-        assert!(st.max_window_rate_rad_s * dph < 1.0, "{seed}: {st:?}");
+        assert!(st.max_window_rate_rad_s * dph < 0.5, "{seed}: {st:?}");
         assert!(st.max_slow_deviation_rad_s * dph < 0.1, "{seed}: {st:?}");
     }
 }

@@ -630,6 +630,15 @@ impl AttitudeFilter {
         self.reopened += 1;
     }
 
+    /// Add `shift` (body axes, rad/s) to the drift estimate: the drift the gyro increments
+    /// carry changed by that known amount (a gyro channel isolated, its solution re-formed).
+    pub fn shift_drift(&mut self, shift: &nadir_geometry::Vec3) {
+        let d = idx::DRIFT.start;
+        for i in 0..3 {
+            self.x[d + i] += shift[i];
+        }
+    }
+
     /// Add `cov` (3×3, symmetric positive semi-definite) to the drift block of the covariance:
     /// the drift the filter estimates has changed by an unknown amount of that covariance
     /// (a gyro channel isolated). Correlations are kept.

@@ -408,7 +408,9 @@ fn run_inner(
                     m.fdir.wheels_failed(t, tel.wheel_failed);
                 }
                 if t >= ss_start {
-                    let drift = md.drift.acting(snap, md.gyro.true_drift_rate_body_rad_s());
+                    let drift = md
+                        .drift
+                        .acting(snap, md.gyro.true_drift_flown(tel.gyro.used_mask));
                     m.accumulate(snap, tel, drift, omega0);
                 }
                 if let Some(s) = sink.as_deref_mut() {
@@ -735,7 +737,8 @@ fn log_row(
         have_tel,
         last_es,
         &md.es,
-        md.drift.acting(snap, md.gyro.true_drift_rate_body_rad_s()),
+        md.drift
+            .acting(snap, md.gyro.true_drift_flown(tel.gyro.used_mask)),
         omega0,
         (lat, lon),
         torques,

@@ -39,6 +39,9 @@ pub struct GyroCluster {
     a: Gyro,
     /// Channels 3–5 of the six-channel layout.
     b: Option<Gyro>,
+    /// The least-squares solution vectors of the channels last asked for by
+    /// [`GyroCluster::true_drift_flown`], and their mask.
+    flown: (u8, [Vec3; 6]),
 }
 
 /// The rows `rows` of [`SIX_CHANNEL_AXES`] as a matrix.
@@ -54,6 +57,7 @@ impl GyroCluster {
         Ok(Self {
             a: Gyro::new(cfg, streams)?,
             b: None,
+            flown: (0, [Vec3::zeros(); 6]),
         })
     }
 
@@ -79,6 +83,7 @@ impl GyroCluster {
         Ok(Self {
             a: triad([0, 1, 2], TriadStreams::BODY_AXES)?,
             b: Some(triad([3, 4, 5], TriadStreams::REDUNDANT)?),
+            flown: (0, [Vec3::zeros(); 6]),
         })
     }
 
@@ -118,6 +123,30 @@ impl GyroCluster {
         Some(b.sample_rate_integral(snap, dtheta_true))
     }
 
+    /// True drift rate in body axes of the solution a flight software flies, rad/s (for truth
+    /// logging): with six channels, the least-squares drift `Σ_{c∈U} s_c d_c` of the channels
+    /// `used_mask` (U; the flight software's telemetry: after an isolation the channels' own
+    /// drifts map differently; 0 or all six: [`Self::true_drift_rate_body_rad_s`]).
+    pub fn true_drift_flown(&mut self, used_mask: u8) -> Vec3 {
+        let mask = used_mask & 0b11_1111;
+        let Some(b) = &self.b else {
+            return self.a.true_drift_rate_body_rad_s();
+        };
+        if mask == 0 || mask == 0b11_1111 {
+            return self.true_drift_rate_body_rad_s();
+        }
+        if self.flown.0 != mask {
+            self.flown = (mask, solution(mask));
+        }
+        let (da, db) = (
+            self.a.true_drift_rate_body_rad_s(),
+            b.true_drift_rate_body_rad_s(),
+        );
+        let d = [da.x, da.y, da.z, db.x, db.y, db.z];
+        let s = &self.flown.1;
+        (0..6).fold(Vec3::zeros(), |acc, c| acc + s[c] * d[c])
+    }
+
     /// True drift rate in body axes, rad/s (for truth logging): the body-axis channels'
     /// drift, or with six channels the all-channel least-squares drift `½ Hᵀ d`.
     #[inline(always)]
@@ -131,4 +160,20 @@ impl GyroCluster {
             }
         }
     }
+}
+
+/// The least-squares solution vectors `s_c = (Σ_{c∈U} h_c h_cᵀ)⁻¹ h_c` of the channels in
+/// `mask` (zero outside it, and all zero if they do not span the body frame).
+fn solution(mask: u8) -> [Vec3; 6] {
+    let h = SIX_CHANNEL_AXES.map(Vec3::from);
+    let g = (0..6)
+        .filter(|c| mask & (1 << c) != 0)
+        .fold(Mat3::zeros(), |g, c| g + h[c] * h[c].transpose());
+    let mut s = [Vec3::zeros(); 6];
+    if let Some(gi) = g.try_inverse() {
+        for c in (0..6).filter(|c| mask & (1 << c) != 0) {
+            s[c] = gi * h[c];
+        }
+    }
+    s
 }
