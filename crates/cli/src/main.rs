@@ -217,6 +217,10 @@ enum Cmd {
         /// Write into a folder that holds files nadir did not write (never deleted or overwritten).
         #[arg(long)]
         force: bool,
+        /// Also run N seeds of the full nonlinear simulation and draw LinCov's mean ± 3σ over
+        /// their knowledge and pointing errors (figures/lincov_overlay.png, .svg).
+        #[arg(long, value_name = "N")]
+        overlay_runs: Option<String>,
     },
     /// Scenario files.
     Scenario {
@@ -310,7 +314,8 @@ fn main() -> ExitCode {
             set,
             out,
             force,
-        } => lincov_cmd::lincov_main(scenario, &set, out, force),
+            overlay_runs,
+        } => lincov_cmd::lincov_main(scenario, &set, out, force, overlay_runs),
         Cmd::Budget {
             scenario,
             runs,

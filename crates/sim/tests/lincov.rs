@@ -132,6 +132,77 @@ fn closed_forms_angle_random_walk_and_gauss_markov() {
     }
 }
 
+/// (b') Closed forms of the windowed indices: a pointing error that is a
+/// random walk of density q plus a ramp of rate a, sampled every cycle h,
+/// and reached by nothing else. A trailing window of n samples has
+/// `RPE = (1/n) Σ_{i=2..n} (i−1) w_i + a h (n−1)/2`, so
+/// `Var = q h (n−1)(2n−1)/(6n)`; two block means of n samples L blocks
+/// apart differ by `a L n h` with `Var = q h (L n − (n²−1)/(3n))` (the
+/// overlap of the n shifted increments' spans). Tolerance 1e-8 relative
+/// (the variance is a difference of terms 1000× larger).
+#[test]
+fn windowed_closed_forms_random_walk_and_ramp() {
+    let scn = load(&["scenarios/paper.toml"], &sets(&["duration.orbits=0.5"]));
+    let mut m = model::build(&scn).unwrap();
+    let (ax, rx) = (model::ATT, model::RATE);
+    let q = 1e-12; // rad²/s
+    let a = 3e-7; // rad/s
+    for s in [ax, rx] {
+        for j in 0..m.names.len() {
+            for mat in [&mut m.a, &mut m.qc, &mut m.p0] {
+                mat[(s, j)] = 0.0;
+                mat[(j, s)] = 0.0;
+            }
+        }
+    }
+    m.a[(ax, rx)] = 1.0;
+    m.qc[(ax, ax)] = q;
+    m.x0[ax] = 0.0;
+    m.x0[rx] = a;
+    let h = scn.fsw.gyro.interval_s;
+    let (n1, n2, nb, lag) = (31usize, 305usize, 100usize, 4usize);
+    for stride in [1usize, 0] {
+        let spec = lincov::windowed::WindowSpec {
+            rpe: vec![n1, n2],
+            pde_block: nb,
+            pde_lag_blocks: lag,
+            pde_stride: stride,
+            start_cycle: 30_000,
+        };
+        let pass = lincov::run_model_with(&scn, &m, 0.0, false, Some(spec));
+        let close = |got: f64, want: f64, what: &str| {
+            assert!(
+                (got - want).abs() <= 1e-8 * want.abs(),
+                "{what}: LinCov {got:e}, closed form {want:e}"
+            );
+        };
+        for (w, n) in [(0usize, n1), (1, n2)] {
+            let nf = n as f64;
+            let (mu, sd) = pass.windowed[w][0].mean_sigma();
+            close(mu, a * h * (nf - 1.0) / 2.0, &format!("RPE {n} mean"));
+            let var = q * h * (nf - 1.0) * (2.0 * nf - 1.0) / (6.0 * nf);
+            close(sd * sd, var, &format!("RPE {n} variance"));
+            assert!(pass.windowed[w][0].weight() > 10.0);
+        }
+        let (nf, lf) = (nb as f64, lag as f64);
+        let (mu, sd) = pass.windowed[2][0].mean_sigma();
+        close(mu, a * lf * nf * h, "PDE mean");
+        close(
+            sd * sd,
+            q * h * (lf * nf - (nf * nf - 1.0) / (3.0 * nf)),
+            "PDE variance",
+        );
+        let pairs = pass.windowed[2][0].weight();
+        let blocks = ((scn.duration_ns as f64 * 1e-9 / h - 30_000.0) / nf).floor();
+        let want_pairs = if stride == 1 {
+            blocks - lf
+        } else {
+            ((blocks - lf) / lincov::windowed::default_stride(lag) as f64).ceil()
+        };
+        assert_eq!(pairs, want_pairs, "PDE pairs, stride {stride}");
+    }
+}
+
 /// The Monte Carlo side of (c): `n` runs of `scn` (seeds `seed + i`) on two
 /// threads, each the budget's own run of the full nonlinear simulation.
 fn monte_carlo(scn: &scenario::Scenario, n: usize) -> Vec<Vec<[RunIndex; 3]>> {
@@ -154,16 +225,19 @@ fn monte_carlo(scn: &scenario::Scenario, n: usize) -> Vec<Vec<[RunIndex; 3]>> {
 
 /// (c) A short LinCov against a small Monte Carlo of the full nonlinear
 /// closed loop (the realistic scenario's sources and dispersions, 1.5
-/// orbits, steady window from 4000 s), per axis, AKE and APE: LinCov's
-/// |μ| + 3σ must lie inside the Monte Carlo's 95 % bootstrap interval over
-/// runs, widened by 10 % on each side for LinCov's own linearisation (a
-/// 40-run interval is about ±15 %; a LinCov off by a factor of 1.3 fails).
+/// orbits, steady window from 4000 s, the PDE separation a quarter orbit so
+/// that it fits), per axis, AKE, APE, RPE over 1 s and 10 s and PDE:
+/// LinCov's |μ| + 3σ must lie inside the Monte Carlo's 95 % bootstrap
+/// interval over runs, widened by 10 % on each side for LinCov's own
+/// linearisation (a 40-run interval is about ±15 %; a LinCov off by a
+/// factor of 1.3 fails).
 #[test]
 fn short_lincov_agrees_with_a_small_monte_carlo_of_the_nonlinear_simulation() {
-    let scn = load(
+    let mut scn = load(
         &["scenarios/realistic.toml"],
-        &sets(&["duration.orbits=1.5"]),
+        &sets(&["duration.orbits=1.5", "budget.pde_separation_orbits=0.25"]),
     );
+    scn.budget.windowed = true;
     let n = 40;
     let t0 = std::time::Instant::now();
     let runs = monte_carlo(&scn, n);
@@ -172,7 +246,14 @@ fn short_lincov_agrees_with_a_small_monte_carlo_of_the_nonlinear_simulation() {
     let lc = lincov::run(&scn).unwrap();
     let t_lc = t0.elapsed().as_secs_f64();
     eprintln!("MC {n} runs {t_mc:.1} s, LinCov {t_lc:.2} s");
-    for (ix, name) in [(0usize, "knowledge_error_deg"), (1, "pointing_error_deg")] {
+    let mut misses = Vec::new();
+    for (ix, name) in [
+        (0usize, "knowledge_error_deg"),
+        (1, "pointing_error_deg"),
+        (2, "relative_performance_error_1s_deg"),
+        (3, "relative_performance_error_10s_deg"),
+        (4, "performance_drift_error_deg"),
+    ] {
         let (_, lin) = lc.steady.iter().find(|(k, _)| k == name).unwrap();
         for a in 0..3 {
             let per: Vec<RunIndex> = runs.iter().map(|r| r[ix][a]).collect();
@@ -183,11 +264,76 @@ fn short_lincov_agrees_with_a_small_monte_carlo_of_the_nonlinear_simulation() {
                 "{name} axis {a}: LinCov {v:.5} (σ {:.5}), MC {:.5} [{:.5}, {:.5}] (σ {:.5})",
                 lin[a].sigma, mc.index_9973, ci[0], ci[1], mc.sigma
             );
+            if !(v >= ci[0] / 1.1 && v <= ci[1] * 1.1) {
+                misses.push(format!(
+                    "{name} axis {a}: LinCov {v} outside the MC's interval [{}, {}] ± 10 %",
+                    ci[0], ci[1]
+                ));
+            }
+        }
+    }
+    assert!(misses.is_empty(), "{misses:#?}");
+}
+
+/// (d) The budget's sensitivities (from the rows, by linearity) against a
+/// finite difference of LinCov itself: the realistic scenario over one
+/// orbit, the earth sensor's mounting and bias (the group
+/// `es_mount_bias`, LinCov's `es_*_bias` states) scaled by 1.1 and 1/1.1 in
+/// the all-sources model (mean × k, covariance row × k, variance × k²), the
+/// central difference of each AKE and APE index in ln k against
+/// `d_index_d_ln_size_deg`. Tolerance 2 % of the derivative (the central
+/// difference's own error is ~(ln 1.1)² of the curvature) plus 1e-7°; a
+/// derivative taken from σ_g instead of σ_g² fails by 2× or more.
+#[test]
+fn sensitivities_agree_with_a_finite_difference_of_lincov() {
+    let scn = load(&["scenarios/realistic.toml"], &sets(&["duration.orbits=1"]));
+    let opts = budget::BudgetOptions {
+        runs: 1,
+        headline_runs: 1,
+        jobs: 2,
+        seed_base: scn.seed,
+    };
+    let (b, _) = lincov::budget::run_budget(&scn, &opts).unwrap();
+    let m0 = model::build(&scn).unwrap();
+    let index_at = |k: f64| -> [[f64; 3]; 2] {
+        let mut m = m0.clone();
+        for name in ["es_roll_bias", "es_pitch_bias"] {
+            let i = m.names.iter().position(|n| n == name).unwrap();
+            m.x0[i] *= k;
+            for j in 0..m.names.len() {
+                if j != i {
+                    m.p0[(i, j)] *= k;
+                    m.p0[(j, i)] *= k;
+                }
+            }
+            m.p0[(i, i)] *= k * k;
+        }
+        let pass = lincov::run_model(&scn, &m, 0.0, false);
+        [0, 1].map(|q| {
+            [0, 1, 2].map(|a| {
+                let (mu, sd) = pass.acc[q][a].mean_sigma();
+                (mu.abs() + 3.0 * sd) / DEG
+            })
+        })
+    };
+    let k = 1.1f64;
+    let (hi, lo) = (index_at(k), index_at(1.0 / k));
+    for (q, ix) in ["AKE", "APE"].iter().enumerate() {
+        for (a, axis) in budget::AXES.iter().enumerate() {
+            let fd = (hi[q][a] - lo[q][a]) / (2.0 * k.ln());
+            let s = b
+                .sensitivities
+                .iter()
+                .find(|s| s.group == "es_mount_bias" && s.index == *ix && s.axis == *axis)
+                .unwrap();
+            eprintln!(
+                "{ix} {axis}: sensitivity {:.6e} deg (elasticity {:.4}), finite difference {fd:.6e}",
+                s.d_index_d_ln_size_deg, s.elasticity
+            );
             assert!(
-                v >= ci[0] / 1.1 && v <= ci[1] * 1.1,
-                "{name} axis {a}: LinCov {v} outside the MC's interval [{}, {}] ± 10 %",
-                ci[0],
-                ci[1]
+                (s.d_index_d_ln_size_deg - fd).abs() <= 0.02 * fd.abs() + 1e-7,
+                "{ix} {axis}: sensitivity {} against the finite difference {fd}",
+                s.d_index_d_ln_size_deg
             );
         }
     }

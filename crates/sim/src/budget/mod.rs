@@ -163,10 +163,64 @@ pub struct Budget {
     pub ungrouped_dispersions: Vec<String>,
     /// Every row.
     pub rows: Vec<Row>,
+    /// Per index, axis and group run: the index's derivative with respect
+    /// to the group's size ([`sensitivities`]).
+    pub sensitivities: Vec<Sensitivity>,
     /// Wall time, s, and runs made.
     pub wall_time_s: f64,
     /// Runs made in all.
     pub runs_made: usize,
+}
+
+/// The sensitivity of one index on one axis to one group's size: scale
+/// every error of the group above the nominal floor by k (its means by k,
+/// its variance contribution by k²); at k = 1, from the handbook's sum
+/// (μ = μ_floor + Σ μ_g, σ² = σ_floor² + Σ σ_g², I = |μ| + 3σ):
+/// `∂I/∂ln k = sgn(μ) μ_g + 3 σ_g²/σ`, and the elasticity `∂ln I/∂ln k`.
+/// Exact for a linear system whose sources are independent (LinCov), an
+/// estimate from the sampled rows for the Monte Carlo.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Sensitivity {
+    /// Index id.
+    pub index: String,
+    /// Axis.
+    pub axis: &'static str,
+    /// Group id.
+    pub group: String,
+    /// ∂I/∂ln k, deg: the index's change per unit relative change of the group's size.
+    pub d_index_d_ln_size_deg: f64,
+    /// ∂ln I/∂ln k: the index's relative change per relative change of the group's size.
+    pub elasticity: f64,
+}
+
+/// The sensitivities of every index and axis to every group run, from the rows.
+pub fn sensitivities(rows: &[Row]) -> Vec<Sensitivity> {
+    let mut out = Vec::new();
+    for sum in rows.iter().filter(|r| r.variant == "sum_of_groups") {
+        let (mu, sd) = (sum.mixed.mean, sum.mixed.sigma);
+        let index = mu.abs() + 3.0 * sd;
+        for r in rows.iter().filter(|r| {
+            r.index == sum.index && r.axis == sum.axis && r.runs > 0 && r.contribution.is_some()
+        }) {
+            let Some([mu_g, sd_g, _]) = r.contribution else {
+                continue;
+            };
+            let d = mu.signum() * mu_g
+                + if sd > 0.0 {
+                    3.0 * sd_g * sd_g / sd
+                } else {
+                    0.0
+                };
+            out.push(Sensitivity {
+                index: sum.index.clone(),
+                axis: sum.axis,
+                group: r.variant.clone(),
+                d_index_d_ln_size_deg: d,
+                elasticity: if index > 0.0 { d / index } else { f64::NAN },
+            });
+        }
+    }
+    out
 }
 
 /// The claims of [`requirement_deg`] in words: "the paper's 0.02° claim"
@@ -529,6 +583,7 @@ pub fn run_budget(
     Ok(Budget {
         nadir_version: env!("CARGO_PKG_VERSION"),
         method: "mc",
+        sensitivities: sensitivities(&rows),
         scenario: ScenarioInfo::of(scn),
         runs: opts.runs,
         headline_runs: opts.headline_runs,
@@ -857,6 +912,7 @@ pub(crate) mod sample {
                 })
                 .collect(),
             ungrouped_dispersions: Vec::new(),
+            sensitivities: sensitivities(&rows),
             rows,
             wall_time_s: 1.0,
             runs_made: 3 * 4 + headline_runs,

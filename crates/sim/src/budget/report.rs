@@ -32,6 +32,7 @@ pub fn render(b: &Budget, figure_png: &[u8]) -> String {
     o.push_str("<h2>Figure</h2>\n");
     img(&mut o, &super::figure(b).title, figure_png);
     all_indices(&mut o, b);
+    sensitivity_table(&mut o, b);
     ensemble(&mut o, b);
     groups(&mut o, b);
     let _ = write!(
@@ -240,6 +241,71 @@ fn all_indices(o: &mut String, b: &Budget) {
         }
     }
     o.push_str("</table>\n");
+}
+
+/// Where a better source pays: each group's elasticity ∂ln I/∂ln k of AKE
+/// and APE per axis, the groups with the largest first.
+fn sensitivity_table(o: &mut String, b: &Budget) {
+    let mut groups: Vec<(&str, f64)> = Vec::new();
+    for s in b
+        .sensitivities
+        .iter()
+        .filter(|s| TABLE_INDICES.contains(&s.index.as_str()))
+    {
+        match groups.iter_mut().find(|g| g.0 == s.group) {
+            Some(g) => g.1 = g.1.max(s.elasticity),
+            None => groups.push((&s.group, s.elasticity)),
+        }
+    }
+    if groups.is_empty() {
+        return;
+    }
+    groups.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let _ = write!(
+        o,
+        "<h2>Where a better source pays</h2>
+<p>Elasticity ∂ln I/∂ln k of each index I to the          size k of a group's errors above the floor (its means scaled by k, its variance by k²),          from the handbook's sum: ∂I/∂ln k = sgn(μ) μ_g + 3σ_g²/σ. A group 10 % smaller lowers          the index by about 10 × elasticity %. {}</p>
+<table><tr><th>group</th>",
+        if b.method == "lincov" {
+            "Exact to first order for LinCov's linear model."
+        } else {
+            "From the sampled rows: an estimate."
+        }
+    );
+    for ix in TABLE_INDICES {
+        for w in AXIS_WORDS {
+            let _ = write!(o, "<th>{ix} {w}</th>");
+        }
+    }
+    o.push_str(
+        "</tr>
+",
+    );
+    for (g, _) in groups {
+        let _ = write!(o, "<tr><td>{}</td>", esc(g));
+        for ix in TABLE_INDICES {
+            for axis in AXES {
+                let e = b
+                    .sensitivities
+                    .iter()
+                    .find(|s| s.group == g && s.index == ix && s.axis == axis)
+                    .map(|s| s.elasticity);
+                let _ = write!(
+                    o,
+                    "<td class=\"n\">{}</td>",
+                    e.map_or("—".into(), |v| format!("{v:.3}"))
+                );
+            }
+        }
+        o.push_str(
+            "</tr>
+",
+        );
+    }
+    o.push_str(
+        "</table>
+",
+    );
 }
 
 /// The all-sources ensemble of AKE and APE: the per-run p99.73 over runs.

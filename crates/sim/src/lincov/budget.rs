@@ -5,7 +5,9 @@
 //! are the Monte Carlo budget's own code. A pass is one "run" whose samples
 //! are the window's: its pooled mean and σ are LinCov's, its p99.73 is not
 //! given (no per-run distribution), and no interval (no sampling).
-//! AKE and APE only (RPE and PDE are not computed by LinCov yet).
+//! Every index: AKE and APE from the window's time statistics, RPE and PDE
+//! from the windowed sums ([`super::windowed`]); a windowed index's `n` is
+//! its number of samples (window ends, or PDE pairs).
 
 use super::{run_pass, write_envelopes, LinCovError};
 use crate::budget::{
@@ -29,12 +31,16 @@ fn pass_indices(
     let (_, pass) = run_pass(scn, envelope_s, false)?;
     let cycle = scn.fsw.gyro.interval_s;
     let k = 1.0 / nadir_geometry::consts::RAD_PER_DEG;
-    let ix = |q: usize| {
+    let ix = |acc: &[super::engine::Acc; 3], per_cycle: bool| {
         [0, 1, 2].map(|a| {
-            let acc = &pass.acc[q][a];
+            let acc = &acc[a];
             let (mu, sd) = acc.mean_sigma();
             RunIndex {
-                n: (acc.duration_s() / cycle).round() as u64,
+                n: if per_cycle {
+                    (acc.duration_s() / cycle).round() as u64
+                } else {
+                    acc.weight() as u64
+                },
                 mean: mu * k,
                 rms: (sd * sd + mu * mu).sqrt() * k,
                 p9973: f64::NAN,
@@ -45,7 +51,9 @@ fn pass_indices(
     if envelope_s > 0.0 {
         let _ = write_envelopes(&pass.envelopes, &mut csv);
     }
-    Ok((vec![ix(0), ix(1)], csv))
+    let mut out = vec![ix(&pass.acc[0], true), ix(&pass.acc[1], true)];
+    out.extend(pass.windowed.iter().map(|w| ix(w, false)));
+    Ok((out, csv))
 }
 
 /// The LinCov budget of `scn` (through the ground stage) and the
@@ -96,12 +104,13 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
         }
     }
     let passes = todo.len();
-    let indices: Vec<_> = budget::index_infos(scn).into_iter().take(2).collect();
+    let indices = budget::index_infos(scn);
     let rows = budget::rows(&vars, &results, &indices, opts.seed_base);
     Ok((
         Budget {
             nadir_version: env!("CARGO_PKG_VERSION"),
             method: "lincov",
+            sensitivities: budget::sensitivities(&rows),
             scenario: ScenarioInfo::of(scn),
             runs: 1,
             headline_runs: 1,

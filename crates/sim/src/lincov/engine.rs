@@ -8,6 +8,7 @@
 use super::gains::{es_rows, Gains, StepGains};
 use super::model::{Model, Term, ATT, E0, RATE};
 use super::schedule::Step;
+use super::windowed::{BlockWindows, Sample, WindowSpec};
 use nadir_fsw::kf::idx;
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
@@ -139,6 +140,8 @@ struct Block {
     tmp_dc: DMatrix<f64>,
     tmp_x: DVector<f64>,
     scratch: Scratch,
+    /// The windowed sums of its pointing-error axes (RPE, PDE), when asked.
+    win: Option<BlockWindows>,
 }
 
 /// The update's reused buffers.
@@ -151,7 +154,7 @@ struct Scratch {
 }
 
 impl Block {
-    fn new(m: &Model, states: Vec<usize>) -> Block {
+    fn new(m: &Model, states: Vec<usize>, spec: Option<&WindowSpec>) -> Block {
         // A state is a random constant when A and Qc have nothing on its row and column.
         let constant = |g: usize| {
             (0..m.names.len())
@@ -163,6 +166,12 @@ impl Block {
         states.extend(consts);
         let k = states.len();
         let sub = |mat: &DMatrix<f64>| DMatrix::from_fn(k, k, |i, j| mat[(states[i], states[j])]);
+        let win = spec.map(|sp| {
+            let axes = (0..3)
+                .filter_map(|ax| states.iter().position(|&g| g == ATT + ax).map(|l| (ax, l)))
+                .collect();
+            BlockWindows::new(sp, axes, k, nd)
+        });
         let e_rows = states
             .iter()
             .enumerate()
@@ -187,6 +196,7 @@ impl Block {
             tmp_dc: DMatrix::zeros(nd, k - nd),
             tmp_x: DVector::zeros(nd),
             scratch: Scratch::default(),
+            win,
             states,
             cache: HashMap::new(),
         }
@@ -208,6 +218,9 @@ impl Block {
             }
         });
         let (nd, k) = (self.nd, self.states.len());
+        if let Some(w) = self.win.as_mut() {
+            w.propagate(n, a, qc, cycle_s, &d.phi, &self.p, &self.x);
+        }
         self.tmp
             .gemm(1.0, &d.phi, &self.p.view((0, 0), (nd, nd)), 0.0);
         let mut pdd = self.p.view_mut((0, 0), (nd, nd));
@@ -256,6 +269,9 @@ impl Block {
                     sc.cl[a].push((l, v));
                 }
             }
+        }
+        if let Some(w) = self.win.as_mut() {
+            w.update(&sc.u, &sc.cl[..m]);
         }
         // CP (m × nb), C x, S = C P Cᵀ + R.
         let mut cx = [0.0; 2];
@@ -308,6 +324,9 @@ impl Block {
 
     fn redraw(&mut self, g: usize, var: f64) {
         if let Some(l) = self.local[g] {
+            if let Some(w) = self.win.as_mut() {
+                w.redraw(l);
+            }
             self.p.row_mut(l).fill(0.0);
             self.p.column_mut(l).fill(0.0);
             self.p[(l, l)] = var;
@@ -334,6 +353,18 @@ impl Acc {
     pub fn mean_sigma(&self) -> (f64, f64) {
         let mu = self.m / self.t;
         (mu, (self.s / self.t - mu * mu).max(0.0).sqrt())
+    }
+
+    /// One point sample of weight 1 (a windowed index's): mean and variance.
+    pub fn sample(&mut self, mean: f64, var: f64) {
+        self.m += mean;
+        self.s += var + mean * mean;
+        self.t += 1.0;
+    }
+
+    /// Samples (windowed indices) or window time, s (the others).
+    pub fn weight(&self) -> f64 {
+        self.t
     }
 }
 
@@ -364,10 +395,13 @@ pub struct Pass {
     pub filter_sigma: Vec<(f64, [f64; idx::N])>,
     /// The flight software's P after the last update.
     pub filter_p_end: nadir_fsw::kf::Mat12,
+    /// Per RPE window, then PDE (when asked: [`PassOptions::windows`]): the
+    /// samples' statistics per axis ([`Acc::sample`]).
+    pub windowed: Vec<[Acc; 3]>,
 }
 
 /// Options of a pass.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct PassOptions {
     /// Cycle length, s.
     pub cycle_s: f64,
@@ -377,6 +411,8 @@ pub struct PassOptions {
     pub envelope_interval_s: f64,
     /// Record the flight software's P and LinCov's filter block at every envelope row.
     pub compare_p: bool,
+    /// RPE and PDE of the pointing error over these windows ([`super::windowed`]).
+    pub windows: Option<WindowSpec>,
 }
 
 fn row_coeffs(m: &Model, a: usize, t: f64) -> Vec<(usize, f64)> {
@@ -408,7 +444,15 @@ fn term_coeffs(terms: &[(usize, Term)], w: f64, t: f64) -> Vec<(usize, f64)> {
 
 /// Run the model over the schedule with the filter's gains from `gains`.
 pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pass {
-    let mut blocks: Vec<Block> = blocks(m).into_iter().map(|s| Block::new(m, s)).collect();
+    let spec = o.windows.as_ref();
+    let mut blocks: Vec<Block> = blocks(m)
+        .into_iter()
+        .map(|s| Block::new(m, s, spec))
+        .collect();
+    let last = steps.last().map_or(0, |s| s.cycle);
+    let n_windowed = spec.map_or(0, |w| w.rpe.len() + 1);
+    let mut windowed = vec![[Acc::default(); 3]; n_windowed];
+    let mut samples: Vec<Sample> = Vec::new();
     let at = locate(&blocks);
     let mut acc = [[Acc::default(); 3]; 4];
     let mut prev: Option<(f64, Values)> = None;
@@ -421,12 +465,38 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
     let mut orbit = 0i64;
     for s in steps {
         let n = (s.cycle - last_cycle) as u32;
-        last_cycle = s.cycle;
         let t = s.cycle as f64 * o.cycle_s;
         let g: StepGains = gains.step(s, n);
-        for b in blocks.iter_mut() {
-            b.propagate(n, o.cycle_s);
+        match spec {
+            None => {
+                for b in blocks.iter_mut() {
+                    b.propagate(n, o.cycle_s);
+                }
+            }
+            Some(sp) => {
+                // Piecewise, stopping at every window boundary to read and restart the sums.
+                let mut cur = last_cycle;
+                while cur < s.cycle {
+                    let nb = sp.next_boundary(cur);
+                    let stop = nb.min(s.cycle);
+                    for b in blocks.iter_mut() {
+                        b.propagate((stop - cur) as u32, o.cycle_s);
+                    }
+                    cur = stop;
+                    if cur == nb {
+                        for b in blocks.iter_mut() {
+                            if let Some(w) = b.win.as_mut() {
+                                w.boundary(sp, cur, last, &b.p, &b.x, &mut samples);
+                            }
+                        }
+                        for (ax, w, mean, var) in samples.drain(..) {
+                            windowed[w][ax].sample(mean, var);
+                        }
+                    }
+                }
+            }
         }
+        last_cycle = s.cycle;
         let k_orbit = (t / m.orbit_period_s).floor() as i64;
         if k_orbit != orbit {
             orbit = k_orbit;
@@ -463,6 +533,7 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
         p_compare,
         filter_sigma,
         filter_p_end,
+        windowed,
     }
 }
 

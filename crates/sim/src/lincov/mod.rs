@@ -67,6 +67,12 @@
 //! after the south-pole crossing, the SPS ω0E pseudo-measurement at 1 Hz
 //! ([`schedule`]).
 //!
+//! ## Windowed indices
+//! RPE over each `[budget]` window and PDE of the pointing error, the Monte
+//! Carlo's definitions, from the window sums' means, variances and
+//! cross-covariances with the state, carried beside each block
+//! ([`windowed`], equations there).
+//!
 //! ## Assumptions (also listed per run, `not_modelled`)
 //! Small angles about nadir; circular-orbit rate ω0 in the dynamics; the loop
 //! closed on the filter from the first update (no direct-sensor mode, no
@@ -95,8 +101,10 @@ pub mod engine;
 pub mod gains;
 pub mod model;
 pub mod observability;
+pub mod overlay;
 pub mod schedule;
 pub mod sources;
+pub mod windowed;
 
 use crate::scenario::Scenario;
 use nadir_geometry::consts::{RAD_PER_DEG, S_PER_H};
@@ -161,6 +169,22 @@ pub struct LinCovRun {
     /// The envelopes (not serialised; `lincov_envelopes.csv`).
     #[serde(skip)]
     pub envelopes: Vec<EnvelopeRow>,
+    /// The overlay on a Monte Carlo ensemble (`--overlay-runs`), if made.
+    pub overlay: Option<OverlayInfo>,
+}
+
+/// What `--overlay-runs` compared ([`overlay`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct OverlayInfo {
+    /// Runs of the full nonlinear simulation (seeds `seed + i`, dispersions drawn).
+    pub runs: usize,
+    /// From this time, s (the steady window's start).
+    pub from_s: f64,
+    /// Per quantity (`knowledge_error_deg`, `pointing_error_deg`): the
+    /// fraction of the runs' samples outside LinCov's mean ± 3σ, roll, pitch, yaw.
+    pub outside_3sigma_fraction: Vec<(String, [f64; 3])>,
+    /// Wall time of the runs, s.
+    pub wall_time_s: f64,
 }
 
 /// Output unit of quantity `q` (index into [`QUANTITIES`]): name suffix and factor from SI.
@@ -213,7 +237,8 @@ pub fn check_supported(scn: &Scenario) -> Result<(), LinCovError> {
     Ok(())
 }
 
-/// One pass over `scn` with envelopes every `envelope_interval_s` (0: none).
+/// One pass over `scn` with envelopes every `envelope_interval_s` (0: none),
+/// with RPE and PDE over the scenario's `[budget]` windows.
 pub fn run_pass(
     scn: &Scenario,
     envelope_interval_s: f64,
@@ -221,16 +246,47 @@ pub fn run_pass(
 ) -> Result<(model::Model, Pass), LinCovError> {
     check_supported(scn)?;
     let m = model::build(scn)?;
-    let pass = run_model(scn, &m, envelope_interval_s, compare_p);
+    let pass = run_model_with(
+        scn,
+        &m,
+        envelope_interval_s,
+        compare_p,
+        Some(window_spec(scn)),
+    );
     Ok((m, pass))
 }
 
-/// One pass of the model `m` (built from `scn`, possibly edited) over `scn`'s schedule.
+/// The scenario's `[budget]` windows from its first steady-state cycle.
+pub fn window_spec(scn: &Scenario) -> windowed::WindowSpec {
+    let c = &scn.budget.cycles;
+    let h = scn.gyro.period_ns;
+    windowed::WindowSpec {
+        rpe: c.rpe.clone(),
+        pde_block: c.pde_block,
+        pde_lag_blocks: c.pde_lag_blocks,
+        pde_stride: 0,
+        start_cycle: (scn.steady_state_start_ns + h - 1) as u64 / h as u64,
+    }
+}
+
+/// One pass of the model `m` (built from `scn`, possibly edited) over
+/// `scn`'s schedule, without the windowed indices.
 pub fn run_model(
     scn: &Scenario,
     m: &model::Model,
     envelope_interval_s: f64,
     compare_p: bool,
+) -> Pass {
+    run_model_with(scn, m, envelope_interval_s, compare_p, None)
+}
+
+/// [`run_model`] with RPE and PDE over `windows`.
+pub fn run_model_with(
+    scn: &Scenario,
+    m: &model::Model,
+    envelope_interval_s: f64,
+    compare_p: bool,
+    windows: Option<windowed::WindowSpec>,
 ) -> Pass {
     let steps = schedule::schedule(scn);
     let hm = model::dss_yaw(scn, [0.0; 3], [0.0; 2], [0.0; 2]).1;
@@ -244,6 +300,7 @@ pub fn run_model(
         ],
         envelope_interval_s,
         compare_p,
+        windows,
     };
     engine::run(m, &steps, &mut g, &o)
 }
@@ -268,6 +325,23 @@ pub fn run(scn: &Scenario) -> Result<LinCovRun, LinCovError> {
             });
             (format!("{name}_{u}"), ax)
         })
+        .chain(
+            windowed_names(scn)
+                .into_iter()
+                .zip(&pass.windowed)
+                .map(|(name, acc)| {
+                    let k = 1.0 / RAD_PER_DEG;
+                    let ax = [0, 1, 2].map(|a| {
+                        let (mu, sd) = acc[a].mean_sigma();
+                        AxisStat {
+                            mean: mu * k,
+                            sigma: sd * k,
+                            index_9973: (mu.abs() + 3.0 * sd) * k,
+                        }
+                    });
+                    (name, ax)
+                }),
+        )
         .collect();
     let steps = schedule::schedule(scn);
     Ok(LinCovRun {
@@ -285,7 +359,24 @@ pub fn run(scn: &Scenario) -> Result<LinCovRun, LinCovError> {
         not_modelled: m.not_modelled.clone(),
         observability: observability::of(scn, &pass),
         envelopes: pass.envelopes,
+        overlay: None,
     })
+}
+
+/// The names of the windowed indices in `lincov.json` `steady`: per RPE
+/// window `relative_performance_error_<Δt>s_deg`, then `performance_drift_error_deg`.
+pub fn windowed_names(scn: &Scenario) -> Vec<String> {
+    scn.budget
+        .rpe_windows_s
+        .iter()
+        .map(|w| {
+            format!(
+                "relative_performance_error_{}s_deg",
+                crate::scenario::short_number(*w)
+            )
+        })
+        .chain(std::iter::once("performance_drift_error_deg".to_string()))
+        .collect()
 }
 
 /// `lincov_envelopes.csv`: time, then per quantity and axis the mean and 3σ, output units.
@@ -333,26 +424,64 @@ pub enum LinCovWriteError {
 }
 
 /// Open the folder, run [`run`], write `lincov.json` and
-/// `lincov_envelopes.csv` (staged, in place at commit). Returns the run,
-/// the folder and the folder's notes.
+/// `lincov_envelopes.csv` (staged, in place at commit), and with
+/// `overlay_runs` > 0 the overlay figure on that many runs of the full
+/// simulation (on `jobs` threads, [`overlay`]). Returns the run, the folder
+/// and the folder's notes.
 pub fn run_and_write(
     scn: &Scenario,
     out_dir: &std::path::Path,
     force: bool,
+    overlay_runs: usize,
+    jobs: usize,
 ) -> Result<(LinCovRun, std::path::PathBuf, Vec<String>), LinCovWriteError> {
     use crate::outputs::outdir::{OpenOptions, OutputDir, OutputError};
     // Refuse before the folder is touched.
     check_supported(scn)?;
+    let mut will_write = vec![LINCOV_JSON, budget::ENVELOPES_CSV];
+    if overlay_runs > 0 {
+        will_write.extend([overlay::OVERLAY_PNG, overlay::OVERLAY_SVG]);
+    }
     let dir = OutputDir::open(
         out_dir,
         OpenOptions {
             force,
             command: "lincov",
-            will_write: &[LINCOV_JSON, budget::ENVELOPES_CSV],
+            will_write: &will_write,
         },
     )
     .map_err(LinCovWriteError::Folder)?;
-    let r = run(scn)?;
+    let mut r = run(scn)?;
+    if overlay_runs > 0 {
+        let from = r.window_s[0];
+        let ens = overlay::ensemble(scn, overlay_runs, jobs, from).map_err(|e| {
+            LinCovWriteError::Output(OutputError::Io {
+                path: overlay::OVERLAY_PNG.into(),
+                message: format!("overlay run: {e}"),
+            })
+        })?;
+        let interval = scn.output_interval_ns as f64 * 1e-9;
+        let title = format!(
+            "LinCov mean ± 3σ on {} runs of the nonlinear simulation — {}",
+            overlay_runs, scn.source_name
+        );
+        let ov = overlay::overlay(&r.envelopes, &ens, from, interval, &title);
+        dir.write_path(overlay::OVERLAY_PNG, |p| {
+            crate::outputs::figures::render_png(&ov.figure, p)
+        })?;
+        dir.write_path(overlay::OVERLAY_SVG, |p| {
+            crate::outputs::figures::render_svg(&ov.figure, p)
+        })?;
+        r.overlay = Some(OverlayInfo {
+            runs: ens.runs.len(),
+            from_s: from,
+            outside_3sigma_fraction: vec![
+                ("knowledge_error_deg".into(), ov.outside[0]),
+                ("pointing_error_deg".into(), ov.outside[1]),
+            ],
+            wall_time_s: ens.wall_time_s,
+        });
+    }
     let json = serde_json::to_string_pretty(&r).map_err(|e| OutputError::Io {
         path: LINCOV_JSON.into(),
         message: e.to_string(),

@@ -1,0 +1,437 @@
+//! The windowed indices by LinCov: RPE and PDE of the pointing error
+//! (docs/model.md#lincov), the same definitions as the Monte Carlo's
+//! ([`crate::metrics::windowed`]), from the joint covariance and its
+//! cross-covariances with window sums, exactly (no spectral approximation).
+//!
+//! ## Window sums as states
+//!
+//! For one axis of the pointing error `α = c X` (c picks the state) and a
+//! window of n cycles, the sum `z = Σ_{j} α(t_j)` over the window's cycles
+//! is carried as an extra scalar beside the block's state, through its mean
+//! `m_z`, variance `V_z` and cross-covariance row `C_z = Cov(z, X)` (never
+//! a dense augmentation). Over m cycles without update, with
+//! `X ← Φ_m X + w` (the block's `Φ`, dynamic part `d`; the random constants
+//! have `Φ = I`) and `z ← z + G_m X + ω`:
+//!
+//! ```text
+//! G_m = Σ_{j=1..m} c Φ_1^j                    (the samples of the m cycles)
+//! R_m = Cov(ω, w),  V_m = Var(ω)              by the per-cycle recursion
+//!   n_j = Φ_1 n_{j−1} + w_j,  s_j = s_{j−1} + c n_j:
+//!   Q_j = Φ_1 Q_{j−1} Φ_1ᵀ + Q_1,  R_j = R_{j−1} Φ_1ᵀ + c Q_j,
+//!   V_j = V_{j−1} + 2 R_{j−1} Φ_1ᵀ cᵀ + c Q_j cᵀ
+//! C_z,d ← (C_z,d + G P_dd) Φᵀ + R_m,   C_z,c ← C_z,c + G P_dc
+//! V_z   ← V_z + 2 G C_z,dᵀ + G P_dd Gᵀ + V_m,   m_z ← m_z + G x_d
+//! ```
+//!
+//! (P, x before the propagation). An update `X⁺ = X + U (C X + v)` leaves
+//! z alone and moves its cross-covariance: `C_z ← C_z + (C_z Cᵀ) Uᵀ`; a
+//! state redrawn at an orbit boundary zeroes its column.
+//!
+//! ## RPE (trailing window of n cycles)
+//!
+//! `RPE = α(t) − z/n` at the window's last cycle:
+//! `E = c x − m_z/n`, `Var = c P cᵀ − 2 C_z cᵀ / n + V_z / n²`. The windows
+//! are laid back to back from the first steady-state cycle; each window's
+//! last cycle gives one sample, and the samples are pooled as the Monte
+//! Carlo pools its cycles (`μ = ⟨E⟩`, `σ² = ⟨Var + E²⟩ − μ²`): the time
+//! average over the window's end times, sampled every n cycles.
+//!
+//! ## PDE (block means L blocks apart)
+//!
+//! Blocks of n_w cycles from the first steady-state cycle, `ē_b = z/n_w`.
+//! At the end of every F-th block a copy `y = ē_b` is frozen (a random
+//! constant: `C_y,d ← C_y,d Φᵀ`, its row moved by updates like any other),
+//! with `E_y = Cov(z, y)` kept while z runs (`E_y ← E_y + G C_y,dᵀ`, 0 at
+//! each reset of z). At the end of block b + L:
+//! `PDE = ē_{b+L} − y`, `E = m_z/n_w − ȳ`,
+//! `Var = V_z/n_w² − 2 E_y/n_w + V_y`. F = ⌈L/8⌉ (+1 when it divides L, so
+//! the sampled orbit phases drift from orbit to orbit): at most 9 copies
+//! alive, and the time average over b is sampled every F blocks (8 per
+//! separation) instead of every block — a quadrature of a smooth function
+//! of the orbit phase (measured against F = 1 in `tests/lincov.rs`).
+
+use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
+
+/// The windows, in flight-software cycles, and where they start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindowSpec {
+    /// RPE window lengths, cycles.
+    pub rpe: Vec<usize>,
+    /// PDE block length, cycles.
+    pub pde_block: usize,
+    /// PDE separation, blocks.
+    pub pde_lag_blocks: usize,
+    /// Freeze a PDE copy every this many blocks (0: [`default_stride`]).
+    pub pde_stride: usize,
+    /// The first steady-state cycle.
+    pub start_cycle: u64,
+}
+
+/// PDE samples per separation.
+pub const PDE_SAMPLES_PER_LAG: usize = 8;
+
+/// The PDE stride F for a lag of L blocks: ⌈L/8⌉, plus 1 when it divides L
+/// (and is not 1: every block).
+pub fn default_stride(lag: usize) -> usize {
+    let f = lag.div_ceil(PDE_SAMPLES_PER_LAG).max(1);
+    if f > 1 && lag.is_multiple_of(f) {
+        f + 1
+    } else {
+        f
+    }
+}
+
+impl WindowSpec {
+    fn stride(&self) -> usize {
+        if self.pde_stride == 0 {
+            default_stride(self.pde_lag_blocks)
+        } else {
+            self.pde_stride
+        }
+    }
+
+    /// Window lengths: the RPE windows, then the PDE block.
+    fn lengths(&self) -> Vec<u64> {
+        self.rpe
+            .iter()
+            .chain(std::iter::once(&self.pde_block))
+            .map(|&n| n.max(1) as u64)
+            .collect()
+    }
+
+    /// The first window boundary after `cycle` (boundaries at
+    /// `start − 1 + j n` for every length n).
+    pub fn next_boundary(&self, cycle: u64) -> u64 {
+        let origin = self.start_cycle.saturating_sub(1);
+        self.lengths()
+            .iter()
+            .map(|&n| {
+                if cycle < origin {
+                    origin
+                } else {
+                    origin + ((cycle - origin) / n + 1) * n
+                }
+            })
+            .min()
+            .unwrap_or(u64::MAX)
+    }
+}
+
+/// A window sum (or a frozen copy): mean, variance, cross-covariance row.
+#[derive(Clone, Debug)]
+struct Sum {
+    c: DVector<f64>,
+    v: f64,
+    m: f64,
+}
+
+impl Sum {
+    fn zero(k: usize) -> Sum {
+        Sum {
+            c: DVector::zeros(k),
+            v: 0.0,
+            m: 0.0,
+        }
+    }
+    fn reset(&mut self) {
+        self.c.fill(0.0);
+        self.v = 0.0;
+        self.m = 0.0;
+    }
+}
+
+/// A frozen PDE block mean, per axis of the block: the copy and `Cov(z_pde, y)`.
+#[derive(Clone, Debug)]
+struct Slot {
+    block: u64,
+    y: Vec<Sum>,
+    e: Vec<f64>,
+}
+
+/// One block's accumulation matrices over m cycles, per axis: `G_m`, `R_m` (dynamic part), `V_m`.
+struct AccDisc {
+    g: Vec<DVector<f64>>,
+    r: Vec<DVector<f64>>,
+    v: Vec<f64>,
+}
+
+/// A sample of an index on one axis: (axis, index slot, mean, variance).
+pub type Sample = (usize, usize, f64, f64);
+
+/// The windowed sums of one block.
+pub struct BlockWindows {
+    /// (global axis, local state index) of the pointing-error axes in the block.
+    axes: Vec<(usize, usize)>,
+    /// Per window (RPE windows, then the PDE block), per axis.
+    sums: Vec<Vec<Sum>>,
+    slots: Vec<Slot>,
+    cache: HashMap<u32, AccDisc>,
+    phi1: Option<(DMatrix<f64>, DMatrix<f64>)>,
+    /// Whether the sums run (from the first boundary at or after the one before the first
+    /// steady cycle).
+    active: bool,
+    /// Per window: a boundary of its own has restarted its sum (its next boundary reads it).
+    started: Vec<bool>,
+    k: usize,
+    nd: usize,
+    scratch: DVector<f64>,
+    scratch_c: DVector<f64>,
+}
+
+impl BlockWindows {
+    /// For a block of `k` states (`nd` dynamic) whose pointing-error axes are `axes`.
+    pub fn new(spec: &WindowSpec, axes: Vec<(usize, usize)>, k: usize, nd: usize) -> Self {
+        let n_win = spec.rpe.len() + 1;
+        BlockWindows {
+            sums: vec![vec![Sum::zero(k); axes.len()]; n_win],
+            axes,
+            slots: Vec::new(),
+            cache: HashMap::new(),
+            phi1: None,
+            active: false,
+            started: vec![false; n_win],
+            k,
+            nd,
+            scratch: DVector::zeros(nd),
+            scratch_c: DVector::zeros(k.saturating_sub(nd)),
+        }
+    }
+
+    /// Whether the block holds a pointing-error axis.
+    pub fn any(&self) -> bool {
+        !self.axes.is_empty()
+    }
+
+    fn disc(&mut self, m: u32, a: &DMatrix<f64>, qc: &DMatrix<f64>, cycle_s: f64) -> &AccDisc {
+        let (nd, axes) = (self.nd, &self.axes);
+        let (phi1, q1) = self
+            .phi1
+            .get_or_insert_with(|| super::engine::discretise(a, qc, cycle_s));
+        self.cache.entry(m).or_insert_with(|| {
+            let mut out = AccDisc {
+                g: Vec::new(),
+                r: Vec::new(),
+                v: Vec::new(),
+            };
+            for &(_, l) in axes {
+                let mut phi_j = DMatrix::<f64>::identity(nd, nd);
+                let mut q_j = DMatrix::<f64>::zeros(nd, nd);
+                let mut g = DVector::<f64>::zeros(nd);
+                let mut r = DVector::<f64>::zeros(nd);
+                let mut v = 0.0;
+                for _ in 0..m {
+                    phi_j = &*phi1 * &phi_j;
+                    q_j = &*phi1 * &q_j * phi1.transpose() + &*q1;
+                    // R_{j−1} Φ_1ᵀ (a row: Φ_1 R_{j−1}ᵀ as a column).
+                    let rp = &*phi1 * &r;
+                    v += 2.0 * rp[l] + q_j[(l, l)];
+                    r = rp + q_j.column(l);
+                    g += phi_j.row(l).transpose();
+                }
+                out.g.push(g);
+                out.r.push(r);
+                out.v.push(v);
+            }
+            out
+        })
+    }
+
+    /// Before the block's `P ← Φ P Φᵀ + Q` over `m` cycles (`p`, `x` the
+    /// values before it, `phi` its dynamic part): move the sums and copies.
+    #[allow(clippy::too_many_arguments)]
+    pub fn propagate(
+        &mut self,
+        m: u32,
+        a: &DMatrix<f64>,
+        qc: &DMatrix<f64>,
+        cycle_s: f64,
+        phi: &DMatrix<f64>,
+        p: &DMatrix<f64>,
+        x: &DVector<f64>,
+    ) {
+        if !self.active || self.axes.is_empty() || m == 0 {
+            return;
+        }
+        let (nd, k) = (self.nd, self.k);
+        self.disc(m, a, qc, cycle_s);
+        let d = &self.cache[&m];
+        let pdd = p.view((0, 0), (nd, nd));
+        let pdc = p.view((0, nd), (nd, k - nd));
+        for (j, _) in self.axes.iter().enumerate() {
+            let g = &d.g[j];
+            // G P_dd, G P_dc (rows, as columns: P symmetric), G x_d, G P_dd Gᵀ.
+            let gp_d = pdd * g;
+            let gp_c = pdc.transpose() * g;
+            let gx = g.dot(&x.rows(0, nd));
+            let gpg = g.dot(&gp_d);
+            for sums in self.sums.iter_mut() {
+                let s = &mut sums[j];
+                let gc = g.dot(&s.c.rows(0, nd));
+                s.v += 2.0 * gc + gpg + d.v[j];
+                s.m += gx;
+                // C_d ← Φ (C_d + G P_dd) + R (as columns).
+                let cd = s.c.rows(0, nd) + &gp_d;
+                self.scratch.gemv(1.0, phi, &cd, 0.0);
+                self.scratch += &d.r[j];
+                s.c.rows_mut(0, nd).copy_from(&self.scratch);
+                if k > nd {
+                    self.scratch_c.copy_from(&gp_c);
+                    let mut cc = s.c.rows_mut(nd, k - nd);
+                    cc += &self.scratch_c;
+                }
+            }
+            // The copies: E ← E + G C_y,dᵀ, then C_y,d ← Φ C_y,d.
+            for slot in self.slots.iter_mut() {
+                let y = &mut slot.y[j];
+                slot.e[j] += g.dot(&y.c.rows(0, nd));
+                self.scratch.gemv(1.0, phi, &y.c.rows(0, nd), 0.0);
+                y.c.rows_mut(0, nd).copy_from(&self.scratch);
+            }
+        }
+    }
+
+    /// After an update `X⁺ = X + U (C X + v)`: `B ← B + (B Cᵀ) Uᵀ` for every
+    /// row B. `u`: (local row, gain per measurement), `cl`: per measurement (local, coefficient).
+    pub fn update(&mut self, u: &[(usize, [f64; 2])], cl: &[Vec<(usize, f64)>]) {
+        if !self.active {
+            return;
+        }
+        let apply = |b: &mut DVector<f64>| {
+            let mut bc = [0.0; 2];
+            for (a, row) in cl.iter().enumerate() {
+                bc[a] = row.iter().map(|&(l, v)| v * b[l]).sum();
+            }
+            for &(li, g) in u {
+                b[li] += (0..cl.len()).map(|a| g[a] * bc[a]).sum::<f64>();
+            }
+        };
+        for sums in self.sums.iter_mut() {
+            for s in sums.iter_mut() {
+                apply(&mut s.c);
+            }
+        }
+        for slot in self.slots.iter_mut() {
+            for y in slot.y.iter_mut() {
+                apply(&mut y.c);
+            }
+        }
+    }
+
+    /// A state redrawn (independent of everything before): its column.
+    pub fn redraw(&mut self, l: usize) {
+        for sums in self.sums.iter_mut() {
+            for s in sums.iter_mut() {
+                s.c[l] = 0.0;
+            }
+        }
+        for slot in self.slots.iter_mut() {
+            for y in slot.y.iter_mut() {
+                y.c[l] = 0.0;
+            }
+        }
+    }
+
+    /// At window boundary `cycle` (after the propagation to it): read the
+    /// windows that end there, freeze and release PDE copies, restart the
+    /// sums. Samples go to `out` as (axis, index, mean, var), index `w` for
+    /// RPE window w, `rpe.len()` for PDE. `last_cycle`: no copy is frozen
+    /// whose partner block would end after it.
+    pub fn boundary(
+        &mut self,
+        spec: &WindowSpec,
+        cycle: u64,
+        last_cycle: u64,
+        p: &DMatrix<f64>,
+        x: &DVector<f64>,
+        out: &mut Vec<Sample>,
+    ) {
+        if self.axes.is_empty() {
+            return;
+        }
+        let origin = spec.start_cycle.saturating_sub(1);
+        if cycle < origin {
+            return;
+        }
+        self.active = true;
+        let lengths = spec.lengths();
+        let n_rpe = spec.rpe.len();
+        for (w, &n) in lengths.iter().enumerate() {
+            if !(cycle - origin).is_multiple_of(n) {
+                continue;
+            }
+            let j_win = (cycle - origin) / n;
+            if self.started[w] && j_win >= 1 {
+                let nf = n as f64;
+                if w < n_rpe {
+                    for (j, &(ax, l)) in self.axes.iter().enumerate() {
+                        let s = &self.sums[w][j];
+                        let mean = x[l] - s.m / nf;
+                        let var = p[(l, l)] - 2.0 * s.c[l] / nf + s.v / (nf * nf);
+                        out.push((ax, w, mean, var.max(0.0)));
+                    }
+                } else {
+                    let b = j_win - 1;
+                    let lag = spec.pde_lag_blocks as u64;
+                    if let Some(pos) = self.slots.iter().position(|s| s.block + lag == b) {
+                        let slot = self.slots.swap_remove(pos);
+                        for (j, &(ax, _)) in self.axes.iter().enumerate() {
+                            let s = &self.sums[w][j];
+                            let y = &slot.y[j];
+                            let mean = s.m / nf - y.m;
+                            let var = s.v / (nf * nf) - 2.0 * slot.e[j] / nf + y.v;
+                            out.push((ax, w, mean, var.max(0.0)));
+                        }
+                    }
+                    let stride = spec.stride() as u64;
+                    if b.is_multiple_of(stride) && cycle + lag * n <= last_cycle {
+                        let y = self.sums[w]
+                            .iter()
+                            .map(|s| Sum {
+                                c: &s.c / nf,
+                                v: s.v / (nf * nf),
+                                m: s.m / nf,
+                            })
+                            .collect();
+                        self.slots.push(Slot {
+                            block: b,
+                            y,
+                            e: vec![0.0; self.axes.len()],
+                        });
+                    }
+                    for slot in self.slots.iter_mut() {
+                        slot.e.fill(0.0);
+                    }
+                }
+            }
+            for s in self.sums[w].iter_mut() {
+                s.reset();
+            }
+            self.started[w] = true;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boundaries_of_every_window_from_the_cycle_before_the_start() {
+        let spec = WindowSpec {
+            rpe: vec![3, 5],
+            pde_block: 4,
+            pde_lag_blocks: 2,
+            pde_stride: 0,
+            start_cycle: 10,
+        };
+        assert_eq!(spec.next_boundary(0), 9);
+        assert_eq!(spec.next_boundary(9), 12);
+        assert_eq!(spec.next_boundary(12), 13);
+        assert_eq!(spec.next_boundary(13), 14);
+        assert_eq!(spec.next_boundary(14), 15);
+        assert_eq!(default_stride(608), 77);
+        assert_eq!(default_stride(1), 1);
+        assert_eq!(default_stride(5), 1);
+    }
+}
