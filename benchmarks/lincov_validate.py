@@ -38,6 +38,8 @@ import time
 
 AXES = ["roll_x", "pitch_y", "yaw_z"]
 INDICES = ["AKE", "APE"]
+# The windowed indices (compared, reported, not part of the criteria).
+WINDOWED = ["RPE_1s", "RPE_10s", "PDE"]
 
 
 def run(cmd):
@@ -63,20 +65,23 @@ def headline(b):
     return "all_sources" if any(g["run"] for g in b["groups"]) else "nominal"
 
 
-def compare_axes(lc, mc, lines):
+def compare_axes(lc, mc, lines, indices=INDICES, counts=True):
     v = headline(mc)
     ok_all = True
     lines.append(f"Variant `{v}`; MC {row(mc, v, 'AKE', 'roll_x')['runs']} runs; deg.\n")
     lines.append("| index | axis | LinCov μ | LinCov 1σ | MC μ | MC 1σ | 1σ diff | LinCov \\|μ\\|+3σ | MC \\|μ\\|+3σ [95 % CI] | verdict |")
     lines.append("|---|---|---|---|---|---|---|---|---|---|")
-    for ix in INDICES:
+    for ix in indices:
+        if row(lc, v, ix, "roll_x") is None or row(mc, v, ix, "roll_x") is None:
+            continue
         for ax in AXES:
             l, m = row(lc, v, ix, ax)["mixed"], row(mc, v, ix, ax)["mixed"]
             rel = l["sigma"] / m["sigma"] - 1.0
             ci = m.get("index_9973_ci95")
             in_ci = ci is not None and ci[0] <= l["index_9973"] <= ci[1]
             ok = abs(rel) <= 0.10 or in_ci
-            ok_all &= ok
+            if counts:
+                ok_all &= ok
             why = "within 10 %" if abs(rel) <= 0.10 else ("inside CI" if in_ci else "**MISS**")
             cis = f"[{ci[0]:.4g}, {ci[1]:.4g}]" if ci else "-"
             lines.append(
@@ -142,6 +147,8 @@ def main():
         lines.append(f"## `{scn}`\n")
         ok = compare_axes(lc, mc, lines)
         ok &= compare_contributions(lc, mc, lines)
+        lines.append("\nThe windowed indices (RPE, PDE; reported, not in the criteria):\n")
+        compare_axes(lc, mc, lines, WINDOWED, counts=False)
         t_mc = mc["wall_time_s"]
         ratio = t_mc / t_lc
         lines.append(

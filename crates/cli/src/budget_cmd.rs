@@ -122,7 +122,7 @@ fn print_table(b: &Budget, out: &std::path::Path) {
     if b.method == "lincov" {
         let _ = writeln!(
             so,
-            "nadir budget (lincov): one linear covariance pass per variant, {} passes in {:.2} s; outputs in {} (report.html: the table and the figure; lincov_envelopes.csv)",
+            "nadir budget (lincov): one linear covariance pass per distinct variant, {} passes in {:.2} s; outputs in {} (report.html: the table and the figure; lincov_envelopes.csv)",
             b.runs_made,
             b.wall_time_s,
             out.display()

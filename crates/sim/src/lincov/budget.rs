@@ -23,7 +23,7 @@ pub const ENVELOPES_CSV: &str = "lincov_envelopes.csv";
 /// A pass's indices and envelope CSV, or why it failed.
 type PassOut = Result<(Vec<[RunIndex; 3]>, Vec<u8>), String>;
 
-/// One variant's AKE and APE as a one-run result, deg.
+/// One variant's indices as a one-run result, deg.
 fn pass_indices(
     scn: &Scenario,
     envelope_s: f64,
@@ -62,8 +62,32 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
     let t0 = Instant::now();
     let (vars, groups, ungrouped) = budget::variants(scn, opts)?;
     let interval = scn.output_interval_ns as f64 * 1e-9;
-    // One pass per active variant, on `jobs` threads (results do not depend on them).
-    let todo: Vec<usize> = (0..vars.len()).filter(|&v| !vars[v].inactive).collect();
+    // One pass per distinct linear model among the active variants (a variant whose model
+    // and schedule equal an earlier one's, as the paper's all-sources and nominal variants,
+    // reuses its pass: the pass is a function of them alone), on `jobs` threads (results do
+    // not depend on them).
+    let active: Vec<usize> = (0..vars.len()).filter(|&v| !vars[v].inactive).collect();
+    let mut keys: Vec<(super::model::Model, Vec<super::schedule::Step>)> = Vec::new();
+    let mut same_as: Vec<Option<usize>> = vec![None; vars.len()];
+    let mut todo: Vec<usize> = Vec::new();
+    for &v in &active {
+        let s = &vars[v].scn;
+        let key = super::check_supported(s)
+            .and_then(|_| super::model::build(s).map_err(LinCovError::from))
+            .map(|m| (m, super::schedule::schedule(s)));
+        match key {
+            Ok(k) => match keys.iter().position(|x| *x == k) {
+                Some(i) => same_as[v] = Some(todo[i]),
+                None => {
+                    keys.push(k);
+                    todo.push(v);
+                }
+            },
+            // The pass itself reports the error.
+            Err(_) => todo.push(v),
+        }
+    }
+    drop(keys);
     let done: std::sync::Mutex<Vec<Option<PassOut>>> =
         std::sync::Mutex::new(vec![None; vars.len()]);
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -72,7 +96,8 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
             s.spawn(|| loop {
                 let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(&v) = todo.get(k) else { break };
-                let last = v + 1 == vars.len();
+                // The all-sources variant's envelopes, whichever pass computes them.
+                let last = v + 1 == vars.len() || same_as[vars.len() - 1] == Some(v);
                 let r = pass_indices(&vars[v].scn, if last { interval } else { 0.0 });
                 done.lock().unwrap_or_else(|p| p.into_inner())[v] =
                     Some(r.map_err(|e| e.to_string()));
@@ -81,12 +106,13 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
     });
     let mut results = Vec::new();
     let mut envelopes = Vec::new();
-    for (v, out) in done
-        .into_inner()
-        .unwrap_or_else(|p| p.into_inner())
-        .into_iter()
-        .enumerate()
-    {
+    let mut done = done.into_inner().unwrap_or_else(|p| p.into_inner());
+    for v in 0..vars.len() {
+        if let Some(w) = same_as[v] {
+            done[v] = done[w].clone();
+        }
+    }
+    for (v, out) in done.into_iter().enumerate() {
         match out {
             None => results.push(Vec::new()),
             Some(Err(message)) => {

@@ -114,10 +114,9 @@ pub fn blocks(m: &Model) -> Vec<Vec<usize>> {
 }
 
 /// One block's discrete model over n cycles: the dynamic part of Φ (the
-/// random constants have Φ = I and no noise), its transpose and Q.
+/// random constants have Φ = I and no noise) and Q.
 struct Disc {
     phi: DMatrix<f64>,
-    phi_t: DMatrix<f64>,
     q: DMatrix<f64>,
 }
 
@@ -211,33 +210,70 @@ impl Block {
         let (a, qc) = (&self.a, &self.qc);
         let d = self.cache.entry(n).or_insert_with(|| {
             let (phi, q) = discretise(a, qc, f64::from(n) * cycle_s);
-            Disc {
-                phi_t: phi.transpose(),
-                phi,
-                q,
-            }
+            Disc { phi, q }
         });
         let (nd, k) = (self.nd, self.states.len());
         if let Some(w) = self.win.as_mut() {
             w.propagate(n, a, qc, cycle_s, &d.phi, &self.p, &self.x);
         }
-        self.tmp
-            .gemm(1.0, &d.phi, &self.p.view((0, 0), (nd, nd)), 0.0);
-        let mut pdd = self.p.view_mut((0, 0), (nd, nd));
-        pdd.copy_from(&d.q);
-        pdd.gemm(1.0, &self.tmp, &d.phi_t, 1.0);
-        if k > nd {
-            self.tmp_dc
-                .gemm(1.0, &d.phi, &self.p.view((0, nd), (nd, k - nd)), 0.0);
-            self.p
-                .view_mut((0, nd), (nd, k - nd))
-                .copy_from(&self.tmp_dc);
-            self.p
-                .view_mut((nd, 0), (k - nd, nd))
-                .copy_from(&self.tmp_dc.transpose());
+        // Column-major kernels on the blocks' small matrices (no packing, no allocation):
+        // T = Φ [P_dd P_dc] (column j: Σ_l Φ[:, l] P[l, j]), then P_dd = T_dd Φᵀ + Q
+        // (column j: Q[:, j] + Σ_l T[:, l] Φ[j, l]), P_dc = T_dc, P_cd = T_dcᵀ.
+        let phi = d.phi.as_slice();
+        let t = self.tmp.as_mut_slice();
+        let tdc = self.tmp_dc.as_mut_slice();
+        {
+            let p = self.p.as_slice();
+            for j in 0..k {
+                let out = if j < nd {
+                    &mut t[j * nd..(j + 1) * nd]
+                } else {
+                    &mut tdc[(j - nd) * nd..(j - nd + 1) * nd]
+                };
+                out.fill(0.0);
+                for l in 0..nd {
+                    let plj = p[j * k + l];
+                    if plj != 0.0 {
+                        for (o, &f) in out.iter_mut().zip(&phi[l * nd..(l + 1) * nd]) {
+                            *o += f * plj;
+                        }
+                    }
+                }
+            }
         }
-        self.tmp_x.gemv(1.0, &d.phi, &self.x.rows(0, nd), 0.0);
-        self.x.rows_mut(0, nd).copy_from(&self.tmp_x);
+        let q = d.q.as_slice();
+        let p = self.p.as_mut_slice();
+        for j in 0..nd {
+            let col = &mut p[j * k..j * k + nd];
+            col.copy_from_slice(&q[j * nd..(j + 1) * nd]);
+            for l in 0..nd {
+                let f = phi[l * nd + j];
+                if f != 0.0 {
+                    for (o, &tv) in col.iter_mut().zip(&t[l * nd..(l + 1) * nd]) {
+                        *o += tv * f;
+                    }
+                }
+            }
+        }
+        for c in 0..k - nd {
+            for i in 0..nd {
+                let v = tdc[c * nd + i];
+                p[(nd + c) * k + i] = v;
+                p[i * k + nd + c] = v;
+            }
+        }
+        let xs = self.x.as_mut_slice();
+        let tx = self.tmp_x.as_mut_slice();
+        tx.fill(0.0);
+        for l in 0..nd {
+            let xl = xs[l];
+            if xl != 0.0 {
+                for (o, &f) in tx.iter_mut().zip(&phi[l * nd..(l + 1) * nd]) {
+                    *o += f * xl;
+                }
+            }
+        }
+        xs[..nd].copy_from_slice(tx);
     }
 
     /// `X ← X + U ν`, `ν = C X + v`: `U` puts the gain columns `k` on the
@@ -443,12 +479,61 @@ fn term_coeffs(terms: &[(usize, Term)], w: f64, t: f64) -> Vec<(usize, f64)> {
 }
 
 /// Run the model over the schedule with the filter's gains from `gains`.
+///
+/// The blocks never interact, so the largest one (roll–yaw) runs on a
+/// second thread beside the others, each thread with its own copy of the
+/// gain recursion (the same sequence): the results are the serial pass's,
+/// bit for bit (not when `compare_p` asks for the whole filter block).
 pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pass {
+    let all = blocks(m);
+    if all.len() < 2 || o.compare_p {
+        return run_blocks(m, all, steps, gains, o);
+    }
+    let big = (0..all.len()).max_by_key(|&i| all[i].len()).unwrap_or(0);
+    let mut rest = all.clone();
+    let first = vec![rest.remove(big)];
+    let owned_by_first = |g: usize| first[0].contains(&g);
+    let mut g2 = gains.clone();
+    let (pa, pb) = std::thread::scope(|sc| {
+        let h = sc.spawn(|| run_blocks(m, first.clone(), steps, &mut g2, o));
+        let pb = run_blocks(m, rest, steps, gains, o);
+        (
+            h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            pb,
+        )
+    });
+    // Per quantity and axis, the thread whose blocks hold the state.
+    let mut out = pb;
+    for (q, (_, start)) in QUANTITIES.iter().enumerate() {
+        for ax in 0..3 {
+            if owned_by_first(start + ax) {
+                out.acc[q][ax] = pa.acc[q][ax];
+                for (r, ra) in out.envelopes.iter_mut().zip(&pa.envelopes) {
+                    r.values[q][ax] = ra.values[q][ax];
+                }
+            }
+        }
+    }
+    for ax in 0..3 {
+        if owned_by_first(ATT + ax) {
+            for (w, wa) in out.windowed.iter_mut().zip(&pa.windowed) {
+                w[ax] = wa[ax];
+            }
+        }
+    }
+    out
+}
+
+/// [`run`] over the blocks `which` only (the others' quantities are not computed).
+fn run_blocks(
+    m: &Model,
+    which: Vec<Vec<usize>>,
+    steps: &[Step],
+    gains: &mut Gains,
+    o: &PassOptions,
+) -> Pass {
     let spec = o.windows.as_ref();
-    let mut blocks: Vec<Block> = blocks(m)
-        .into_iter()
-        .map(|s| Block::new(m, s, spec))
-        .collect();
+    let mut blocks: Vec<Block> = which.into_iter().map(|s| Block::new(m, s, spec)).collect();
     let last = steps.last().map_or(0, |s| s.cycle);
     let n_windowed = spec.map_or(0, |w| w.rpe.len() + 1);
     let mut windowed = vec![[Acc::default(); 3]; n_windowed];

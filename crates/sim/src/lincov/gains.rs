@@ -25,6 +25,7 @@ pub struct StepGains {
 }
 
 /// The flight software's filter, driven over the schedule.
+#[derive(Clone)]
 pub struct Gains {
     filter: AttitudeFilter,
     params: FilterParams,

@@ -38,7 +38,7 @@ pub enum Term {
 }
 
 /// One measurement's truth side: `ν = −H e + Σ c_j(t) X_j + v`.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct TruthRow {
     /// (state, term).
     pub terms: Vec<(usize, Term)>,
@@ -47,7 +47,7 @@ pub struct TruthRow {
 }
 
 /// The joint linear model of one scenario.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Model {
     /// State names (`e_att_x`, `att_x`, `es_roll_bias`, …).
     pub names: Vec<String>,

@@ -177,6 +177,25 @@ pub struct BlockWindows {
     nd: usize,
     scratch: DVector<f64>,
     scratch_c: DVector<f64>,
+    tmp: Vec<f64>,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `v ← Φ v` for a column-major n×n `Φ` (`tmp`: scratch of n).
+fn mat_vec(phi: &[f64], n: usize, v: &mut [f64], tmp: &mut Vec<f64>) {
+    tmp.clear();
+    tmp.resize(n, 0.0);
+    for (l, &vl) in v.iter().enumerate() {
+        if vl != 0.0 {
+            for (o, &f) in tmp.iter_mut().zip(&phi[l * n..(l + 1) * n]) {
+                *o += f * vl;
+            }
+        }
+    }
+    v.copy_from_slice(tmp);
 }
 
 impl BlockWindows {
@@ -195,6 +214,7 @@ impl BlockWindows {
             nd,
             scratch: DVector::zeros(nd),
             scratch_c: DVector::zeros(k.saturating_sub(nd)),
+            tmp: Vec::with_capacity(nd),
         }
     }
 
@@ -239,6 +259,7 @@ impl BlockWindows {
 
     /// Before the block's `P ← Φ P Φᵀ + Q` over `m` cycles (`p`, `x` the
     /// values before it, `phi` its dynamic part): move the sums and copies.
+    /// Allocation-free after the first call per m (column-major kernels).
     #[allow(clippy::too_many_arguments)]
     pub fn propagate(
         &mut self,
@@ -256,37 +277,49 @@ impl BlockWindows {
         let (nd, k) = (self.nd, self.k);
         self.disc(m, a, qc, cycle_s);
         let d = &self.cache[&m];
-        let pdd = p.view((0, 0), (nd, nd));
-        let pdc = p.view((0, nd), (nd, k - nd));
+        let ps = p.as_slice();
+        let phs = phi.as_slice();
+        let gp = self.scratch.as_mut_slice();
+        let gpc = self.scratch_c.as_mut_slice();
         for (j, _) in self.axes.iter().enumerate() {
-            let g = &d.g[j];
-            // G P_dd, G P_dc (rows, as columns: P symmetric), G x_d, G P_dd Gᵀ.
-            let gp_d = pdd * g;
-            let gp_c = pdc.transpose() * g;
-            let gx = g.dot(&x.rows(0, nd));
-            let gpg = g.dot(&gp_d);
+            let g = d.g[j].as_slice();
+            // G P_dd (P symmetric: Σ_l P[:, l] g_l), G P_dc, G x_d, G P_dd Gᵀ.
+            gp.fill(0.0);
+            for (l, &gl) in g.iter().enumerate() {
+                let col = &ps[l * k..l * k + nd];
+                for (o, &v) in gp.iter_mut().zip(col) {
+                    *o += v * gl;
+                }
+            }
+            for (c, o) in gpc.iter_mut().enumerate() {
+                let col = &ps[(nd + c) * k..(nd + c) * k + nd];
+                *o = dot(col, g);
+            }
+            let gx = dot(g, &x.as_slice()[..nd]);
+            let gpg = dot(g, gp);
+            let r = d.r[j].as_slice();
             for sums in self.sums.iter_mut() {
                 let s = &mut sums[j];
-                let gc = g.dot(&s.c.rows(0, nd));
-                s.v += 2.0 * gc + gpg + d.v[j];
+                let c = s.c.as_mut_slice();
+                s.v += 2.0 * dot(g, &c[..nd]) + gpg + d.v[j];
                 s.m += gx;
-                // C_d ← Φ (C_d + G P_dd) + R (as columns).
-                let cd = s.c.rows(0, nd) + &gp_d;
-                self.scratch.gemv(1.0, phi, &cd, 0.0);
-                self.scratch += &d.r[j];
-                s.c.rows_mut(0, nd).copy_from(&self.scratch);
-                if k > nd {
-                    self.scratch_c.copy_from(&gp_c);
-                    let mut cc = s.c.rows_mut(nd, k - nd);
-                    cc += &self.scratch_c;
+                for (ci, &v) in c[..nd].iter_mut().zip(gp.iter()) {
+                    *ci += v;
+                }
+                // C_d ← Φ C_d + R (as a column).
+                mat_vec(phs, nd, &mut c[..nd], &mut self.tmp);
+                for (ci, &v) in c[..nd].iter_mut().zip(r) {
+                    *ci += v;
+                }
+                for (ci, &v) in c[nd..].iter_mut().zip(gpc.iter()) {
+                    *ci += v;
                 }
             }
             // The copies: E ← E + G C_y,dᵀ, then C_y,d ← Φ C_y,d.
             for slot in self.slots.iter_mut() {
-                let y = &mut slot.y[j];
-                slot.e[j] += g.dot(&y.c.rows(0, nd));
-                self.scratch.gemv(1.0, phi, &y.c.rows(0, nd), 0.0);
-                y.c.rows_mut(0, nd).copy_from(&self.scratch);
+                let c = slot.y[j].c.as_mut_slice();
+                slot.e[j] += dot(g, &c[..nd]);
+                mat_vec(phs, nd, &mut c[..nd], &mut self.tmp);
             }
         }
     }
