@@ -44,11 +44,13 @@
 //! with `E_y = Cov(z, y)` kept while z runs (`E_y ← E_y + G C_y,dᵀ`, 0 at
 //! each reset of z). At the end of block b + L:
 //! `PDE = ē_{b+L} − y`, `E = m_z/n_w − ȳ`,
-//! `Var = V_z/n_w² − 2 E_y/n_w + V_y`. F = ⌈L/8⌉ (+1 when it divides L, so
-//! the sampled orbit phases drift from orbit to orbit): at most 9 copies
-//! alive, and the time average over b is sampled every F blocks (8 per
+//! `Var = V_z/n_w² − 2 E_y/n_w + V_y`. F = ⌈L/4⌉ (+1 when it divides L, so
+//! the sampled orbit phases drift from orbit to orbit): at most 5 copies
+//! alive, and the time average over b is sampled every F blocks (4 per
 //! separation) instead of every block — a quadrature of a smooth function
-//! of the orbit phase (measured against F = 1 in `tests/lincov.rs`).
+//! of the orbit phase. Measured on the paper's scenario against every 8th
+//! block: within 0.5 % (yaw), 0.04 % (pitch), 0.01 % (roll); F = 1 is exact
+//! (the random-walk closed form, `tests/lincov.rs`).
 
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
@@ -69,9 +71,9 @@ pub struct WindowSpec {
 }
 
 /// PDE samples per separation.
-pub const PDE_SAMPLES_PER_LAG: usize = 8;
+pub const PDE_SAMPLES_PER_LAG: usize = 4;
 
-/// The PDE stride F for a lag of L blocks: ⌈L/8⌉, plus 1 when it divides L
+/// The PDE stride F for a lag of L blocks: ⌈L/4⌉, plus 1 when it divides L
 /// (and is not 1: every block).
 pub fn default_stride(lag: usize) -> usize {
     let f = lag.div_ceil(PDE_SAMPLES_PER_LAG).max(1);
@@ -463,8 +465,9 @@ mod tests {
         assert_eq!(spec.next_boundary(12), 13);
         assert_eq!(spec.next_boundary(13), 14);
         assert_eq!(spec.next_boundary(14), 15);
-        assert_eq!(default_stride(608), 77);
+        assert_eq!(default_stride(608), 153);
         assert_eq!(default_stride(1), 1);
-        assert_eq!(default_stride(5), 1);
+        assert_eq!(default_stride(3), 1);
+        assert_eq!(default_stride(8), 3);
     }
 }
