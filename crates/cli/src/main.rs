@@ -192,7 +192,7 @@ enum Cmd {
         #[arg(long, default_value = "nadir-budget")]
         out: PathBuf,
         /// The engine: `mc` (closed-loop Monte Carlo runs) or `lincov` (one linear
-        /// covariance pass per variant; AKE and APE only; docs/model.md#lincov).
+        /// covariance pass per distinct variant, every index; docs/model.md#lincov).
         #[arg(long, value_enum, default_value = "mc")]
         method: MethodArg,
         /// Write into a folder that holds files nadir did not write (never deleted or overwritten).
