@@ -5,7 +5,9 @@
 //! are the Monte Carlo budget's own code. A pass is one "run" whose samples
 //! are the window's: its pooled mean and σ are LinCov's, its p99.73 is not
 //! given (no per-run distribution), and no interval (no sampling).
-//! AKE and APE only (RPE and PDE are not computed by LinCov yet).
+//! Every index: AKE and APE from the window's time statistics, RPE and PDE
+//! from the windowed sums ([`super::windowed`]); a windowed index's `n` is
+//! its number of samples (window ends, or PDE pairs).
 
 use super::{run_pass, write_envelopes, LinCovError};
 use crate::budget::{
@@ -21,7 +23,7 @@ pub const ENVELOPES_CSV: &str = "lincov_envelopes.csv";
 /// A pass's indices and envelope CSV, or why it failed.
 type PassOut = Result<(Vec<[RunIndex; 3]>, Vec<u8>), String>;
 
-/// One variant's AKE and APE as a one-run result, deg.
+/// One variant's indices as a one-run result, deg.
 fn pass_indices(
     scn: &Scenario,
     envelope_s: f64,
@@ -29,12 +31,16 @@ fn pass_indices(
     let (_, pass) = run_pass(scn, envelope_s, false)?;
     let cycle = scn.fsw.gyro.interval_s;
     let k = 1.0 / nadir_geometry::consts::RAD_PER_DEG;
-    let ix = |q: usize| {
+    let ix = |acc: &[super::engine::Acc; 3], per_cycle: bool| {
         [0, 1, 2].map(|a| {
-            let acc = &pass.acc[q][a];
+            let acc = &acc[a];
             let (mu, sd) = acc.mean_sigma();
             RunIndex {
-                n: (acc.duration_s() / cycle).round() as u64,
+                n: if per_cycle {
+                    (acc.duration_s() / cycle).round() as u64
+                } else {
+                    acc.weight() as u64
+                },
                 mean: mu * k,
                 rms: (sd * sd + mu * mu).sqrt() * k,
                 p9973: f64::NAN,
@@ -45,7 +51,9 @@ fn pass_indices(
     if envelope_s > 0.0 {
         let _ = write_envelopes(&pass.envelopes, &mut csv);
     }
-    Ok((vec![ix(0), ix(1)], csv))
+    let mut out = vec![ix(&pass.acc[0], true), ix(&pass.acc[1], true)];
+    out.extend(pass.windowed.iter().map(|w| ix(w, false)));
+    Ok((out, csv))
 }
 
 /// The LinCov budget of `scn` (through the ground stage) and the
@@ -54,8 +62,32 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
     let t0 = Instant::now();
     let (vars, groups, ungrouped) = budget::variants(scn, opts)?;
     let interval = scn.output_interval_ns as f64 * 1e-9;
-    // One pass per active variant, on `jobs` threads (results do not depend on them).
-    let todo: Vec<usize> = (0..vars.len()).filter(|&v| !vars[v].inactive).collect();
+    // One pass per distinct linear model among the active variants (a variant whose model
+    // and schedule equal an earlier one's, as the paper's all-sources and nominal variants,
+    // reuses its pass: the pass is a function of them alone), on `jobs` threads (results do
+    // not depend on them).
+    let active: Vec<usize> = (0..vars.len()).filter(|&v| !vars[v].inactive).collect();
+    let mut keys: Vec<(super::model::Model, Vec<super::schedule::Step>)> = Vec::new();
+    let mut same_as: Vec<Option<usize>> = vec![None; vars.len()];
+    let mut todo: Vec<usize> = Vec::new();
+    for &v in &active {
+        let s = &vars[v].scn;
+        let key = super::check_supported(s)
+            .and_then(|_| super::model::build(s).map_err(LinCovError::from))
+            .map(|m| (m, super::schedule::schedule(s)));
+        match key {
+            Ok(k) => match keys.iter().position(|x| *x == k) {
+                Some(i) => same_as[v] = Some(todo[i]),
+                None => {
+                    keys.push(k);
+                    todo.push(v);
+                }
+            },
+            // The pass itself reports the error.
+            Err(_) => todo.push(v),
+        }
+    }
+    drop(keys);
     let done: std::sync::Mutex<Vec<Option<PassOut>>> =
         std::sync::Mutex::new(vec![None; vars.len()]);
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -64,7 +96,8 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
             s.spawn(|| loop {
                 let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let Some(&v) = todo.get(k) else { break };
-                let last = v + 1 == vars.len();
+                // The all-sources variant's envelopes, whichever pass computes them.
+                let last = v + 1 == vars.len() || same_as[vars.len() - 1] == Some(v);
                 let r = pass_indices(&vars[v].scn, if last { interval } else { 0.0 });
                 done.lock().unwrap_or_else(|p| p.into_inner())[v] =
                     Some(r.map_err(|e| e.to_string()));
@@ -73,12 +106,13 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
     });
     let mut results = Vec::new();
     let mut envelopes = Vec::new();
-    for (v, out) in done
-        .into_inner()
-        .unwrap_or_else(|p| p.into_inner())
-        .into_iter()
-        .enumerate()
-    {
+    let mut done = done.into_inner().unwrap_or_else(|p| p.into_inner());
+    for v in 0..vars.len() {
+        if let Some(w) = same_as[v] {
+            done[v] = done[w].clone();
+        }
+    }
+    for (v, out) in done.into_iter().enumerate() {
         match out {
             None => results.push(Vec::new()),
             Some(Err(message)) => {
@@ -96,12 +130,13 @@ pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u
         }
     }
     let passes = todo.len();
-    let indices: Vec<_> = budget::index_infos(scn).into_iter().take(2).collect();
+    let indices = budget::index_infos(scn);
     let rows = budget::rows(&vars, &results, &indices, opts.seed_base);
     Ok((
         Budget {
             nadir_version: env!("CARGO_PKG_VERSION"),
             method: "lincov",
+            sensitivities: budget::sensitivities(&rows),
             scenario: ScenarioInfo::of(scn),
             runs: 1,
             headline_runs: 1,
