@@ -146,3 +146,26 @@ fn nominal_six_channel_runs_isolate_nothing() {
         assert!(st.max_slow_deviation_rad_s * dph < 0.1, "{seed}: {st:?}");
     }
 }
+
+/// Keys that tune what the scenario does not have are refused, naming them.
+#[test]
+fn keys_for_what_is_not_there_are_refused() {
+    let err = |sets: &[&str], file: Option<&str>| {
+        let mut files = vec![format!("{SCN}paper.toml")];
+        if let Some(f) = file {
+            files.push(format!("{SCN}faults/{f}"));
+        }
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        match scenario::load_layers(&files, &sets) {
+            Ok(_) => panic!("{sets:?}: accepted"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = err(&["fdir.gyro.strikes=3"], None);
+    assert!(e.contains("fdir.gyro") && e.contains("six_channel"), "{e}");
+    let e = err(
+        &["faults.gyro_channel_failed.spike_deg=0.1"],
+        Some("gyro_channel_dead.toml"),
+    );
+    assert!(e.contains("faults.gyro_channel_failed.spike_deg"), "{e}");
+}

@@ -132,6 +132,19 @@ fn gyro_channel(
         ));
     }
     let t = check("faults.gyro_channel_failed.t_s", g.t_s, 0.0, t_end)?;
+    if g.mode != GyroChannelFailureKind::Spiking {
+        let given = [
+            ("spike_deg", g.spike_deg),
+            ("spike_period_s", g.spike_period_s),
+        ];
+        if let Some((key, Some(v))) = given.into_iter().find(|(_, v)| v.is_some()) {
+            return Err(range_err(
+                &format!("faults.gyro_channel_failed.{key}"),
+                v,
+                "only with mode = \"spiking\" (it sets the spikes)",
+            ));
+        }
+    }
     let mode = match g.mode {
         GyroChannelFailureKind::Dead => GyroChannelFailure::Dead,
         GyroChannelFailureKind::Stuck => GyroChannelFailure::Stuck,

@@ -239,6 +239,15 @@ impl Scenario {
         let wheels = spacecraft::wheels(&f.wheels)?;
         let (gyro, gyro_period_s) = sensors::gyro(&f.gyro, &times)?;
         let gyro_six_channel = sensors::gyro_channels(&f.gyro)?;
+        if gyro_six_channel.is_none() && f.fdir.gyro.is_some() {
+            return Err(ScenarioError::Range {
+                key: "fdir.gyro".into(),
+                value: "given".into(),
+                allowed: "only with gyro.layout = \"six_channel\" (it tunes that layout's parity \
+                          tests)"
+                    .into(),
+            });
+        }
         let earth_sensor =
             sensors::earth_sensor(&f.earth_sensor, orbit.nodal_period_s, &times, &gyro)?;
         let sun_sensor = sensors::sun_sensor(&f.sun_sensor, &gyro)?;
