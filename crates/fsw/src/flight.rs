@@ -58,8 +58,6 @@ pub struct FlightSoftware {
     gyro: GyroProcessor,
     /// The six-channel layout's least squares and parity tests (off with three channels).
     redundant: RedundantGyro,
-    /// `params.gyro.redundancy.six_channel`.
-    six_channel: bool,
     /// With six channels, this cycle's combined raw increment (body axes, rad).
     raw6: Vec3,
     orbit: OrbitFrame,
@@ -143,7 +141,6 @@ impl FlightSoftware {
             params,
             gyro,
             redundant,
-            six_channel: params.gyro.redundancy.six_channel,
             raw6: Vec3::zeros(),
             orbit,
             control,
@@ -229,7 +226,7 @@ impl FlightSoftware {
     pub fn step(&mut self, inputs: &FswInputs) -> &FswOutputs {
         // An isolation changes the filter's drift: its cycle takes the general path (the quiet
         // one does not rewrite the drift telemetry).
-        let gyro_decided = self.six_channel && self.redundant_gyro(inputs);
+        let gyro_decided = self.redundant.on() && self.redundant_gyro(inputs);
         if inputs.sps.is_none()
             && inputs.earth_sensor.is_none()
             && inputs.sun_sensor.is_none()
@@ -273,7 +270,7 @@ impl FlightSoftware {
     /// path): the reference the quiet path is tested against. Not for flight use.
     #[doc(hidden)]
     pub fn step_general_path_only(&mut self, inputs: &FswInputs) -> &FswOutputs {
-        if self.six_channel {
+        if self.redundant.on() {
             self.redundant_gyro(inputs);
         }
         self.step_general(inputs)
@@ -372,7 +369,7 @@ impl FlightSoftware {
     #[inline(always)]
     fn gyro_increment(&self, pkt: &GyroPacket) -> (Vec3, Vec3, Vec3) {
         let dt = self.params.gyro.interval_s;
-        let raw = if self.six_channel {
+        let raw = if self.redundant.on() {
             self.raw6
         } else {
             self.gyro.raw_angle_rad(pkt)

@@ -262,14 +262,7 @@ impl GyroProcessor {
     /// Process one packet over the nominal interval `interval_s`.
     #[inline(always)]
     pub fn process(&self, pkt: &GyroPacket) -> GyroIncrement {
-        let raw = self.raw_angle_rad(pkt);
-        if self.identity {
-            return self.finish(pkt, raw);
-        }
-        self.finish(
-            pkt,
-            self.a_body_from_gyro * (raw - self.drift_per_interval_rad),
-        )
+        self.finish(pkt, self.process_raw(&self.raw_angle_rad(pkt)))
     }
 
     /// Process one packet whose interval length is `dt_s` (drift compensation

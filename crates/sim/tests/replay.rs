@@ -7,7 +7,7 @@
 use nadir_fsw::{FlightSoftware, FswOutputs};
 use nadir_interfaces::FswInputs;
 use nadir_sim::run as runner;
-use nadir_sim::scenario;
+use nadir_sim::scenario::{self, Scenario};
 
 /// Bit pattern of every field of the outputs (`Debug` prints f64 in round-trip form; NaN
 /// payloads aside, equal strings mean equal bits). Hashed to keep memory small.
@@ -78,6 +78,14 @@ fn replay_conical_earth_sensor() {
 /// path on every cycle: bit-identical outputs, in direct-sensor mode, across the handover and
 /// its blend, in filter-in-loop mode, and through an SPS outage (denied frame, then the SPS
 /// frame back), for the parametric and the conical earth sensor.
+/// Every cycle's bus inputs of a run of `scn`.
+fn bus_of(scn: &Scenario) -> Vec<FswInputs> {
+    let mut bus: Vec<FswInputs> = Vec::new();
+    runner::run_observed(scn, false, &mut runner::quiet, &mut |inp, _| bus.push(*inp))
+        .expect("run");
+    bus
+}
+
 #[test]
 fn quiet_cycles_match_general_path() {
     for model in ["parametric", "conical"] {
@@ -94,11 +102,7 @@ fn quiet_cycles_match_general_path() {
         let toml = "[sps]\noutages_s = [[1500.0, 1700.0]]\n";
         let scn = scenario::build(Some((toml, "test.toml")), &sets).expect("valid scenario");
         let scn = nadir_sim::run::ground::prepare(&scn).expect("ground stage");
-        let mut bus: Vec<FswInputs> = Vec::new();
-        runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
-            bus.push(*inp)
-        })
-        .expect("run");
+        let bus = bus_of(&scn);
         let quiet = bus
             .iter()
             .filter(|b| b.sps.is_none() && b.earth_sensor.is_none() && b.sun_sensor.is_none())
@@ -143,11 +147,7 @@ fn quiet_cycles_match_general_path_through_fdir_transitions() {
     .collect();
     let scn = scenario::build(None, &sets).expect("valid scenario");
     let scn = nadir_sim::run::ground::prepare(&scn).expect("ground stage");
-    let mut bus: Vec<FswInputs> = Vec::new();
-    runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
-        bus.push(*inp)
-    })
-    .expect("run");
+    let bus = bus_of(&scn);
     let mut a = FlightSoftware::new(scn.fsw).expect("same parameters");
     let mut b = FlightSoftware::new(scn.fsw).expect("same parameters");
     let mut inject = scn.fault_injection.iter().peekable();
@@ -195,11 +195,7 @@ fn quiet_cycles_match_general_path_through_a_gyro_channel_isolation() {
     .collect();
     let toml = "[faults.gyro_channel_failed]\nchannel = 2\nt_s = 1200.0\nmode = \"spiking\"\n";
     let scn = scenario::build(Some((toml, "test.toml")), &sets).expect("valid scenario");
-    let mut bus: Vec<FswInputs> = Vec::new();
-    runner::run_observed(&scn, false, &mut runner::quiet, &mut |inp, _| {
-        bus.push(*inp)
-    })
-    .expect("run");
+    let bus = bus_of(&scn);
     let mut a = FlightSoftware::new(scn.fsw).expect("same parameters");
     let mut b = FlightSoftware::new(scn.fsw).expect("same parameters");
     let mut isolated = false;
