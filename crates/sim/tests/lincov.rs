@@ -25,7 +25,7 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// scenario with the gyro's noise set to the filter's q (ARW² = q_att, RRW²
 /// = q_drift), the 2ω0 terms noise-free in both (the truth's ES and DSS
 /// noise and LSB are what the filter is told), and the initial error drawn
-/// from the filter's P0 — LinCov's
+/// from the filter's P0, the SPS noise-free (an exact onboard orbit frame) — LinCov's
 /// filter-error block is the flight software's own P over three orbits
 /// (every minute, 3 DSS passes). Tolerance: 1e-6 of √(P_ii P_jj) per entry
 /// (measured worst 3.7e-8): the flight software's Q is its Van Loan sum
@@ -46,6 +46,9 @@ fn filter_block_equals_the_flight_softwares_p_where_truth_equals_knowledge() {
             "gyro.bias_gm_sigma_deg_h=0",
             "filter.q_es_sys_rad2_s3=0",
             "duration.orbits=3",
+            // The onboard orbit frame exact (the filter does not model its error).
+            "sps.position_noise_m=0",
+            "sps.velocity_noise_m_s=0",
         ]),
     );
     let mut m = model::build(&scn).unwrap();
@@ -337,4 +340,53 @@ fn sensitivities_agree_with_a_finite_difference_of_lincov() {
             );
         }
     }
+}
+
+/// (e) The oracle is the full nonlinear simulation (its SPS receiver, the
+/// onboard fix blend and orbit frame, the closed loop): with a 0.3 m/s SPS
+/// velocity noise the onboard orbit frame's yaw error (the cross-track
+/// velocity tilts ĥ about r̂) is what moves the yaw, and LinCov's yaw drift
+/// rate (RMS over the steady window, `√(μ² + σ²)`) matches two runs' within
+/// 10 % (measured: runs 1.27e-5 deg/s, LinCov 1.26e-5). Without the frame
+/// error in the model (the same scenario's LinCov with the SPS noise-free)
+/// it is below half the runs' (measured 5.1e-6): the check fails when the term is
+/// left out.
+#[test]
+fn val_monte_carlo_yaw_rate_from_the_onboard_orbit_frame_error() {
+    use nadir_sim::metrics::summary::summarize;
+    use nadir_sim::run::{self as runner, Flow};
+    let set = ["duration.orbits=3", "sps.velocity_noise_m_s=0.3"];
+    let scn = load(&["scenarios/paper.toml"], &sets(&set));
+    let mut ms = 0.0;
+    for seed in [1u64, 2] {
+        let mut s = scn.clone();
+        s.seed = seed;
+        let r = runner::run(&s, false, &mut |_| Flow::Continue(())).unwrap();
+        let st = summarize(&s, &r, None).metrics.drift_rate_deg_s;
+        ms += st.axes()[2].rms.powi(2) / 2.0;
+    }
+    let runs = ms.sqrt();
+    let yaw_rms = |scn: &scenario::Scenario| {
+        let lc = lincov::run(scn).unwrap();
+        let (_, ax) = lc
+            .steady
+            .iter()
+            .find(|(n, _)| n == "drift_rate_deg_s")
+            .unwrap();
+        ax[2].mean.hypot(ax[2].sigma)
+    };
+    let lc = yaw_rms(&scn);
+    eprintln!("yaw drift rate RMS: runs {runs:e}, LinCov {lc:e} deg/s");
+    assert!(
+        (lc / runs - 1.0).abs() < 0.10,
+        "runs {runs:e}, LinCov {lc:e}"
+    );
+    let off = [
+        "duration.orbits=3",
+        "sps.velocity_noise_m_s=0",
+        "sps.position_noise_m=0",
+    ];
+    let without = yaw_rms(&load(&["scenarios/paper.toml"], &sets(&off)));
+    eprintln!("LinCov without the frame error {without:e} deg/s");
+    assert!(without < 0.5 * runs, "without the frame error {without:e}");
 }

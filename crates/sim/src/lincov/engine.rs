@@ -538,7 +538,7 @@ fn run_blocks(
     let n_windowed = spec.map_or(0, |w| w.rpe.len() + 1);
     let mut windowed = vec![[Acc::default(); 3]; n_windowed];
     let mut samples: Vec<Sample> = Vec::new();
-    let at = locate(&blocks);
+    let at = locate(m, &blocks);
     let mut acc = [[Acc::default(); 3]; 4];
     let mut prev: Option<(f64, Values)> = None;
     let mut envelopes = Vec::new();
@@ -661,16 +661,19 @@ fn filter_block(blocks: &[Block]) -> DMatrix<f64> {
     out
 }
 
-/// (block, local index) of every quantity and axis.
-type Where = [[(usize, usize); 3]; 4];
+/// (block, local index, the local index of the orbit-frame error it is
+/// offset by) of every quantity and axis: the knowledge error is `e_att − δ`
+/// ([`Model::frame_error`]; δ couples to the attitude, so one block holds both).
+type Where = [[(usize, usize, Option<usize>); 3]; 4];
 
-fn locate(blocks: &[Block]) -> Where {
-    let mut w = [[(0, 0); 3]; 4];
+fn locate(m: &Model, blocks: &[Block]) -> Where {
+    let mut w = [[(0, 0, None); 3]; 4];
     for (q, (_, start)) in QUANTITIES.iter().enumerate() {
         for (ax, slot) in w[q].iter_mut().enumerate() {
             for (bi, b) in blocks.iter().enumerate() {
                 if let Some(l) = b.local[start + ax] {
-                    *slot = (bi, l);
+                    let off = if q == 0 { m.frame_error[ax] } else { None };
+                    *slot = (bi, l, off.and_then(|g| b.local[g]));
                 }
             }
         }
@@ -681,9 +684,14 @@ fn locate(blocks: &[Block]) -> Where {
 /// (mean, σ) of every quantity and axis.
 fn values(blocks: &[Block], w: &Where) -> Values {
     w.map(|q| {
-        q.map(|(bi, l)| {
+        q.map(|(bi, l, off)| {
             let b = &blocks[bi];
-            (b.x[l], b.p[(l, l)].max(0.0).sqrt())
+            let (mut mean, mut var) = (b.x[l], b.p[(l, l)]);
+            if let Some(d) = off {
+                mean -= b.x[d];
+                var += b.p[(d, d)] - 2.0 * b.p[(l, d)];
+            }
+            (mean, var.max(0.0).sqrt())
         })
     })
 }

@@ -22,7 +22,10 @@
 //!   `A sin p` from the amplitude's and phase's distributions,
 //!   [`sources`]), the per-orbit 2ω0 amplitude offset (redrawn at each
 //!   orbit boundary), the DSS yaw bias (mount and angle biases through the
-//!   flight software's yaw processing, [`model::dss_yaw`]).
+//!   flight software's yaw processing, [`model::dss_yaw`]); the onboard
+//!   orbit frame's error δ from the SPS noise through the fix blend (one
+//!   Gauss–Markov state per axis; the onboard attitude is `α + e − δ`, the
+//!   knowledge error reported `e_att − δ`, the ES innovation gets `+δ`).
 //!
 //! The sources the filter models are initial conditions of `e`: the residual
 //! drift (fixed drift minus the uplinked compensation, plus scale factor and
@@ -43,7 +46,7 @@
 //!   I_x φ̈ = −4ω0²(I_y − I_z) φ − ω0 (I_y − I_z − I_x) ψ̇ + τ_x
 //!   I_y θ̈ = −3ω0²(I_x − I_z) θ + τ_y
 //!   I_z ψ̈ = −ω0²(I_y − I_x) ψ − ω0 (I_z + I_x − I_y) φ̇ + τ_z     (truth inertia)
-//! τ = −K_p (α + e_att) − K_d r          (the flight software's Controller, gains read by stepping it)
+//! τ = −K_p (α + e_att − δ) − K_d r          (the flight software's Controller, gains read by stepping it)
 //! ṙ = (ω̃ − r)/τ_r,  ω̃ = α̇ − e_b + (ω0 e_ψ, 0, −ω0 e_φ) + η
 //!   e^{−Δt/τ_r} = 1 − g, g the controller's per-cycle low-pass gain
 //! ```

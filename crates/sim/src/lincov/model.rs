@@ -73,6 +73,10 @@ pub struct Model {
     pub orbit_period_s: f64,
     /// What the model leaves out, in words (docs/model.md#lincov).
     pub not_modelled: Vec<String>,
+    /// Per axis, the onboard orbit frame's error state δ, when modelled: the
+    /// knowledge error the simulation reports is `e_att − δ` (the onboard
+    /// attitude is w.r.t. the onboard frame, the truth w.r.t. the true one).
+    pub frame_error: [Option<usize>; 3],
 }
 
 /// Builder: states appended with their name.
@@ -253,8 +257,9 @@ pub fn build(scn: &Scenario) -> Result<Model, nadir_fsw::FswConfigError> {
     let mut not_modelled = Vec::new();
     control_loop(scn, &mut b)?;
     gyro(scn, &mut b)?;
-    let es = earth_sensor(scn, &mut b, &mut not_modelled);
+    let mut es = earth_sensor(scn, &mut b, &mut not_modelled);
     let dss = sun_sensor(scn, &mut b);
+    let frame_error = orbit_frame(scn, &mut b, &mut es.0)?;
     // ω0E: with SPS it does not enter the attitude; its truth is taken as the
     // filter's own model (its q), observed by the SPS pseudo-measurement.
     b.q.push((
@@ -265,7 +270,7 @@ pub fn build(scn: &Scenario) -> Result<Model, nadir_fsw::FswConfigError> {
     not_modelled.extend(
         [
             "time-tag errors (ES, DSS, SPS): below 1e-6 rad at nadir rates",
-            "SPS position and velocity noise: below 2e-6 rad of orbit-frame error",
+            "the SPS fix blend's piecewise-constant (1 Hz) frame error as its continuous Gauss–Markov equivalent (same variance and low-frequency spectrum); the Earth-rotation term ω_E × δr of the ECI velocity (< 1 % of its variance)",
             "inertia and wheel-torque-scale dispersions, tachometer LSB: parameter errors, second order in a linear model",
             "gyro quantisation (bounded angle error, not a random walk)",
             "the direct-sensor mode before the filter is in the loop (the loop is closed on the filter from t = 0)",
@@ -297,6 +302,7 @@ pub fn build(scn: &Scenario) -> Result<Model, nadir_fsw::FswConfigError> {
             not_modelled.extend(es.1);
             not_modelled
         },
+        frame_error,
     })
 }
 
@@ -362,6 +368,72 @@ fn control_loop(scn: &Scenario, b: &mut Builder) -> Result<(), nadir_fsw::FswCon
     b.a.push((RATE + 2, ATT + 2, -w * w * (iy - ix) / iz));
     b.a.push((RATE + 2, RATE, -w * (iz + ix - iy) / iz));
     Ok(())
+}
+
+/// The onboard orbit frame's error from the SPS noise (`orbit_frame.rs`):
+/// the fading-memory blend `x ← x_p + k (x_fix − x_p)` leaves each
+/// position and velocity component an AR(1) error at the fix interval T,
+/// coefficient `a = 1 − k`, stationary variance `σ_x² = k σ² / (2 − k)`.
+/// The frame's rotation δ (orbit axes): about x the cross-track position
+/// over r, about y the along-track position over r, about z (yaw) the
+/// cross-track velocity over the orbital speed v (it tilts ĥ = r̂ × v̂ about
+/// r̂). Each is a Gauss–Markov state of variance σ_x² and correlation time
+/// `τ = T (1 + a) / (2 (1 − a))`, which matches the AR(1)'s low-frequency
+/// spectrum (`σ_x² T (1 + a)/(1 − a)`), the band the loop passes (a = 0.8:
+/// τ = 4.5 s against −T / ln a = 4.48 s). The onboard attitude is w.r.t.
+/// the onboard frame: `α̂ = α + e − δ`, so the controller acts on it, the
+/// ES innovation is `−e + δ + v` and the DSS innovation (the Sun resolved
+/// in the onboard frame) has no δ.
+fn orbit_frame(
+    scn: &Scenario,
+    b: &mut Builder,
+    es: &mut [TruthRow; 2],
+) -> Result<[Option<usize>; 3], nadir_fsw::FswConfigError> {
+    let mut out = [None; 3];
+    let k = scn.fsw.orbit.fix_blend_gain;
+    let t_fix = scn.sps.period_ns as f64 * 1e-9;
+    let a_m = scn.orbit.elements.a_m;
+    let v = (nadir_geometry::consts::MU_EARTH_M3_S2 / a_m).sqrt();
+    let share = k / (2.0 - k);
+    let sig = [
+        scn.sps.position_noise_m / a_m,
+        scn.sps.position_noise_m / a_m,
+        scn.sps.velocity_noise_m_s / v,
+    ];
+    let ar = 1.0 - k;
+    let tau = t_fix * (1.0 + ar) / (2.0 * (1.0 - ar));
+    let (kp, _, g) = controller_gains(scn)?;
+    let h = scn.fsw.gyro.interval_s;
+    let inv_tau_r = if g >= 1.0 {
+        1.0 / h
+    } else {
+        -(1.0 - g).ln() / h
+    };
+    let w = scn.orbit.omega0_rad_s();
+    let inertia = scn.spacecraft.inertia_kg_m2;
+    for (ax, name) in ["x", "y", "z"].iter().enumerate() {
+        let var = sig[ax] * sig[ax] * share;
+        if var == 0.0 || !(tau > 0.0) {
+            continue;
+        }
+        let s = b.add(format!("orbit_frame_err_{name}"), 0.0, var);
+        b.a.push((s, s, -1.0 / tau));
+        b.q.push((s, s, 2.0 * var / tau));
+        // τ = −K_p (α + e − δ): +K_p δ / I.
+        b.a.push((RATE + ax, s, kp[ax] / inertia[ax]));
+        if ax < 2 {
+            es[ax].terms.push((s, Term::Direct));
+        }
+        out[ax] = Some(s);
+    }
+    // The controller's orbit-rate terms see α̂ − α = e − δ: −ω0 δ_ψ on x, +ω0 δ_φ on z.
+    if let Some(s) = out[2] {
+        b.a.push((LPF, s, -inv_tau_r * w));
+    }
+    if let Some(s) = out[0] {
+        b.a.push((LPF + 2, s, inv_tau_r * w));
+    }
+    Ok(out)
 }
 
 /// Gyro: white rate noise into the knowledge error and the controller's
