@@ -413,7 +413,7 @@ fn orbit_frame(
     let inertia = scn.spacecraft.inertia_kg_m2;
     for (ax, name) in ["x", "y", "z"].iter().enumerate() {
         let var = sig[ax] * sig[ax] * share;
-        if var == 0.0 || !(tau > 0.0) {
+        if var == 0.0 {
             continue;
         }
         let s = b.add(format!("orbit_frame_err_{name}"), 0.0, var);
