@@ -170,7 +170,9 @@ fn windowed_closed_forms_random_walk_and_ramp() {
             pde_block: nb,
             pde_lag_blocks: lag,
             pde_stride: stride,
+            rpe_stride: stride,
             start_cycle: 30_000,
+            end_cycle: scn.duration_ns as u64 / scn.gyro.period_ns as u64,
         };
         let pass = lincov::run_model_with(&scn, &m, 0.0, false, Some(spec));
         let close = |got: f64, want: f64, what: &str| {
@@ -389,4 +391,48 @@ fn val_monte_carlo_yaw_rate_from_the_onboard_orbit_frame_error() {
     let without = yaw_rms(&load(&["scenarios/paper.toml"], &sets(&off)));
     eprintln!("LinCov without the frame error {without:e} deg/s");
     assert!(without < 0.5 * runs, "without the frame error {without:e}");
+}
+
+/// (f) The budget's window-only pass (the plant left out before the window
+/// until it has settled, `engine::plant_split`) gives the whole pass's
+/// statistics: every index and axis within 1e-6 of σ (measured worst
+/// 2.1e-11), on the realistic scenario (ES sources, the orbit-frame error,
+/// 1.5 orbits; the plant joins 880 s before the window).
+#[test]
+fn window_only_pass_equals_the_whole_pass() {
+    let scn = load(
+        &["scenarios/realistic.toml"],
+        &sets(&["duration.orbits=1.5"]),
+    );
+    let (_, full) = lincov::run_pass(&scn, 0.0, false).unwrap();
+    let (_, part) = lincov::run_pass(&scn, 0.0, true).unwrap();
+    let from = part
+        .plant_from_s
+        .expect("the plant joins before the window");
+    assert!(
+        from > 0.0 && from < scn.steady_state_start_ns as f64 * 1e-9,
+        "{from}"
+    );
+    assert!(full.plant_from_s.is_none());
+    let mut worst = 0.0f64;
+    let pairs = full.acc[..2]
+        .iter()
+        .zip(&part.acc[..2])
+        .chain(full.windowed.iter().zip(&part.windowed));
+    for (a, b) in pairs {
+        for ax in 0..3 {
+            assert_eq!(a[ax].weight(), b[ax].weight());
+            if a[ax].weight() == 0.0 {
+                continue; // the PDE's separation (an orbit) does not fit in 1.5 orbits
+            }
+            let ((ma, sa), (mb, sb)) = (a[ax].mean_sigma(), b[ax].mean_sigma());
+            let d = ((ma - mb).abs() + (sa - sb).abs()) / sa;
+            worst = worst.max(d);
+            assert!(
+                d < 1e-6,
+                "axis {ax}: whole ({ma:e}, {sa:e}), window-only ({mb:e}, {sb:e})"
+            );
+        }
+    }
+    eprintln!("worst |Δμ| + |Δσ| over σ: {worst:e}");
 }

@@ -28,7 +28,7 @@ fn pass_indices(
     scn: &Scenario,
     envelope_s: f64,
 ) -> Result<(Vec<[RunIndex; 3]>, Vec<u8>), LinCovError> {
-    let (_, pass) = run_pass(scn, envelope_s, false)?;
+    let (_, pass) = run_pass(scn, envelope_s, true)?;
     let cycle = scn.fsw.gyro.interval_s;
     let k = 1.0 / nadir_geometry::consts::RAD_PER_DEG;
     let ix = |acc: &[super::engine::Acc; 3], per_cycle: bool| {

@@ -118,6 +118,8 @@ pub fn blocks(m: &Model) -> Vec<Vec<usize>> {
 struct Disc {
     phi: DMatrix<f64>,
     q: DMatrix<f64>,
+    /// Per column of Φ, its first non-zero row (the rows above are skipped).
+    lo: Vec<usize>,
 }
 
 /// One block: its states (global indices; the dynamic ones first, then the
@@ -159,8 +161,11 @@ impl Block {
             (0..m.names.len())
                 .all(|j| m.a[(g, j)] == 0.0 && m.a[(j, g)] == 0.0 && m.qc[(g, j)] == 0.0)
         };
+        // The upstream states first (the kernels skip the zero rows this leaves in Φ).
+        let plant = plant_split(m, &states).map_or(Vec::new(), |s| s.1);
         let (mut states, consts): (Vec<usize>, Vec<usize>) =
             states.into_iter().partition(|&g| !constant(g));
+        states.sort_by_key(|g| (plant.contains(g), *g));
         let nd = states.len();
         states.extend(consts);
         let k = states.len();
@@ -210,15 +215,25 @@ impl Block {
         let (a, qc) = (&self.a, &self.qc);
         let d = self.cache.entry(n).or_insert_with(|| {
             let (phi, q) = discretise(a, qc, f64::from(n) * cycle_s);
-            Disc { phi, q }
+            let lo = (0..phi.ncols())
+                .map(|l| {
+                    (0..phi.nrows())
+                        .find(|&i| phi[(i, l)] != 0.0)
+                        .unwrap_or(phi.nrows())
+                })
+                .collect();
+            Disc { phi, q, lo }
         });
         let (nd, k) = (self.nd, self.states.len());
         if let Some(w) = self.win.as_mut() {
             w.propagate(n, a, qc, cycle_s, &d.phi, &self.p, &self.x);
         }
         // Column-major kernels on the blocks' small matrices (no packing, no allocation):
-        // T = Φ [P_dd P_dc] (column j: Σ_l Φ[:, l] P[l, j]), then P_dd = T_dd Φᵀ + Q
-        // (column j: Q[:, j] + Σ_l T[:, l] Φ[j, l]), P_dc = T_dc, P_cd = T_dcᵀ.
+        // T = Φ [P_dd P_dc] (column j: Σ_l Φ[lo_l.., l] P[l, j], the zero rows of Φ's column
+        // skipped: the upstream states come first, so a plant column has its upstream rows
+        // zero), then the upper triangle of P_dd = T_dd Φᵀ + Q (column j, rows ..= j:
+        // Q[..=j, j] + Σ_l T[..=j, l] Φ[j, l]) mirrored, P_dc = T_dc, P_cd = T_dcᵀ.
+        let lo = &d.lo;
         let phi = d.phi.as_slice();
         let t = self.tmp.as_mut_slice();
         let tdc = self.tmp_dc.as_mut_slice();
@@ -234,7 +249,8 @@ impl Block {
                 for l in 0..nd {
                     let plj = p[j * k + l];
                     if plj != 0.0 {
-                        for (o, &f) in out.iter_mut().zip(&phi[l * nd..(l + 1) * nd]) {
+                        let r = lo[l];
+                        for (o, &f) in out[r..].iter_mut().zip(&phi[l * nd + r..(l + 1) * nd]) {
                             *o += f * plj;
                         }
                     }
@@ -244,15 +260,20 @@ impl Block {
         let q = d.q.as_slice();
         let p = self.p.as_mut_slice();
         for j in 0..nd {
-            let col = &mut p[j * k..j * k + nd];
-            col.copy_from_slice(&q[j * nd..(j + 1) * nd]);
+            let col = &mut p[j * k..=j * k + j];
+            col.copy_from_slice(&q[j * nd..=j * nd + j]);
             for l in 0..nd {
                 let f = phi[l * nd + j];
                 if f != 0.0 {
-                    for (o, &tv) in col.iter_mut().zip(&t[l * nd..(l + 1) * nd]) {
+                    for (o, &tv) in col.iter_mut().zip(&t[l * nd..=l * nd + j]) {
                         *o += tv * f;
                     }
                 }
+            }
+        }
+        for j in 0..nd {
+            for i in 0..j {
+                p[i * k + j] = p[j * k + i];
             }
         }
         for c in 0..k - nd {
@@ -434,6 +455,9 @@ pub struct Pass {
     /// Per RPE window, then PDE (when asked: [`PassOptions::windows`]): the
     /// samples' statistics per axis ([`Acc::sample`]).
     pub windowed: Vec<[Acc; 3]>,
+    /// With [`PassOptions::window_only`]: the time the plant joined the
+    /// pass (before it, the upstream states ran alone), s.
+    pub plant_from_s: Option<f64>,
 }
 
 /// Options of a pass.
@@ -449,6 +473,10 @@ pub struct PassOptions {
     pub compare_p: bool,
     /// RPE and PDE of the pointing error over these windows ([`super::windowed`]).
     pub windows: Option<WindowSpec>,
+    /// Only the window's statistics are wanted: before the window the plant
+    /// (the states nothing upstream depends on) is left out until it has
+    /// settled ([`plant_split`]); envelope rows start there.
+    pub window_only: bool,
 }
 
 fn row_coeffs(m: &Model, a: usize, t: f64) -> Vec<(usize, f64)> {
@@ -478,6 +506,170 @@ fn term_coeffs(terms: &[(usize, Term)], w: f64, t: f64) -> Vec<(usize, f64)> {
         .collect()
 }
 
+/// A block's states split into the upstream ones (the filter error, the
+/// sources and every state they depend on: nothing among them depends on
+/// another state, so they propagate and update alone, exactly) and the
+/// plant (the rest: the attitude, its rate, the controller's low-pass, the
+/// frame's yaw error), with the plant's settling time: `40 / σ`, σ the
+/// slowest decay rate of the plant's own dynamics (`A_pp`), after which a
+/// wrong start of the plant has decayed by `e^{−40}` ≈ 4e-18 — below
+/// double precision. `None` when the block has no plant or it does not decay.
+pub fn plant_split(m: &Model, states: &[usize]) -> Option<(Vec<usize>, Vec<usize>, f64)> {
+    let mut up: Vec<bool> = states
+        .iter()
+        .map(|&g| (E0..E0 + idx::N).contains(&g))
+        .collect();
+    let h = es_rows();
+    let mut measured: Vec<usize> =
+        m.es.iter()
+            .chain([&m.dss])
+            .flat_map(|r| r.terms.iter().map(|t| t.0))
+            .collect();
+    for row in &h {
+        measured.extend((0..idx::N).filter(|&j| row[j] != 0.0).map(|j| E0 + j));
+    }
+    for (i, g) in states.iter().enumerate() {
+        up[i] |= measured.contains(g);
+    }
+    loop {
+        let mut grew = false;
+        for i in 0..states.len() {
+            if !up[i] {
+                continue;
+            }
+            for j in 0..states.len() {
+                if !up[j] && m.a[(states[i], states[j])] != 0.0 {
+                    up[j] = true;
+                    grew = true;
+                }
+            }
+        }
+        if !grew {
+            break;
+        }
+    }
+    let (u, p): (Vec<usize>, Vec<usize>) = (0..states.len()).partition(|&i| up[i]);
+    if p.is_empty() {
+        return None;
+    }
+    let app = DMatrix::from_fn(p.len(), p.len(), |i, j| m.a[(states[p[i]], states[p[j]])]);
+    let sigma = app
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| -l.re)
+        .fold(f64::INFINITY, f64::min);
+    (sigma > 0.0).then(|| {
+        (
+            u.iter().map(|&i| states[i]).collect(),
+            p.iter().map(|&i| states[i]).collect(),
+            40.0 / sigma,
+        )
+    })
+}
+
+/// The full block of `states` from its upstream part `red` (propagated
+/// alone until now): the upstream mean and covariance `red`'s, the plant's
+/// as the model starts it, their cross-covariance zero (a wrong start the
+/// settling time decays, [`plant_split`]).
+fn expand(m: &Model, states: Vec<usize>, red: &Block, spec: Option<&WindowSpec>) -> Block {
+    let mut b = Block::new(m, states, spec);
+    let k = b.states.len();
+    let upstream: Vec<Option<usize>> = b.states.iter().map(|&g| red.local[g]).collect();
+    for i in 0..k {
+        for j in 0..k {
+            b.p[(i, j)] = match (upstream[i], upstream[j]) {
+                (Some(a), Some(c)) => red.p[(a, c)],
+                (None, None) => b.p[(i, j)],
+                _ => 0.0,
+            };
+        }
+        if let Some(a) = upstream[i] {
+            b.x[i] = red.x[a];
+        }
+    }
+    b
+}
+
+/// Gains sent from the thread that computes them: the ES, DSS and SPS columns of a step.
+type GainCols = (
+    nalgebra::SMatrix<f64, 12, 2>,
+    Option<nalgebra::SVector<f64, 12>>,
+    Option<nalgebra::SVector<f64, 12>>,
+);
+
+/// Steps per batch of gains sent between the threads.
+const GAIN_BATCH: usize = 2048;
+
+/// Where a pass's gains come from: its own recursion (sending each step's
+/// columns on, in batches, when another thread needs them), or that stream.
+/// `cur` holds the step's gains (a stream's with the flight software's P
+/// left at zero: its thread does not read it).
+struct Feed<'a> {
+    src: Source<'a>,
+    cur: Option<StepGains>,
+}
+
+enum Source<'a> {
+    Own(
+        &'a mut Gains,
+        Option<(std::sync::mpsc::SyncSender<Vec<GainCols>>, Vec<GainCols>)>,
+    ),
+    Stream(
+        std::sync::mpsc::Receiver<Vec<GainCols>>,
+        std::vec::IntoIter<GainCols>,
+    ),
+}
+
+impl<'a> Feed<'a> {
+    fn own(g: &'a mut Gains, tx: Option<std::sync::mpsc::SyncSender<Vec<GainCols>>>) -> Self {
+        Feed {
+            src: Source::Own(g, tx.map(|t| (t, Vec::with_capacity(GAIN_BATCH)))),
+            cur: None,
+        }
+    }
+
+    fn stream(rx: std::sync::mpsc::Receiver<Vec<GainCols>>) -> Self {
+        Feed {
+            src: Source::Stream(rx, Vec::new().into_iter()),
+            cur: None,
+        }
+    }
+
+    /// The gains of step `s`, `n` cycles after the previous one; `last`: the run's last step.
+    fn step(&mut self, s: &Step, n: u32, last: bool) -> &StepGains {
+        match &mut self.src {
+            Source::Own(g, out) => {
+                let sg = g.step(s, n);
+                if let Some((tx, batch)) = out {
+                    batch.push((sg.es, sg.dss, sg.sps));
+                    if batch.len() == GAIN_BATCH || last {
+                        // A closed receiver (its thread panicked) is reported by its join.
+                        let _ = tx.send(std::mem::replace(batch, Vec::with_capacity(GAIN_BATCH)));
+                    }
+                }
+                self.cur.insert(sg)
+            }
+            Source::Stream(rx, it) => {
+                let cols = it.next().or_else(|| {
+                    *it = rx.recv().unwrap_or_default().into_iter();
+                    it.next()
+                });
+                let (es, dss, sps) = cols.unwrap_or((nalgebra::SMatrix::zeros(), None, None));
+                let t = self.cur.get_or_insert_with(|| StepGains {
+                    es,
+                    dss,
+                    sps,
+                    p_post: nadir_fsw::kf::Mat12::zeros(),
+                });
+                t.es = es;
+                t.dss = dss;
+                t.sps = sps;
+                t
+            }
+        }
+    }
+}
+
 /// Run the model over the schedule with the filter's gains from `gains`.
 ///
 /// The blocks never interact, so the largest one (roll–yaw) runs on a
@@ -487,16 +679,18 @@ fn term_coeffs(terms: &[(usize, Term)], w: f64, t: f64) -> Vec<(usize, f64)> {
 pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pass {
     let all = blocks(m);
     if all.len() < 2 || o.compare_p {
-        return run_blocks(m, all, steps, gains, o);
+        return run_blocks(m, all, steps, &mut Feed::own(gains, None), o);
     }
     let big = (0..all.len()).max_by_key(|&i| all[i].len()).unwrap_or(0);
     let mut rest = all.clone();
     let first = vec![rest.remove(big)];
     let owned_by_first = |g: usize| first[0].contains(&g);
-    let mut g2 = gains.clone();
+    // The gain recursion runs once, beside the smaller blocks; its gains reach the big block's
+    // thread in batches.
+    let (tx, rx) = std::sync::mpsc::sync_channel(4);
     let (pa, pb) = std::thread::scope(|sc| {
-        let h = sc.spawn(|| run_blocks(m, first.clone(), steps, &mut g2, o));
-        let pb = run_blocks(m, rest, steps, gains, o);
+        let h = sc.spawn(|| run_blocks(m, first.clone(), steps, &mut Feed::stream(rx), o));
+        let pb = run_blocks(m, rest, steps, &mut Feed::own(gains, Some(tx)), o);
         (
             h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
             pb,
@@ -504,6 +698,10 @@ pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pas
     });
     // Per quantity and axis, the thread whose blocks hold the state.
     let mut out = pb;
+    out.plant_from_s = match (out.plant_from_s, pa.plant_from_s) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
     for (q, (_, start)) in QUANTITIES.iter().enumerate() {
         for ax in 0..3 {
             if owned_by_first(start + ax) {
@@ -529,16 +727,31 @@ fn run_blocks(
     m: &Model,
     which: Vec<Vec<usize>>,
     steps: &[Step],
-    gains: &mut Gains,
+    gains: &mut Feed<'_>,
     o: &PassOptions,
 ) -> Pass {
     let spec = o.windows.as_ref();
-    let mut blocks: Vec<Block> = which.into_iter().map(|s| Block::new(m, s, spec)).collect();
+    // Window only: the upstream parts alone until the plants have settled before the window.
+    let splits: Vec<_> = which.iter().map(|s| plant_split(m, s)).collect();
+    let settle_s = splits.iter().flatten().map(|x| x.2).fold(0.0, f64::max);
+    let switch_cycle = (o.window_only && splits.iter().any(Option::is_some))
+        .then(|| ((o.window_s[0] - settle_s) / o.cycle_s).floor())
+        .filter(|&c| c > 0.0)
+        .map(|c| c as u64);
+    let mut blocks: Vec<Block> = which
+        .iter()
+        .zip(&splits)
+        .map(|(s, sp)| match (switch_cycle, sp) {
+            (Some(_), Some((up, _, _))) => Block::new(m, up.clone(), None),
+            _ => Block::new(m, s.clone(), spec),
+        })
+        .collect();
+    let mut reduced = switch_cycle.is_some();
     let last = steps.last().map_or(0, |s| s.cycle);
     let n_windowed = spec.map_or(0, |w| w.rpe.len() + 1);
     let mut windowed = vec![[Acc::default(); 3]; n_windowed];
     let mut samples: Vec<Sample> = Vec::new();
-    let at = locate(m, &blocks);
+    let mut at = locate(m, &blocks);
     let mut acc = [[Acc::default(); 3]; 4];
     let mut prev: Option<(f64, Values)> = None;
     let mut envelopes = Vec::new();
@@ -549,9 +762,22 @@ fn run_blocks(
     let mut last_cycle = steps.first().map_or(0, |s| s.cycle);
     let mut orbit = 0i64;
     for s in steps {
+        if reduced && switch_cycle.is_some_and(|c| s.cycle >= c) {
+            reduced = false;
+            let old = std::mem::take(&mut blocks);
+            blocks = old
+                .into_iter()
+                .zip(which.iter().zip(&splits))
+                .map(|(b, (st, sp))| match sp {
+                    Some(_) => expand(m, st.clone(), &b, spec),
+                    None => b,
+                })
+                .collect();
+            at = locate(m, &blocks);
+        }
         let n = (s.cycle - last_cycle) as u32;
         let t = s.cycle as f64 * o.cycle_s;
-        let g: StepGains = gains.step(s, n);
+        let g: &StepGains = gains.step(s, n, std::ptr::eq(s, steps.last().unwrap_or(s)));
         match spec {
             None => {
                 for b in blocks.iter_mut() {
@@ -591,9 +817,14 @@ fn run_blocks(
                 }
             }
         }
+        if reduced {
+            apply_updates(m, &mut blocks, g, s, t);
+            filter_p_end = g.p_post;
+            continue;
+        }
         let before = values(&blocks, &at);
         accumulate(&mut acc, prev.as_ref(), (t, &before), o.window_s);
-        apply_updates(m, &mut blocks, &g, s, t);
+        apply_updates(m, &mut blocks, g, s, t);
         let after = values(&blocks, &at);
         if o.envelope_interval_s > 0.0 && t >= next_env {
             envelopes.push(EnvelopeRow {
@@ -619,6 +850,7 @@ fn run_blocks(
         filter_sigma,
         filter_p_end,
         windowed,
+        plant_from_s: switch_cycle.map(|c| c as f64 * o.cycle_s),
     }
 }
 

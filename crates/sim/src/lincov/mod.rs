@@ -241,21 +241,20 @@ pub fn check_supported(scn: &Scenario) -> Result<(), LinCovError> {
 }
 
 /// One pass over `scn` with envelopes every `envelope_interval_s` (0: none),
-/// with RPE and PDE over the scenario's `[budget]` windows.
+/// with RPE and PDE over the scenario's `[budget]` windows. `window_only`:
+/// only the steady window's statistics are wanted (the budget), so the
+/// plant is left out before the window until it has settled
+/// ([`engine::plant_split`]: the same statistics, the envelope rows from
+/// there on).
 pub fn run_pass(
     scn: &Scenario,
     envelope_interval_s: f64,
-    compare_p: bool,
+    window_only: bool,
 ) -> Result<(model::Model, Pass), LinCovError> {
     check_supported(scn)?;
     let m = model::build(scn)?;
-    let pass = run_model_with(
-        scn,
-        &m,
-        envelope_interval_s,
-        compare_p,
-        Some(window_spec(scn)),
-    );
+    let o = pass_options(scn, envelope_interval_s, false, Some(window_spec(scn)));
+    let pass = run_model_opts(scn, &m, &PassOptions { window_only, ..o });
     Ok((m, pass))
 }
 
@@ -268,7 +267,9 @@ pub fn window_spec(scn: &Scenario) -> windowed::WindowSpec {
         pde_block: c.pde_block,
         pde_lag_blocks: c.pde_lag_blocks,
         pde_stride: 0,
+        rpe_stride: 0,
         start_cycle: (scn.steady_state_start_ns + h - 1) as u64 / h as u64,
+        end_cycle: scn.duration_ns as u64 / h as u64,
     }
 }
 
@@ -291,12 +292,19 @@ pub fn run_model_with(
     compare_p: bool,
     windows: Option<windowed::WindowSpec>,
 ) -> Pass {
-    let steps = schedule::schedule(scn);
-    let hm = model::dss_yaw(scn, [0.0; 3], [0.0; 2], [0.0; 2]).1;
-    let h = scn.fsw.gyro.interval_s;
-    let mut g = gains::Gains::new(scn.fsw.filter, h, scn.fsw.filter.dss_noise_rad / hm);
-    let o = PassOptions {
-        cycle_s: h,
+    let o = pass_options(scn, envelope_interval_s, compare_p, windows);
+    run_model_opts(scn, m, &o)
+}
+
+/// The pass options of `scn` (its cycle and steady window), the whole run.
+pub fn pass_options(
+    scn: &Scenario,
+    envelope_interval_s: f64,
+    compare_p: bool,
+    windows: Option<windowed::WindowSpec>,
+) -> PassOptions {
+    PassOptions {
+        cycle_s: scn.fsw.gyro.interval_s,
         window_s: [
             scn.steady_state_start_ns as f64 * 1e-9,
             scn.duration_ns as f64 * 1e-9,
@@ -304,8 +312,17 @@ pub fn run_model_with(
         envelope_interval_s,
         compare_p,
         windows,
-    };
-    engine::run(m, &steps, &mut g, &o)
+        window_only: false,
+    }
+}
+
+/// One pass of `m` over `scn`'s schedule with the options `o`.
+pub fn run_model_opts(scn: &Scenario, m: &model::Model, o: &PassOptions) -> Pass {
+    let steps = schedule::schedule(scn);
+    let hm = model::dss_yaw(scn, [0.0; 3], [0.0; 2], [0.0; 2]).1;
+    let h = scn.fsw.gyro.interval_s;
+    let mut g = gains::Gains::new(scn.fsw.filter, h, scn.fsw.filter.dss_noise_rad / hm);
+    engine::run(m, &steps, &mut g, o)
 }
 
 /// `nadir lincov` for one scenario (through the ground stage).

@@ -34,7 +34,10 @@
 //! are laid back to back from the first steady-state cycle; each window's
 //! last cycle gives one sample, and the samples are pooled as the Monte
 //! Carlo pools its cycles (`μ = ⟨E⟩`, `σ² = ⟨Var + E²⟩ − μ²`): the time
-//! average over the window's end times, sampled every n cycles.
+//! average over the window's end times, sampled every F-th window (F the
+//! largest that leaves [`RPE_SAMPLES`] samples; the sums of the windows in
+//! between are not run). Measured on the paper's scenario against every
+//! window (F = 1): see docs/model.md#lincov.
 //!
 //! ## PDE (block means L blocks apart)
 //!
@@ -66,9 +69,19 @@ pub struct WindowSpec {
     pub pde_lag_blocks: usize,
     /// Freeze a PDE copy every this many blocks (0: [`default_stride`]).
     pub pde_stride: usize,
+    /// Sample every this many RPE windows (0: [`WindowSpec::rpe_stride`]'s default).
+    pub rpe_stride: usize,
     /// The first steady-state cycle.
     pub start_cycle: u64,
+    /// The last cycle of the run (for the default RPE stride).
+    pub end_cycle: u64,
 }
+
+/// RPE samples per window length over the steady window, at least (the
+/// default stride): the time average of a window's variance, a smooth
+/// function of the orbit phase, sampled every F-th window (the orbit period
+/// is not a multiple of it, so the sampled phases drift from orbit to orbit).
+pub const RPE_SAMPLES: u64 = 4000;
 
 /// PDE samples per separation.
 pub const PDE_SAMPLES_PER_LAG: usize = 4;
@@ -85,6 +98,16 @@ pub fn default_stride(lag: usize) -> usize {
 }
 
 impl WindowSpec {
+    /// The RPE stride for windows of `n` cycles: `rpe_stride`, or the
+    /// largest F that leaves [`RPE_SAMPLES`] samples.
+    pub fn rpe_stride(&self, n: u64) -> u64 {
+        if self.rpe_stride != 0 {
+            return self.rpe_stride as u64;
+        }
+        let windows = self.end_cycle.saturating_sub(self.start_cycle) / n.max(1);
+        (windows / RPE_SAMPLES).max(1)
+    }
+
     fn stride(&self) -> usize {
         if self.pde_stride == 0 {
             default_stride(self.pde_lag_blocks)
@@ -175,6 +198,8 @@ pub struct BlockWindows {
     active: bool,
     /// Per window: a boundary of its own has restarted its sum (its next boundary reads it).
     started: Vec<bool>,
+    /// Per window: its current window is sampled (RPE: every F-th; PDE: always), so its sums run.
+    live: Vec<bool>,
     k: usize,
     nd: usize,
     scratch: DVector<f64>,
@@ -212,6 +237,7 @@ impl BlockWindows {
             phi1: None,
             active: false,
             started: vec![false; n_win],
+            live: vec![true; n_win],
             k,
             nd,
             scratch: DVector::zeros(nd),
@@ -300,7 +326,7 @@ impl BlockWindows {
             let gx = dot(g, &x.as_slice()[..nd]);
             let gpg = dot(g, gp);
             let r = d.r[j].as_slice();
-            for sums in self.sums.iter_mut() {
+            for (sums, _) in self.sums.iter_mut().zip(&self.live).filter(|(_, l)| **l) {
                 let s = &mut sums[j];
                 let c = s.c.as_mut_slice();
                 s.v += 2.0 * dot(g, &c[..nd]) + gpg + d.v[j];
@@ -341,7 +367,7 @@ impl BlockWindows {
                 b[li] += (0..cl.len()).map(|a| g[a] * bc[a]).sum::<f64>();
             }
         };
-        for sums in self.sums.iter_mut() {
+        for (sums, _) in self.sums.iter_mut().zip(&self.live).filter(|(_, l)| **l) {
             for s in sums.iter_mut() {
                 apply(&mut s.c);
             }
@@ -396,7 +422,7 @@ impl BlockWindows {
                 continue;
             }
             let j_win = (cycle - origin) / n;
-            if self.started[w] && j_win >= 1 {
+            if self.started[w] && j_win >= 1 && self.live[w] {
                 let nf = n as f64;
                 if w < n_rpe {
                     for (j, &(ax, l)) in self.axes.iter().enumerate() {
@@ -443,6 +469,9 @@ impl BlockWindows {
                 s.reset();
             }
             self.started[w] = true;
+            if w < n_rpe {
+                self.live[w] = j_win.is_multiple_of(spec.rpe_stride(n));
+            }
         }
     }
 }
@@ -458,13 +487,18 @@ mod tests {
             pde_block: 4,
             pde_lag_blocks: 2,
             pde_stride: 0,
+            rpe_stride: 0,
             start_cycle: 10,
+            end_cycle: 10 + 3 * 4000 * 7 + 2,
         };
         assert_eq!(spec.next_boundary(0), 9);
         assert_eq!(spec.next_boundary(9), 12);
         assert_eq!(spec.next_boundary(12), 13);
         assert_eq!(spec.next_boundary(13), 14);
         assert_eq!(spec.next_boundary(14), 15);
+        assert_eq!(spec.rpe_stride(3), 7);
+        assert_eq!(spec.rpe_stride(5), 4);
+        assert_eq!(spec.rpe_stride(100_000), 1);
         assert_eq!(default_stride(608), 153);
         assert_eq!(default_stride(1), 1);
         assert_eq!(default_stride(3), 1);
