@@ -125,18 +125,27 @@ impl WindowSpec {
             .collect()
     }
 
-    /// The first window boundary after `cycle` (boundaries at
-    /// `start − 1 + j n` for every length n).
+    /// The first window boundary after `cycle` that matters (boundaries at
+    /// `start − 1 + j n` for every length n; of an RPE window with stride F
+    /// only those that end or start a sampled window, j mod F ∈ {0, 1}).
     pub fn next_boundary(&self, cycle: u64) -> u64 {
         let origin = self.start_cycle.saturating_sub(1);
+        let n_rpe = self.rpe.len();
         self.lengths()
             .iter()
-            .map(|&n| {
+            .enumerate()
+            .map(|(w, &n)| {
                 if cycle < origin {
-                    origin
-                } else {
-                    origin + ((cycle - origin) / n + 1) * n
+                    return origin;
                 }
+                let mut j = (cycle - origin) / n + 1;
+                if w < n_rpe {
+                    let f = self.rpe_stride(n);
+                    if f > 1 && j % f > 1 {
+                        j += f - j % f;
+                    }
+                }
+                origin + j * n
             })
             .min()
             .unwrap_or(u64::MAX)
