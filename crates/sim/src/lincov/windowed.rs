@@ -500,11 +500,24 @@ mod tests {
             start_cycle: 10,
             end_cycle: 10 + 3 * 4000 * 7 + 2,
         };
-        assert_eq!(spec.next_boundary(0), 9);
+        // Every window sampled: every boundary.
+        let every = WindowSpec {
+            rpe_stride: 1,
+            ..spec.clone()
+        };
+        assert_eq!(every.next_boundary(0), 9);
+        assert_eq!(every.next_boundary(9), 12);
+        assert_eq!(every.next_boundary(12), 13);
+        assert_eq!(every.next_boundary(13), 14);
+        assert_eq!(every.next_boundary(14), 15);
+        // Strides 7 and 4: of the RPE windows only the boundaries j mod F ∈ {0, 1}
+        // (3-cycle: 12, 30, 33; 5-cycle: 14, 29, 34), the PDE blocks' all (13, 17, …).
         assert_eq!(spec.next_boundary(9), 12);
-        assert_eq!(spec.next_boundary(12), 13);
         assert_eq!(spec.next_boundary(13), 14);
-        assert_eq!(spec.next_boundary(14), 15);
+        assert_eq!(spec.next_boundary(14), 17);
+        assert_eq!(spec.next_boundary(25), 29);
+        assert_eq!(spec.next_boundary(29), 30);
+        assert_eq!(spec.next_boundary(30), 33);
         assert_eq!(spec.rpe_stride(3), 7);
         assert_eq!(spec.rpe_stride(5), 4);
         assert_eq!(spec.rpe_stride(100_000), 1);
