@@ -397,7 +397,8 @@ fn val_monte_carlo_yaw_rate_from_the_onboard_orbit_frame_error() {
 /// until it has settled, `engine::plant_split`) gives the whole pass's
 /// statistics: every index and axis within 1e-6 of σ (measured worst
 /// 2.1e-11), on the realistic scenario (ES sources, the orbit-frame error,
-/// 1.5 orbits; the plant joins 880 s before the window).
+/// 1.5 orbits; the plant joins 880 s before the window); and the two-thread
+/// pass equals the serial one bit for bit.
 #[test]
 fn window_only_pass_equals_the_whole_pass() {
     let scn = load(
@@ -435,4 +436,36 @@ fn window_only_pass_equals_the_whole_pass() {
         }
     }
     eprintln!("worst |Δμ| + |Δσ| over σ: {worst:e}");
+    // The two-thread pass (the roll–yaw block beside the others, the gains streamed) is the
+    // serial one (`compare_p` runs every block on one thread) bit for bit.
+    let m = model::build(&scn).unwrap();
+    let o = lincov::pass_options(&scn, 0.0, false, Some(lincov::window_spec(&scn)));
+    let threaded = lincov::run_model_opts(
+        &scn,
+        &m,
+        &engine::PassOptions {
+            window_only: true,
+            ..o.clone()
+        },
+    );
+    let serial = lincov::run_model_opts(
+        &scn,
+        &m,
+        &engine::PassOptions {
+            window_only: true,
+            compare_p: true,
+            ..o
+        },
+    );
+    for (a, b) in threaded
+        .acc
+        .iter()
+        .chain(&threaded.windowed)
+        .zip(serial.acc.iter().chain(&serial.windowed))
+    {
+        for ax in 0..3 {
+            let bits = |x: (f64, f64)| (x.0.to_bits(), x.1.to_bits());
+            assert_eq!(bits(a[ax].mean_sigma()), bits(b[ax].mean_sigma()), "axis {ax}");
+        }
+    }
 }

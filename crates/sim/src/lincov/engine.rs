@@ -673,9 +673,10 @@ impl<'a> Feed<'a> {
 /// Run the model over the schedule with the filter's gains from `gains`.
 ///
 /// The blocks never interact, so the largest one (roll–yaw) runs on a
-/// second thread beside the others, each thread with its own copy of the
-/// gain recursion (the same sequence): the results are the serial pass's,
-/// bit for bit (not when `compare_p` asks for the whole filter block).
+/// second thread beside the others; the gain recursion runs on the others'
+/// thread and streams its gains to it ([`Feed`]): the results are the
+/// serial pass's, bit for bit (not when `compare_p` asks for the whole
+/// filter block).
 pub fn run(m: &Model, steps: &[Step], gains: &mut Gains, o: &PassOptions) -> Pass {
     let all = blocks(m);
     if all.len() < 2 || o.compare_p {
@@ -731,22 +732,30 @@ fn run_blocks(
     o: &PassOptions,
 ) -> Pass {
     let spec = o.windows.as_ref();
-    // Window only: the upstream parts alone until the plants have settled before the window.
+    // Window only: each block's upstream part alone until its plant has settled before the
+    // window (per block, so that the result does not depend on how blocks share threads).
     let splits: Vec<_> = which.iter().map(|s| plant_split(m, s)).collect();
-    let settle_s = splits.iter().flatten().map(|x| x.2).fold(0.0, f64::max);
-    let switch_cycle = (o.window_only && splits.iter().any(Option::is_some))
-        .then(|| ((o.window_s[0] - settle_s) / o.cycle_s).floor())
-        .filter(|&c| c > 0.0)
-        .map(|c| c as u64);
+    let mut switch: Vec<Option<u64>> = splits
+        .iter()
+        .map(|sp| {
+            sp.as_ref()
+                .filter(|_| o.window_only)
+                .map(|x| ((o.window_s[0] - x.2) / o.cycle_s).floor())
+                .filter(|&c| c > 0.0)
+                .map(|c| c as u64)
+        })
+        .collect();
+    let plant_from_s = switch.iter().flatten().min().map(|&c| c as f64 * o.cycle_s);
     let mut blocks: Vec<Block> = which
         .iter()
         .zip(&splits)
-        .map(|(s, sp)| match (switch_cycle, sp) {
+        .zip(&switch)
+        .map(|((s, sp), sw)| match (sw, sp) {
             (Some(_), Some((up, _, _))) => Block::new(m, up.clone(), None),
             _ => Block::new(m, s.clone(), spec),
         })
         .collect();
-    let mut reduced = switch_cycle.is_some();
+    let mut reduced = switch.iter().any(Option::is_some);
     let last = steps.last().map_or(0, |s| s.cycle);
     let n_windowed = spec.map_or(0, |w| w.rpe.len() + 1);
     let mut windowed = vec![[Acc::default(); 3]; n_windowed];
@@ -762,18 +771,17 @@ fn run_blocks(
     let mut last_cycle = steps.first().map_or(0, |s| s.cycle);
     let mut orbit = 0i64;
     for s in steps {
-        if reduced && switch_cycle.is_some_and(|c| s.cycle >= c) {
-            reduced = false;
-            let old = std::mem::take(&mut blocks);
-            blocks = old
-                .into_iter()
-                .zip(which.iter().zip(&splits))
-                .map(|(b, (st, sp))| match sp {
-                    Some(_) => expand(m, st.clone(), &b, spec),
-                    None => b,
-                })
-                .collect();
-            at = locate(m, &blocks);
+        if reduced {
+            for (bi, sw) in switch.iter_mut().enumerate() {
+                if sw.is_some_and(|c| s.cycle >= c) {
+                    *sw = None;
+                    blocks[bi] = expand(m, which[bi].clone(), &blocks[bi], spec);
+                }
+            }
+            if switch.iter().all(Option::is_none) {
+                reduced = false;
+                at = locate(m, &blocks);
+            }
         }
         let n = (s.cycle - last_cycle) as u32;
         let t = s.cycle as f64 * o.cycle_s;
@@ -850,7 +858,7 @@ fn run_blocks(
         filter_sigma,
         filter_p_end,
         windowed,
-        plant_from_s: switch_cycle.map(|c| c as f64 * o.cycle_s),
+        plant_from_s,
     }
 }
 
