@@ -93,3 +93,19 @@ fn a_scenario_lincov_does_not_model_is_refused() {
     assert!(err.contains("conical-scan earth sensor"), "{err}");
     assert!(!d.join("x").exists(), "nothing written");
 }
+
+/// SPS fixes further apart than the flight software's SPS timeout (it falls
+/// back to SPS-denied between them: an outage every interval) are refused,
+/// naming the key and its value.
+#[test]
+fn sps_fixes_slower_than_the_timeout_are_refused() {
+    let d = tmp("refused-sps");
+    let o = nadir(&d, &["lincov", "--set", "sps.rate_hz=0.1", "--out", "x"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("sps.rate_hz = 0.1") && err.contains("timeout"),
+        "{err}"
+    );
+    assert!(!d.join("x").exists(), "nothing written");
+}

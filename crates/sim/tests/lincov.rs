@@ -465,7 +465,11 @@ fn window_only_pass_equals_the_whole_pass() {
     {
         for ax in 0..3 {
             let bits = |x: (f64, f64)| (x.0.to_bits(), x.1.to_bits());
-            assert_eq!(bits(a[ax].mean_sigma()), bits(b[ax].mean_sigma()), "axis {ax}");
+            assert_eq!(
+                bits(a[ax].mean_sigma()),
+                bits(b[ax].mean_sigma()),
+                "axis {ax}"
+            );
         }
     }
 }

@@ -232,6 +232,19 @@ pub fn check_supported(scn: &Scenario) -> Result<(), LinCovError> {
     if !scn.sps.outages_s.is_empty() {
         return Err(LinCovError::Unsupported("SPS outages".into()));
     }
+    // A fix older than the timeout puts the flight software SPS-denied until the next one:
+    // every interval an outage, which LinCov does not model (nor the raw fix after it).
+    let age_s = (scn.sps.period_ns + scn.sps.latency_ns) as f64 * 1e-9;
+    if age_s > scn.fsw.orbit.sps_timeout_s {
+        return Err(LinCovError::Unsupported(format!(
+            "sps.rate_hz = {} with sps.latency_ms = {}: a fix is {age_s:.3} s old when the next \
+             arrives, beyond the flight software's SPS timeout of {} s (it falls back to \
+             SPS-denied between fixes); LinCov needs 1 / rate_hz + latency ≤ the timeout",
+            1e9 / scn.sps.period_ns as f64,
+            scn.sps.latency_ns as f64 * 1e-6,
+            scn.fsw.orbit.sps_timeout_s
+        )));
+    }
     if !scn.control.orbit_rate_compensation {
         return Err(LinCovError::Unsupported(
             "control.orbit_rate_compensation = false".into(),
