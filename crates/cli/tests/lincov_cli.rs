@@ -95,8 +95,9 @@ fn a_scenario_lincov_does_not_model_is_refused() {
 }
 
 /// SPS fixes further apart than the flight software's SPS timeout (it falls
-/// back to SPS-denied between them: an outage every interval) are refused,
-/// naming the key and its value.
+/// back to SPS-denied between them: an outage every interval), also where a
+/// dispersion takes them there, and SPS noise the fix gate would cut are
+/// refused, naming the key and its value.
 #[test]
 fn sps_fixes_slower_than_the_timeout_are_refused() {
     let d = tmp("refused-sps");
@@ -108,4 +109,31 @@ fn sps_fixes_slower_than_the_timeout_are_refused() {
         "{err}"
     );
     assert!(!d.join("x").exists(), "nothing written");
+    // A latency its dispersion takes past the timeout, and noise within 3σ of the fix gate.
+    std::fs::write(
+        d.join("lat.toml"),
+        "[dispersions]\n\"sps.latency_ms\" = { choice = [100.0, 9500.0] }\n",
+    )
+    .unwrap();
+    let o = nadir(&d, &["lincov", "lat.toml", "--out", "y"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("sps.latency_ms = 9500 (the largest its [dispersions] allow)"),
+        "{err}"
+    );
+    let o = nadir(
+        &d,
+        &["lincov", "--set", "sps.velocity_noise_m_s=5", "--out", "z"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("sps.velocity_noise_m_s = 5") && err.contains("fix gate"),
+        "{err}"
+    );
+    assert!(
+        !d.join("y").exists() && !d.join("z").exists(),
+        "nothing written"
+    );
 }

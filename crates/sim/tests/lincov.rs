@@ -473,3 +473,23 @@ fn window_only_pass_equals_the_whole_pass() {
         }
     }
 }
+
+/// (g) The orbit-frame error's variance is the blend's `k/(2 − k)` times the
+/// noise's E[σ²] over its dispersion (the frame error is linear in the noise):
+/// the realistic scenario's uniform [0.05, 0.2] m/s velocity noise.
+#[test]
+fn orbit_frame_error_variance_from_the_dispersed_sps_noise() {
+    let scn = load(&["scenarios/realistic.toml"], &[]);
+    let m = model::build(&scn).unwrap();
+    let z = m.frame_error[2].expect("a yaw frame-error state");
+    let k = scn.fsw.orbit.fix_blend_gain;
+    let (lo, hi) = (0.05f64, 0.2f64);
+    let e_s2 = (lo * lo + lo * hi + hi * hi) / 3.0;
+    let v2 = 3.986_004_418e14 / scn.orbit.elements.a_m;
+    let want = k / (2.0 - k) * e_s2 / v2;
+    assert!(
+        (m.p0[(z, z)] / want - 1.0).abs() < 1e-12,
+        "{:e} against {want:e}",
+        m.p0[(z, z)]
+    );
+}

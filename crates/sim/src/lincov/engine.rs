@@ -406,8 +406,12 @@ impl Acc {
         self.t
     }
 
-    /// Pooled (mean, σ) over the window: the Monte Carlo's mixed statistic.
+    /// Pooled (mean, σ) over the window: the Monte Carlo's mixed statistic
+    /// (NaN for both when the window holds nothing: no sample, no time).
     pub fn mean_sigma(&self) -> (f64, f64) {
+        if self.t == 0.0 {
+            return (f64::NAN, f64::NAN);
+        }
         let mu = self.m / self.t;
         (mu, (self.s / self.t - mu * mu).max(0.0).sqrt())
     }
@@ -834,7 +838,9 @@ fn run_blocks(
         accumulate(&mut acc, prev.as_ref(), (t, &before), o.window_s);
         apply_updates(m, &mut blocks, g, s, t);
         let after = values(&blocks, &at);
-        if o.envelope_interval_s > 0.0 && t >= next_env {
+        // A window-only pass's envelopes cover the window (before it the plant is settling).
+        let env_on = !o.window_only || t >= o.window_s[0];
+        if o.envelope_interval_s > 0.0 && env_on && t >= next_env {
             envelopes.push(EnvelopeRow {
                 t_s: t,
                 values: after,

@@ -199,6 +199,80 @@ pub fn unit(q: usize) -> (&'static str, f64) {
     }
 }
 
+/// `x` to six significant digits, for messages.
+fn short(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(5 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
+}
+
+/// The SPS schedule and noise LinCov's orbit-frame model holds for, over the
+/// keys' `[dispersions]` ranges: a fix no older than the flight software's
+/// SPS timeout when the next arrives (else it is SPS-denied between fixes:
+/// an outage every interval), and noise well inside its fix gates (else
+/// fixes are gated: the blend is no longer linear). The innovation of a
+/// blended fix has σ √(1 + k/(2 − k)); LinCov needs 3 of them inside the gate.
+fn check_sps(scn: &Scenario) -> Result<(), LinCovError> {
+    use sources::key_range;
+    let sps = &scn.sps;
+    let orb = &scn.fsw.orbit;
+    let rate = 1e9 / sps.period_ns as f64;
+    let (rate_lo, _) = key_range(scn, "sps.rate_hz", rate);
+    let (_, lat_hi) = key_range(scn, "sps.latency_ms", sps.latency_ns as f64 * 1e-6);
+    let age_s = 1.0 / rate_lo + lat_hi * 1e-3;
+    // Name the range when the value came from a dispersion.
+    let from = |key: &str, what: &str| {
+        if sources::distribution(scn, key).is_some() {
+            format!(" (the {what} its [dispersions] allow)")
+        } else {
+            String::new()
+        }
+    };
+    if rate_lo <= 0.0 || age_s > orb.sps_timeout_s {
+        return Err(LinCovError::Unsupported(format!(
+            "sps.rate_hz = {}{} with sps.latency_ms = {}{}: a fix is {} s old when the next \
+             arrives, beyond the flight software's SPS timeout of {} s (it falls back to \
+             SPS-denied between fixes); LinCov needs 1 / rate_hz + latency ≤ the timeout",
+            short(rate_lo),
+            from("sps.rate_hz", "smallest"),
+            short(lat_hi),
+            from("sps.latency_ms", "largest"),
+            short(age_s),
+            orb.sps_timeout_s
+        )));
+    }
+    let k = orb.fix_blend_gain;
+    let grow = (1.0 + k / (2.0 - k)).sqrt();
+    for (key, value, gate, unit) in [
+        (
+            "sps.position_noise_m",
+            sps.position_noise_m,
+            orb.fix_gate_m,
+            "m",
+        ),
+        (
+            "sps.velocity_noise_m_s",
+            sps.velocity_noise_m_s,
+            orb.fix_gate_m_s,
+            "m/s",
+        ),
+    ] {
+        let (_, hi) = key_range(scn, key, value);
+        if 3.0 * hi * grow > gate {
+            return Err(LinCovError::Unsupported(format!(
+                "{key} = {}{}: the flight software's fix gate of {gate} {unit} would reject \
+                 fixes (the blend is no longer linear); LinCov needs {key} ≤ {}",
+                short(hi),
+                from(key, "largest"),
+                short(gate / (3.0 * grow))
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Refuse what LinCov does not model.
 pub fn check_supported(scn: &Scenario) -> Result<(), LinCovError> {
     let f = &scn.fsw.filter;
@@ -232,19 +306,7 @@ pub fn check_supported(scn: &Scenario) -> Result<(), LinCovError> {
     if !scn.sps.outages_s.is_empty() {
         return Err(LinCovError::Unsupported("SPS outages".into()));
     }
-    // A fix older than the timeout puts the flight software SPS-denied until the next one:
-    // every interval an outage, which LinCov does not model (nor the raw fix after it).
-    let age_s = (scn.sps.period_ns + scn.sps.latency_ns) as f64 * 1e-9;
-    if age_s > scn.fsw.orbit.sps_timeout_s {
-        return Err(LinCovError::Unsupported(format!(
-            "sps.rate_hz = {} with sps.latency_ms = {}: a fix is {age_s:.3} s old when the next \
-             arrives, beyond the flight software's SPS timeout of {} s (it falls back to \
-             SPS-denied between fixes); LinCov needs 1 / rate_hz + latency ≤ the timeout",
-            1e9 / scn.sps.period_ns as f64,
-            scn.sps.latency_ns as f64 * 1e-6,
-            scn.fsw.orbit.sps_timeout_s
-        )));
-    }
+    check_sps(scn)?;
     if !scn.control.orbit_rate_compensation {
         return Err(LinCovError::Unsupported(
             "control.orbit_rate_compensation = false".into(),

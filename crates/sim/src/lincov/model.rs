@@ -395,10 +395,13 @@ fn orbit_frame(
     let a_m = scn.orbit.elements.a_m;
     let v = (nadir_geometry::consts::MU_EARTH_M3_S2 / a_m).sqrt();
     let share = k / (2.0 - k);
+    // E[σ²] over the noise's dispersion: the frame error's variance is linear in σ².
+    let rms = |key: &str, value: f64| key_moments(scn, key, value).second().sqrt();
+    let sig_r = rms("sps.position_noise_m", scn.sps.position_noise_m) / a_m;
     let sig = [
-        scn.sps.position_noise_m / a_m,
-        scn.sps.position_noise_m / a_m,
-        scn.sps.velocity_noise_m_s / v,
+        sig_r,
+        sig_r,
+        rms("sps.velocity_noise_m_s", scn.sps.velocity_noise_m_s) / v,
     ];
     let ar = 1.0 - k;
     let tau = t_fix * (1.0 + ar) / (2.0 * (1.0 - ar));

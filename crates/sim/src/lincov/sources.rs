@@ -75,6 +75,20 @@ pub fn key_moments(scn: &Scenario, key: &str, value: f64) -> Moments {
     }
 }
 
+/// The range `key` takes in file units: its distribution's support (the
+/// normal's ±4σ, as drawn), else the constant `value`.
+pub fn key_range(scn: &Scenario, key: &str, value: f64) -> (f64, f64) {
+    match distribution(scn, key) {
+        None => (value, value),
+        Some(Distribution::Normal { mean, sigma }) => (mean - 4.0 * sigma, mean + 4.0 * sigma),
+        Some(Distribution::Uniform { lo, hi }) => (*lo, *hi),
+        Some(Distribution::Choice(v)) => (
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ),
+    }
+}
+
 /// The values `key` takes with their weights (a choice), else its mean with weight 1.
 pub fn key_mixture(scn: &Scenario, key: &str, value: f64) -> Vec<(f64, f64)> {
     match distribution(scn, key) {
