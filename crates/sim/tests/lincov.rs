@@ -396,8 +396,8 @@ fn val_monte_carlo_yaw_rate_from_the_onboard_orbit_frame_error() {
 /// (f) The budget's window-only pass (the plant left out before the window
 /// until it has settled, `engine::plant_split`) gives the whole pass's
 /// statistics: every index and axis within 1e-6 of σ (measured worst
-/// 2.1e-11), on the realistic scenario (ES sources, the orbit-frame error,
-/// 1.5 orbits; the plant joins 880 s before the window); and the two-thread
+/// 2.2e-11), on the realistic scenario (ES sources, the orbit-frame error,
+/// 1.5 orbits; the plant joins at 3098 s, 902 s before the window); and the two-thread
 /// pass equals the serial one bit for bit.
 #[test]
 fn window_only_pass_equals_the_whole_pass() {
@@ -435,7 +435,7 @@ fn window_only_pass_equals_the_whole_pass() {
             );
         }
     }
-    eprintln!("worst |Δμ| + |Δσ| over σ: {worst:e}");
+    eprintln!("worst |Δμ| + |Δσ| over σ: {worst:e}; the plant from {from} s");
     // The two-thread pass (the roll–yaw block beside the others, the gains streamed) is the
     // serial one (`compare_p` runs every block on one thread) bit for bit.
     let m = model::build(&scn).unwrap();

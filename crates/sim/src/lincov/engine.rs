@@ -770,7 +770,6 @@ fn run_blocks(
     let mut envelopes = Vec::new();
     let mut p_compare = Vec::new();
     let mut filter_sigma = Vec::new();
-    let mut filter_p_end = nadir_fsw::kf::Mat12::zeros();
     let mut next_env = 0.0;
     let mut last_cycle = steps.first().map_or(0, |s| s.cycle);
     let mut orbit = 0i64;
@@ -831,7 +830,6 @@ fn run_blocks(
         }
         if reduced {
             apply_updates(m, &mut blocks, g, s, t);
-            filter_p_end = g.p_post;
             continue;
         }
         let before = values(&blocks, &at);
@@ -853,7 +851,6 @@ fn run_blocks(
             }
             filter_sigma.push((t, std::array::from_fn(|i| g.p_post[(i, i)].max(0.0).sqrt())));
         }
-        filter_p_end = g.p_post;
         prev = Some((t, after));
     }
     Pass {
@@ -862,7 +859,11 @@ fn run_blocks(
         steps: steps.len(),
         p_compare,
         filter_sigma,
-        filter_p_end,
+        // The flight software's P after the last update (the feed holds the last step's gains).
+        filter_p_end: gains
+            .cur
+            .as_ref()
+            .map_or_else(nadir_fsw::kf::Mat12::zeros, |g| g.p_post),
         windowed,
         plant_from_s,
     }

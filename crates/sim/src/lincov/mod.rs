@@ -199,15 +199,6 @@ pub fn unit(q: usize) -> (&'static str, f64) {
     }
 }
 
-/// `x` to six significant digits, for messages.
-fn short(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let scale = 10f64.powi(5 - x.abs().log10().floor() as i32);
-    (x * scale).round() / scale
-}
-
 /// The SPS schedule and noise LinCov's orbit-frame model holds for, over the
 /// keys' `[dispersions]` ranges: a fix no older than the flight software's
 /// SPS timeout when the next arrives (else it is SPS-denied between fixes:
@@ -215,6 +206,7 @@ fn short(x: f64) -> f64 {
 /// fixes are gated: the blend is no longer linear). The innovation of a
 /// blended fix has σ √(1 + k/(2 − k)); LinCov needs 3 of them inside the gate.
 fn check_sps(scn: &Scenario) -> Result<(), LinCovError> {
+    use crate::scenario::short_limit;
     use sources::key_range;
     let sps = &scn.sps;
     let orb = &scn.fsw.orbit;
@@ -235,11 +227,11 @@ fn check_sps(scn: &Scenario) -> Result<(), LinCovError> {
             "sps.rate_hz = {}{} with sps.latency_ms = {}{}: a fix is {} s old when the next \
              arrives, beyond the flight software's SPS timeout of {} s (it falls back to \
              SPS-denied between fixes); LinCov needs 1 / rate_hz + latency ≤ the timeout",
-            short(rate_lo),
+            short_limit(rate_lo),
             from("sps.rate_hz", "smallest"),
-            short(lat_hi),
+            short_limit(lat_hi),
             from("sps.latency_ms", "largest"),
-            short(age_s),
+            short_limit(age_s),
             orb.sps_timeout_s
         )));
     }
@@ -264,9 +256,9 @@ fn check_sps(scn: &Scenario) -> Result<(), LinCovError> {
             return Err(LinCovError::Unsupported(format!(
                 "{key} = {}{}: the flight software's fix gate of {gate} {unit} would reject \
                  fixes (the blend is no longer linear); LinCov needs {key} ≤ {}",
-                short(hi),
+                short_limit(hi),
                 from(key, "largest"),
-                short(gate / (3.0 * grow))
+                short_limit(gate / (3.0 * grow))
             )));
         }
     }

@@ -132,6 +132,16 @@ pub fn controller_gains(
     Ok(([kp[0], kp[1], kp[2]], [kd[0], kd[1], kd[2]], g))
 }
 
+/// The controller's per-cycle low-pass `r ← r + g (ω̃ − r)` (cycle h) as a
+/// continuous pole 1/τ: `e^{−h/τ} = 1 − g` (g = 1: one cycle).
+fn lowpass_pole(g: f64, h: f64) -> f64 {
+    if g >= 1.0 {
+        1.0 / h
+    } else {
+        -(1.0 - g).ln() / h
+    }
+}
+
 /// The residual drift in body axes (rad/s) the flight software is left with
 /// at nadir rate: its own gyro correction ([`nadir_fsw::gyro::GyroProcessor`])
 /// of the truth gyro's output `(I + S + M_t) ω + b_fixed` (the sense matrix
@@ -339,13 +349,7 @@ fn control_loop(scn: &Scenario, b: &mut Builder) -> Result<(), nadir_fsw::FswCon
         0.0
     };
     let (kp, kd, g) = controller_gains(scn)?;
-    let h = scn.fsw.gyro.interval_s;
-    // The per-cycle low-pass r ← r + g (ω̃ − r) as a continuous pole: e^{−h/τ} = 1 − g.
-    let inv_tau = if g >= 1.0 {
-        1.0 / h
-    } else {
-        -(1.0 - g).ln() / h
-    };
+    let inv_tau = lowpass_pole(g, scn.fsw.gyro.interval_s);
     let inertia = [ix, iy, iz];
     for k in 0..3 {
         b.a.push((ATT + k, RATE + k, 1.0));
@@ -406,12 +410,7 @@ fn orbit_frame(
     let ar = 1.0 - k;
     let tau = t_fix * (1.0 + ar) / (2.0 * (1.0 - ar));
     let (kp, _, g) = controller_gains(scn)?;
-    let h = scn.fsw.gyro.interval_s;
-    let inv_tau_r = if g >= 1.0 {
-        1.0 / h
-    } else {
-        -(1.0 - g).ln() / h
-    };
+    let inv_tau_r = lowpass_pole(g, scn.fsw.gyro.interval_s);
     let w = scn.orbit.omega0_rad_s();
     let inertia = scn.spacecraft.inertia_kg_m2;
     for (ax, name) in ["x", "y", "z"].iter().enumerate() {
@@ -445,13 +444,7 @@ fn orbit_frame(
 /// initial mean and covariance.
 fn gyro(scn: &Scenario, b: &mut Builder) -> Result<(), nadir_fsw::FswConfigError> {
     let (q_arw, q_rrw, gm) = gyro_noise(scn);
-    let g = controller_gains(scn)?.2;
-    let h = scn.fsw.gyro.interval_s;
-    let inv_tau = if g >= 1.0 {
-        1.0 / h
-    } else {
-        -(1.0 - g).ln() / h
-    };
+    let inv_tau = lowpass_pole(controller_gains(scn)?.2, scn.fsw.gyro.interval_s);
     for k in 0..3 {
         let (e, r) = (E0 + k, LPF + k);
         b.q.push((e, e, q_arw));

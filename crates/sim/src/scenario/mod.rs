@@ -44,7 +44,9 @@ mod time;
 pub(crate) use error::range_err;
 pub mod dispersions;
 pub use dispersions::Dispersions;
-pub use error::{clip, short_number, ScenarioError, CLIP_FIELD_CHARS, CLIP_QUOTED_CHARS};
+pub use error::{
+    clip, short_limit, short_number, ScenarioError, CLIP_FIELD_CHARS, CLIP_QUOTED_CHARS,
+};
 pub use file::*;
 pub use parse::{apply_override, merge, parse_toml, read_limited, type_table, MAX_SCENARIO_BYTES};
 pub use time::{
