@@ -6,6 +6,7 @@
 //! correlate (pitch, roll–yaw, ω0E: [`blocks`]).
 
 use super::gains::{es_rows, Gains, StepGains};
+use super::kernels;
 use super::model::{Model, Term, ATT, E0, RATE};
 use super::schedule::Step;
 use super::windowed::{BlockWindows, Sample, WindowSpec};
@@ -114,31 +115,99 @@ pub fn blocks(m: &Model) -> Vec<Vec<usize>> {
 }
 
 /// One block's discrete model over n cycles: the dynamic part of Φ (the
-/// random constants have Φ = I and no noise) and Q.
-struct Disc {
-    phi: DMatrix<f64>,
-    q: DMatrix<f64>,
-    /// Per column of Φ, its first non-zero row (the rows above are skipped).
-    lo: Vec<usize>,
+/// random constants have Φ = I and no noise) and Q, padded
+/// ([`kernels::padded`]: zero rows and columns for the padding states).
+pub struct Disc {
+    /// Φ, column-major, padded.
+    pub phi: DMatrix<f64>,
+    /// Q, padded.
+    pub q: DMatrix<f64>,
+    /// Per row of Φ, its non-zero columns.
+    row_nz: Vec<Vec<usize>>,
 }
+
+impl Disc {
+    /// Van Loan's `Φ(t)`, `Q(t)` of the unpadded `(a, qc)`, embedded in `np × np`.
+    fn new(a: &DMatrix<f64>, qc: &DMatrix<f64>, t: f64, np: usize) -> Disc {
+        let (phi0, q0) = discretise(a, qc, t);
+        let n = a.nrows();
+        let pad = |m: &DMatrix<f64>| {
+            DMatrix::from_fn(np, np, |i, j| if i < n && j < n { m[(i, j)] } else { 0.0 })
+        };
+        let (phi, q) = (pad(&phi0), pad(&q0));
+        let row_nz = (0..np)
+            .map(|j| (0..np).filter(|&l| phi[(j, l)] != 0.0).collect())
+            .collect();
+        Disc { phi, q, row_nz }
+    }
+}
+
+/// Per-step-length values (discrete models), built once per number of
+/// cycles: a direct table for the short lengths every step uses, a map for
+/// the rest (an outage's long gap).
+pub struct ByCycles<T> {
+    short: Vec<Option<T>>,
+    long: HashMap<u32, T>,
+}
+
+/// Lengths up to this many cycles go to the direct table.
+const SHORT_CYCLES: usize = 256;
+
+impl<T> Default for ByCycles<T> {
+    fn default() -> Self {
+        ByCycles {
+            short: Vec::new(),
+            long: HashMap::new(),
+        }
+    }
+}
+
+impl<T> ByCycles<T> {
+    /// The value for `n` cycles, built by `f` the first time.
+    pub fn get_or_insert_with(&mut self, n: u32, f: impl FnOnce() -> T) -> &T {
+        let i = n as usize;
+        if i < SHORT_CYCLES {
+            if self.short.len() <= i {
+                self.short.resize_with(i + 1, || None);
+            }
+            self.short[i].get_or_insert_with(f)
+        } else {
+            self.long.entry(n).or_insert_with(f)
+        }
+    }
+
+    /// The value for `n` cycles, once built.
+    pub fn get(&self, n: u32) -> Option<&T> {
+        match self.short.get(n as usize) {
+            Some(v) => v.as_ref(),
+            None => self.long.get(&n),
+        }
+    }
+}
+
+/// The global index of a padding state ([`kernels::padded`]): zero in every
+/// matrix, never measured, never reported.
+const PAD: usize = usize::MAX;
 
 /// One block: its states (global indices; the dynamic ones first, then the
 /// random constants), its sub-model and its running mean and covariance.
 struct Block {
     states: Vec<usize>,
-    /// Dynamic states: `0..nd`; random constants `nd..`.
+    /// Dynamic states: `0..nd` (the last `nd − a.nrows()` of them padding,
+    /// [`PAD`]); random constants `nd..`.
     nd: usize,
+    /// The dynamic part's A and Qc (unpadded).
     a: DMatrix<f64>,
     qc: DMatrix<f64>,
     x: DVector<f64>,
     p: DMatrix<f64>,
-    cache: HashMap<u32, Disc>,
+    cache: ByCycles<Disc>,
     /// Local index of each global one (None: another block's).
     local: Vec<Option<usize>>,
     /// The local filter-error states (the rows a gain touches).
     e_rows: Vec<(usize, usize)>,
+    /// `Φ [P_dd P_dc]` (`nd × k`).
     tmp: DMatrix<f64>,
-    tmp_dc: DMatrix<f64>,
     tmp_x: DVector<f64>,
     scratch: Scratch,
     /// The windowed sums of its pointing-error axes (RPE, PDE), when asked.
@@ -166,10 +235,17 @@ impl Block {
         let (mut states, consts): (Vec<usize>, Vec<usize>) =
             states.into_iter().partition(|&g| !constant(g));
         states.sort_by_key(|g| (plant.contains(g), *g));
-        let nd = states.len();
+        let n_dyn = states.len();
+        let nd = kernels::padded(n_dyn);
+        states.resize(nd, PAD);
         states.extend(consts);
         let k = states.len();
-        let sub = |mat: &DMatrix<f64>| DMatrix::from_fn(k, k, |i, j| mat[(states[i], states[j])]);
+        let sub = |mat: &DMatrix<f64>| {
+            DMatrix::from_fn(k, k, |i, j| match (states[i], states[j]) {
+                (PAD, _) | (_, PAD) => 0.0,
+                (gi, gj) => mat[(gi, gj)],
+            })
+        };
         let win = spec.map(|sp| {
             let axes = (0..3)
                 .filter_map(|ax| states.iter().position(|&g| g == ATT + ax).map(|l| (ax, l)))
@@ -183,135 +259,80 @@ impl Block {
             .map(|(l, &g)| (l, g - E0))
             .collect();
         Block {
-            a: sub(&m.a).view((0, 0), (nd, nd)).into_owned(),
-            qc: sub(&m.qc).view((0, 0), (nd, nd)).into_owned(),
+            a: sub(&m.a).view((0, 0), (n_dyn, n_dyn)).into_owned(),
+            qc: sub(&m.qc).view((0, 0), (n_dyn, n_dyn)).into_owned(),
             p: sub(&m.p0),
-            x: DVector::from_fn(k, |i, _| m.x0[states[i]]),
+            x: DVector::from_fn(k, |i, _| {
+                if states[i] == PAD {
+                    0.0
+                } else {
+                    m.x0[states[i]]
+                }
+            }),
             local: {
                 let mut v = vec![None; m.names.len()];
-                for (l, &g) in states.iter().enumerate() {
+                for (l, &g) in states.iter().enumerate().filter(|(_, &g)| g != PAD) {
                     v[g] = Some(l);
                 }
                 v
             },
             nd,
             e_rows,
-            tmp: DMatrix::zeros(nd, nd),
-            tmp_dc: DMatrix::zeros(nd, k - nd),
+            tmp: DMatrix::zeros(nd, k),
             tmp_x: DVector::zeros(nd),
             scratch: Scratch::default(),
             win,
             states,
-            cache: HashMap::new(),
+            cache: ByCycles::default(),
         }
     }
 
     /// `P ← Φ P Φᵀ + Q`, `x ← Φ x` over `n` cycles, by blocks: the dynamic
-    /// part dense, its coupling to the constants `Φ_dd P_dc`, the constants' block unchanged.
+    /// part dense, its coupling to the constants `Φ_dd P_dc`, the constants'
+    /// block unchanged ([`kernels::propagate_cov`]).
     fn propagate(&mut self, n: u32, cycle_s: f64) {
         if n == 0 {
             return;
         }
-        let (a, qc) = (&self.a, &self.qc);
-        let d = self.cache.entry(n).or_insert_with(|| {
-            let (phi, q) = discretise(a, qc, f64::from(n) * cycle_s);
-            let lo = (0..phi.ncols())
-                .map(|l| {
-                    (0..phi.nrows())
-                        .find(|&i| phi[(i, l)] != 0.0)
-                        .unwrap_or(phi.nrows())
-                })
-                .collect();
-            Disc { phi, q, lo }
-        });
-        let (nd, k) = (self.nd, self.states.len());
+        let (a, qc, nd) = (&self.a, &self.qc, self.nd);
+        for c in [n, 1] {
+            self.cache
+                .get_or_insert_with(c, || Disc::new(a, qc, f64::from(c) * cycle_s, nd));
+        }
+        let (Some(d), Some(d1)) = (self.cache.get(n), self.cache.get(1)) else {
+            return;
+        };
         if let Some(w) = self.win.as_mut() {
-            w.propagate(n, a, qc, cycle_s, &d.phi, &self.p, &self.x);
+            w.propagate(n, d1, d, &self.p, &self.x);
         }
-        // Column-major kernels on the blocks' small matrices (no packing, no allocation):
-        // T = Φ [P_dd P_dc] (column j: Σ_l Φ[lo_l.., l] P[l, j], the zero rows of Φ's column
-        // skipped: the upstream states come first, so a plant column has its upstream rows
-        // zero), then the upper triangle of P_dd = T_dd Φᵀ + Q (column j, rows ..= j:
-        // Q[..=j, j] + Σ_l T[..=j, l] Φ[j, l]) mirrored, P_dc = T_dc, P_cd = T_dcᵀ.
-        let lo = &d.lo;
-        let phi = d.phi.as_slice();
-        let t = self.tmp.as_mut_slice();
-        let tdc = self.tmp_dc.as_mut_slice();
-        {
-            let p = self.p.as_slice();
-            for j in 0..k {
-                let out = if j < nd {
-                    &mut t[j * nd..(j + 1) * nd]
-                } else {
-                    &mut tdc[(j - nd) * nd..(j - nd + 1) * nd]
-                };
-                out.fill(0.0);
-                for l in 0..nd {
-                    let plj = p[j * k + l];
-                    if plj != 0.0 {
-                        let r = lo[l];
-                        for (o, &f) in out[r..].iter_mut().zip(&phi[l * nd + r..(l + 1) * nd]) {
-                            *o += f * plj;
-                        }
-                    }
-                }
-            }
-        }
-        let q = d.q.as_slice();
-        let p = self.p.as_mut_slice();
-        for j in 0..nd {
-            let col = &mut p[j * k..=j * k + j];
-            col.copy_from_slice(&q[j * nd..=j * nd + j]);
-            for l in 0..nd {
-                let f = phi[l * nd + j];
-                if f != 0.0 {
-                    for (o, &tv) in col.iter_mut().zip(&t[l * nd..=l * nd + j]) {
-                        *o += tv * f;
-                    }
-                }
-            }
-        }
-        for j in 0..nd {
-            for i in 0..j {
-                p[i * k + j] = p[j * k + i];
-            }
-        }
-        for c in 0..k - nd {
-            for i in 0..nd {
-                let v = tdc[c * nd + i];
-                p[(nd + c) * k + i] = v;
-                p[i * k + nd + c] = v;
-            }
-        }
+        kernels::propagate_cov(
+            d.phi.as_slice(),
+            d.q.as_slice(),
+            &d.row_nz,
+            nd,
+            self.states.len(),
+            self.p.as_mut_slice(),
+            self.tmp.as_mut_slice(),
+        );
         let xs = self.x.as_mut_slice();
         let tx = self.tmp_x.as_mut_slice();
-        tx.fill(0.0);
-        for l in 0..nd {
-            let xl = xs[l];
-            if xl != 0.0 {
-                for (o, &f) in tx.iter_mut().zip(&phi[l * nd..(l + 1) * nd]) {
-                    *o += f * xl;
-                }
-            }
-        }
+        kernels::mat_vec(d.phi.as_slice(), nd, &xs[..nd], tx);
         xs[..nd].copy_from_slice(tx);
     }
 
     /// `X ← X + U ν`, `ν = C X + v`: `U` puts the gain columns `k` on the
     /// filter-error states, `C` the rows (global index, coefficient), `r` the
     /// noise variances: `P ← P + U C P + (U C P)ᵀ + U (C P Cᵀ + R) Uᵀ`.
+    /// A measurement that has neither a coefficient on the block's states nor
+    /// a gain on its rows is left out (its terms are exact zeros).
     /// Allocation-free after the first call (the block's scratch buffers).
     fn update(&mut self, k: &[nalgebra::SVector<f64, 12>], c: &[Vec<(usize, f64)>], r: &[f64]) {
         let nb = self.states.len();
-        let m = k.len();
         let sc = &mut self.scratch;
         // U's non-zero rows: (local row, gains per column).
         sc.u.clear();
         for &(l, i) in &self.e_rows {
-            let mut g = [0.0; 2];
-            for (j, kj) in k.iter().enumerate() {
-                g[j] = kj[i];
-            }
+            let g = [0, 1].map(|j| k.get(j).map_or(0.0, |kj| kj[i]));
             if g.iter().any(|v| *v != 0.0) {
                 sc.u.push((l, g));
             }
@@ -319,7 +340,7 @@ impl Block {
         if sc.u.is_empty() {
             return;
         }
-        for a in 0..m {
+        for a in 0..k.len() {
             sc.cl[a].clear();
             for &(g, v) in &c[a] {
                 if let Some(l) = self.local[g] {
@@ -327,19 +348,36 @@ impl Block {
                 }
             }
         }
+        // The measurements that reach the block, first.
+        let (mut m, mut rm) = (0, [0.0; 2]);
+        for a in 0..k.len() {
+            if sc.cl[a].is_empty() && sc.u.iter().all(|(_, g)| g[a] == 0.0) {
+                continue;
+            }
+            if m != a {
+                sc.cl.swap(m, a);
+                for (_, g) in sc.u.iter_mut() {
+                    g[m] = g[a];
+                    g[a] = 0.0;
+                }
+            }
+            rm[m] = r[a];
+            m += 1;
+        }
         if let Some(w) = self.win.as_mut() {
             w.update(&sc.u, &sc.cl[..m]);
         }
-        // CP (m × nb), C x, S = C P Cᵀ + R.
+        let (p, x) = (self.p.as_mut_slice(), self.x.as_mut_slice());
+        // CP (m × nb: row l of P is its column l, P symmetric), C x, S = C P Cᵀ + R.
         let mut cx = [0.0; 2];
         for a in 0..m {
             sc.cp[a].clear();
             sc.cp[a].resize(nb, 0.0);
             for &(l, v) in &sc.cl[a] {
-                for j in 0..nb {
-                    sc.cp[a][j] += v * self.p[(l, j)];
+                for (o, &pv) in sc.cp[a].iter_mut().zip(&p[l * nb..(l + 1) * nb]) {
+                    *o += v * pv;
                 }
-                cx[a] += v * self.x[l];
+                cx[a] += v * x[l];
             }
         }
         let mut s = [[0.0; 2]; 2];
@@ -347,7 +385,7 @@ impl Block {
             for b in 0..m {
                 s[a][b] = sc.cl[b].iter().map(|&(l, v)| v * sc.cp[a][l]).sum::<f64>();
             }
-            s[a][a] += r[a];
+            s[a][a] += rm[a];
         }
         // D = U CP on U's rows; P += D + Dᵀ + U S Uᵀ.
         sc.d.clear();
@@ -357,10 +395,12 @@ impl Block {
             }
         }
         for (ri, (li, _)) in sc.u.iter().enumerate() {
-            for j in 0..nb {
-                let v = sc.d[ri * nb + j];
-                self.p[(*li, j)] += v;
-                self.p[(j, *li)] += v;
+            let d = &sc.d[ri * nb..(ri + 1) * nb];
+            for (o, &v) in p[li * nb..(li + 1) * nb].iter_mut().zip(d) {
+                *o += v;
+            }
+            for (j, &v) in d.iter().enumerate() {
+                p[j * nb + li] += v;
             }
         }
         for (li, gi) in &sc.u {
@@ -371,11 +411,11 @@ impl Block {
                         v += gi[a] * s[a][b] * gj[b];
                     }
                 }
-                self.p[(*li, *lj)] += v;
+                p[lj * nb + li] += v;
             }
         }
         for (li, g) in &sc.u {
-            self.x[*li] += (0..m).map(|a| g[a] * cx[a]).sum::<f64>();
+            x[*li] += (0..m).map(|a| g[a] * cx[a]).sum::<f64>();
         }
     }
 
@@ -483,31 +523,26 @@ pub struct PassOptions {
     pub window_only: bool,
 }
 
-fn row_coeffs(m: &Model, a: usize, t: f64) -> Vec<(usize, f64)> {
-    let w = m.omega0_rad_s;
-    let mut c: Vec<(usize, f64)> = es_rows()[a]
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| **v != 0.0)
-        .map(|(j, v)| (E0 + j, -v))
-        .collect();
-    c.extend(term_coeffs(&m.es[a].terms, w, t));
-    c
+/// ES axis `a`'s row at `t` into `out`: the filter's `−h` on its error states and the truth's terms.
+fn row_coeffs(m: &Model, a: usize, t: f64, out: &mut Vec<(usize, f64)>) {
+    out.clear();
+    for (j, v) in es_rows()[a].iter().enumerate().filter(|(_, v)| **v != 0.0) {
+        out.push((E0 + j, -v));
+    }
+    push_terms(&m.es[a].terms, m.omega0_rad_s, t, out);
 }
 
-fn term_coeffs(terms: &[(usize, Term)], w: f64, t: f64) -> Vec<(usize, f64)> {
-    terms
-        .iter()
-        .map(|&(s, term)| {
-            let v = match term {
-                Term::Direct => 1.0,
-                Term::Sin(k) => (k * w * t).sin(),
-                Term::Cos(k) => (k * w * t).cos(),
-                Term::Sin2Phase(p) => (2.0 * w * t + p).sin(),
-            };
-            (s, v)
-        })
-        .collect()
+/// The truth's terms of a row at `t` (their coefficients), appended to `out`.
+fn push_terms(terms: &[(usize, Term)], w: f64, t: f64, out: &mut Vec<(usize, f64)>) {
+    out.extend(terms.iter().map(|&(s, term)| {
+        let v = match term {
+            Term::Direct => 1.0,
+            Term::Sin(k) => (k * w * t).sin(),
+            Term::Cos(k) => (k * w * t).cos(),
+            Term::Sin2Phase(p) => (2.0 * w * t + p).sin(),
+        };
+        (s, v)
+    }));
 }
 
 /// A block's states split into the upstream ones (the filter error, the
@@ -578,7 +613,11 @@ pub fn plant_split(m: &Model, states: &[usize]) -> Option<(Vec<usize>, Vec<usize
 fn expand(m: &Model, states: Vec<usize>, red: &Block, spec: Option<&WindowSpec>) -> Block {
     let mut b = Block::new(m, states, spec);
     let k = b.states.len();
-    let upstream: Vec<Option<usize>> = b.states.iter().map(|&g| red.local[g]).collect();
+    let upstream: Vec<Option<usize>> = b
+        .states
+        .iter()
+        .map(|&g| if g == PAD { None } else { red.local[g] })
+        .collect();
     for i in 0..k {
         for j in 0..k {
             b.p[(i, j)] = match (upstream[i], upstream[j]) {
@@ -594,48 +633,40 @@ fn expand(m: &Model, states: Vec<usize>, red: &Block, spec: Option<&WindowSpec>)
     b
 }
 
-/// Gains sent from the thread that computes them: the ES, DSS and SPS columns of a step.
-type GainCols = (
-    nalgebra::SMatrix<f64, 12, 2>,
-    Option<nalgebra::SVector<f64, 12>>,
-    Option<nalgebra::SVector<f64, 12>>,
-);
-
 /// Steps per batch of gains sent between the threads.
 const GAIN_BATCH: usize = 2048;
 
 /// Where a pass's gains come from: its own recursion (sending each step's
 /// columns on, in batches, when another thread needs them), or that stream.
-/// `cur` holds the step's gains (a stream's with the flight software's P
-/// left at zero: its thread does not read it).
+/// `cur` holds the step's gains.
 struct Feed<'a> {
     src: Source<'a>,
-    cur: Option<StepGains>,
+    cur: StepGains,
 }
 
 enum Source<'a> {
     Own(
         &'a mut Gains,
-        Option<(std::sync::mpsc::SyncSender<Vec<GainCols>>, Vec<GainCols>)>,
+        Option<(std::sync::mpsc::SyncSender<Vec<StepGains>>, Vec<StepGains>)>,
     ),
     Stream(
-        std::sync::mpsc::Receiver<Vec<GainCols>>,
-        std::vec::IntoIter<GainCols>,
+        std::sync::mpsc::Receiver<Vec<StepGains>>,
+        std::vec::IntoIter<StepGains>,
     ),
 }
 
 impl<'a> Feed<'a> {
-    fn own(g: &'a mut Gains, tx: Option<std::sync::mpsc::SyncSender<Vec<GainCols>>>) -> Self {
+    fn own(g: &'a mut Gains, tx: Option<std::sync::mpsc::SyncSender<Vec<StepGains>>>) -> Self {
         Feed {
             src: Source::Own(g, tx.map(|t| (t, Vec::with_capacity(GAIN_BATCH)))),
-            cur: None,
+            cur: StepGains::default(),
         }
     }
 
-    fn stream(rx: std::sync::mpsc::Receiver<Vec<GainCols>>) -> Self {
+    fn stream(rx: std::sync::mpsc::Receiver<Vec<StepGains>>) -> Self {
         Feed {
             src: Source::Stream(rx, Vec::new().into_iter()),
-            cur: None,
+            cur: StepGains::default(),
         }
     }
 
@@ -643,33 +674,32 @@ impl<'a> Feed<'a> {
     fn step(&mut self, s: &Step, n: u32, last: bool) -> &StepGains {
         match &mut self.src {
             Source::Own(g, out) => {
-                let sg = g.step(s, n);
+                self.cur = g.step(s, n);
                 if let Some((tx, batch)) = out {
-                    batch.push((sg.es, sg.dss, sg.sps));
+                    batch.push(self.cur);
                     if batch.len() == GAIN_BATCH || last {
                         // A closed receiver (its thread panicked) is reported by its join.
                         let _ = tx.send(std::mem::replace(batch, Vec::with_capacity(GAIN_BATCH)));
                     }
                 }
-                self.cur.insert(sg)
             }
             Source::Stream(rx, it) => {
                 let cols = it.next().or_else(|| {
                     *it = rx.recv().unwrap_or_default().into_iter();
                     it.next()
                 });
-                let (es, dss, sps) = cols.unwrap_or((nalgebra::SMatrix::zeros(), None, None));
-                let t = self.cur.get_or_insert_with(|| StepGains {
-                    es,
-                    dss,
-                    sps,
-                    p_post: nadir_fsw::kf::Mat12::zeros(),
-                });
-                t.es = es;
-                t.dss = dss;
-                t.sps = sps;
-                t
+                self.cur = cols.unwrap_or_default();
             }
+        }
+        &self.cur
+    }
+
+    /// The flight software's covariance after the last step (zero on a
+    /// stream: its thread does not read it).
+    fn p_post(&self) -> nadir_fsw::kf::Mat12 {
+        match &self.src {
+            Source::Own(g, _) => *g.filter().p(),
+            Source::Stream(..) => nadir_fsw::kf::Mat12::zeros(),
         }
     }
 }
@@ -764,6 +794,7 @@ fn run_blocks(
     let n_windowed = spec.map_or(0, |w| w.rpe.len() + 1);
     let mut windowed = vec![[Acc::default(); 3]; n_windowed];
     let mut samples: Vec<Sample> = Vec::new();
+    let mut rows = Rows::default();
     let mut at = locate(m, &blocks);
     let mut acc = [[Acc::default(); 3]; 4];
     let mut prev: Option<(f64, Values)> = None;
@@ -829,12 +860,12 @@ fn run_blocks(
             }
         }
         if reduced {
-            apply_updates(m, &mut blocks, g, s, t);
+            rows.apply(m, &mut blocks, g, s, t);
             continue;
         }
         let before = values(&blocks, &at);
         accumulate(&mut acc, prev.as_ref(), (t, &before), o.window_s);
-        apply_updates(m, &mut blocks, g, s, t);
+        rows.apply(m, &mut blocks, g, s, t);
         let after = values(&blocks, &at);
         // A window-only pass's envelopes cover the window (before it the plant is settling).
         let env_on = !o.window_only || t >= o.window_s[0];
@@ -846,10 +877,11 @@ fn run_blocks(
             while next_env <= t {
                 next_env += o.envelope_interval_s;
             }
+            let p_post = gains.p_post();
             if o.compare_p {
-                p_compare.push((t, g.p_post, filter_block(&blocks)));
+                p_compare.push((t, p_post, filter_block(&blocks)));
             }
-            filter_sigma.push((t, std::array::from_fn(|i| g.p_post[(i, i)].max(0.0).sqrt())));
+            filter_sigma.push((t, std::array::from_fn(|i| p_post[(i, i)].max(0.0).sqrt())));
         }
         prev = Some((t, after));
     }
@@ -859,36 +891,45 @@ fn run_blocks(
         steps: steps.len(),
         p_compare,
         filter_sigma,
-        // The flight software's P after the last update (the feed holds the last step's gains).
-        filter_p_end: gains
-            .cur
-            .as_ref()
-            .map_or_else(nadir_fsw::kf::Mat12::zeros, |g| g.p_post),
+        // The flight software's P after the last update.
+        filter_p_end: gains.p_post(),
         windowed,
         plant_from_s,
     }
 }
 
-fn apply_updates(m: &Model, blocks: &mut [Block], g: &StepGains, s: &Step, t: f64) {
-    let c_es = [row_coeffs(m, 0, t), row_coeffs(m, 1, t)];
-    let k_es = [g.es.column(0).into_owned(), g.es.column(1).into_owned()];
-    let r_es = [m.es[0].noise_var, m.es[1].noise_var];
-    for b in blocks.iter_mut() {
-        b.update(&k_es, &c_es, &r_es);
-    }
-    if let (true, Some(k)) = (s.dss, g.dss) {
-        let mut c = vec![(E0 + idx::ATT.start + 2, -1.0)];
-        c.extend(term_coeffs(&m.dss.terms, m.omega0_rad_s, t));
+/// A step's measurement rows (buffers reused from step to step).
+#[derive(Default)]
+struct Rows {
+    es: [Vec<(usize, f64)>; 2],
+    one: Vec<(usize, f64)>,
+}
+
+impl Rows {
+    /// The step's ES, DSS and SPS updates on every block, in the flight software's order.
+    fn apply(&mut self, m: &Model, blocks: &mut [Block], g: &StepGains, s: &Step, t: f64) {
+        row_coeffs(m, 0, t, &mut self.es[0]);
+        row_coeffs(m, 1, t, &mut self.es[1]);
+        let k_es = [g.es.column(0).into_owned(), g.es.column(1).into_owned()];
+        let r_es = [m.es[0].noise_var, m.es[1].noise_var];
         for b in blocks.iter_mut() {
-            b.update(&[k], std::slice::from_ref(&c), &[m.dss.noise_var]);
+            b.update(&k_es, &self.es, &r_es);
         }
-    }
-    if let (true, Some(k)) = (s.sps, g.sps) {
-        // ν = −e_ω0E + v, the truth's noise the filter's own (module docs).
-        let c = vec![(E0 + idx::OMEGA0E.start, -1.0)];
-        let r = m.sps_noise_var;
-        for b in blocks.iter_mut() {
-            b.update(&[k], std::slice::from_ref(&c), &[r]);
+        if let (true, Some(k)) = (s.dss, g.dss) {
+            self.one.clear();
+            self.one.push((E0 + idx::ATT.start + 2, -1.0));
+            push_terms(&m.dss.terms, m.omega0_rad_s, t, &mut self.one);
+            for b in blocks.iter_mut() {
+                b.update(&[k], std::slice::from_ref(&self.one), &[m.dss.noise_var]);
+            }
+        }
+        if let (true, Some(k)) = (s.sps, g.sps) {
+            // ν = −e_ω0E + v, the truth's noise the filter's own (module docs).
+            self.one.clear();
+            self.one.push((E0 + idx::OMEGA0E.start, -1.0));
+            for b in blocks.iter_mut() {
+                b.update(&[k], std::slice::from_ref(&self.one), &[m.sps_noise_var]);
+            }
         }
     }
 }

@@ -8,11 +8,12 @@
 //! (sequential scalar updates with independent noises equal the batch one).
 
 use super::schedule::Step;
-use nadir_fsw::kf::{idx, AttitudeFilter, FilterParams, Mat12};
+use nadir_fsw::kf::{idx, AttitudeFilter, FilterParams};
 use nalgebra::{SMatrix, SVector};
 
-/// One update's gain columns (12 rows each) and the posterior they came from.
-#[derive(Clone, Debug)]
+/// One update's gain columns (12 rows each); the posterior they came from
+/// is the filter's covariance after the step ([`Gains::filter`]).
+#[derive(Clone, Copy, Debug, Default)]
 pub struct StepGains {
     /// ES roll and pitch columns.
     pub es: SMatrix<f64, 12, 2>,
@@ -20,8 +21,6 @@ pub struct StepGains {
     pub dss: Option<SVector<f64, 12>>,
     /// SPS ω0E column, when fused.
     pub sps: Option<SVector<f64, 12>>,
-    /// The filter's covariance after every update of the step.
-    pub p_post: Mat12,
 }
 
 /// The flight software's filter, driven over the schedule.
@@ -88,7 +87,6 @@ impl Gains {
             es,
             dss: dss.map(|c| c.into_owned()),
             sps: sps.map(|c| c.into_owned()),
-            p_post: *self.filter.p(),
         }
     }
 }

@@ -102,6 +102,7 @@
 pub mod budget;
 pub mod engine;
 pub mod gains;
+pub mod kernels;
 pub mod model;
 pub mod observability;
 pub mod overlay;

@@ -55,8 +55,9 @@
 //! block: within 0.5 % (yaw), 0.04 % (pitch), 0.01 % (roll); F = 1 is exact
 //! (the random-walk closed form, `tests/lincov.rs`).
 
+use super::engine::{ByCycles, Disc};
+use super::kernels;
 use nalgebra::{DMatrix, DVector};
-use std::collections::HashMap;
 
 /// The windows, in flight-software cycles, and where they start.
 #[derive(Clone, Debug, PartialEq)]
@@ -126,30 +127,49 @@ impl WindowSpec {
     }
 
     /// The first window boundary after `cycle` that matters (boundaries at
-    /// `start − 1 + j n` for every length n; of an RPE window with stride F
-    /// only those that end or start a sampled window, j mod F ∈ {0, 1}).
+    /// `start − 1 + j n` for every length n): of an RPE window with stride F
+    /// only those that end or start a sampled window, j mod F ∈ {0, 1}; of
+    /// the PDE blocks only those that end or start a block whose sum is
+    /// needed (it freezes a copy, j mod F = 0, or reads one, j − L mod F = 0:
+    /// [`BlockWindows::boundary`]), j mod F ∈ {0, 1} or j − L mod F ∈ {0, 1}.
     pub fn next_boundary(&self, cycle: u64) -> u64 {
         let origin = self.start_cycle.saturating_sub(1);
+        if cycle < origin {
+            return origin;
+        }
         let n_rpe = self.rpe.len();
+        let lag = self.pde_lag_blocks as u64;
         self.lengths()
             .iter()
             .enumerate()
             .map(|(w, &n)| {
-                if cycle < origin {
-                    return origin;
-                }
-                let mut j = (cycle - origin) / n + 1;
-                if w < n_rpe {
-                    let f = self.rpe_stride(n);
-                    if f > 1 && j % f > 1 {
-                        j += f - j % f;
-                    }
-                }
-                origin + j * n
+                let j = (cycle - origin) / n + 1;
+                let next = if w < n_rpe {
+                    next_in_classes(j, self.rpe_stride(n), &[0, 1])
+                } else {
+                    next_in_classes(j, self.stride() as u64, &[0, 1, lag, lag + 1])
+                };
+                origin + next * n
             })
             .min()
             .unwrap_or(u64::MAX)
     }
+}
+
+/// The smallest `j' ≥ j` with `j' ≥ o` and `j' ≡ o (mod f)` for some offset `o`.
+fn next_in_classes(j: u64, f: u64, offsets: &[u64]) -> u64 {
+    let f = f.max(1);
+    offsets
+        .iter()
+        .map(|&o| {
+            if j <= o {
+                o
+            } else {
+                o + (j - o).div_ceil(f) * f
+            }
+        })
+        .min()
+        .unwrap_or(j)
 }
 
 /// A window sum (or a frozen copy): mean, variance, cross-covariance row.
@@ -200,8 +220,7 @@ pub struct BlockWindows {
     /// Per window (RPE windows, then the PDE block), per axis.
     sums: Vec<Vec<Sum>>,
     slots: Vec<Slot>,
-    cache: HashMap<u32, AccDisc>,
-    phi1: Option<(DMatrix<f64>, DMatrix<f64>)>,
+    cache: ByCycles<AccDisc>,
     /// Whether the sums run (from the first boundary at or after the one before the first
     /// steady cycle).
     active: bool,
@@ -220,20 +239,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// `v ← Φ v` for a column-major n×n `Φ` (`tmp`: scratch of n).
-fn mat_vec(phi: &[f64], n: usize, v: &mut [f64], tmp: &mut Vec<f64>) {
-    tmp.clear();
-    tmp.resize(n, 0.0);
-    for (l, &vl) in v.iter().enumerate() {
-        if vl != 0.0 {
-            for (o, &f) in tmp.iter_mut().zip(&phi[l * n..(l + 1) * n]) {
-                *o += f * vl;
-            }
-        }
-    }
-    v.copy_from_slice(tmp);
-}
-
 impl BlockWindows {
     /// For a block of `k` states (`nd` dynamic) whose pointing-error axes are `axes`.
     pub fn new(spec: &WindowSpec, axes: Vec<(usize, usize)>, k: usize, nd: usize) -> Self {
@@ -242,8 +247,7 @@ impl BlockWindows {
             sums: vec![vec![Sum::zero(k); axes.len()]; n_win],
             axes,
             slots: Vec::new(),
-            cache: HashMap::new(),
-            phi1: None,
+            cache: ByCycles::default(),
             active: false,
             started: vec![false; n_win],
             live: vec![true; n_win],
@@ -251,7 +255,7 @@ impl BlockWindows {
             nd,
             scratch: DVector::zeros(nd),
             scratch_c: DVector::zeros(k.saturating_sub(nd)),
-            tmp: Vec::with_capacity(nd),
+            tmp: vec![0.0; nd],
         }
     }
 
@@ -260,12 +264,12 @@ impl BlockWindows {
         !self.axes.is_empty()
     }
 
-    fn disc(&mut self, m: u32, a: &DMatrix<f64>, qc: &DMatrix<f64>, cycle_s: f64) -> &AccDisc {
+    /// `G_m`, `R_m`, `V_m` per axis by the per-cycle recursion from the
+    /// block's one-cycle `Φ_1`, `Q_1` (`d1`), once per m.
+    fn disc(&mut self, m: u32, d1: &Disc) -> &AccDisc {
         let (nd, axes) = (self.nd, &self.axes);
-        let (phi1, q1) = self
-            .phi1
-            .get_or_insert_with(|| super::engine::discretise(a, qc, cycle_s));
-        self.cache.entry(m).or_insert_with(|| {
+        let (phi1, q1) = (&d1.phi, &d1.q);
+        self.cache.get_or_insert_with(m, || {
             let mut out = AccDisc {
                 g: Vec::new(),
                 r: Vec::new(),
@@ -278,10 +282,10 @@ impl BlockWindows {
                 let mut r = DVector::<f64>::zeros(nd);
                 let mut v = 0.0;
                 for _ in 0..m {
-                    phi_j = &*phi1 * &phi_j;
-                    q_j = &*phi1 * &q_j * phi1.transpose() + &*q1;
+                    phi_j = phi1 * &phi_j;
+                    q_j = phi1 * &q_j * phi1.transpose() + q1;
                     // R_{j−1} Φ_1ᵀ (a row: Φ_1 R_{j−1}ᵀ as a column).
-                    let rp = &*phi1 * &r;
+                    let rp = phi1 * &r;
                     v += 2.0 * rp[l] + q_j[(l, l)];
                     r = rp + q_j.column(l);
                     g += phi_j.row(l).transpose();
@@ -295,39 +299,41 @@ impl BlockWindows {
     }
 
     /// Before the block's `P ← Φ P Φᵀ + Q` over `m` cycles (`p`, `x` the
-    /// values before it, `phi` its dynamic part): move the sums and copies.
-    /// Allocation-free after the first call per m (column-major kernels).
-    #[allow(clippy::too_many_arguments)]
-    pub fn propagate(
-        &mut self,
-        m: u32,
-        a: &DMatrix<f64>,
-        qc: &DMatrix<f64>,
-        cycle_s: f64,
-        phi: &DMatrix<f64>,
-        p: &DMatrix<f64>,
-        x: &DVector<f64>,
-    ) {
+    /// values before it, `dm` the block's model over the m cycles, `d1` over
+    /// one): move the sums and copies. Allocation-free after the first call
+    /// per m (column-major kernels, [`kernels`]).
+    pub fn propagate(&mut self, m: u32, d1: &Disc, dm: &Disc, p: &DMatrix<f64>, x: &DVector<f64>) {
         if !self.active || self.axes.is_empty() || m == 0 {
             return;
         }
         let (nd, k) = (self.nd, self.k);
-        self.disc(m, a, qc, cycle_s);
-        let d = &self.cache[&m];
+        self.disc(m, d1);
+        let Some(d) = self.cache.get(m) else {
+            return;
+        };
         let ps = p.as_slice();
-        let phs = phi.as_slice();
+        let phs = dm.phi.as_slice();
         let gp = self.scratch.as_mut_slice();
         let gpc = self.scratch_c.as_mut_slice();
+        let any_live = self.live.iter().any(|l| *l);
+        // E is read at the end of a PDE block whose sum runs (and reset at its start).
+        let pde_live = self.live.last().copied().unwrap_or(false);
         for (j, _) in self.axes.iter().enumerate() {
             let g = d.g[j].as_slice();
-            // G P_dd (P symmetric: Σ_l P[:, l] g_l), G P_dc, G x_d, G P_dd Gᵀ.
-            gp.fill(0.0);
-            for (l, &gl) in g.iter().enumerate() {
-                let col = &ps[l * k..l * k + nd];
-                for (o, &v) in gp.iter_mut().zip(col) {
-                    *o += v * gl;
+            // The copies: E ← E + G C_y,dᵀ, then C_y,d ← Φ C_y,d.
+            for slot in self.slots.iter_mut() {
+                let c = slot.y[j].c.as_mut_slice();
+                if pde_live {
+                    slot.e[j] += dot(g, &c[..nd]);
                 }
+                kernels::mat_vec(phs, nd, &c[..nd], &mut self.tmp);
+                c[..nd].copy_from_slice(&self.tmp);
             }
+            if !any_live {
+                continue;
+            }
+            // G P_dd (P symmetric: Σ_l P[:, l] g_l), G P_dc, G x_d, G P_dd Gᵀ.
+            kernels::row_times(ps, k, nd, g, gp);
             for (c, o) in gpc.iter_mut().enumerate() {
                 let col = &ps[(nd + c) * k..(nd + c) * k + nd];
                 *o = dot(col, g);
@@ -340,23 +346,14 @@ impl BlockWindows {
                 let c = s.c.as_mut_slice();
                 s.v += 2.0 * dot(g, &c[..nd]) + gpg + d.v[j];
                 s.m += gx;
-                for (ci, &v) in c[..nd].iter_mut().zip(gp.iter()) {
-                    *ci += v;
-                }
+                kernels::add_scaled(c, gp, 1.0, nd);
                 // C_d ← Φ C_d + R (as a column).
-                mat_vec(phs, nd, &mut c[..nd], &mut self.tmp);
-                for (ci, &v) in c[..nd].iter_mut().zip(r) {
-                    *ci += v;
-                }
+                kernels::mat_vec(phs, nd, &c[..nd], &mut self.tmp);
+                c[..nd].copy_from_slice(&self.tmp);
+                kernels::add_scaled(c, r, 1.0, nd);
                 for (ci, &v) in c[nd..].iter_mut().zip(gpc.iter()) {
                     *ci += v;
                 }
-            }
-            // The copies: E ← E + G C_y,dᵀ, then C_y,d ← Φ C_y,d.
-            for slot in self.slots.iter_mut() {
-                let c = slot.y[j].c.as_mut_slice();
-                slot.e[j] += dot(g, &c[..nd]);
-                mat_vec(phs, nd, &mut c[..nd], &mut self.tmp);
             }
         }
     }
@@ -400,6 +397,13 @@ impl BlockWindows {
                 y.c[l] = 0.0;
             }
         }
+    }
+
+    /// Whether PDE block `b` freezes a copy: every F-th block whose partner,
+    /// L blocks on, ends by the last cycle.
+    fn freezes(&self, spec: &WindowSpec, b: u64, origin: u64, last_cycle: u64) -> bool {
+        let (n, lag) = (spec.pde_block.max(1) as u64, spec.pde_lag_blocks as u64);
+        b.is_multiple_of(spec.stride() as u64) && origin + (b + 1 + lag) * n <= last_cycle
     }
 
     /// At window boundary `cycle` (after the propagation to it): read the
@@ -453,8 +457,7 @@ impl BlockWindows {
                             out.push((ax, w, mean, var.max(0.0)));
                         }
                     }
-                    let stride = spec.stride() as u64;
-                    if b.is_multiple_of(stride) && cycle + lag * n <= last_cycle {
+                    if self.freezes(spec, b, origin, last_cycle) {
                         let y = self.sums[w]
                             .iter()
                             .map(|s| Sum {
@@ -478,9 +481,14 @@ impl BlockWindows {
                 s.reset();
             }
             self.started[w] = true;
-            if w < n_rpe {
-                self.live[w] = j_win.is_multiple_of(spec.rpe_stride(n));
-            }
+            self.live[w] = if w < n_rpe {
+                j_win.is_multiple_of(spec.rpe_stride(n))
+            } else {
+                // Block j_win's sum is needed when it freezes a copy or a copy is read at its end.
+                let lag = spec.pde_lag_blocks as u64;
+                self.freezes(spec, j_win, origin, last_cycle)
+                    || self.slots.iter().any(|s| s.block + lag == j_win)
+            };
         }
     }
 }
