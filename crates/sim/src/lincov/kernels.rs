@@ -18,26 +18,27 @@ pub fn padded(n: usize) -> usize {
     n.div_ceil(LANES) * LANES
 }
 
-/// Defines `pub fn $name` from an inlined body, with an AVX2 copy chosen at
-/// run time on x86-64 (`is_x86_feature_detected!` caches its answer).
+/// Defines `pub fn $name` from the body `$base` (inlined into both copies),
+/// with an AVX2 copy chosen at run time on x86-64
+/// (`is_x86_feature_detected!` caches its answer).
 macro_rules! multiversion {
-    ($(#[$meta:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+    ($(#[$meta:meta])* pub fn $name:ident / $base:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+        #[inline(always)]
+        fn $base($($arg: $ty),*) $body
         $(#[$meta])*
         pub fn $name($($arg: $ty),*) {
-            #[inline(always)]
-            fn body($($arg: $ty),*) $body
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
                 fn avx2($($arg: $ty),*) {
-                    body($($arg),*)
+                    $base($($arg),*)
                 }
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU has AVX2 (just checked), the only requirement of `avx2`.
                     return unsafe { avx2($($arg),*) };
                 }
             }
-            body($($arg),*)
+            $base($($arg),*)
         }
     };
 }
@@ -118,14 +119,14 @@ fn combine_reg<const NC: usize, I: Iterator<Item = (usize, f64)>>(
 
 multiversion! {
     /// `out = Φ v`, `Φ` column-major `n × n`, `n` a multiple of [`LANES`].
-    pub fn mat_vec(phi: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
+    pub fn mat_vec / mat_vec_baseline(phi: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
         combine(phi, n, n, v[..n].iter().copied().enumerate(), None, out)
     }
 }
 
 multiversion! {
     /// `y += a x` over the first `n` entries, `n` a multiple of [`LANES`].
-    pub fn add_scaled(y: &mut [f64], x: &[f64], a: f64, n: usize) {
+    pub fn add_scaled / add_scaled_baseline(y: &mut [f64], x: &[f64], a: f64, n: usize) {
         axpy(&mut y[..n], &x[..n], a)
     }
 }
@@ -133,7 +134,7 @@ multiversion! {
 multiversion! {
     /// `out = Σ_l x_l P[:nd, l]` over `l < nd` (`P` column-major with `k`
     /// rows: `x P_dd` for a symmetric `P_dd`).
-    pub fn row_times(p: &[f64], k: usize, nd: usize, x: &[f64], out: &mut [f64]) {
+    pub fn row_times / row_times_baseline(p: &[f64], k: usize, nd: usize, x: &[f64], out: &mut [f64]) {
         combine(p, k, nd, x[..nd].iter().copied().enumerate(), None, out)
     }
 }
@@ -145,7 +146,7 @@ multiversion! {
     /// `P_dd = T_dd Φᵀ + Q` (column j: `Q[:, j] + Σ_l T[:, l] Φ[j, l]` over
     /// the non-zero `Φ[j, l]`, `row_nz[j]`) mirrored, `P_dc = T_dc`,
     /// `P_cd = T_dcᵀ`.
-    pub fn propagate_cov(
+    pub fn propagate_cov / propagate_cov_baseline(
         phi: &[f64],
         q: &[f64],
         row_nz: &[Vec<usize>],
@@ -243,6 +244,41 @@ mod tests {
         for (i, o) in out.iter().enumerate() {
             let w: f64 = (0..nd).map(|l| phi_at(i, l) * v[l]).sum();
             assert!((o - w).abs() <= 1e-12 * w.abs().max(1.0));
+        }
+    }
+
+    /// The dispatched kernels (AVX2 on a CPU that has it) give the baseline
+    /// copies' bits, on a 24-state block with 3 constants (six chunks in
+    /// registers) and a 52-state one (beyond the register path).
+    #[test]
+    fn the_avx2_kernels_give_the_baseline_bits() {
+        for (nd, k) in [(24usize, 27usize), (52, 52)] {
+            let val = |i: usize| ((i * 7919) % 1000) as f64 / 997.0 - 0.4;
+            let phi: Vec<f64> = (0..nd * nd)
+                .map(|i| if i % 5 == 0 { 0.0 } else { val(i) })
+                .collect();
+            let q: Vec<f64> = (0..nd * nd).map(|i| val((i % nd) * (i / nd) + 3)).collect();
+            let p0: Vec<f64> = (0..k * k).map(|i| val((i % k) + (i / k) * 31)).collect();
+            let row_nz: Vec<Vec<usize>> = (0..nd)
+                .map(|j| (0..nd).filter(|&l| phi[l * nd + j] != 0.0).collect())
+                .collect();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let (mut pa, mut pb) = (p0.clone(), p0.clone());
+            let (mut ta, mut tb) = (vec![0.0; nd * k], vec![0.0; nd * k]);
+            propagate_cov(&phi, &q, &row_nz, nd, k, &mut pa, &mut ta);
+            propagate_cov_baseline(&phi, &q, &row_nz, nd, k, &mut pb, &mut tb);
+            assert_eq!(bits(&pa), bits(&pb), "propagate_cov, {nd} states");
+            let v: Vec<f64> = (0..nd).map(val).collect();
+            let (mut oa, mut ob) = (vec![0.0; nd], vec![0.0; nd]);
+            mat_vec(&phi, nd, &v, &mut oa);
+            mat_vec_baseline(&phi, nd, &v, &mut ob);
+            assert_eq!(bits(&oa), bits(&ob), "mat_vec, {nd} states");
+            row_times(&p0, k, nd, &v, &mut oa);
+            row_times_baseline(&p0, k, nd, &v, &mut ob);
+            assert_eq!(bits(&oa), bits(&ob), "row_times, {nd} states");
+            add_scaled(&mut oa, &v, 0.3, nd);
+            add_scaled_baseline(&mut ob, &v, 0.3, nd);
+            assert_eq!(bits(&oa), bits(&ob), "add_scaled, {nd} states");
         }
     }
 }
