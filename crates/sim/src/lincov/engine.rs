@@ -122,7 +122,7 @@ pub struct Disc {
     pub phi: DMatrix<f64>,
     /// Q, padded.
     pub q: DMatrix<f64>,
-    /// Per row of Φ, its non-zero columns.
+    /// Per row of Φ's real (unpadded) part, its non-zero columns.
     row_nz: Vec<Vec<usize>>,
 }
 
@@ -135,8 +135,8 @@ impl Disc {
             DMatrix::from_fn(np, np, |i, j| if i < n && j < n { m[(i, j)] } else { 0.0 })
         };
         let (phi, q) = (pad(&phi0), pad(&q0));
-        let row_nz = (0..np)
-            .map(|j| (0..np).filter(|&l| phi[(j, l)] != 0.0).collect())
+        let row_nz = (0..n)
+            .map(|j| (0..n).filter(|&l| phi[(j, l)] != 0.0).collect())
             .collect();
         Disc { phi, q, row_nz }
     }
@@ -332,8 +332,11 @@ impl Block {
         // U's non-zero rows: (local row, gains per column).
         sc.u.clear();
         for &(l, i) in &self.e_rows {
-            let g = [0, 1].map(|j| k.get(j).map_or(0.0, |kj| kj[i]));
-            if g.iter().any(|v| *v != 0.0) {
+            let mut g = [0.0; 2];
+            for (gj, kj) in g.iter_mut().zip(k) {
+                *gj = kj[i];
+            }
+            if g != [0.0; 2] {
                 sc.u.push((l, g));
             }
         }
@@ -388,10 +391,16 @@ impl Block {
             s[a][a] += rm[a];
         }
         // D = U CP on U's rows; P += D + Dᵀ + U S Uᵀ.
-        sc.d.clear();
-        for (_, g) in &sc.u {
-            for j in 0..nb {
-                sc.d.push((0..m).map(|a| g[a] * sc.cp[a][j]).sum());
+        sc.d.resize(sc.u.len() * nb, 0.0);
+        for ((_, g), d) in sc.u.iter().zip(sc.d.chunks_exact_mut(nb)) {
+            if m == 1 {
+                for (o, &c) in d.iter_mut().zip(&sc.cp[0]) {
+                    *o = g[0] * c;
+                }
+            } else {
+                for (j, o) in d.iter_mut().enumerate() {
+                    *o = g[0] * sc.cp[0][j] + g[1] * sc.cp[1][j];
+                }
             }
         }
         for (ri, (li, _)) in sc.u.iter().enumerate() {
@@ -524,12 +533,19 @@ pub struct PassOptions {
 }
 
 /// ES axis `a`'s row at `t` into `out`: the filter's `−h` on its error states and the truth's terms.
-fn row_coeffs(m: &Model, a: usize, t: f64, out: &mut Vec<(usize, f64)>) {
+fn row_coeffs(m: &Model, h: &[(usize, f64)], a: usize, t: f64, out: &mut Vec<(usize, f64)>) {
     out.clear();
-    for (j, v) in es_rows()[a].iter().enumerate().filter(|(_, v)| **v != 0.0) {
-        out.push((E0 + j, -v));
-    }
+    out.extend_from_slice(h);
     push_terms(&m.es[a].terms, m.omega0_rad_s, t, out);
+}
+
+/// The filter's part of ES axis `a`'s row: `−h` on its error states.
+fn filter_row(a: usize) -> Vec<(usize, f64)> {
+    let h = es_rows()[a];
+    (0..idx::N)
+        .filter(|&j| h[j] != 0.0)
+        .map(|j| (E0 + j, -h[j]))
+        .collect()
 }
 
 /// The truth's terms of a row at `t` (their coefficients), appended to `out`.
@@ -794,7 +810,7 @@ fn run_blocks(
     let n_windowed = spec.map_or(0, |w| w.rpe.len() + 1);
     let mut windowed = vec![[Acc::default(); 3]; n_windowed];
     let mut samples: Vec<Sample> = Vec::new();
-    let mut rows = Rows::default();
+    let mut rows = Rows::new();
     let mut at = locate(m, &blocks);
     let mut acc = [[Acc::default(); 3]; 4];
     let mut prev: Option<(f64, Values)> = None;
@@ -899,17 +915,26 @@ fn run_blocks(
 }
 
 /// A step's measurement rows (buffers reused from step to step).
-#[derive(Default)]
 struct Rows {
+    /// The filter's part of each ES row ([`filter_row`]).
+    h: [Vec<(usize, f64)>; 2],
     es: [Vec<(usize, f64)>; 2],
     one: Vec<(usize, f64)>,
 }
 
 impl Rows {
+    fn new() -> Rows {
+        Rows {
+            h: [filter_row(0), filter_row(1)],
+            es: Default::default(),
+            one: Vec::new(),
+        }
+    }
+
     /// The step's ES, DSS and SPS updates on every block, in the flight software's order.
     fn apply(&mut self, m: &Model, blocks: &mut [Block], g: &StepGains, s: &Step, t: f64) {
-        row_coeffs(m, 0, t, &mut self.es[0]);
-        row_coeffs(m, 1, t, &mut self.es[1]);
+        row_coeffs(m, &self.h[0], 0, t, &mut self.es[0]);
+        row_coeffs(m, &self.h[1], 1, t, &mut self.es[1]);
         let k_es = [g.es.column(0).into_owned(), g.es.column(1).into_owned()];
         let r_es = [m.es[0].noise_var, m.es[1].noise_var];
         for b in blocks.iter_mut() {

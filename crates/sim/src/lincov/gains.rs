@@ -68,7 +68,7 @@ impl Gains {
         self.filter.update_earth_sensor(0.0, 0.0, [0.0; 3]);
         let r_es = self.params.es_noise_rad * self.params.es_noise_rad;
         let h = es_rows();
-        let p = *self.filter.p();
+        let p = self.filter.p();
         let mut es = SMatrix::<f64, 12, 2>::zeros();
         es.set_column(0, &(p * h[0] / r_es));
         es.set_column(1, &(p * h[1] / r_es));

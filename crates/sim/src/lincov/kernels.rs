@@ -94,25 +94,28 @@ fn combine_reg<const NC: usize, I: Iterator<Item = (usize, f64)>>(
     init: Option<&[f64]>,
     out: &mut [f64],
 ) {
+    // Constant trip counts throughout, so that the sums stay in registers.
     let mut acc = [[0.0; LANES]; NC];
     if let Some(q) = init {
-        for (ac, qc) in acc.iter_mut().zip(q.chunks_exact(LANES)) {
-            for (x, &y) in ac.iter_mut().zip(qc) {
-                *x = y;
+        let q = &q[..NC * LANES];
+        for (c, ac) in acc.iter_mut().enumerate() {
+            for (i, x) in ac.iter_mut().enumerate() {
+                *x = q[c * LANES + i];
             }
         }
     }
     for (l, w) in terms {
         let col = &a[l * ld..l * ld + NC * LANES];
-        for (ac, cc) in acc.iter_mut().zip(col.chunks_exact(LANES)) {
-            for (x, &y) in ac.iter_mut().zip(cc) {
-                *x += y * w;
+        for (c, ac) in acc.iter_mut().enumerate() {
+            for (i, x) in ac.iter_mut().enumerate() {
+                *x += col[c * LANES + i] * w;
             }
         }
     }
-    for (oc, ac) in out.chunks_exact_mut(LANES).zip(&acc) {
-        for (o, &x) in oc.iter_mut().zip(ac) {
-            *o = x;
+    let out = &mut out[..NC * LANES];
+    for (c, ac) in acc.iter().enumerate() {
+        for (i, &x) in ac.iter().enumerate() {
+            out[c * LANES + i] = x;
         }
     }
 }
@@ -141,11 +144,13 @@ multiversion! {
 
 multiversion! {
     /// The covariance step of a block of `k` states, `nd` dynamic (a
-    /// multiple of [`LANES`]), `P` column-major `k × k`:
-    /// `T = Φ [P_dd P_dc]` (`t`: `nd × k`), then the upper triangle of
-    /// `P_dd = T_dd Φᵀ + Q` (column j: `Q[:, j] + Σ_l T[:, l] Φ[j, l]` over
-    /// the non-zero `Φ[j, l]`, `row_nz[j]`) mirrored, `P_dc = T_dc`,
-    /// `P_cd = T_dcᵀ`.
+    /// multiple of [`LANES`], the first `row_nz.len()` of them real, the
+    /// rest padding: zero rows and columns everywhere), `P` column-major
+    /// `k × k`: `T = Φ [P_dd P_dc]` (`t`: `nd × k`), then the upper triangle
+    /// of `P_dd = T_dd Φᵀ + Q` (column j: `Q[:, j] + Σ_l T[:, l] Φ[j, l]`
+    /// over the non-zero `Φ[j, l]`, `row_nz[j]`) mirrored, `P_dc = T_dc`,
+    /// `P_cd = T_dcᵀ`. The padding's terms, columns and rows (exact zeros)
+    /// are skipped.
     pub fn propagate_cov / propagate_cov_baseline(
         phi: &[f64],
         q: &[f64],
@@ -155,17 +160,18 @@ multiversion! {
         p: &mut [f64],
         t: &mut [f64],
     ) {
-        for j in 0..k {
-            let col = &p[j * k..j * k + nd];
+        let nr = row_nz.len();
+        for j in (0..nr).chain(nd..k) {
+            let col = &p[j * k..j * k + nr];
             let out = &mut t[j * nd..(j + 1) * nd];
             combine(phi, nd, nd, col.iter().copied().enumerate(), None, out);
         }
-        for (j, nz) in row_nz.iter().enumerate().take(nd) {
+        for (j, nz) in row_nz.iter().enumerate() {
             let terms = nz.iter().map(|&l| (l, phi[l * nd + j]));
             let init = &q[j * nd..(j + 1) * nd];
             combine(t, nd, nd, terms, Some(init), &mut p[j * k..j * k + nd]);
         }
-        for j in 0..nd {
+        for j in 0..nr {
             for i in 0..j {
                 p[i * k + j] = p[j * k + i];
             }
@@ -184,27 +190,41 @@ multiversion! {
 mod tests {
     use super::*;
 
-    /// The kernels against the plain products, on a padded 8-state block with 2 constants.
+    /// The kernels against the plain products, on a 6-state block padded to 8, with 2 constants.
     #[test]
     fn kernels_equal_the_plain_products() {
-        let (nd, k) = (8, 10);
+        // 6 real states padded to 8 (zero rows and columns), then 2 constants.
+        let (nr, nd, k) = (6, 8, 10);
+        let pad = |i: usize| i >= nr && i < nd;
         let phi: Vec<f64> = (0..nd * nd)
-            .map(|i| if i % 3 == 0 { 0.0 } else { 0.1 * i as f64 })
+            .map(|i| {
+                if i % 3 == 0 || pad(i % nd) || pad(i / nd) {
+                    0.0
+                } else {
+                    0.1 * i as f64
+                }
+            })
             .collect();
         // Symmetric: 0.01 (row + column).
         let q: Vec<f64> = (0..nd * nd)
-            .map(|i| 0.01 * ((i % nd) + (i / nd)) as f64)
+            .map(|i| {
+                if pad(i % nd) || pad(i / nd) {
+                    0.0
+                } else {
+                    0.01 * ((i % nd) + (i / nd)) as f64
+                }
+            })
             .collect();
         let mut p: Vec<f64> = vec![0.0; k * k];
-        for i in 0..k {
-            for j in 0..k {
+        for i in (0..k).filter(|&i| !pad(i)) {
+            for j in (0..k).filter(|&j| !pad(j)) {
                 p[j * k + i] =
                     1.0 / (1.0 + (i as f64 - j as f64).abs()) + if i == j { 2.0 } else { 0.0 };
             }
         }
         let phi_at = |i: usize, l: usize| phi[l * nd + i];
-        let row_nz: Vec<Vec<usize>> = (0..nd)
-            .map(|j| (0..nd).filter(|&l| phi_at(j, l) != 0.0).collect())
+        let row_nz: Vec<Vec<usize>> = (0..nr)
+            .map(|j| (0..nr).filter(|&l| phi_at(j, l) != 0.0).collect())
             .collect();
         // Φ_full = [[Φ, 0], [0, I]]: P' = Φ_full P Φ_fullᵀ + [[Q, 0], [0, 0]].
         let full = |i: usize, l: usize| {

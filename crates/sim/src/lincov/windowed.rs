@@ -118,12 +118,11 @@ impl WindowSpec {
     }
 
     /// Window lengths: the RPE windows, then the PDE block.
-    fn lengths(&self) -> Vec<u64> {
+    fn lengths(&self) -> impl Iterator<Item = u64> + '_ {
         self.rpe
             .iter()
             .chain(std::iter::once(&self.pde_block))
             .map(|&n| n.max(1) as u64)
-            .collect()
     }
 
     /// The first window boundary after `cycle` that matters (boundaries at
@@ -140,9 +139,8 @@ impl WindowSpec {
         let n_rpe = self.rpe.len();
         let lag = self.pde_lag_blocks as u64;
         self.lengths()
-            .iter()
             .enumerate()
-            .map(|(w, &n)| {
+            .map(|(w, n)| {
                 let j = (cycle - origin) / n + 1;
                 let next = if w < n_rpe {
                     next_in_classes(j, self.rpe_stride(n), &[0, 1])
@@ -428,9 +426,8 @@ impl BlockWindows {
             return;
         }
         self.active = true;
-        let lengths = spec.lengths();
         let n_rpe = spec.rpe.len();
-        for (w, &n) in lengths.iter().enumerate() {
+        for (w, n) in spec.lengths().enumerate() {
             if !(cycle - origin).is_multiple_of(n) {
                 continue;
             }
