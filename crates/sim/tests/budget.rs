@@ -93,7 +93,7 @@ fn es_roll_bias_goes_one_to_one_into_roll_knowledge() {
 }
 
 /// The sum row is the handbook's rule applied to the rows: means added,
-/// variances added, |μ| + 3σ.
+/// variances added (each group's σ² − σ_floor² with its sign), |μ| + 3σ.
 #[test]
 fn the_sum_of_groups_is_the_handbook_rule_over_the_rows() {
     let text = "[duration]\norbits = 1.0\n[earth_sensor.pitch]\nbias_deg = 0.02\n\
@@ -103,9 +103,9 @@ fn the_sum_of_groups_is_the_handbook_rule_over_the_rows() {
         let nominal = &row(&b, "nominal", "APE", axis).mixed;
         let (mut m, mut v) = (nominal.mean, nominal.sigma.powi(2));
         for g in &b.groups {
-            let c = row(&b, g.id, "APE", axis).contribution.unwrap();
-            m += c[0];
-            v += c[1] * c[1];
+            let r = row(&b, g.id, "APE", axis);
+            m += r.contribution.unwrap()[0];
+            v += r.mixed.sigma.powi(2) - nominal.sigma.powi(2);
         }
         let s = &row(&b, "sum_of_groups", "APE", axis).mixed;
         assert!((s.mean - m).abs() < 1e-15 && (s.sigma - v.sqrt()).abs() < 1e-15);

@@ -280,6 +280,51 @@ fn short_lincov_agrees_with_a_small_monte_carlo_of_the_nonlinear_simulation() {
     assert!(misses.is_empty(), "{misses:#?}");
 }
 
+/// (d') A group below the nominal floor (the gyro's random drift at a
+/// third of the paper's value, the only group on): its σ² − σ_floor² is
+/// negative, and the handbook's sum takes it off, so that the sum is the
+/// all-sources variant (the same model here) on every index and axis. With
+/// the difference clamped to 0, the sum stayed at the floor: 13 % above
+/// `all_sources` on the pitch RPE over 1 s.
+#[test]
+fn a_group_below_the_floor_takes_its_share_off_the_handbook_sum() {
+    let scn = load(
+        &["scenarios/paper.toml"],
+        &sets(&["duration.orbits=3", "gyro.random_drift_deg_h_3sigma=0.05"]),
+    );
+    let opts = budget::BudgetOptions {
+        runs: 1,
+        headline_runs: 1,
+        jobs: 2,
+        seed_base: scn.seed,
+    };
+    let (b, _) = lincov::budget::run_budget(&scn, &opts).unwrap();
+    let row = |v: &str, ix: &str, axis: &str| {
+        b.rows
+            .iter()
+            .find(|r| r.variant == v && r.index == ix && r.axis == axis)
+            .unwrap()
+    };
+    for ix in b.indices.iter().map(|i| i.id.clone()) {
+        for axis in budget::AXES {
+            let (floor, all) = (row("nominal", &ix, axis), row("all_sources", &ix, axis));
+            let sum = row("sum_of_groups", &ix, axis);
+            assert!(
+                (sum.mixed.sigma / all.mixed.sigma - 1.0).abs() < 1e-12,
+                "{ix} {axis}: sum σ {} against all_sources {}",
+                sum.mixed.sigma,
+                all.mixed.sigma
+            );
+            if ix == "RPE_1s" && axis == "pitch_y" {
+                assert!(
+                    all.mixed.sigma < 0.95 * floor.mixed.sigma,
+                    "below the floor"
+                );
+            }
+        }
+    }
+}
+
 /// (d) The budget's sensitivities (from the rows, by linearity) against a
 /// finite difference of LinCov itself: the realistic scenario over one
 /// orbit, the earth sensor's mounting and bias (the group

@@ -24,8 +24,10 @@
 //!   quantile by order statistics (no upper bound below 1,109 runs: Wilks).
 //! - **Contributions and the handbook's sum.** A group's contribution is its
 //!   variant minus the nominal floor: μ_g = μ(g) − μ(nominal), σ_g² = σ²(g) −
-//!   σ²(nominal) (0 when sampling makes it negative). The sum by the
-//!   handbook's rule: means added, variances added, |μ| + 3σ, beside the
+//!   σ²(nominal) (shown as 0 when negative: sampling, or a source set below
+//!   its nominal value). The sum by the handbook's rule: means added,
+//!   variances added (the signed differences, so that a group below the
+//!   floor takes its share off), |μ| + 3σ, beside the
 //!   `all_sources` variant, so that the user sees whether the sources add as
 //!   assumed. A contribution's 95 % interval resamples the group's runs and
 //!   the floor's in pairs (the same seed: [`contribution_ci95`]).
@@ -634,9 +636,11 @@ pub(crate) fn rows(
                 let is_group = v > 0 && v + 1 < vars.len();
                 let contrib =
                     is_group.then(|| contribution((m.mean, m.sigma), (floor.mean, floor.sigma)));
-                if let Some([mu, sd, _]) = contrib {
+                if let Some([mu, _, _]) = contrib {
+                    // The signed variance difference: a group below the floor (sampling, or a
+                    // source set below its nominal value) takes its share off the sum.
                     sum_mean += mu;
-                    sum_var += sd * sd;
+                    sum_var += m.sigma * m.sigma - floor.sigma * floor.sigma;
                 }
                 let contrib_ci = (is_group && !var.inactive)
                     .then(|| contribution_ci95(&runs, &floor_runs, seed, &tag(&var.id)))
@@ -648,7 +652,7 @@ pub(crate) fn rows(
                         index: info.id.clone(),
                         axis,
                         runs: 0,
-                        mixed: Mixed::summed(sum_mean, sum_var.sqrt()),
+                        mixed: Mixed::summed(sum_mean, sum_var.max(0.0).sqrt()),
                         contribution: None,
                         contribution_ci95: None,
                     });

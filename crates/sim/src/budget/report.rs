@@ -72,7 +72,8 @@ fn interpretation(o: &mut String, b: &Budget) {
          <li><b>Contribution</b> of a group: its variant (only that group on) minus the nominal floor \
          (every group off): μ_g = μ − μ_floor, σ_g² = σ² − σ_floor² (0 when negative), shown as \
          |μ_g| + 3σ_g. A group not run changes nothing and contributes 0.</li>\n\
-         <li><b>Handbook sum</b>: the floor plus every group, means added and variances added, \
+         <li><b>Handbook sum</b>: the floor plus every group, means added and variances added \
+         (the signed σ² − σ_floor², so that a group below the floor takes its share off), \
          |μ| + 3σ; beside it the all-sources variant, which shows whether the sources add as the \
          rule assumes.</li>\n\
          <li><b>95 % intervals</b>: bootstrap over runs ({} resamples of whole runs, which keeps the \
