@@ -293,12 +293,14 @@ fn a_group_below_the_floor_takes_its_share_off_the_handbook_sum() {
         &sets(&["duration.orbits=3", "gyro.random_drift_deg_h_3sigma=0.05"]),
     );
     let opts = budget::BudgetOptions {
-        runs: 1,
-        headline_runs: 1,
+        runs: 20,
+        headline_runs: 20,
         jobs: 2,
         seed_base: scn.seed,
     };
     let (b, _) = lincov::budget::run_budget(&scn, &opts).unwrap();
+    // One pass per variant: a row says 1 run (0 for a group not run), not the options' count.
+    assert!(b.rows.iter().all(|r| r.runs <= 1));
     let row = |v: &str, ix: &str, axis: &str| {
         b.rows
             .iter()

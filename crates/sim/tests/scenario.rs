@@ -100,6 +100,32 @@ fn out_of_range_names_key_value_and_range() {
     assert_eq!(e.key(), Some("output.steady_state_start_s"), "{e}");
 }
 
+/// An upper limit is shown rounded down, so that the number in the message
+/// is itself allowed (the cycle rate 30.5176 Hz reads 30.51, which loads).
+#[test]
+fn a_rate_limit_shown_is_itself_allowed() {
+    let e = build("", &["sps.rate_hz=31"]).unwrap_err();
+    let ScenarioError::Range { allowed, .. } = &e else {
+        panic!("expected a range error, got {e}");
+    };
+    assert!(allowed.starts_with("0.01 ..= 30.51 "), "{allowed}");
+    build("", &["sps.rate_hz=30.51"]).unwrap();
+    assert!(build("", &["sps.rate_hz=30.52"]).is_err());
+}
+
+/// The RPE windows: none, or two of the same length in cycles, are refused
+/// naming the key and showing the list as written.
+#[test]
+fn rpe_windows_must_be_one_to_four_of_different_lengths() {
+    let e = build("", &["budget.rpe_windows_s=[]"]).unwrap_err();
+    assert_eq!(e.key(), Some("budget.rpe_windows_s"), "{e}");
+    assert!(e.to_string().contains("= [] is out of range"), "{e}");
+    let e = build("", &["budget.rpe_windows_s=[1.0, 1.01]"]).unwrap_err();
+    assert_eq!(e.key(), Some("budget.rpe_windows_s"), "{e}");
+    assert!(e.to_string().contains("1.01 s is 31 cycles"), "{e}");
+    build("", &["budget.rpe_windows_s=[1.0, 2.0]"]).unwrap();
+}
+
 #[test]
 fn set_overrides_any_key_by_dotted_path() {
     let s = build(
@@ -423,7 +449,7 @@ fn errors_name_the_key_the_user_wrote() {
         (
             &["sun_sensor.rate_hz=100"],
             "sun_sensor.rate_hz",
-            &["30.52"],
+            &["30.51"],
         ),
         (&["sps.rate_hz=50"], "sps.rate_hz", &["gyro.period_ms"]),
         (

@@ -60,6 +60,12 @@ fn pass_indices(
 /// all-sources variant's envelope CSV.
 pub fn run_budget(scn: &Scenario, opts: &BudgetOptions) -> Result<(Budget, Vec<u8>), BudgetError> {
     let t0 = Instant::now();
+    // One pass per variant: its rows say 1 run, whatever `--runs` asked of the Monte Carlo.
+    let opts = &BudgetOptions {
+        runs: 1,
+        headline_runs: 1,
+        ..opts.clone()
+    };
     let (vars, groups, ungrouped) = budget::variants(scn, opts)?;
     let interval = scn.output_interval_ns as f64 * 1e-9;
     // One pass per distinct linear model among the active variants (a variant whose model

@@ -162,6 +162,18 @@ pub(crate) fn range_err(key: &str, value: impl std::fmt::Display, allowed: &str)
     }
 }
 
+/// An upper limit in [`short_limit`]'s digits, rounded down so that the
+/// number shown is itself allowed (30.517578 Hz reads 30.51, not 30.52).
+pub fn short_upper_limit(v: f64) -> String {
+    if !v.is_finite() || v <= 0.0 || !(1e-4..1e15).contains(&v) {
+        return short_limit(v);
+    }
+    let digits = (3 - v.log10().floor() as i32).max(0);
+    let scale = 10f64.powi(digits);
+    let down = (v * scale).floor() / scale;
+    short_number(if down > v { v } else { down })
+}
+
 /// A number as a user would write it: shortest round-trip decimal, in
 /// scientific notation outside 1e-4 ≤ |v| < 1e15 (`1e308`, not 309
 /// digits; `4e-10`; but `40000`).

@@ -3,7 +3,8 @@
 //! then by the model's own `validate`.
 
 use super::error::{
-    check, check_arr, check_pos, range_err, sensor_err, short_limit, short_number, ScenarioError,
+    check, check_arr, check_pos, range_err, sensor_err, short_limit, short_number,
+    short_upper_limit, ScenarioError,
 };
 use super::file::{
     EarthSensorFile, EarthSensorModelKind, EsAxisFile, FovShapeKind, GyroFile, GyroLayoutKind,
@@ -51,7 +52,7 @@ pub(crate) fn sensor_rate(
     Err(range_err(
         key,
         rate_hz,
-        &format!("{MIN_RATE_HZ} ..= {}{why}", short_limit(hi)),
+        &format!("{MIN_RATE_HZ} ..= {}{why}", short_upper_limit(hi)),
     ))
 }
 

@@ -175,12 +175,12 @@ pub(crate) fn budget(
     use super::error::{check, range_err};
     let h = cycle_ns as f64 * 1e-9;
     let n_win = b.rpe_windows_s.len();
+    let list = || {
+        let v: Vec<String> = b.rpe_windows_s.iter().map(|w| short_number(*w)).collect();
+        format!("[{}]", v.join(", "))
+    };
     if n_win == 0 || n_win > crate::metrics::windowed::MAX_RPE_WINDOWS {
-        return Err(range_err(
-            "budget.rpe_windows_s",
-            n_win as f64,
-            "1 to 4 windows",
-        ));
+        return Err(range_err("budget.rpe_windows_s", list(), "1 to 4 windows"));
     }
     let cycles = |key: &str, w: f64| -> Result<usize, ScenarioError> {
         let w = check(key, w, h, 1e5)?;
@@ -188,7 +188,19 @@ pub(crate) fn budget(
     };
     let mut rpe = Vec::with_capacity(n_win);
     for &w in &b.rpe_windows_s {
-        rpe.push(cycles("budget.rpe_windows_s", w)?);
+        let n = cycles("budget.rpe_windows_s", w)?;
+        if rpe.contains(&n) {
+            return Err(range_err(
+                "budget.rpe_windows_s",
+                list(),
+                &format!(
+                    "windows of different lengths: {} s is {n} cycles of {} ms, as an earlier one",
+                    short_number(w),
+                    short_number(cycle_ns as f64 * 1e-6)
+                ),
+            ));
+        }
+        rpe.push(n);
     }
     let pde_block = cycles("budget.pde_window_s", b.pde_window_s)?;
     let block_s = pde_block as f64 * h;
