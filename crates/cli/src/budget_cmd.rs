@@ -1,8 +1,8 @@
 //! `nadir budget`: the pointing error budget (docs/model.md#budget).
 
 use super::{
-    campaign_counts, cores, fail, guard, load_prepared, print_notes, Interrupt, Progress,
-    EXIT_BAD_INPUT, EXIT_FAILED,
+    campaign_counts, cores, fail, guard, load_prepared, print_notes, print_warnings, Interrupt,
+    Progress, EXIT_BAD_INPUT, EXIT_FAILED,
 };
 use nadir_sim::budget::{self, Budget, BudgetError, BudgetOptions, BudgetWriteError};
 use nadir_sim::mc;
@@ -85,6 +85,7 @@ fn lincov_budget(
     match nadir_sim::lincov::budget::run_and_write(scn, opts, &a.out, a.force) {
         Ok(report) => {
             print_notes(&report.notes);
+            print_warnings(&nadir_sim::lincov::warnings(scn));
             print_table(&report.budget, &report.out_dir);
             ExitCode::SUCCESS
         }

@@ -1,6 +1,6 @@
 //! `nadir lincov`: the linear covariance analysis (docs/model.md#lincov).
 
-use super::{fail, load_prepared, print_notes, EXIT_BAD_INPUT, EXIT_FAILED};
+use super::{fail, load_prepared, print_notes, print_warnings, EXIT_BAD_INPUT, EXIT_FAILED};
 use nadir_sim::lincov::{self, LinCovError, LinCovWriteError};
 use nadir_sim::outputs::sig3;
 use std::io::Write;
@@ -39,6 +39,7 @@ pub fn lincov_main(
         Err(e) => return fail(&e, EXIT_FAILED),
     };
     print_notes(&notes);
+    print_warnings(&r.warnings);
     let mut so = std::io::stdout().lock();
     let _ = writeln!(
         so,

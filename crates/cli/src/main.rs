@@ -354,6 +354,12 @@ fn print_notes(notes: &[String]) {
     }
 }
 
+fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        say!("warning: {w}");
+    }
+}
+
 fn scenario_show(path: Vec<PathBuf>, set: &[String]) -> ExitCode {
     if path.is_empty() && set.is_empty() {
         let _ = write!(std::io::stdout().lock(), "{}", scenario::PAPER_TOML);

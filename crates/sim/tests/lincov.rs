@@ -280,6 +280,30 @@ fn short_lincov_agrees_with_a_small_monte_carlo_of_the_nonlinear_simulation() {
     assert!(misses.is_empty(), "{misses:#?}");
 }
 
+/// LinCov warns when the steady window starts inside the controller's
+/// handover to the filter (it closes the loop on the filter from the first
+/// update): a 1-orbit run's automatic window (2667 s) is inside the
+/// 2000–3000 s blend; the paper's 15 orbits (window 40 000 s, blend ends
+/// 31 000 s) and a window moved past the blend are not.
+#[test]
+fn a_window_inside_the_handover_blend_is_warned_of() {
+    let short = load(&["scenarios/paper.toml"], &sets(&["duration.orbits=1"]));
+    let w = lincov::warnings(&short);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("2667 s") && w[0].contains("3000 s"),
+        "{}",
+        w[0]
+    );
+    let moved = load(
+        &["scenarios/paper.toml"],
+        &sets(&["duration.orbits=1", "output.steady_state_start_s=3000"]),
+    );
+    assert!(lincov::warnings(&moved).is_empty());
+    let paper = load(&["scenarios/paper.toml"], &[]);
+    assert!(lincov::warnings(&paper).is_empty());
+}
+
 /// (d') A group below the nominal floor (the gyro's random drift at a
 /// third of the paper's value, the only group on): its σ² − σ_floor² is
 /// negative, and the handbook's sum takes it off, so that the sum is the

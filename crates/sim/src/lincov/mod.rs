@@ -110,7 +110,7 @@ pub mod schedule;
 pub mod sources;
 pub mod windowed;
 
-use crate::scenario::Scenario;
+use crate::scenario::{short_number, Scenario};
 use nadir_geometry::consts::{RAD_PER_DEG, S_PER_H};
 use serde::Serialize;
 use std::time::Instant;
@@ -168,6 +168,8 @@ pub struct LinCovRun {
     pub wall_time_s: f64,
     /// What the model leaves out.
     pub not_modelled: Vec<String>,
+    /// Where this scenario strains the model's assumptions ([`warnings`]).
+    pub warnings: Vec<String>,
     /// The filter's own covariance as observability numbers (the paper's §3.5).
     pub observability: observability::Observability,
     /// The envelopes (not serialised; `lincov_envelopes.csv`).
@@ -445,10 +447,38 @@ pub fn run(scn: &Scenario) -> Result<LinCovRun, LinCovError> {
         dss_updates: steps.iter().filter(|s| s.dss).count(),
         wall_time_s: t0.elapsed().as_secs_f64(),
         not_modelled: m.not_modelled.clone(),
+        warnings: warnings(scn),
         observability: observability::of(scn, &pass),
         envelopes: pass.envelopes,
         overlay: None,
     })
+}
+
+/// Where the scenario strains LinCov's assumptions without breaking them:
+/// the steady window starting before the controller's handover to the
+/// filter has ended (LinCov closes the loop on the filter from the first
+/// update; the simulation flies on the sensors first and blends over
+/// `control.handover_blend_s`, and the transient that leaves, about 0.08°
+/// of pointing error on a 1-orbit run of the paper's scenario, is not in
+/// LinCov's band).
+pub fn warnings(scn: &Scenario) -> Vec<String> {
+    let start_s = scn.steady_state_start_ns as f64 * 1e-9;
+    let in_loop_s = scn.control.filter_in_loop_after_s;
+    let blend_end_s = in_loop_s + scn.fsw.control.handover_blend_s;
+    if start_s >= blend_end_s {
+        return Vec::new();
+    }
+    vec![format!(
+        "the steady window starts at {} s, before the controller's handover to the filter ends \
+         ({} s in the loop + control.handover_blend_s = {} s = {} s): LinCov closes the loop on \
+         the filter from the first update, so the simulation's handover transient is not in its \
+         numbers; start the window at {} s or later (output.steady_state_start_s)",
+        short_number(start_s),
+        short_number(in_loop_s),
+        short_number(scn.fsw.control.handover_blend_s),
+        short_number(blend_end_s),
+        short_number(blend_end_s.ceil())
+    )]
 }
 
 /// The names of the windowed indices in `lincov.json` `steady`: per RPE
