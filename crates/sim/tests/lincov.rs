@@ -21,6 +21,17 @@ fn sets(v: &[&str]) -> Vec<String> {
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
+/// The LinCov budget of `scn` on two threads, `runs` asked of every variant.
+fn lincov_budget(scn: &scenario::Scenario, runs: usize) -> budget::Budget {
+    let opts = budget::BudgetOptions {
+        runs,
+        headline_runs: runs,
+        jobs: 2,
+        seed_base: scn.seed,
+    };
+    lincov::budget::run_budget(scn, &opts).unwrap().0
+}
+
 /// (a) Where the truth holds exactly the filter's models — the paper's
 /// scenario with the gyro's noise set to the filter's q (ARW² = q_att, RRW²
 /// = q_drift), the 2ω0 terms noise-free in both (the truth's ES and DSS
@@ -164,7 +175,9 @@ fn windowed_closed_forms_random_walk_and_ramp() {
     m.x0[rx] = a;
     let h = scn.fsw.gyro.interval_s;
     let (n1, n2, nb, lag) = (31usize, 305usize, 100usize, 4usize);
-    for stride in [1usize, 0] {
+    // Every block, the default stride (1 for this lag) and every third block (the PDE
+    // sum runs only in the blocks that freeze or read a copy).
+    for stride in [1usize, 0, 3] {
         let spec = lincov::windowed::WindowSpec {
             rpe: vec![n1, n2],
             pde_block: nb,
@@ -199,11 +212,11 @@ fn windowed_closed_forms_random_walk_and_ramp() {
         );
         let pairs = pass.windowed[2][0].weight();
         let blocks = ((scn.duration_ns as f64 * 1e-9 / h - 30_000.0) / nf).floor();
-        let want_pairs = if stride == 1 {
-            blocks - lf
-        } else {
-            ((blocks - lf) / lincov::windowed::default_stride(lag) as f64).ceil()
+        let f = match stride {
+            0 => lincov::windowed::default_stride(lag),
+            s => s,
         };
+        let want_pairs = ((blocks - lf) / f as f64).ceil();
         assert_eq!(pairs, want_pairs, "PDE pairs, stride {stride}");
     }
 }
@@ -316,13 +329,7 @@ fn a_group_below_the_floor_takes_its_share_off_the_handbook_sum() {
         &["scenarios/paper.toml"],
         &sets(&["duration.orbits=3", "gyro.random_drift_deg_h_3sigma=0.05"]),
     );
-    let opts = budget::BudgetOptions {
-        runs: 20,
-        headline_runs: 20,
-        jobs: 2,
-        seed_base: scn.seed,
-    };
-    let (b, _) = lincov::budget::run_budget(&scn, &opts).unwrap();
+    let b = lincov_budget(&scn, 20);
     // One pass per variant: a row says 1 run (0 for a group not run), not the options' count.
     assert!(b.rows.iter().all(|r| r.runs <= 1));
     let row = |v: &str, ix: &str, axis: &str| {
@@ -363,13 +370,7 @@ fn a_group_below_the_floor_takes_its_share_off_the_handbook_sum() {
 #[test]
 fn sensitivities_agree_with_a_finite_difference_of_lincov() {
     let scn = load(&["scenarios/realistic.toml"], &sets(&["duration.orbits=1"]));
-    let opts = budget::BudgetOptions {
-        runs: 1,
-        headline_runs: 1,
-        jobs: 2,
-        seed_base: scn.seed,
-    };
-    let (b, _) = lincov::budget::run_budget(&scn, &opts).unwrap();
+    let b = lincov_budget(&scn, 1);
     let m0 = model::build(&scn).unwrap();
     let index_at = |k: f64| -> [[f64; 3]; 2] {
         let mut m = m0.clone();

@@ -1,4 +1,4 @@
-//! The dense kernels of a LinCov block: `Φ v`, `y += a x` and the
+//! The dense kernels of a LinCov block: `Φ v`, `y += x`, `x P` and the
 //! covariance step `P ← Φ P Φᵀ + Q`, on column-major matrices whose dynamic
 //! part is padded to a multiple of [`LANES`] rows (a block's padding states
 //! are zero: [`super::engine`]), so that every inner loop runs over whole
@@ -55,8 +55,10 @@ fn axpy(y: &mut [f64], x: &[f64], a: f64) {
 
 /// `out[..rows] = init + Σ_(l, w) w A[..rows, l]` (`A` column-major, columns
 /// `ld` apart; `init` zero when `None`), each row's sum in the terms' order.
-/// Blocks of up to 48 rows keep the sums in registers ([`combine_reg`]);
-/// larger ones accumulate in `out`.
+/// Blocks of up to 48 rows sum into a fixed-size array ([`combine_reg`]),
+/// which the compiler keeps in registers where they suffice (the 8–28-row
+/// blocks of the shipped scenarios, checked in the disassembly of the
+/// 16-row one); larger ones accumulate in `out`.
 #[inline(always)]
 fn combine<I: Iterator<Item = (usize, f64)>>(
     a: &[f64],
@@ -128,9 +130,11 @@ multiversion! {
 }
 
 multiversion! {
-    /// `y += a x` over the first `n` entries, `n` a multiple of [`LANES`].
-    pub fn add_scaled / add_scaled_baseline(y: &mut [f64], x: &[f64], a: f64, n: usize) {
-        axpy(&mut y[..n], &x[..n], a)
+    /// `y += x` over the first `n` entries, `n` a multiple of [`LANES`].
+    pub fn add / add_baseline(y: &mut [f64], x: &[f64], n: usize) {
+        for (yi, &xi) in y[..n].iter_mut().zip(&x[..n]) {
+            *yi += xi;
+        }
     }
 }
 
@@ -296,9 +300,9 @@ mod tests {
             row_times(&p0, k, nd, &v, &mut oa);
             row_times_baseline(&p0, k, nd, &v, &mut ob);
             assert_eq!(bits(&oa), bits(&ob), "row_times, {nd} states");
-            add_scaled(&mut oa, &v, 0.3, nd);
-            add_scaled_baseline(&mut ob, &v, 0.3, nd);
-            assert_eq!(bits(&oa), bits(&ob), "add_scaled, {nd} states");
+            add(&mut oa, &v, nd);
+            add_baseline(&mut ob, &v, nd);
+            assert_eq!(bits(&oa), bits(&ob), "add, {nd} states");
         }
     }
 }

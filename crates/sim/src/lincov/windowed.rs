@@ -344,11 +344,11 @@ impl BlockWindows {
                 let c = s.c.as_mut_slice();
                 s.v += 2.0 * dot(g, &c[..nd]) + gpg + d.v[j];
                 s.m += gx;
-                kernels::add_scaled(c, gp, 1.0, nd);
+                kernels::add(c, gp, nd);
                 // C_d ← Φ C_d + R (as a column).
                 kernels::mat_vec(phs, nd, &c[..nd], &mut self.tmp);
                 c[..nd].copy_from_slice(&self.tmp);
-                kernels::add_scaled(c, r, 1.0, nd);
+                kernels::add(c, r, nd);
                 for (ci, &v) in c[nd..].iter_mut().zip(gpc.iter()) {
                     *ci += v;
                 }

@@ -168,8 +168,7 @@ pub fn short_upper_limit(v: f64) -> String {
     if !v.is_finite() || v <= 0.0 || !(1e-4..1e15).contains(&v) {
         return short_limit(v);
     }
-    let digits = (3 - v.log10().floor() as i32).max(0);
-    let scale = 10f64.powi(digits);
+    let scale = 10f64.powi(limit_decimals(v) as i32);
     let down = (v * scale).floor() / scale;
     short_number(if down > v { v } else { down })
 }
@@ -185,12 +184,17 @@ pub fn short_number(v: f64) -> String {
     }
 }
 
+/// The decimals that leave a limit 4 significant digits (none above 1000).
+fn limit_decimals(v: f64) -> usize {
+    (3 - v.abs().log10().floor() as i32).max(0) as usize
+}
+
 /// A limit for a message: at most 4 significant digits (`30.52`, `1.644e-4`).
 pub fn short_limit(v: f64) -> String {
     if !v.is_finite() || v == 0.0 {
         return format!("{v}");
     }
-    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    let digits = limit_decimals(v);
     let rounded: f64 = format!("{v:.digits$}").parse().unwrap_or(v);
     if (1e-4..1e15).contains(&v.abs()) {
         short_number(rounded)
