@@ -56,9 +56,9 @@ fn axpy(y: &mut [f64], x: &[f64], a: f64) {
 /// `out[..rows] = init + Σ_(l, w) w A[..rows, l]` (`A` column-major, columns
 /// `ld` apart; `init` zero when `None`), each row's sum in the terms' order.
 /// Blocks of up to 48 rows sum into a fixed-size array ([`combine_reg`]),
-/// which the compiler keeps in registers where they suffice (the 8–28-row
-/// blocks of the shipped scenarios, checked in the disassembly of the
-/// 16-row one); larger ones accumulate in `out`.
+/// which the compiler keeps in registers where they suffice (seen in the
+/// profile's hot loop for the paper's 16-row block); larger ones
+/// accumulate in `out`.
 #[inline(always)]
 fn combine<I: Iterator<Item = (usize, f64)>>(
     a: &[f64],
